@@ -1,0 +1,20 @@
+//! UFSS flight code: what the vehicle's command-and-control computer runs.
+//!
+//! `#![no_std]`, no heap, no `unsafe`, no panics on bad data: every fallible entry point returns
+//! a [`Result`] and leaves its state untouched when it refuses. Sizes are const generics; the
+//! scalar is generic ([`Real`], implemented for `f64` and `f32`) so the same code can be run at
+//! the word length of the target processor.
+//!
+//! Modules:
+//! - [`ud`]: Bierman's U-D covariance factorization (C = U D U'), the scalar measurement update,
+//!   Thornton's MWGS time update, colored-noise (Markov) propagation on the factors, and the
+//!   conventional and Joseph covariance filters kept beside it as references (seed paper,
+//!   section "Filter design time and measurement aspects"; Bierman 1977).
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod real;
+pub mod ud;
+
+pub use real::Real;

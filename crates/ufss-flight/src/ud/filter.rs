@@ -1,0 +1,174 @@
+//! The U-D factorized Kalman filter: state estimate plus U-D covariance factors.
+
+use super::factors::UdFactors;
+use super::interface::{
+    check_finite, check_predict, check_scalar, gate_rejects, CovarianceFilter, FilterError,
+    Operand, ScalarUpdate,
+};
+use crate::Real;
+
+/// Kalman filter whose covariance is kept as U-D factors (Bierman 1977; seed paper, Figs. 8
+/// and 9). Fixed size, no heap: `size_of::<UdFilter<f64, 7>>()` is 7 * (7 + 2) * 8 bytes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UdFilter<T, const N: usize> {
+    x: [T; N],
+    f: UdFactors<T, N>,
+}
+
+impl<T: Real, const N: usize> UdFilter<T, N> {
+    /// A filter at estimate `x` with covariance `p` (factored; see [`UdFactors::factorize`]).
+    pub fn new(x: [T; N], p: &[[T; N]; N]) -> Result<Self, FilterError> {
+        check_finite(Operand::X, &x)?;
+        Ok(Self {
+            x,
+            f: UdFactors::factorize(p)?,
+        })
+    }
+
+    /// A filter at `x` with a diagonal covariance `variances` (each > 0).
+    pub fn from_diagonal(x: [T; N], variances: [T; N]) -> Result<Self, FilterError> {
+        check_finite(Operand::X, &x)?;
+        check_finite(Operand::P, &variances)?;
+        if let Some(index) = variances.iter().position(|&v| v <= T::zero()) {
+            return Err(FilterError::NotPositiveDefinite {
+                operand: Operand::P,
+                index,
+            });
+        }
+        Ok(Self {
+            x,
+            f: UdFactors::diagonal(variances),
+        })
+    }
+
+    /// A filter from existing factors (e.g. carried over from another filter).
+    pub fn from_factors(x: [T; N], factors: UdFactors<T, N>) -> Result<Self, FilterError> {
+        check_finite(Operand::X, &x)?;
+        check_finite(Operand::P, &factors.d)?;
+        if let Some(index) = factors.d.iter().position(|&v| v < T::zero()) {
+            return Err(FilterError::NotPositiveDefinite {
+                operand: Operand::P,
+                index,
+            });
+        }
+        let mut f = factors;
+        for i in 0..N {
+            for j in 0..=i {
+                f.u[i][j] = if i == j { T::one() } else { T::zero() };
+            }
+        }
+        Ok(Self { x, f })
+    }
+
+    /// The U-D factors.
+    pub fn factors(&self) -> &UdFactors<T, N> {
+        &self.f
+    }
+
+    /// The unit upper-triangular factor U.
+    pub fn u(&self) -> &[[T; N]; N] {
+        &self.f.u
+    }
+
+    /// The diagonal factor D.
+    pub fn d(&self) -> &[T; N] {
+        &self.f.d
+    }
+
+    /// Overwrites the state estimate (e.g. when a batch correction is folded into a nominal).
+    pub fn set_x(&mut self, x: [T; N]) -> Result<(), FilterError> {
+        check_finite(Operand::X, &x)?;
+        self.x = x;
+        Ok(())
+    }
+}
+
+impl<T: Real, const N: usize> CovarianceFilter<T, N> for UdFilter<T, N> {
+    fn x(&self) -> &[T; N] {
+        &self.x
+    }
+
+    fn covariance(&self) -> [[T; N]; N] {
+        self.f.covariance()
+    }
+
+    fn variance_along(&self, v: &[T; N]) -> T {
+        self.f.variance_along(v)
+    }
+
+    /// Thornton's MWGS time update (Bierman 1977, p. 127) and x' = Phi x.
+    fn predict(
+        &mut self,
+        phi: &[[T; N]; N],
+        g_columns: &[[T; N]],
+        q: &[T],
+    ) -> Result<(), FilterError> {
+        check_predict(phi, g_columns, q)?;
+        let mut x = [T::zero(); N];
+        for (i, xi) in x.iter_mut().enumerate() {
+            let mut s = T::zero();
+            for k in 0..N {
+                s = s + phi[i][k] * self.x[k];
+            }
+            *xi = s;
+        }
+        self.x = x;
+        self.f.thornton(phi, g_columns, q);
+        Ok(())
+    }
+
+    /// Bierman's scalar update (Bierman 1977, p. 100) with the residual gate of the seed
+    /// paper's Fig. 8.
+    fn update(
+        &mut self,
+        z: T,
+        h: &[T; N],
+        r: T,
+        gate: Option<T>,
+    ) -> Result<ScalarUpdate<T>, FilterError> {
+        check_scalar(z, h, r, gate)?;
+        let mut hx = T::zero();
+        for k in 0..N {
+            hx = hx + h[k] * self.x[k];
+        }
+        let y = z - hx;
+        let mut f = [T::zero(); N];
+        let mut v = [T::zero(); N];
+        let s = self.f.project(h, &mut f, &mut v) + r;
+        if gate_rejects(y, s, gate) {
+            return Ok(ScalarUpdate {
+                accepted: false,
+                y,
+                s,
+            });
+        }
+        let (b, alpha) = self.f.bierman(&f, &v, r);
+        let gain = y / alpha;
+        for k in 0..N {
+            self.x[k] = self.x[k] + b[k] * gain;
+        }
+        Ok(ScalarUpdate {
+            accepted: true,
+            y,
+            s,
+        })
+    }
+
+    /// Colored-noise update on the factors (see [`UdFactors`] internals; Bierman 1977, ch. VI).
+    fn markov(&mut self, index: usize, m: T, q: T) -> Result<(), FilterError> {
+        if index >= N {
+            return Err(FilterError::BadIndex { index });
+        }
+        check_finite(Operand::M, &[m])?;
+        check_finite(Operand::Q, &[q])?;
+        if q < T::zero() {
+            return Err(FilterError::Negative {
+                operand: Operand::Q,
+                index: 0,
+            });
+        }
+        self.x[index] = m * self.x[index];
+        self.f.colored(index, m, q);
+        Ok(())
+    }
+}

@@ -1,0 +1,12 @@
+//! Python bindings (`ufss._core`): convert numpy arrays and delegate to `ufss-flight` and
+//! `ufss-sim`. No numerics here. Each area has its own module with a `register` function.
+use pyo3::prelude::*;
+
+mod ud;
+
+/// The native module behind the `ufss` Python package.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    ud::register(m)?;
+    Ok(())
+}

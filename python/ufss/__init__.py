@@ -1,0 +1,13 @@
+"""UFSS: guidance, navigation, control and parameter identification for AUVs.
+
+Rebuilt from Ozimina & Bierman, "Navigation, Control, and Parameter Identification of an
+Unmanned Submersible" (NRL). The numerics live in Rust (``ufss._core``); this package holds the
+command line, file I/O, figures and reports.
+"""
+
+from __future__ import annotations
+
+from . import ud
+
+__all__ = ["ud"]
+__version__ = "0.1.0"
