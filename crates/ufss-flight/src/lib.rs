@@ -13,6 +13,11 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+// Matrix kernels index rows and columns by name (i, j, k) as the book writes them.
+#![allow(clippy::needless_range_loop)]
+
+#[cfg(test)]
+extern crate std;
 
 pub mod real;
 pub mod ud;

@@ -135,7 +135,7 @@ impl<T: Real, const N: usize> CovarianceFilter<T, N> for DenseFilter<T, N> {
         }
         let s = hph + r;
         let y = z - hx;
-        if !(s > T::zero()) || !s.is_finite() {
+        if s <= T::zero() || !s.is_finite() {
             return Err(FilterError::InnovationVariance);
         }
         if gate_rejects(y, s, gate) {

@@ -191,7 +191,13 @@ impl core::fmt::Display for FilterError {
                 operand,
                 limit,
                 found,
-            } => write!(f, "{}: {} given, at most {} allowed", operand.name(), found, limit),
+            } => write!(
+                f,
+                "{}: {} given, at most {} allowed",
+                operand.name(),
+                found,
+                limit
+            ),
         }
     }
 }
@@ -270,7 +276,11 @@ pub(crate) fn check_matrix<T: Real, const N: usize>(
     Ok(())
 }
 
-pub(crate) fn check_len(operand: Operand, expected: usize, found: usize) -> Result<(), FilterError> {
+pub(crate) fn check_len(
+    operand: Operand,
+    expected: usize,
+    found: usize,
+) -> Result<(), FilterError> {
     if expected == found {
         Ok(())
     } else {
@@ -358,8 +368,12 @@ pub trait CovarianceFilter<T: Real, const N: usize>: Clone {
     /// sum_i d_i (U' v)_i^2, which keeps thin directions that a rebuilt P rounds away).
     fn variance_along(&self, v: &[T; N]) -> T;
     /// Time update with diagonal process noise `q` (one variance per column of G).
-    fn predict(&mut self, phi: &[[T; N]; N], g_columns: &[[T; N]], q: &[T])
-        -> Result<(), FilterError>;
+    fn predict(
+        &mut self,
+        phi: &[[T; N]; N],
+        g_columns: &[[T; N]],
+        q: &[T],
+    ) -> Result<(), FilterError>;
     /// One scalar measurement with an optional residual gate `k` (reject when y^2 > k^2 S,
     /// leaving the filter untouched).
     fn update(
