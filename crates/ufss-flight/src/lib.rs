@@ -10,6 +10,10 @@
 //!   Thornton's MWGS time update, colored-noise (Markov) propagation on the factors, and the
 //!   conventional and Joseph covariance filters kept beside it as references (seed paper,
 //!   section "Filter design time and measurement aspects"; Bierman 1977).
+//! - [`ident`]: the seed paper's Phase II identifier, the batch-sequential U-D extended Kalman
+//!   filter (eqs. (1)-(11), Figs. 8-9), with its per-measurement and dense-covariance baselines.
+//! - [`linalg`]: small fixed-size dense helpers (Phi and Psi by the augmented matrix exponential,
+//!   Van Loan 1978; Higham 2005).
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -19,6 +23,8 @@
 #[cfg(test)]
 extern crate std;
 
+pub mod ident;
+pub mod linalg;
 pub mod real;
 pub mod ud;
 

@@ -1,0 +1,457 @@
+//! Tests of the identifier on simulated data of the seed paper's depth/pitch model.
+
+use super::*;
+use crate::linalg::{mat_vec, phi_psi};
+use crate::ud::{CovarianceFilter, CovarianceForm};
+use crate::Real;
+
+/// SplitMix64 + Box-Muller: a tiny deterministic normal generator for tests.
+struct Rng(u64);
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn normal(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * core::f64::consts::PI * u2).cos()
+    }
+}
+
+/// Plausible depth/pitch truth (the values of models/ufss_depth.toml): x = (x1 [deg/s^2],
+/// theta-dot [deg/s], theta [deg], h-dot [ft/s], h [ft]), u = elevator [deg].
+fn truth_model() -> LinearModel<f64, 5, 1, 3> {
+    let mut m = LinearModel::<f64, 5, 1, 3>::zeros();
+    m.a = [
+        [-1.0, -0.5, -0.08, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0, 0.0],
+        [-0.002, -0.01, -0.0589, -0.4, 0.0],
+        [0.0, 0.0, 0.0, 1.0, 0.0],
+    ];
+    m.b = [[0.04], [0.0], [0.0], [0.0], [0.0]];
+    m.gamma[0] = [1.0, 0.0, 0.0, 0.0, 0.0];
+    m.gamma[1] = [0.0, 0.0, 0.0, 1.0, 0.0];
+    m.n_w = 2;
+    m.q = [4e-4, 4e-4, 0.0, 0.0, 0.0];
+    m.h = [
+        [0.0, 0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0, 0.0],
+    ];
+    m.r = [0.09, 0.01, 0.0025];
+    m
+}
+
+struct Data {
+    u: [f64; 1],
+    z: [f64; 3],
+}
+
+/// Simulates `n` seconds at 1 s with a +-5 deg, 60 s period square wave (piecewise-constant
+/// input and process noise over the step, exactly the model the filter assumes).
+fn simulate(m: &LinearModel<f64, 5, 1, 3>, n: usize, seed: u64) -> std::vec::Vec<Data> {
+    let (phi, psi) = phi_psi(&m.a, 1.0).unwrap();
+    let mut rng = Rng(seed);
+    let mut x = [0.0; 5];
+    let mut out = std::vec::Vec::new();
+    for k in 0..n {
+        let u = if (k / 30) % 2 == 0 { 5.0 } else { -5.0 };
+        let mut f = m.b_times(&[u]);
+        for j in 0..m.n_w {
+            let w = m.q[j].sqrt() * rng.normal();
+            for i in 0..5 {
+                f[i] += m.gamma[j][i] * w;
+            }
+        }
+        let pf = mat_vec(&psi, &f);
+        let px = mat_vec(&phi, &x);
+        for i in 0..5 {
+            x[i] = px[i] + pf[i];
+        }
+        let mut z = [0.0; 3];
+        for i in 0..3 {
+            z[i] = mat_vec(&[m.h[i], [0.0; 5], [0.0; 5], [0.0; 5], [0.0; 5]], &x)[0]
+                + m.r[i].sqrt() * rng.normal();
+        }
+        out.push(Data { u: [u], z });
+    }
+    out
+}
+
+fn settings(scheme: Scheme) -> Settings<f64> {
+    Settings {
+        batch_s: 5.0,
+        fine_steps: 5,
+        gate_sigma: Some(4.0),
+        scheme,
+    }
+}
+
+fn spec(name: &str, sigma: f64) -> ParameterSpec<f64> {
+    ParameterSpec {
+        entry: Entry::parse(name).unwrap(),
+        initial: 0.0,
+        sigma,
+        tau_s: 1e5,
+    }
+}
+
+fn filter_model<T: Real>(m: &LinearModel<f64, 5, 1, 3>) -> LinearModel<T, 5, 1, 3> {
+    LinearModel {
+        a: m.a.map(|r| r.map(T::lit)),
+        b: m.b.map(|r| r.map(T::lit)),
+        gamma: m.gamma.map(|r| r.map(T::lit)),
+        n_w: m.n_w,
+        q: m.q.map(T::lit),
+        h: m.h.map(|r| r.map(T::lit)),
+        r: m.r.map(T::lit),
+    }
+}
+
+fn run<T: Real, F: FoldableFilter<T, 7>>(id: &mut Identifier<T, F, 5, 1, 3, 2, 7>, data: &[Data]) {
+    for d in data {
+        id.step(&[T::lit(d.u[0])]).unwrap();
+        id.measure(&d.z.map(|v| Some(T::lit(v)))).unwrap();
+    }
+}
+
+const X0_VAR: [f64; 5] = [1.0, 1.0, 1.0, 1.0, 1.0];
+
+#[test]
+fn batch_ud_identifies_a12_a13_from_zero() {
+    let truth = truth_model();
+    let data = simulate(&truth, 600, 1);
+    let params = [spec("A12", 1.0), spec("A13", 0.3)];
+    let mut id: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+        filter_model(&truth),
+        params,
+        settings(Scheme::BatchSequential),
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap();
+    for d in &data {
+        id.step(&d.u).unwrap();
+        if id.steps() % 5 == 0 {
+            // a batch time: delta-p was folded into p-bar and reset to 0 (Fig. 9)
+            assert_eq!(&id.filter().x()[5..], &[0.0, 0.0]);
+            assert_eq!(id.nominal(), &id.estimate());
+        }
+        id.measure(&d.z.map(Some)).unwrap();
+    }
+    let p = id.estimate();
+    let s = id.sigma();
+    for (i, t) in [-0.5, -0.08].iter().enumerate() {
+        assert!(
+            (p[i] - t).abs() < 0.1 * t.abs(),
+            "p{i} = {} truth {t}",
+            p[i]
+        );
+        assert!((p[i] - t).abs() < 3.0 * s[i], "p{i} outside 3 sigma");
+    }
+    assert_eq!(id.folds(), 120);
+}
+
+#[test]
+fn three_parameters_including_b11() {
+    let truth = truth_model();
+    let data = simulate(&truth, 900, 7);
+    let mut m = filter_model::<f64>(&truth);
+    m.b[0][0] = 0.0;
+    let params = [spec("A12", 1.0), spec("A13", 0.3), spec("B11", 0.1)];
+    let mut id: UdIdentifier<f64, 5, 1, 3, 3, 8> = Identifier::new(
+        m,
+        params,
+        settings(Scheme::BatchSequential),
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap();
+    for d in &data {
+        id.step(&d.u).unwrap();
+        id.measure(&d.z.map(Some)).unwrap();
+    }
+    let p = id.estimate();
+    for (i, t) in [-0.5, -0.08, 0.04].iter().enumerate() {
+        assert!(
+            (p[i] - t).abs() < 0.1 * t.abs(),
+            "p{i} = {} truth {t}",
+            p[i]
+        );
+    }
+}
+
+#[test]
+fn per_measurement_and_dense_baselines_identify_clean_data() {
+    let truth = truth_model();
+    let data = simulate(&truth, 600, 3);
+    let params = [spec("A12", 1.0), spec("A13", 0.3)];
+    let mut ekf: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+        filter_model(&truth),
+        params,
+        settings(Scheme::PerMeasurement),
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap();
+    run(&mut ekf, &data);
+    assert_eq!(ekf.folds(), 599);
+    let mut dense: DenseIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new_dense(
+        filter_model(&truth),
+        params,
+        settings(Scheme::BatchSequential),
+        [0.0; 5],
+        X0_VAR,
+        CovarianceForm::Joseph,
+    )
+    .unwrap();
+    run(&mut dense, &data);
+    let mut ud: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+        filter_model(&truth),
+        params,
+        settings(Scheme::BatchSequential),
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap();
+    run(&mut ud, &data);
+    for (i, t) in [-0.5, -0.08].iter().enumerate() {
+        assert!((ekf.estimate()[i] - t).abs() < 0.1 * t.abs());
+        // same algorithm, two covariance mechanizations: equal to rounding in f64
+        assert!((dense.estimate()[i] - ud.estimate()[i]).abs() < 1e-8);
+    }
+}
+
+#[test]
+fn rejected_measurement_changes_nothing() {
+    let truth = truth_model();
+    let data = simulate(&truth, 60, 5);
+    let params = [spec("A12", 1.0), spec("A13", 0.3)];
+    let mut id: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+        filter_model(&truth),
+        params,
+        settings(Scheme::BatchSequential),
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap();
+    run(&mut id, &data);
+    id.step(&[5.0]).unwrap();
+    let before_x = id.state();
+    let before_p = id.estimate();
+    let before_f = *id.filter();
+    let rep = id.measure(&[Some(1e4), None, None]).unwrap();
+    assert_eq!(rep.accepted, [Some(false), None, None]);
+    assert_eq!(id.rejected(), 1);
+    assert_eq!(id.state(), before_x);
+    assert_eq!(id.estimate(), before_p);
+    assert_eq!(*id.filter(), before_f);
+    // a good one beside it is still used
+    let hx = id.state()[2];
+    let rep = id.measure(&[Some(1e4), Some(hx + 0.05), None]).unwrap();
+    assert_eq!(rep.accepted, [Some(false), Some(true), None]);
+    assert_ne!(id.state(), before_x);
+}
+
+#[test]
+fn f32_identifies_close_to_f64() {
+    let truth = truth_model();
+    let data = simulate(&truth, 600, 11);
+    let p64 = {
+        let mut id: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+            filter_model(&truth),
+            [spec("A12", 1.0), spec("A13", 0.3)],
+            settings(Scheme::BatchSequential),
+            [0.0; 5],
+            X0_VAR,
+        )
+        .unwrap();
+        run(&mut id, &data);
+        id.estimate()
+    };
+    let s32 = Settings {
+        batch_s: 5.0f32,
+        fine_steps: 5,
+        gate_sigma: Some(4.0f32),
+        scheme: Scheme::BatchSequential,
+    };
+    let sp = |n: &str, s: f32| ParameterSpec {
+        entry: Entry::parse(n).unwrap(),
+        initial: 0.0f32,
+        sigma: s,
+        tau_s: 1e5f32,
+    };
+    let mut id: UdIdentifier<f32, 5, 1, 3, 2, 7> = Identifier::new(
+        filter_model(&truth),
+        [sp("A12", 1.0), sp("A13", 0.3)],
+        s32,
+        [0.0; 5],
+        [1.0; 5],
+    )
+    .unwrap();
+    run(&mut id, &data);
+    for i in 0..2 {
+        let rel = (id.estimate()[i] as f64 - p64[i]).abs() / p64[i].abs();
+        assert!(rel < 0.01, "f32 vs f64 parameter {i}: {rel}");
+    }
+}
+
+#[test]
+fn construction_refuses_bad_structure() {
+    let m = filter_model::<f64>(&truth_model());
+    let s = settings(Scheme::BatchSequential);
+    let e = UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
+        m,
+        [spec("A12", 1.0), spec("B21", 0.1)],
+        s,
+        [0.0; 5],
+        X0_VAR,
+    );
+    assert!(e.is_ok(), "B21 is an entry of B (5 x 1)");
+    let e = UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
+        m,
+        [spec("A12", 1.0), spec("B12", 0.1)],
+        s,
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        IdentError::Parameter {
+            index: 1,
+            problem: ParameterProblem::NotAnEntry
+        }
+    );
+    let e = UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
+        m,
+        [spec("A12", 1.0), spec("A12", 0.1)],
+        s,
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap_err();
+    assert!(matches!(
+        e,
+        IdentError::Parameter {
+            problem: ParameterProblem::Duplicate,
+            ..
+        }
+    ));
+    let e = UdIdentifier::<f64, 5, 1, 3, 2, 8>::new(
+        m,
+        [spec("A12", 1.0), spec("A13", 0.1)],
+        s,
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        IdentError::AugmentedSize {
+            expected: 7,
+            found: 8
+        }
+    );
+    let mut bad = s;
+    bad.fine_steps = 0;
+    assert!(matches!(
+        UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
+            m,
+            [spec("A12", 1.0), spec("A13", 0.1)],
+            bad,
+            [0.0; 5],
+            X0_VAR
+        ),
+        Err(IdentError::Settings(_))
+    ));
+}
+
+#[test]
+fn bad_inputs_leave_state_unchanged() {
+    let m = filter_model::<f64>(&truth_model());
+    let mut id = UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
+        m,
+        [spec("A12", 1.0), spec("A13", 0.3)],
+        settings(Scheme::BatchSequential),
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap();
+    id.step(&[1.0]).unwrap();
+    let before = (id.state(), id.estimate(), *id.filter(), id.steps());
+    assert_eq!(
+        id.step(&[f64::NAN]).unwrap_err(),
+        IdentError::NonFiniteInput { index: 0 }
+    );
+    assert_eq!(
+        id.measure(&[Some(0.0), Some(f64::INFINITY), None])
+            .unwrap_err(),
+        IdentError::NonFiniteMeasurement { index: 1 }
+    );
+    assert_eq!(
+        before,
+        (id.state(), id.estimate(), *id.filter(), id.steps())
+    );
+}
+
+#[test]
+fn fold_keeps_parameter_covariance_then_applies_markov() {
+    let m = filter_model::<f64>(&truth_model());
+    let mut p = [spec("A12", 1.0), spec("A13", 0.3)];
+    p[0].tau_s = 50.0;
+    let mut id = UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
+        m,
+        p,
+        settings(Scheme::BatchSequential),
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap();
+    // Before any measurement, after one batch: var = m^2 sigma^2 + sigma^2 (1 - m^2) = sigma^2.
+    for _ in 0..5 {
+        id.step(&[5.0]).unwrap();
+    }
+    assert!((id.sigma()[0] - 1.0).abs() < 1e-12);
+    // With information, the variance relaxes toward sigma^2 by exactly the Markov law.
+    let data = simulate(&truth_model(), 40, 2);
+    for d in &data[..39] {
+        id.step(&d.u).unwrap();
+        id.measure(&d.z.map(Some)).unwrap();
+    }
+    // 39 + 5 = 44 steps; the next step ends the 9th batch and folds.
+    let v0 = id.sigma()[0].powi(2);
+    let x_before = id.estimate();
+    id.step(&data[39].u).unwrap();
+    assert_eq!(id.folds(), 9);
+    let mk = (-5.0f64 / 50.0).exp();
+    let want = mk * mk * v0 + 1.0 * (1.0 - mk * mk);
+    assert!((id.sigma()[0].powi(2) - want).abs() < 1e-9 * want);
+    // delta-p (held) was folded into the nominal: estimate unchanged by the fold
+    assert!((id.estimate()[0] - x_before[0]).abs() < 1e-15);
+    assert_eq!(id.filter().x()[5], 0.0);
+}
+
+#[test]
+fn entry_names_round_trip() {
+    let mut buf = [0u8; 12];
+    for (name, m, r, c) in [
+        ("A12", Matrix::A, 0, 1),
+        ("B11", Matrix::B, 0, 0),
+        ("A10,3", Matrix::A, 9, 2),
+    ] {
+        let e = Entry::parse(name).unwrap();
+        assert_eq!(e, Entry::new(m, r, c));
+        assert_eq!(e.name(&mut buf), name);
+    }
+    for bad in ["A1", "C12", "A0,1", "A123", "", "A1,", "Ax2"] {
+        assert_eq!(Entry::parse(bad), Err(EntryNameError::Syntax), "{bad}");
+    }
+}
