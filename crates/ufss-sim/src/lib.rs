@@ -1,3 +1,4 @@
 //! UFSS ground side (std): studies, simulation and scenario running around the flight code.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+pub mod ident;

@@ -1,0 +1,608 @@
+//! Model files for the identifier (`models/*.toml`): the linear model of seed paper eqs. (1)-(3),
+//! the parameters to identify and the identifier settings.
+//!
+//! Every key is checked (unknown keys are refused); errors name the file, the key and what is
+//! allowed. The accepted keys are documented in `docs/identifier.md` and shown by
+//! `models/ufss_depth.toml`.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::Path;
+use ufss_flight::ident::{Entry, Matrix};
+
+/// Largest sizes the ground-side runner dispatches to (states, inputs, outputs, parameters).
+pub const MAX_STATES: usize = 12;
+/// Largest number of inputs.
+pub const MAX_INPUTS: usize = 4;
+/// Largest number of outputs.
+pub const MAX_OUTPUTS: usize = 8;
+/// Largest number of identified parameters.
+pub const MAX_PARAMETERS: usize = 6;
+
+/// A model file that could not be used: the file, the key (dotted path) and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelError {
+    /// File name (or `<string>`).
+    pub file: String,
+    /// Dotted key, e.g. `parameters.A99`; empty for a syntax error (whose message carries the
+    /// line and column).
+    pub key: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+impl fmt::Display for ModelError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.key.is_empty() {
+            write!(f, "{}: {}", self.file, self.message)
+        } else {
+            write!(f, "{}: key `{}`: {}", self.file, self.key, self.message)
+        }
+    }
+}
+
+impl std::error::Error for ModelError {}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawModel {
+    name: Option<String>,
+    description: Option<String>,
+    states: Vec<String>,
+    state_units: Option<Vec<String>>,
+    inputs: Vec<String>,
+    input_units: Option<Vec<String>>,
+    outputs: Vec<String>,
+    output_units: Option<Vec<String>>,
+    #[serde(rename = "A")]
+    a: Vec<Vec<f64>>,
+    #[serde(rename = "B")]
+    b: Vec<Vec<f64>>,
+    #[serde(rename = "H")]
+    h: Vec<Vec<f64>>,
+    process_noise: BTreeMap<String, f64>,
+    measurement_noise: BTreeMap<String, f64>,
+    #[serde(default)]
+    parameters: BTreeMap<String, RawParameter>,
+    identifier: RawIdentifier,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawParameter {
+    initial: f64,
+    sigma: f64,
+    tau_s: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawIdentifier {
+    batch_s: f64,
+    fine_steps: i64,
+    gate_sigma: Option<f64>,
+    initial_state_sigma: Option<BTreeMap<String, f64>>,
+}
+
+/// A parameter to identify (seed paper, "Parameter Model").
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParameterEntry {
+    /// The paper's 1-based name, e.g. `A12`.
+    pub name: String,
+    /// The entry of A or B.
+    pub entry: Entry,
+    /// Initial nominal value p-bar(t0).
+    pub initial: f64,
+    /// A-priori standard deviation.
+    pub sigma: f64,
+    /// Markov correlation time (s), `inf` for a random constant.
+    pub tau_s: f64,
+}
+
+/// A validated model file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelSpec {
+    /// Where it was read from (for messages).
+    pub file: String,
+    /// Model name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// State names.
+    pub states: Vec<String>,
+    /// State units.
+    pub state_units: Vec<String>,
+    /// Input names.
+    pub inputs: Vec<String>,
+    /// Input units.
+    pub input_units: Vec<String>,
+    /// Output names.
+    pub outputs: Vec<String>,
+    /// Output units.
+    pub output_units: Vec<String>,
+    /// A (nx x nx), nominal values.
+    pub a: Vec<Vec<f64>>,
+    /// B (nx x nu).
+    pub b: Vec<Vec<f64>>,
+    /// H (nz x nx).
+    pub h: Vec<Vec<f64>>,
+    /// Process-noise inputs: (state index driven, standard deviation of the piecewise-constant
+    /// noise, eq. (3d)). Gamma's columns are the unit vectors of these states (eq. (3c)).
+    pub process_noise: Vec<(usize, f64)>,
+    /// Measurement-noise standard deviation per output (eq. (2)).
+    pub measurement_sigma: Vec<f64>,
+    /// Parameters to identify, in key order.
+    pub parameters: Vec<ParameterEntry>,
+    /// Batch interval Delta t (s).
+    pub batch_s: f64,
+    /// Fine steps per batch (Dt = batch_s / fine_steps).
+    pub fine_steps: usize,
+    /// Residual gate (standard deviations).
+    pub gate_sigma: Option<f64>,
+    /// Initial state standard deviations.
+    pub initial_state_sigma: Vec<f64>,
+}
+
+/// Units a model may state, with their dimension and factor to the dimension's base unit
+/// (angle: deg, length: ft, time: s).
+pub const UNITS: &[(&str, &str, f64)] = &[
+    ("deg", "angle", 1.0),
+    ("rad", "angle", 57.295_779_513_082_32),
+    ("deg/s", "angular rate", 1.0),
+    ("rad/s", "angular rate", 57.295_779_513_082_32),
+    ("deg/s^2", "angular acceleration", 1.0),
+    ("rad/s^2", "angular acceleration", 57.295_779_513_082_32),
+    ("ft", "length", 1.0),
+    ("m", "length", 1.0 / 0.3048),
+    ("ft/s", "speed", 1.0),
+    ("m/s", "speed", 1.0 / 0.3048),
+    ("ft/s^2", "acceleration", 1.0),
+    ("m/s^2", "acceleration", 1.0 / 0.3048),
+    ("s", "time", 1.0),
+    ("1", "dimensionless", 1.0),
+];
+
+/// Dimension and factor to base of a unit string.
+pub fn unit_info(u: &str) -> Option<(&'static str, f64)> {
+    UNITS
+        .iter()
+        .find(|(n, _, _)| *n == u)
+        .map(|&(_, d, f)| (d, f))
+}
+
+impl ModelSpec {
+    /// Reads and validates a model file.
+    pub fn from_file(path: &Path) -> Result<Self, ModelError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError {
+            file: file.clone(),
+            key: String::new(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::from_str_named(&text, &file)
+    }
+
+    /// Parses and validates model text; `file` names it in messages.
+    pub fn from_str_named(text: &str, file: &str) -> Result<Self, ModelError> {
+        let raw: RawModel = toml::from_str(text).map_err(|e| ModelError {
+            file: file.to_string(),
+            key: String::new(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        validate(raw, file)
+    }
+
+    /// Number of states.
+    pub fn nx(&self) -> usize {
+        self.states.len()
+    }
+    /// Number of inputs.
+    pub fn nu(&self) -> usize {
+        self.inputs.len()
+    }
+    /// Number of outputs.
+    pub fn nz(&self) -> usize {
+        self.outputs.len()
+    }
+    /// Number of parameters.
+    pub fn np(&self) -> usize {
+        self.parameters.len()
+    }
+    /// Fine step Dt (s).
+    pub fn dt(&self) -> f64 {
+        self.batch_s / self.fine_steps as f64
+    }
+
+    /// The value of an entry in the nominal A or B.
+    pub fn entry_value(&self, e: &Entry) -> f64 {
+        match e.matrix {
+            Matrix::A => self.a[e.row][e.col],
+            Matrix::B => self.b[e.row][e.col],
+        }
+    }
+
+    /// A copy with the named entries set (e.g. to make truth for a simulation).
+    pub fn with_entry(&self, e: &Entry, v: f64) -> Self {
+        let mut m = self.clone();
+        match e.matrix {
+            Matrix::A => m.a[e.row][e.col] = v,
+            Matrix::B => m.b[e.row][e.col] = v,
+        }
+        m
+    }
+
+    /// A copy identifying `names` instead of the file's parameters (each with the given
+    /// initial value, sigma and tau); errors as for the file.
+    pub fn with_parameters(&self, params: &[(&str, f64, f64, f64)]) -> Result<Self, ModelError> {
+        let mut m = self.clone();
+        m.parameters.clear();
+        for &(name, initial, sigma, tau_s) in params {
+            let key = format!("parameters.{name}");
+            let p = check_parameter(&m, &key, name, initial, sigma, tau_s)?;
+            if m.parameters.iter().any(|q| q.entry == p.entry) {
+                return Err(m.err(&key, "names the same entry twice".into()));
+            }
+            m.parameters.push(p);
+        }
+        if m.parameters.is_empty() || m.parameters.len() > MAX_PARAMETERS {
+            return Err(m.err(
+                "parameters",
+                format!("between 1 and {MAX_PARAMETERS} parameters required"),
+            ));
+        }
+        Ok(m)
+    }
+
+    fn err(&self, key: &str, message: String) -> ModelError {
+        ModelError {
+            file: self.file.clone(),
+            key: key.to_string(),
+            message,
+        }
+    }
+
+    /// Allowed parameter names, for messages (`A11..A55, B11..B51`).
+    pub fn allowed_entries(&self) -> String {
+        format!(
+            "entries of A ({nx} x {nx}) or B ({nx} x {nu}), 1-based: A11..{a}, B11..{b}",
+            nx = self.nx(),
+            nu = self.nu(),
+            a = name_of(Matrix::A, self.nx(), self.nx()),
+            b = name_of(Matrix::B, self.nx(), self.nu()),
+        )
+    }
+}
+
+fn name_of(m: Matrix, r: usize, c: usize) -> String {
+    let mut buf = [0u8; 12];
+    Entry::new(m, r.saturating_sub(1), c.saturating_sub(1))
+        .name(&mut buf)
+        .to_string()
+}
+
+fn check_parameter(
+    m: &ModelSpec,
+    key: &str,
+    name: &str,
+    initial: f64,
+    sigma: f64,
+    tau_s: f64,
+) -> Result<ParameterEntry, ModelError> {
+    let entry = Entry::parse(name).map_err(|_| {
+        m.err(
+            key,
+            format!(
+                "`{name}` is not a parameter name; allowed: {}",
+                m.allowed_entries()
+            ),
+        )
+    })?;
+    let inside = match entry.matrix {
+        Matrix::A => entry.row < m.nx() && entry.col < m.nx(),
+        Matrix::B => entry.row < m.nx() && entry.col < m.nu(),
+    };
+    if !inside {
+        return Err(m.err(
+            key,
+            format!(
+                "`{name}` is not an entry of A or B; allowed: {}",
+                m.allowed_entries()
+            ),
+        ));
+    }
+    if !initial.is_finite() {
+        return Err(m.err(&format!("{key}.initial"), "must be a finite number".into()));
+    }
+    if !(sigma.is_finite() && sigma > 0.0) {
+        return Err(m.err(&format!("{key}.sigma"), "must be finite and > 0".into()));
+    }
+    if tau_s.is_nan() || tau_s < 0.0 {
+        return Err(m.err(
+            &format!("{key}.tau_s"),
+            "must be >= 0 (s), or inf for a random constant".into(),
+        ));
+    }
+    Ok(ParameterEntry {
+        name: name.to_string(),
+        entry,
+        initial,
+        sigma,
+        tau_s,
+    })
+}
+
+fn units_or_default(
+    file: &str,
+    key: &str,
+    given: Option<Vec<String>>,
+    n: usize,
+) -> Result<Vec<String>, ModelError> {
+    let e = |message: String| ModelError {
+        file: file.to_string(),
+        key: key.to_string(),
+        message,
+    };
+    let u = given.unwrap_or_else(|| vec!["1".to_string(); n]);
+    if u.len() != n {
+        return Err(e(format!(
+            "has {} entries, one per name ({n}) required",
+            u.len()
+        )));
+    }
+    for s in &u {
+        if unit_info(s).is_none() {
+            let allowed: Vec<&str> = UNITS.iter().map(|u| u.0).collect();
+            return Err(e(format!(
+                "unknown unit `{s}`; allowed: {}",
+                allowed.join(", ")
+            )));
+        }
+    }
+    Ok(u)
+}
+
+fn check_names(file: &str, key: &str, names: &[String], max: usize) -> Result<(), ModelError> {
+    let e = |message: String| ModelError {
+        file: file.to_string(),
+        key: key.to_string(),
+        message,
+    };
+    if names.is_empty() || names.len() > max {
+        return Err(e(format!(
+            "between 1 and {max} names required, {} given",
+            names.len()
+        )));
+    }
+    for (i, n) in names.iter().enumerate() {
+        let ok = !n.is_empty()
+            && n.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_')
+            && !n.as_bytes()[0].is_ascii_digit();
+        if !ok {
+            return Err(e(format!("`{n}`: names are letters, digits and _")));
+        }
+        if names[..i].contains(n) {
+            return Err(e(format!("`{n}` appears twice")));
+        }
+    }
+    Ok(())
+}
+
+fn check_matrix(
+    file: &str,
+    key: &str,
+    m: &[Vec<f64>],
+    rows: usize,
+    cols: usize,
+    what: &str,
+) -> Result<(), ModelError> {
+    let e = |message: String| ModelError {
+        file: file.to_string(),
+        key: key.to_string(),
+        message,
+    };
+    if m.len() != rows || m.iter().any(|r| r.len() != cols) {
+        let shape: Vec<String> = m.iter().map(|r| r.len().to_string()).collect();
+        return Err(e(format!(
+            "must be {rows} x {cols} ({what}); found {} rows of lengths [{}]",
+            m.len(),
+            shape.join(", ")
+        )));
+    }
+    for (i, r) in m.iter().enumerate() {
+        if let Some(j) = r.iter().position(|v| !v.is_finite()) {
+            return Err(e(format!(
+                "row {}, column {}: must be finite",
+                i + 1,
+                j + 1
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn validate(raw: RawModel, file: &str) -> Result<ModelSpec, ModelError> {
+    let err = |key: &str, message: String| ModelError {
+        file: file.to_string(),
+        key: key.to_string(),
+        message,
+    };
+    check_names(file, "states", &raw.states, MAX_STATES)?;
+    check_names(file, "inputs", &raw.inputs, MAX_INPUTS)?;
+    check_names(file, "outputs", &raw.outputs, MAX_OUTPUTS)?;
+    let (nx, nu, nz) = (raw.states.len(), raw.inputs.len(), raw.outputs.len());
+    let state_units = units_or_default(file, "state_units", raw.state_units, nx)?;
+    let input_units = units_or_default(file, "input_units", raw.input_units, nu)?;
+    let output_units = units_or_default(file, "output_units", raw.output_units, nz)?;
+    check_matrix(file, "A", &raw.a, nx, nx, "states x states")?;
+    check_matrix(file, "B", &raw.b, nx, nu, "states x inputs")?;
+    check_matrix(file, "H", &raw.h, nz, nx, "outputs x states")?;
+    let mut process_noise = Vec::new();
+    for (k, &v) in &raw.process_noise {
+        let key = format!("process_noise.{k}");
+        let Some(i) = raw.states.iter().position(|s| s == k) else {
+            return Err(err(
+                &key,
+                format!("not a state; allowed: {}", raw.states.join(", ")),
+            ));
+        };
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(err(&key, "must be a finite standard deviation >= 0".into()));
+        }
+        process_noise.push((i, v));
+    }
+    process_noise.sort_by_key(|p| p.0);
+    let mut measurement_sigma = vec![f64::NAN; nz];
+    for (k, &v) in &raw.measurement_noise {
+        let key = format!("measurement_noise.{k}");
+        let Some(i) = raw.outputs.iter().position(|s| s == k) else {
+            return Err(err(
+                &key,
+                format!("not an output; allowed: {}", raw.outputs.join(", ")),
+            ));
+        };
+        if !(v.is_finite() && v > 0.0) {
+            return Err(err(&key, "must be a finite standard deviation > 0".into()));
+        }
+        measurement_sigma[i] = v;
+    }
+    if let Some(i) = measurement_sigma.iter().position(|v| v.is_nan()) {
+        return Err(err(
+            "measurement_noise",
+            format!(
+                "missing output `{}`; every output needs a sigma",
+                raw.outputs[i]
+            ),
+        ));
+    }
+    let id = &raw.identifier;
+    if !(id.batch_s.is_finite() && id.batch_s > 0.0) {
+        return Err(err(
+            "identifier.batch_s",
+            "must be finite and > 0 (s)".into(),
+        ));
+    }
+    if !(1..=1000).contains(&id.fine_steps) {
+        return Err(err(
+            "identifier.fine_steps",
+            "must be an integer in 1..=1000".into(),
+        ));
+    }
+    if let Some(g) = id.gate_sigma {
+        if !(g.is_finite() && g > 0.0) {
+            return Err(err(
+                "identifier.gate_sigma",
+                "must be finite and > 0".into(),
+            ));
+        }
+    }
+    let mut initial_state_sigma = vec![1.0; nx];
+    if let Some(m) = &id.initial_state_sigma {
+        for (k, &v) in m {
+            let key = format!("identifier.initial_state_sigma.{k}");
+            let Some(i) = raw.states.iter().position(|s| s == k) else {
+                return Err(err(
+                    &key,
+                    format!("not a state; allowed: {}", raw.states.join(", ")),
+                ));
+            };
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(&key, "must be finite and > 0".into()));
+            }
+            initial_state_sigma[i] = v;
+        }
+    }
+    let mut spec = ModelSpec {
+        file: file.to_string(),
+        name: raw.name.unwrap_or_default(),
+        description: raw.description.unwrap_or_default(),
+        states: raw.states,
+        state_units,
+        inputs: raw.inputs,
+        input_units,
+        outputs: raw.outputs,
+        output_units,
+        a: raw.a,
+        b: raw.b,
+        h: raw.h,
+        process_noise,
+        measurement_sigma,
+        parameters: Vec::new(),
+        batch_s: id.batch_s,
+        fine_steps: id.fine_steps as usize,
+        gate_sigma: id.gate_sigma,
+        initial_state_sigma,
+    };
+    if raw.parameters.is_empty() || raw.parameters.len() > MAX_PARAMETERS {
+        return Err(err(
+            "parameters",
+            format!(
+                "between 1 and {MAX_PARAMETERS} [parameters.<name>] tables required, {} given",
+                raw.parameters.len()
+            ),
+        ));
+    }
+    for (name, p) in &raw.parameters {
+        let key = format!("parameters.{name}");
+        let pe = check_parameter(&spec, &key, name, p.initial, p.sigma, p.tau_s)?;
+        if spec.parameters.iter().any(|q| q.entry == pe.entry) {
+            return Err(err(&key, "names an entry already named".into()));
+        }
+        spec.parameters.push(pe);
+    }
+    Ok(spec)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DEPTH: &str = include_str!("../../../../models/ufss_depth.toml");
+
+    #[test]
+    fn shipped_model_parses() {
+        let m = ModelSpec::from_str_named(DEPTH, "ufss_depth.toml").unwrap();
+        assert_eq!((m.nx(), m.nu(), m.nz(), m.np()), (5, 1, 3, 2));
+        assert_eq!(m.process_noise, vec![(0, 0.02), (3, 0.02)]);
+        assert_eq!(m.parameters[0].name, "A12");
+        assert_eq!(m.dt(), 1.0);
+    }
+
+    #[test]
+    fn unknown_key_is_named_with_line() {
+        let text = DEPTH.replace("batch_s = 5.0", "batch_s = 5.0\nbatch_size = 3");
+        let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
+        let s = e.to_string();
+        assert!(s.starts_with("m.toml: "), "{s}");
+        assert!(s.contains("batch_size") && s.contains("line"), "{s}");
+        assert!(s.contains("fine_steps"), "lists what is allowed: {s}");
+    }
+
+    #[test]
+    fn parameter_not_an_entry() {
+        let text = DEPTH.replace("[parameters.A13]", "[parameters.B12]");
+        let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
+        assert_eq!(e.key, "parameters.B12");
+        assert!(e.message.contains("B11..B51"), "{}", e.message);
+    }
+
+    #[test]
+    fn inconsistent_sizes() {
+        let text = DEPTH.replace(
+            "B = [[0.04], [0.0], [0.0], [0.0], [0.0]]",
+            "B = [[0.04], [0.0]]",
+        );
+        let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
+        assert_eq!(e.key, "B");
+        assert!(e.message.contains("5 x 1"), "{}", e.message);
+        let text = DEPTH.replace("pitch_rate = 0.05 }", "pitch_rat = 0.05 }");
+        let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
+        assert_eq!(e.key, "measurement_noise.pitch_rat");
+        let text = DEPTH.replace(
+            "\"ft\", \"deg\", \"deg/s\"]",
+            "\"ft\", \"deg\", \"furlong\"]",
+        );
+        let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
+        assert_eq!(e.key, "output_units");
+    }
+}

@@ -1,0 +1,440 @@
+//! Identification from logged data: a [`Log`] and a [`ModelSpec`] in, estimates, history and
+//! fit metrics out.
+//!
+//! Rows must lie on the fine grid t0 + k Dt (Dt = `batch_s / fine_steps`); gaps (missing grid
+//! points) are propagated without measurements with the last input held; rows off the grid are
+//! refused naming the line. The input of a row is held over the step after it (eq. (3b)).
+
+use super::csvlog::{Log, LogError};
+use super::dynid::{build, Covariance, IdConfig, Scalar};
+use super::model_file::ModelSpec;
+use ufss_flight::ident::{Matrix, Scheme};
+
+/// Removal of trim values before identification (the model is a perturbation model).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Trim {
+    /// Use the data as logged.
+    None,
+    /// Subtract the mean of each input and output over the identification part.
+    Mean,
+}
+
+/// Options of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Scheme, covariance form, word length, gate.
+    pub id: IdConfig,
+    /// Fraction of rows at the end held out from identification for the fit test.
+    pub holdout_fraction: f64,
+    /// Prediction horizon (s) of the k-step-ahead fit.
+    pub fit_horizon_s: f64,
+    /// Trim removal.
+    pub trim: Trim,
+}
+
+impl RunOptions {
+    /// The paper's design with the model file's gate, a 20 % held-out tail and a 10 s horizon.
+    pub fn for_model(spec: &ModelSpec) -> Self {
+        Self {
+            id: IdConfig {
+                scheme: Scheme::BatchSequential,
+                covariance: Covariance::Ud,
+                scalar: Scalar::F64,
+                gate_sigma: spec.gate_sigma,
+            },
+            holdout_fraction: 0.2,
+            fit_horizon_s: 10.0,
+            trim: Trim::None,
+        }
+    }
+}
+
+/// Parameter history, one entry per log row (after its measurement update).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct History {
+    /// Times (s).
+    pub t: Vec<f64>,
+    /// Estimates, one vector per parameter.
+    pub estimate: Vec<Vec<f64>>,
+    /// Standard deviations, one vector per parameter.
+    pub sigma: Vec<Vec<f64>>,
+}
+
+/// Fit % = 100 (1 - ||y - y_hat|| / ||y - mean(y)||) per output (MATLAB `compare`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Fit {
+    /// Prediction horizon (s) of the k-step-ahead fit.
+    pub horizon_s: f64,
+    /// k-step-ahead prediction fit on the identification part, per output.
+    pub prediction_used: Vec<Option<f64>>,
+    /// k-step-ahead prediction fit on the held-out tail.
+    pub prediction_holdout: Vec<Option<f64>>,
+    /// Open-loop simulation fit on the identification part (from the filtered initial state).
+    pub simulation_used: Vec<Option<f64>>,
+    /// Open-loop simulation fit on the held-out tail (from the filtered state at its start).
+    pub simulation_holdout: Vec<Option<f64>>,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct IdentifyResult {
+    /// Parameter names.
+    pub names: Vec<String>,
+    /// Output names.
+    pub outputs: Vec<String>,
+    /// Final estimates.
+    pub estimate: Vec<f64>,
+    /// Final standard deviations.
+    pub sigma: Vec<f64>,
+    /// Final parameter covariance (np x np, row-major).
+    pub covariance: Vec<f64>,
+    /// History.
+    pub history: History,
+    /// Scalar measurements rejected by the residual test.
+    pub rejected: u64,
+    /// Rejections per output.
+    pub rejected_by_output: Vec<u64>,
+    /// Times of rejected measurements, per output.
+    pub rejected_times: Vec<Vec<f64>>,
+    /// Rows used for identification.
+    pub rows_used: usize,
+    /// Rows held out.
+    pub rows_holdout: usize,
+    /// Fit metrics.
+    pub fit: Fit,
+    /// When the filter refused to go on (e.g. a conventional covariance losing positive
+    /// definiteness): time and message. The estimates are those before it.
+    pub failure: Option<(f64, String)>,
+}
+
+fn grid(log: &Log, dt: f64) -> Result<Vec<i64>, LogError> {
+    let t0 = log.t[0];
+    let mut g = Vec::with_capacity(log.t.len());
+    for (i, &t) in log.t.iter().enumerate() {
+        let k = ((t - t0) / dt).round();
+        let tol = 1e-6 * dt + 1e-9 * t.abs();
+        if (t - t0 - k * dt).abs() > tol {
+            return Err(LogError {
+                file: log.file.clone(),
+                line: log.lines.get(i).copied(),
+                column: Some((1, "t_s".into())),
+                message: format!(
+                    "time {t} s is not on the fine grid t0 + k Dt (t0 = {t0} s, Dt = {dt} s from \
+                     [identifier] batch_s / fine_steps); resample the log or change fine_steps"
+                ),
+            });
+        }
+        let k = k as i64;
+        if let Some(&prev) = g.last() {
+            if k <= prev {
+                return Err(LogError {
+                    file: log.file.clone(),
+                    line: log.lines.get(i).copied(),
+                    column: Some((1, "t_s".into())),
+                    message: format!("time {t} s falls on the same fine step as the row before"),
+                });
+            }
+        }
+        g.push(k);
+    }
+    Ok(g)
+}
+
+fn fit_percent(y: &[f64], yhat: &[f64]) -> Option<f64> {
+    let pairs: Vec<(f64, f64)> = y
+        .iter()
+        .zip(yhat)
+        .filter(|(a, b)| !a.is_nan() && !b.is_nan())
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    if pairs.len() < 2 {
+        return None;
+    }
+    let mean = pairs.iter().map(|p| p.0).sum::<f64>() / pairs.len() as f64;
+    let num: f64 = pairs.iter().map(|(a, b)| (a - b) * (a - b)).sum();
+    let den: f64 = pairs.iter().map(|(a, _)| (a - mean) * (a - mean)).sum();
+    if den <= 0.0 {
+        return None;
+    }
+    Some(100.0 * (1.0 - (num / den).sqrt()))
+}
+
+/// Runs the identifier over `log` with model `spec`.
+pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<IdentifyResult, LogError> {
+    let bad = |m: String| LogError {
+        file: log.file.clone(),
+        line: None,
+        column: None,
+        message: m,
+    };
+    if !(0.0..0.95).contains(&opt.holdout_fraction) {
+        return Err(bad("holdout must be in [0, 0.95)".into()));
+    }
+    if !(opt.fit_horizon_s.is_finite() && opt.fit_horizon_s > 0.0) {
+        return Err(bad("fit horizon must be finite and > 0 (s)".into()));
+    }
+    let dt = spec.dt();
+    let g = grid(log, dt)?;
+    let n = log.t.len();
+    let n_used = ((n as f64) * (1.0 - opt.holdout_fraction)).round().max(1.0) as usize;
+    let (nx, nu, nz, np) = (spec.nx(), spec.nu(), spec.nz(), spec.np());
+    // Trim removal.
+    let mean = |v: &[f64]| {
+        let (s, c) = v[..n_used]
+            .iter()
+            .filter(|x| !x.is_nan())
+            .fold((0.0, 0usize), |(s, c), x| (s + x, c + 1));
+        if c > 0 {
+            s / c as f64
+        } else {
+            0.0
+        }
+    };
+    let (u, z): (Vec<Vec<f64>>, Vec<Vec<f64>>) = match opt.trim {
+        Trim::None => (log.u.clone(), log.z.clone()),
+        Trim::Mean => (
+            log.u
+                .iter()
+                .map(|c| {
+                    let m = mean(c);
+                    c.iter().map(|v| v - m).collect()
+                })
+                .collect(),
+            log.z
+                .iter()
+                .map(|c| {
+                    let m = mean(c);
+                    c.iter().map(|v| v - m).collect()
+                })
+                .collect(),
+        ),
+    };
+    // Initial state: directly measured states from the first row.
+    let mut x0 = vec![0.0; nx];
+    for i in 0..nz {
+        let nonzero: Vec<usize> = (0..nx).filter(|&j| spec.h[i][j] != 0.0).collect();
+        if nonzero.len() == 1 && !z[i][0].is_nan() {
+            let j = nonzero[0];
+            x0[j] = z[i][0] / spec.h[i][j];
+        }
+    }
+    let ferr = |e: ufss_flight::ident::IdentError| bad(format!("identifier: {e}"));
+    let mut id = build(spec, &opt.id, &x0).map_err(ferr)?;
+    let mut res = IdentifyResult {
+        names: spec.parameters.iter().map(|p| p.name.clone()).collect(),
+        outputs: spec.outputs.clone(),
+        rejected_by_output: vec![0; nz],
+        rejected_times: vec![Vec::new(); nz],
+        rows_used: n_used,
+        rows_holdout: n - n_used,
+        history: History {
+            t: Vec::with_capacity(n_used),
+            estimate: vec![Vec::with_capacity(n_used); np],
+            sigma: vec![Vec::with_capacity(n_used); np],
+        },
+        ..Default::default()
+    };
+    let mut zrow = vec![0.0; nz];
+    let mut urow = vec![0.0; nu];
+    let mut acc = vec![None; nz];
+    let mut est = vec![0.0; np];
+    let mut sig = vec![0.0; np];
+    'rows: for i in 0..n_used {
+        if i > 0 {
+            for (j, c) in u.iter().enumerate() {
+                urow[j] = c[i - 1];
+            }
+            for _ in 0..(g[i] - g[i - 1]) {
+                if let Err(e) = id.step(&urow) {
+                    res.failure = Some((log.t[i], e.to_string()));
+                    break 'rows;
+                }
+            }
+        }
+        for (j, c) in z.iter().enumerate() {
+            zrow[j] = c[i];
+        }
+        if let Err(e) = id.measure(&zrow, &mut acc) {
+            res.failure = Some((log.t[i], e.to_string()));
+            break;
+        }
+        for (k, a) in acc.iter().enumerate() {
+            if *a == Some(false) {
+                res.rejected_by_output[k] += 1;
+                res.rejected_times[k].push(log.t[i]);
+            }
+        }
+        id.estimate(&mut est);
+        id.sigma(&mut sig);
+        res.history.t.push(log.t[i]);
+        for k in 0..np {
+            res.history.estimate[k].push(est[k]);
+            res.history.sigma[k].push(sig[k]);
+        }
+    }
+    id.estimate(&mut res.estimate);
+    res.estimate.resize(np, 0.0);
+    id.estimate(&mut res.estimate);
+    res.sigma = vec![0.0; np];
+    id.sigma(&mut res.sigma);
+    res.covariance = vec![0.0; np * np];
+    id.parameter_covariance(&mut res.covariance);
+    res.rejected = id.rejected();
+    if res.failure.is_none() {
+        res.fit = fit(spec, log, &g, &u, &z, &x0, &res.estimate, n_used, opt)?;
+    }
+    Ok(res)
+}
+
+/// Fit metrics of the identified model (nominal A, B with the estimates inserted).
+#[allow(clippy::too_many_arguments)]
+fn fit(
+    spec: &ModelSpec,
+    log: &Log,
+    g: &[i64],
+    u: &[Vec<f64>],
+    z: &[Vec<f64>],
+    x0: &[f64],
+    estimate: &[f64],
+    n_used: usize,
+    opt: &RunOptions,
+) -> Result<Fit, LogError> {
+    let bad = |m: String| LogError {
+        file: log.file.clone(),
+        line: None,
+        column: None,
+        message: m,
+    };
+    let (nx, nu, nz) = (spec.nx(), spec.nu(), spec.nz());
+    let n = log.t.len();
+    let mut hat = spec.clone();
+    for (p, v) in spec.parameters.iter().zip(estimate) {
+        match p.entry.matrix {
+            Matrix::A => hat.a[p.entry.row][p.entry.col] = *v,
+            Matrix::B => hat.b[p.entry.row][p.entry.col] = *v,
+        }
+    }
+    hat.parameters.clear();
+    let cfg = IdConfig {
+        scalar: Scalar::F64,
+        covariance: Covariance::Ud,
+        ..opt.id
+    };
+    let mut kf = build(&hat, &cfg, x0).map_err(|e| bad(format!("fit filter: {e}")))?;
+    let mut phi = vec![0.0; nx * nx];
+    let mut psi = vec![0.0; nx * nx];
+    kf.transition(&mut phi, &mut psi);
+    // Psi B by rows.
+    let mut psib = vec![0.0; nx * nu];
+    for i in 0..nx {
+        for j in 0..nu {
+            psib[i * nu + j] = (0..nx).map(|k| psi[i * nx + k] * hat.b[k][j]).sum();
+        }
+    }
+    let propagate = |x: &mut Vec<f64>, uu: &[f64]| {
+        let mut y = vec![0.0; nx];
+        for i in 0..nx {
+            let mut s = 0.0;
+            for k in 0..nx {
+                s += phi[i * nx + k] * x[k];
+            }
+            for j in 0..nu {
+                s += psib[i * nu + j] * uu[j];
+            }
+            y[i] = s;
+        }
+        *x = y;
+    };
+    // Filtered states (posterior at each row), parameters frozen.
+    let mut xs = vec![0.0; n * nx];
+    let mut zrow = vec![0.0; nz];
+    let mut urow = vec![0.0; nu];
+    let mut acc = vec![None; nz];
+    for i in 0..n {
+        if i > 0 {
+            for (j, c) in u.iter().enumerate() {
+                urow[j] = c[i - 1];
+            }
+            for _ in 0..(g[i] - g[i - 1]) {
+                kf.step(&urow)
+                    .map_err(|e| bad(format!("fit filter: {e}")))?;
+            }
+        }
+        for (j, c) in z.iter().enumerate() {
+            zrow[j] = c[i];
+        }
+        kf.measure(&zrow, &mut acc)
+            .map_err(|e| bad(format!("fit filter: {e}")))?;
+        kf.state(&mut xs[i * nx..(i + 1) * nx]);
+    }
+    let out = |x: &[f64], k: usize| -> f64 { (0..nx).map(|j| spec.h[k][j] * x[j]).sum() };
+    // k-step-ahead prediction.
+    let h_steps = (opt.fit_horizon_s / spec.dt()).round().max(1.0) as i64;
+    let mut pred = vec![vec![f64::NAN; n]; nz];
+    let mut j = 0usize;
+    for i in 0..n {
+        let target = g[i] + h_steps;
+        while j < n && g[j] < target {
+            j += 1;
+        }
+        if j >= n {
+            break;
+        }
+        if g[j] != target {
+            continue;
+        }
+        let mut x = xs[i * nx..(i + 1) * nx].to_vec();
+        for r in i..j {
+            for (q, c) in u.iter().enumerate() {
+                urow[q] = c[r];
+            }
+            for _ in 0..(g[r + 1] - g[r]) {
+                propagate(&mut x, &urow);
+            }
+        }
+        for (k, p) in pred.iter_mut().enumerate() {
+            p[j] = out(&x, k);
+        }
+    }
+    // Open-loop simulation over each part.
+    let mut sim = vec![vec![f64::NAN; n]; nz];
+    for (start, end) in [(0usize, n_used), (n_used, n)] {
+        if start >= end {
+            continue;
+        }
+        let mut x = xs[start * nx..(start + 1) * nx].to_vec();
+        for r in start..end {
+            if r > start {
+                for (q, c) in u.iter().enumerate() {
+                    urow[q] = c[r - 1];
+                }
+                for _ in 0..(g[r] - g[r - 1]) {
+                    propagate(&mut x, &urow);
+                }
+            }
+            for (k, s) in sim.iter_mut().enumerate() {
+                s[r] = out(&x, k);
+            }
+        }
+    }
+    let first_holdout_pred = (0..n)
+        .find(|&r| r >= n_used && g[r] >= g[n_used.min(n - 1)] + h_steps)
+        .unwrap_or(n);
+    let mut f = Fit {
+        horizon_s: h_steps as f64 * spec.dt(),
+        ..Default::default()
+    };
+    for k in 0..nz {
+        f.prediction_used
+            .push(fit_percent(&z[k][..n_used], &pred[k][..n_used]));
+        f.prediction_holdout.push(fit_percent(
+            &z[k][first_holdout_pred..],
+            &pred[k][first_holdout_pred..],
+        ));
+        f.simulation_used
+            .push(fit_percent(&z[k][..n_used], &sim[k][..n_used]));
+        f.simulation_holdout
+            .push(fit_percent(&z[k][n_used..], &sim[k][n_used..]));
+    }
+    Ok(f)
+}
