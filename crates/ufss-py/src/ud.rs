@@ -1,6 +1,495 @@
-//! Bindings of the U-D library (filled in by the estimation-core work).
-use pyo3::prelude::*;
+//! Bindings of the U-D library: `ufss._core.KalmanFilter`, wrapped by `ufss.ud`'s
+//! `UDFilter`, `ConventionalFilter` and `JosephFilter`. Arrays are converted to row-major
+//! `f64` and handed to [`ufss_sim::filters::AnyFilter`]; shapes are checked here so the
+//! error can name the argument and its expected shape.
 
-pub(crate) fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{AllowTypeChange, IntoPyArray, PyArrayLikeDyn, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyArithmeticError, PyAttributeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use ufss_flight::ud::FilterError;
+use ufss_sim::filters::{AnyError, AnyFilter, Mechanization, Sequence, Series, Word, MAX_STATES};
+
+create_exception!(
+    _core,
+    CovarianceError,
+    PyArithmeticError,
+    "The covariance lost positive definiteness (innovation variance h P h' + r <= 0)."
+);
+
+type Arr<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+
+/// Row-major values and shape of an array argument.
+struct Data {
+    v: Vec<f64>,
+    shape: Vec<usize>,
+}
+
+fn data(a: &Arr<'_>) -> Data {
+    let view = a.as_array();
+    let v = match view.as_slice() {
+        Some(s) => s.to_vec(),
+        None => view.iter().copied().collect(),
+    };
+    Data {
+        v,
+        shape: a.shape().to_vec(),
+    }
+}
+
+fn shape_str(s: &[usize]) -> String {
+    match s.len() {
+        0 => "() (a scalar)".into(),
+        1 => format!("({},)", s[0]),
+        _ => format!(
+            "({})",
+            s.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+fn bad_shape(name: &str, want: &str, got: &[usize]) -> PyErr {
+    PyValueError::new_err(format!(
+        "{name}: expected shape {want}, got {}",
+        shape_str(got)
+    ))
+}
+
+fn to_py(e: AnyError) -> PyErr {
+    match e {
+        AnyError::Filter(FilterError::InnovationVariance) => {
+            CovarianceError::new_err(e.to_string())
+        }
+        AnyError::AtStep {
+            error: FilterError::InnovationVariance,
+            ..
+        } => CovarianceError::new_err(e.to_string()),
+        other => PyValueError::new_err(other.to_string()),
+    }
+}
+
+fn parse_kind(kind: &str) -> PyResult<Mechanization> {
+    match kind {
+        "ud" => Ok(Mechanization::UD),
+        "conventional" => Ok(Mechanization::Conventional),
+        "joseph" => Ok(Mechanization::Joseph),
+        _ => Err(PyValueError::new_err(format!(
+            "kind: {kind:?} is not one of 'ud', 'conventional', 'joseph'"
+        ))),
+    }
+}
+
+fn parse_word(dtype: &str) -> PyResult<Word> {
+    Word::parse(dtype).ok_or_else(|| {
+        PyValueError::new_err(format!("dtype: {dtype:?} is not one of 'f64', 'f32'"))
+    })
+}
+
+/// A Kalman filter of 1 to 16 states in f64 or f32 with U-D, conventional or Joseph
+/// covariance (see `ufss.ud` for the documented Python classes).
+#[pyclass(subclass, module = "ufss._core", name = "KalmanFilter")]
+pub struct PyFilter {
+    f: AnyFilter,
+}
+
+impl PyFilter {
+    fn n(&self) -> usize {
+        self.f.n()
+    }
+
+    fn vector(&self, name: &str, a: &Arr<'_>) -> PyResult<Vec<f64>> {
+        let d = data(a);
+        if d.shape != [self.n()] {
+            return Err(bad_shape(name, &format!("({},)", self.n()), &d.shape));
+        }
+        Ok(d.v)
+    }
+
+    fn matrix(&self, name: &str, a: &Arr<'_>) -> PyResult<Vec<f64>> {
+        let d = data(a);
+        if d.shape != [self.n(), self.n()] {
+            let n = self.n();
+            return Err(bad_shape(name, &format!("({n}, {n})"), &d.shape));
+        }
+        Ok(d.v)
+    }
+
+    fn square(m: usize) -> Array2<f64> {
+        Array2::zeros((m, m))
+    }
+}
+
+#[pymethods]
+impl PyFilter {
+    #[new]
+    #[pyo3(signature = (kind, x, P, dtype = "f64"))]
+    #[allow(non_snake_case)]
+    fn new(kind: &str, x: Arr<'_>, P: Arr<'_>, dtype: &str) -> PyResult<Self> {
+        let kind = parse_kind(kind)?;
+        let word = parse_word(dtype)?;
+        let xd = data(&x);
+        if xd.shape.len() != 1 || xd.shape[0] == 0 || xd.shape[0] > MAX_STATES {
+            return Err(bad_shape(
+                "x",
+                &format!("(n,) with 1 <= n <= {MAX_STATES}"),
+                &xd.shape,
+            ));
+        }
+        let n = xd.shape[0];
+        let pd = data(&P);
+        if pd.shape != [n, n] {
+            return Err(bad_shape("P", &format!("({n}, {n})"), &pd.shape));
+        }
+        Ok(Self {
+            f: AnyFilter::new(kind, word, &xd.v, &pd.v).map_err(to_py)?,
+        })
+    }
+
+    /// Number of states.
+    #[getter]
+    fn n_states(&self) -> usize {
+        self.n()
+    }
+
+    /// `"f64"` or `"f32"`.
+    #[getter]
+    fn dtype(&self) -> &'static str {
+        self.f.word().name()
+    }
+
+    /// `"ud"`, `"conventional"` or `"joseph"`.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.f.mechanization().name()
+    }
+
+    /// State estimate (a copy).
+    #[getter]
+    fn x<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        Array1::from(self.f.x()).into_pyarray(py)
+    }
+
+    /// Covariance (rebuilt from the factors for U-D).
+    #[getter]
+    #[allow(non_snake_case)]
+    fn P<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+        let n = self.n();
+        Array2::from_shape_vec((n, n), self.f.p())
+            .unwrap_or_else(|_| Self::square(n))
+            .into_pyarray(py)
+    }
+
+    /// Unit upper-triangular factor U (U-D filters only).
+    #[getter]
+    #[allow(non_snake_case)]
+    fn U<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let n = self.n();
+        match self.f.ud() {
+            Some((u, _)) => Ok(Array2::from_shape_vec((n, n), u)
+                .unwrap_or_else(|_| Self::square(n))
+                .into_pyarray(py)),
+            None => Err(PyAttributeError::new_err(format!(
+                "U: a {} filter carries P, not U-D factors",
+                self.kind()
+            ))),
+        }
+    }
+
+    /// Diagonal factor D (U-D filters only).
+    #[getter]
+    #[allow(non_snake_case)]
+    fn D<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+        match self.f.ud() {
+            Some((_, d)) => Ok(Array1::from(d).into_pyarray(py)),
+            None => Err(PyAttributeError::new_err(format!(
+                "D: a {} filter carries P, not U-D factors",
+                self.kind()
+            ))),
+        }
+    }
+
+    /// v' P v (from the factors for U-D).
+    fn variance_along(&self, v: Arr<'_>) -> PyResult<f64> {
+        let v = self.vector("v", &v)?;
+        self.f.variance_along(&v).map_err(to_py)
+    }
+
+    /// Time update x' = Phi x + G w.
+    #[pyo3(signature = (Phi, G, q))]
+    #[allow(non_snake_case)]
+    fn predict(&mut self, Phi: Arr<'_>, G: Arr<'_>, q: Arr<'_>) -> PyResult<()> {
+        let n = self.n();
+        let phi = self.matrix("Phi", &Phi)?;
+        let g = data(&G);
+        let r = match g.shape.as_slice() {
+            [a] if *a == n => 1,
+            [a, r] if *a == n => *r,
+            _ => return Err(bad_shape("G", &format!("({n}, r) or ({n},)"), &g.shape)),
+        };
+        let q = data(&q);
+        let full = match q.shape.as_slice() {
+            [] if r == 1 => false,
+            [a] if *a == r => false,
+            [a, b] if *a == r && *b == r => true,
+            _ => {
+                return Err(bad_shape(
+                    "q",
+                    &format!("({r},) variances or ({r}, {r}) covariance"),
+                    &q.shape,
+                ))
+            }
+        };
+        self.f.predict(&phi, &g.v, r, &q.v, full).map_err(to_py)
+    }
+
+    /// Measurement update: scalar (z float, h (n,), r float) -> (accepted, y, S), or vector
+    /// (z (m,), h (m, n), r (m,) or (m, m)) -> (accepted (m,), y (m,), S (m,)).
+    #[pyo3(signature = (z, h, r, gate = None))]
+    fn update<'py>(
+        &mut self,
+        py: Python<'py>,
+        z: Arr<'py>,
+        h: Arr<'py>,
+        r: Arr<'py>,
+        gate: Option<f64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let n = self.n();
+        let (z, h, r) = (data(&z), data(&h), data(&r));
+        let scalar = z.shape.is_empty();
+        let m = if scalar {
+            if h.shape != [n] {
+                return Err(bad_shape("h", &format!("({n},) for a scalar z"), &h.shape));
+            }
+            if !r.shape.is_empty() {
+                return Err(bad_shape("r", "() (a scalar) for a scalar z", &r.shape));
+            }
+            1
+        } else {
+            if z.shape.len() != 1 {
+                return Err(bad_shape("z", "() or (m,)", &z.shape));
+            }
+            let m = z.shape[0];
+            if h.shape != [m, n] {
+                return Err(bad_shape("h", &format!("({m}, {n})"), &h.shape));
+            }
+            m
+        };
+        let full = match r.shape.as_slice() {
+            [] if scalar => false,
+            [a] if *a == m && !scalar => false,
+            [a, b] if *a == m && *b == m && !scalar => true,
+            _ => {
+                return Err(bad_shape(
+                    "r",
+                    &format!("({m},) variances or ({m}, {m}) covariance"),
+                    &r.shape,
+                ))
+            }
+        };
+        let out = self.f.update(&z.v, &h.v, &r.v, full, gate).map_err(to_py)?;
+        if scalar {
+            let u = out[0];
+            return PyTuple::new(
+                py,
+                [
+                    u.accepted.into_pyobject(py)?.to_owned().into_any(),
+                    u.y.into_pyobject(py)?.into_any(),
+                    u.s.into_pyobject(py)?.into_any(),
+                ],
+            );
+        }
+        let acc = Array1::from_iter(out.iter().map(|u| u.accepted)).into_pyarray(py);
+        let y = Array1::from_iter(out.iter().map(|u| u.y)).into_pyarray(py);
+        let s = Array1::from_iter(out.iter().map(|u| u.s)).into_pyarray(py);
+        PyTuple::new(py, [acc.into_any(), y.into_any(), s.into_any()])
+    }
+
+    /// First-order Markov propagation of the given states over dt.
+    #[pyo3(signature = (indices, tau, sigma, dt))]
+    fn markov(&mut self, indices: Vec<i64>, tau: Arr<'_>, sigma: Arr<'_>, dt: f64) -> PyResult<()> {
+        let n = self.n();
+        let idx = indices
+            .iter()
+            .map(|&i| {
+                usize::try_from(i).ok().filter(|&u| u < n).ok_or_else(|| {
+                    PyValueError::new_err(format!("indices: {i} is not a state index 0..{n}"))
+                })
+            })
+            .collect::<PyResult<Vec<usize>>>()?;
+        let k = idx.len();
+        let spread = |name: &str, a: &Arr<'_>| -> PyResult<Vec<f64>> {
+            let d = data(a);
+            match d.shape.as_slice() {
+                [] => Ok(vec![d.v[0]; k]),
+                [m] if *m == k => Ok(d.v),
+                _ => Err(bad_shape(name, &format!("() or ({k},)"), &d.shape)),
+            }
+        };
+        let tau = spread("tau", &tau)?;
+        let sigma = spread("sigma", &sigma)?;
+        self.f.markov(&idx, &tau, &sigma, dt).map_err(to_py)
+    }
+
+    /// Restores exact U-D factors (used by pickling).
+    #[pyo3(signature = (x, U, D))]
+    #[allow(non_snake_case)]
+    fn _set_ud(&mut self, x: Arr<'_>, U: Arr<'_>, D: Arr<'_>) -> PyResult<()> {
+        if self.f.mechanization() != Mechanization::UD {
+            return Err(PyValueError::new_err("_set_ud: not a U-D filter"));
+        }
+        let x = self.vector("x", &x)?;
+        let u = self.matrix("U", &U)?;
+        let d = self.vector("D", &D)?;
+        self.f = AnyFilter::from_ud(self.f.word(), &x, &u, &d).map_err(to_py)?;
+        Ok(())
+    }
+
+    /// Runs a whole sequence (predict then update at each step) without returning to Python.
+    #[pyo3(signature = (Phi, G, q, z, H, r, gate = None, valid = None, store_P = false))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        Phi: Arr<'py>,
+        G: Arr<'py>,
+        q: Arr<'py>,
+        z: Arr<'py>,
+        H: Arr<'py>,
+        r: Arr<'py>,
+        gate: Option<f64>,
+        valid: Option<PyArrayLikeDyn<'py, bool, AllowTypeChange>>,
+        store_P: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.n();
+        let z = data(&z);
+        let (steps, m) = match z.shape.as_slice() {
+            [t, m] => (*t, *m),
+            [t] => (*t, 1),
+            _ => return Err(bad_shape("z", "(steps, m) or (steps,)", &z.shape)),
+        };
+        let series = |name: &str, d: &Data, block: &[usize]| -> PyResult<bool> {
+            if d.shape == block {
+                Ok(false)
+            } else if d.shape.len() == block.len() + 1
+                && d.shape[0] == steps
+                && d.shape[1..] == *block
+            {
+                Ok(true)
+            } else {
+                let b = shape_str(block);
+                Err(bad_shape(
+                    name,
+                    &format!("{b} or (steps={steps}, {})", &b[1..b.len() - 1]),
+                    &d.shape,
+                ))
+            }
+        };
+        let phi = data(&Phi);
+        let phi_ps = series("Phi", &phi, &[n, n])?;
+        let g = data(&G);
+        let r_in = match g.shape.as_slice() {
+            [a, r] if *a == n => *r,
+            [_, a, r] if *a == n => *r,
+            _ => {
+                return Err(bad_shape(
+                    "G",
+                    &format!("({n}, r) or (steps, {n}, r)"),
+                    &g.shape,
+                ))
+            }
+        };
+        let g_ps = series("G", &g, &[n, r_in])?;
+        let q = data(&q);
+        let q_ps = series("q", &q, &[r_in])?;
+        let h = data(&H);
+        let h_ps = series("H", &h, &[m, n])?;
+        let rr = data(&r);
+        let r_ps = series("r", &rr, &[m])?;
+        let mask: Option<Vec<bool>> = match valid {
+            None => None,
+            Some(v) => {
+                if v.shape() != [steps, m] && !(m == 1 && v.shape() == [steps]) {
+                    return Err(bad_shape("valid", &format!("({steps}, {m})"), v.shape()));
+                }
+                Some(v.as_array().iter().copied().collect())
+            }
+        };
+        let seq = Sequence {
+            steps,
+            noise_inputs: r_in,
+            measurements: m,
+            phi: Series {
+                data: &phi.v,
+                per_step: phi_ps,
+            },
+            g: Series {
+                data: &g.v,
+                per_step: g_ps,
+            },
+            q: Series {
+                data: &q.v,
+                per_step: q_ps,
+            },
+            z: &z.v,
+            h: Series {
+                data: &h.v,
+                per_step: h_ps,
+            },
+            r: Series {
+                data: &rr.v,
+                per_step: r_ps,
+            },
+            valid: mask.as_deref(),
+            gate,
+        };
+        let f = &mut self.f;
+        let res = py.detach(|| f.run(&seq, store_P));
+        let out = res.map_err(|(_, e)| to_py(e))?;
+        let d = PyDict::new(py);
+        let shaped = |v: Vec<f64>, c: usize| Array2::from_shape_vec((steps, c), v);
+        let bad = |_| PyValueError::new_err("run: output shape mismatch");
+        d.set_item("x", shaped(out.x, n).map_err(bad)?.into_pyarray(py))?;
+        d.set_item(
+            "P_diag",
+            shaped(out.p_diag, n).map_err(bad)?.into_pyarray(py),
+        )?;
+        if let Some(p) = out.p {
+            d.set_item(
+                "P",
+                Array3::from_shape_vec((steps, n, n), p)
+                    .map_err(bad)?
+                    .into_pyarray(py),
+            )?;
+        }
+        d.set_item("y", shaped(out.y, m).map_err(bad)?.into_pyarray(py))?;
+        d.set_item("S", shaped(out.s, m).map_err(bad)?.into_pyarray(py))?;
+        d.set_item(
+            "accepted",
+            Array2::from_shape_vec((steps, m), out.accepted)
+                .map_err(bad)?
+                .into_pyarray(py),
+        )?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "KalmanFilter(kind={:?}, n={}, dtype={:?})",
+            self.kind(),
+            self.n(),
+            self.dtype()
+        )
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyFilter>()?;
+    m.add("CovarianceError", m.py().get_type::<CovarianceError>())?;
+    m.add("MAX_STATES", MAX_STATES)?;
     Ok(())
 }

@@ -26,6 +26,18 @@ impl<T: Real, const N: usize> UdFactors<T, N> {
         Self { u, d }
     }
 
+    /// Factors from their parts: the strict upper triangle of `u` and the diagonal `d` are
+    /// taken as they are (the rest of `u` is set to the identity's). [`super::UdFilter`]'s
+    /// `from_factors` checks that D is finite and non-negative.
+    pub fn from_parts(mut u: [[T; N]; N], d: [T; N]) -> Self {
+        for i in 0..N {
+            for j in 0..=i {
+                u[i][j] = if i == j { T::one() } else { T::zero() };
+            }
+        }
+        Self { u, d }
+    }
+
     /// U-D factorization of a symmetric positive-definite `p` (Bierman 1977, p. 52,
     /// upper-triangular U-D factorization algorithm; backward column sweep).
     ///
@@ -157,16 +169,21 @@ impl<T: Real, const N: usize> UdFactors<T, N> {
     /// V.3.1 "U-D measurement update"), given f = U' h and v = D f from [`Self::project`].
     /// Returns the unnormalized gain b; the Kalman gain is K = b / S with S = r + f'v.
     ///
-    /// Cost: n^2 + 3n multiply-adds and n divisions for the factors (f and v: n(n-1)/2 + n).
+    /// Cost: n (n - 1) multiply-adds for U, 4 n multiplies and n + 1 divisions for D and the
+    /// gain, after f = U' h (n (n - 1) / 2 multiply-adds) and v = D f (n multiplies).
     #[inline(always)]
     pub(crate) fn bierman(&mut self, f: &[T; N], v: &[T; N], r: T) -> ([T; N], T) {
         let mut b = [T::zero(); N];
         let mut alpha = r;
+        // One division per state: 1/alpha_j serves as 1/beta for state j + 1.
+        let mut inv_alpha = T::one() / r;
         for j in 0..N {
             let beta = alpha;
+            let inv_beta = inv_alpha;
             alpha = alpha + f[j] * v[j];
-            let lambda = -f[j] / beta;
-            self.d[j] = self.d[j] * beta / alpha;
+            inv_alpha = T::one() / alpha;
+            let lambda = -f[j] * inv_beta;
+            self.d[j] = self.d[j] * beta * inv_alpha;
             for i in 0..j {
                 let uij = self.u[i][j];
                 self.u[i][j] = uij + b[i] * lambda;
@@ -181,44 +198,62 @@ impl<T: Real, const N: usize> UdFactors<T, N> {
     /// VI.4.9-VI.4.13; Thornton & Bierman 1977): the factors of Phi C Phi' + G diag(q) G' from
     /// W = [Phi U | G] orthogonalized from the last row up with weights [D | q].
     ///
-    /// Cost for n states and r noise inputs: n^2 (n - 1) / 2 multiply-adds for Phi U, then
-    /// about (n + r) (3 n^2 / 2 + n / 2) multiply-adds and n (n - 1) / 2 divisions for MWGS.
+    /// Cost for n states and r noise inputs: n^2 (n - 1) / 2 multiply-adds for Phi U and
+    /// (n + r) n (n + 1) useful multiply-adds and n divisions for MWGS (n = 7, r = 2: 147 +
+    /// 504); the full-width loops issue 2 n^2 (n + r) (882), in vector registers.
     pub(crate) fn thornton(&mut self, phi: &[[T; N]; N], g_columns: &[[T; N]], q: &[T]) {
         let r = g_columns.len();
-        // W's first block: A = Phi U (U unit upper triangular, so column k of Phi U is
-        // Phi_{.k} + sum_{l<k} Phi_{.l} U_{lk}).
-        let mut a = [[T::zero(); N]; N];
+        // W is held by columns (wa[k][i] = W[i][k]) so that every inner loop runs over the row
+        // index i at full, compile-time width N: the compiler unrolls and vectorizes it, and
+        // no loop carries a long floating-point dependency chain. Rows i >= j take a zero
+        // coefficient, which costs a few wasted lanes but no branches.
+        let mut phit = [[T::zero(); N]; N];
         for i in 0..N {
             for k in 0..N {
-                let mut s = phi[i][k];
-                for l in 0..k {
-                    s = s + phi[i][l] * self.u[l][k];
+                phit[k][i] = phi[i][k];
+            }
+        }
+        // Columns of Phi U: (Phi U)_{.k} = Phi_{.k} + sum_{l<k} U_{lk} Phi_{.l}.
+        let mut wa = phit;
+        for k in 1..N {
+            for l in 0..k {
+                let c = self.u[l][k];
+                for i in 0..N {
+                    wa[k][i] = wa[k][i] + c * phit[l][i];
                 }
-                a[i][k] = s;
             }
         }
-        // W's second block, row-major: b[i][k] = G_{ik}.
-        let mut b = [[T::zero(); N]; N];
-        for (k, col) in g_columns.iter().enumerate() {
-            for i in 0..N {
-                b[i][k] = col[i];
-            }
-        }
+        let mut wb = [[T::zero(); N]; N];
+        wb[..r].copy_from_slice(g_columns);
         let dw = self.d;
         for j in (0..N).rev() {
             let mut ca = [T::zero(); N];
-            let mut cb = [T::zero(); N];
-            let mut dj = T::zero();
             for k in 0..N {
-                ca[k] = dw[k] * a[j][k];
-                dj = dj + a[j][k] * ca[k];
+                ca[k] = dw[k] * wa[k][j];
+            }
+            // s_i = <w_i, w_j> weighted by [D | q], for every row i at once; s_j is D~_j.
+            // Four partial sums keep the dependency chains short (the loop is latency-bound).
+            let mut acc = [[T::zero(); N]; 4];
+            for k in 0..N {
+                let c = ca[k];
+                let s = &mut acc[k % 4];
+                for i in 0..N {
+                    s[i] = s[i] + wa[k][i] * c;
+                }
             }
             for k in 0..r {
-                cb[k] = q[k] * b[j][k];
-                dj = dj + b[j][k] * cb[k];
+                let c = q[k] * wb[k][j];
+                let s = &mut acc[(N + k) % 4];
+                for i in 0..N {
+                    s[i] = s[i] + wb[k][i] * c;
+                }
             }
+            let mut s0 = [T::zero(); N];
+            for i in 0..N {
+                s0[i] = (acc[0][i] + acc[1][i]) + (acc[2][i] + acc[3][i]);
+            }
+            let dj = s0[j];
             self.d[j] = dj;
-            self.u[j][j] = T::one();
             if dj <= T::zero() {
                 // Row j carries no weight: nothing to remove from the rows above.
                 for i in 0..j {
@@ -227,21 +262,21 @@ impl<T: Real, const N: usize> UdFactors<T, N> {
                 continue;
             }
             let inv = T::one() / dj;
+            let mut coef = [T::zero(); N];
             for i in 0..j {
-                let mut s = T::zero();
-                for k in 0..N {
-                    s = s + a[i][k] * ca[k];
+                coef[i] = s0[i] * inv;
+                self.u[i][j] = coef[i];
+            }
+            for k in 0..N {
+                let w = wa[k][j];
+                for i in 0..N {
+                    wa[k][i] = wa[k][i] - coef[i] * w;
                 }
-                for k in 0..r {
-                    s = s + b[i][k] * cb[k];
-                }
-                let uij = s * inv;
-                self.u[i][j] = uij;
-                for k in 0..N {
-                    a[i][k] = a[i][k] - uij * a[j][k];
-                }
-                for k in 0..r {
-                    b[i][k] = b[i][k] - uij * b[j][k];
+            }
+            for k in 0..r {
+                let w = wb[k][j];
+                for i in 0..N {
+                    wb[k][i] = wb[k][i] - coef[i] * w;
                 }
             }
         }

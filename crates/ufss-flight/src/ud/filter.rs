@@ -41,7 +41,9 @@ impl<T: Real, const N: usize> UdFilter<T, N> {
         })
     }
 
-    /// A filter from existing factors (e.g. carried over from another filter).
+    /// A filter from existing factors (e.g. carried over from another filter, or restored);
+    /// refuses a D that is not finite and non-negative, and checks U's strict upper triangle
+    /// is finite.
     pub fn from_factors(x: [T; N], factors: UdFactors<T, N>) -> Result<Self, FilterError> {
         check_finite(Operand::X, &x)?;
         check_finite(Operand::P, &factors.d)?;
@@ -51,13 +53,11 @@ impl<T: Real, const N: usize> UdFilter<T, N> {
                 index,
             });
         }
-        let mut f = factors;
-        for i in 0..N {
-            for j in 0..=i {
-                f.u[i][j] = if i == j { T::one() } else { T::zero() };
-            }
-        }
-        Ok(Self { x, f })
+        super::interface::check_matrix(Operand::P, &factors.u)?;
+        Ok(Self {
+            x,
+            f: UdFactors::from_parts(factors.u, factors.d),
+        })
     }
 
     /// The U-D factors.
@@ -94,6 +94,18 @@ impl<T: Real, const N: usize> CovarianceFilter<T, N> for UdFilter<T, N> {
 
     fn variance_along(&self, v: &[T; N]) -> T {
         self.f.variance_along(v)
+    }
+
+    fn covariance_diagonal(&self) -> [T; N] {
+        let mut p = [T::zero(); N];
+        for i in 0..N {
+            let mut s = self.f.d[i];
+            for k in (i + 1)..N {
+                s = s + self.f.u[i][k] * self.f.u[i][k] * self.f.d[k];
+            }
+            p[i] = s;
+        }
+        p
     }
 
     /// Thornton's MWGS time update (Bierman 1977, p. 127) and x' = Phi x.

@@ -364,6 +364,15 @@ pub trait CovarianceFilter<T: Real, const N: usize>: Clone {
     fn x(&self) -> &[T; N];
     /// Current covariance, as a dense matrix (rebuilt from the factors for U-D).
     fn covariance(&self) -> [[T; N]; N];
+    /// The diagonal of P (for U-D: P_ii = sum_{k>=i} U_ik^2 D_k, n (n + 1) / 2 multiply-adds).
+    fn covariance_diagonal(&self) -> [T; N] {
+        let p = self.covariance();
+        let mut d = [T::zero(); N];
+        for i in 0..N {
+            d[i] = p[i][i];
+        }
+        d
+    }
     /// Variance along direction `v`, v' P v (for U-D computed from the factors as
     /// sum_i d_i (U' v)_i^2, which keeps thin directions that a rebuilt P rounds away).
     fn variance_along(&self, v: &[T; N]) -> T;

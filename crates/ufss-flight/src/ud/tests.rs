@@ -139,6 +139,11 @@ proptest! {
         let mut want = 0.0;
         for i in 0..N { for j in 0..N { want += v[i] * p[i][j] * v[j]; } }
         prop_assert!((f.variance_along(&v) - want).abs() <= 1e-12 * want.abs().max(1.0));
+        let filt = UdFilter::new([0.0; N], &p).unwrap();
+        let diag = filt.covariance_diagonal();
+        for i in 0..N {
+            prop_assert!((diag[i] - p[i][i]).abs() <= 1e-12 * p[i][i]);
+        }
     }
 
     #[test]
