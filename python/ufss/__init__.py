@@ -8,6 +8,7 @@ command line, file I/O, figures and reports.
 from __future__ import annotations
 
 from . import ud
+from .identify import IdentificationResult, identify
 from .ud import ConventionalFilter, JosephFilter, UDFilter
 
 __all__ = ["ud", "UDFilter", "ConventionalFilter", "JosephFilter"]

@@ -15,7 +15,7 @@ from typing import Sequence
 from .errors import UfssError
 
 #: Sub-command modules, in the order ``ufss --help`` lists them.
-COMMANDS: tuple[str, ...] = ("wordlength",)
+COMMANDS: tuple[str, ...] = ("wordlength", "fig10", "identify", "identify_study")
 
 
 def build_parser() -> argparse.ArgumentParser:

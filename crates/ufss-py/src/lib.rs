@@ -2,11 +2,15 @@
 //! `ufss-sim`. No numerics here. Each area has its own module with a `register` function.
 use pyo3::prelude::*;
 
+mod ident;
+mod studies;
 mod ud;
 
 /// The native module behind the `ufss` Python package.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ud::register(m)?;
+    studies::register(m)?;
+    ident::register(m)?;
     Ok(())
 }

@@ -19,6 +19,6 @@ pub use csvlog::{from_columns, parse_csv, read_csv, write_csv, Log, LogError};
 pub use dynid::{Covariance, IdConfig, Scalar};
 pub use excitation::Excitation;
 pub use model_file::{ModelError, ModelSpec};
-pub use runner::{identify, Fit, History, IdentifyResult, RunOptions, Trim};
+pub use runner::{identify, write_history_csv, Fit, History, IdentifyResult, RunOptions, Trim};
 pub use scenarios::{fig10, Fig10Options, Fig10Result};
 pub use simulate::{simulate, SimData, SimOptions, WildPoints};

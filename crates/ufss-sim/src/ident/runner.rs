@@ -438,3 +438,27 @@ fn fit(
     }
     Ok(f)
 }
+
+/// Writes the parameter history as CSV: `t_s,<p>,<p>_sigma,...` (one row per log row).
+pub fn write_history_csv(path: &std::path::Path, r: &IdentifyResult) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut head = vec!["t_s".to_string()];
+    for n in &r.names {
+        head.push(n.clone());
+        head.push(format!("{n}_sigma"));
+    }
+    writeln!(w, "{}", head.join(","))?;
+    for i in 0..r.history.t.len() {
+        write!(w, "{}", r.history.t[i])?;
+        for k in 0..r.names.len() {
+            write!(
+                w,
+                ",{:e},{:e}",
+                r.history.estimate[k][i], r.history.sigma[k][i]
+            )?;
+        }
+        writeln!(w)?;
+    }
+    w.flush()
+}

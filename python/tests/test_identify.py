@@ -1,0 +1,192 @@
+"""Tests of ufss.identify and the fig10 / identify / identify-study commands."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import ufss
+from ufss import cli
+from ufss.errors import UfssError
+from ufss.identify import IdentificationResult, identify, model_path, simulate_log
+
+MODEL = model_path("ufss_depth")
+TRUTH = {"A12": -0.5, "A13": -0.08}
+MY_COMMANDS = ("fig10", "identify", "identify_study")
+
+
+@pytest.fixture(scope="module")
+def log_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    p = tmp_path_factory.mktemp("ident") / "log.csv"
+    simulate_log(MODEL, p, duration_s=900.0, seed=5)
+    return p
+
+
+@pytest.fixture()
+def run_cli(monkeypatch: pytest.MonkeyPatch):
+    # Only this area's commands, so the test does not depend on other areas' modules.
+    monkeypatch.setattr(cli, "COMMANDS", MY_COMMANDS)
+    return cli.main
+
+
+def test_commands_are_registered() -> None:
+    for name in MY_COMMANDS:
+        assert name in cli.COMMANDS
+    assert ufss.identify is identify
+
+
+def test_identify_from_path_and_dataframe_agree(log_csv: Path) -> None:
+    res = identify(log_csv, MODEL)
+    assert isinstance(res, IdentificationResult)
+    assert res.names == ["A12", "A13"]
+    for n, t in TRUTH.items():
+        assert abs(res.estimate[n] - t) < 0.1 * abs(t)
+        assert abs(res.estimate[n] - t) < 3 * res.sigma[n]
+    df = pd.read_csv(log_csv)
+    df["ignored_extra"] = 1.0
+    res2 = identify(df, MODEL)
+    for n in TRUTH:
+        assert res2.estimate[n] == pytest.approx(res.estimate[n], rel=1e-9)
+    h = res.history
+    assert list(h.columns) == ["A12", "A12_sigma", "A13", "A13_sigma"]
+    assert h.index.name == "t_s"
+    assert len(h) == res.raw["rows_used"] == 720
+    assert h["A12"].iloc[0] == pytest.approx(0.0, abs=0.5)
+    assert h["A12_sigma"].iloc[-1] < h["A12_sigma"].iloc[0] / 10
+    assert res.covariance.shape == (2, 2)
+    assert set(res.fit["prediction"]["holdout"]) == {"depth", "pitch", "pitch_rate"}
+    assert res.fit["prediction"]["holdout"]["pitch"] > 50.0
+
+
+def test_dataframe_nan_output_is_missing_and_rejections_reported(tmp_path: Path) -> None:
+    d = simulate_log(MODEL, None, duration_s=600.0, seed=9, wild_output="depth", wild_fraction=0.05)
+    df = pd.DataFrame(
+        {
+            "t_s": d["t"],
+            "elevator_deg": d["u"]["elevator"],
+            "depth_ft": d["z"]["depth"],
+            "pitch_deg": d["z"]["pitch"],
+            "pitch_rate_dps": d["z"]["pitch_rate"],
+        }
+    )
+    df.loc[::10, "pitch_deg"] = np.nan
+    res = identify(df, MODEL, holdout=0.0)
+    n_wild = int(np.sum(d["wild"]))
+    assert n_wild > 10
+    assert res.rejected_by_output["depth"] >= n_wild
+    for n, t in TRUTH.items():
+        assert abs(res.estimate[n] - t) < 0.1 * abs(t)
+    ungated = identify(df, MODEL, holdout=0.0, gate_sigma=None)
+    assert ungated.rejected == 0
+
+
+def test_plot_returns_figure(log_csv: Path, tmp_path: Path) -> None:
+    res = identify(log_csv, MODEL)
+    fig = res.plot(truth=TRUTH, path=tmp_path / "p.png")
+    assert len(fig.axes) == 2
+    assert (tmp_path / "p.png").stat().st_size > 1000
+
+
+def test_bad_options_and_inputs() -> None:
+    with pytest.raises(UfssError, match="allowed"):
+        identify("nope.csv", MODEL, colour="red")
+    with pytest.raises(UfssError, match="not found"):
+        identify("nope.csv", MODEL)
+    with pytest.raises(UfssError, match="scheme `x`"):
+        identify({"t_s": [0.0]}, MODEL, scheme="x")
+    with pytest.raises(UfssError, match="missing input column for `elevator`"):
+        identify({"t_s": [0.0, 1.0]}, MODEL)
+
+
+def test_cli_identify_writes_outputs(run_cli, log_csv: Path, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "o"
+    assert run_cli(["identify", str(log_csv), "--model", str(MODEL), "--out", str(out)]) == 0
+    doc = json.loads((out / "estimate.json").read_text())
+    assert set(doc["parameters"]) == {"A12", "A13"}
+    assert set(doc["parameters"]["A12"]) == {"estimate", "sigma"}
+    assert doc["rejected"] >= 0 and "fit" in doc
+    hist = pd.read_csv(out / "history.csv")
+    assert list(hist.columns) == ["t_s", "A12", "A12_sigma", "A13", "A13_sigma"]
+    assert (out / "identify.png").is_file()
+    printed = capsys.readouterr().out
+    assert "A12" in printed and "fit %" in printed
+    # the per-measurement EKF baseline through the same interface
+    out2 = tmp_path / "o2"
+    args = ["identify", str(log_csv), "--model", str(MODEL), "--out", str(out2)]
+    assert run_cli(args + ["--scheme", "per_measurement", "--no-plot"]) == 0
+    doc2 = json.loads((out2 / "estimate.json").read_text())
+    assert doc2["options"]["scheme"] == "per_measurement"
+    assert doc2["parameters"]["A12"]["estimate"] != doc["parameters"]["A12"]["estimate"]
+
+
+@pytest.mark.parametrize(
+    "edit, needles",
+    [
+        (lambda s: s.replace("pitch_rate_dps", "pitch_rate_xyz", 1), ["line 1", "pitch_rate_dps"]),
+        (lambda s: s.replace("\n3,", "\n3,abc,", 1).replace("abc,5,", "abc,", 1), ["line 5", "column 2"]),
+        (lambda s: s.replace("\n3,5,", "\n3,nan,", 1), ["line 5", "NaN"]),
+        (lambda s: s.replace("\n3,", "\n1,", 1), ["line 5", "does not increase"]),
+    ],
+)
+def test_cli_bad_log_exits_2_and_writes_nothing(
+    run_cli, log_csv: Path, tmp_path: Path, capsys, edit, needles
+) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text(edit(log_csv.read_text()))
+    out = tmp_path / "o"
+    assert run_cli(["identify", str(bad), "--model", str(MODEL), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "bad.csv" in err
+    for n in needles:
+        assert n in err, err
+    assert not out.exists()
+    assert not any(p.name.startswith(".ufss-") for p in tmp_path.iterdir())
+
+
+def test_cli_bad_model_names_key(run_cli, log_csv: Path, tmp_path: Path, capsys) -> None:
+    text = MODEL.read_text()
+    cases = [
+        (text.replace("gate_sigma = 4.0", "gate_sigma = 4.0\ngate = 3"), ["unknown field `gate`", "line"]),
+        (text.replace("[parameters.A13]", "[parameters.A16]"), ["parameters.A16", "not an entry"]),
+        (text.replace("[0.0, 0.0, 0.0, 0.0, 1.0],\n  [0.0, 0.0, 1.0", "[0.0, 0.0, 1.0], \n  [0.0, 0.0, 1.0"), ["`H`", "3 x 5"]),
+    ]
+    for i, (t, needles) in enumerate(cases):
+        m = tmp_path / f"m{i}.toml"
+        m.write_text(t)
+        out = tmp_path / f"o{i}"
+        assert run_cli(["identify", str(log_csv), "--model", str(m), "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert f"m{i}.toml" in err
+        for n in needles:
+            assert n in err, err
+        assert not out.exists()
+
+
+def test_cli_fig10(run_cli, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "f"
+    assert run_cli(["fig10", "--out", str(out), "--duration", "300"]) == 0
+    for f in ("fig10.png", "fig10_history.csv", "fig10_3param.png", "fig10_3param_history.csv"):
+        assert (out / f).is_file()
+    s = json.loads((out / "fig10.json").read_text())
+    two = s["fig10"]
+    assert two["truth"] == [-0.5, -0.08]
+    assert two["convergence_s"] is not None and two["convergence_s"] <= 300
+    assert all(abs(e) < 0.1 for e in two["final_relative_error"])
+    h = pd.read_csv(out / "fig10_history.csv")
+    assert h["A12"].iloc[0] == pytest.approx(0.0, abs=0.5)
+    assert "converged" in capsys.readouterr().out
+
+
+def test_cli_identify_study_small(run_cli, tmp_path: Path) -> None:
+    out = tmp_path / "s"
+    args = ["identify-study", "--out", str(out), "--seeds", "5", "--wild-seeds", "2"]
+    assert run_cli(args + ["--fig10-seeds", "2", "--hours", "0.25"]) == 0
+    doc = json.loads((out / "study.json").read_text())
+    assert doc["consistency"]["seeds"] == 5
+    assert 0.0 < doc["consistency"]["nees_mean"] < 20.0
+    assert "batch U-D, gated" in doc["wild_points"]["runs"]
+    assert (out / "study.md").read_text().startswith("# Identifier study")

@@ -1,0 +1,140 @@
+"""``ufss identify LOG.csv --model MODEL.toml [--out DIR]``: identification from logged data.
+
+Writes ``DIR/estimate.json``, ``DIR/history.csv`` and ``DIR/identify.png`` and prints a short
+table. Outputs are written to a temporary directory and moved into place only when the whole
+run succeeded: on an error nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Iterator
+
+from ..errors import UfssError
+
+
+@contextlib.contextmanager
+def staged_output(out: Path) -> Iterator[Path]:
+    """Yield a temporary directory beside ``out``; on success move its files into ``out``.
+
+    Parameters
+    ----------
+    out
+        The final output directory (created if needed).
+
+    Yields
+    ------
+    pathlib.Path
+        The staging directory.
+    """
+    parent = out.resolve().parent
+    if not parent.is_dir():
+        raise UfssError(f"{out}: parent directory {parent} does not exist")
+    if out.exists() and not out.is_dir():
+        raise UfssError(f"{out}: exists and is not a directory")
+    tmp = Path(tempfile.mkdtemp(prefix=".ufss-", dir=parent))
+    try:
+        yield tmp
+        out.mkdir(exist_ok=True)
+        for f in tmp.iterdir():
+            os.replace(f, out / f.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _fmt(v: float | None) -> str:
+    return "   n/a" if v is None else f"{v:6.1f}"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``identify`` sub-command.
+
+    Parameters
+    ----------
+    subparsers
+        The top-level parser's sub-parsers.
+    """
+    p = subparsers.add_parser(
+        "identify",
+        help="identify model parameters from a CSV log (batch-sequential U-D EKF)",
+        description=(
+            "Identify the parameters named in MODEL.toml from LOG.csv. Columns: t_s (or "
+            "time_s) and <signal>_<unit> for each model input and output, e.g. "
+            "t_s,elevator_deg,depth_ft,pitch_deg,pitch_rate_dps; units convert (depth_m, "
+            "pitch_rad, pitch_rate_rad_s, ...); extra columns are ignored; an empty output "
+            "cell is a missing sample. Rows must lie on the model's fine grid (gaps allowed)."
+        ),
+    )
+    p.add_argument("log", type=Path, help="CSV log")
+    p.add_argument("--model", required=True, help="model file (TOML) or name in models/")
+    p.add_argument("--out", type=Path, default=Path("identify_out"), help="output directory")
+    p.add_argument("--scheme", choices=["batch", "per_measurement"], default="batch")
+    p.add_argument("--covariance", choices=["ud", "conventional", "joseph"], default="ud")
+    p.add_argument("--dtype", choices=["f64", "f32"], default="f64")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--gate", type=float, default=None, help="residual gate (sigmas)")
+    g.add_argument("--no-gate", action="store_true", help="accept every measurement")
+    p.add_argument("--holdout", type=float, default=0.2, help="held-out tail fraction")
+    p.add_argument("--horizon", type=float, default=10.0, help="fit prediction horizon (s)")
+    p.add_argument("--trim", choices=["none", "mean"], default="none")
+    p.add_argument("--no-plot", action="store_true", help="skip the figure")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``ufss identify``.
+
+    Parameters
+    ----------
+    args
+        Parsed arguments.
+
+    Returns
+    -------
+    int
+        Exit status.
+    """
+    from ..identify import identify, write_json
+
+    opts: dict[str, object] = {
+        "scheme": args.scheme,
+        "covariance": args.covariance,
+        "dtype": args.dtype,
+        "holdout": args.holdout,
+        "horizon_s": args.horizon,
+        "trim": args.trim,
+    }
+    if args.no_gate:
+        opts["gate_sigma"] = None
+    elif args.gate is not None:
+        opts["gate_sigma"] = args.gate
+    with staged_output(args.out) as tmp:
+        res = identify(args.log, args.model, history_csv=tmp / "history.csv", **opts)
+        doc = res.to_json()
+        doc["log"] = str(args.log)
+        doc["model"] = str(args.model)
+        doc["options"] = opts
+        write_json(tmp / "estimate.json", doc)
+        if not args.no_plot:
+            res.plot(path=tmp / "identify.png", title=f"{args.log.name}: parameter estimates")
+    print(f"{'parameter':>10} {'estimate':>12} {'sigma':>12}")
+    for n in res.names:
+        print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:12.3g}")
+    print(f"rejected measurements: {res.rejected} {res.rejected_by_output}")
+    h = res.fit["horizon_s"]
+    print(f"fit % (100 (1 - NRMSE)), {h:g} s-ahead prediction / open-loop simulation:")
+    print(f"{'output':>12} {'used':>6} {'holdout':>7} {'sim used':>8} {'sim hold':>8}")
+    for o in res.fit["prediction"]["used"]:
+        print(
+            f"{o:>12} {_fmt(res.fit['prediction']['used'][o])} "
+            f"{_fmt(res.fit['prediction']['holdout'][o]):>7} "
+            f"{_fmt(res.fit['simulation']['used'][o]):>8} "
+            f"{_fmt(res.fit['simulation']['holdout'][o]):>8}"
+        )
+    print(f"wrote {args.out}/estimate.json, history.csv" + ("" if args.no_plot else ", identify.png"))
+    return 0

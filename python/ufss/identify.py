@@ -1,0 +1,382 @@
+"""Parameter identification from logged data: the seed paper's batch-sequential U-D EKF.
+
+The numerics run in Rust (``ufss._core.ident_*``, GIL released); this module converts inputs,
+wraps the result and draws figures. See ``docs/identifier.md`` for the algorithm, the model
+file and the accepted CSV column names.
+
+Examples
+--------
+>>> import ufss
+>>> res = ufss.identify("flight.csv", "models/ufss_depth.toml")   # doctest: +SKIP
+>>> res.estimate["A12"], res.sigma["A12"]                          # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
+
+import numpy as np
+
+from . import _core
+from .errors import UfssError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+    from matplotlib.figure import Figure
+
+__all__ = ["IdentificationResult", "identify", "model_path", "simulate_log"]
+
+#: Options :func:`identify` passes to the Rust runner, with their allowed values.
+OPTIONS: dict[str, str] = {
+    "scheme": "'batch' (the paper's batch-sequential filter) or 'per_measurement' (normal EKF)",
+    "covariance": "'ud' (U-D factors), 'conventional' or 'joseph'",
+    "dtype": "'f64' or 'f32' (word length)",
+    "gate_sigma": "residual gate in sigmas (float) or None for no gate; default from the model",
+    "holdout": "fraction of rows at the end held out for the fit test, in [0, 0.95); 0.2",
+    "horizon_s": "prediction horizon of the k-step-ahead fit, s; 10",
+    "trim": "'none' or 'mean' (subtract each signal's mean over the identification part)",
+}
+
+_REPO_MODELS = Path(__file__).resolve().parents[2] / "models"
+
+
+def model_path(model: str | os.PathLike[str]) -> Path:
+    """Resolve a model argument: a path to a TOML file, or a name in the repository's models/.
+
+    Parameters
+    ----------
+    model
+        ``"models/ufss_depth.toml"``, or just ``"ufss_depth"``.
+
+    Returns
+    -------
+    pathlib.Path
+        The model file.
+
+    Raises
+    ------
+    UfssError
+        If no such file exists.
+    """
+    p = Path(model)
+    if p.is_file():
+        return p
+    for cand in (_REPO_MODELS / p.name, _REPO_MODELS / f"{p.name}.toml"):
+        if cand.is_file():
+            return cand
+    raise UfssError(f"{model}: model file not found (a path, or a name in {_REPO_MODELS})")
+
+
+def _call(fn: Any, *args: Any, **kwargs: Any) -> Any:
+    try:
+        return fn(*args, **kwargs)
+    except _core.IdentInputError as exc:
+        raise UfssError(str(exc)) from None
+
+
+@dataclass
+class IdentificationResult:
+    """What :func:`identify` returns.
+
+    Attributes
+    ----------
+    names
+        Parameter names (the paper's 1-based entries, e.g. ``"A12"``).
+    estimate
+        Final estimate per parameter.
+    sigma
+        Final standard deviation per parameter.
+    covariance
+        Final parameter covariance (np x np).
+    rejected
+        Scalar measurements rejected by the residual test (seed paper Fig. 8).
+    rejected_by_output
+        Rejections per output.
+    fit
+        Fit % = 100 (1 - NRMSE) per output: ``fit["prediction"]["used"|"holdout"][output]``
+        (k-step-ahead, ``fit["horizon_s"]``) and ``fit["simulation"][...]`` (open loop).
+    raw
+        The dict returned by the native module (history arrays and all).
+    """
+
+    names: list[str]
+    estimate: dict[str, float]
+    sigma: dict[str, float]
+    covariance: np.ndarray
+    rejected: int
+    rejected_by_output: dict[str, int]
+    fit: dict[str, Any]
+    raw: dict[str, Any] = field(repr=False)
+
+    @classmethod
+    def _from_raw(cls, raw: dict[str, Any]) -> "IdentificationResult":
+        names = list(raw["names"])
+        outputs = list(raw["outputs"])
+        fr = raw["fit"]
+        fit = {
+            "horizon_s": fr["horizon_s"],
+            "prediction": {
+                "used": dict(zip(outputs, fr["prediction_used"])),
+                "holdout": dict(zip(outputs, fr["prediction_holdout"])),
+            },
+            "simulation": {
+                "used": dict(zip(outputs, fr["simulation_used"])),
+                "holdout": dict(zip(outputs, fr["simulation_holdout"])),
+            },
+        }
+        return cls(
+            names=names,
+            estimate={n: float(v) for n, v in zip(names, raw["estimate"])},
+            sigma={n: float(v) for n, v in zip(names, raw["sigma"])},
+            covariance=np.asarray(raw["covariance"]),
+            rejected=int(raw["rejected"]),
+            rejected_by_output=dict(zip(outputs, (int(v) for v in raw["rejected_by_output"]))),
+            fit=fit,
+            raw=raw,
+        )
+
+    @property
+    def history(self) -> "pd.DataFrame":
+        """Parameter estimates and sigmas after each log row (index ``t_s``)."""
+        import pandas as pd
+
+        cols: dict[str, np.ndarray] = {}
+        for i, n in enumerate(self.names):
+            cols[n] = self.raw["history_estimate"][i]
+            cols[f"{n}_sigma"] = self.raw["history_sigma"][i]
+        return pd.DataFrame(cols, index=pd.Index(self.raw["history_t"], name="t_s"))
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``estimate.json`` document.
+
+        Returns
+        -------
+        dict
+            ``{"parameters": {name: {"estimate", "sigma"}}, "rejected", "fit", ...}``.
+        """
+        return {
+            "parameters": {
+                n: {"estimate": self.estimate[n], "sigma": self.sigma[n]} for n in self.names
+            },
+            "rejected": self.rejected,
+            "rejected_by_output": self.rejected_by_output,
+            "fit": self.fit,
+            "rows_used": int(self.raw["rows_used"]),
+            "rows_holdout": int(self.raw["rows_holdout"]),
+            "failure": self.raw["failure"],
+        }
+
+    def plot(
+        self,
+        truth: Mapping[str, float] | Sequence[float] | None = None,
+        path: str | os.PathLike[str] | None = None,
+        title: str | None = None,
+    ) -> "Figure":
+        """Estimates over time with +-1 sigma and +-3 sigma bands (and truth when known).
+
+        Parameters
+        ----------
+        truth
+            True values, by name or in parameter order.
+        path
+            Where to save the figure (PNG); not saved when ``None``.
+        title
+            Figure title.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
+        """
+        return plot_history(
+            self.names,
+            self.raw["history_t"],
+            self.raw["history_estimate"],
+            self.raw["history_sigma"],
+            truth=truth,
+            path=path,
+            title=title,
+        )
+
+
+def plot_history(
+    names: Sequence[str],
+    t: np.ndarray,
+    est: np.ndarray,
+    sig: np.ndarray,
+    truth: Mapping[str, float] | Sequence[float] | None = None,
+    path: str | os.PathLike[str] | None = None,
+    title: str | None = None,
+) -> "Figure":
+    """Draw parameter histories (see :meth:`IdentificationResult.plot`).
+
+    Parameters
+    ----------
+    names
+        Parameter names.
+    t
+        Times (s), shape (n,).
+    est, sig
+        Estimates and sigmas, shape (np, n).
+    truth
+        True values by name or in order.
+    path
+        PNG path to save to.
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    t = np.asarray(t)
+    step = max(1, len(t) // 1500)
+    t = t[::step]
+    fig = Figure(figsize=(8.0, 2.4 * len(names) + 0.6))
+    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
+    for i, (ax, n) in enumerate(zip(axes, names)):
+        e = np.asarray(est[i])[::step]
+        s = np.asarray(sig[i])[::step]
+        ax.fill_between(t, e - 3 * s, e + 3 * s, color="C0", alpha=0.15, lw=0, label="±3σ")
+        ax.fill_between(t, e - s, e + s, color="C0", alpha=0.35, lw=0, label="±1σ")
+        ax.plot(t, e, color="C0", lw=1.2, label="estimate")
+        tv = None
+        if truth is not None:
+            tv = truth[n] if isinstance(truth, Mapping) else truth[i]
+        if tv is not None:
+            ax.axhline(tv, color="k", ls="--", lw=1.0, label="truth")
+            span = max(abs(tv), float(np.nanmax(np.abs(e))) if len(e) else 1.0)
+            ax.set_ylim(tv - 1.5 * span, tv + 1.5 * span)
+        ax.set_ylabel(n)
+        ax.grid(True, alpha=0.3)
+        if i == 0:
+            ax.legend(loc="upper right", fontsize=8, ncol=4)
+    axes[-1].set_xlabel("time (s)")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.09, top=0.9 if title else 0.96)
+    if path is not None:
+        fig.savefig(path, dpi=110)
+    return fig
+
+
+def _data_arg(data: Any) -> Any:
+    if isinstance(data, (str, os.PathLike)):
+        p = Path(data)
+        if not p.is_file():
+            raise UfssError(f"{data}: log file not found")
+        return str(p)
+    if hasattr(data, "columns") and hasattr(data, "__getitem__"):  # a DataFrame
+        return {str(c): np.asarray(data[c], dtype=float) for c in data.columns}
+    if isinstance(data, Mapping):
+        return {str(k): np.asarray(v, dtype=float) for k, v in data.items()}
+    raise UfssError("data: a CSV path, a pandas DataFrame or a mapping of named columns is required")
+
+
+_MODEL_GATE = object()
+
+
+def identify(
+    data: Any,
+    model: str | os.PathLike[str],
+    *,
+    history_csv: str | os.PathLike[str] | None = None,
+    **options: Any,
+) -> IdentificationResult:
+    """Identify the model's parameters from logged data.
+
+    Parameters
+    ----------
+    data
+        A CSV path, a pandas DataFrame or a mapping of columns named ``<signal>_<unit>``
+        (``t_s, elevator_deg, depth_ft, pitch_deg, pitch_rate_dps`` for the depth model; see
+        ``docs/identifier.md``). In a DataFrame, NaN in an output column is a missing sample.
+    model
+        Model file (TOML) or a name in ``models/``.
+    history_csv
+        Also write the parameter history to this CSV (fast, from Rust).
+    **options
+        See :data:`OPTIONS`: ``scheme``, ``covariance``, ``dtype``, ``gate_sigma``,
+        ``holdout``, ``horizon_s``, ``trim``.
+
+    Returns
+    -------
+    IdentificationResult
+        Estimates, sigmas, history, rejections and fit.
+
+    Raises
+    ------
+    UfssError
+        Bad model, data or option (the message names the file, line, column or key), or the
+        filter failing (e.g. a conventional covariance losing positive definiteness).
+    """
+    unknown = set(options) - set(OPTIONS)
+    if unknown:
+        allowed = ", ".join(sorted(OPTIONS))
+        raise UfssError(f"option(s) {', '.join(sorted(unknown))} not known; allowed: {allowed}")
+    mp = model_path(model)
+    raw = _call(
+        _core.ident_identify,
+        str(mp),
+        _data_arg(data),
+        dict(options),
+        None if history_csv is None else str(history_csv),
+    )
+    if raw["failure"] is not None:
+        t, msg = raw["failure"]
+        raise UfssError(f"identification failed at t = {t} s: {msg}")
+    return IdentificationResult._from_raw(raw)
+
+
+def simulate_log(
+    model: str | os.PathLike[str],
+    csv_path: str | os.PathLike[str] | None = None,
+    **kwargs: Any,
+) -> dict[str, Any]:
+    """Simulate the model's linear dynamics to make test data (and optionally a CSV log).
+
+    Parameters
+    ----------
+    model
+        Model file or name.
+    csv_path
+        Write a log with the standard column names there.
+    **kwargs
+        ``duration_s, seed, excitation ('square'|'prbs'|'multisine'), amplitude, period_s,
+        f_min_hz, f_max_hz, quantize, wild_output, wild_fraction, wild_sigma``.
+
+    Returns
+    -------
+    dict
+        ``t``, ``u``/``z``/``x`` (dicts of arrays by name), ``wild`` flags.
+    """
+    mp = model_path(model)
+    return _call(
+        _core.ident_simulate,
+        str(mp),
+        csv_path=None if csv_path is None else str(csv_path),
+        **kwargs,
+    )
+
+
+def write_json(path: str | os.PathLike[str], doc: Mapping[str, Any]) -> None:
+    """Write a JSON document (NaN-free: None for missing fit values).
+
+    Parameters
+    ----------
+    path
+        Destination.
+    doc
+        The document.
+    """
+    Path(path).write_text(json.dumps(doc, indent=2) + "\n")
