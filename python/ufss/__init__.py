@@ -8,8 +8,15 @@ command line, file I/O, figures and reports.
 from __future__ import annotations
 
 from . import ud
-from .identify import IdentificationResult, identify
 from .ud import ConventionalFilter, JosephFilter, UDFilter
+from .identify import IdentificationResult, identify
 
-__all__ = ["ud", "UDFilter", "ConventionalFilter", "JosephFilter"]
+__all__ = [
+    "ud",
+    "UDFilter",
+    "ConventionalFilter",
+    "JosephFilter",
+    "identify",
+    "IdentificationResult",
+]
 __version__ = "0.1.0"

@@ -81,3 +81,50 @@ class KalmanFilter:
         (steps, m) and P (steps, n, n) when store_P.
         """
     def _set_ud(self, x: ArrayLike, U: ArrayLike, D: ArrayLike) -> None: ...
+
+# --- Identifier (crates/ufss-py/src/ident.rs) -----------------------------------------------
+
+class IdentInputError(Exception):
+    """A model file, log or option the identifier cannot use (names file/line/column/key)."""
+
+def ident_identify(
+    model_path: str,
+    data: str | dict[str, ArrayLike],
+    options: dict[str, Any] | None = None,
+    history_csv: str | None = None,
+) -> dict[str, Any]: ...
+def ident_fig10(
+    model_path: str,
+    parameters: list[str],
+    duration_s: float = 600.0,
+    seed: int = 10,
+    amplitude: float = 5.0,
+    period_s: float = 60.0,
+    quantize: bool = True,
+) -> dict[str, Any]: ...
+def ident_simulate(
+    model_path: str,
+    duration_s: float = 600.0,
+    seed: int = 0,
+    excitation: str = "square",
+    amplitude: float = 5.0,
+    period_s: float = 60.0,
+    f_min_hz: float = 0.005,
+    f_max_hz: float = 0.1,
+    quantize: bool = True,
+    wild_output: str | None = None,
+    wild_fraction: float = 0.02,
+    wild_sigma: float = 20.0,
+    csv_path: str | None = None,
+) -> dict[str, Any]: ...
+def ident_study(
+    model_path: str,
+    kind: str,
+    parameters: list[str],
+    seeds: int = 1,
+    duration_s: float = 600.0,
+    seed0: int = 0,
+    fraction: float = 0.02,
+    sigma_multiple: float = 20.0,
+    quantize: bool = False,
+) -> dict[str, Any]: ...
