@@ -3,3 +3,4 @@
 #![warn(missing_docs)]
 pub mod ident;
 pub mod filters;
+pub mod vehicle;

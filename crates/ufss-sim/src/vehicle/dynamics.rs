@@ -1,0 +1,717 @@
+//! 6-DOF nonlinear vehicle dynamics in Fossen's form, relative to the water:
+//!
+//! `M nu_r_dot + C_RB(omega) nu_r + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau`,
+//! `nu_dot = nu_r_dot + nu_c_dot`, `eta_dot = J(eta) nu` (Fossen 2021, eqs. (2.40), (6.3),
+//! (10.138)-(10.141)), with 12 states `x = (N, E, D, phi, theta, psi, u, v, w, p, q, r)`.
+//!
+//! `tau` collects hull lift and drag, strip-theory cross-flow drag, four tail fins, the
+//! propeller, and restoring forces with a free surface (strip buoyancy).
+use super::math::{cross, dot, mat3_vec, mat3t_vec, mat6_inv, mat6_vec, rzyx, M6, V3, V6};
+use super::ocean::Ocean;
+use super::params::{FinFlow, Planes, VehicleParams, G};
+
+/// Number of dynamic states.
+pub const NX: usize = 12;
+/// Names of the states, in order.
+pub const STATE_NAMES: [&str; NX] = [
+    "north", "east", "depth", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r",
+];
+
+/// 12-element state vector.
+pub type State = [f64; NX];
+
+/// Actual actuator positions seen by the hydrodynamics (held over an integration step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inputs {
+    /// Fin deflections (rad): upper rudder, lower rudder, port elevator, starboard elevator.
+    pub fins: [f64; 4],
+    /// Shaft speed (rpm).
+    pub rpm: f64,
+}
+
+impl Inputs {
+    /// Fin deflections from rudder, elevator and roll (differential) commands (rad):
+    /// upper = dr - da, lower = dr + da, port = de - da, starboard = de + da. Positive
+    /// rudder turns to starboard, positive elevator pitches nose up, positive roll command
+    /// rolls starboard down.
+    pub fn mix(rudder: f64, elevator: f64, roll: f64) -> [f64; 4] {
+        [
+            rudder - roll,
+            rudder + roll,
+            elevator - roll,
+            elevator + roll,
+        ]
+    }
+}
+
+/// Mass properties for one ballast and trim-mass position.
+#[derive(Debug, Clone)]
+pub struct MassProps {
+    /// Mass including ballast water (kg).
+    pub m: f64,
+    /// CG relative to CO (m).
+    pub r_g: V3,
+    /// Inertia about CO (kg m^2), full 3x3.
+    pub i_o: [[f64; 3]; 3],
+    /// Rigid-body mass matrix in CO (Fossen 2021, eq. (3.44)).
+    pub m_rb: M6,
+    /// Inverse of M_RB + M_A.
+    pub m_inv: M6,
+}
+
+/// Forces and moments in the body frame (N, N m), split by origin (for diagnostics).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Wrenches {
+    /// Restoring (weight and buoyancy, with free surface).
+    pub restoring: V6,
+    /// Propeller.
+    pub propeller: V6,
+    /// Fins.
+    pub fins: V6,
+    /// Hull lift, drag, cross-flow and linear damping.
+    pub hull: V6,
+    /// Buoyancy force magnitude (N) and submerged volume fraction.
+    pub buoyancy: (f64, f64),
+}
+
+struct FinC {
+    r: V3,
+    n: V3,
+    sign: f64,
+    eff: f64,
+    half_a: f64,
+    cla: f64,
+    cd0: f64,
+    stall: f64,
+    fossen: bool,
+}
+
+/// The vehicle in its ocean, ready to integrate.
+#[derive(Debug, Clone)]
+pub struct Dynamics {
+    /// Vehicle parameters.
+    pub params: VehicleParams,
+    /// Ocean.
+    pub ocean: Ocean,
+    /// Current mass properties.
+    pub props: MassProps,
+    still: bool,
+    ballast_kg: f64,
+    trim_m: f64,
+    // Precomputed constants.
+    strips: Vec<(f64, f64, f64, f64)>, // x (body, at CB offset), weight, radius, 0.5 Cd D dx
+    strip_total: f64,
+    fins: Vec<FinC>,
+    max_x: f64,
+    max_radius: f64,
+}
+
+impl std::fmt::Debug for FinC {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FinC").field("r", &self.r).finish()
+    }
+}
+
+impl Clone for FinC {
+    fn clone(&self) -> Self {
+        Self { ..*self }
+    }
+}
+
+/// Why a model could not be built.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelError(pub String);
+
+impl std::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for ModelError {}
+
+fn skew_mul(r: V3) -> [[f64; 3]; 3] {
+    // S(r) (Fossen 2021, eq. (2.12)).
+    [[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]
+}
+
+impl Dynamics {
+    /// Build the model at the nominal ballast and trim of the vehicle file.
+    pub fn new(params: VehicleParams, ocean: Ocean) -> Result<Self, ModelError> {
+        let ballast_kg = params.file.ballast.as_ref().map_or(0.0, |b| b.nominal_kg);
+        let strip_area: Vec<f64> = params.strips.iter().map(|s| s.2 * s.2 * s.1).collect();
+        let tot: f64 = strip_area.iter().sum();
+        let xc0 = if tot > 0.0 {
+            params
+                .strips
+                .iter()
+                .zip(&strip_area)
+                .map(|(s, a)| s.0 * a)
+                .sum::<f64>()
+                / tot
+        } else {
+            0.0
+        };
+        let cd = params.file.hull.crossflow_cd;
+        let strips = params
+            .strips
+            .iter()
+            .zip(&strip_area)
+            .map(|(s, a)| {
+                (
+                    s.0 - xc0 + params.r_b[0],
+                    *a,
+                    0.5 * s.2,
+                    0.5 * cd * s.2 * s.1,
+                )
+            })
+            .collect();
+        let fins = params
+            .fins
+            .iter()
+            .map(|f| FinC {
+                r: f.r,
+                n: f.normal,
+                sign: f.sign * f.effectiveness,
+                eff: f.effectiveness,
+                half_a: 0.5 * f.area,
+                cla: f.cl_alpha,
+                cd0: f.cd0,
+                stall: f.stall,
+                fossen: f.flow == FinFlow::Fossen,
+            })
+            .collect();
+        let max_x = params
+            .strips
+            .iter()
+            .map(|s| (s.0 - xc0 + params.r_b[0]).abs() + 0.5 * s.1)
+            .fold(0.0, f64::max);
+        let max_radius = 0.5 * params.file.hull.max_diameter_m;
+        let props = Self::mass_props_for(&params, ballast_kg, 0.0)?;
+        Ok(Self {
+            still: ocean.is_still(),
+            params,
+            ocean,
+            props,
+            ballast_kg,
+            trim_m: 0.0,
+            strips,
+            strip_total: tot,
+            fins,
+            max_x,
+            max_radius,
+        })
+    }
+
+    /// Mass properties with `ballast_kg` of water in the tank and the trim mass moved `trim_m`
+    /// forward of its nominal position. The inertia about the CG is held at the file's value
+    /// (ballast and trim masses are small against the vehicle's).
+    pub fn mass_props_for(
+        p: &VehicleParams,
+        ballast_kg: f64,
+        trim_m: f64,
+    ) -> Result<MassProps, ModelError> {
+        let m0 = p.mass;
+        let (nom, r_t) = p
+            .file
+            .ballast
+            .as_ref()
+            .map_or((0.0, [0.0; 3]), |b| (b.nominal_kg, b.position_m));
+        let dm = ballast_kg - nom;
+        let m_hg = p.file.trim_mass.as_ref().map_or(0.0, |t| t.mass_kg);
+        let m = m0 + dm;
+        let mut r_g = [0.0; 3];
+        for k in 0..3 {
+            r_g[k] = (m0 * p.r_g[k] + dm * r_t[k]) / m;
+        }
+        r_g[0] += m_hg * trim_m / m;
+        let [ix, iy, iz] = p.inertia;
+        let rr = dot(r_g, r_g);
+        let mut i_o = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                let ig = if i == j { [ix, iy, iz][i] } else { 0.0 };
+                i_o[i][j] = ig + m * (if i == j { rr } else { 0.0 } - r_g[i] * r_g[j]);
+            }
+        }
+        let s = skew_mul(r_g);
+        let mut m_rb = [[0.0; 6]; 6];
+        for i in 0..3 {
+            m_rb[i][i] = m;
+            for j in 0..3 {
+                m_rb[i][3 + j] = -m * s[i][j];
+                m_rb[3 + i][j] = m * s[i][j];
+                m_rb[3 + i][3 + j] = i_o[i][j];
+            }
+        }
+        let mut mt = m_rb;
+        for i in 0..6 {
+            for j in 0..6 {
+                mt[i][j] += p.m_a[i][j];
+            }
+        }
+        let m_inv = mat6_inv(&mt).ok_or_else(|| {
+            ModelError(format!(
+                "{}: the mass matrix M_RB + M_A is singular; check [mass] and [added_mass]",
+                p.source.display()
+            ))
+        })?;
+        Ok(MassProps {
+            m,
+            r_g,
+            i_o,
+            m_rb,
+            m_inv,
+        })
+    }
+
+    /// Set the ballast water (kg) and trim-mass offset (m); recomputes mass properties only
+    /// when they change.
+    pub fn set_mass_state(&mut self, ballast_kg: f64, trim_m: f64) -> Result<(), ModelError> {
+        if ballast_kg != self.ballast_kg || trim_m != self.trim_m {
+            self.props = Self::mass_props_for(&self.params, ballast_kg, trim_m)?;
+            self.ballast_kg = ballast_kg;
+            self.trim_m = trim_m;
+        }
+        Ok(())
+    }
+
+    /// Ballast water (kg) and trim offset (m) in use.
+    pub fn mass_state(&self) -> (f64, f64) {
+        (self.ballast_kg, self.trim_m)
+    }
+
+    /// Buoyancy force (N) when fully submerged at depth `z`: rho(z) V(z) g.
+    pub fn buoyancy_at(&self, z: f64) -> f64 {
+        let h = &self.params.file.hull;
+        let rho = self.ocean.water(z).density;
+        let v = self.ocean.hull_volume(
+            h.volume_m3,
+            h.compressibility_per_pa,
+            h.thermal_expansion_per_k,
+            h.reference_temperature_c,
+            z,
+        );
+        rho * v * G
+    }
+
+    /// Current in the body frame (m/s) for state `x` at time `t`.
+    pub fn current_body(&self, t: f64, x: &State) -> V3 {
+        if self.still {
+            return [0.0; 3];
+        }
+        let r = rzyx(x[3], x[4], x[5]);
+        mat3t_vec(&r, self.ocean.current_ned(x[2], t))
+    }
+
+    /// State derivative `x_dot = f(t, x, u)` (the model equations in the module docs).
+    pub fn derivative(&self, t: f64, x: &State, inp: &Inputs) -> State {
+        self.derivative_with(t, x, inp, None)
+    }
+
+    /// As [`Self::derivative`], optionally reporting the force breakdown.
+    pub fn derivative_with(
+        &self,
+        t: f64,
+        x: &State,
+        inp: &Inputs,
+        out: Option<&mut Wrenches>,
+    ) -> State {
+        let p = &self.params;
+        let (phi, theta, psi) = (x[3], x[4], x[5]);
+        let rot = rzyx(phi, theta, psi);
+        let v_abs = [x[6], x[7], x[8]];
+        let w = [x[9], x[10], x[11]];
+        // Current and relative velocity.
+        let (v_c, vc_dot) = if self.still {
+            ([0.0; 3], [0.0; 3])
+        } else {
+            let vcn = self.ocean.current_ned(x[2], t);
+            let vc = mat3t_vec(&rot, vcn);
+            let pdot = mat3_vec(&rot, v_abs);
+            let an = self.ocean.current_rate_ned(x[2], pdot[2], t);
+            let an_b = mat3t_vec(&rot, an);
+            let wx = cross(w, vc);
+            (vc, [an_b[0] - wx[0], an_b[1] - wx[1], an_b[2] - wx[2]])
+        };
+        let vr = [v_abs[0] - v_c[0], v_abs[1] - v_c[1], v_abs[2] - v_c[2]];
+        let water = self.ocean.water(x[2]);
+        let rho = water.density;
+        let ur2 = dot(vr, vr);
+        let ur = ur2.sqrt();
+
+        let mut tau = [0.0; 6];
+        let add = |tau: &mut V6, f: V3, r: V3| {
+            let m = cross(r, f);
+            for k in 0..3 {
+                tau[k] += f[k];
+                tau[3 + k] += m[k];
+            }
+        };
+
+        // --- Restoring forces with free surface (strip buoyancy). ---
+        let mut tau_g = [0.0; 6];
+        let b_full = {
+            let h = &p.file.hull;
+            let vol = Ocean::hull_volume_in(
+                &water,
+                h.volume_m3,
+                h.compressibility_per_pa,
+                h.thermal_expansion_per_k,
+                h.reference_temperature_c,
+            );
+            rho * vol * G
+        };
+        let weight = self.props.m * G;
+        let down_b = [rot[2][0], rot[2][1], rot[2][2]]; // NED down axis in body coordinates
+        let fw = [weight * down_b[0], weight * down_b[1], weight * down_b[2]];
+        add(&mut tau_g, fw, self.props.r_g);
+        let reach = self.max_x * theta.sin().abs() + self.max_radius * 1.01 + p.r_b[2].abs();
+        let mut frac = 1.0;
+        if x[2] - reach > 0.0 {
+            let fb = [
+                -b_full * down_b[0],
+                -b_full * down_b[1],
+                -b_full * down_b[2],
+            ];
+            add(&mut tau_g, fb, p.r_b);
+        } else {
+            let mut sub = 0.0;
+            for s in &self.strips {
+                let pt = [s.0, p.r_b[1], p.r_b[2]];
+                let depth = x[2] + dot(down_b, pt);
+                let a = submerged_fraction(depth, s.2);
+                if a > 0.0 {
+                    let bi = b_full * s.1 / self.strip_total * a;
+                    sub += s.1 * a;
+                    add(
+                        &mut tau_g,
+                        [-bi * down_b[0], -bi * down_b[1], -bi * down_b[2]],
+                        pt,
+                    );
+                }
+            }
+            frac = sub / self.strip_total;
+        }
+        for k in 0..6 {
+            tau[k] += tau_g[k];
+        }
+
+        // --- Coriolis-centripetal: rigid body (linear-velocity independent, Fossen 2021,
+        // eq. (3.60)) and added mass (eq. (6.43)), both on the relative velocity. ---
+        let m = self.props.m;
+        let rg = self.props.r_g;
+        let wv = cross(w, vr);
+        let wrw = cross(w, cross(rg, w));
+        let io = &self.props.i_o;
+        let iw = [dot(io[0], w), dot(io[1], w), dot(io[2], w)];
+        let top = [
+            m * (wv[0] - wrw[0]),
+            m * (wv[1] - wrw[1]),
+            m * (wv[2] - wrw[2]),
+        ];
+        let rgwv = cross(rg, wv);
+        let wiw = cross(w, iw);
+        let crb = [
+            top[0],
+            top[1],
+            top[2],
+            m * rgwv[0] + wiw[0],
+            m * rgwv[1] + wiw[1],
+            m * rgwv[2] + wiw[2],
+        ];
+        let nu_r = [vr[0], vr[1], vr[2], w[0], w[1], w[2]];
+        let ma = &p.m_a;
+        let man = mat6_vec(ma, &nu_r);
+        let a3 = [man[0], man[1], man[2]];
+        let b3 = [man[3], man[4], man[5]];
+        let ca = if p.ca_pruned {
+            let sa = skew_mul(a3);
+            let sb = skew_mul(b3);
+            let mut c = [[0.0; 6]; 6];
+            for i in 0..3 {
+                for j in 0..3 {
+                    c[i][3 + j] = -sa[i][j];
+                    c[3 + i][j] = -sa[i][j];
+                    c[3 + i][3 + j] = -sb[i][j];
+                }
+            }
+            for (i, j) in [
+                (4, 0),
+                (0, 4),
+                (4, 2),
+                (2, 4),
+                (5, 0),
+                (0, 5),
+                (5, 1),
+                (1, 5),
+            ] {
+                c[i][j] = 0.0;
+            }
+            mat6_vec(&c, &nu_r)
+        } else {
+            let t1 = cross(w, a3);
+            let t2 = cross(vr, a3);
+            let t3 = cross(w, b3);
+            [
+                t1[0],
+                t1[1],
+                t1[2],
+                t2[0] + t3[0],
+                t2[1] + t3[1],
+                t2[2] + t3[2],
+            ]
+        };
+        for k in 0..6 {
+            tau[k] -= crb[k] + ca[k];
+        }
+
+        // --- Hull: linear damping, cross-flow drag, lift and drag. ---
+        let mut tau_h = [0.0; 6];
+        let d = &p.file.damping;
+        let fade = if d.linear_fade_per_m_s > 0.0 {
+            (-d.linear_fade_per_m_s * ur).exp()
+        } else {
+            1.0
+        };
+        for k in 0..6 {
+            let dk = if k < 2 {
+                d.linear[k] * fade
+            } else {
+                d.linear[k]
+            };
+            tau_h[k] -= dk * nu_r[k];
+        }
+        tau_h[3] -= d.roll_quadratic * w[0] * w[0].abs();
+        let both = p.crossflow_planes == Planes::Both;
+        for s in &self.strips {
+            let xs = s.0;
+            let vi = vr[1] + xs * w[2];
+            let wi = if both { vr[2] - xs * w[1] } else { 0.0 };
+            let c = (vi * vi + wi * wi).sqrt();
+            let k = rho * s.3 * c;
+            let fy = -k * vi;
+            let fz = -k * wi;
+            tau_h[1] += fy;
+            tau_h[2] += fz;
+            tau_h[4] -= xs * fz;
+            tau_h[5] += xs * fy;
+        }
+        let l = &p.file.lift;
+        if l.area_m2 > 0.0 {
+            let rl = [l.x_m, 0.0, 0.0];
+            let vl = {
+                let c = cross(w, rl);
+                [vr[0] + c[0], vr[1] + c[1], vr[2] + c[2]]
+            };
+            let q = 0.5 * rho * dot(vl, vl) * l.area_m2;
+            let k_ind = 1.0 / (std::f64::consts::PI * l.oswald * l.aspect_ratio);
+            if p.lift_planes == Planes::Vertical {
+                let alpha = vl[2].atan2(vl[0]);
+                let cl = l.cl_alpha_per_rad * alpha;
+                let cd = l.cd0 + cl * cl * k_ind;
+                let (sa, ca) = alpha.sin_cos();
+                let f = [q * (-cd * ca + cl * sa), 0.0, q * (-cd * sa - cl * ca)];
+                add(&mut tau_h, f, rl);
+            } else {
+                let c = (vl[1] * vl[1] + vl[2] * vl[2]).sqrt();
+                let alpha = c.atan2(vl[0]);
+                let (sa, ca) = alpha.sin_cos();
+                let cl = l.cl_alpha_per_rad * sa * ca;
+                let cd = l.cd0 + cl * cl * k_ind;
+                let fx = q * (-cd * ca + cl * sa);
+                let fc = q * (-cd * sa - cl * ca);
+                let (ey, ez) = if c > 0.0 {
+                    (vl[1] / c, vl[2] / c)
+                } else {
+                    (0.0, 0.0)
+                };
+                add(&mut tau_h, [fx, fc * ey, fc * ez], rl);
+            }
+        }
+        for k in 0..6 {
+            tau[k] += tau_h[k];
+        }
+
+        // --- Fins. ---
+        let mut tau_f = [0.0; 6];
+        for (f, &delta) in self.fins.iter().zip(inp.fins.iter()) {
+            let alpha_d = f.sign * delta;
+            if f.fossen {
+                let vn = dot(vr, f.n);
+                let q = f.half_a * rho * (vr[0] * vr[0] + vn * vn);
+                let fnrm = q * f.cla * alpha_d;
+                let fx = -q * f.cla * f.eff * delta * delta;
+                add(
+                    &mut tau_f,
+                    [fx + fnrm * f.n[0], fnrm * f.n[1], fnrm * f.n[2]],
+                    f.r,
+                );
+            } else {
+                let c = cross(w, f.r);
+                let vf = [vr[0] + c[0], vr[1] + c[1], vr[2] + c[2]];
+                let ul = vf[0];
+                let vn = dot(vf, f.n);
+                let u2 = ul * ul + vn * vn;
+                if u2 <= 0.0 {
+                    continue;
+                }
+                let uf = u2.sqrt();
+                let mut alpha = alpha_d - vn.atan2(ul);
+                // Reverse flow: a symmetric section, angle wrapped into (-pi/2, pi/2].
+                let half_pi = std::f64::consts::FRAC_PI_2;
+                while alpha > half_pi {
+                    alpha -= std::f64::consts::PI;
+                }
+                while alpha <= -half_pi {
+                    alpha += std::f64::consts::PI;
+                }
+                let cl = fin_cl(alpha, f.cla, f.stall);
+                let q = f.half_a * rho * u2;
+                // Lift normal to the local flow in the (x, n) plane; drag along it.
+                let fx = q * (cl * (-vn) - f.cd0 * ul) / uf;
+                let fnrm = q * (cl * ul - f.cd0 * vn) / uf;
+                add(
+                    &mut tau_f,
+                    [fx + fnrm * f.n[0], fnrm * f.n[1], fnrm * f.n[2]],
+                    f.r,
+                );
+            }
+        }
+        for k in 0..6 {
+            tau[k] += tau_f[k];
+        }
+
+        // --- Propeller (open-water KT, KQ linear in J; Fossen 2021, Section 9.1). ---
+        let mut tau_p = [0.0; 6];
+        let pr = &p.file.propeller;
+        let n = inp.rpm / 60.0;
+        if n != 0.0 {
+            let dp = pr.diameter_m;
+            let va = (1.0 - pr.wake_fraction) * ur;
+            let (thrust, torque) = if n > 0.0 {
+                (
+                    rho * dp.powi(4) * (pr.kt0 * n * n.abs() + pr.kt_slope * (va / dp) * n.abs()),
+                    rho * dp.powi(5) * (pr.kq0 * n * n.abs() + pr.kq_slope * (va / dp) * n.abs()),
+                )
+            } else {
+                (
+                    rho * dp.powi(4) * pr.kt0 * n * n.abs(),
+                    rho * dp.powi(5) * pr.kq0 * n * n.abs(),
+                )
+            };
+            tau_p[0] = (1.0 - pr.thrust_deduction) * thrust;
+            tau_p[3] = pr.roll_torque_factor * torque;
+        }
+        for k in 0..6 {
+            tau[k] += tau_p[k];
+        }
+
+        if let Some(o) = out {
+            *o = Wrenches {
+                restoring: tau_g,
+                propeller: tau_p,
+                fins: tau_f,
+                hull: tau_h,
+                buoyancy: (b_full * frac, frac),
+            };
+        }
+
+        // --- Accelerations and kinematics. ---
+        let nr_dot = mat6_vec(&self.props.m_inv, &tau);
+        let pdot = mat3_vec(&rot, v_abs);
+        let (sf, cf) = phi.sin_cos();
+        let (st, ct) = theta.sin_cos();
+        let ct = if ct.abs() < 1e-9 {
+            1e-9_f64.copysign(ct)
+        } else {
+            ct
+        };
+        let tt = st / ct;
+        [
+            pdot[0],
+            pdot[1],
+            pdot[2],
+            w[0] + (sf * w[1] + cf * w[2]) * tt,
+            cf * w[1] - sf * w[2],
+            (sf * w[1] + cf * w[2]) / ct,
+            nr_dot[0] + vc_dot[0],
+            nr_dot[1] + vc_dot[1],
+            nr_dot[2] + vc_dot[2],
+            nr_dot[3],
+            nr_dot[4],
+            nr_dot[5],
+        ]
+    }
+
+    /// One classical 4th-order Runge-Kutta step of length `h` with inputs held
+    /// (zero-order hold) over the step.
+    pub fn rk4_step(&self, t: f64, x: &State, inp: &Inputs, h: f64) -> State {
+        let k1 = self.derivative(t, x, inp);
+        let x2 = axpy(x, 0.5 * h, &k1);
+        let k2 = self.derivative(t + 0.5 * h, &x2, inp);
+        let x3 = axpy(x, 0.5 * h, &k2);
+        let k3 = self.derivative(t + 0.5 * h, &x3, inp);
+        let x4 = axpy(x, h, &k3);
+        let k4 = self.derivative(t + h, &x4, inp);
+        let mut y = *x;
+        for i in 0..NX {
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        y
+    }
+
+    /// Mechanical energy for a still, uniform ocean, fully submerged (J):
+    /// `1/2 nu^T (M_RB + M_A) nu + B z_B - W z_G` (NED, z down), the Lyapunov function of
+    /// Fossen 2021, Section 6.6 (passivity of C and D).
+    pub fn mechanical_energy(&self, x: &State) -> f64 {
+        let mut mt = self.props.m_rb;
+        for i in 0..6 {
+            for j in 0..6 {
+                mt[i][j] += self.params.m_a[i][j];
+            }
+        }
+        let nu = [x[6], x[7], x[8], x[9], x[10], x[11]];
+        let mn = mat6_vec(&mt, &nu);
+        let kin = 0.5 * nu.iter().zip(mn.iter()).map(|(a, b)| a * b).sum::<f64>();
+        let rot = rzyx(x[3], x[4], x[5]);
+        let zg = x[2] + mat3_vec(&rot, self.props.r_g)[2];
+        let zb = x[2] + mat3_vec(&rot, self.params.r_b)[2];
+        kin - self.props.m * G * zg + self.buoyancy_at(x[2]) * zb
+    }
+}
+
+#[inline]
+fn axpy(x: &State, a: f64, k: &State) -> State {
+    let mut y = *x;
+    for i in 0..NX {
+        y[i] += a * k[i];
+    }
+    y
+}
+
+/// Fin lift coefficient: linear to the stall angle, then falling as a cosine to zero at
+/// 90 deg (a simple post-stall model; Hoerner 1985, ch. 4).
+#[inline]
+pub fn fin_cl(alpha: f64, cla: f64, stall: f64) -> f64 {
+    let a = alpha.abs();
+    if a <= stall {
+        cla * alpha
+    } else {
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let s = ((a - stall) / (half_pi - stall)).min(1.0);
+        (cla * stall * (s * half_pi).cos()).copysign(alpha)
+    }
+}
+
+/// Submerged fraction of a circle of radius `r` whose centre is `depth` below the surface.
+#[inline]
+pub fn submerged_fraction(depth: f64, r: f64) -> f64 {
+    if depth >= r {
+        1.0
+    } else if depth <= -r {
+        0.0
+    } else {
+        let d = depth / r;
+        ((-d).acos() + d * (1.0 - d * d).sqrt()) / std::f64::consts::PI
+    }
+}

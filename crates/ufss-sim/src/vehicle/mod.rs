@@ -1,0 +1,57 @@
+//! Vehicle simulation: the full nonlinear 6-DOF vehicle (Fossen's form), the ocean around
+//! it, its actuators and sensors, trim and linearization, manoeuvres and reduced models.
+//!
+//! Frames and units: NED earth frame, body x forward / y starboard / z down (Fossen 2021,
+//! Ch. 2); SI inside. Vehicle files use SI keys with unit suffixes.
+// Index loops mirror the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
+pub mod actuators;
+pub mod dynamics;
+pub mod math;
+pub mod ocean;
+pub mod params;
+pub mod sim;
+pub mod trim;
+
+pub use actuators::{ActuatorState, Command, Saturation};
+pub use dynamics::{Dynamics, Inputs, State, NX, STATE_NAMES};
+pub use ocean::Ocean;
+pub use params::{VehicleFileError, VehicleParams};
+pub use sim::{Record, Schedule, Simulator, SIGNALS};
+pub use trim::{linearize, trim_level, Linear, Trim};
+
+use std::path::Path;
+
+/// Vehicle files shipped with the project, by name (`vehicles/<name>.toml`).
+pub const SHIPPED: [(&str, &str); 2] = [
+    (
+        "remus100",
+        include_str!("../../../../vehicles/remus100.toml"),
+    ),
+    ("ufss", include_str!("../../../../vehicles/ufss.toml")),
+];
+
+/// Load a vehicle by shipped name (`"ufss"`, `"remus100"`, `"npsauv"`) or by path to a
+/// TOML file.
+pub fn load_vehicle(name_or_path: &str) -> Result<VehicleParams, VehicleFileError> {
+    let key = name_or_path.trim_end_matches(".toml");
+    if let Some((name, text)) = SHIPPED.iter().find(|(n, _)| *n == key) {
+        return VehicleParams::from_toml_str(text, Path::new(&format!("vehicles/{name}.toml")));
+    }
+    let p = Path::new(name_or_path);
+    if p.exists() {
+        return VehicleParams::load(p);
+    }
+    Err(VehicleFileError {
+        file: p.to_path_buf(),
+        key: String::new(),
+        message: format!(
+            "no such vehicle file, and not a shipped vehicle name (shipped: {})",
+            SHIPPED
+                .iter()
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    })
+}

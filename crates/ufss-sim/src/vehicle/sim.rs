@@ -1,0 +1,301 @@
+//! Fixed-step simulation of the vehicle with its actuators and battery, and a recorder of
+//! named signals with units.
+use super::actuators::{shaft_power, step_actuators, ActuatorState, Command, Saturation};
+use super::dynamics::{Dynamics, Inputs, State, Wrenches};
+use super::trim::Trim;
+
+/// Recorded signals: name and unit, in record order.
+pub const SIGNALS: [(&str, &str); 33] = [
+    ("north", "m"),
+    ("east", "m"),
+    ("depth", "m"),
+    ("roll", "rad"),
+    ("pitch", "rad"),
+    ("yaw", "rad"),
+    ("u", "m/s"),
+    ("v", "m/s"),
+    ("w", "m/s"),
+    ("p", "rad/s"),
+    ("q", "rad/s"),
+    ("r", "rad/s"),
+    ("speed", "m/s"),
+    ("upper_rudder", "rad"),
+    ("lower_rudder", "rad"),
+    ("port_elevator", "rad"),
+    ("starboard_elevator", "rad"),
+    ("rpm", "rpm"),
+    ("ballast", "kg"),
+    ("trim", "m"),
+    ("net_buoyancy", "N"),
+    ("submerged_fraction", "1"),
+    ("density", "kg/m^3"),
+    ("current_north", "m/s"),
+    ("current_east", "m/s"),
+    ("thrust", "N"),
+    ("shaft_power", "W"),
+    ("battery_soc", "1"),
+    ("sat_fin_position", "count"),
+    ("sat_fin_rate", "count"),
+    ("sat_rpm", "flag"),
+    ("sat_power", "flag"),
+    ("sat_ballast_trim", "flag"),
+];
+/// Number of recorded signals.
+pub const NSIG: usize = SIGNALS.len();
+
+/// Battery state: energy drawn (Wh, Peukert-weighted).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BatteryState {
+    /// Effective energy drawn (Wh).
+    pub drawn_wh: f64,
+}
+
+/// A running simulation.
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    /// The model.
+    pub dynamics: Dynamics,
+    /// Vehicle state.
+    pub x: State,
+    /// Actuators.
+    pub act: ActuatorState,
+    /// Battery.
+    pub battery: BatteryState,
+    /// Time (s).
+    pub t: f64,
+    /// Integration step (s).
+    pub h: f64,
+    /// Saturations of the last step.
+    pub last_saturation: Saturation,
+    last_power: f64,
+}
+
+impl Simulator {
+    /// A simulator at state `x0` with actuators at `act0`, step `h` (s).
+    pub fn new(dynamics: Dynamics, x0: State, act0: ActuatorState, h: f64) -> Self {
+        let mut s = Self {
+            dynamics,
+            x: x0,
+            act: act0,
+            battery: BatteryState::default(),
+            t: 0.0,
+            h,
+            last_saturation: Saturation::default(),
+            last_power: 0.0,
+        };
+        let _ = s.dynamics.set_mass_state(act0.ballast_kg, act0.trim_m);
+        s
+    }
+
+    /// Start from a trim (actuators at the trim values, nominal ballast and trim mass).
+    pub fn from_trim(dynamics: Dynamics, trim: &Trim, h: f64) -> Self {
+        let (b, tm) = dynamics.mass_state();
+        let act = ActuatorState {
+            fins: trim.inputs.fins,
+            rpm: trim.inputs.rpm,
+            ballast_kg: b,
+            trim_m: tm,
+        };
+        Self::new(dynamics, trim.x, act, h)
+    }
+
+    /// Start at rest floating at the surface (level, at the depth where buoyancy equals
+    /// weight), heading `psi`, actuators neutral.
+    pub fn at_surface(dynamics: Dynamics, psi: f64, h: f64) -> Self {
+        let (b, tm) = dynamics.mass_state();
+        let mut x = [0.0; 12];
+        x[5] = psi;
+        x[2] = floating_depth(&dynamics);
+        let act = ActuatorState {
+            fins: [0.0; 4],
+            rpm: 0.0,
+            ballast_kg: b,
+            trim_m: tm,
+        };
+        Self::new(dynamics, x, act, h)
+    }
+
+    /// Through-water speed (m/s).
+    pub fn speed(&self) -> f64 {
+        let vc = self.dynamics.current_body(self.t, &self.x);
+        ((self.x[6] - vc[0]).powi(2) + (self.x[7] - vc[1]).powi(2) + (self.x[8] - vc[2]).powi(2))
+            .sqrt()
+    }
+
+    /// Advance one step: actuators toward `cmd`, then one RK4 step of the rigid body with the
+    /// actuator positions held, then the battery.
+    pub fn step(&mut self, cmd: &Command) {
+        let p = &self.dynamics.params;
+        let rho = self.dynamics.ocean.water(self.x[2]).density;
+        let va = (1.0 - p.file.propeller.wake_fraction) * self.speed();
+        self.last_saturation = step_actuators(p, &mut self.act, cmd, self.h, va, rho);
+        let power = shaft_power(p, self.act.rpm, va, rho);
+        self.last_power = power;
+        if let Some(bt) = &p.file.battery {
+            let elec = power / bt.motor_efficiency + bt.hotel_power_w;
+            let peukert = (elec / bt.rated_power_w).powf(bt.peukert_exponent - 1.0);
+            self.battery.drawn_wh += elec * peukert * self.h / 3600.0;
+        }
+        let (b0, t0) = self.dynamics.mass_state();
+        if b0 != self.act.ballast_kg || t0 != self.act.trim_m {
+            // Mass properties change only while the pump or trim drive runs.
+            let _ = self
+                .dynamics
+                .set_mass_state(self.act.ballast_kg, self.act.trim_m);
+        }
+        let inp = Inputs {
+            fins: self.act.fins,
+            rpm: self.act.rpm,
+        };
+        self.x = self.dynamics.rk4_step(self.t, &self.x, &inp, self.h);
+        self.t += self.h;
+    }
+
+    /// Battery state of charge (1 = full); 1 when the vehicle has no battery.
+    pub fn soc(&self) -> f64 {
+        self.dynamics.params.file.battery.as_ref().map_or(1.0, |b| {
+            (1.0 - self.battery.drawn_wh / b.capacity_wh).max(0.0)
+        })
+    }
+
+    /// The current values of [`SIGNALS`].
+    pub fn record(&self) -> [f64; NSIG] {
+        let mut w = Wrenches::default();
+        let inp = Inputs {
+            fins: self.act.fins,
+            rpm: self.act.rpm,
+        };
+        let _ = self
+            .dynamics
+            .derivative_with(self.t, &self.x, &inp, Some(&mut w));
+        let cur = self.dynamics.ocean.current_ned(self.x[2], self.t);
+        let water = self.dynamics.ocean.water(self.x[2]);
+        let s = &self.last_saturation;
+        let x = &self.x;
+        [
+            x[0],
+            x[1],
+            x[2],
+            x[3],
+            x[4],
+            x[5],
+            x[6],
+            x[7],
+            x[8],
+            x[9],
+            x[10],
+            x[11],
+            self.speed(),
+            self.act.fins[0],
+            self.act.fins[1],
+            self.act.fins[2],
+            self.act.fins[3],
+            self.act.rpm,
+            self.act.ballast_kg,
+            self.act.trim_m,
+            w.buoyancy.0 - self.dynamics.props.m * super::params::G,
+            w.buoyancy.1,
+            water.density,
+            cur[0],
+            cur[1],
+            w.propeller[0],
+            self.last_power,
+            self.soc(),
+            s.fin_position.iter().filter(|b| **b).count() as f64,
+            s.fin_rate.iter().filter(|b| **b).count() as f64,
+            f64::from(u8::from(s.rpm_limit || s.rpm_rate)),
+            f64::from(u8::from(s.power_limit)),
+            f64::from(u8::from(s.ballast_limit || s.trim_limit)),
+        ]
+    }
+
+    /// Run for `duration` seconds with commands from `control(t, sim)`, recording every
+    /// `record_every` steps (the first record is the initial state).
+    pub fn run<F>(&mut self, duration: f64, record_every: usize, mut control: F) -> Record
+    where
+        F: FnMut(f64, &Simulator) -> Command,
+    {
+        let n = (duration / self.h).round() as usize;
+        let every = record_every.max(1);
+        let mut rec = Record::default();
+        rec.push(self.t, self.record());
+        for k in 0..n {
+            let cmd = control(self.t, self);
+            self.step(&cmd);
+            if (k + 1) % every == 0 {
+                rec.push(self.t, self.record());
+            }
+        }
+        rec
+    }
+}
+
+/// Depth of the body origin (m) at which the level vehicle at rest floats: restoring heave
+/// force zero (bisection over the hull's radius band). Returns a depth below the surface
+/// band when the vehicle is heavy (it then sinks).
+pub fn floating_depth(d: &Dynamics) -> f64 {
+    let r = 0.5 * d.params.file.hull.max_diameter_m;
+    let inp = Inputs {
+        fins: [0.0; 4],
+        rpm: 0.0,
+    };
+    let heave = |z: f64| {
+        let mut w = Wrenches::default();
+        let mut x = [0.0; 12];
+        x[2] = z;
+        let _ = d.derivative_with(0.0, &x, &inp, Some(&mut w));
+        w.restoring[2]
+    };
+    let (mut lo, mut hi) = (-1.01 * r, 1.01 * r);
+    if heave(hi) > 0.0 {
+        return hi;
+    }
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if heave(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Recorded time series.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Record {
+    /// Times (s).
+    pub t: Vec<f64>,
+    /// Rows of [`SIGNALS`].
+    pub rows: Vec<[f64; NSIG]>,
+}
+
+impl Record {
+    fn push(&mut self, t: f64, row: [f64; NSIG]) {
+        self.t.push(t);
+        self.rows.push(row);
+    }
+
+    /// Column of signal `name`.
+    pub fn signal(&self, name: &str) -> Option<Vec<f64>> {
+        let i = SIGNALS.iter().position(|(n, _)| *n == name)?;
+        Some(self.rows.iter().map(|r| r[i]).collect())
+    }
+}
+
+/// Zero-order-hold command schedule from rows `(t_i, command_i)` (ascending times).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schedule {
+    /// Times (s).
+    pub t: Vec<f64>,
+    /// Commands.
+    pub cmd: Vec<Command>,
+}
+
+impl Schedule {
+    /// The command in force at `t` (the last row with `t_i <= t`; the first before it).
+    pub fn at(&self, t: f64) -> Command {
+        let i = self.t.partition_point(|&ti| ti <= t + 1e-12);
+        self.cmd[i.saturating_sub(1).min(self.cmd.len() - 1)]
+    }
+}
