@@ -127,4 +127,6 @@ def ident_study(
     fraction: float = 0.02,
     sigma_multiple: float = 20.0,
     quantize: bool = False,
+    tau_s: float | None = None,
+    output: str = "depth",
 ) -> dict[str, Any]: ...

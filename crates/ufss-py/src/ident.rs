@@ -395,7 +395,7 @@ fn study_runs<'py>(py: Python<'py>, runs: &[StudyRun]) -> PyResult<Bound<'py, Py
 /// conventional f64/f32, Joseph f32 on one log), 'consistency' (final parameter NEES).
 #[pyfunction]
 #[pyo3(signature = (model_path, kind, parameters, seeds=1, duration_s=600.0, seed0=0,
-    fraction=0.02, sigma_multiple=20.0, quantize=false))]
+    fraction=0.02, sigma_multiple=20.0, quantize=false, tau_s=None, output="depth".to_string()))]
 #[allow(clippy::too_many_arguments)]
 fn ident_study<'py>(
     py: Python<'py>,
@@ -408,6 +408,8 @@ fn ident_study<'py>(
     fraction: f64,
     sigma_multiple: f64,
     quantize: bool,
+    tau_s: Option<f64>,
+    output: String,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = load_model(model_path)?;
     let (_, truth) = scenario_model(&spec, &parameters).map_err(input_err)?;
@@ -425,6 +427,7 @@ fn ident_study<'py>(
                         duration_s,
                         fraction,
                         sigma_multiple,
+                        &output,
                     )
                 })
                 .map_err(input_err)?;
@@ -440,7 +443,7 @@ fn ident_study<'py>(
         }
         "wordlength" => {
             let r = py
-                .detach(|| wordlength_study(&spec, &parameters, duration_s, seed0))
+                .detach(|| wordlength_study(&spec, &parameters, duration_s, seed0, tau_s))
                 .map_err(input_err)?;
             d.set_item("runs", study_runs(py, &r)?)?;
         }
@@ -453,6 +456,7 @@ fn ident_study<'py>(
                         seed0..seed0 + seeds,
                         duration_s,
                         quantize,
+                        tau_s,
                     )
                 })
                 .map_err(input_err)?;

@@ -53,7 +53,7 @@ fn fig10_three_parameters() {
 fn wild_points_are_rejected_by_the_batch_filter() {
     let spec = depth_model();
     let names = vec!["A12".to_string(), "A13".to_string()];
-    let runs = wild_point_study(&spec, &names, 0..3, 600.0, 0.02, 20.0).unwrap();
+    let runs = wild_point_study(&spec, &names, 0..3, 600.0, 0.02, 20.0, "depth").unwrap();
     for (seed, n_wild, r) in runs {
         assert!(n_wild > 3, "seed {seed}: {n_wild} wild points");
         let batch = &r[0];
@@ -74,13 +74,13 @@ fn wild_points_are_rejected_by_the_batch_filter() {
 fn short_wordlength_and_consistency_runs() {
     let spec = depth_model();
     let names = vec!["A12".to_string(), "A13".to_string()];
-    let w = wordlength_study(&spec, &names, 900.0, 3).unwrap();
+    let w = wordlength_study(&spec, &names, 900.0, 3, None).unwrap();
     let (f64r, f32r) = (&w[0], &w[1]);
     for i in 0..2 {
         let rel = (f32r.estimate[i] - f64r.estimate[i]).abs() / f64r.estimate[i].abs();
         assert!(rel < 0.01, "U-D f32 vs f64: {rel}");
     }
-    let c = consistency_study(&spec, &names, 0..12, 600.0, false).unwrap();
+    let c = consistency_study(&spec, &names, 0..12, 600.0, false, Some(f64::INFINITY)).unwrap();
     let mean = c.nees.iter().sum::<f64>() / c.nees.len() as f64;
     // chi-square with 2 degrees of freedom, 12 runs: the mean is within (0.5, 4) with
     // probability > 0.999 for a consistent filter

@@ -111,85 +111,97 @@ def run(args: argparse.Namespace) -> int:
         ]
 
     # Wild points
-    w = _call(
-        _core.ident_study, model, "wild", PARAMS2, seeds=args.wild_seeds, duration_s=600.0,
-        seed0=100, fraction=0.02, sigma_multiple=20.0,
-    )
-    labels = [r["label"] for r in w["seeds"][0]["runs"]]
-    wd: dict[str, Any] = {"seeds": args.wild_seeds, "duration_s": 600.0, "runs": {}}
-    n_wild = [s["wild_points"] for s in w["seeds"]]
-    lines += [
-        f"## Wild points (2 % of depth samples +-20 sigma; {args.wild_seeds} seeds x 600 s; "
-        f"{statistics.fmean(n_wild):.1f} wild points per run)",
-        "",
-        "| filter | mean abs rel. err A12 | max | mean abs rel. err A13 | max | runs within 10 % "
-        "| mean rejected | failures |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for j, lab in enumerate(labels):
-        runs = [s["runs"][j] for s in w["seeds"]]
-        e1 = _stats([r["relative_error"][0] for r in runs])
-        e2 = _stats([r["relative_error"][1] for r in runs])
-        within = sum(1 for r in runs if all(abs(e) < 0.1 for e in r["relative_error"]))
-        rej = statistics.fmean(r["rejected"] for r in runs)
-        fails = sum(1 for r in runs if r["failure"] is not None)
-        wd["runs"][lab] = {"A12": e1, "A13": e2, "within_10pct": within, "mean_rejected": rej,
-                           "failures": fails}
-        lines.append(
-            f"| {lab} | {100 * e1['mean_abs']:.2f} % | {100 * e1['max_abs']:.2f} % | "
-            f"{100 * e2['mean_abs']:.2f} % | {100 * e2['max_abs']:.2f} % | {within}/{len(runs)} "
-            f"| {rej:.1f} | {fails} |"
+    for output in ("depth", "pitch"):
+        w = _call(
+            _core.ident_study, model, "wild", PARAMS2, seeds=args.wild_seeds, duration_s=600.0,
+            seed0=100, fraction=0.02, sigma_multiple=20.0, output=output,
         )
-    wd["mean_wild_points"] = statistics.fmean(n_wild)
-    doc["wild_points"] = wd
-    lines.append("")
+        labels = [r["label"] for r in w["seeds"][0]["runs"]]
+        wd: dict[str, Any] = {"seeds": args.wild_seeds, "duration_s": 600.0, "runs": {}}
+        n_wild = [s["wild_points"] for s in w["seeds"]]
+        lines += [
+            f"## Wild points (2 % of {output} samples +-20 sigma; {args.wild_seeds} seeds x 600 s,"
+            f" seeds 100..{99 + args.wild_seeds}; {statistics.fmean(n_wild):.1f} wild points per"
+            " run)",
+            "",
+            "| filter | mean abs rel. err A12 | max | mean abs rel. err A13 | max | runs within"
+            " 10 % | mean rejected | failures |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for j, lab in enumerate(labels):
+            runs = [s["runs"][j] for s in w["seeds"]]
+            e1 = _stats([r["relative_error"][0] for r in runs])
+            e2 = _stats([r["relative_error"][1] for r in runs])
+            within = sum(1 for r in runs if all(abs(e) < 0.1 for e in r["relative_error"]))
+            rej = statistics.fmean(r["rejected"] for r in runs)
+            fails = sum(1 for r in runs if r["failure"] is not None)
+            wd["runs"][lab] = {"A12": e1, "A13": e2, "within_10pct": within,
+                               "mean_rejected": rej, "failures": fails}
+            lines.append(
+                f"| {lab} | {100 * e1['mean_abs']:.2f} % | {100 * e1['max_abs']:.2f} % | "
+                f"{100 * e2['mean_abs']:.2f} % | {100 * e2['max_abs']:.2f} % | "
+                f"{within}/{len(runs)} | {rej:.1f} | {fails} |"
+            )
+        wd["mean_wild_points"] = statistics.fmean(n_wild)
+        doc["wild_points" if output == "depth" else f"wild_points_{output}"] = wd
+        lines.append("")
 
     # Word length
     dur = 3600.0 * args.hours
-    wl = _call(_core.ident_study, model, "wordlength", PARAMS2, duration_s=dur, seed0=0)
-    runs = {r["label"]: r for r in wl["runs"]}
-    ref = runs["U-D f64"]["estimate"]
-    lines += [
-        f"## Word length ({args.hours:g} h log, seed 0, truth {wl['truth']})",
-        "",
-        "| filter | A12 | A13 | rel. diff. to U-D f64 (max) | rel. err. to truth (max) | "
-        "failure |",
-        "|---|---|---|---|---|---|",
-    ]
-    wld: dict[str, Any] = {"duration_s": dur, "runs": {}}
-    for lab, r in runs.items():
-        est = r["estimate"]
-        diff = max(abs(a - b) / abs(b) for a, b in zip(est, ref)) if est else None
-        err = max(abs(e) for e in r["relative_error"]) if r["relative_error"] else None
-        fail = r["failure"]
-        wld["runs"][lab] = {"estimate": est, "sigma": r["sigma"], "rel_diff_to_ud_f64": diff,
-                            "rel_err": err, "failure": fail}
-        lines.append(
-            f"| {lab} | {est[0]:.6g} | {est[1]:.6g} | {diff:.2e} | {err:.2%} | "
-            f"{'none' if fail is None else f't = {fail[0]:g} s: {fail[1]}'} |"
+    for tau, tlabel in ((None, "model's tau"), (float("inf"), "tau = inf, random constants")):
+        wl = _call(
+            _core.ident_study, model, "wordlength", PARAMS2, duration_s=dur, seed0=0, tau_s=tau
         )
-    doc["wordlength"] = wld
-    lines.append("")
+        runs = {r["label"]: r for r in wl["runs"]}
+        ref = runs["U-D f64"]["estimate"]
+        lines += [
+            f"## Word length ({args.hours:g} h log, seed 0, {tlabel}; truth {wl['truth']})",
+            "",
+            "| filter | A12 | A13 | sigma A12 | rel. diff. to U-D f64 (max) | rel. err. to truth"
+            " (max) | failure |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        wld: dict[str, Any] = {"duration_s": dur, "tau_s": tau, "runs": {}}
+        for lab, r in runs.items():
+            est = r["estimate"]
+            diff = max(abs(a - b) / abs(b) for a, b in zip(est, ref))
+            err = max(abs(e) for e in r["relative_error"])
+            fail = r["failure"]
+            wld["runs"][lab] = {"estimate": est, "sigma": r["sigma"], "rel_diff_to_ud_f64": diff,
+                                "rel_err": err, "failure": fail}
+            lines.append(
+                f"| {lab} | {est[0]:.6g} | {est[1]:.6g} | {r['sigma'][0]:.3g} | {diff:.2e} | "
+                f"{err:.2%} | {'none' if fail is None else f't = {fail[0]:g} s: {fail[1]}'} |"
+            )
+        doc["wordlength" if tau is None else "wordlength_tau_inf"] = wld
+        lines.append("")
 
     # Consistency
-    for quant in (False, True):
+    variants = (
+        ("consistency", False, float("inf"), "exact model, tau = inf (random constants)"),
+        ("consistency_quantized", True, float("inf"), "12-bit quantized sensors, tau = inf"),
+        ("consistency_model_tau", False, None, "exact model, the model file's tau"),
+    )
+    for key, quant, tau, vlabel in variants:
         c = _call(
             _core.ident_study, model, "consistency", PARAMS2, seeds=args.seeds,
-            duration_s=600.0, seed0=1000, quantize=quant,
+            duration_s=600.0, seed0=1000, quantize=quant, tau_s=tau,
         )
         nees = c["nees"]
         inside = c["inside_2sigma"]
         both = sum(1 for v in inside if all(v)) / len(inside)
         each = [sum(1 for v in inside if v[i]) / len(inside) for i in range(len(PARAMS2))]
-        key = "consistency_quantized" if quant else "consistency"
-        doc[key] = {"seeds": args.seeds, "duration_s": 600.0, "nees_mean": statistics.fmean(nees),
-                    "fraction_both_inside_2sigma": both, "fraction_inside_2sigma": each}
+        doc[key] = {"seeds": args.seeds, "duration_s": 600.0, "tau_s": tau, "quantized": quant,
+                    "nees_mean": statistics.fmean(nees), "fraction_both_inside_2sigma": both,
+                    "fraction_inside_2sigma": each}
+        half = 1.96 * 2 / args.seeds ** 0.5
         lines += [
-            f"## Consistency ({args.seeds} seeds x 600 s, {'12-bit quantized sensors' if quant else 'exact model'})",
+            f"## Consistency ({args.seeds} seeds x 600 s, seeds 1000..{999 + args.seeds}; "
+            f"{vlabel})",
             "",
             f"- final parameter NEES mean {statistics.fmean(nees):.3f} (2 expected for 2 "
-            f"parameters; 95 % band for the mean of {args.seeds}: "
-            f"{2 - 1.96 * 2 / args.seeds ** 0.5:.2f} .. {2 + 1.96 * 2 / args.seeds ** 0.5:.2f})",
+            f"parameters; 95 % band for the mean of {args.seeds}: {2 - half:.2f} .. "
+            f"{2 + half:.2f})",
             f"- truth inside +-2 sigma: A12 {each[0]:.0%}, A13 {each[1]:.0%}, both {both:.0%} "
             "(95.4 % expected per parameter)",
             "",

@@ -64,6 +64,16 @@ fn default_prior(nominal: f64) -> (f64, f64) {
 /// The identifier's model for a scenario: parameters `names` started at zero (Fig. 10: "the
 /// initial parameter estimates are zero"), with the file's sigma and tau where it names them.
 pub fn scenario_model(spec: &ModelSpec, names: &[String]) -> Result<(ModelSpec, Vec<f64>), String> {
+    scenario_model_tau(spec, names, None)
+}
+
+/// [`scenario_model`] with every parameter's correlation time replaced by `tau_s` when given
+/// (`f64::INFINITY`: random constants).
+pub fn scenario_model_tau(
+    spec: &ModelSpec,
+    names: &[String],
+    tau_s: Option<f64>,
+) -> Result<(ModelSpec, Vec<f64>), String> {
     let mut list = Vec::new();
     let mut truth = Vec::new();
     for n in names {
@@ -91,7 +101,7 @@ pub fn scenario_model(spec: &ModelSpec, names: &[String]) -> Result<(ModelSpec, 
             .map(|p| (p.sigma, p.tau_s))
             .unwrap_or_else(|| default_prior(nominal));
         truth.push(nominal);
-        list.push((n.clone(), sigma, tau));
+        list.push((n.clone(), sigma, tau_s.unwrap_or(tau)));
     }
     let refs: Vec<(&str, f64, f64, f64)> = list
         .iter()
@@ -227,7 +237,7 @@ fn run_one(
     })
 }
 
-/// Wild-point study: `seeds` runs of `duration_s` with a fraction of depth samples replaced by
+/// Wild-point study: `seeds` runs of `duration_s` with a fraction of `output` samples replaced by
 /// +-k sigma outliers; the batch U-D filter and the per-measurement EKF, each with the model's
 /// gate and without a gate. Returns per seed the four runs and the number of wild points.
 pub fn wild_point_study(
@@ -237,13 +247,14 @@ pub fn wild_point_study(
     duration_s: f64,
     fraction: f64,
     sigma_multiple: f64,
+    output: &str,
 ) -> Result<Vec<(u64, usize, Vec<StudyRun>)>, String> {
     let (model, truth) = scenario_model(spec, names)?;
     let depth = spec
         .outputs
         .iter()
-        .position(|o| o == "depth")
-        .ok_or("the model has no `depth` output")?;
+        .position(|o| o == output)
+        .ok_or_else(|| format!("the model has no `{output}` output"))?;
     let mut out = Vec::new();
     for seed in seeds {
         let data = simulate(
@@ -311,14 +322,16 @@ pub fn wild_point_study(
 }
 
 /// Word-length study: one log of `duration_s`; U-D in f64 and f32, conventional covariance in
-/// f64 and f32, Joseph in f32 (all batch-sequential, the model's gate).
+/// f64 and f32, Joseph in f32 (all batch-sequential, the model's gate); `tau_s` overrides the
+/// parameters' correlation time.
 pub fn wordlength_study(
     spec: &ModelSpec,
     names: &[String],
     duration_s: f64,
     seed: u64,
+    tau_s: Option<f64>,
 ) -> Result<Vec<StudyRun>, String> {
-    let (model, truth) = scenario_model(spec, names)?;
+    let (model, truth) = scenario_model_tau(spec, names, tau_s)?;
     let data = simulate(
         spec,
         &SimOptions {
@@ -397,15 +410,17 @@ pub struct ConsistencyResult {
 }
 
 /// Runs the batch U-D identifier on `seeds` independent simulations (exact model, no
-/// quantization, no wild points) and collects the final parameter NEES.
+/// quantization unless `quantize`, no wild points) and collects the final parameter NEES;
+/// `tau_s` overrides the parameters' correlation time.
 pub fn consistency_study(
     spec: &ModelSpec,
     names: &[String],
     seeds: std::ops::Range<u64>,
     duration_s: f64,
     quantize: bool,
+    tau_s: Option<f64>,
 ) -> Result<ConsistencyResult, String> {
-    let (model, truth) = scenario_model(spec, names)?;
+    let (model, truth) = scenario_model_tau(spec, names, tau_s)?;
     let np = truth.len();
     let mut res = ConsistencyResult {
         nees: Vec::new(),
