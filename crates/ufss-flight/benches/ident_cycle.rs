@@ -1,0 +1,142 @@
+//! Cost of one 1 s measurement cycle of the seed paper's identifier (5 states + 2 parameters,
+//! 3 scalar measurements): one fine-step time update (eqs. (5), (6), (11)) and the sequential
+//! measurement update of Fig. 8, with and without the batch-boundary fold and recompute of
+//! Phi_x and Psi (Fig. 9, eq. (4)). Results in benches/RESULTS.md, section "Identifier".
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use std::hint::black_box;
+use ufss_flight::ident::{
+    Entry, Identifier, LinearModel, ParameterSpec, Scheme, Settings, UdIdentifier,
+};
+use ufss_flight::linalg::{mat_vec, phi_psi};
+
+type Id = UdIdentifier<f64, 5, 1, 3, 2, 7>;
+
+fn model() -> LinearModel<f64, 5, 1, 3> {
+    let mut m = LinearModel::<f64, 5, 1, 3>::zeros();
+    m.a = [
+        [-1.0, -0.5, -0.08, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0, 0.0],
+        [-0.002, -0.01, -0.0589, -0.4, 0.0],
+        [0.0, 0.0, 0.0, 1.0, 0.0],
+    ];
+    m.b = [[0.04], [0.0], [0.0], [0.0], [0.0]];
+    m.gamma[0][0] = 1.0;
+    m.gamma[1][3] = 1.0;
+    m.n_w = 2;
+    m.q = [4e-4, 4e-4, 0.0, 0.0, 0.0];
+    m.h = [
+        [0.0, 0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, 1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0, 0.0],
+    ];
+    m.r = [0.1, 0.01, 0.0025];
+    m
+}
+
+/// Noise-free square-wave data (the cost does not depend on the noise).
+fn data(n: usize) -> Vec<([f64; 1], [Option<f64>; 3])> {
+    let m = model();
+    let (phi, psi) = phi_psi(&m.a, 1.0).unwrap();
+    let mut x = [0.0; 5];
+    (0..n)
+        .map(|k| {
+            let u = if (k / 30) % 2 == 0 { 5.0 } else { -5.0 };
+            let f = mat_vec(&psi, &m.b_times(&[u]));
+            let px = mat_vec(&phi, &x);
+            for i in 0..5 {
+                x[i] = px[i] + f[i];
+            }
+            ([u], [Some(x[4]), Some(x[2]), Some(x[1])])
+        })
+        .collect()
+}
+
+fn identifier() -> Id {
+    let p = |n: &str, s: f64| ParameterSpec {
+        entry: Entry::parse(n).unwrap(),
+        initial: 0.0,
+        sigma: s,
+        tau_s: 1e6,
+    };
+    Identifier::new(
+        model(),
+        [p("A12", 1.0), p("A13", 0.3)],
+        Settings {
+            batch_s: 5.0,
+            fine_steps: 5,
+            gate_sigma: Some(4.0),
+            scheme: Scheme::BatchSequential,
+        },
+        [0.0; 5],
+        [1.0; 5],
+    )
+    .unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    let d = data(400);
+    // Position the filter 200 s into a run (converged), at the start of a batch.
+    let mut base = identifier();
+    for (u, z) in &d[..200] {
+        base.step(u).unwrap();
+        base.measure(z).unwrap();
+    }
+    assert_eq!(base.steps() % 5, 0);
+    let mut g = c.benchmark_group("ident_cycle_5x2_3meas");
+    g.bench_function("batch_of_5_cycles_incl_boundary", |b| {
+        b.iter_batched(
+            || base.clone(),
+            |mut id| {
+                for (u, z) in &d[200..205] {
+                    id.step(black_box(u)).unwrap();
+                    id.measure(black_box(z)).unwrap();
+                }
+                id
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    let mut inner = base.clone();
+    for (u, z) in &d[200..201] {
+        inner.step(u).unwrap();
+        inner.measure(z).unwrap();
+    }
+    g.bench_function("inner_cycle", |b| {
+        b.iter_batched(
+            || inner.clone(),
+            |mut id| {
+                id.step(black_box(&d[201].0)).unwrap();
+                id.measure(black_box(&d[201].1)).unwrap();
+                id
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    let mut before_boundary = base.clone();
+    for (u, z) in &d[200..204] {
+        before_boundary.step(u).unwrap();
+        before_boundary.measure(z).unwrap();
+    }
+    g.bench_function("boundary_cycle", |b| {
+        b.iter_batched(
+            || before_boundary.clone(),
+            |mut id| {
+                id.step(black_box(&d[204].0)).unwrap();
+                assert_eq!(id.steps() % 5, 0);
+                id.measure(black_box(&d[204].1)).unwrap();
+                id
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.bench_function("phi_psi_5x5_dt1", |b| {
+        let a = model().a;
+        b.iter(|| phi_psi(black_box(&a), black_box(1.0)).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
