@@ -221,29 +221,44 @@ pub fn phi_psi<T: Real, const N: usize>(
             *v = *v * hs;
         }
     }
+    // Even/odd splitting (Higham 2005, eq. (2.3)): with V = sum_{k even} c_k Y^k and
+    // E = sum_{k odd} c_k Y^(k-1) (even powers only), the numerator is p = V + Y E, the
+    // denominator q = V - Y E, and the Psi sum is 2 E. Only even powers are formed.
     let eye = identity::<T, N>();
-    let mut p = eye; // numerator  sum c_k Y^k
-    let mut q = eye; // denominator sum (-1)^k c_k Y^k
-    let mut w = [[T::zero(); N]; N]; // sum_{k odd} 2 c_k Y^(k-1)
-    let mut pow_prev = eye; // Y^(k-1)
-    for (k, &ck) in c.iter().enumerate().take(m + 1).skip(1) {
-        let pow = mat_mul(&pow_prev, &y); // Y^k
-        let ck_t = T::lit(ck);
-        let sign = if k % 2 == 0 { ck_t } else { -ck_t };
-        for i in 0..N {
-            for j in 0..N {
-                p[i][j] = p[i][j] + ck_t * pow[i][j];
-                q[i][j] = q[i][j] + sign * pow[i][j];
-                if k % 2 == 1 {
-                    w[i][j] = w[i][j] + T::lit(2.0 * ck) * pow_prev[i][j];
-                }
+    let y2 = mat_mul(&y, &y);
+    let mut v = [[T::zero(); N]; N];
+    let mut e = [[T::zero(); N]; N];
+    let mut pow = eye; // Y^(2i)
+    let mut i = 0usize;
+    loop {
+        let ce = T::lit(c[2 * i]);
+        let co = if 2 * i < m {
+            T::lit(c[2 * i + 1])
+        } else {
+            T::zero()
+        };
+        for r in 0..N {
+            for col in 0..N {
+                v[r][col] = v[r][col] + ce * pow[r][col];
+                e[r][col] = e[r][col] + co * pow[r][col];
             }
         }
-        pow_prev = pow;
+        i += 1;
+        if 2 * i > m {
+            break;
+        }
+        pow = mat_mul(&pow, &y2);
     }
-    for row in w.iter_mut() {
-        for v in row.iter_mut() {
-            *v = *v * hs;
+    let u = mat_mul(&y, &e);
+    let mut p = v;
+    let mut q = v;
+    let mut w = e;
+    let two_hs = T::lit(2.0) * hs;
+    for r in 0..N {
+        for col in 0..N {
+            p[r][col] = p[r][col] + u[r][col];
+            q[r][col] = q[r][col] - u[r][col];
+            w[r][col] = w[r][col] * two_hs;
         }
     }
     solve2(&q, &mut p, &mut w)?;
