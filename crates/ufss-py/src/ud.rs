@@ -79,14 +79,14 @@ fn parse_kind(kind: &str) -> PyResult<Mechanization> {
         "conventional" => Ok(Mechanization::Conventional),
         "joseph" => Ok(Mechanization::Joseph),
         _ => Err(PyValueError::new_err(format!(
-            "kind: {kind:?} is not one of 'ud', 'conventional', 'joseph'"
+            "kind: '{kind}' is not one of 'ud', 'conventional', 'joseph'"
         ))),
     }
 }
 
 fn parse_word(dtype: &str) -> PyResult<Word> {
     Word::parse(dtype).ok_or_else(|| {
-        PyValueError::new_err(format!("dtype: {dtype:?} is not one of 'f64', 'f32'"))
+        PyValueError::new_err(format!("dtype: '{dtype}' is not one of 'f64', 'f32'"))
     })
 }
 
@@ -449,7 +449,7 @@ impl PyFilter {
         };
         let f = &mut self.f;
         let res = py.detach(|| f.run(&seq, store_P));
-        let out = res.map_err(|(_, e)| to_py(e))?;
+        let out = res.map_err(to_py)?;
         let d = PyDict::new(py);
         let shaped = |v: Vec<f64>, c: usize| Array2::from_shape_vec((steps, c), v);
         let bad = |_| PyValueError::new_err("run: output shape mismatch");

@@ -710,17 +710,11 @@ impl AnyFilter {
     }
 
     /// Runs a whole sequence (see [`Sequence`]); `full_p` also records every covariance.
-    /// On a refusal at step k the outputs hold steps 0..k-1 and the filter is where step k
-    /// stopped (the refused call itself changed nothing).
-    pub fn run(
-        &mut self,
-        seq: &Sequence<'_>,
-        full_p: bool,
-    ) -> Result<RunOutput, (RunOutput, AnyError)> {
+    /// On a refusal at step k ([`AnyError::AtStep`]) the filter is where step k stopped (the
+    /// refused call itself changed nothing) and no outputs are returned.
+    pub fn run(&mut self, seq: &Sequence<'_>, full_p: bool) -> Result<RunOutput, AnyError> {
         let mut out = RunOutput::default();
-        match self.inner.run(seq, &mut out, full_p) {
-            Ok(()) => Ok(out),
-            Err(e) => Err((out, e)),
-        }
+        self.inner.run(seq, &mut out, full_p)?;
+        Ok(out)
     }
 }

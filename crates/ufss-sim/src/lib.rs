@@ -4,3 +4,4 @@
 pub mod ident;
 pub mod filters;
 pub mod vehicle;
+pub mod studies;

@@ -88,6 +88,14 @@ impl<T: Real, const N: usize> CovarianceFilter<T, N> for UdFilter<T, N> {
         &self.x
     }
 
+    fn add_known_input(&mut self, bu: &[T; N]) -> Result<(), FilterError> {
+        check_finite(Operand::X, bu)?;
+        for i in 0..N {
+            self.x[i] = self.x[i] + bu[i];
+        }
+        Ok(())
+    }
+
     fn covariance(&self) -> [[T; N]; N] {
         self.f.covariance()
     }

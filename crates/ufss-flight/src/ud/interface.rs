@@ -376,6 +376,9 @@ pub trait CovarianceFilter<T: Real, const N: usize>: Clone {
     /// Variance along direction `v`, v' P v (for U-D computed from the factors as
     /// sum_i d_i (U' v)_i^2, which keeps thin directions that a rebuilt P rounds away).
     fn variance_along(&self, v: &[T; N]) -> T;
+    /// Adds the effect of a known input to the estimate, x += B u (FilterPy's `B u` term of
+    /// `predict`); the covariance is unchanged. Refuses non-finite `bu`.
+    fn add_known_input(&mut self, bu: &[T; N]) -> Result<(), FilterError>;
     /// Time update with diagonal process noise `q` (one variance per column of G).
     fn predict(
         &mut self,

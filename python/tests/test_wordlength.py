@@ -1,0 +1,57 @@
+"""``ufss wordlength``: outputs, the findings it is built to show, and bad arguments."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from ufss.cli import main
+
+
+def test_wordlength_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "wl"
+    assert main(["wordlength", "--steps", "20000", "--check-every", "5000", "--out", str(out)]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert names == {"ill_conditioned.csv", "long_run.csv", "long_run_summary.csv", "wordlength.json", "wordlength.png"}
+    ill = pd.read_csv(out / "ill_conditioned.csv")
+    assert set(ill["method"]) == {"ud", "conventional", "joseph"}
+    assert set(ill["dtype"]) == {"f64", "f32"}
+    # The findings the study exists for: U-D stays positive definite everywhere; the
+    # conventional f32 filter fails outright below sqrt(eps_f32) = 3.4e-4.
+    assert ill.loc[ill["method"] == "ud", "positive_definite"].all()
+    conv32 = ill[(ill["method"] == "conventional") & (ill["dtype"] == "f32")]
+    assert conv32.loc[conv32["failed"], "d"].max() < 3.5e-4
+    long = pd.read_csv(out / "long_run.csv")
+    assert long["step"].max() == 20000
+    doc = json.loads((out / "wordlength.json").read_text())
+    assert doc["long_run"]["steps"] == 20000
+    assert (out / "wordlength.png").stat().st_size > 10_000
+    text = capsys.readouterr().out
+    assert "Ill-conditioned update" in text and "Long run" in text
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--steps", "0"], "--steps: 0 must be >= 1"),
+        (["--steps", "100", "--check-every", "1000"], "--check-every: 1000 must be between 1 and --steps (100)"),
+        (["--seed", "-1"], "--seed: -1 must be >= 0"),
+    ],
+)
+def test_bad_arguments_exit_2_and_write_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    out = tmp_path / "wl"
+    assert main(["wordlength", *argv, "--out", str(out)]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_parent_directory(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "no" / "such" / "dir"
+    assert main(["wordlength", "--steps", "10", "--check-every", "5", "--out", str(out)]) == 2
+    assert "parent directory" in capsys.readouterr().err
