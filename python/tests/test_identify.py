@@ -190,3 +190,14 @@ def test_cli_identify_study_small(run_cli, tmp_path: Path) -> None:
     assert 0.0 < doc["consistency"]["nees_mean"] < 20.0
     assert "batch U-D, gated" in doc["wild_points"]["runs"]
     assert (out / "study.md").read_text().startswith("# Identifier study")
+
+
+def test_word_length_and_covariance_baselines_share_the_interface(log_csv: Path) -> None:
+    ref = identify(log_csv, MODEL)
+    for opts in ({"dtype": "f32"}, {"covariance": "conventional"}, {"covariance": "joseph", "dtype": "f32"}):
+        r = identify(log_csv, MODEL, **opts)
+        for n in TRUTH:
+            assert r.estimate[n] == pytest.approx(ref.estimate[n], rel=1e-3), opts
+    ekf = identify(log_csv, MODEL, scheme="per_measurement")
+    for n, t in TRUTH.items():
+        assert abs(ekf.estimate[n] - t) < 0.1 * abs(t)

@@ -455,3 +455,25 @@ fn entry_names_round_trip() {
         assert_eq!(Entry::parse(bad), Err(EntryNameError::Syntax), "{bad}");
     }
 }
+
+#[test]
+fn identifier_cycle_allocates_nothing() {
+    let truth = truth_model();
+    let data = simulate(&truth, 100, 21);
+    let mut id: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+        filter_model(&truth),
+        [spec("A12", 1.0), spec("A13", 0.3)],
+        settings(Scheme::BatchSequential),
+        [0.0; 5],
+        X0_VAR,
+    )
+    .unwrap();
+    let info = allocation_counter::measure(|| {
+        for d in &data {
+            id.step(&d.u).unwrap();
+            id.measure(&d.z.map(Some)).unwrap();
+        }
+    });
+    assert_eq!(id.folds(), 20);
+    assert_eq!(info.count_total, 0);
+}
