@@ -4,11 +4,13 @@
 //! error can name the argument and its expected shape.
 
 use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{AllowTypeChange, IntoPyArray, PyArrayLikeDyn, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods,
+};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyArithmeticError, PyAttributeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyFloat, PyInt, PyTuple};
 use ufss_flight::ud::FilterError;
 use ufss_sim::filters::{AnyError, AnyFilter, Mechanization, Sequence, Series, Word, MAX_STATES};
 
@@ -19,7 +21,9 @@ create_exception!(
     "The covariance lost positive definiteness (innovation variance h P h' + r <= 0)."
 );
 
-type Arr<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+/// An array argument as Python passed it: a float, a float64 array, or anything numpy can turn
+/// into one.
+type Arr<'py> = Bound<'py, PyAny>;
 
 /// Row-major values and shape of an array argument.
 struct Data {
@@ -27,15 +31,43 @@ struct Data {
     shape: Vec<usize>,
 }
 
-fn data(a: &Arr<'_>) -> Data {
-    let view = a.as_array();
+/// Reads an argument without a numpy round trip where it can: a Python float or int directly,
+/// a float64 ndarray by view, anything else through `numpy.asarray(dtype=float64)`.
+fn data(a: &Arr<'_>) -> PyResult<Data> {
+    if a.is_instance_of::<PyFloat>() || a.is_instance_of::<PyInt>() {
+        return Ok(Data {
+            v: vec![a.extract::<f64>()?],
+            shape: Vec::new(),
+        });
+    }
+    let owned;
+    let arr: &Bound<'_, PyArrayDyn<f64>> = match a.cast::<PyArrayDyn<f64>>() {
+        Ok(x) => x,
+        Err(_) => {
+            let like: PyArrayLikeDyn<'_, f64, AllowTypeChange> = a.extract()?;
+            owned = like;
+            return Ok(view_data(&owned.as_array(), owned.shape()));
+        }
+    };
+    // A contiguous array is copied out directly; a strided one goes through a borrowed view.
+    if let Ok(v) = arr.to_vec() {
+        return Ok(Data {
+            v,
+            shape: arr.shape().to_vec(),
+        });
+    }
+    let ro = arr.try_readonly()?;
+    Ok(view_data(&ro.as_array(), arr.shape()))
+}
+
+fn view_data(view: &numpy::ndarray::ArrayViewD<'_, f64>, shape: &[usize]) -> Data {
     let v = match view.as_slice() {
         Some(s) => s.to_vec(),
         None => view.iter().copied().collect(),
     };
     Data {
         v,
-        shape: a.shape().to_vec(),
+        shape: shape.to_vec(),
     }
 }
 
@@ -103,7 +135,7 @@ impl PyFilter {
     }
 
     fn vector(&self, name: &str, a: &Arr<'_>) -> PyResult<Vec<f64>> {
-        let d = data(a);
+        let d = data(a)?;
         if d.shape != [self.n()] {
             return Err(bad_shape(name, &format!("({},)", self.n()), &d.shape));
         }
@@ -111,7 +143,7 @@ impl PyFilter {
     }
 
     fn matrix(&self, name: &str, a: &Arr<'_>) -> PyResult<Vec<f64>> {
-        let d = data(a);
+        let d = data(a)?;
         if d.shape != [self.n(), self.n()] {
             let n = self.n();
             return Err(bad_shape(name, &format!("({n}, {n})"), &d.shape));
@@ -132,7 +164,7 @@ impl PyFilter {
     fn new(kind: &str, x: Arr<'_>, P: Arr<'_>, dtype: &str) -> PyResult<Self> {
         let kind = parse_kind(kind)?;
         let word = parse_word(dtype)?;
-        let xd = data(&x);
+        let xd = data(&x)?;
         if xd.shape.len() != 1 || xd.shape[0] == 0 || xd.shape[0] > MAX_STATES {
             return Err(bad_shape(
                 "x",
@@ -141,7 +173,7 @@ impl PyFilter {
             ));
         }
         let n = xd.shape[0];
-        let pd = data(&P);
+        let pd = data(&P)?;
         if pd.shape != [n, n] {
             return Err(bad_shape("P", &format!("({n}, {n})"), &pd.shape));
         }
@@ -225,13 +257,13 @@ impl PyFilter {
     fn predict(&mut self, Phi: Arr<'_>, G: Arr<'_>, q: Arr<'_>) -> PyResult<()> {
         let n = self.n();
         let phi = self.matrix("Phi", &Phi)?;
-        let g = data(&G);
+        let g = data(&G)?;
         let r = match g.shape.as_slice() {
             [a] if *a == n => 1,
             [a, r] if *a == n => *r,
             _ => return Err(bad_shape("G", &format!("({n}, r) or ({n},)"), &g.shape)),
         };
-        let q = data(&q);
+        let q = data(&q)?;
         let full = match q.shape.as_slice() {
             [] if r == 1 => false,
             [a] if *a == r => false,
@@ -259,7 +291,7 @@ impl PyFilter {
         gate: Option<f64>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let n = self.n();
-        let (z, h, r) = (data(&z), data(&h), data(&r));
+        let (z, h, r) = (data(&z)?, data(&h)?, data(&r)?);
         let scalar = z.shape.is_empty();
         let m = if scalar {
             if h.shape != [n] {
@@ -323,7 +355,7 @@ impl PyFilter {
             .collect::<PyResult<Vec<usize>>>()?;
         let k = idx.len();
         let spread = |name: &str, a: &Arr<'_>| -> PyResult<Vec<f64>> {
-            let d = data(a);
+            let d = data(a)?;
             match d.shape.as_slice() {
                 [] => Ok(vec![d.v[0]; k]),
                 [m] if *m == k => Ok(d.v),
@@ -366,7 +398,7 @@ impl PyFilter {
         store_P: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let n = self.n();
-        let z = data(&z);
+        let z = data(&z)?;
         let (steps, m) = match z.shape.as_slice() {
             [t, m] => (*t, *m),
             [t] => (*t, 1),
@@ -389,9 +421,9 @@ impl PyFilter {
                 ))
             }
         };
-        let phi = data(&Phi);
+        let phi = data(&Phi)?;
         let phi_ps = series("Phi", &phi, &[n, n])?;
-        let g = data(&G);
+        let g = data(&G)?;
         let r_in = match g.shape.as_slice() {
             [a, r] if *a == n => *r,
             [_, a, r] if *a == n => *r,
@@ -404,11 +436,11 @@ impl PyFilter {
             }
         };
         let g_ps = series("G", &g, &[n, r_in])?;
-        let q = data(&q);
+        let q = data(&q)?;
         let q_ps = series("q", &q, &[r_in])?;
-        let h = data(&H);
+        let h = data(&H)?;
         let h_ps = series("H", &h, &[m, n])?;
-        let rr = data(&r);
+        let rr = data(&r)?;
         let r_ps = series("r", &rr, &[m])?;
         let mask: Option<Vec<bool>> = match valid {
             None => None,
