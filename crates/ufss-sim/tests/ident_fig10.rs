@@ -86,3 +86,25 @@ fn short_wordlength_and_consistency_runs() {
     // probability > 0.999 for a consistent filter
     assert!(mean > 0.5 && mean < 4.0, "NEES mean {mean}");
 }
+
+#[test]
+fn fig10_on_the_vehicle_derived_model() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/ufss_depth_vehicle.toml"
+    );
+    let spec = ModelSpec::from_file(std::path::Path::new(path)).unwrap();
+    let r = fig10(
+        &spec,
+        &Fig10Options {
+            amplitude: 0.5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(r.truth, vec![-0.822072, -0.0326127]);
+    assert!(r.convergence_s.expect("converged") <= 300.0);
+    for e in &r.final_relative_error {
+        assert!(e.abs() < 0.1);
+    }
+}
