@@ -11,6 +11,7 @@ pub mod csvlog;
 pub mod dynid;
 pub mod excitation;
 pub mod model_file;
+pub mod reduce;
 pub mod runner;
 pub mod scenarios;
 pub mod simulate;
