@@ -10,6 +10,8 @@ from __future__ import annotations
 from . import ud
 from .ud import ConventionalFilter, JosephFilter, UDFilter
 from .identify import IdentificationResult, identify
+from . import vehicle
+from .vehicle import SimulationResult, Vehicle, simulate
 
 __all__ = [
     "ud",
@@ -18,5 +20,9 @@ __all__ = [
     "JosephFilter",
     "identify",
     "IdentificationResult",
+    "vehicle",
+    "Vehicle",
+    "simulate",
+    "SimulationResult",
 ]
 __version__ = "0.1.0"

@@ -130,3 +130,29 @@ def ident_study(
     tau_s: float | None = None,
     output: str = "depth",
 ) -> dict[str, Any]: ...
+
+# --- Vehicle simulation (crates/ufss-py/src/vehicle.rs) -------------------------------------
+
+class VehicleFileError(ValueError):
+    """A vehicle file was refused: the message names the file, the key and the allowed range."""
+
+class VehicleModel:
+    """A loaded, validated vehicle (wrapped by :class:`ufss.vehicle.Vehicle`)."""
+
+    @staticmethod
+    def load(name_or_path: str) -> "VehicleModel": ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def source(self) -> str: ...
+    def summary(self) -> dict[str, Any]: ...
+    def trim(self, speed: float, depth: float, heading: float = 0.0,
+             ocean: dict[str, Any] | None = None) -> dict[str, Any]: ...
+    def linearize(self, speed: float, depth: float, heading: float = 0.0,
+                  ocean: dict[str, Any] | None = None) -> dict[str, Any]: ...
+    def simulate(self, times: ArrayLike, rows: ArrayLike, duration: float, step: float,
+                 record_every: int, initial: str, speed: float, depth: float, heading: float,
+                 x0: ArrayLike | None = None, ocean: dict[str, Any] | None = None) -> dict[str, Any]: ...
+    def maneuver(self, kind: str, speed: float, depth: float, amplitude: float,
+                 rpm: float | None = None, duration: float | None = None, step: float = 0.1,
+                 depth_hold: bool = True, ocean: dict[str, Any] | None = None) -> dict[str, Any]: ...

@@ -15,7 +15,9 @@ from typing import Sequence
 from .errors import UfssError
 
 #: Sub-command modules, in the order ``ufss --help`` lists them.
-COMMANDS: tuple[str, ...] = ("wordlength", "fig10", "identify", "identify_study")
+COMMANDS: tuple[str, ...] = (
+    "wordlength", "fig10", "identify", "identify_study", "trim", "linearize", "maneuver",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 mod ident;
 mod studies;
 mod ud;
+mod vehicle;
 
 /// The native module behind the `ufss` Python package.
 #[pymodule]
@@ -12,5 +13,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ud::register(m)?;
     studies::register(m)?;
     ident::register(m)?;
+    vehicle::register(m)?;
     Ok(())
 }

@@ -33,8 +33,10 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
-    let mut ocean = Ocean::default();
-    ocean.current_uniform = [0.3, 0.2, 0.0];
+    let ocean = Ocean {
+        current_uniform: [0.3, 0.2, 0.0],
+        ..Ocean::default()
+    };
     let dc = Dynamics::new(load_vehicle("ufss").unwrap(), ocean).unwrap();
     g.bench_function("ufss_6dof_rk4_0.2s_with_current", |b| {
         b.iter(|| {

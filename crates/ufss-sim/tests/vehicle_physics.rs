@@ -255,10 +255,14 @@ fn buoyancy_is_lost_at_depth() {
     let loss_lb = (b0 - b1) / 4.448_221_615;
     assert!(loss_lb > 5.0 && loss_lb < 25.0, "loss {loss_lb} lb");
     // Fresher water: buoyancy falls; saltier: it rises (salinity either way).
-    let mut fresh = Ocean::default();
-    fresh.profile_salinity_psu = vec![34.0; 5];
-    let mut salty = Ocean::default();
-    salty.profile_salinity_psu = vec![36.0; 5];
+    let fresh = Ocean {
+        profile_salinity_psu: vec![34.0; 5],
+        ..Ocean::default()
+    };
+    let salty = Ocean {
+        profile_salinity_psu: vec![36.0; 5],
+        ..Ocean::default()
+    };
     let p = load_vehicle("ufss").unwrap();
     let bf = Dynamics::new(p.clone(), fresh).unwrap().buoyancy_at(100.0);
     let bs = Dynamics::new(p, salty).unwrap().buoyancy_at(100.0);

@@ -7,6 +7,7 @@
 #![allow(clippy::needless_range_loop)]
 pub mod actuators;
 pub mod dynamics;
+pub mod maneuvers;
 pub mod math;
 pub mod ocean;
 pub mod params;
@@ -17,7 +18,7 @@ pub use actuators::{ActuatorState, Command, Saturation};
 pub use dynamics::{Dynamics, Inputs, State, NX, STATE_NAMES};
 pub use ocean::Ocean;
 pub use params::{VehicleFileError, VehicleParams};
-pub use sim::{Record, Schedule, Simulator, SIGNALS};
+pub use sim::{simulate_open_loop, Initial, Record, Schedule, Simulator, SIGNALS};
 pub use trim::{linearize, trim_level, Linear, Trim};
 
 use std::path::Path;

@@ -73,6 +73,9 @@ pub struct HullFile {
     pub profile_diameter_m: Vec<f64>,
     /// Number of strips for cross-flow drag and surface buoyancy.
     pub strips: usize,
+    /// `"midpoint"` (strip centres, total width L) or `"fossen_endpoints"` (n + 1 points from
+    /// tail to nose, each of width L/n, as crossFlowDrag in Fossen's gnc.py).
+    pub strip_rule: String,
     /// 2-D cross-flow drag coefficient of a section.
     pub crossflow_cd: f64,
     /// `"both"` (axisymmetric cross-flow) or `"horizontal"` (sway/yaw only, as Fossen's REMUS).
@@ -921,12 +924,26 @@ impl VehicleParams {
         let x_tail = *h.profile_x_m.last().unwrap_or(&x_nose);
         let n = h.strips;
         let dx = (x_nose - x_tail) / n as f64;
-        let strips = (0..n)
-            .map(|i| {
-                let x = x_tail + (i as f64 + 0.5) * dx;
-                (x, dx, super::math::interp(&xs, &ds, x))
-            })
-            .collect();
+        let endpoints = c.choice(
+            "hull.strip_rule",
+            &h.strip_rule,
+            &["midpoint", "fossen_endpoints"],
+        )? == "fossen_endpoints";
+        let strips = if endpoints {
+            (0..=n)
+                .map(|i| {
+                    let x = x_tail + i as f64 * dx;
+                    (x, dx, super::math::interp(&xs, &ds, x))
+                })
+                .collect()
+        } else {
+            (0..n)
+                .map(|i| {
+                    let x = x_tail + (i as f64 + 0.5) * dx;
+                    (x, dx, super::math::interp(&xs, &ds, x))
+                })
+                .collect()
+        };
 
         let fins: [Fin; 4] = fins
             .try_into()

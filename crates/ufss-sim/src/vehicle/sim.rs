@@ -299,3 +299,120 @@ impl Schedule {
         self.cmd[i.saturating_sub(1).min(self.cmd.len() - 1)]
     }
 }
+
+/// Initial condition of an open-loop run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Initial {
+    /// Trimmed level flight at through-water `speed` (m/s), `depth` (m), `heading` (rad).
+    Trim {
+        /// Speed (m/s).
+        speed: f64,
+        /// Depth (m).
+        depth: f64,
+        /// Heading (rad).
+        heading: f64,
+    },
+    /// At rest, floating at the surface.
+    Surface {
+        /// Heading (rad).
+        heading: f64,
+    },
+    /// An explicit state with actuators at `fins` (rad) and `rpm`.
+    State {
+        /// 12-state vector.
+        x: State,
+        /// Fin positions (rad).
+        fins: [f64; 4],
+        /// Shaft speed (rpm).
+        rpm: f64,
+    },
+}
+
+/// Open-loop run: `rows` of commands `[upper, lower, port, starboard (rad), rpm, ballast (kg),
+/// trim (m)]` held from `times` (zero-order hold); a NaN entry holds the initial value (the
+/// trim or initial actuator position; for ballast and trim, no command). Records every
+/// `record_every` steps of `h` seconds. Returns the record and the trim used, if any.
+pub fn simulate_open_loop(
+    dynamics: Dynamics,
+    init: &Initial,
+    times: &[f64],
+    rows: &[[f64; 7]],
+    duration: f64,
+    h: f64,
+    record_every: usize,
+) -> Result<(Record, Option<Trim>), String> {
+    if h.is_nan() || h <= 0.0 || h.is_infinite() {
+        return Err(format!("step must be positive; got {h} s"));
+    }
+    if duration.is_nan() || duration < 0.0 || duration.is_infinite() {
+        return Err(format!("duration must be non-negative; got {duration} s"));
+    }
+    if times.len() != rows.len() {
+        return Err(format!(
+            "{} command times but {} command rows",
+            times.len(),
+            rows.len()
+        ));
+    }
+    if times.windows(2).any(|w| w[1] < w[0]) {
+        return Err("command times must be non-decreasing".into());
+    }
+    let (mut sim, trim) = match init {
+        Initial::Trim {
+            speed,
+            depth,
+            heading,
+        } => {
+            let tr = super::trim::trim_level(&dynamics, *speed, *depth, *heading)
+                .map_err(|e| e.to_string())?;
+            (Simulator::from_trim(dynamics, &tr, h), Some(tr))
+        }
+        Initial::Surface { heading } => (Simulator::at_surface(dynamics, *heading, h), None),
+        Initial::State { x, fins, rpm } => {
+            let (b, tm) = dynamics.mass_state();
+            let act = ActuatorState {
+                fins: *fins,
+                rpm: *rpm,
+                ballast_kg: b,
+                trim_m: tm,
+            };
+            (Simulator::new(dynamics, *x, act, h), None)
+        }
+    };
+    let base = sim.act;
+    let cmds: Vec<Command> = rows
+        .iter()
+        .map(|r| {
+            let pick = |v: f64, d: f64| if v.is_nan() { d } else { v };
+            Command {
+                fins: [
+                    pick(r[0], base.fins[0]),
+                    pick(r[1], base.fins[1]),
+                    pick(r[2], base.fins[2]),
+                    pick(r[3], base.fins[3]),
+                ],
+                rpm: pick(r[4], base.rpm),
+                ballast_kg: if r[5].is_nan() { None } else { Some(r[5]) },
+                trim_m: if r[6].is_nan() { None } else { Some(r[6]) },
+            }
+        })
+        .collect();
+    let hold = Command {
+        fins: base.fins,
+        rpm: base.rpm,
+        ballast_kg: None,
+        trim_m: None,
+    };
+    let sched = Schedule {
+        t: times.to_vec(),
+        cmd: cmds,
+    };
+    let rec = sim.run(duration, record_every, |t, _| {
+        if sched.cmd.is_empty() {
+            hold
+        } else {
+            sched.at(t)
+        }
+    });
+    Ok((rec, trim))
+}

@@ -1,0 +1,374 @@
+//! Bindings of the vehicle simulator: `ufss._core.VehicleModel`, wrapped by
+//! `ufss.vehicle.Vehicle` and `ufss.vehicle.simulate`. Converts arguments, delegates to
+//! `ufss_sim::vehicle`, and releases the GIL around whole runs.
+
+use numpy::ndarray::{Array1, Array2};
+use numpy::{AllowTypeChange, IntoPyArray, PyArrayLike1, PyArrayLike2, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use ufss_sim::vehicle::sim::NSIG;
+use ufss_sim::vehicle::trim::{INPUT_NAMES, NU};
+use ufss_sim::vehicle::{
+    linearize, load_vehicle, maneuvers, simulate_open_loop, trim_level, Dynamics, Initial, Ocean,
+    Trim, VehicleParams, NX, SIGNALS, STATE_NAMES,
+};
+
+create_exception!(
+    _core,
+    VehicleFileError,
+    PyValueError,
+    "A vehicle file was refused: the message names the file, the key and the allowed range."
+);
+
+const OCEAN_KEYS: [&str; 10] = [
+    "density",
+    "current_ned",
+    "current_profile_depth_m",
+    "current_profile_ne",
+    "tidal_amplitude_ne",
+    "tidal_period_s",
+    "profile_depth_m",
+    "profile_temperature_c",
+    "profile_salinity_psu",
+    "still",
+];
+
+fn ocean_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<Ocean> {
+    let Some(d) = d else {
+        return Ok(Ocean::default());
+    };
+    for k in d.keys() {
+        let k: String = k.extract()?;
+        if !OCEAN_KEYS.contains(&k.as_str()) {
+            return Err(PyValueError::new_err(format!(
+                "ocean: unknown key {k:?}; allowed: {}",
+                OCEAN_KEYS.join(", ")
+            )));
+        }
+    }
+    let mut o = match d.get_item("density")? {
+        Some(v) => {
+            let rho: f64 = v.extract()?;
+            if !(990.0..=1060.0).contains(&rho) {
+                return Err(PyValueError::new_err(format!(
+                    "ocean: density {rho} kg/m^3 outside [990, 1060]"
+                )));
+            }
+            Ocean::uniform(rho)
+        }
+        None => Ocean::default(),
+    };
+    if let Some(v) = d.get_item("current_ned")? {
+        o.current_uniform = v.extract()?;
+    }
+    if let Some(v) = d.get_item("current_profile_depth_m")? {
+        o.current_profile_depth_m = v.extract()?;
+    }
+    if let Some(v) = d.get_item("current_profile_ne")? {
+        o.current_profile_ne = v.extract()?;
+    }
+    if o.current_profile_depth_m.len() != o.current_profile_ne.len() {
+        return Err(PyValueError::new_err(
+            "ocean: current_profile_depth_m and current_profile_ne need the same length",
+        ));
+    }
+    if let Some(v) = d.get_item("tidal_amplitude_ne")? {
+        o.tidal_amplitude_ne = v.extract()?;
+    }
+    if let Some(v) = d.get_item("tidal_period_s")? {
+        o.tidal_period_s = v.extract()?;
+    }
+    let prof = [
+        "profile_depth_m",
+        "profile_temperature_c",
+        "profile_salinity_psu",
+    ];
+    let mut any = false;
+    for k in prof {
+        if let Some(v) = d.get_item(k)? {
+            any = true;
+            let vals: Vec<f64> = v.extract()?;
+            match k {
+                "profile_depth_m" => o.profile_depth_m = vals,
+                "profile_temperature_c" => o.profile_temperature_c = vals,
+                _ => o.profile_salinity_psu = vals,
+            }
+        }
+    }
+    if any
+        && (o.profile_depth_m.len() != o.profile_temperature_c.len()
+            || o.profile_depth_m.len() != o.profile_salinity_psu.len())
+    {
+        return Err(PyValueError::new_err(
+            "ocean: profile_depth_m, profile_temperature_c and profile_salinity_psu need the same length",
+        ));
+    }
+    Ok(o)
+}
+
+fn trim_dict<'py>(py: Python<'py>, t: &Trim) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("x", Array1::from(t.x.to_vec()).into_pyarray(py))?;
+    d.set_item(
+        "fins",
+        Array1::from(t.inputs.fins.to_vec()).into_pyarray(py),
+    )?;
+    d.set_item("rpm", t.inputs.rpm)?;
+    d.set_item("rudder", t.rudder)?;
+    d.set_item("elevator", t.elevator)?;
+    d.set_item("speed", t.speed)?;
+    d.set_item("alpha", t.alpha)?;
+    d.set_item("residual", t.residual)?;
+    d.set_item("iterations", t.iterations)?;
+    Ok(d)
+}
+
+fn grid(rows: &[Vec<f64>]) -> Array2<f64> {
+    let n = rows.len();
+    let m = rows.first().map_or(0, |r| r.len());
+    Array2::from_shape_fn((n, m), |(i, j)| rows[i][j])
+}
+
+/// A loaded, validated vehicle model.
+#[pyclass(module = "ufss._core", name = "VehicleModel", frozen)]
+pub struct PyVehicle {
+    p: VehicleParams,
+}
+
+impl PyVehicle {
+    fn dynamics(&self, ocean: Option<&Bound<'_, PyDict>>) -> PyResult<Dynamics> {
+        Dynamics::new(self.p.clone(), ocean_from(ocean)?)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+}
+
+#[pymethods]
+impl PyVehicle {
+    /// Load a shipped vehicle by name or a vehicle TOML file by path.
+    #[staticmethod]
+    fn load(name_or_path: &str) -> PyResult<Self> {
+        load_vehicle(name_or_path)
+            .map(|p| Self { p })
+            .map_err(|e| VehicleFileError::new_err(e.to_string()))
+    }
+
+    /// Vehicle name.
+    #[getter]
+    fn name(&self) -> String {
+        self.p.name().to_string()
+    }
+
+    /// The file the vehicle came from.
+    #[getter]
+    fn source(&self) -> String {
+        self.p.source.display().to_string()
+    }
+
+    /// Main particulars (SI).
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let f = &self.p.file;
+        let d = PyDict::new(py);
+        d.set_item("name", &f.vehicle.name)?;
+        d.set_item("description", &f.vehicle.description)?;
+        d.set_item("provenance", &f.vehicle.provenance)?;
+        d.set_item("length_m", f.hull.length_m)?;
+        d.set_item("max_diameter_m", f.hull.max_diameter_m)?;
+        d.set_item("volume_m3", f.hull.volume_m3)?;
+        d.set_item("mass_kg", f.mass.mass_kg)?;
+        d.set_item("net_buoyancy_n", f.mass.net_buoyancy_n)?;
+        d.set_item("max_rpm", f.propeller.max_rpm)?;
+        d.set_item("max_power_w", f.propeller.max_power_w)?;
+        d.set_item(
+            "fin_limits_rad",
+            self.p
+                .fins
+                .iter()
+                .map(|x| x.max_deflection)
+                .collect::<Vec<_>>(),
+        )?;
+        Ok(d)
+    }
+
+    /// Trim for level flight (see `ufss_sim::vehicle::trim_level`).
+    #[pyo3(signature = (speed, depth, heading=0.0, ocean=None))]
+    fn trim<'py>(
+        &self,
+        py: Python<'py>,
+        speed: f64,
+        depth: f64,
+        heading: f64,
+        ocean: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.dynamics(ocean)?;
+        let t = py
+            .detach(|| trim_level(&d, speed, depth, heading))
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        trim_dict(py, &t)
+    }
+
+    /// Trim, then the central-difference 12-state linearization.
+    #[pyo3(signature = (speed, depth, heading=0.0, ocean=None))]
+    fn linearize<'py>(
+        &self,
+        py: Python<'py>,
+        speed: f64,
+        depth: f64,
+        heading: f64,
+        ocean: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.dynamics(ocean)?;
+        let (t, lin) = py
+            .detach(|| {
+                trim_level(&d, speed, depth, heading).map(|t| {
+                    let l = linearize(&d, &t.x, &t.inputs);
+                    (t, l)
+                })
+            })
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let out = PyDict::new(py);
+        out.set_item("A", grid(&lin.a).into_pyarray(py))?;
+        out.set_item("B", grid(&lin.b).into_pyarray(py))?;
+        out.set_item("states", STATE_NAMES.to_vec())?;
+        out.set_item("inputs", INPUT_NAMES.to_vec())?;
+        out.set_item("trim", trim_dict(py, &t)?)?;
+        debug_assert_eq!(lin.b[0].len(), NU);
+        Ok(out)
+    }
+
+    /// Open-loop run (see `ufss_sim::vehicle::simulate_open_loop`). `rows` is (N, 7).
+    #[pyo3(signature = (times, rows, duration, step, record_every, initial, speed, depth, heading, x0=None, ocean=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        times: PyArrayLike1<'py, f64, AllowTypeChange>,
+        rows: PyArrayLike2<'py, f64, AllowTypeChange>,
+        duration: f64,
+        step: f64,
+        record_every: usize,
+        initial: &str,
+        speed: f64,
+        depth: f64,
+        heading: f64,
+        x0: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+        ocean: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.dynamics(ocean)?;
+        let t: Vec<f64> = times.as_array().iter().copied().collect();
+        let sh = rows.shape().to_vec();
+        if sh[1] != 7 {
+            return Err(PyValueError::new_err(format!(
+                "controls: expected shape (N, 7), got ({}, {})",
+                sh[0], sh[1]
+            )));
+        }
+        let ra = rows.as_array();
+        let r: Vec<[f64; 7]> = (0..sh[0])
+            .map(|i| std::array::from_fn(|j| ra[[i, j]]))
+            .collect();
+        let init = match initial {
+            "trim" => Initial::Trim {
+                speed,
+                depth,
+                heading,
+            },
+            "surface" => Initial::Surface { heading },
+            "state" => {
+                let Some(x0) = x0 else {
+                    return Err(PyValueError::new_err(
+                        "initial='state' needs x0 (12 values)",
+                    ));
+                };
+                let v: Vec<f64> = x0.as_array().iter().copied().collect();
+                if v.len() != NX {
+                    return Err(PyValueError::new_err(format!(
+                        "x0: expected {NX} values, got {}",
+                        v.len()
+                    )));
+                }
+                Initial::State {
+                    x: std::array::from_fn(|i| v[i]),
+                    fins: [0.0; 4],
+                    rpm: 0.0,
+                }
+            }
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "initial: {other:?} is not one of 'trim', 'surface', 'state'"
+                )))
+            }
+        };
+        let (rec, trim) = py
+            .detach(|| simulate_open_loop(d, &init, &t, &r, duration, step, record_every))
+            .map_err(PyValueError::new_err)?;
+        let out = PyDict::new(py);
+        out.set_item("t", Array1::from(rec.t.clone()).into_pyarray(py))?;
+        let data = Array2::from_shape_fn((rec.rows.len(), NSIG), |(i, j)| rec.rows[i][j]);
+        out.set_item("data", data.into_pyarray(py))?;
+        out.set_item("names", SIGNALS.iter().map(|s| s.0).collect::<Vec<_>>())?;
+        out.set_item("units", SIGNALS.iter().map(|s| s.1).collect::<Vec<_>>())?;
+        match trim {
+            Some(t) => out.set_item("trim", trim_dict(py, &t)?)?,
+            None => out.set_item("trim", py.None())?,
+        }
+        Ok(out)
+    }
+
+    /// Standard manoeuvre `kind` ("turning-circle", "zigzag", "pitch-step", "speed-run") from
+    /// trim at `speed`, `depth`; returns key numbers and the record.
+    #[pyo3(signature = (kind, speed, depth, amplitude, rpm=None, duration=None, step=0.1, depth_hold=true, ocean=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn maneuver<'py>(
+        &self,
+        py: Python<'py>,
+        kind: &str,
+        speed: f64,
+        depth: f64,
+        amplitude: f64,
+        rpm: Option<f64>,
+        duration: Option<f64>,
+        step: f64,
+        depth_hold: bool,
+        ocean: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.dynamics(ocean)?;
+        let spec = maneuvers::Spec {
+            kind: kind.parse().map_err(PyValueError::new_err)?,
+            speed,
+            depth,
+            amplitude,
+            rpm,
+            duration,
+            step,
+            depth_hold,
+        };
+        let res = py
+            .detach(|| maneuvers::run(d, &spec))
+            .map_err(PyRuntimeError::new_err)?;
+        let out = PyDict::new(py);
+        let nums = PyDict::new(py);
+        for (k, v, u) in &res.numbers {
+            let e = PyDict::new(py);
+            e.set_item("value", *v)?;
+            e.set_item("unit", *u)?;
+            nums.set_item(*k, e)?;
+        }
+        out.set_item("numbers", nums)?;
+        out.set_item("t", Array1::from(res.record.t.clone()).into_pyarray(py))?;
+        let data = Array2::from_shape_fn((res.record.rows.len(), NSIG), |(i, j)| {
+            res.record.rows[i][j]
+        });
+        out.set_item("data", data.into_pyarray(py))?;
+        out.set_item("names", SIGNALS.iter().map(|s| s.0).collect::<Vec<_>>())?;
+        out.set_item("units", SIGNALS.iter().map(|s| s.1).collect::<Vec<_>>())?;
+        Ok(out)
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyVehicle>()?;
+    m.add("VehicleFileError", m.py().get_type::<VehicleFileError>())?;
+    Ok(())
+}

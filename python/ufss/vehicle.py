@@ -1,0 +1,472 @@
+"""Vehicle simulation: load a vehicle, trim, linearize, run open loop and standard manoeuvres.
+
+The numerics are in Rust (``ufss_sim::vehicle``); this module converts units, names things
+and shapes the results. SI inside (m, s, rad, kg, N); :func:`parse_quantity` reads the
+paper's units (``5kn``, ``100ft``) at the edge.
+
+Examples
+--------
+>>> import ufss
+>>> v = ufss.Vehicle.load("ufss")
+>>> trim = v.trim(speed=ufss.vehicle.parse_quantity("5kn", "speed"), depth=30.48)
+>>> res = ufss.simulate(v, {"t": [0, 10], "rudder": [0.0, 0.1]}, duration=60.0,
+...                     speed=2.572, depth=30.48)
+>>> res.to_pandas()["yaw"].iloc[-1]  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .errors import UfssError
+
+__all__ = [
+    "Vehicle",
+    "Trim",
+    "LinearModel",
+    "SimulationResult",
+    "simulate",
+    "parse_quantity",
+    "STATE_NAMES",
+    "INPUT_NAMES",
+]
+
+#: State names of the 12-state model, in order.
+STATE_NAMES: tuple[str, ...] = (
+    "north", "east", "depth", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r",
+)
+#: Input names of the 12-state linear model.
+INPUT_NAMES: tuple[str, ...] = (
+    "upper_rudder", "lower_rudder", "port_elevator", "starboard_elevator", "rpm",
+)
+STATE_UNITS: tuple[str, ...] = (
+    "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s",
+)
+
+_UNITS: dict[str, dict[str, float]] = {
+    "speed": {"m/s": 1.0, "kn": 1852.0 / 3600.0, "kt": 1852.0 / 3600.0, "ft/s": 0.3048},
+    "length": {"m": 1.0, "ft": 0.3048, "nmi": 1852.0},
+    "angle": {"rad": 1.0, "deg": np.pi / 180.0},
+    "time": {"s": 1.0, "min": 60.0, "h": 3600.0},
+}
+
+
+def parse_quantity(text: str | float, kind: str) -> float:
+    """Read a number with an optional unit suffix and return it in SI.
+
+    Parameters
+    ----------
+    text
+        E.g. ``"5kn"``, ``"100ft"``, ``"2.5 m/s"``, ``"15deg"``; a bare number is SI.
+    kind
+        ``"speed"``, ``"length"``, ``"angle"`` or ``"time"``.
+
+    Returns
+    -------
+    float
+        The value in SI units (m/s, m, rad, s).
+
+    Raises
+    ------
+    UfssError
+        If the text is not a number with one of the allowed units.
+    """
+    if isinstance(text, (int, float)):
+        return float(text)
+    units = _UNITS[kind]
+    m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z/]*)\s*", text)
+    if not m:
+        raise UfssError(f"{text!r} is not a {kind}; write e.g. 5{list(units)[1]} (units: {', '.join(units)})")
+    value, unit = float(m.group(1)), m.group(2) or list(units)[0]
+    if unit not in units:
+        raise UfssError(f"{text!r}: unknown {kind} unit {unit!r}; allowed: {', '.join(units)}")
+    return value * units[unit]
+
+
+@dataclass(frozen=True)
+class Trim:
+    """A level-flight equilibrium.
+
+    Attributes
+    ----------
+    x : ndarray, shape (12,)
+        State (see :data:`STATE_NAMES`), SI.
+    fins : ndarray, shape (4,)
+        Fin deflections (rad): upper rudder, lower rudder, port, starboard elevator.
+    rpm : float
+        Shaft speed (rpm).
+    rudder, elevator, alpha : float
+        Rudder, elevator and angle of attack (rad).
+    speed : float
+        Through-water speed (m/s).
+    residual : float
+        Largest state derivative at the trim (SI), at most 1e-9.
+    """
+
+    x: NDArray[np.float64]
+    fins: NDArray[np.float64]
+    rpm: float
+    rudder: float
+    elevator: float
+    alpha: float
+    speed: float
+    residual: float
+    iterations: int
+
+    @classmethod
+    def _from(cls, d: Mapping[str, Any]) -> "Trim":
+        return cls(
+            x=np.asarray(d["x"]), fins=np.asarray(d["fins"]), rpm=float(d["rpm"]),
+            rudder=float(d["rudder"]), elevator=float(d["elevator"]), alpha=float(d["alpha"]),
+            speed=float(d["speed"]), residual=float(d["residual"]),
+            iterations=int(d["iterations"]),
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        """The trim in SI and in the paper's units, JSON-ready."""
+        return {
+            "speed_m_s": self.speed,
+            "speed_kn": self.speed / (1852.0 / 3600.0),
+            "depth_m": float(self.x[2]),
+            "depth_ft": float(self.x[2] / 0.3048),
+            "rpm": self.rpm,
+            "pitch_deg": float(np.degrees(self.x[4])),
+            "roll_deg": float(np.degrees(self.x[3])),
+            "alpha_deg": float(np.degrees(self.alpha)),
+            "elevator_deg": float(np.degrees(self.elevator)),
+            "rudder_deg": float(np.degrees(self.rudder)),
+            "u_m_s": float(self.x[6]),
+            "v_m_s": float(self.x[7]),
+            "w_m_s": float(self.x[8]),
+            "fins_deg": [float(v) for v in np.degrees(self.fins)],
+            "residual": self.residual,
+            "iterations": self.iterations,
+        }
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """``x_dot = A x + B u`` about a trim (SI; inputs in rad and rpm).
+
+    Attributes
+    ----------
+    A : ndarray, shape (12, 12)
+    B : ndarray, shape (12, 5)
+    trim : Trim
+    """
+
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    trim: Trim
+    states: tuple[str, ...] = STATE_NAMES
+    inputs: tuple[str, ...] = INPUT_NAMES
+
+    def depth_plane(self) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[str, ...]]:
+        """States (w, q, depth, pitch), input elevator (both elevators).
+
+        Returns
+        -------
+        A, B, names
+            ``A`` (4, 4), ``B`` (4,), state names.
+        """
+        idx = [8, 10, 2, 4]
+        return self.A[np.ix_(idx, idx)], self.B[idx, 2] + self.B[idx, 3], ("w", "q", "depth", "pitch")
+
+    def heading_plane(self) -> tuple[NDArray[np.float64], NDArray[np.float64], tuple[str, ...]]:
+        """States (v, p, r, roll, yaw), input rudder (both rudders).
+
+        Returns
+        -------
+        A, B, names
+            ``A`` (5, 5), ``B`` (5,), state names.
+        """
+        idx = [7, 9, 11, 3, 5]
+        return self.A[np.ix_(idx, idx)], self.B[idx, 0] + self.B[idx, 1], ("v", "p", "r", "roll", "yaw")
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Time response in the style of python-control's ``TimeResponseData``.
+
+    Attributes
+    ----------
+    time : ndarray, shape (N,)
+        Time (s).
+    signals : dict of str to ndarray
+        Named signals, each shape (N,).
+    units : dict of str to str
+        Unit of each signal.
+    states : ndarray, shape (12, N)
+        The 12 states (python-control layout: signals by rows).
+    trim : Trim or None
+        The initial trim, when the run started from one.
+    """
+
+    time: NDArray[np.float64]
+    signals: dict[str, NDArray[np.float64]]
+    units: dict[str, str]
+    trim: Trim | None = None
+    numbers: dict[str, tuple[float, str]] = field(default_factory=dict)
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """Alias of :attr:`time` (python-control)."""
+        return self.time
+
+    @property
+    def states(self) -> NDArray[np.float64]:
+        return np.vstack([self.signals[n] for n in STATE_NAMES])
+
+    @property
+    def outputs(self) -> NDArray[np.float64]:
+        """All signals, rows in :attr:`signal_labels` order."""
+        return np.vstack(list(self.signals.values()))
+
+    @property
+    def signal_labels(self) -> list[str]:
+        return list(self.signals)
+
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
+        return self.signals[name]
+
+    def to_pandas(self) -> "Any":
+        """The signals as a :class:`pandas.DataFrame` indexed by time (s); units in
+        ``df.attrs["units"]``."""
+        import pandas as pd
+
+        df = pd.DataFrame(self.signals, index=pd.Index(self.time, name="time"))
+        df.attrs["units"] = dict(self.units)
+        return df
+
+
+def _result(d: Mapping[str, Any], numbers: dict[str, tuple[float, str]] | None = None) -> SimulationResult:
+    data = np.asarray(d["data"])
+    names = list(d["names"])
+    sig = {n: data[:, i].copy() for i, n in enumerate(names)}
+    trim = Trim._from(d["trim"]) if d.get("trim") is not None else None
+    return SimulationResult(
+        time=np.asarray(d["t"]), signals=sig, units=dict(zip(names, d["units"])), trim=trim,
+        numbers=numbers or {},
+    )
+
+
+class Vehicle:
+    """A validated vehicle model (``vehicles/*.toml``).
+
+    Use :meth:`load`; the file's keys, ranges and provenance are documented in
+    ``docs/vehicle-ufss.md`` and ``docs/vehicle-models.md``.
+    """
+
+    def __init__(self, model: "_core.VehicleModel") -> None:
+        self._m = model
+
+    @classmethod
+    def load(cls, name_or_path: str) -> "Vehicle":
+        """Load a shipped vehicle (``"ufss"``, ``"remus100"``, ``"npsauv"``) or a TOML file.
+
+        Raises
+        ------
+        UfssError
+            Naming the file, the key and the allowed range when the file is refused.
+        """
+        try:
+            return cls(_core.VehicleModel.load(str(name_or_path)))
+        except _core.VehicleFileError as exc:
+            raise UfssError(str(exc)) from None
+
+    @property
+    def name(self) -> str:
+        return self._m.name
+
+    @property
+    def source(self) -> str:
+        return self._m.source
+
+    def summary(self) -> dict[str, Any]:
+        """Main particulars (SI)."""
+        return dict(self._m.summary())
+
+    def __repr__(self) -> str:
+        return f"Vehicle({self.name!r}, source={self.source!r})"
+
+    def trim(self, speed: float, depth: float, heading: float = 0.0,
+             ocean: Mapping[str, Any] | None = None) -> Trim:
+        """Trim for straight level flight.
+
+        Parameters
+        ----------
+        speed
+            Through-water speed (m/s).
+        depth
+            Depth (m).
+        heading
+            Heading (rad).
+        ocean
+            Ocean settings (see :func:`simulate`); default: the standard profile, no current.
+
+        Returns
+        -------
+        Trim
+
+        Raises
+        ------
+        UfssError
+            If no trim exists within the fin and rpm limits.
+        """
+        try:
+            return Trim._from(self._m.trim(float(speed), float(depth), float(heading), _ocean(ocean)))
+        except ValueError as exc:
+            raise UfssError(f"{self.name}: {exc}") from None
+
+    def linearize(self, speed: float, depth: float, heading: float = 0.0,
+                  ocean: Mapping[str, Any] | None = None) -> LinearModel:
+        """Trim, then linearize the 12-state model by central differences.
+
+        Returns
+        -------
+        LinearModel
+            ``A`` (12, 12) and ``B`` (12, 5) with the trim.
+        """
+        try:
+            d = self._m.linearize(float(speed), float(depth), float(heading), _ocean(ocean))
+        except ValueError as exc:
+            raise UfssError(f"{self.name}: {exc}") from None
+        return LinearModel(A=np.asarray(d["A"]), B=np.asarray(d["B"]), trim=Trim._from(d["trim"]))
+
+    def maneuver(self, kind: str, speed: float, depth: float, amplitude: float = np.radians(15.0),
+                 rpm: float | None = None, duration: float | None = None, step: float = 0.1,
+                 depth_hold: bool = True,
+                 ocean: Mapping[str, Any] | None = None) -> SimulationResult:
+        """Run a standard manoeuvre from trim.
+
+        Parameters
+        ----------
+        kind
+            ``"turning-circle"``, ``"zigzag"``, ``"pitch-step"`` or ``"speed-run"``.
+        amplitude
+            Fin amplitude (rad): rudder for turning circle and zigzag, elevator for pitch step.
+        rpm
+            Target shaft speed for ``speed-run`` (required) or a fixed rpm for the others.
+        depth_hold
+            Hold depth with the paper's Phase I depth/pitch law (turning circle, zigzag, speed
+            run; the speed run also holds heading). ``False``: elevator fixed at trim.
+
+        Returns
+        -------
+        SimulationResult
+            With the key numbers in ``numbers`` (name -> (value, unit)).
+        """
+        try:
+            d = self._m.maneuver(kind, float(speed), float(depth), float(amplitude),
+                                 None if rpm is None else float(rpm),
+                                 None if duration is None else float(duration), float(step),
+                                 bool(depth_hold), _ocean(ocean))
+        except (ValueError, RuntimeError) as exc:
+            raise UfssError(f"{self.name} {kind}: {exc}") from None
+        nums = {k: (float(v["value"]), str(v["unit"])) for k, v in d["numbers"].items()}
+        return _result({**d, "trim": None}, nums)
+
+
+def _ocean(o: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    if o is None:
+        return None
+    if not isinstance(o, Mapping):
+        raise UfssError("ocean must be a mapping (dict)")
+    return {k: (list(np.asarray(v, float).tolist()) if not np.isscalar(v) else float(v))
+            for k, v in o.items()}
+
+
+_CONTROL_KEYS = ("upper_rudder", "lower_rudder", "port_elevator", "starboard_elevator",
+                 "rpm", "ballast", "trim")
+
+
+def simulate(vehicle: Vehicle, controls: Mapping[str, ArrayLike] | None = None,
+             duration: float = 60.0, *, step: float = 0.1, record_every: int = 1,
+             initial: str = "trim", speed: float = 5.0 * 1852.0 / 3600.0, depth: float = 30.48,
+             heading: float = 0.0, x0: ArrayLike | None = None,
+             ocean: Mapping[str, Any] | None = None) -> SimulationResult:
+    """Open-loop simulation of the full nonlinear vehicle with actuators.
+
+    Parameters
+    ----------
+    vehicle
+        From :meth:`Vehicle.load`.
+    controls
+        Commands held from the times in ``"t"`` (zero-order hold): any of
+        ``rudder``, ``elevator``, ``roll`` (rad, mixed onto the four fins), the single fins
+        ``upper_rudder``, ``lower_rudder``, ``port_elevator``, ``starboard_elevator`` (rad,
+        added to the mixed value), ``rpm``, ``ballast`` (kg of water), ``trim`` (m). Fins and
+        rpm not given hold their initial (trim) values; ``rudder``/``elevator`` are
+        deflections *about the trim*. ``None``: hold the trim.
+    duration
+        Simulated time (s).
+    step
+        Integration step (s); 0.2 s gives 1e-6 relative accuracy over an hour for the UFSS.
+    record_every
+        Record every n-th step.
+    initial
+        ``"trim"`` (at ``speed``, ``depth``, ``heading``), ``"surface"`` (floating at rest) or
+        ``"state"`` (``x0``, 12 values, actuators neutral).
+    ocean
+        ``density`` (uniform ocean), ``current_ned`` (3, m/s), ``current_profile_depth_m`` and
+        ``current_profile_ne`` ((n, 2), m/s), ``tidal_amplitude_ne``, ``tidal_period_s``,
+        ``profile_depth_m``, ``profile_temperature_c``, ``profile_salinity_psu``.
+
+    Returns
+    -------
+    SimulationResult
+        Signals with units, ``to_pandas()``.
+
+    Raises
+    ------
+    UfssError
+        On bad arguments (named) or when no trim exists.
+    """
+    controls = dict(controls or {})
+    allowed = {"t", "rudder", "elevator", "roll", *_CONTROL_KEYS}
+    unknown = sorted(set(controls) - allowed)
+    if unknown:
+        raise UfssError(f"controls: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
+    keys = [k for k in controls if k != "t"]
+    if keys and "t" not in controls:
+        raise UfssError("controls: give the command times as 't' (s)")
+    t = np.atleast_1d(np.asarray(controls.get("t", []), dtype=float))
+    n = t.size
+    cols = {}
+    for k in keys:
+        v = np.atleast_1d(np.asarray(controls[k], dtype=float))
+        if v.size == 1 and n > 1:
+            v = np.full(n, float(v[0]))
+        if v.shape != (n,):
+            raise UfssError(f"controls[{k!r}]: expected {n} values (one per time), got shape {v.shape}")
+        cols[k] = v
+    rows = np.full((n, 7), np.nan)
+    mixed = any(k in cols for k in ("rudder", "elevator", "roll"))
+    single = any(k in cols for k in _CONTROL_KEYS[:4])
+    if mixed or single:
+        # Deflections are about the trim: add the trim fin angles.
+        base = np.zeros(4)
+        if initial == "trim":
+            base = vehicle.trim(speed, depth, heading, ocean).fins
+        dr, de, da = (cols.get(k, np.zeros(n)) for k in ("rudder", "elevator", "roll"))
+        fins = np.stack([dr - da, dr + da, de - da, de + da], axis=1) + base
+        for j, k in enumerate(_CONTROL_KEYS[:4]):
+            if k in cols:
+                fins[:, j] += cols[k]
+        rows[:, :4] = fins
+    for j, k in enumerate(_CONTROL_KEYS[4:], start=4):
+        if k in cols:
+            rows[:, j] = cols[k]
+    try:
+        d = vehicle._m.simulate(t, rows, float(duration), float(step), int(record_every), initial,
+                                float(speed), float(depth), float(heading),
+                                None if x0 is None else np.asarray(x0, float), _ocean(ocean))
+    except ValueError as exc:
+        raise UfssError(f"simulate {vehicle.name}: {exc}") from None
+    return _result(d)
