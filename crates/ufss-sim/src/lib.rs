@@ -1,7 +1,7 @@
 //! UFSS ground side (std): studies, simulation and scenario running around the flight code.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
-pub mod ident;
 pub mod filters;
-pub mod vehicle;
+pub mod ident;
 pub mod studies;
+pub mod vehicle;

@@ -254,7 +254,16 @@ pub fn markov_coefficients<T: Real>(tau: T, sigma: T, dt: T) -> Result<(T, T), F
     Ok((m, sigma * sigma * (T::one() - m * m)))
 }
 
+/// True when every element is finite; branch-free so the common case vectorizes.
+#[inline(always)]
+fn all_finite<T: Real>(v: &[T]) -> bool {
+    v.iter().fold(true, |ok, e| ok & e.is_finite())
+}
+
 pub(crate) fn check_finite<T: Real>(operand: Operand, v: &[T]) -> Result<(), FilterError> {
+    if all_finite(v) {
+        return Ok(());
+    }
     match v.iter().position(|e| !e.is_finite()) {
         Some(index) => Err(FilterError::NonFinite { operand, index }),
         None => Ok(()),
@@ -265,6 +274,9 @@ pub(crate) fn check_matrix<T: Real, const N: usize>(
     operand: Operand,
     m: &[[T; N]],
 ) -> Result<(), FilterError> {
+    if m.iter().fold(true, |ok, row| ok & all_finite(row)) {
+        return Ok(());
+    }
     for (i, row) in m.iter().enumerate() {
         if let Some(j) = row.iter().position(|e| !e.is_finite()) {
             return Err(FilterError::NonFinite {
