@@ -482,3 +482,107 @@ fn markov_limits() {
     assert!(c[0][1].abs() < 1e-9);
     assert!((c[1][1] - 1.0).abs() < 1e-12);
 }
+
+/// f32 runs of every update against the f64 dense formula on the same (f32-rounded) inputs.
+/// Stated tolerance: 5e-4 relative (the random problems have condition numbers up to about
+/// 1e2, and f32 epsilon is 1.2e-7).
+mod single_precision {
+    use super::*;
+
+    const TOL32: f64 = 5e-4;
+
+    fn r32(v: f64) -> f64 {
+        v as f32 as f64
+    }
+
+    fn m32<const K: usize>(m: &M<K>) -> M<K> {
+        m.map(|r| r.map(r32))
+    }
+
+    fn to32<const K: usize>(m: &M<K>) -> [[f32; K]; K] {
+        m.map(|r| r.map(|v| v as f32))
+    }
+
+    fn widen<const K: usize>(m: &[[f32; K]; K]) -> M<K> {
+        m.map(|r| r.map(|v| v as f64))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(100))]
+
+        #[test]
+        fn factorize_f32(e in entries(N * N)) {
+            let p = m32(&spd::<N>(&e));
+            let f = UdFactors::<f32, N>::factorize(&to32(&p)).unwrap();
+            prop_assert!(rel_err(&widen(&f.covariance()), &p) < TOL32);
+        }
+
+        #[test]
+        fn bierman_f32(e in entries(N * N), h in entries(N), z in -3.0f64..3.0, r in 0.01f64..4.0) {
+            let p = m32(&spd::<N>(&e));
+            let h = arr::<N>(&h).map(r32);
+            let (z, r) = (r32(z), r32(r));
+            let mut f = UdFilter::new([0.0f32; N], &to32(&p)).unwrap();
+            f.update(z as f32, &h.map(|v| v as f32), r as f32, None).unwrap();
+            let (xw, pw, _, _) = dense_update(&[0.0; N], &p, z, &h, r);
+            prop_assert!(rel_err(&widen(&f.covariance()), &pw) < TOL32);
+            prop_assert!(vec_err(&f.x().map(|v| v as f64), &xw, 1.0 + xw.iter().fold(0.0f64, |a, b| a.max(b.abs()))) < TOL32);
+            prop_assert!(f.d().iter().all(|&d| d > 0.0));
+        }
+
+        #[test]
+        fn thornton_f32(e in entries(N * N), ph in entries(N * N), g in entries(2 * N),
+                        q in proptest::collection::vec(0.0f64..2.0, 2)) {
+            let p = m32(&spd::<N>(&e));
+            let phi = m32(&mat::<N>(&ph));
+            let cols: [[f64; N]; 2] = [arr::<N>(&g[0..N]).map(r32), arr::<N>(&g[N..]).map(r32)];
+            let q: Vec<f64> = q.iter().map(|&v| r32(v)).collect();
+            let mut want = matmul(&matmul(&phi, &p), &transpose(&phi));
+            for (c, col) in cols.iter().enumerate() {
+                for i in 0..N { for j in 0..N { want[i][j] += col[i] * q[c] * col[j]; } }
+            }
+            let mut f = UdFilter::new([0.0f32; N], &to32(&p)).unwrap();
+            let q32: Vec<f32> = q.iter().map(|&v| v as f32).collect();
+            f.predict(&to32(&phi), &cols.map(|c| c.map(|v| v as f32)), &q32).unwrap();
+            prop_assert!(rel_err(&widen(&f.covariance()), &want) < TOL32);
+        }
+
+        #[test]
+        fn markov_f32(e in entries(N * N), j in 0usize..N, m in -1.0f64..1.0, q in 0.0f64..2.0) {
+            let p = m32(&spd::<N>(&e));
+            let (m, q) = (r32(m), r32(q));
+            let mut want = p;
+            for k in 0..N { want[j][k] *= m; want[k][j] *= m; }
+            want[j][j] += q;
+            let mut f = UdFilter::new([0.0f32; N], &to32(&p)).unwrap();
+            f.markov(j, m as f32, q as f32).unwrap();
+            prop_assert!(rel_err(&widen(&f.covariance()), &want) < TOL32);
+        }
+
+        #[test]
+        fn correlated_update_f32(e in entries(N * N), hs in entries(2 * N), z in entries(2)) {
+            let p = m32(&spd::<N>(&e));
+            let h: [[f64; N]; 2] = [arr::<N>(&hs[0..N]).map(r32), arr::<N>(&hs[N..]).map(r32)];
+            let rf = [0.5, 0.125, 0.125, 0.375];
+            // Two correlated scalars, as a batch: S = H P H' + R, P+ = P - P H' S^-1 H P.
+            let mut pht = [[0.0; 2]; N];
+            for i in 0..N { for a in 0..2 { for k in 0..N { pht[i][a] += p[i][k] * h[a][k]; } } }
+            let mut s = [[0.0; 2]; 2];
+            for a in 0..2 { for b in 0..2 {
+                s[a][b] = rf[a * 2 + b];
+                for k in 0..N { s[a][b] += h[a][k] * pht[k][b]; }
+            } }
+            let det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
+            let si = [[s[1][1] / det, -s[0][1] / det], [-s[1][0] / det, s[0][0] / det]];
+            let mut want = p;
+            for i in 0..N { for j in 0..N { for a in 0..2 { for b in 0..2 {
+                want[i][j] -= pht[i][a] * si[a][b] * pht[j][b];
+            } } } }
+            let mut f = UdFilter::new([0.0f32; N], &to32(&p)).unwrap();
+            let mut out = [ScalarUpdate::default(); 2];
+            let z32 = [r32(z[0]) as f32, r32(z[1]) as f32];
+            f.update_correlated(&z32, &h.map(|r| r.map(|v| v as f32)), &rf.map(|v| v as f32), None, &mut out).unwrap();
+            prop_assert!(rel_err(&widen(&f.covariance()), &want) < TOL32);
+        }
+    }
+}
