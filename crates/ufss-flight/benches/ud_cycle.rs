@@ -4,6 +4,8 @@
 //!
 //! Run: `cargo bench -p ufss-flight --bench ud_cycle`.
 
+#![allow(clippy::needless_range_loop)] // matrix set-up by (i, j), as the formulas read
+
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 use std::hint::black_box;
 use ufss_flight::ud::{CovarianceFilter, CovarianceForm, DenseFilter, UdFilter};
