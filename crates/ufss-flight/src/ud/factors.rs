@@ -170,7 +170,9 @@ impl<T: Real, const N: usize> UdFactors<T, N> {
     /// Returns the unnormalized gain b; the Kalman gain is K = b / S with S = r + f'v.
     ///
     /// Cost: n (n - 1) multiply-adds for U, 4 n multiplies and n + 1 divisions for D and the
-    /// gain, after f = U' h (n (n - 1) / 2 multiply-adds) and v = D f (n multiplies).
+    /// gain, after f = U' h (n (n - 1) / 2 multiply-adds) and v = D f (n multiplies); with
+    /// y = z - h x, S and the state correction, a whole scalar update is 3 n (n - 1) / 2 + 8 n
+    /// multiply-adds and n + 1 divisions.
     #[inline(always)]
     pub(crate) fn bierman(&mut self, f: &[T; N], v: &[T; N], r: T) -> ([T; N], T) {
         let mut b = [T::zero(); N];
