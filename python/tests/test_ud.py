@@ -8,7 +8,7 @@ import pickle
 import numpy as np
 import pytest
 
-from ufss.ud import CovarianceError, ConventionalFilter, JosephFilter, MAX_STATES, UDFilter
+from ufss.ud import CovarianceError, ConventionalFilter, JosephFilter, MAX_STATES, UDFilter, factorize
 
 ALL = [UDFilter, ConventionalFilter, JosephFilter]
 
@@ -259,3 +259,15 @@ def test_bad_construction(cls: type, args: tuple, match: str) -> None:
 def test_unknown_dtype() -> None:
     with pytest.raises(ValueError, match=r"dtype: 'f16' is not one of 'f64', 'f32'"):
         UDFilter(np.zeros(2), np.eye(2), dtype="f16")
+
+
+def test_factorize() -> None:
+    rng = np.random.default_rng(2)
+    p = spd(6, rng)
+    u, d = factorize(p)
+    np.testing.assert_allclose(u @ np.diag(d) @ u.T, p, rtol=1e-12)
+    assert np.allclose(np.tril(u, -1), 0) and np.all(np.diag(u) == 1) and np.all(d > 0)
+    with pytest.raises(ValueError, match=r"P: not positive definite \(U-D pivot 0"):
+        factorize(np.array([[1.0, 2.0], [2.0, 1.0]]))
+    with pytest.raises(ValueError, match="square"):
+        factorize(np.ones((2, 3)))

@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 
 __all__ = [
+    "factorize",
     "UDFilter",
     "ConventionalFilter",
     "JosephFilter",
@@ -127,3 +128,31 @@ class JosephFilter(_Filter):
     ``(I - K h) P (I - K h)' + K r K'``."""
 
     _kind = "joseph"
+
+
+def factorize(P: ArrayLike, dtype: str = "f64") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """U-D factorization ``P = U diag(D) U'`` (Bierman 1977, p. 52), in the flight code.
+
+    Parameters
+    ----------
+    P
+        Symmetric positive-definite matrix, ``(n, n)``, ``1 <= n <= MAX_STATES``.
+    dtype
+        Word to factor in, ``"f64"`` or ``"f32"``.
+
+    Returns
+    -------
+    U, D
+        Unit upper-triangular ``(n, n)`` and the diagonal ``(n,)``.
+
+    Raises
+    ------
+    ValueError
+        ``P`` is not square, not symmetric, not positive definite (naming the pivot), or holds
+        NaN/Inf.
+    """
+    p = np.asarray(P, dtype=np.float64)
+    if p.ndim != 2 or p.shape[0] != p.shape[1]:
+        raise ValueError(f"P: expected a square (n, n) matrix, got shape {p.shape}")
+    f = UDFilter(np.zeros(p.shape[0]), p, dtype=dtype)
+    return f.U, f.D
