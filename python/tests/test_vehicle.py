@@ -133,3 +133,18 @@ def test_cli_errors_exit_2_without_traceback(capsys: pytest.CaptureFixture[str])
     assert main(["trim", "ufss", "--speed", "5furlongs"]) == 2
     assert main(["maneuver", "ufss", "speed-run"]) == 2
     assert "--rpm" in capsys.readouterr().err
+
+
+def test_sensors_are_seeded_quantized_and_configurable() -> None:
+    v = ufss.Vehicle.load("ufss")
+    kw = dict(duration=30.0, speed=5 * KN, depth=100 * FT, record_every=50)
+    a = ufss.simulate(v, None, sensors={"depth_gauge": {"dropout_prob": 0.3}}, seed=4, **kw)
+    b = ufss.simulate(v, None, sensors={"depth_gauge": {"dropout_prob": 0.3}}, seed=4, **kw)
+    dg = a.sensors["depth_gauge"]
+    assert dg["unit"] == "m" and dg["t"].shape == (30,)
+    assert np.isnan(dg["v"]).any()
+    np.testing.assert_array_equal(np.isnan(dg["v"]), np.isnan(b.sensors["depth_gauge"]["v"]))
+    assert set(a.sensors) >= {"speed_log", "compass", "pitch", "roll", "yaw_rate"}
+    assert a.fixes["omega"]["t"].size == 0  # no OMEGA fix at 100 ft
+    with pytest.raises(UfssError, match="unknown setting"):
+        ufss.simulate(v, None, sensors={"compass": {"noise": 1.0}}, **kw)

@@ -206,6 +206,12 @@ class SimulationResult:
         The 12 states (python-control layout: signals by rows).
     trim : Trim or None
         The initial trim, when the run started from one.
+    sensors : dict
+        Sensor channels (when requested): name -> ``{"t", "v", "unit"}``; ``v`` is NaN for a
+        dropout, and carries noise, bias, wild points and 12-bit quantization.
+    fixes : dict
+        Position fixes (when requested): receiver (``omega``, ``gps``) -> ``{"t", "north",
+        "east"}`` (m, local NED).
     """
 
     time: NDArray[np.float64]
@@ -213,6 +219,8 @@ class SimulationResult:
     units: dict[str, str]
     trim: Trim | None = None
     numbers: dict[str, tuple[float, str]] = field(default_factory=dict)
+    sensors: dict[str, dict[str, Any]] = field(default_factory=dict)
+    fixes: dict[str, dict[str, NDArray[np.float64]]] = field(default_factory=dict)
 
     @property
     def t(self) -> NDArray[np.float64]:
@@ -250,9 +258,12 @@ def _result(d: Mapping[str, Any], numbers: dict[str, tuple[float, str]] | None =
     names = list(d["names"])
     sig = {n: data[:, i].copy() for i, n in enumerate(names)}
     trim = Trim._from(d["trim"]) if d.get("trim") is not None else None
+    sensors = {k: {"t": np.asarray(v["t"]), "v": np.asarray(v["v"]), "unit": str(v["unit"])}
+               for k, v in (d.get("sensors") or {}).items()}
+    fixes = {k: {kk: np.asarray(vv) for kk, vv in v.items()} for k, v in (d.get("fixes") or {}).items()}
     return SimulationResult(
         time=np.asarray(d["t"]), signals=sig, units=dict(zip(names, d["units"])), trim=trim,
-        numbers=numbers or {},
+        numbers=numbers or {}, sensors=sensors, fixes=fixes,
     )
 
 
@@ -390,7 +401,8 @@ def simulate(vehicle: Vehicle, controls: Mapping[str, ArrayLike] | None = None,
              duration: float = 60.0, *, step: float = 0.1, record_every: int = 1,
              initial: str = "trim", speed: float = 5.0 * 1852.0 / 3600.0, depth: float = 30.48,
              heading: float = 0.0, x0: ArrayLike | None = None,
-             ocean: Mapping[str, Any] | None = None) -> SimulationResult:
+             ocean: Mapping[str, Any] | None = None,
+             sensors: bool | Mapping[str, Any] | None = None, seed: int = 0) -> SimulationResult:
     """Open-loop simulation of the full nonlinear vehicle with actuators.
 
     Parameters
@@ -417,6 +429,13 @@ def simulate(vehicle: Vehicle, controls: Mapping[str, ArrayLike] | None = None,
         ``density`` (uniform ocean), ``current_ned`` (3, m/s), ``current_profile_depth_m`` and
         ``current_profile_ne`` ((n, 2), m/s), ``tidal_amplitude_ne``, ``tidal_period_s``,
         ``profile_depth_m``, ``profile_temperature_c``, ``profile_salinity_psu``.
+    sensors
+        ``True`` for the UFSS suite (speed log, compass, depth gauge, pitch, roll, three rate
+        gyros through a 12-bit A/D at 1 Hz; OMEGA), or a dict overriding it: ``omega`` and
+        ``gps`` (bool) and per channel ``{"rate_hz", "noise_sd", "bias", "range", "bits",
+        "dropout_prob", "wild_prob", "wild_size"}`` (SI).
+    seed
+        Seed of the run's random generator (sensors only); same seed, same samples.
 
     Returns
     -------
@@ -464,9 +483,11 @@ def simulate(vehicle: Vehicle, controls: Mapping[str, ArrayLike] | None = None,
         if k in cols:
             rows[:, j] = cols[k]
     try:
+        sens = None if not sensors else ({} if sensors is True else dict(sensors))
         d = vehicle._m.simulate(t, rows, float(duration), float(step), int(record_every), initial,
                                 float(speed), float(depth), float(heading),
-                                None if x0 is None else np.asarray(x0, float), _ocean(ocean))
+                                None if x0 is None else np.asarray(x0, float), _ocean(ocean),
+                                sens, int(seed))
     except ValueError as exc:
         raise UfssError(f"simulate {vehicle.name}: {exc}") from None
     return _result(d)

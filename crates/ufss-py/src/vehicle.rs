@@ -8,11 +8,12 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use ufss_sim::vehicle::sensors::{FixSpec, SensorConfig};
 use ufss_sim::vehicle::sim::NSIG;
 use ufss_sim::vehicle::trim::{INPUT_NAMES, NU};
 use ufss_sim::vehicle::{
-    linearize, load_vehicle, maneuvers, simulate_open_loop, trim_level, Dynamics, Initial, Ocean,
-    Trim, VehicleParams, NX, SIGNALS, STATE_NAMES,
+    linearize, load_vehicle, maneuvers, simulate_open_loop_sensed, trim_level, Dynamics, Initial,
+    Ocean, Trim, VehicleParams, NX, SIGNALS, STATE_NAMES,
 };
 
 create_exception!(
@@ -106,6 +107,106 @@ fn ocean_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<Ocean> {
         ));
     }
     Ok(o)
+}
+
+const SENSOR_FIELDS: [&str; 8] = [
+    "rate_hz",
+    "noise_sd",
+    "bias",
+    "range",
+    "bits",
+    "dropout_prob",
+    "wild_prob",
+    "wild_size",
+];
+
+/// Sensor suite from `{"omega": bool, "gps": bool, "<channel>": {field: value}}` over the
+/// UFSS suite.
+fn sensors_from(d: &Bound<'_, PyDict>) -> PyResult<SensorConfig> {
+    let mut c = SensorConfig::ufss();
+    for (k, v) in d.iter() {
+        let k: String = k.extract()?;
+        match k.as_str() {
+            "omega" => {
+                if !v.extract::<bool>()? {
+                    c.fixes.retain(|f| f.name != "omega");
+                }
+            }
+            "gps" => {
+                if v.extract::<bool>()? {
+                    c.fixes.push(FixSpec::gps());
+                }
+            }
+            name => {
+                let names: Vec<&str> = c.analog.iter().map(|a| a.name).collect();
+                let Some(a) = c.analog.iter_mut().find(|a| a.name == name) else {
+                    return Err(PyValueError::new_err(format!(
+                        "sensors: unknown key {name:?}; allowed: omega, gps, {}",
+                        names.join(", ")
+                    )));
+                };
+                let fields = v.cast::<PyDict>().map_err(|_| {
+                    PyValueError::new_err(format!("sensors[{name:?}] must be a dict of settings"))
+                })?;
+                for (f, val) in fields.iter() {
+                    let f: String = f.extract()?;
+                    let num = |val: &Bound<'_, PyAny>| -> PyResult<f64> {
+                        let x: f64 = val.extract()?;
+                        if !x.is_finite() {
+                            return Err(PyValueError::new_err(format!(
+                                "sensors[{name:?}][{f:?}] must be finite"
+                            )));
+                        }
+                        Ok(x)
+                    };
+                    match f.as_str() {
+                        "rate_hz" => a.rate_hz = num(&val)?.max(0.0),
+                        "noise_sd" => a.noise_sd = num(&val)?.abs(),
+                        "bias" => a.bias = num(&val)?,
+                        "range" => {
+                            let r: (f64, f64) = val.extract()?;
+                            if r.0.is_nan() || r.1.is_nan() || r.1 <= r.0 {
+                                return Err(PyValueError::new_err(format!(
+                                    "sensors[{name:?}][\"range\"]: need lo < hi, got {r:?}"
+                                )));
+                            }
+                            a.range = r;
+                        }
+                        "bits" => {
+                            let b: u32 = val.extract()?;
+                            if b > 32 {
+                                return Err(PyValueError::new_err(format!(
+                                    "sensors[{name:?}][\"bits\"]: {b} outside 0..=32"
+                                )));
+                            }
+                            a.bits = b;
+                        }
+                        "dropout_prob" | "wild_prob" => {
+                            let p = num(&val)?;
+                            if !(0.0..=1.0).contains(&p) {
+                                return Err(PyValueError::new_err(format!(
+                                    "sensors[{name:?}][{f:?}]: {p} outside [0, 1]"
+                                )));
+                            }
+                            if f == "dropout_prob" {
+                                a.dropout_prob = p;
+                            } else {
+                                a.wild_prob = p;
+                            }
+                        }
+                        "wild_size" => a.wild_size = num(&val)?,
+                        other => {
+                            return Err(PyValueError::new_err(format!(
+                                "sensors[{name:?}]: unknown setting {other:?}; allowed: {}",
+                                SENSOR_FIELDS.join(", ")
+                            )))
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(c)
 }
 
 fn trim_dict<'py>(py: Python<'py>, t: &Trim) -> PyResult<Bound<'py, PyDict>> {
@@ -238,7 +339,7 @@ impl PyVehicle {
     }
 
     /// Open-loop run (see `ufss_sim::vehicle::simulate_open_loop`). `rows` is (N, 7).
-    #[pyo3(signature = (times, rows, duration, step, record_every, initial, speed, depth, heading, x0=None, ocean=None))]
+    #[pyo3(signature = (times, rows, duration, step, record_every, initial, speed, depth, heading, x0=None, ocean=None, sensors=None, seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -254,8 +355,11 @@ impl PyVehicle {
         heading: f64,
         x0: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
         ocean: Option<&Bound<'py, PyDict>>,
+        sensors: Option<&Bound<'py, PyDict>>,
+        seed: u64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let d = self.dynamics(ocean)?;
+        let sens = sensors.map(sensors_from).transpose()?.map(|c| (c, seed));
         let t: Vec<f64> = times.as_array().iter().copied().collect();
         let sh = rows.shape().to_vec();
         if sh[1] != 7 {
@@ -300,8 +404,10 @@ impl PyVehicle {
                 )))
             }
         };
-        let (rec, trim) = py
-            .detach(|| simulate_open_loop(d, &init, &t, &r, duration, step, record_every))
+        let (rec, trim, suite) = py
+            .detach(|| {
+                simulate_open_loop_sensed(d, &init, &t, &r, duration, step, record_every, sens)
+            })
             .map_err(PyValueError::new_err)?;
         let out = PyDict::new(py);
         out.set_item("t", Array1::from(rec.t.clone()).into_pyarray(py))?;
@@ -312,6 +418,35 @@ impl PyVehicle {
         match trim {
             Some(t) => out.set_item("trim", trim_dict(py, &t)?)?,
             None => out.set_item("trim", py.None())?,
+        }
+        if let Some(su) = suite {
+            let ch = PyDict::new(py);
+            for c in su.channels {
+                let e = PyDict::new(py);
+                e.set_item("t", Array1::from(c.t).into_pyarray(py))?;
+                e.set_item("v", Array1::from(c.v).into_pyarray(py))?;
+                e.set_item("unit", c.unit)?;
+                ch.set_item(c.name, e)?;
+            }
+            out.set_item("sensors", ch)?;
+            let fx = PyDict::new(py);
+            for (spec, fixes) in su.config.fixes.iter().zip(su.fixes) {
+                let e = PyDict::new(py);
+                e.set_item(
+                    "t",
+                    Array1::from_iter(fixes.iter().map(|f| f.t)).into_pyarray(py),
+                )?;
+                e.set_item(
+                    "north",
+                    Array1::from_iter(fixes.iter().map(|f| f.north)).into_pyarray(py),
+                )?;
+                e.set_item(
+                    "east",
+                    Array1::from_iter(fixes.iter().map(|f| f.east)).into_pyarray(py),
+                )?;
+                fx.set_item(spec.name, e)?;
+            }
+            out.set_item("fixes", fx)?;
         }
         Ok(out)
     }

@@ -11,6 +11,7 @@ pub mod maneuvers;
 pub mod math;
 pub mod ocean;
 pub mod params;
+pub mod sensors;
 pub mod sim;
 pub mod trim;
 
@@ -18,7 +19,9 @@ pub use actuators::{ActuatorState, Command, Saturation};
 pub use dynamics::{Dynamics, Inputs, State, NX, STATE_NAMES};
 pub use ocean::Ocean;
 pub use params::{VehicleFileError, VehicleParams};
-pub use sim::{simulate_open_loop, Initial, Record, Schedule, Simulator, SIGNALS};
+pub use sim::{
+    simulate_open_loop, simulate_open_loop_sensed, Initial, Record, Schedule, Simulator, SIGNALS,
+};
 pub use trim::{linearize, trim_level, Linear, Trim};
 
 use std::path::Path;

@@ -341,6 +341,23 @@ pub fn simulate_open_loop(
     h: f64,
     record_every: usize,
 ) -> Result<(Record, Option<Trim>), String> {
+    simulate_open_loop_sensed(dynamics, init, times, rows, duration, h, record_every, None)
+        .map(|(r, t, _)| (r, t))
+}
+
+/// As [`simulate_open_loop`], sampling the sensor suite `sensors` (configuration, seed)
+/// before every step; returns the suite with its samples and fixes.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_open_loop_sensed(
+    dynamics: Dynamics,
+    init: &Initial,
+    times: &[f64],
+    rows: &[[f64; 7]],
+    duration: f64,
+    h: f64,
+    record_every: usize,
+    sensors: Option<(super::sensors::SensorConfig, u64)>,
+) -> Result<(Record, Option<Trim>, Option<super::sensors::SensorSuite>), String> {
     if h.is_nan() || h <= 0.0 || h.is_infinite() {
         return Err(format!("step must be positive; got {h} s"));
     }
@@ -407,12 +424,16 @@ pub fn simulate_open_loop(
         t: times.to_vec(),
         cmd: cmds,
     };
-    let rec = sim.run(duration, record_every, |t, _| {
+    let mut suite = sensors.map(|(c, seed)| super::sensors::SensorSuite::new(c, seed));
+    let rec = sim.run(duration, record_every, |t, s| {
+        if let Some(su) = suite.as_mut() {
+            su.sample(s);
+        }
         if sched.cmd.is_empty() {
             hold
         } else {
             sched.at(t)
         }
     });
-    Ok((rec, trim))
+    Ok((rec, trim, suite))
 }

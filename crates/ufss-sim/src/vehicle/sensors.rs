@@ -1,0 +1,369 @@
+//! Sensors between the vehicle and the command-and-control computer: analog sensors through
+//! a 12-bit A/D converter (noise, bias, rate, range, dropouts, wild points), an OMEGA
+//! receiver that fixes only near the surface after a settling time with hours-correlated
+//! 1-2 nmi error, and a GPS option. One seeded ChaCha generator per run.
+use super::sim::Simulator;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+/// What an analog sensor measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// Speed log: through-water speed (m/s).
+    Speed,
+    /// Compass heading, 0..2 pi (rad).
+    Heading,
+    /// Pressure depth (m).
+    Depth,
+    /// Pitch (rad).
+    Pitch,
+    /// Roll (rad).
+    Roll,
+    /// Roll rate p (rad/s).
+    RollRate,
+    /// Pitch rate q (rad/s).
+    PitchRate,
+    /// Yaw rate r (rad/s).
+    YawRate,
+}
+
+/// One analog sensor and its A/D channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalogSpec {
+    /// Channel name.
+    pub name: &'static str,
+    /// Unit (SI).
+    pub unit: &'static str,
+    /// Measured quantity.
+    pub quantity: Quantity,
+    /// Sample rate (Hz).
+    pub rate_hz: f64,
+    /// White-noise standard deviation (SI).
+    pub noise_sd: f64,
+    /// Constant bias (SI).
+    pub bias: f64,
+    /// A/D input range [lo, hi] (SI); values outside clip.
+    pub range: (f64, f64),
+    /// A/D resolution (bits); 0 disables quantization.
+    pub bits: u32,
+    /// Probability that a sample is missing (reported as NaN).
+    pub dropout_prob: f64,
+    /// Probability that a sample is a wild point.
+    pub wild_prob: f64,
+    /// Wild-point size (SI, sign random).
+    pub wild_size: f64,
+}
+
+/// A position-fix receiver (OMEGA or GPS).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixSpec {
+    /// Name.
+    pub name: &'static str,
+    /// Fixes only while the antenna (body origin) is shallower than this (m).
+    pub max_depth_m: f64,
+    /// ... continuously for this long first (s).
+    pub settle_s: f64,
+    /// One fix every (s).
+    pub interval_s: f64,
+    /// Error standard deviation per axis (m); CEP = 1.1774 sigma.
+    pub sigma_m: f64,
+    /// Error correlation time (s), first-order Gauss-Markov; 0 = white.
+    pub correlation_s: f64,
+}
+
+impl FixSpec {
+    /// OMEGA: fixes within 3 ft of the surface after 120 s, every 10 s, 1.5 nmi CEP,
+    /// correlated over 6 h (diurnal propagation errors).
+    pub fn omega() -> Self {
+        Self {
+            name: "omega",
+            max_depth_m: 0.9144 + 0.61,
+            settle_s: 120.0,
+            interval_s: 10.0,
+            sigma_m: 1.5 * 1852.0 / 1.1774,
+            correlation_s: 6.0 * 3600.0,
+        }
+    }
+
+    /// GPS: fixes at the surface after 30 s, every 1 s, about 3 m CEP, 60 s correlation.
+    pub fn gps() -> Self {
+        Self {
+            name: "gps",
+            max_depth_m: 0.61 + 0.3,
+            settle_s: 30.0,
+            interval_s: 1.0,
+            sigma_m: 3.0 / 1.1774,
+            correlation_s: 60.0,
+        }
+    }
+}
+
+/// The sensor suite of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorConfig {
+    /// Analog channels.
+    pub analog: Vec<AnalogSpec>,
+    /// Position-fix receivers.
+    pub fixes: Vec<FixSpec>,
+}
+
+impl SensorConfig {
+    /// The UFSS suite (paper, Fig. 2): speed log, compass, pressure depth, pitch and roll,
+    /// three rate gyros, all through the 12-bit A/D at 1 Hz (the CCS rate), and OMEGA.
+    pub fn ufss() -> Self {
+        let d = std::f64::consts::PI / 180.0;
+        let a = |name, unit, quantity, noise_sd, range: (f64, f64)| AnalogSpec {
+            name,
+            unit,
+            quantity,
+            rate_hz: 1.0,
+            noise_sd,
+            bias: 0.0,
+            range,
+            bits: 12,
+            dropout_prob: 0.0,
+            wild_prob: 0.0,
+            wild_size: 0.0,
+        };
+        Self {
+            analog: vec![
+                a(
+                    "speed_log",
+                    "m/s",
+                    Quantity::Speed,
+                    0.02,
+                    (0.0, 10.0 * 1852.0 / 3600.0),
+                ),
+                a(
+                    "compass",
+                    "rad",
+                    Quantity::Heading,
+                    0.5 * d,
+                    (0.0, 2.0 * std::f64::consts::PI),
+                ),
+                a(
+                    "depth_gauge",
+                    "m",
+                    Quantity::Depth,
+                    0.1,
+                    (0.0, 2000.0 * 0.3048),
+                ),
+                a(
+                    "pitch",
+                    "rad",
+                    Quantity::Pitch,
+                    0.1 * d,
+                    (-45.0 * d, 45.0 * d),
+                ),
+                a(
+                    "roll",
+                    "rad",
+                    Quantity::Roll,
+                    0.1 * d,
+                    (-45.0 * d, 45.0 * d),
+                ),
+                a(
+                    "roll_rate",
+                    "rad/s",
+                    Quantity::RollRate,
+                    0.05 * d,
+                    (-10.0 * d, 10.0 * d),
+                ),
+                a(
+                    "pitch_rate",
+                    "rad/s",
+                    Quantity::PitchRate,
+                    0.05 * d,
+                    (-10.0 * d, 10.0 * d),
+                ),
+                a(
+                    "yaw_rate",
+                    "rad/s",
+                    Quantity::YawRate,
+                    0.05 * d,
+                    (-10.0 * d, 10.0 * d),
+                ),
+            ],
+            fixes: vec![FixSpec::omega()],
+        }
+    }
+}
+
+/// Quantize `v` through a `bits`-bit converter over `[lo, hi]` (clipping at the ends):
+/// `code = round((v - lo) / (hi - lo) (2^bits - 1))`.
+pub fn quantize(v: f64, lo: f64, hi: f64, bits: u32) -> f64 {
+    let c = v.clamp(lo, hi);
+    if bits == 0 {
+        return c;
+    }
+    let levels = ((1u64 << bits) - 1) as f64;
+    let code = ((c - lo) / (hi - lo) * levels).round();
+    lo + code * (hi - lo) / levels
+}
+
+/// One channel's samples.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Channel {
+    /// Name.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// Values (NaN: dropout).
+    pub v: Vec<f64>,
+}
+
+/// A position fix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fix {
+    /// Time (s).
+    pub t: f64,
+    /// Measured north, east (m, local NED origin).
+    pub north: f64,
+    /// East (m).
+    pub east: f64,
+}
+
+/// Running sensors: configuration and state (next sample times, fix error processes).
+#[derive(Debug, Clone)]
+pub struct SensorSuite {
+    /// Configuration.
+    pub config: SensorConfig,
+    rng: ChaCha8Rng,
+    next: Vec<f64>,
+    fix_err: Vec<[f64; 2]>,
+    fix_err_t: Vec<f64>,
+    shallow_since: Vec<Option<f64>>,
+    next_fix: Vec<f64>,
+    /// Analog samples, one channel per sensor.
+    pub channels: Vec<Channel>,
+    /// Fixes, per receiver.
+    pub fixes: Vec<Vec<Fix>>,
+}
+
+impl SensorSuite {
+    /// New suite; the same (config, seed) gives the same samples.
+    pub fn new(config: SensorConfig, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let fix_err = config
+            .fixes
+            .iter()
+            .map(|f| {
+                [
+                    f.sigma_m * rng.sample::<f64, _>(StandardNormal),
+                    f.sigma_m * rng.sample::<f64, _>(StandardNormal),
+                ]
+            })
+            .collect();
+        let n = config.analog.len();
+        let m = config.fixes.len();
+        Self {
+            channels: config
+                .analog
+                .iter()
+                .map(|a| Channel {
+                    name: a.name.into(),
+                    unit: a.unit.into(),
+                    ..Channel::default()
+                })
+                .collect(),
+            fixes: vec![Vec::new(); m],
+            next: vec![0.0; n],
+            fix_err,
+            fix_err_t: vec![0.0; m],
+            shallow_since: vec![None; m],
+            next_fix: vec![0.0; m],
+            rng,
+            config,
+        }
+    }
+
+    fn truth(q: Quantity, s: &Simulator) -> f64 {
+        let x = &s.x;
+        match q {
+            Quantity::Speed => s.speed(),
+            Quantity::Heading => x[5].rem_euclid(2.0 * std::f64::consts::PI),
+            Quantity::Depth => x[2],
+            Quantity::Pitch => x[4],
+            Quantity::Roll => x[3],
+            Quantity::RollRate => x[9],
+            Quantity::PitchRate => x[10],
+            Quantity::YawRate => x[11],
+        }
+    }
+
+    /// Take the samples due at the simulator's time.
+    pub fn sample(&mut self, s: &Simulator) {
+        let t = s.t;
+        for (i, a) in self.config.analog.iter().enumerate() {
+            if t + 1e-9 < self.next[i] || a.rate_hz <= 0.0 {
+                continue;
+            }
+            self.next[i] += 1.0 / a.rate_hz;
+            let mut v = Self::truth(a.quantity, s) + a.bias;
+            v += a.noise_sd * self.rng.sample::<f64, _>(StandardNormal);
+            if a.wild_prob > 0.0 && self.rng.random::<f64>() < a.wild_prob {
+                v += if self.rng.random::<bool>() {
+                    a.wild_size
+                } else {
+                    -a.wild_size
+                };
+            }
+            if a.quantity == Quantity::Heading {
+                v = v.rem_euclid(2.0 * std::f64::consts::PI);
+            }
+            let mut out = quantize(v, a.range.0, a.range.1, a.bits);
+            if a.dropout_prob > 0.0 && self.rng.random::<f64>() < a.dropout_prob {
+                out = f64::NAN;
+            }
+            self.channels[i].t.push(t);
+            self.channels[i].v.push(out);
+        }
+        for (k, f) in self.config.fixes.iter().enumerate() {
+            if s.x[2] <= f.max_depth_m {
+                let since = *self.shallow_since[k].get_or_insert(t);
+                if t - since >= f.settle_s && t + 1e-9 >= self.next_fix[k] {
+                    self.next_fix[k] = t + f.interval_s;
+                    // Advance the Gauss-Markov error to t (exact discretization).
+                    let dt = t - self.fix_err_t[k];
+                    let m = if f.correlation_s > 0.0 {
+                        (-dt / f.correlation_s).exp()
+                    } else {
+                        0.0
+                    };
+                    let q = f.sigma_m * (1.0 - m * m).sqrt();
+                    for e in self.fix_err[k].iter_mut() {
+                        *e = m * *e + q * self.rng.sample::<f64, _>(StandardNormal);
+                    }
+                    self.fix_err_t[k] = t;
+                    self.fixes[k].push(Fix {
+                        t,
+                        north: s.x[0] + self.fix_err[k][0],
+                        east: s.x[1] + self.fix_err[k][1],
+                    });
+                }
+            } else {
+                self.shallow_since[k] = None;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn twelve_bit_quantization_has_4096_levels() {
+        let (lo, hi) = (0.0, 4095.0);
+        assert_eq!(quantize(1.4, lo, hi, 12), 1.0);
+        assert_eq!(quantize(1.6, lo, hi, 12), 2.0);
+        assert_eq!(quantize(5000.0, lo, hi, 12), 4095.0);
+        assert_eq!(quantize(-3.0, lo, hi, 12), 0.0);
+        let step = 100.0 / 4095.0;
+        let q = quantize(37.0, 0.0, 100.0, 12);
+        assert!((q - 37.0).abs() <= 0.5 * step + 1e-12);
+    }
+}
