@@ -8,7 +8,8 @@
 
 use std::fmt;
 use ufss_flight::ud::{
-    CovarianceFilter, CovarianceForm, DenseFilter, FilterError, ScalarUpdate, UdFactors, UdFilter,
+    CovarianceFilter, CovarianceForm, DenseFilter, FilterError, Operand, ScalarUpdate, UdFactors,
+    UdFilter,
 };
 use ufss_flight::Real;
 
@@ -147,12 +148,7 @@ impl<'a> Series<'a> {
         }
     }
 
-    fn check(
-        &self,
-        steps: usize,
-        block: usize,
-        operand: ufss_flight::ud::Operand,
-    ) -> Result<(), AnyError> {
+    fn check(&self, steps: usize, block: usize, operand: Operand) -> Result<(), AnyError> {
         let want = if self.per_step { steps * block } else { block };
         if self.data.len() != want {
             return Err(FilterError::Dimension {
@@ -306,11 +302,7 @@ fn lits<T: Real>(s: &[f64]) -> Vec<T> {
     s.iter().map(|&v| T::lit(v)).collect()
 }
 
-fn len_check(
-    operand: ufss_flight::ud::Operand,
-    expected: usize,
-    found: usize,
-) -> Result<(), FilterError> {
+fn len_check(operand: Operand, expected: usize, found: usize) -> Result<(), FilterError> {
     if expected == found {
         Ok(())
     } else {
@@ -321,8 +313,6 @@ fn len_check(
         })
     }
 }
-
-use ufss_flight::ud::Operand;
 
 trait Factors<T, const N: usize> {
     fn ud_factors(&self) -> Option<&UdFactors<T, N>>;
@@ -716,5 +706,123 @@ impl AnyFilter {
         let mut out = RunOutput::default();
         self.inner.run(seq, &mut out, full_p)?;
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn eye(n: usize) -> Vec<f64> {
+        (0..n * n)
+            .map(|k| if k % (n + 1) == 0 { 1.0 } else { 0.0 })
+            .collect()
+    }
+
+    #[test]
+    fn sizes_outside_1_to_16_are_refused() {
+        for n in [0usize, 17] {
+            let e = AnyFilter::new(Mechanization::UD, Word::F64, &vec![0.0; n], &eye(n));
+            assert_eq!(
+                e.unwrap_err(),
+                AnyError::Size {
+                    what: "state dimension",
+                    found: n,
+                    max: MAX_STATES
+                }
+            );
+        }
+    }
+
+    #[test]
+    fn run_equals_step_by_step_for_every_size_and_word() {
+        for n in 1..=MAX_STATES {
+            for word in [Word::F64, Word::F32] {
+                for kind in [
+                    Mechanization::UD,
+                    Mechanization::Conventional,
+                    Mechanization::Joseph,
+                ] {
+                    let mut phi = eye(n);
+                    for (k, v) in phi.iter_mut().enumerate() {
+                        *v = 0.9 * *v + 0.01 * ((k % 3) as f64 - 1.0);
+                    }
+                    let g: Vec<f64> = (0..n).map(|i| if i == 0 { 1.0 } else { 0.1 }).collect();
+                    let h: Vec<f64> = (0..n).map(|i| if i == n - 1 { 1.0 } else { 0.0 }).collect();
+                    let z: Vec<f64> = (0..20).map(|k| (k as f64 * 0.3).sin()).collect();
+                    let mut a = AnyFilter::new(kind, word, &vec![0.0; n], &eye(n)).unwrap();
+                    let mut b = a.clone();
+                    let seq = Sequence {
+                        steps: 20,
+                        noise_inputs: 1,
+                        measurements: 1,
+                        phi: Series::constant(&phi),
+                        g: Series::constant(&g),
+                        q: Series::constant(&[0.01]),
+                        z: &z,
+                        h: Series::constant(&h),
+                        r: Series::constant(&[0.2]),
+                        valid: None,
+                        gate: Some(6.0),
+                    };
+                    let out = a.run(&seq, true).unwrap();
+                    for (k, &zk) in z.iter().enumerate() {
+                        b.predict(&phi, &g, 1, &[0.01], false).unwrap();
+                        let u = b.update(&[zk], &h, &[0.2], false, Some(6.0)).unwrap();
+                        assert_eq!(out.y[k], u[0].y);
+                        assert_eq!(out.x[k * n..(k + 1) * n], b.x()[..]);
+                    }
+                    assert_eq!(out.p.unwrap()[19 * n * n..], b.p()[..]);
+                    assert_eq!(a.x(), b.x());
+                    assert_eq!(a.word(), word);
+                    assert_eq!(a.mechanization(), kind);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ud_restores_exactly_from_its_factors() {
+        let mut f =
+            AnyFilter::new(Mechanization::UD, Word::F32, &[0.1, 0.2, 0.3], &eye(3)).unwrap();
+        f.update(&[0.5], &[1.0, 1.0, 0.0], &[0.3], false, None)
+            .unwrap();
+        let (u, d) = f.ud().unwrap();
+        let g = AnyFilter::from_ud(Word::F32, &f.x(), &u, &d).unwrap();
+        assert_eq!(g.ud().unwrap(), (u, d));
+        assert_eq!(g.p(), f.p());
+        assert!(AnyFilter::from_ud(Word::F64, &[0.0; 2], &eye(2), &[1.0, -1.0]).is_err());
+    }
+
+    #[test]
+    fn a_refusal_in_a_run_names_its_step() {
+        let mut f = AnyFilter::new(Mechanization::UD, Word::F64, &[0.0], &[1.0]).unwrap();
+        let z = [0.0, f64::NAN, 0.0];
+        let seq = Sequence {
+            steps: 3,
+            noise_inputs: 1,
+            measurements: 1,
+            phi: Series::constant(&[1.0]),
+            g: Series::constant(&[1.0]),
+            q: Series::constant(&[0.1]),
+            z: &z,
+            h: Series::constant(&[1.0]),
+            r: Series::constant(&[1.0]),
+            valid: None,
+            gate: None,
+        };
+        match f.run(&seq, false) {
+            Err(AnyError::AtStep { step, error }) => {
+                assert_eq!(step, 1);
+                assert_eq!(
+                    error,
+                    FilterError::NonFinite {
+                        operand: Operand::Z,
+                        index: 0
+                    }
+                );
+            }
+            other => panic!("expected a refusal at step 1, got {other:?}"),
+        }
     }
 }
