@@ -257,6 +257,13 @@ def plot_history(
             ax.axhline(tv, color="k", ls="--", lw=1.0, label="truth")
             span = max(abs(tv), float(np.nanmax(np.abs(e))) if len(e) else 1.0)
             ax.set_ylim(tv - 1.5 * span, tv + 1.5 * span)
+        elif len(e) > 10:
+            # Limits from the bands after the first 2 % (the prior's band dwarfs the rest).
+            k0 = len(e) // 50
+            lo = float(np.nanmin(e[k0:] - 3 * s[k0:]))
+            hi = float(np.nanmax(e[k0:] + 3 * s[k0:]))
+            pad = 0.2 * max(hi - lo, 1e-12)
+            ax.set_ylim(lo - pad, hi + pad)
         ax.set_ylabel(n)
         ax.grid(True, alpha=0.3)
         if i == 0:
