@@ -5,7 +5,8 @@
 
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{
-    AllowTypeChange, IntoPyArray, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods,
+    AllowTypeChange, IntoPyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
+    PyUntypedArrayMethods,
 };
 use pyo3::create_exception;
 use pyo3::exceptions::{PyArithmeticError, PyAttributeError, PyValueError};
@@ -203,7 +204,7 @@ impl PyFilter {
     /// State estimate (a copy).
     #[getter]
     fn x<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        Array1::from(self.f.x()).into_pyarray(py)
+        PyArray1::from_vec(py, self.f.x())
     }
 
     /// Covariance (rebuilt from the factors for U-D).
@@ -335,9 +336,10 @@ impl PyFilter {
                 ],
             );
         }
-        let acc = Array1::from_iter(out.iter().map(|u| u.accepted)).into_pyarray(py);
-        let y = Array1::from_iter(out.iter().map(|u| u.y)).into_pyarray(py);
-        let s = Array1::from_iter(out.iter().map(|u| u.s)).into_pyarray(py);
+        // numpy-owned arrays (a copy of m values) are cheaper to make than Rust-owned ones.
+        let acc = PyArray1::from_iter(py, out.iter().map(|u| u.accepted));
+        let y = PyArray1::from_iter(py, out.iter().map(|u| u.y));
+        let s = PyArray1::from_iter(py, out.iter().map(|u| u.s));
         PyTuple::new(py, [acc.into_any(), y.into_any(), s.into_any()])
     }
 
