@@ -401,6 +401,28 @@ mod tests {
         assert!(phi_psi(&[[1e6]], 1e6).is_err());
     }
 
+    proptest::proptest! {
+        /// Against the long Taylor reference, and the identity A Psi = Phi - I.
+        #[test]
+        fn random_matrices(v in proptest::collection::vec(-2.0f64..2.0, 16), h in 0.01f64..10.0) {
+            let mut a = [[0.0; 4]; 4];
+            for i in 0..4 {
+                for j in 0..4 {
+                    a[i][j] = v[4 * i + j];
+                }
+            }
+            let (phi, psi) = phi_psi(&a, h).unwrap();
+            let (rp, rs) = reference(&a, h);
+            proptest::prop_assert!(max_rel(&phi, &rp) < 1e-9);
+            proptest::prop_assert!(max_rel(&psi, &rs) < 1e-9);
+            let mut ap = mat_mul(&a, &psi);
+            for (i, row) in ap.iter_mut().enumerate() {
+                row[i] += 1.0;
+            }
+            proptest::prop_assert!(max_rel(&ap, &phi) < 1e-9);
+        }
+    }
+
     #[test]
     fn solve_refuses_singular() {
         let mut b1 = identity::<f64, 2>();
