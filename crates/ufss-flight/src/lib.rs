@@ -23,6 +23,7 @@
 #[cfg(test)]
 extern crate std;
 
+pub mod autopilot;
 pub mod ident;
 pub mod linalg;
 pub mod real;
