@@ -26,6 +26,10 @@ def test_wordlength_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixt
     assert conv32.loc[conv32["failed"], "d"].max() < 3.5e-4
     long = pd.read_csv(out / "long_run.csv")
     assert long["step"].max() == 20000
+    assert set(long["case"]) == {"random constants", "Markov, tau = 1 h"}
+    summary = pd.read_csv(out / "long_run_summary.csv")
+    ud32 = summary[(summary["method"] == "ud") & (summary["dtype"] == "f32")]
+    assert ud32["first_not_pd_step"].isna().all() and ud32["failed_at_step"].isna().all()
     doc = json.loads((out / "wordlength.json").read_text())
     assert doc["long_run"]["steps"] == 20000
     assert (out / "wordlength.png").stat().st_size > 10_000

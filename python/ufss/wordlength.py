@@ -17,6 +17,13 @@ import pandas as pd
 
 from . import _core
 
+#: The long-run cases: parameter correlation time (None: random constants, tau = inf; a
+#: finite tau: the seed paper's first-order Markov parameter model).
+LONG_RUN_CASES: dict[str, float | None] = {
+    "random constants": None,
+    "Markov, tau = 1 h": 3600.0,
+}
+
 METHOD_LABEL = {"ud": "U-D (Bierman/Thornton)", "conventional": "conventional P - KHP", "joseph": "Joseph"}
 
 
@@ -29,11 +36,11 @@ class WordlengthStudy:
     ill
         One row per (method, dtype, d) of the ill-conditioned sweep.
     long
-        One row per (method, dtype, checkpoint) of the long run.
+        One row per (case, method, dtype, checkpoint) of the long runs.
     long_summary
-        One row per filter of the long run.
+        One row per (case, filter) of the long runs.
     final_condition
-        Condition number of the reference covariance at the end of the long run.
+        Condition number of the reference covariance at the end of each long-run case.
     steps
         Steps of the long run.
     """
@@ -41,7 +48,7 @@ class WordlengthStudy:
     ill: pd.DataFrame
     long: pd.DataFrame
     long_summary: pd.DataFrame
-    final_condition: float
+    final_condition: dict[str, float]
     steps: int
     meta: dict[str, Any] = field(default_factory=dict)
 
@@ -93,21 +100,23 @@ class WordlengthStudy:
             )
         lines.append("")
         lines.append(
-            f"Long run: {self.steps:,} steps at 1 Hz, 7-state parameter-augmented depth/pitch model, "
-            f"reference f64 U-D (final condition number {self.final_condition:.2e}):"
+            f"Long runs: {self.steps:,} steps at 1 Hz of a 7-state depth/pitch model with two poorly "
+            "observable parameters, each filter against an f64 U-D reference:"
         )
-        lines.append(
-            f"  {'filter':24s} {'word':4s} {'max P_ii rel err':>16s} {'max thin rel err':>16s} "
-            f"{'max |x-xref|/sd':>15s} {'max asymmetry':>13s} {'first not PD':>12s} {'S<=0 at':>9s}"
-        )
-        for r in self.long_summary.itertuples():
-            npd = "never" if pd.isna(r.first_not_pd_step) else f"{int(r.first_not_pd_step):,}"
-            fail = "never" if pd.isna(r.failed_at_step) else f"{int(r.failed_at_step):,}"
+        for case, g in self.long_summary.groupby("case", sort=False):
+            lines.append(f"  parameters as {case} (final condition number of P {self.final_condition[case]:.2e}):")
             lines.append(
-                f"  {METHOD_LABEL[r.method]:24s} {r.dtype:4s} {r.max_P_diag_rel_err:16.2e} "
-                f"{r.max_thin_rel_err:16.2e} {r.max_x_dev_sigma:15.2e} {r.max_asymmetry:13.2e} "
-                f"{npd:>12s} {fail:>9s}"
+                f"    {'filter':24s} {'word':4s} {'max P_ii rel err':>16s} {'max thin rel err':>16s} "
+                f"{'max |x-xref|/sd':>15s} {'max asymmetry':>13s} {'first not PD':>12s} {'S<=0 at':>9s}"
             )
+            for r in g.itertuples():
+                npd = "never" if pd.isna(r.first_not_pd_step) else f"{int(r.first_not_pd_step):,}"
+                fail = "never" if pd.isna(r.failed_at_step) else f"{int(r.failed_at_step):,}"
+                lines.append(
+                    f"    {METHOD_LABEL[r.method]:24s} {r.dtype:4s} {r.max_P_diag_rel_err:16.2e} "
+                    f"{r.max_thin_rel_err:16.2e} {r.max_x_dev_sigma:15.2e} {r.max_asymmetry:13.2e} "
+                    f"{npd:>12s} {fail:>9s}"
+                )
         return "\n".join(lines)
 
     def plot(self, path: Path | str | None = None) -> Any:
@@ -150,17 +159,20 @@ class WordlengthStudy:
             a.set_title(title, fontsize=10)
             a.set_ylim(1e-17, 1e3)
             a.grid(True, which="major", alpha=0.3)
-        ax[0, 0].text(0.02, 0.97, "x: not positive definite or S <= 0\ngrey: sqrt(eps)", transform=ax[0, 0].transAxes, va="top", fontsize=8)
+        ax[0, 0].text(0.98, 0.03, "x (top): not positive definite or S <= 0\ngrey lines: sqrt(eps), f64 solid, f32 dashed", transform=ax[0, 0].transAxes, ha="right", va="bottom", fontsize=8)
         ax[0, 0].legend(fontsize=7, loc="lower left")
-        for (m, w), g in self.long.groupby(["method", "dtype"], sort=False):
-            lab = f"{METHOD_LABEL[m]} {w}"
-            ax[1, 0].loglog(g["step"], g["P_diag_rel_err"].clip(lower=1e-17), styles[w], color=colors[m], label=lab)
-            ax[1, 1].semilogx(g["step"], g["x_dev_sigma"], styles[w], color=colors[m], label=lab)
+        case_styles = dict(zip(self.long["case"].unique(), ["-", ":", "-."]))
+        f32 = self.long[self.long["dtype"] == "f32"]
+        for (case, m), g in f32.groupby(["case", "method"], sort=False):
+            lab = f"{METHOD_LABEL[m]} f32, {case}"
+            ls = case_styles[case]
+            ax[1, 0].loglog(g["step"], g["P_diag_rel_err"].clip(lower=1e-17), ls, color=colors[m], label=lab)
+            ax[1, 1].loglog(g["step"], g["x_dev_sigma"].clip(lower=1e-17), ls, color=colors[m], label=lab)
             bad = g[~g["positive_definite"]]
             if len(bad):
                 ax[1, 0].loglog(bad["step"], bad["P_diag_rel_err"].clip(lower=1e-17), "x", color=colors[m], ms=4)
-        ax[1, 0].set_title("long run: max_i |P_ii - Pref_ii| / Pref_ii against f64 U-D (x: not PD)", fontsize=10)
-        ax[1, 1].set_title("long run: max_i |x_i - xref_i| / sqrt(Pref_ii)", fontsize=10)
+        ax[1, 0].set_title("long runs, f32: max_i |P_ii - Pref_ii| / Pref_ii against f64 U-D (x: not PD)", fontsize=10)
+        ax[1, 1].set_title("long runs, f32: max_i |x_i - xref_i| / sqrt(Pref_ii)", fontsize=10)
         for a in ax[1]:
             a.set_xlabel("step (1 s)")
             a.grid(True, alpha=0.3)
@@ -192,12 +204,20 @@ def run(steps: int = 1_000_000, check_every: int = 10_000, seed: int = 0, k_max6
         Tables and summary.
     """
     ill = pd.DataFrame(_core.wordlength_ill_conditioned(k_max64, k_max32))
-    cols, summary, cond = _core.wordlength_long_run(steps, check_every, seed)
+    frames, summaries, conds = [], [], {}
+    for case, tau in LONG_RUN_CASES.items():
+        cols, summary, cond = _core.wordlength_long_run(steps, check_every, seed, parameter_tau_s=tau)
+        frames.append(pd.DataFrame(cols).assign(case=case))
+        summaries.append(pd.DataFrame(summary).assign(case=case))
+        conds[case] = cond
+    long = pd.concat(frames, ignore_index=True)
+    long_summary = pd.concat(summaries, ignore_index=True)
+    first = ["case"]
     return WordlengthStudy(
         ill=ill,
-        long=pd.DataFrame(cols),
-        long_summary=pd.DataFrame(summary),
-        final_condition=cond,
+        long=long[first + [c for c in long.columns if c not in first]],
+        long_summary=long_summary[first + [c for c in long_summary.columns if c not in first]],
+        final_condition=conds,
         steps=steps,
         meta={"seed": seed, "check_every": check_every},
     )

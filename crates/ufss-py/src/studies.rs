@@ -47,7 +47,7 @@ fn wordlength_ill_conditioned(
 /// The long run of the parameter-augmented depth/pitch model: (checkpoint columns, summary
 /// rows, final condition number of the reference covariance).
 #[pyfunction]
-#[pyo3(signature = (steps = 1_000_000, check_every = 10_000, seed = 0, amplitude_deg = 2.0, half_period_s = 30, q_scale = 1.0, r_scale = 1.0))]
+#[pyo3(signature = (steps = 1_000_000, check_every = 10_000, seed = 0, amplitude_deg = 2.0, half_period_s = 30, q_scale = 1.0, r_scale = 1.0, parameter_tau_s = None))]
 #[allow(clippy::too_many_arguments)]
 fn wordlength_long_run(
     py: Python<'_>,
@@ -58,6 +58,7 @@ fn wordlength_long_run(
     half_period_s: usize,
     q_scale: f64,
     r_scale: f64,
+    parameter_tau_s: Option<f64>,
 ) -> PyResult<(Bound<'_, PyDict>, Vec<Bound<'_, PyDict>>, f64)> {
     if steps == 0 || check_every == 0 || half_period_s == 0 {
         return Err(PyValueError::new_err(
@@ -74,7 +75,15 @@ fn wordlength_long_run(
             "q_scale, r_scale: must be finite and > 0",
         ));
     }
-    let model = LongRunModel::new(amplitude_deg, half_period_s).with_noise_scale(q_scale, r_scale);
+    let tau = parameter_tau_s.unwrap_or(f64::INFINITY);
+    if tau.is_nan() || tau <= 0.0 {
+        return Err(PyValueError::new_err(format!(
+            "parameter_tau_s: {tau} must be > 0 (None or inf for random constants)"
+        )));
+    }
+    let model = LongRunModel::new(amplitude_deg, half_period_s)
+        .with_noise_scale(q_scale, r_scale)
+        .with_parameter_tau(tau);
     let run = py.detach(|| long_run(&model, steps, check_every, seed));
     let d = PyDict::new(py);
     let r = &run.rows;

@@ -180,6 +180,11 @@ pub struct LongRunModel {
     pub amplitude: f64,
     /// Half period of the square wave, in steps.
     pub half_period: usize,
+    /// Correlation time of the two parameters (s): `f64::INFINITY` makes them random
+    /// constants; a finite value makes them first-order Markov with the prior's deviation
+    /// as steady state (the seed paper's parameter model), propagated by the colored-noise
+    /// update on the factors.
+    pub tau_s: f64,
 }
 
 impl Default for LongRunModel {
@@ -223,7 +228,21 @@ impl LongRunModel {
             p0: [1e-2, 1e-2, 1.0, 1.0, 100.0, 1e-4, 1e-4],
             amplitude,
             half_period,
+            tau_s: f64::INFINITY,
         }
+    }
+
+    /// The same model with Markov parameters of correlation time `tau_s` (see the field).
+    pub fn with_parameter_tau(mut self, tau_s: f64) -> Self {
+        self.tau_s = tau_s;
+        self
+    }
+
+    /// (m, steady-state sigmas) of the parameters' Markov step, or `None` for constants.
+    fn parameter_markov(&self) -> Option<(f64, [f64; 2])> {
+        self.tau_s
+            .is_finite()
+            .then(|| (self.tau_s, [self.p0[5].sqrt(), self.p0[6].sqrt()]))
     }
 
     /// The same model with process-noise variances scaled by `q_scale` and measurement-noise
@@ -302,6 +321,7 @@ trait Runner {
         phi: &[[f64; LONG_N]; LONG_N],
         bu: &[f64; LONG_N],
         q: &[f64; 2],
+        markov: Option<(f64, [f64; 2])>,
         z: &[f64; 3],
         r: &[f64; 3],
     ) -> bool;
@@ -346,6 +366,7 @@ impl<T: Real, F: CovarianceFilter<T, LONG_N> + IsPd> Runner for Run<T, F> {
         phi: &[[f64; LONG_N]; LONG_N],
         bu: &[f64; LONG_N],
         q: &[f64; 2],
+        markov: Option<(f64, [f64; 2])>,
         z: &[f64; 3],
         r: &[f64; 3],
     ) -> bool {
@@ -353,6 +374,16 @@ impl<T: Real, F: CovarianceFilter<T, LONG_N> + IsPd> Runner for Run<T, F> {
         let g = G_COLS.map(|c| cast::<T, LONG_N>(&c));
         if self.f.predict(&phi, &g, &cast::<T, 2>(q)).is_err() {
             return false;
+        }
+        if let Some((tau, sigma)) = markov {
+            let tau = [T::lit(tau); 2];
+            if self
+                .f
+                .markov_decay(&[5, 6], &tau, &cast(&sigma), T::one())
+                .is_err()
+            {
+                return false;
+            }
         }
         if self.f.add_known_input(&cast(bu)).is_err() {
             return false;
@@ -499,6 +530,7 @@ pub fn long_run(model: &LongRunModel, steps: usize, check_every: usize, seed: u6
     let mut rows = Vec::new();
     let sq = [model.q[0].sqrt(), model.q[1].sqrt()];
     let sr = model.r.map(f64::sqrt);
+    let markov = model.parameter_markov();
     for k in 0..steps {
         let lvl = model.level(k);
         let phi = &model.phi[lvl];
@@ -516,6 +548,13 @@ pub fn long_run(model: &LongRunModel, steps: usize, check_every: usize, seed: u6
         let w1: f64 = rng.sample(StandardNormal);
         next[0] += sq[0] * w0;
         next[3] += sq[1] * w1;
+        if let Some((tau, sigma)) = markov {
+            let m = (-1.0 / tau).exp();
+            for (i, sd) in [(5, sigma[0]), (6, sigma[1])] {
+                let w: f64 = rng.sample(StandardNormal);
+                next[i] = m * next[i] + sd * (1.0 - m * m).sqrt() * w;
+            }
+        }
         truth = next;
         let mut z = [0.0; 3];
         for a in 0..3 {
@@ -527,10 +566,10 @@ pub fn long_run(model: &LongRunModel, steps: usize, check_every: usize, seed: u6
                 .sum::<f64>()
                 + sr[a] * e;
         }
-        let ok = reference.step(phi, bu, &model.q, &z, &model.r);
+        let ok = reference.step(phi, bu, &model.q, markov, &z, &model.r);
         assert!(ok, "the f64 U-D reference cannot refuse valid data");
         for (i, f) in filters.iter_mut().enumerate() {
-            if alive[i] && !f.step(phi, bu, &model.q, &z, &model.r) {
+            if alive[i] && !f.step(phi, bu, &model.q, markov, &z, &model.r) {
                 alive[i] = false;
                 summary[i].failed_at = Some(k + 1);
             }
