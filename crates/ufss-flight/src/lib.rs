@@ -26,6 +26,7 @@ extern crate std;
 pub mod autopilot;
 pub mod ident;
 pub mod linalg;
+pub mod nav;
 pub mod real;
 pub mod ud;
 
