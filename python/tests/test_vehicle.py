@@ -148,3 +148,13 @@ def test_sensors_are_seeded_quantized_and_configurable() -> None:
     assert a.fixes["omega"]["t"].size == 0  # no OMEGA fix at 100 ft
     with pytest.raises(UfssError, match="unknown setting"):
         ufss.simulate(v, None, sensors={"compass": {"noise": 1.0}}, **kw)
+
+
+def test_depth_model_structure_and_fit(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["linearize", "ufss", "--depth-model", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    A, B = np.asarray(d["A"]), np.asarray(d["B"])
+    nz = {(0, 0), (0, 1), (0, 2), (1, 0), (2, 1), (3, 0), (3, 1), (3, 2), (3, 3), (4, 3)}
+    assert all(A[i, j] == 0 for i in range(5) for j in range(5) if (i, j) not in nz)
+    assert B[0, 0] > 0 and np.all(B[1:] == 0)
+    assert min(d["fit_percent"].values()) > 85

@@ -350,6 +350,31 @@ class Vehicle:
             raise UfssError(f"{self.name}: {exc}") from None
         return LinearModel(A=np.asarray(d["A"]), B=np.asarray(d["B"]), trim=Trim._from(d["trim"]))
 
+    def depth_model(self, speed: float, depth: float, amplitude_deg: float = 2.0,
+                    period_s: float = 60.0, duration_s: float = 600.0, step: float = 0.1,
+                    ocean: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """The seed paper's 5-state depth/pitch model (eq. (1)) fitted to the 6-DOF response.
+
+        States ``(x1, pitch_rate, pitch, depth_rate, depth)`` in deg, ft, s; input elevator
+        (deg, up positive); non-zero A11 A12 A13 A21 A32 A41 A42 A43 A44 A54 and B11.
+        Identified by output error from a square-wave elevator of ``amplitude_deg`` and
+        ``period_s`` flown for ``duration_s`` (docs/vehicle-ufss.md, section 11).
+
+        Returns
+        -------
+        dict
+            ``A`` (5, 5), ``B`` (5, 1), ``fit_percent`` (depth, pitch, pitch rate), names,
+            units and the ``trim``.
+        """
+        try:
+            d = dict(self._m.depth_model(float(speed), float(depth), float(amplitude_deg),
+                                         float(period_s), float(duration_s), float(step),
+                                         _ocean(ocean)))
+        except ValueError as exc:
+            raise UfssError(f"{self.name}: {exc}") from None
+        d["trim"] = Trim._from(d["trim"])
+        return d
+
     def maneuver(self, kind: str, speed: float, depth: float, amplitude: float = np.radians(15.0),
                  rpm: float | None = None, duration: float | None = None, step: float = 0.1,
                  depth_hold: bool = True,

@@ -12,8 +12,8 @@ use ufss_sim::vehicle::sensors::{FixSpec, SensorConfig};
 use ufss_sim::vehicle::sim::NSIG;
 use ufss_sim::vehicle::trim::{INPUT_NAMES, NU};
 use ufss_sim::vehicle::{
-    linearize, load_vehicle, maneuvers, simulate_open_loop_sensed, trim_level, Dynamics, Initial,
-    Ocean, Trim, VehicleParams, NX, SIGNALS, STATE_NAMES,
+    linearize, load_vehicle, maneuvers, reduced, simulate_open_loop_sensed, trim_level, Dynamics,
+    Initial, Ocean, Trim, VehicleParams, NX, SIGNALS, STATE_NAMES,
 };
 
 create_exception!(
@@ -448,6 +448,51 @@ impl PyVehicle {
             }
             out.set_item("fixes", fx)?;
         }
+        Ok(out)
+    }
+
+    /// The seed paper's 5-state depth/pitch model fitted to the 6-DOF response to a
+    /// square-wave elevator (see `ufss_sim::vehicle::reduced::depth_model`).
+    #[pyo3(signature = (speed, depth, amplitude_deg=2.0, period_s=60.0, duration_s=600.0, step=0.1, ocean=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn depth_model<'py>(
+        &self,
+        py: Python<'py>,
+        speed: f64,
+        depth: f64,
+        amplitude_deg: f64,
+        period_s: f64,
+        duration_s: f64,
+        step: f64,
+        ocean: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.dynamics(ocean)?;
+        if !(period_s > 2.0 * step && duration_s >= period_s && step > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "depth model: need step > 0, period > 2 step and duration >= period; got step {step}, period {period_s}, duration {duration_s}"
+            )));
+        }
+        let m = py
+            .detach(|| {
+                reduced::depth_model(&d, speed, depth, amplitude_deg, period_s, duration_s, step)
+            })
+            .map_err(PyValueError::new_err)?;
+        let out = PyDict::new(py);
+        let a: Vec<Vec<f64>> = m.a.iter().map(|r| r.to_vec()).collect();
+        out.set_item("A", grid(&a).into_pyarray(py))?;
+        out.set_item(
+            "B",
+            Array2::from_shape_fn((5, 1), |(i, _)| m.b[i]).into_pyarray(py),
+        )?;
+        out.set_item(
+            "states",
+            vec!["x1", "pitch_rate", "pitch", "depth_rate", "depth"],
+        )?;
+        out.set_item("state_units", vec!["deg/s^2", "deg/s", "deg", "ft/s", "ft"])?;
+        out.set_item("inputs", vec!["elevator"])?;
+        out.set_item("fit_percent", m.fit_percent.to_vec())?;
+        out.set_item("outputs", vec!["depth", "pitch", "pitch_rate"])?;
+        out.set_item("trim", trim_dict(py, &m.trim)?)?;
         Ok(out)
     }
 

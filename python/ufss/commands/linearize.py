@@ -24,6 +24,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_flight_arguments(p)
     p.add_argument("--plane", choices=["full", "depth", "heading"], default="full",
                    help="full 12-state model, depth plane (w, q, depth, pitch) or heading plane (v, p, r, roll, yaw)")
+    p.add_argument("--depth-model", action="store_true",
+                   help="the seed paper's 5-state depth/pitch model (x1, pitch rate, pitch, depth rate, depth; "
+                        "deg, ft, s) fitted to the 6-DOF response to a square-wave elevator, with fit %% per output")
+    p.add_argument("--amplitude", type=float, default=2.0, help="square-wave elevator amplitude (deg) for --depth-model")
+    p.add_argument("--period", type=float, default=60.0, help="square-wave period (s) for --depth-model")
     p.set_defaults(func=run)
 
 
@@ -41,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
         Exit status.
     """
     v = Vehicle.load(args.vehicle)
+    if args.depth_model:
+        return run_depth_model(v, args)
     lin = v.linearize(
         parse_quantity(args.speed, "speed"),
         parse_quantity(args.depth, "length"),
@@ -81,4 +88,50 @@ def run(args: argparse.Namespace) -> int:
     print("B =")
     print(B)
     print("eigenvalues:", ", ".join(f"{e.real:.4g}{e.imag:+.4g}j" for e in eig))
+    return 0
+
+
+def run_depth_model(v: Vehicle, args: argparse.Namespace) -> int:
+    """Fit and print the 5-state depth/pitch model.
+
+    Parameters
+    ----------
+    v
+        The vehicle.
+    args
+        Parsed arguments.
+
+    Returns
+    -------
+    int
+        Exit status.
+    """
+    m = v.depth_model(parse_quantity(args.speed, "speed"), parse_quantity(args.depth, "length"),
+                      amplitude_deg=args.amplitude, period_s=args.period)
+    A, B = np.asarray(m["A"]), np.asarray(m["B"])
+    d = {
+        "vehicle": v.name,
+        "model": "seed paper eq. (1), depth/pitch",
+        "trim": m["trim"].as_dict(),
+        "states": list(m["states"]),
+        "state_units": list(m["state_units"]),
+        "inputs": ["elevator"],
+        "input_units": ["deg"],
+        "A": A.tolist(),
+        "B": B.tolist(),
+        "fit_percent": dict(zip(m["outputs"], m["fit_percent"])),
+        "excitation": {"amplitude_deg": args.amplitude, "period_s": args.period},
+    }
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    np.set_printoptions(linewidth=160, precision=6, suppress=True)
+    print(f"{v.name}: 5-state depth/pitch model about {d['trim']['speed_kn']:.2f} kn, {d['trim']['depth_ft']:.1f} ft")
+    print("states:", ", ".join(f"{s} ({u})" for s, u in zip(d["states"], d["state_units"])), "; input elevator (deg)")
+    print("A =")
+    print(A)
+    print("B =")
+    print(B.ravel())
+    print("fit % to the 6-DOF square-wave response:",
+          ", ".join(f"{k} {val:.1f}" for k, val in d["fit_percent"].items()))
     return 0

@@ -11,6 +11,7 @@ pub mod maneuvers;
 pub mod math;
 pub mod ocean;
 pub mod params;
+pub mod reduced;
 pub mod sensors;
 pub mod sim;
 pub mod trim;
