@@ -215,6 +215,8 @@ def test_ill_conditioned_problem_from_python() -> None:
         (lambda f: f.predict(np.full((3, 3), np.nan), np.ones((3, 1)), [0.1]), r"Phi: element 0 is NaN"),
         (lambda f: f.predict(np.eye(3), np.ones((3, 4)), np.ones(4)), r"G: 4 given, at most 3"),
         (lambda f: f.update(np.nan, np.ones(3), 1.0), r"z: element 0 is NaN"),
+        (lambda f: f.update("abc", np.ones(3), 1.0), r"z: not an array of numbers"),
+        (lambda f: f.predict(None, np.ones((3, 1)), [0.1]), r"Phi: expected shape \(3, 3\)"),
         (lambda f: f.update(1.0, np.array([1.0, np.inf, 0.0]), 1.0), r"h: element 1 is NaN or infinite"),
         (lambda f: f.update(1.0, np.ones(3), 0.0), r"r: element 0 must be > 0"),
         (lambda f: f.update(1.0, np.ones(2), 1.0), r"h: expected shape \(3,\)"),

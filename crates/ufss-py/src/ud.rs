@@ -34,7 +34,7 @@ struct Data {
 
 /// Reads an argument without a numpy round trip where it can: a Python float or int directly,
 /// a float64 ndarray by view, anything else through `numpy.asarray(dtype=float64)`.
-fn data(a: &Arr<'_>) -> PyResult<Data> {
+fn data(name: &str, a: &Arr<'_>) -> PyResult<Data> {
     if a.is_instance_of::<PyFloat>() || a.is_instance_of::<PyInt>() {
         return Ok(Data {
             v: vec![a.extract::<f64>()?],
@@ -45,7 +45,9 @@ fn data(a: &Arr<'_>) -> PyResult<Data> {
     let arr: &Bound<'_, PyArrayDyn<f64>> = match a.cast::<PyArrayDyn<f64>>() {
         Ok(x) => x,
         Err(_) => {
-            let like: PyArrayLikeDyn<'_, f64, AllowTypeChange> = a.extract()?;
+            let like: PyArrayLikeDyn<'_, f64, AllowTypeChange> = a.extract().map_err(|e| {
+                PyValueError::new_err(format!("{name}: not an array of numbers ({e})"))
+            })?;
             owned = like;
             return Ok(view_data(&owned.as_array(), owned.shape()));
         }
@@ -136,7 +138,7 @@ impl PyFilter {
     }
 
     fn vector(&self, name: &str, a: &Arr<'_>) -> PyResult<Vec<f64>> {
-        let d = data(a)?;
+        let d = data(name, a)?;
         if d.shape != [self.n()] {
             return Err(bad_shape(name, &format!("({},)", self.n()), &d.shape));
         }
@@ -144,7 +146,7 @@ impl PyFilter {
     }
 
     fn matrix(&self, name: &str, a: &Arr<'_>) -> PyResult<Vec<f64>> {
-        let d = data(a)?;
+        let d = data(name, a)?;
         if d.shape != [self.n(), self.n()] {
             let n = self.n();
             return Err(bad_shape(name, &format!("({n}, {n})"), &d.shape));
@@ -165,7 +167,7 @@ impl PyFilter {
     fn new(kind: &str, x: Arr<'_>, P: Arr<'_>, dtype: &str) -> PyResult<Self> {
         let kind = parse_kind(kind)?;
         let word = parse_word(dtype)?;
-        let xd = data(&x)?;
+        let xd = data("x", &x)?;
         if xd.shape.len() != 1 || xd.shape[0] == 0 || xd.shape[0] > MAX_STATES {
             return Err(bad_shape(
                 "x",
@@ -174,7 +176,7 @@ impl PyFilter {
             ));
         }
         let n = xd.shape[0];
-        let pd = data(&P)?;
+        let pd = data("P", &P)?;
         if pd.shape != [n, n] {
             return Err(bad_shape("P", &format!("({n}, {n})"), &pd.shape));
         }
@@ -258,13 +260,13 @@ impl PyFilter {
     fn predict(&mut self, Phi: Arr<'_>, G: Arr<'_>, q: Arr<'_>) -> PyResult<()> {
         let n = self.n();
         let phi = self.matrix("Phi", &Phi)?;
-        let g = data(&G)?;
+        let g = data("G", &G)?;
         let r = match g.shape.as_slice() {
             [a] if *a == n => 1,
             [a, r] if *a == n => *r,
             _ => return Err(bad_shape("G", &format!("({n}, r) or ({n},)"), &g.shape)),
         };
-        let q = data(&q)?;
+        let q = data("q", &q)?;
         let full = match q.shape.as_slice() {
             [] if r == 1 => false,
             [a] if *a == r => false,
@@ -292,7 +294,7 @@ impl PyFilter {
         gate: Option<f64>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let n = self.n();
-        let (z, h, r) = (data(&z)?, data(&h)?, data(&r)?);
+        let (z, h, r) = (data("z", &z)?, data("h", &h)?, data("r", &r)?);
         let scalar = z.shape.is_empty();
         let m = if scalar {
             if h.shape != [n] {
@@ -357,7 +359,7 @@ impl PyFilter {
             .collect::<PyResult<Vec<usize>>>()?;
         let k = idx.len();
         let spread = |name: &str, a: &Arr<'_>| -> PyResult<Vec<f64>> {
-            let d = data(a)?;
+            let d = data(name, a)?;
             match d.shape.as_slice() {
                 [] => Ok(vec![d.v[0]; k]),
                 [m] if *m == k => Ok(d.v),
@@ -400,7 +402,7 @@ impl PyFilter {
         store_P: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let n = self.n();
-        let z = data(&z)?;
+        let z = data("z", &z)?;
         let (steps, m) = match z.shape.as_slice() {
             [t, m] => (*t, *m),
             [t] => (*t, 1),
@@ -423,9 +425,9 @@ impl PyFilter {
                 ))
             }
         };
-        let phi = data(&Phi)?;
+        let phi = data("Phi", &Phi)?;
         let phi_ps = series("Phi", &phi, &[n, n])?;
-        let g = data(&G)?;
+        let g = data("G", &G)?;
         let r_in = match g.shape.as_slice() {
             [a, r] if *a == n => *r,
             [_, a, r] if *a == n => *r,
@@ -438,11 +440,11 @@ impl PyFilter {
             }
         };
         let g_ps = series("G", &g, &[n, r_in])?;
-        let q = data(&q)?;
+        let q = data("q", &q)?;
         let q_ps = series("q", &q, &[r_in])?;
-        let h = data(&H)?;
+        let h = data("H", &H)?;
         let h_ps = series("H", &h, &[m, n])?;
-        let rr = data(&r)?;
+        let rr = data("r", &r)?;
         let r_ps = series("r", &rr, &[m])?;
         let mask: Option<Vec<bool>> = match valid {
             None => None,
