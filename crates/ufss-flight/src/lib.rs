@@ -24,8 +24,10 @@
 extern crate std;
 
 pub mod autopilot;
+pub mod guidance;
 pub mod ident;
 pub mod linalg;
+pub mod mission;
 pub mod nav;
 pub mod real;
 pub mod ud;

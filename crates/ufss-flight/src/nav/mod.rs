@@ -182,7 +182,7 @@ impl<T: Real> Navigator<T> {
                 index: 0,
             }));
         }
-        let saved = st.filter.clone();
+        let saved = st.filter;
         let r = st
             .filter
             .predict(&phi, &g, &q)
@@ -215,7 +215,7 @@ impl<T: Real> Navigator<T> {
         if !fix.is_valid() {
             return Err(NavError::Position);
         }
-        if !(sigma_m.is_finite() && sigma_m > T::zero()) || !depth.is_finite() {
+        if !(sigma_m.is_finite() && sigma_m > T::zero() && depth.is_finite()) {
             return Err(NavError::FixSigma);
         }
         let (zn, ze) = ned_offset(&st.position, fix, -depth.wide());
@@ -234,7 +234,7 @@ impl<T: Real> Navigator<T> {
             st.fixes_rejected = st.fixes_rejected.saturating_add(1);
             return Ok(report);
         }
-        let saved = st.filter.clone();
+        let saved = st.filter;
         let z = T::zero();
         let o = T::one();
         let r1 = st

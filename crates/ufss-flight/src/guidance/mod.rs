@@ -1,0 +1,431 @@
+//! Guidance from the mission control table (seed paper, "Navigation and Guidance"): heading
+//! and depth commands that take the vehicle between waypoints by comparing the estimated
+//! position with the desired one, or time-scheduled heading and depth commands; pop-ups to
+//! near the surface for position fixes; the open-loop speed, trim and ballast commands.
+//!
+//! Geometry is done in f64 in a tangent plane at the target waypoint ([`crate::nav::ned_offset`],
+//! second-order accurate on the WGS-84 ellipsoid), so word length does not matter here; the
+//! outputs are handed to the autopilots in their scalar.
+
+use crate::autopilot::wrap_pi;
+use crate::mission::{MissionTable, SpeedCommand, TrackMode};
+use crate::nav::{ned_offset, LatLon};
+use num_traits::Float;
+
+/// Where the vehicle is relative to a leg from `from` to `to`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LegGeometry {
+    /// Direction of the track line from `from` to `to` (rad from north).
+    pub track_rad: f64,
+    /// Along-track distance from `from` (m).
+    pub along_m: f64,
+    /// Cross-track error (m), positive when the vehicle is to starboard of (right of) the
+    /// track line looking along it (Fossen 2021, ch. 12: y_e).
+    pub cross_m: f64,
+    /// Length of the leg (m).
+    pub length_m: f64,
+    /// Distance from the vehicle to `to` (m).
+    pub distance_m: f64,
+    /// Bearing from the vehicle to `to` (rad from north).
+    pub bearing_rad: f64,
+}
+
+/// The vehicle's position relative to the leg `from` -> `to`, in the tangent plane at `to`.
+///
+/// With `a` the offset of `from` and `p` that of the vehicle, the track direction is
+/// `t = -a / |a|` at angle chi, the along-track distance `s = (p - a) . t` and the cross-track
+/// error `e = (p - a) . (-sin chi, cos chi)` (Fossen 2021, ch. 12, path-tangential frame).
+/// A leg shorter than 1 mm takes the bearing as its track and has no pass condition
+/// (`along_m = -distance_m`).
+pub fn leg_geometry(from: &LatLon, to: &LatLon, pos: &LatLon) -> LegGeometry {
+    let (an, ae) = ned_offset(to, from, 0.0);
+    let (pn, pe) = ned_offset(to, pos, 0.0);
+    let distance_m = Float::hypot(pn, pe);
+    let bearing_rad = wrap_2pi(libm_atan2(-pe, -pn));
+    let length_m = Float::hypot(an, ae);
+    if length_m < 1e-3 {
+        return LegGeometry {
+            track_rad: bearing_rad,
+            along_m: -distance_m,
+            cross_m: 0.0,
+            length_m,
+            distance_m,
+            bearing_rad,
+        };
+    }
+    let (tn, te) = (-an / length_m, -ae / length_m);
+    let (rn, re) = (pn - an, pe - ae);
+    LegGeometry {
+        track_rad: wrap_2pi(libm_atan2(te, tn)),
+        along_m: rn * tn + re * te,
+        cross_m: -rn * te + re * tn,
+        length_m,
+        distance_m,
+        bearing_rad,
+    }
+}
+
+fn libm_atan2(y: f64, x: f64) -> f64 {
+    num_traits::Float::atan2(y, x)
+}
+
+/// Wraps to [0, 2 pi).
+pub fn wrap_2pi(a: f64) -> f64 {
+    let w = wrap_pi(a);
+    if w < 0.0 {
+        w + core::f64::consts::TAU
+    } else {
+        w
+    }
+}
+
+/// Heading that makes good the course `course` (rad) at through-water speed `speed` (m/s) in
+/// the current `(c_n, c_e)` (m/s): `psi = chi - asin(c_perp / U)`, c_perp the current across
+/// the course; the crab angle is limited to 60 deg when the current is too strong to stem.
+pub fn crab_heading(course: f64, speed: f64, current: [f64; 2]) -> f64 {
+    let c_perp = -current[0] * Float::sin(course) + current[1] * Float::cos(course);
+    if speed.is_nan() || speed <= 0.1 || !c_perp.is_finite() {
+        return course;
+    }
+    let lim = 60f64.to_radians();
+    let crab = Float::asin((c_perp / speed).clamp(-1.0, 1.0)).clamp(-lim, lim);
+    wrap_2pi(course - crab)
+}
+
+/// The pop-up phase.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum PopupPhase {
+    /// Not popping up.
+    #[default]
+    Idle,
+    /// Rising to / holding the pop-up depth since `since_s`.
+    Active {
+        /// Mission time the pop-up began (s).
+        since_s: f64,
+    },
+}
+
+/// What produced the heading and depth commands this cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CommandSource {
+    /// Before the initial dive (depth 0, heading toward the first waypoint).
+    #[default]
+    Surface,
+    /// Waypoint guidance.
+    Waypoint,
+    /// A timed segment.
+    Timed,
+    /// A pop-up for a fix (depth), waypoint or timed heading.
+    Popup,
+    /// Mission complete: surfacing at the recovery point.
+    Complete,
+}
+
+impl CommandSource {
+    /// Telemetry code.
+    pub const fn code(self) -> u8 {
+        match self {
+            CommandSource::Surface => 0,
+            CommandSource::Waypoint => 1,
+            CommandSource::Timed => 2,
+            CommandSource::Popup => 3,
+            CommandSource::Complete => 4,
+        }
+    }
+}
+
+/// A leg event.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LegEvent {
+    /// Nothing happened.
+    #[default]
+    None,
+    /// Waypoint `index` captured (within its radius).
+    Captured(usize),
+    /// Waypoint `index` passed (its perpendicular crossed outside the radius).
+    Passed(usize),
+}
+
+/// Guidance state (stepped by [`step`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GuidanceState {
+    /// Index of the waypoint being steered to (== number of waypoints when all are done).
+    pub leg: usize,
+    /// Integral-LOS state y_int (m).
+    pub ilos_integral: f64,
+    /// Pop-up phase.
+    pub popup: PopupPhase,
+    /// A waypoint asked for a pop-up.
+    pub popup_pending: bool,
+    /// End of the last pop-up, or the initial dive (s).
+    pub last_popup_end_s: f64,
+    /// Pop-ups begun.
+    pub popups: u32,
+    /// Pop-ups ended by the timeout without a fix.
+    pub popup_timeouts: u32,
+    /// Index of the next timed speed/trim/ballast command.
+    pub next_setpoint: usize,
+    /// Speed command in effect.
+    pub speed: SpeedCommand,
+    /// Trim command in effect (m).
+    pub trim_m: f64,
+    /// Ballast command in effect (kg).
+    pub ballast_kg: f64,
+    /// Last heading command (rad), held when nothing else commands one.
+    pub heading_rad: f64,
+    /// Last depth command (m).
+    pub depth_m: f64,
+    /// The mission is complete.
+    pub complete: bool,
+    /// The initial dive has been commanded.
+    pub dived: bool,
+    initialized: bool,
+}
+
+impl GuidanceState {
+    /// The state at launch for `table`.
+    pub fn new(table: &MissionTable) -> Self {
+        let mut s = Self {
+            speed: table.launch.speed,
+            trim_m: table.launch.trim_m,
+            ballast_kg: table.launch.ballast_kg,
+            ..Self::default()
+        };
+        if let Some(w) = table.waypoints.get(0) {
+            if let Some(v) = w.speed {
+                s.speed = v;
+            }
+        }
+        s
+    }
+}
+
+/// One guidance input (navigation estimate and status).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GuidanceInput {
+    /// Mission time (s).
+    pub t_s: f64,
+    /// Guidance step (s).
+    pub dt_s: f64,
+    /// Estimated position.
+    pub position: LatLon,
+    /// Measured depth (m).
+    pub depth_m: f64,
+    /// Measured heading (rad), held when nothing commands one.
+    pub heading_rad: f64,
+    /// Through-water speed (m/s), for the crab angle.
+    pub speed_mps: f64,
+    /// Estimated current (north, east; m/s).
+    pub current: [f64; 2],
+    /// A fix was accepted by navigation this cycle.
+    pub fix_accepted: bool,
+}
+
+/// One guidance output.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GuidanceOutput {
+    /// Heading command (rad, 0..2 pi).
+    pub heading_rad: f64,
+    /// Depth command (m).
+    pub depth_m: f64,
+    /// The initial dive has been commanded.
+    pub dive: bool,
+    /// Speed command.
+    pub speed: SpeedCommand,
+    /// Trim command (m).
+    pub trim_m: f64,
+    /// Ballast command (kg).
+    pub ballast_kg: f64,
+    /// What produced the commands.
+    pub source: CommandSource,
+    /// Target waypoint index.
+    pub leg: usize,
+    /// The leg geometry (zero when there is no leg).
+    pub geometry: LegGeometry,
+    /// Leg event this cycle.
+    pub event: LegEvent,
+    /// A pop-up is under way.
+    pub popup_active: bool,
+    /// The mission is complete.
+    pub complete: bool,
+}
+
+/// One guidance cycle over `table`.
+///
+/// Order: timed speed/trim/ballast commands due by `t` are applied; the leg is advanced on
+/// capture (within the waypoint's radius) or pass (along-track distance beyond the leg
+/// length); the heading comes from the active timed segment if it gives one, else from the
+/// leg ([`TrackMode`]), else the last command is held; the depth from a pop-up, else the timed
+/// segment, else the leg's waypoint; before `launch.dive_at_s` the depth command is 0 and
+/// `dive` is false. After the last waypoint (or, without waypoints, the last timed segment)
+/// the mission is complete: depth 0, and the propeller stopped once at the pop-up depth.
+pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -> GuidanceOutput {
+    let t = inp.t_s;
+    if !st.initialized {
+        st.heading_rad = wrap_2pi(if inp.heading_rad.is_finite() {
+            inp.heading_rad
+        } else {
+            0.0
+        });
+        st.initialized = true;
+    }
+    // Timed open-loop commands.
+    let cmds = table.setpoints.as_slice();
+    while st.next_setpoint < cmds.len() && cmds[st.next_setpoint].t_s <= t {
+        let c = &cmds[st.next_setpoint];
+        if let Some(v) = c.speed {
+            st.speed = v;
+        }
+        if let Some(v) = c.trim_m {
+            st.trim_m = v;
+        }
+        if let Some(v) = c.ballast_kg {
+            st.ballast_kg = v;
+        }
+        st.next_setpoint += 1;
+    }
+    let dive = t >= table.launch.dive_at_s;
+    if dive && !st.dived {
+        st.dived = true;
+        st.last_popup_end_s = t;
+    }
+    let wps = table.waypoints.as_slice();
+    let mut event = LegEvent::None;
+    let mut geometry = LegGeometry::default();
+    let mut leg_heading = None;
+    let mut leg_depth = None;
+    if !st.complete && st.leg < wps.len() {
+        let from = if st.leg == 0 {
+            table.launch.position
+        } else {
+            wps[st.leg - 1].position
+        };
+        let w = &wps[st.leg];
+        geometry = leg_geometry(&from, &w.position, &inp.position);
+        if geometry.distance_m <= w.capture_radius_m {
+            event = LegEvent::Captured(st.leg);
+        } else if geometry.length_m >= 1e-3 && geometry.along_m >= geometry.length_m {
+            event = LegEvent::Passed(st.leg);
+        }
+        if event != LegEvent::None {
+            if w.popup {
+                st.popup_pending = true;
+            }
+            st.leg += 1;
+            st.ilos_integral = 0.0;
+            if let Some(next) = wps.get(st.leg) {
+                if let Some(v) = next.speed {
+                    st.speed = v;
+                }
+                let from = w.position;
+                geometry = leg_geometry(&from, &next.position, &inp.position);
+            } else {
+                st.complete = true;
+            }
+        }
+        if !st.complete {
+            let course = match table.track {
+                TrackMode::SteerToWaypoint => geometry.bearing_rad,
+                TrackMode::Los { lookahead_m } => {
+                    geometry.track_rad - libm_atan2(geometry.cross_m, lookahead_m)
+                }
+                TrackMode::IntegralLos { lookahead_m, sigma } => {
+                    let e = geometry.cross_m + sigma * st.ilos_integral;
+                    let chi = geometry.track_rad - libm_atan2(e, lookahead_m);
+                    if dive && inp.dt_s.is_finite() && inp.dt_s > 0.0 {
+                        st.ilos_integral += inp.dt_s * lookahead_m * geometry.cross_m
+                            / (lookahead_m * lookahead_m + e * e);
+                    }
+                    chi
+                }
+            };
+            leg_heading = Some(if table.current_feedforward {
+                crab_heading(course, inp.speed_mps, inp.current)
+            } else {
+                wrap_2pi(course)
+            });
+            leg_depth = Some(wps[st.leg].depth_m);
+        }
+    }
+    // Timed segments.
+    let segs = table.segments.as_slice();
+    let seg = segs.iter().find(|g| g.start_s <= t && t < g.end_s);
+    if wps.is_empty() && !segs.is_empty() && t >= segs[segs.len() - 1].end_s {
+        st.complete = true;
+    }
+    let mut source = CommandSource::Waypoint;
+    let mut heading = leg_heading;
+    let mut depth = leg_depth;
+    if let Some(g) = seg {
+        if !st.complete {
+            if g.heading_rad.is_some() {
+                heading = g.heading_rad.map(wrap_2pi);
+            }
+            if g.depth_m.is_some() {
+                depth = g.depth_m;
+            }
+            source = CommandSource::Timed;
+        }
+    }
+    // Pop-ups.
+    let mut popup_active = false;
+    if st.complete || !dive {
+        st.popup = PopupPhase::Idle;
+    } else {
+        if let PopupPhase::Active { since_s } = st.popup {
+            if inp.fix_accepted {
+                st.popup = PopupPhase::Idle;
+                st.last_popup_end_s = t;
+            } else if t - since_s >= table.popup.timeout_s {
+                st.popup = PopupPhase::Idle;
+                st.last_popup_end_s = t;
+                st.popup_timeouts = st.popup_timeouts.saturating_add(1);
+            }
+        } else {
+            let scheduled = table
+                .popup
+                .interval_s
+                .is_some_and(|iv| t - st.last_popup_end_s >= iv);
+            if st.popup_pending || scheduled {
+                st.popup = PopupPhase::Active { since_s: t };
+                st.popup_pending = false;
+                st.popups = st.popups.saturating_add(1);
+            }
+        }
+        if matches!(st.popup, PopupPhase::Active { .. }) {
+            popup_active = true;
+            depth = Some(table.popup.depth_m);
+            source = CommandSource::Popup;
+        }
+    }
+    if st.complete {
+        source = CommandSource::Complete;
+        depth = Some(0.0);
+        if inp.depth_m.is_finite() && inp.depth_m <= table.popup.depth_m.max(0.5) {
+            st.speed = SpeedCommand::Rpm(0.0);
+        }
+    } else if !dive {
+        source = CommandSource::Surface;
+        depth = Some(0.0);
+    }
+    if let Some(h) = heading {
+        st.heading_rad = h;
+    }
+    if let Some(d) = depth {
+        st.depth_m = d;
+    }
+    GuidanceOutput {
+        heading_rad: st.heading_rad,
+        depth_m: st.depth_m,
+        dive,
+        speed: st.speed,
+        trim_m: st.trim_m,
+        ballast_kg: st.ballast_kg,
+        source,
+        leg: st.leg,
+        geometry,
+        event,
+        popup_active,
+        complete: st.complete,
+    }
+}
