@@ -201,3 +201,13 @@ def test_word_length_and_covariance_baselines_share_the_interface(log_csv: Path)
     ekf = identify(log_csv, MODEL, scheme="per_measurement")
     for n, t in TRUTH.items():
         assert abs(ekf.estimate[n] - t) < 0.1 * abs(t)
+
+
+def test_dataframe_with_non_numeric_extra_column(log_csv: Path) -> None:
+    df = pd.read_csv(log_csv)
+    df["note"] = "dive"
+    res = identify(df, MODEL)
+    assert set(res.estimate) == {"A12", "A13"}
+    df2 = df.drop(columns=["pitch_deg"]).assign(pitch_deg="x")
+    with pytest.raises(UfssError, match="not numeric, ignored: .*pitch_deg"):
+        identify(df2, MODEL)

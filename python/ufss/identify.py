@@ -277,17 +277,29 @@ def plot_history(
     return fig
 
 
-def _data_arg(data: Any) -> Any:
+def _data_arg(data: Any) -> tuple[Any, list[str]]:
+    """The data argument for the native call, and the names of non-numeric columns skipped."""
     if isinstance(data, (str, os.PathLike)):
         p = Path(data)
         if not p.is_file():
             raise UfssError(f"{data}: log file not found")
-        return str(p)
+        return str(p), []
     if hasattr(data, "columns") and hasattr(data, "__getitem__"):  # a DataFrame
-        return {str(c): np.asarray(data[c], dtype=float) for c in data.columns}
-    if isinstance(data, Mapping):
-        return {str(k): np.asarray(v, dtype=float) for k, v in data.items()}
-    raise UfssError("data: a CSV path, a pandas DataFrame or a mapping of named columns is required")
+        items = [(str(c), data[c]) for c in data.columns]
+    elif isinstance(data, Mapping):
+        items = [(str(k), v) for k, v in data.items()]
+    else:
+        raise UfssError(
+            "data: a CSV path, a pandas DataFrame or a mapping of named columns is required"
+        )
+    cols: dict[str, np.ndarray] = {}
+    skipped: list[str] = []
+    for name, v in items:
+        try:
+            cols[name] = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            skipped.append(name)  # extra non-numeric columns are ignored like any extra column
+    return cols, skipped
 
 
 _MODEL_GATE = object()
@@ -332,13 +344,19 @@ def identify(
         allowed = ", ".join(sorted(OPTIONS))
         raise UfssError(f"option(s) {', '.join(sorted(unknown))} not known; allowed: {allowed}")
     mp = model_path(model)
-    raw = _call(
-        _core.ident_identify,
-        str(mp),
-        _data_arg(data),
-        dict(options),
-        None if history_csv is None else str(history_csv),
-    )
+    arg, skipped = _data_arg(data)
+    try:
+        raw = _call(
+            _core.ident_identify,
+            str(mp),
+            arg,
+            dict(options),
+            None if history_csv is None else str(history_csv),
+        )
+    except UfssError as exc:
+        if skipped:
+            raise UfssError(f"{exc} (columns not numeric, ignored: {', '.join(skipped)})") from None
+        raise
     if raw["failure"] is not None:
         t, msg = raw["failure"]
         raise UfssError(f"identification failed at t = {t} s: {msg}")
