@@ -302,8 +302,6 @@ def _data_arg(data: Any) -> tuple[Any, list[str]]:
     return cols, skipped
 
 
-_MODEL_GATE = object()
-
 
 def identify(
     data: Any,
