@@ -211,3 +211,19 @@ def test_dataframe_with_non_numeric_extra_column(log_csv: Path) -> None:
     df2 = df.drop(columns=["pitch_deg"]).assign(pitch_deg="x")
     with pytest.raises(UfssError, match="not numeric, ignored: .*pitch_deg"):
         identify(df2, MODEL)
+
+
+def test_trim_mean_removes_offsets(log_csv: Path) -> None:
+    df = pd.read_csv(log_csv)
+    off = df.assign(
+        depth_ft=df["depth_ft"] + 300.0,
+        pitch_deg=df["pitch_deg"] - 1.5,
+        elevator_deg=df["elevator_deg"] + 2.0,
+    )
+    res = identify(off, MODEL, trim="mean")
+    for n, t in TRUTH.items():
+        assert abs(res.estimate[n] - t) < 0.1 * abs(t)
+    raw = identify(off, MODEL)  # the offsets act as unmodelled inputs
+    assert abs(raw.estimate["A13"] - TRUTH["A13"]) > 0.5 * abs(TRUTH["A13"])
+    with pytest.raises(UfssError, match="trim `median`"):
+        identify(off, MODEL, trim="median")
