@@ -24,6 +24,7 @@
 extern crate std;
 
 pub mod autopilot;
+pub mod ccs;
 pub mod guidance;
 pub mod ident;
 pub mod linalg;

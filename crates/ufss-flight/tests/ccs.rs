@@ -1,0 +1,362 @@
+//! The CCS cycle closed on a simple vehicle: a kinematic horizontal plane on the WGS-84
+//! ellipsoid with a current, a first-order yaw plant and a linear pitch/depth plant. Modes,
+//! surface elevator, pop-up fix, completion, sensor screening, safety aborts, zero allocation.
+
+use ufss_flight::ccs::{
+    ActuatorFrame, Breach, Ccs, CcsConfig, CcsError, CcsMode, CcsState, CcsTelemetry, PositionFix,
+    Reading, SensorFrame,
+};
+use ufss_flight::guidance::CommandSource;
+use ufss_flight::mission::{MissionTable, SpeedCommand, Waypoint};
+use ufss_flight::nav::{ned_offset, offset_position, LatLon};
+use ufss_flight::Real;
+
+const D2R: f64 = std::f64::consts::PI / 180.0;
+
+fn origin() -> LatLon {
+    LatLon::from_deg(36.6, -121.9)
+}
+
+fn at(n: f64, e: f64) -> LatLon {
+    offset_position(&origin(), n, e, 0.0)
+}
+
+fn mission() -> MissionTable {
+    let mut t = MissionTable::default();
+    t.launch.position = origin();
+    t.launch.dive_at_s = 30.0;
+    t.launch.speed = SpeedCommand::Rpm(161.1);
+    t.launch.ballast_kg = 10.0;
+    t.safety.max_depth_m = 100.0;
+    t.safety.time_limit_s = 4.0 * 3600.0;
+    t.safety.min_battery = 0.2;
+    t.safety.abort_rpm = 100.0;
+    t.popup.depth_m = 1.0;
+    t.popup.timeout_s = 600.0;
+    for (n, e, d, popup) in [
+        (0.0, 1200.0, 30.0, false),
+        (1000.0, 1200.0, 40.0, true),
+        (1000.0, 0.0, 30.0, false),
+    ] {
+        t.waypoints
+            .push(Waypoint {
+                position: at(n, e),
+                depth_m: d,
+                speed: Some(SpeedCommand::Knots(5.0)),
+                capture_radius_m: 30.0,
+                popup,
+            })
+            .unwrap();
+    }
+    t
+}
+
+/// The simple vehicle (truth).
+struct Plant {
+    pos: LatLon,
+    psi: f64,
+    r: f64,
+    depth: f64,
+    theta: f64,
+    q: f64,
+    phi: f64,
+    p: f64,
+    u: f64,
+    current: [f64; 2],
+}
+
+impl Plant {
+    fn new() -> Self {
+        Self {
+            pos: origin(),
+            psi: 45.0 * D2R,
+            r: 0.0,
+            depth: 0.0,
+            theta: 0.0,
+            q: 0.0,
+            phi: 0.0,
+            p: 0.0,
+            u: 0.0,
+            current: [0.05, -0.08],
+        }
+    }
+
+    fn advance<T: Real>(&mut self, a: &ActuatorFrame<T>, dt: f64) {
+        let f = a.fins.map(|x| x.wide());
+        let rudder = 0.5 * (f[0] + f[1]);
+        let elevator = 0.5 * (f[2] + f[3]);
+        let roll = 0.5 * (f[3] - f[2]);
+        let u_cmd = a.rpm.wide() * 2.572 / 161.1;
+        let n = (dt * 100.0).round() as usize;
+        let h = dt / n as f64;
+        for _ in 0..n {
+            self.u += h * (u_cmd - self.u) / 20.0;
+            let k = 0.33 * self.u / 2.572;
+            self.r += h * (-self.r + k * rudder) / 1.5;
+            self.psi += h * self.r;
+            let qd =
+                (-1.5 * self.q - 0.3 * self.theta + 0.8 * elevator) * (self.u / 2.572).max(0.05);
+            self.q += h * qd;
+            self.theta += h * self.q;
+            self.depth = (self.depth + h * (-self.u * self.theta - 0.02)).max(0.0);
+            self.p += h * (-0.8 * self.p - 0.6 * self.phi + 1.5 * roll + 0.01);
+            self.phi += h * self.p;
+            let (vn, ve) = (
+                self.u * self.psi.cos() + self.current[0],
+                self.u * self.psi.sin() + self.current[1],
+            );
+            self.pos = offset_position(&self.pos, vn * h, ve * h, -self.depth);
+        }
+    }
+
+    fn sensors<T: Real>(&self, with_fix: bool) -> SensorFrame<T> {
+        let ok = |x: f64| Reading::ok(T::lit(x));
+        SensorFrame {
+            speed: ok(self.u),
+            heading: ok(self.psi.rem_euclid(std::f64::consts::TAU)),
+            depth: ok(self.depth),
+            pitch: ok(self.theta),
+            roll: ok(self.phi),
+            p: ok(self.p),
+            q: ok(self.q),
+            r: ok(self.r),
+            battery: ok(0.9),
+            // A GPS-like fix, 7 m off, while the antenna is within 1.2 m of the surface.
+            fix: (with_fix && self.depth < 1.2).then(|| PositionFix {
+                position: offset_position(&self.pos, 5.0, -5.0, 0.0),
+                sigma_m: 10.0,
+            }),
+        }
+    }
+}
+
+fn run<T: Real>(
+    ccs: &Ccs<T>,
+    plant: &mut Plant,
+    st: &mut CcsState<T>,
+    seconds: f64,
+    mut check: impl FnMut(&Plant, &ActuatorFrame<T>, &CcsTelemetry<T>),
+) {
+    let dt = ccs.config.dt_s;
+    for _ in 0..(seconds / dt).round() as usize {
+        let (a, tel) = ccs.step(st, &plant.sensors(true));
+        check(plant, &a, &tel);
+        plant.advance(&a, dt);
+    }
+}
+
+#[test]
+fn a_mission_from_launch_to_recovery() {
+    let ccs = Ccs::<f64>::new(CcsConfig::nominal(1.0), mission()).unwrap();
+    let mut st = ccs.init().unwrap();
+    let mut plant = Plant::new();
+    let mut modes = vec![];
+    let mut max_depth: f64 = 0.0;
+    let mut fixes = 0;
+    let mut at_completion = None;
+    run(&ccs, &mut plant, &mut st, 3000.0, |p, a, tel| {
+        if tel.mode == CcsMode::Complete && at_completion.is_none() {
+            at_completion = Some(p.pos);
+        }
+        if modes.last() != Some(&tel.mode) {
+            modes.push(tel.mode);
+        }
+        for f in a.fins {
+            assert!(f.abs() <= 25.0 * D2R + 1e-12);
+        }
+        if tel.t_s < 30.0 {
+            // Elevators 15 deg up, open loop, before the initial dive command.
+            assert!((a.fins[2] - 15.0 * D2R).abs() < 2.0 * D2R);
+            assert!((a.fins[3] - 15.0 * D2R).abs() < 2.0 * D2R);
+            assert_eq!(
+                a.rpm, 161.1,
+                "launch speed until the first leg's own speed applies"
+            );
+        }
+        if tel.source == CommandSource::Waypoint {
+            assert!((a.rpm - 161.1).abs() < 1e-9, "5 kn at 32.22 rpm/kn");
+        }
+        if let Some(f) = tel.fix {
+            fixes += 1;
+            assert!(f.accepted);
+        }
+        assert!(tel.depth_c >= 0.0);
+        max_depth = max_depth.max(p.depth);
+    });
+    assert_eq!(
+        modes,
+        vec![
+            CcsMode::PreDive,
+            CcsMode::Mission,
+            CcsMode::Popup,
+            CcsMode::Mission,
+            CcsMode::Complete
+        ],
+        "{modes:?}"
+    );
+    assert!(fixes >= 1);
+    assert!(
+        max_depth > 39.0 && max_depth < 45.0,
+        "max depth {max_depth}"
+    );
+    assert_eq!(st.guidance.leg, 3);
+    // Recovery: the true position at completion is near the last waypoint (30 m capture
+    // radius plus the navigation error); then it surfaces and stops the propeller.
+    let (dn, de) = ned_offset(&at(1000.0, 0.0), &at_completion.unwrap(), 0.0);
+    assert!(
+        dn.hypot(de) < 60.0,
+        "completed {} m from the point",
+        dn.hypot(de)
+    );
+    assert!(plant.depth < 0.5);
+    let (a, _) = ccs.step(&mut st, &plant.sensors(false));
+    assert_eq!(a.rpm, 0.0);
+    // The fix estimated the current in the right direction.
+    let c = st.nav.current();
+    assert!(c[0] * 0.05 + c[1] * -0.08 > 0.0, "current {c:?}");
+}
+
+#[test]
+fn f32_ccs_at_2_hz_flies_the_same_mission() {
+    let ccs = Ccs::<f32>::new(CcsConfig::nominal(0.5), mission()).unwrap();
+    let mut st = ccs.init().unwrap();
+    let mut plant = Plant::new();
+    let mut last = CcsMode::PreDive;
+    run(&ccs, &mut plant, &mut st, 3000.0, |_, _, tel| {
+        last = tel.mode
+    });
+    assert_eq!(last, CcsMode::Complete);
+}
+
+#[test]
+fn sensor_dropouts_are_held_then_abort() {
+    let ccs = Ccs::<f64>::new(CcsConfig::nominal(1.0), mission()).unwrap();
+    let mut st = ccs.init().unwrap();
+    let mut plant = Plant::new();
+    run(&ccs, &mut plant, &mut st, 300.0, |_, _, _| {});
+    let mut frame = plant.sensors::<f64>(false);
+    frame.heading = Reading::missing();
+    frame.q.value = f64::NAN;
+    let (_, tel) = ccs.step(&mut st, &frame);
+    assert_eq!(tel.sensor_faults, (1 << 1) | (1 << 6));
+    assert_eq!(tel.mode, CcsMode::Mission);
+    for _ in 0..30 {
+        ccs.step(&mut st, &frame);
+    }
+    let (a, tel) = ccs.step(&mut st, &frame);
+    assert_eq!(tel.mode, CcsMode::Abort(Breach::SensorLoss));
+    assert_eq!((a.rpm, a.ballast_kg, tel.depth_c), (100.0, 0.0, 0.0));
+    // Latched even when the sensor comes back.
+    let (_, tel) = ccs.step(&mut st, &plant.sensors(false));
+    assert_eq!(tel.mode, CcsMode::Abort(Breach::SensorLoss));
+}
+
+#[test]
+fn safety_limits_abort_and_surface() {
+    let mut t = mission();
+    t.safety.max_depth_m = 20.0;
+    t.waypoints = Default::default();
+    t.waypoints
+        .push(Waypoint {
+            position: at(0.0, 3000.0),
+            depth_m: 15.0,
+            speed: None,
+            capture_radius_m: 30.0,
+            popup: false,
+        })
+        .unwrap();
+    let ccs = Ccs::<f64>::new(CcsConfig::nominal(1.0), t).unwrap();
+    let mut st = ccs.init().unwrap();
+    let mut plant = Plant::new();
+    run(&ccs, &mut plant, &mut st, 200.0, |_, _, _| {});
+    plant.depth = 21.0;
+    let (a, tel) = ccs.step(&mut st, &plant.sensors(false));
+    assert_eq!(tel.mode, CcsMode::Abort(Breach::MaxDepth));
+    assert_eq!(a.ballast_kg, 0.0, "tank emptied: positive buoyancy");
+    // It surfaces.
+    run(&ccs, &mut plant, &mut st, 600.0, |_, _, _| {});
+    assert!(plant.depth < 1.0, "depth {}", plant.depth);
+
+    // Region: a small box around the launch point; the first leg leaves it.
+    let mut t = mission();
+    for (n, e) in [
+        (-200.0, -200.0),
+        (-200.0, 500.0),
+        (200.0, 500.0),
+        (200.0, -200.0),
+    ] {
+        t.safety.region.push(at(n, e)).unwrap();
+    }
+    let ccs = Ccs::<f64>::new(CcsConfig::nominal(1.0), t).unwrap();
+    let mut st = ccs.init().unwrap();
+    let mut plant = Plant::new();
+    let mut breach = None;
+    run(&ccs, &mut plant, &mut st, 600.0, |_, _, tel| {
+        if let (None, CcsMode::Abort(b)) = (breach, tel.mode) {
+            breach = Some((b, tel.position));
+        }
+    });
+    let (b, pos) = breach.unwrap();
+    assert_eq!(b, Breach::Region);
+    let (_, e) = ned_offset(&origin(), &pos, 0.0);
+    assert!(e > 495.0 && e < 510.0, "left the region at {e} m east");
+
+    // Battery and time limit.
+    let ccs = Ccs::<f64>::new(CcsConfig::nominal(1.0), mission()).unwrap();
+    let mut st = ccs.init().unwrap();
+    let mut frame = Plant::new().sensors::<f64>(false);
+    frame.battery = Reading::ok(0.1);
+    assert_eq!(
+        ccs.step(&mut st, &frame).1.mode,
+        CcsMode::Abort(Breach::Battery)
+    );
+    let mut t = mission();
+    t.safety.time_limit_s = 10.0;
+    let ccs = Ccs::<f64>::new(CcsConfig::nominal(1.0), t).unwrap();
+    let mut st = ccs.init().unwrap();
+    let frame = Plant::new().sensors::<f64>(false);
+    for _ in 0..10 {
+        assert_eq!(ccs.step(&mut st, &frame).1.mode, CcsMode::PreDive);
+    }
+    assert_eq!(
+        ccs.step(&mut st, &frame).1.mode,
+        CcsMode::Abort(Breach::TimeLimit)
+    );
+}
+
+#[test]
+fn construction_refuses_bad_settings() {
+    let mut c = CcsConfig::<f64>::nominal(1.0);
+    c.dt_s = 2.0;
+    assert_eq!(
+        Ccs::new(c, mission()).unwrap_err(),
+        CcsError::Config("depth.dt")
+    );
+    let c = CcsConfig::<f64>::nominal(0.0);
+    assert_eq!(
+        Ccs::new(c, mission()).unwrap_err(),
+        CcsError::Config("dt_s")
+    );
+    let mut t = mission();
+    t.waypoints = Default::default();
+    assert!(matches!(
+        Ccs::new(CcsConfig::<f64>::nominal(1.0), t),
+        Err(CcsError::Mission(_))
+    ));
+}
+
+#[test]
+fn the_cycle_allocates_nothing() {
+    let ccs = Ccs::<f64>::new(CcsConfig::nominal(1.0), mission()).unwrap();
+    let mut st = ccs.init().unwrap();
+    let plant = Plant::new();
+    let frames: Vec<SensorFrame<f64>> = (0..10).map(|_| plant.sensors(true)).collect();
+    assert!(frames[0].fix.is_some(), "the fix path is measured too");
+    let info = allocation_counter::measure(|| {
+        for f in &frames {
+            let (a, _) = ccs.step(&mut st, f);
+            std::hint::black_box(a);
+        }
+    });
+    assert_eq!(info.count_total, 0);
+}
