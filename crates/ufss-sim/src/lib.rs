@@ -3,5 +3,6 @@
 #![warn(missing_docs)]
 pub mod filters;
 pub mod ident;
+pub mod mission;
 pub mod studies;
 pub mod vehicle;

@@ -1,0 +1,892 @@
+//! Mission control table files (`missions/*.toml`): parsing, validation with clear messages,
+//! and conversion into the flight code's fixed-capacity [`MissionTable`].
+//!
+//! The file uses the paper's units with explicit suffixes (deg, ft, kn or rpm, lb, in, s); see
+//! `missions/survey.toml` and `docs/ccs.md` for the format. Every problem found is reported
+//! with the file, the line, the key, what is wrong and what is allowed; nothing panics.
+
+use serde::Deserialize;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+use ufss_flight::mission::{
+    BreachAction, MissionTable, SpeedCommand, TimedSegment, TimedSetpoint, TrackMode, Waypoint,
+    MAX_REGION_VERTICES, MAX_TIMED, MAX_WAYPOINTS,
+};
+use ufss_flight::nav::{ned_offset, LatLon};
+
+const FT: f64 = 0.3048;
+const LB: f64 = 0.453_592_37;
+const INCH: f64 = 0.0254;
+/// Deepest operating depth of the UFSS (paper, "Research Vehicle Overview": 25 to 1500 ft).
+pub const UFSS_MAX_DEPTH_FT: f64 = 1500.0;
+/// Largest shaft speed (paper: 0 to 200 rpm).
+pub const MAX_RPM: f64 = 200.0;
+/// Largest speed command in knots (the paper's theoretical maximum is "over 9 knots").
+pub const MAX_KNOTS: f64 = 10.0;
+
+type S<T> = Spanned<T>;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Doc {
+    name: Option<String>,
+    description: Option<String>,
+    launch: LaunchDoc,
+    guidance: Option<GuidanceDoc>,
+    popup: Option<PopupDoc>,
+    safety: SafetyDoc,
+    #[serde(default)]
+    waypoint: Vec<WaypointDoc>,
+    #[serde(default)]
+    timed: Vec<TimedDoc>,
+    #[serde(default)]
+    command: Vec<CommandDoc>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LaunchDoc {
+    lat_deg: S<f64>,
+    lon_deg: S<f64>,
+    dive_at_s: S<f64>,
+    speed_rpm: Option<S<f64>>,
+    speed_kn: Option<S<f64>>,
+    trim_in: Option<S<f64>>,
+    ballast_lb: Option<S<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GuidanceDoc {
+    track: Option<S<String>>,
+    lookahead_ft: Option<S<f64>>,
+    ilos_sigma: Option<S<f64>>,
+    current_feedforward: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PopupDoc {
+    interval_s: Option<S<f64>>,
+    depth_ft: S<f64>,
+    timeout_s: S<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SafetyDoc {
+    max_depth_ft: S<f64>,
+    time_limit_s: S<f64>,
+    min_battery_percent: S<f64>,
+    on_breach: S<String>,
+    abort_rpm: Option<S<f64>>,
+    region: Option<Vec<S<[f64; 2]>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WaypointDoc {
+    name: Option<String>,
+    lat_deg: S<f64>,
+    lon_deg: S<f64>,
+    depth_ft: S<f64>,
+    speed_rpm: Option<S<f64>>,
+    speed_kn: Option<S<f64>>,
+    capture_radius_ft: S<f64>,
+    popup: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TimedDoc {
+    start_s: S<f64>,
+    end_s: Option<S<f64>>,
+    duration_s: Option<S<f64>>,
+    heading_deg: Option<S<f64>>,
+    depth_ft: Option<S<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CommandDoc {
+    t_s: S<f64>,
+    speed_rpm: Option<S<f64>>,
+    speed_kn: Option<S<f64>>,
+    trim_in: Option<S<f64>>,
+    ballast_lb: Option<S<f64>>,
+}
+
+/// One problem in a mission file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// 1-based line, when known.
+    pub line: Option<usize>,
+    /// The key (dotted path, e.g. `waypoint[2].lat_deg`), empty for the file as a whole.
+    pub key: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+/// A refused mission file: every problem found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionFileError {
+    /// The file (or `<string>`).
+    pub file: PathBuf,
+    /// The problems, in file order.
+    pub problems: Vec<Problem>,
+}
+
+impl fmt::Display for MissionFileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, p) in self.problems.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{}", self.file.display())?;
+            if let Some(l) = p.line {
+                write!(f, ":{l}")?;
+            }
+            if p.key.is_empty() {
+                write!(f, ": {}", p.message)?;
+            } else {
+                write!(f, ": {}: {}", p.key, p.message)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for MissionFileError {}
+
+/// A parsed, validated mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mission {
+    /// Name (the file stem when the file gives none).
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// Waypoint names (`waypoint N` when not given), one per waypoint.
+    pub waypoint_names: Vec<String>,
+    /// The flight-side table.
+    pub table: MissionTable,
+}
+
+/// Headline numbers of a mission, for `ufss check`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionSummary {
+    /// Name.
+    pub name: String,
+    /// Number of waypoints.
+    pub waypoints: usize,
+    /// Number of timed heading/depth segments.
+    pub timed_segments: usize,
+    /// Number of timed speed/trim/ballast commands.
+    pub commands: usize,
+    /// Length of the waypoint track from the launch point (m).
+    pub track_length_m: f64,
+    /// Deepest commanded depth (m).
+    pub deepest_command_m: f64,
+    /// Waypoints that ask for a pop-up.
+    pub popup_waypoints: usize,
+    /// Pop-up interval (s), if scheduled.
+    pub popup_interval_s: Option<f64>,
+    /// Mission time limit (s).
+    pub time_limit_s: f64,
+    /// Maximum depth (m).
+    pub max_depth_m: f64,
+}
+
+impl Mission {
+    /// Headline numbers.
+    pub fn summary(&self) -> MissionSummary {
+        let t = &self.table;
+        let mut prev = t.launch.position;
+        let mut length = 0.0;
+        let mut deepest: f64 = 0.0;
+        for w in t.waypoints.as_slice() {
+            let (n, e) = ned_offset(&prev, &w.position, 0.0);
+            length += n.hypot(e);
+            prev = w.position;
+            deepest = deepest.max(w.depth_m);
+        }
+        for g in t.segments.as_slice() {
+            if let Some(d) = g.depth_m {
+                deepest = deepest.max(d);
+            }
+        }
+        MissionSummary {
+            name: self.name.clone(),
+            waypoints: t.waypoints.len(),
+            timed_segments: t.segments.len(),
+            commands: t.setpoints.len(),
+            track_length_m: length,
+            deepest_command_m: deepest,
+            popup_waypoints: t.waypoints.as_slice().iter().filter(|w| w.popup).count(),
+            popup_interval_s: t.popup.interval_s,
+            time_limit_s: t.safety.time_limit_s,
+            max_depth_m: t.safety.max_depth_m,
+        }
+    }
+}
+
+struct Checker<'a> {
+    text: &'a str,
+    problems: Vec<Problem>,
+}
+
+impl Checker<'_> {
+    fn line_of(&self, offset: usize) -> usize {
+        let end = offset.min(self.text.len());
+        self.text.as_bytes()[..end]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1
+    }
+    fn add(&mut self, line: Option<usize>, key: impl Into<String>, message: impl Into<String>) {
+        self.problems.push(Problem {
+            line,
+            key: key.into(),
+            message: message.into(),
+        });
+    }
+    fn at<T>(&mut self, v: &S<T>, key: &str, message: impl Into<String>) {
+        let l = self.line_of(v.span().start);
+        self.add(Some(l), key, message);
+    }
+    /// `lo <= v <= hi` (finite); returns v.
+    fn range(&mut self, v: &S<f64>, key: &str, lo: f64, hi: f64, unit: &str, what: &str) -> f64 {
+        let x = *v.get_ref();
+        if !(x.is_finite() && x >= lo && x <= hi) {
+            self.at(v, key, format!("{x} is {what}; allowed {lo}..{hi} {unit}"));
+        }
+        x
+    }
+    fn positive(&mut self, v: &S<f64>, key: &str, hi: f64, unit: &str) -> f64 {
+        let x = *v.get_ref();
+        if !(x.is_finite() && x > 0.0 && x <= hi) {
+            self.at(
+                v,
+                key,
+                format!("{x} is out of range; allowed > 0 and <= {hi} {unit}"),
+            );
+        }
+        x
+    }
+    fn speed(
+        &mut self,
+        rpm: &Option<S<f64>>,
+        kn: &Option<S<f64>>,
+        key: &str,
+        line: Option<usize>,
+        required: bool,
+    ) -> Option<SpeedCommand> {
+        match (rpm, kn) {
+            (Some(r), None) => Some(SpeedCommand::Rpm(self.range(
+                r,
+                &format!("{key}speed_rpm"),
+                0.0,
+                MAX_RPM,
+                "rpm",
+                "not a valid shaft speed",
+            ))),
+            (None, Some(k)) => Some(SpeedCommand::Knots(self.range(
+                k,
+                &format!("{key}speed_kn"),
+                0.0,
+                MAX_KNOTS,
+                "kn",
+                "not a valid speed",
+            ))),
+            (Some(r), Some(_)) => {
+                self.at(
+                    r,
+                    &format!("{key}speed_rpm"),
+                    "both speed_rpm and speed_kn given; give one",
+                );
+                None
+            }
+            (None, None) => {
+                if required {
+                    self.add(
+                        line,
+                        format!("{key}speed_rpm"),
+                        "missing speed: give speed_rpm (0..200) or speed_kn (0..10)",
+                    );
+                }
+                None
+            }
+        }
+    }
+}
+
+fn lat_lon(c: &mut Checker<'_>, lat: &S<f64>, lon: &S<f64>, key: &str) -> LatLon {
+    let la = c.range(
+        lat,
+        &format!("{key}lat_deg"),
+        -90.0,
+        90.0,
+        "deg",
+        "not a latitude",
+    );
+    let lo = c.range(
+        lon,
+        &format!("{key}lon_deg"),
+        -180.0,
+        180.0,
+        "deg",
+        "not a longitude",
+    );
+    LatLon::from_deg(la, lo)
+}
+
+/// Parses and validates mission TOML text; `source` names the file in messages.
+pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileError> {
+    let fail = |problems| MissionFileError {
+        file: source.to_path_buf(),
+        problems,
+    };
+    let doc: Doc = toml::from_str(text).map_err(|e| fail(vec![toml_problem(text, &e)]))?;
+    let mut c = Checker {
+        text,
+        problems: vec![],
+    };
+    let mut table = MissionTable::default();
+
+    // Safety first: the maximum depth bounds every other depth.
+    let s = &doc.safety;
+    let max_depth_ft = c.positive(
+        &s.max_depth_ft,
+        "safety.max_depth_ft",
+        UFSS_MAX_DEPTH_FT,
+        "ft",
+    );
+    let max_depth_ft = if max_depth_ft.is_finite() && max_depth_ft > 0.0 {
+        max_depth_ft.min(UFSS_MAX_DEPTH_FT)
+    } else {
+        UFSS_MAX_DEPTH_FT
+    };
+    table.safety.max_depth_m = max_depth_ft * FT;
+    table.safety.time_limit_s =
+        c.positive(&s.time_limit_s, "safety.time_limit_s", 7.0 * 86_400.0, "s");
+    table.safety.min_battery = c.range(
+        &s.min_battery_percent,
+        "safety.min_battery_percent",
+        0.0,
+        100.0,
+        "%",
+        "not a battery level",
+    ) / 100.0;
+    match s.on_breach.get_ref().as_str() {
+        "abort" => table.safety.on_breach = BreachAction::Abort,
+        other => c.at(
+            &s.on_breach,
+            "safety.on_breach",
+            format!(
+                "\"{other}\" is not an action; allowed: \"abort\" (surface with positive buoyancy)"
+            ),
+        ),
+    }
+    table.safety.abort_rpm = match &s.abort_rpm {
+        Some(v) => c.range(
+            v,
+            "safety.abort_rpm",
+            0.0,
+            MAX_RPM,
+            "rpm",
+            "not a valid shaft speed",
+        ),
+        None => 0.0,
+    };
+    if let Some(region) = &s.region {
+        if region.len() < 3 {
+            c.add(
+                None,
+                "safety.region",
+                format!(
+                    "{} vertices; a region needs at least 3 [lat_deg, lon_deg] pairs",
+                    region.len()
+                ),
+            );
+        }
+        if region.len() > MAX_REGION_VERTICES {
+            c.add(
+                None,
+                "safety.region",
+                format!(
+                    "{} vertices; at most {MAX_REGION_VERTICES} allowed",
+                    region.len()
+                ),
+            );
+        }
+        for (i, v) in region.iter().enumerate().take(MAX_REGION_VERTICES) {
+            let [la, lo] = *v.get_ref();
+            if !(la.is_finite()
+                && (-90.0..=90.0).contains(&la)
+                && lo.is_finite()
+                && (-180.0..=180.0).contains(&lo))
+            {
+                c.at(
+                    v,
+                    &format!("safety.region[{}]", i + 1),
+                    format!("[{la}, {lo}] is not a position; allowed [-90..90, -180..180] deg"),
+                );
+            }
+            let _ = table.safety.region.push(LatLon::from_deg(la, lo));
+        }
+    }
+    let depth = |c: &mut Checker<'_>, v: &S<f64>, key: &str| -> f64 {
+        let x = *v.get_ref();
+        if !(x.is_finite() && (0.0..=UFSS_MAX_DEPTH_FT).contains(&x)) {
+            c.at(
+                v,
+                key,
+                format!("{x} ft is not an operating depth; allowed 0..{UFSS_MAX_DEPTH_FT} ft"),
+            );
+        } else if x > max_depth_ft {
+            c.at(
+                v,
+                key,
+                format!("{x} ft is deeper than this mission's safety.max_depth_ft = {max_depth_ft}; allowed 0..{max_depth_ft} ft"),
+            );
+        }
+        x * FT
+    };
+
+    // Launch.
+    let l = &doc.launch;
+    table.launch.position = lat_lon(&mut c, &l.lat_deg, &l.lon_deg, "launch.");
+    table.launch.dive_at_s = c.range(
+        &l.dive_at_s,
+        "launch.dive_at_s",
+        0.0,
+        86_400.0,
+        "s",
+        "not a time",
+    );
+    let launch_line = Some(c.line_of(l.lat_deg.span().start));
+    table.launch.speed = c
+        .speed(&l.speed_rpm, &l.speed_kn, "launch.", launch_line, true)
+        .unwrap_or_default();
+    table.launch.trim_m = match &l.trim_in {
+        Some(v) => {
+            c.range(
+                v,
+                "launch.trim_in",
+                -24.0,
+                24.0,
+                "in",
+                "not a trim position",
+            ) * INCH
+        }
+        None => 0.0,
+    };
+    table.launch.ballast_kg = match &l.ballast_lb {
+        Some(v) => {
+            c.range(
+                v,
+                "launch.ballast_lb",
+                0.0,
+                500.0,
+                "lb",
+                "not a ballast load",
+            ) * LB
+        }
+        None => 0.0,
+    };
+
+    // Guidance.
+    if let Some(g) = &doc.guidance {
+        let look = g
+            .lookahead_ft
+            .as_ref()
+            .map(|v| c.positive(v, "guidance.lookahead_ft", 100_000.0, "ft") * FT);
+        let sigma = g
+            .ilos_sigma
+            .as_ref()
+            .map(|v| c.positive(v, "guidance.ilos_sigma", 10.0, ""));
+        table.current_feedforward = g.current_feedforward.unwrap_or(false);
+        table.track = match g.track.as_ref().map(|t| (t, t.get_ref().as_str())) {
+            None | Some((_, "waypoint")) => TrackMode::SteerToWaypoint,
+            Some((_, "los")) => TrackMode::Los {
+                lookahead_m: look.unwrap_or(300.0 * FT),
+            },
+            Some((_, "ilos")) => TrackMode::IntegralLos {
+                lookahead_m: look.unwrap_or(300.0 * FT),
+                sigma: sigma.unwrap_or(0.5),
+            },
+            Some((t, other)) => {
+                c.at(
+                    t,
+                    "guidance.track",
+                    format!("\"{other}\" is not a track mode; allowed: \"waypoint\" (steer to the waypoint, the paper's), \"los\", \"ilos\""),
+                );
+                TrackMode::SteerToWaypoint
+            }
+        };
+    }
+
+    // Pop-up.
+    match &doc.popup {
+        Some(p) => {
+            table.popup.interval_s = p
+                .interval_s
+                .as_ref()
+                .map(|v| c.positive(v, "popup.interval_s", 7.0 * 86_400.0, "s"));
+            table.popup.depth_m = depth(&mut c, &p.depth_ft, "popup.depth_ft");
+            table.popup.timeout_s = c.positive(&p.timeout_s, "popup.timeout_s", 86_400.0, "s");
+        }
+        None => {
+            table.popup.depth_m = 3.0 * FT;
+            table.popup.timeout_s = 600.0;
+        }
+    }
+
+    // Waypoints.
+    let mut names = vec![];
+    if doc.waypoint.len() > MAX_WAYPOINTS {
+        c.add(
+            None,
+            "waypoint",
+            format!(
+                "{} waypoints; at most {MAX_WAYPOINTS} allowed",
+                doc.waypoint.len()
+            ),
+        );
+    }
+    let region: Vec<LatLon> = table.safety.region.as_slice().to_vec();
+    let check_region = region.len() >= 3
+        && c.problems
+            .iter()
+            .all(|p| !p.key.starts_with("safety.region"));
+    if check_region && !ufss_flight::mission::inside_region(&region, &table.launch.position) {
+        c.at(
+            &l.lat_deg,
+            "launch",
+            "the launch point is outside safety.region",
+        );
+    }
+    for (i, w) in doc.waypoint.iter().enumerate() {
+        let key = format!("waypoint[{}].", i + 1);
+        let position = lat_lon(&mut c, &w.lat_deg, &w.lon_deg, &key);
+        let line = Some(c.line_of(w.lat_deg.span().start));
+        let radius = c.positive(
+            &w.capture_radius_ft,
+            &format!("{key}capture_radius_ft"),
+            100_000.0,
+            "ft",
+        );
+        let wp = Waypoint {
+            position,
+            depth_m: depth(&mut c, &w.depth_ft, &format!("{key}depth_ft")),
+            speed: c.speed(&w.speed_rpm, &w.speed_kn, &key, line, false),
+            capture_radius_m: radius * FT,
+            popup: w.popup.unwrap_or(false),
+        };
+        if check_region
+            && position.is_valid()
+            && !ufss_flight::mission::inside_region(&region, &position)
+        {
+            c.at(
+                &w.lat_deg,
+                &key[..key.len() - 1],
+                "this waypoint is outside safety.region",
+            );
+        }
+        names.push(
+            w.name
+                .clone()
+                .unwrap_or_else(|| format!("waypoint {}", i + 1)),
+        );
+        let _ = table.waypoints.push(wp);
+    }
+
+    // Timed heading/depth segments.
+    if doc.timed.len() > MAX_TIMED {
+        c.add(
+            None,
+            "timed",
+            format!(
+                "{} timed segments; at most {MAX_TIMED} allowed",
+                doc.timed.len()
+            ),
+        );
+    }
+    let mut prev_end: Option<(f64, usize)> = None;
+    for (i, g) in doc.timed.iter().enumerate() {
+        let key = format!("timed[{}].", i + 1);
+        let start = c.range(
+            &g.start_s,
+            &format!("{key}start_s"),
+            0.0,
+            7.0 * 86_400.0,
+            "s",
+            "not a mission time",
+        );
+        let end = match (&g.end_s, &g.duration_s) {
+            (Some(e), None) => *e.get_ref(),
+            (None, Some(d)) => {
+                start + c.positive(d, &format!("{key}duration_s"), 7.0 * 86_400.0, "s")
+            }
+            (Some(e), Some(_)) => {
+                c.at(
+                    e,
+                    &format!("{key}end_s"),
+                    "both end_s and duration_s given; give one",
+                );
+                f64::NAN
+            }
+            (None, None) => {
+                c.at(
+                    &g.start_s,
+                    &format!("{key}end_s"),
+                    "missing end: give end_s or duration_s",
+                );
+                f64::NAN
+            }
+        };
+        let line = c.line_of(g.start_s.span().start);
+        if end.is_finite() && start.is_finite() && end <= start {
+            c.add(Some(line), format!("{key}end_s"), format!("ends at {end} s, not after its start {start} s; a segment must end after it starts"));
+        }
+        if let Some((pe, pi)) = prev_end {
+            if start < pe {
+                c.add(
+                    Some(line),
+                    format!("{key}start_s"),
+                    format!("starts at {start} s, before timed[{pi}] ends ({pe} s); timed segments must be in time order and not overlap"),
+                );
+            }
+        }
+        if end.is_finite() {
+            prev_end = Some((end, i + 1));
+            if end > table.safety.time_limit_s && table.safety.time_limit_s > 0.0 {
+                c.add(
+                    Some(line),
+                    format!("{key}end_s"),
+                    format!(
+                        "ends at {end} s, after safety.time_limit_s = {} s",
+                        table.safety.time_limit_s
+                    ),
+                );
+            }
+        }
+        let heading = g.heading_deg.as_ref().map(|h| {
+            c.range(
+                h,
+                &format!("{key}heading_deg"),
+                0.0,
+                360.0,
+                "deg",
+                "not a heading",
+            )
+            .to_radians()
+        });
+        let d = g
+            .depth_ft
+            .as_ref()
+            .map(|v| depth(&mut c, v, &format!("{key}depth_ft")));
+        if heading.is_none() && d.is_none() {
+            c.add(
+                Some(line),
+                &key[..key.len() - 1],
+                "neither heading_deg nor depth_ft: a timed segment must command at least one",
+            );
+        }
+        let _ = table.segments.push(TimedSegment {
+            start_s: start,
+            end_s: end,
+            heading_rad: heading,
+            depth_m: d,
+        });
+    }
+
+    // Timed speed/trim/ballast commands.
+    if doc.command.len() > MAX_TIMED {
+        c.add(
+            None,
+            "command",
+            format!(
+                "{} commands; at most {MAX_TIMED} allowed",
+                doc.command.len()
+            ),
+        );
+    }
+    let mut prev_t: Option<(f64, usize)> = None;
+    for (i, k) in doc.command.iter().enumerate() {
+        let key = format!("command[{}].", i + 1);
+        let t = c.range(
+            &k.t_s,
+            &format!("{key}t_s"),
+            0.0,
+            7.0 * 86_400.0,
+            "s",
+            "not a mission time",
+        );
+        let line = Some(c.line_of(k.t_s.span().start));
+        if let Some((pt, pi)) = prev_t {
+            if t < pt {
+                c.at(
+                    &k.t_s,
+                    &format!("{key}t_s"),
+                    format!(
+                        "{t} s is before command[{pi}] ({pt} s); commands must be in time order"
+                    ),
+                );
+            }
+        }
+        prev_t = Some((t, i + 1));
+        let speed = c.speed(&k.speed_rpm, &k.speed_kn, &key, line, false);
+        let trim = k.trim_in.as_ref().map(|v| {
+            c.range(
+                v,
+                &format!("{key}trim_in"),
+                -24.0,
+                24.0,
+                "in",
+                "not a trim position",
+            ) * INCH
+        });
+        let ballast = k.ballast_lb.as_ref().map(|v| {
+            c.range(
+                v,
+                &format!("{key}ballast_lb"),
+                0.0,
+                500.0,
+                "lb",
+                "not a ballast load",
+            ) * LB
+        });
+        if speed.is_none()
+            && trim.is_none()
+            && ballast.is_none()
+            && k.speed_rpm.is_none()
+            && k.speed_kn.is_none()
+        {
+            c.add(
+                line,
+                &key[..key.len() - 1],
+                "commands nothing: give speed_rpm, speed_kn, trim_in or ballast_lb",
+            );
+        }
+        let _ = table.setpoints.push(TimedSetpoint {
+            t_s: t,
+            speed,
+            trim_m: trim,
+            ballast_kg: ballast,
+        });
+    }
+
+    if doc.waypoint.is_empty() && doc.timed.is_empty() {
+        c.add(
+            None,
+            "",
+            "the mission is empty: give at least one [[waypoint]] or [[timed]] segment",
+        );
+    }
+    if c.problems.is_empty() {
+        // The flight code's own check, as a last line of defence.
+        if let Err(e) = table.validate() {
+            c.add(
+                None,
+                "",
+                format!("refused by the flight-side table check: {e}"),
+            );
+        }
+    }
+    if !c.problems.is_empty() {
+        c.problems.sort_by_key(|p| p.line.unwrap_or(0));
+        return Err(fail(c.problems));
+    }
+    let name = doc.name.unwrap_or_else(|| {
+        source
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "mission".into())
+    });
+    Ok(Mission {
+        name,
+        description: doc.description.unwrap_or_default(),
+        waypoint_names: names,
+        table,
+    })
+}
+
+/// Reads and validates a mission file.
+pub fn load_mission(path: &Path) -> Result<Mission, MissionFileError> {
+    let text = std::fs::read_to_string(path).map_err(|e| MissionFileError {
+        file: path.to_path_buf(),
+        problems: vec![Problem {
+            line: None,
+            key: String::new(),
+            message: format!("cannot read the mission file: {e}"),
+        }],
+    })?;
+    parse_mission(&text, path)
+}
+
+/// A TOML or type error as a [`Problem`]: the line from the span, the key from the message or
+/// the line's `key =`, prefixed by its table (`waypoint[2].`), Rust type names in words.
+fn toml_problem(text: &str, e: &toml::de::Error) -> Problem {
+    let msg = e
+        .message()
+        .trim()
+        .replace("expected f64", "expected a number");
+    let start = e.span().map(|s| s.start.min(text.len()));
+    let line = start.map(|s| text.as_bytes()[..s].iter().filter(|&&b| b == b'\n').count() + 1);
+    let quoted = msg.find('`').and_then(|a| {
+        msg[a + 1..]
+            .find('`')
+            .map(|len| msg[a + 1..a + 1 + len].to_string())
+    });
+    let named = msg.starts_with("unknown field") || msg.starts_with("missing field");
+    let lines: Vec<&str> = text.lines().collect();
+    let mut key = match (named, quoted) {
+        (true, Some(k)) => k,
+        _ => line
+            .and_then(|l| lines.get(l - 1))
+            .and_then(|t| t.split_once('='))
+            .map(|(k, _)| k.trim().to_string())
+            .unwrap_or_default(),
+    };
+    // The table the line belongs to.
+    if let Some(l) = line {
+        let mut table = None;
+        for t in lines.iter().take(l).rev() {
+            let t = t.trim();
+            if t.starts_with('[') {
+                table = Some(t);
+                break;
+            }
+        }
+        if let Some(t) = table {
+            let prefix = if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split("]]").next())
+            {
+                let name = name.trim();
+                let header = format!("[[{name}]]");
+                let n = lines
+                    .iter()
+                    .take(l)
+                    .filter(|x| x.trim().starts_with(&header))
+                    .count();
+                format!("{name}[{n}]")
+            } else {
+                t.trim_start_matches('[')
+                    .split(']')
+                    .next()
+                    .unwrap_or("")
+                    .trim()
+                    .to_string()
+            };
+            if !prefix.is_empty() && !key.is_empty() && !key.starts_with('[') {
+                key = format!("{prefix}.{key}");
+            }
+        }
+    }
+    let mut message = msg.clone();
+    if msg.starts_with("unknown field") {
+        message.push_str("; remove it or check its spelling and unit suffix");
+    }
+    Problem { line, key, message }
+}

@@ -1,0 +1,212 @@
+//! Mission files: the shipped example parses; every class of bad input is refused with the
+//! file, the line, the key, what is wrong and what is allowed.
+
+use std::path::{Path, PathBuf};
+use ufss_flight::mission::{SpeedCommand, TrackMode};
+use ufss_sim::mission::{load_mission, parse_mission, MissionFileError};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+const GOOD: &str = r#"
+name = "t"
+[launch]
+lat_deg = 36.7
+lon_deg = -122.05
+dive_at_s = 60
+speed_rpm = 161
+[safety]
+max_depth_ft = 500
+time_limit_s = 3600
+min_battery_percent = 30
+on_breach = "abort"
+[[waypoint]]
+lat_deg = 36.71
+lon_deg = -122.04
+depth_ft = 200
+speed_kn = 5
+capture_radius_ft = 100
+[[timed]]
+start_s = 100
+end_s = 200
+heading_deg = 90
+[[command]]
+t_s = 50
+ballast_lb = 10
+"#;
+
+fn err(text: &str) -> MissionFileError {
+    parse_mission(text, Path::new("m.toml")).unwrap_err()
+}
+
+fn with(old: &str, new: &str) -> String {
+    assert!(GOOD.contains(old), "{old}");
+    GOOD.replacen(old, new, 1)
+}
+
+/// The message for a one-line change of GOOD, which must name the line of the change.
+fn refused(old: &str, new: &str) -> String {
+    let text = with(old, new);
+    let e = err(&text);
+    let msg = e.to_string();
+    assert!(msg.starts_with("m.toml:"), "{msg}");
+    let line = text[..text.find(new).unwrap()].lines().count() + usize::from(new.starts_with('\n'));
+    let line = line.max(1);
+    assert!(
+        e.problems
+            .iter()
+            .any(|p| p.line.is_some_and(|l| l.abs_diff(line) <= 1)),
+        "expected line {line}: {msg}"
+    );
+    msg
+}
+
+#[test]
+fn the_example_survey_parses() {
+    let m = load_mission(&root().join("missions/survey.toml")).unwrap();
+    let t = &m.table;
+    assert_eq!(m.name, "survey");
+    assert_eq!(t.waypoints.len(), 7);
+    assert_eq!(m.waypoint_names[6], "recovery");
+    assert_eq!(t.segments.len(), 1);
+    assert_eq!(t.setpoints.len(), 3);
+    assert!(matches!(t.track, TrackMode::IntegralLos { .. }));
+    assert_eq!(t.launch.speed, SpeedCommand::Rpm(161.0));
+    assert!((t.safety.max_depth_m - 500.0 * 0.3048).abs() < 1e-9);
+    assert!((t.waypoints.get(0).unwrap().depth_m - 200.0 * 0.3048).abs() < 1e-9);
+    assert!((t.segments.get(0).unwrap().end_s - 2100.0).abs() < 1e-9);
+    assert_eq!(t.safety.region.len(), 4);
+    assert!(t.waypoints.get(1).unwrap().popup);
+    t.validate().unwrap();
+    let s = m.summary();
+    assert!(
+        s.track_length_m > 6000.0 && s.track_length_m < 9000.0,
+        "{}",
+        s.track_length_m
+    );
+    assert_eq!(s.popup_waypoints, 2);
+}
+
+#[test]
+fn good_text_parses() {
+    parse_mission(GOOD, Path::new("m.toml")).unwrap();
+}
+
+#[test]
+fn out_of_range_values_are_refused_with_line_and_allowed_range() {
+    let m = refused("lat_deg = 36.71", "lat_deg = 95.0");
+    assert!(
+        m.contains("waypoint[1].lat_deg") && m.contains("-90..90"),
+        "{m}"
+    );
+    let m = refused("lon_deg = -122.04", "lon_deg = -190.0");
+    assert!(
+        m.contains("waypoint[1].lon_deg") && m.contains("-180..180"),
+        "{m}"
+    );
+    let m = refused("depth_ft = 200", "depth_ft = 1600");
+    assert!(m.contains("0..1500 ft"), "{m}");
+    let m = refused("depth_ft = 200", "depth_ft = 600");
+    assert!(m.contains("max_depth_ft = 500"), "{m}");
+    let m = refused("depth_ft = 200", "depth_ft = -5");
+    assert!(m.contains("depth_ft"), "{m}");
+    let m = refused("speed_kn = 5", "speed_kn = -1");
+    assert!(
+        m.contains("waypoint[1].speed_kn") && m.contains("0..10 kn"),
+        "{m}"
+    );
+    let m = refused("speed_rpm = 161", "speed_rpm = -3");
+    assert!(
+        m.contains("launch.speed_rpm") && m.contains("0..200 rpm"),
+        "{m}"
+    );
+    let m = refused("capture_radius_ft = 100", "capture_radius_ft = 0");
+    assert!(m.contains("capture_radius_ft") && m.contains("> 0"), "{m}");
+    let m = refused("max_depth_ft = 500", "max_depth_ft = 2000");
+    assert!(m.contains("safety.max_depth_ft"), "{m}");
+    let m = refused("on_breach = \"abort\"", "on_breach = \"continue\"");
+    assert!(m.contains("allowed: \"abort\""), "{m}");
+}
+
+#[test]
+fn order_and_emptiness() {
+    let text = format!("{GOOD}\n[[timed]]\nstart_s = 150\nend_s = 300\ndepth_ft = 100\n");
+    let m = err(&text).to_string();
+    assert!(
+        m.contains("timed[2].start_s") && m.contains("time order"),
+        "{m}"
+    );
+    let text = format!("{GOOD}\n[[command]]\nt_s = 10\nspeed_rpm = 100\n");
+    let m = err(&text).to_string();
+    assert!(
+        m.contains("command[2].t_s") && m.contains("time order"),
+        "{m}"
+    );
+    let m = refused("end_s = 200", "end_s = 50");
+    assert!(m.contains("end after it starts"), "{m}");
+    let empty = GOOD[..GOOD.find("[[waypoint]]").unwrap()].to_string();
+    let m = err(&empty).to_string();
+    assert!(m.contains("the mission is empty"), "{m}");
+}
+
+#[test]
+fn unknown_keys_wrong_types_and_syntax() {
+    let m = refused("depth_ft = 200", "depth_m = 60");
+    assert!(
+        m.contains("unknown field `depth_m`") && m.contains("expected"),
+        "{m}"
+    );
+    let m = refused("speed_kn = 5", "speed_kn = \"fast\"");
+    assert!(m.contains("invalid type") || m.contains("expected"), "{m}");
+    let m = refused("dive_at_s = 60", "dive_at_s = [60]");
+    assert!(m.contains("dive_at_s") || m.contains("invalid type"), "{m}");
+    let m = err("[launch\nlat_deg = 1").to_string();
+    assert!(m.starts_with("m.toml:1"), "{m}");
+    let m = err(&GOOD.replace("min_battery_percent = 30\n", "")).to_string();
+    assert!(m.contains("safety.min_battery_percent: missing field"), "{m}");
+    let m = refused("speed_kn = 5", "speed_kn = \"fast\"");
+    assert!(m.contains("waypoint[1].speed_kn: invalid type: string \"fast\", expected a number"), "{m}");
+}
+
+#[test]
+fn several_problems_are_all_reported() {
+    let text = with("lat_deg = 36.71", "lat_deg = 95.0")
+        .replace("capture_radius_ft = 100", "capture_radius_ft = -1");
+    let e = err(&text);
+    assert_eq!(e.problems.len(), 2, "{e}");
+    assert_eq!(e.to_string().lines().count(), 2);
+}
+
+#[test]
+fn region_is_checked() {
+    let text = GOOD.replace(
+        "on_breach = \"abort\"",
+        "on_breach = \"abort\"\nregion = [[36.0, -123.0], [36.0, -122.0], [36.705, -122.0], [36.705, -123.0]]",
+    );
+    let m = err(&text).to_string();
+    assert!(
+        m.contains("waypoint[1]: this waypoint is outside safety.region"),
+        "{m}"
+    );
+    let text = GOOD.replace(
+        "on_breach = \"abort\"",
+        "on_breach = \"abort\"\nregion = [[36.0, -123.0], [36.0, -122.0]]",
+    );
+    assert!(err(&text).to_string().contains("at least 3"));
+}
+
+#[test]
+fn a_missing_file_is_an_error_not_a_panic() {
+    let e = load_mission(Path::new("/nonexistent/m.toml")).unwrap_err();
+    assert!(e.to_string().contains("cannot read the mission file"));
+}
+
+#[test]
+fn too_many_waypoints() {
+    let mut text = GOOD.to_string();
+    for _ in 0..64 {
+        text.push_str("\n[[waypoint]]\nlat_deg = 36.71\nlon_deg = -122.04\ndepth_ft = 200\ncapture_radius_ft = 100\n");
+    }
+    assert!(err(&text).to_string().contains("at most 64"));
+}
