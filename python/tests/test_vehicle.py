@@ -158,3 +158,15 @@ def test_depth_model_structure_and_fit(capsys: pytest.CaptureFixture[str]) -> No
     assert all(A[i, j] == 0 for i in range(5) for j in range(5) if (i, j) not in nz)
     assert B[0, 0] > 0 and np.all(B[1:] == 0)
     assert min(d["fit_percent"].values()) > 85
+
+
+def test_vehicle_pickles_by_name() -> None:
+    import pickle
+
+    v = pickle.loads(pickle.dumps(ufss.Vehicle.load("remus100")))
+    assert v.name == "REMUS 100" and v.trim(1.5, 10.0).residual <= 1e-9
+
+
+def test_npsauv_in_fresh_water_by_default() -> None:
+    t = ufss.Vehicle.load("npsauv").trim(1.5, 20.0)
+    assert abs(t.x[4]) < 1e-6  # neutral at its reference density (1000 kg/m^3)

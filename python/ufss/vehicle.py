@@ -274,8 +274,15 @@ class Vehicle:
     ``docs/vehicle-ufss.md`` and ``docs/vehicle-models.md``.
     """
 
-    def __init__(self, model: "_core.VehicleModel") -> None:
+    def __init__(self, model: "_core.VehicleModel", spec: str | None = None) -> None:
         self._m = model
+        self._spec = spec
+
+    def __reduce__(self) -> tuple[Any, tuple[str]]:
+        # Pickled by the name or path it was loaded from (for process pools and Dask).
+        if self._spec is None:
+            raise TypeError("a Vehicle not made by Vehicle.load cannot be pickled")
+        return (Vehicle.load, (self._spec,))
 
     @classmethod
     def load(cls, name_or_path: str) -> "Vehicle":
@@ -287,7 +294,7 @@ class Vehicle:
             Naming the file, the key and the allowed range when the file is refused.
         """
         try:
-            return cls(_core.VehicleModel.load(str(name_or_path)))
+            return cls(_core.VehicleModel.load(str(name_or_path)), str(name_or_path))
         except _core.VehicleFileError as exc:
             raise UfssError(str(exc)) from None
 
@@ -358,7 +365,7 @@ class Vehicle:
         States ``(x1, pitch_rate, pitch, depth_rate, depth)`` in deg, ft, s; input elevator
         (deg, up positive); non-zero A11 A12 A13 A21 A32 A41 A42 A43 A44 A54 and B11.
         Identified by output error from a square-wave elevator of ``amplitude_deg`` and
-        ``period_s`` flown for ``duration_s`` (docs/vehicle-ufss.md, section 11).
+        ``period_s`` flown for ``duration_s`` (docs/vehicle-ufss.md, section 10).
 
         Returns
         -------
@@ -453,7 +460,9 @@ def simulate(vehicle: Vehicle, controls: Mapping[str, ArrayLike] | None = None,
     ocean
         ``density`` (uniform ocean), ``current_ned`` (3, m/s), ``current_profile_depth_m`` and
         ``current_profile_ne`` ((n, 2), m/s), ``tidal_amplitude_ne``, ``tidal_period_s``,
-        ``profile_depth_m``, ``profile_temperature_c``, ``profile_salinity_psu``.
+        ``profile_depth_m``, ``profile_temperature_c``, ``profile_salinity_psu``. Default:
+        the standard sea-water profile (18 degC surface, 35 psu), or a uniform ocean at the
+        vehicle file's reference density when that is not sea water (NPS AUV II: 1000).
     sensors
         ``True`` for the UFSS suite (speed log, compass, depth gauge, pitch, roll, three rate
         gyros through a 12-bit A/D at 1 Hz; OMEGA), or a dict overriding it: ``omega`` and

@@ -36,9 +36,9 @@ const OCEAN_KEYS: [&str; 10] = [
     "still",
 ];
 
-fn ocean_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<Ocean> {
+fn ocean_from(d: Option<&Bound<'_, PyDict>>, reference_density: f64) -> PyResult<Ocean> {
     let Some(d) = d else {
-        return Ok(Ocean::default());
+        return Ok(Ocean::default_for(reference_density));
     };
     for k in d.keys() {
         let k: String = k.extract()?;
@@ -59,7 +59,7 @@ fn ocean_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<Ocean> {
             }
             Ocean::uniform(rho)
         }
-        None => Ocean::default(),
+        None => Ocean::default_for(reference_density),
     };
     if let Some(v) = d.get_item("current_ned")? {
         o.current_uniform = v.extract()?;
@@ -240,8 +240,11 @@ pub struct PyVehicle {
 
 impl PyVehicle {
     fn dynamics(&self, ocean: Option<&Bound<'_, PyDict>>) -> PyResult<Dynamics> {
-        Dynamics::new(self.p.clone(), ocean_from(ocean)?)
-            .map_err(|e| PyValueError::new_err(e.to_string()))
+        Dynamics::new(
+            self.p.clone(),
+            ocean_from(ocean, self.p.file.mass.reference_density_kg_m3)?,
+        )
+        .map_err(|e| PyValueError::new_err(e.to_string()))
     }
 }
 

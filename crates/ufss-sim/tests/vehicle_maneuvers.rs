@@ -92,3 +92,17 @@ fn ufss_turning_circle_and_zigzag_numbers_are_sane() {
     let o1 = number(&z, "first_overshoot");
     assert!(o1 > 0.0 && o1 < 20.0, "overshoot {o1}");
 }
+
+#[test]
+fn npsauv_steady_speed_matches_healey_model_in_mss() {
+    // MSS npsauv.m (Healey & Lienard 1993) run from u = 1.5 m/s at 20 m, fins 0, RK4 0.05 s,
+    // 400 s: u = 1.2567 m/s at 1000 rpm, 1.8850 m/s at 1500 rpm.
+    let d = Dynamics::new(load_vehicle("npsauv").unwrap(), Ocean::uniform(1000.0)).unwrap();
+    for (rpm, want) in [(1000.0, 1.2567), (1500.0, 1.8850)] {
+        let (u, _) = steady_speed_at_rpm(&d, rpm, 20.0, 1.5).unwrap();
+        assert!((u - want).abs() < 0.005 * want, "{rpm} rpm: {u} m/s");
+    }
+    // Neutral in fresh water: level trim needs no pitch.
+    let tr = trim_level(&d, 1.5, 20.0, 0.0).unwrap();
+    assert!(tr.x[4].abs() < 1e-6 && tr.residual <= 1e-9);
+}

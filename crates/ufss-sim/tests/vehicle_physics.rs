@@ -20,7 +20,7 @@ fn conservative(name: &str) -> Dynamics {
 
 #[test]
 fn unforced_energy_never_grows() {
-    for name in ["ufss", "remus100"] {
+    for name in ["ufss", "remus100", "npsauv"] {
         let d = conservative(name);
         let mut x = [0.0; 12];
         x[2] = 300.0;

@@ -512,6 +512,28 @@ impl Dynamics {
                 let (sa, ca) = alpha.sin_cos();
                 let f = [q * (-cd * ca + cl * sa), 0.0, q * (-cd * sa - cl * ca)];
                 add(&mut tau_h, f, rl);
+            } else if let Some(clv) = l.cl_alpha_vertical_per_rad {
+                // Non-axisymmetric hull: lift in each plane normal to the flow in that plane
+                // (no work), one drag along the flow.
+                let u2 = dot(vl, vl);
+                let un = u2.sqrt();
+                let mut f = [0.0; 3];
+                let mut cl2 = 0.0;
+                for (k, cla) in [(1usize, l.cl_alpha_per_rad), (2usize, clv)] {
+                    let a = vl[k].atan2(vl[0]);
+                    let (sa, ca) = a.sin_cos();
+                    let cl = cla * sa * ca;
+                    cl2 += cl * cl;
+                    f[0] += q * cl * sa;
+                    f[k] -= q * cl * ca;
+                }
+                if un > 0.0 {
+                    let cd = l.cd0 + cl2 * k_ind;
+                    for k in 0..3 {
+                        f[k] -= q * cd * vl[k] / un;
+                    }
+                }
+                add(&mut tau_h, f, rl);
             } else {
                 let c = (vl[1] * vl[1] + vl[2] * vl[2]).sqrt();
                 let alpha = c.atan2(vl[0]);

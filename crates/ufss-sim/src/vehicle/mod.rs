@@ -28,7 +28,8 @@ pub use trim::{linearize, trim_level, Linear, Trim};
 use std::path::Path;
 
 /// Vehicle files shipped with the project, by name (`vehicles/<name>.toml`).
-pub const SHIPPED: [(&str, &str); 2] = [
+pub const SHIPPED: [(&str, &str); 3] = [
+    ("npsauv", include_str!("../../../../vehicles/npsauv.toml")),
     (
         "remus100",
         include_str!("../../../../vehicles/remus100.toml"),

@@ -91,6 +91,19 @@ impl Ocean {
         }
     }
 
+    /// The default ocean for a vehicle whose net buoyancy is stated at `reference_density`:
+    /// the standard sea-water profile ([`Ocean::default`]) for sea-water densities
+    /// (1020-1030 kg/m^3), otherwise a uniform ocean of that density (e.g. the fresh-water
+    /// 1000 kg/m^3 of Healey & Lienard's NPS AUV II), so that the vehicle is trimmed as
+    /// its source describes.
+    pub fn default_for(reference_density: f64) -> Self {
+        if (1020.0..=1030.0).contains(&reference_density) {
+            Self::default()
+        } else {
+            Self::uniform(reference_density)
+        }
+    }
+
     /// Water properties at depth `z` (m, down positive; clamped at the surface).
     pub fn water(&self, z: f64) -> WaterProperties {
         let z = z.max(0.0);

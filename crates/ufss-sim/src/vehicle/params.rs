@@ -152,8 +152,13 @@ pub struct DampingFile {
 pub struct LiftFile {
     /// Reference area (m^2).
     pub area_m2: f64,
-    /// Lift-curve slope (1/rad).
+    /// Lift-curve slope (1/rad); with `planes = "both"` and `cl_alpha_vertical_per_rad`
+    /// given, the horizontal-plane (sideslip) slope.
     pub cl_alpha_per_rad: f64,
+    /// Vertical-plane (angle of attack) slope for a hull that is not axisymmetric (1/rad);
+    /// default: `cl_alpha_per_rad`.
+    #[serde(default)]
+    pub cl_alpha_vertical_per_rad: Option<f64>,
     /// Zero-lift drag coefficient on `area_m2` (axial drag of hull and appendages).
     pub cd0: f64,
     /// Aspect ratio for induced drag.
@@ -675,6 +680,9 @@ impl VehicleParams {
             10.0,
             "1/rad",
         )?;
+        if let Some(v) = l.cl_alpha_vertical_per_rad {
+            c.range("lift.cl_alpha_vertical_per_rad", v, 0.0, 10.0, "1/rad")?;
+        }
         c.range("lift.cd0", l.cd0, 0.0, 2.0, "")?;
         c.positive("lift.aspect_ratio", l.aspect_ratio, 100.0, "")?;
         c.positive("lift.oswald", l.oswald, 1.0, "")?;
