@@ -157,3 +157,14 @@ class VehicleModel:
     def maneuver(self, kind: str, speed: float, depth: float, amplitude: float,
                  rpm: float | None = None, duration: float | None = None, step: float = 0.1,
                  depth_hold: bool = True, ocean: dict[str, Any] | None = None) -> dict[str, Any]: ...
+
+# --- Mission files (crates/ufss-py/src/mission.rs) -------------------------------------------
+
+class MissionFileError(ValueError):
+    """A mission file was refused: one line per problem (file:line: key: what; allowed)."""
+
+def check_mission(path: str) -> dict[str, Any]:
+    """Parse and validate a mission file; its summary (name, description, waypoints,
+    waypoint_names, timed_segments, commands, track_length_m, deepest_command_m,
+    popup_waypoints, popup_interval_s, time_limit_s, max_depth_m, region_vertices)."""
+    ...

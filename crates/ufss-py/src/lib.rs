@@ -3,6 +3,7 @@
 use pyo3::prelude::*;
 
 mod ident;
+mod mission;
 mod studies;
 mod ud;
 mod vehicle;
@@ -14,5 +15,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     studies::register(m)?;
     ident::register(m)?;
     vehicle::register(m)?;
+    mission::register(m)?;
     Ok(())
 }
