@@ -143,7 +143,7 @@ pub fn trim_level(d: &Dynamics, speed: f64, depth: f64, heading: f64) -> Result<
     let res = f[2..].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     if res.is_nan() || res > 1e-9 {
         return Err(TrimError(format!(
-            "no level-flight trim found at {speed:.3} m/s, {depth:.1} m (residual {res:.3e} after {it} iterations)"
+            "no level-flight trim found at {speed:.3} m/s, {depth:.1} m (residual {res:.3e} after {it} iterations); the speed may be beyond what the propeller ({max_rpm:.0} rpm) and fins can hold"
         )));
     }
     let lim = d.params.fins[2].max_deflection;
