@@ -15,7 +15,7 @@ from ufss.errors import UfssError
 from ufss.identify import IdentificationResult, identify, model_path, simulate_log
 
 MODEL = model_path("ufss_depth")
-TRUTH = {"A12": -0.5, "A13": -0.08}
+TRUTH = {"A12": -8.043377, "A13": -0.319678}
 MY_COMMANDS = ("fig10", "identify", "identify_study")
 
 
@@ -123,13 +123,22 @@ def test_cli_identify_writes_outputs(run_cli, log_csv: Path, tmp_path: Path, cap
     assert doc2["parameters"]["A12"]["estimate"] != doc["parameters"]["A12"]["estimate"]
 
 
+def _cell(text: str, line: int, col: int, value: str) -> str:
+    """Replace the cell at 1-based (line, column) of CSV text."""
+    lines = text.split("\n")
+    cells = lines[line - 1].split(",")
+    cells[col - 1] = value
+    lines[line - 1] = ",".join(cells)
+    return "\n".join(lines)
+
+
 @pytest.mark.parametrize(
     "edit, needles",
     [
         (lambda s: s.replace("pitch_rate_dps", "pitch_rate_xyz", 1), ["line 1", "pitch_rate_dps"]),
-        (lambda s: s.replace("\n3,", "\n3,abc,", 1).replace("abc,5,", "abc,", 1), ["line 5", "column 2"]),
-        (lambda s: s.replace("\n3,5,", "\n3,nan,", 1), ["line 5", "NaN"]),
-        (lambda s: s.replace("\n3,", "\n1,", 1), ["line 5", "does not increase"]),
+        (lambda s: _cell(s, 5, 2, "abc"), ["line 5", "column 2", "`abc`"]),
+        (lambda s: _cell(s, 5, 2, "nan"), ["line 5", "NaN"]),
+        (lambda s: _cell(s, 5, 1, "1"), ["line 5", "does not increase"]),
     ],
 )
 def test_cli_bad_log_exits_2_and_writes_nothing(
@@ -173,7 +182,7 @@ def test_cli_fig10(run_cli, tmp_path: Path, capsys) -> None:
         assert (out / f).is_file()
     s = json.loads((out / "fig10.json").read_text())
     two = s["fig10"]
-    assert two["truth"] == [-0.5, -0.08]
+    assert two["truth"] == [TRUTH["A12"], TRUTH["A13"]]
     assert two["convergence_s"] is not None and two["convergence_s"] <= 300
     assert all(abs(e) < 0.1 for e in two["final_relative_error"])
     h = pd.read_csv(out / "fig10_history.csv")

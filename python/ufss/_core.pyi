@@ -98,7 +98,7 @@ def ident_fig10(
     parameters: list[str],
     duration_s: float = 600.0,
     seed: int = 10,
-    amplitude: float = 5.0,
+    amplitude: float = 2.0,
     period_s: float = 60.0,
     quantize: bool = True,
 ) -> dict[str, Any]: ...
@@ -107,7 +107,7 @@ def ident_simulate(
     duration_s: float = 600.0,
     seed: int = 0,
     excitation: str = "square",
-    amplitude: float = 5.0,
+    amplitude: float = 2.0,
     period_s: float = 60.0,
     f_min_hz: float = 0.005,
     f_max_hz: float = 0.1,
@@ -129,6 +129,7 @@ def ident_study(
     quantize: bool = False,
     tau_s: float | None = None,
     output: str = "depth",
+    fine_steps: int | None = None,
 ) -> dict[str, Any]: ...
 
 # --- Vehicle simulation (crates/ufss-py/src/vehicle.rs) -------------------------------------

@@ -229,7 +229,7 @@ fn ident_identify<'py>(
 
 /// fig10(model_path, parameters, duration_s, seed, amplitude, period_s, quantize) -> dict
 #[pyfunction]
-#[pyo3(signature = (model_path, parameters, duration_s=600.0, seed=10, amplitude=5.0, period_s=60.0, quantize=true))]
+#[pyo3(signature = (model_path, parameters, duration_s=600.0, seed=10, amplitude=2.0, period_s=60.0, quantize=true))]
 #[allow(clippy::too_many_arguments)]
 fn ident_fig10<'py>(
     py: Python<'py>,
@@ -299,7 +299,7 @@ fn excitation(
 /// simulate(model_path, duration_s, seed, excitation, amplitude, period_s, f_min_hz, f_max_hz,
 /// quantize, wild_output, wild_fraction, wild_sigma, csv_path) -> dict
 #[pyfunction]
-#[pyo3(signature = (model_path, duration_s=600.0, seed=0, excitation="square", amplitude=5.0,
+#[pyo3(signature = (model_path, duration_s=600.0, seed=0, excitation="square", amplitude=2.0,
     period_s=60.0, f_min_hz=0.005, f_max_hz=0.1, quantize=true, wild_output=None,
     wild_fraction=0.02, wild_sigma=20.0, csv_path=None))]
 #[allow(clippy::too_many_arguments)]
@@ -395,7 +395,7 @@ fn study_runs<'py>(py: Python<'py>, runs: &[StudyRun]) -> PyResult<Bound<'py, Py
 /// conventional f64/f32, Joseph f32 on one log), 'consistency' (final parameter NEES).
 #[pyfunction]
 #[pyo3(signature = (model_path, kind, parameters, seeds=1, duration_s=600.0, seed0=0,
-    fraction=0.02, sigma_multiple=20.0, quantize=false, tau_s=None, output="depth".to_string()))]
+    fraction=0.02, sigma_multiple=20.0, quantize=false, tau_s=None, output="depth".to_string(), fine_steps=None))]
 #[allow(clippy::too_many_arguments)]
 fn ident_study<'py>(
     py: Python<'py>,
@@ -410,6 +410,7 @@ fn ident_study<'py>(
     quantize: bool,
     tau_s: Option<f64>,
     output: String,
+    fine_steps: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = load_model(model_path)?;
     let (_, truth) = scenario_model(&spec, &parameters).map_err(input_err)?;
@@ -457,6 +458,7 @@ fn ident_study<'py>(
                         duration_s,
                         quantize,
                         tau_s,
+                        fine_steps,
                     )
                 })
                 .map_err(input_err)?;

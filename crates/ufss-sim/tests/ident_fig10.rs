@@ -20,7 +20,7 @@ fn fig10_two_parameters_converge_by_300_s() {
             },
         )
         .unwrap();
-        assert_eq!(r.truth, vec![-0.5, -0.08]);
+        assert_eq!(r.truth, vec![-8.043377, -0.319678]);
         let t = r.convergence_s.expect("converged");
         assert!(t <= 300.0, "seed {seed}: converged at {t} s");
         for (e, s) in r.final_relative_error.iter().zip(&r.final_error_sigmas) {
@@ -43,7 +43,7 @@ fn fig10_three_parameters() {
         },
     )
     .unwrap();
-    assert_eq!(r.truth, vec![-0.5, -0.08, 0.04]);
+    assert_eq!(r.truth, vec![-8.043377, -0.319678, 2.534855]);
     for (e, s) in r.final_relative_error.iter().zip(&r.final_error_sigmas) {
         assert!(e.abs() < 0.1 && s.abs() < 3.0, "{e} {s}");
     }
@@ -80,7 +80,16 @@ fn short_wordlength_and_consistency_runs() {
         let rel = (f32r.estimate[i] - f64r.estimate[i]).abs() / f64r.estimate[i].abs();
         assert!(rel < 0.01, "U-D f32 vs f64: {rel}");
     }
-    let c = consistency_study(&spec, &names, 0..12, 600.0, false, Some(f64::INFINITY)).unwrap();
+    let c = consistency_study(
+        &spec,
+        &names,
+        0..12,
+        600.0,
+        false,
+        Some(f64::INFINITY),
+        Some(50),
+    )
+    .unwrap();
     let mean = c.nees.iter().sum::<f64>() / c.nees.len() as f64;
     // chi-square with 2 degrees of freedom, 12 runs: the mean is within (0.5, 4) with
     // probability > 0.999 for a consistent filter

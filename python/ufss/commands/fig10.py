@@ -31,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--model", default="ufss_depth", help="model file or name in models/")
     p.add_argument("--seed", type=int, default=10)
     p.add_argument("--duration", type=float, default=600.0, help="simulated data length (s)")
-    p.add_argument("--amplitude", type=float, default=5.0, help="square-wave elevator (deg)")
+    p.add_argument("--amplitude", type=float, default=2.0, help="square-wave elevator (deg)")
     p.add_argument("--period", type=float, default=60.0, help="square-wave period (s)")
     p.set_defaults(func=run)
 

@@ -178,20 +178,25 @@ def run(args: argparse.Namespace) -> int:
 
     # Consistency
     variants = (
-        ("consistency", False, float("inf"), "exact model, tau = inf (random constants)"),
-        ("consistency_quantized", True, float("inf"), "12-bit quantized sensors, tau = inf"),
-        ("consistency_model_tau", False, None, "exact model, the model file's tau"),
+        ("consistency", False, float("inf"), None,
+         "exact model, tau = inf (random constants), the model's Dt"),
+        ("consistency_quantized", True, float("inf"), None,
+         "12-bit quantized sensors, tau = inf, the model's Dt"),
+        ("consistency_model_tau", False, None, None, "exact model, the model file's tau"),
+        ("consistency_fine_dt", False, float("inf"), 50,
+         "exact model, tau = inf, Dt = batch / 50 (1 Hz measurements kept)"),
     )
-    for key, quant, tau, vlabel in variants:
+    for key, quant, tau, fine, vlabel in variants:
         c = _call(
             _core.ident_study, model, "consistency", PARAMS2, seeds=args.seeds,
-            duration_s=600.0, seed0=1000, quantize=quant, tau_s=tau,
+            duration_s=600.0, seed0=1000, quantize=quant, tau_s=tau, fine_steps=fine,
         )
         nees = c["nees"]
         inside = c["inside_2sigma"]
         both = sum(1 for v in inside if all(v)) / len(inside)
         each = [sum(1 for v in inside if v[i]) / len(inside) for i in range(len(PARAMS2))]
         doc[key] = {"seeds": args.seeds, "duration_s": 600.0, "tau_s": tau, "quantized": quant,
+                    "fine_steps": fine,
                     "nees_mean": statistics.fmean(nees), "fraction_both_inside_2sigma": both,
                     "fraction_inside_2sigma": each}
         half = 1.96 * 2 / args.seeds ** 0.5

@@ -589,8 +589,8 @@ mod tests {
     #[test]
     fn inconsistent_sizes() {
         let text = DEPTH.replace(
-            "B = [[0.04], [0.0], [0.0], [0.0], [0.0]]",
-            "B = [[0.04], [0.0]]",
+            "B = [[2.534855], [0.0], [0.0], [0.0], [0.0]]",
+            "B = [[2.534855], [0.0]]",
         );
         let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
         assert_eq!(e.key, "B");

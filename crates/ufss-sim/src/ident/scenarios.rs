@@ -32,7 +32,7 @@ impl Default for Fig10Options {
             parameters: vec!["A12".into(), "A13".into()],
             duration_s: 600.0,
             seed: 10,
-            amplitude: 5.0,
+            amplitude: 2.0,
             period_s: 60.0,
             quantize: true,
         }
@@ -411,7 +411,8 @@ pub struct ConsistencyResult {
 
 /// Runs the batch U-D identifier on `seeds` independent simulations (exact model, no
 /// quantization unless `quantize`, no wild points) and collects the final parameter NEES;
-/// `tau_s` overrides the parameters' correlation time.
+/// `tau_s` overrides the parameters' correlation time; `fine_steps` overrides the model's
+/// fine steps per batch (truth simulated at that Dt, measurements kept at the model's 1 Hz).
 pub fn consistency_study(
     spec: &ModelSpec,
     names: &[String],
@@ -419,8 +420,18 @@ pub fn consistency_study(
     duration_s: f64,
     quantize: bool,
     tau_s: Option<f64>,
+    fine_steps: Option<usize>,
 ) -> Result<ConsistencyResult, String> {
-    let (model, truth) = scenario_model_tau(spec, names, tau_s)?;
+    let (mut model, truth) = scenario_model_tau(spec, names, tau_s)?;
+    let meas_dt = spec.dt();
+    if let Some(n) = fine_steps {
+        if n == 0 {
+            return Err("fine_steps must be >= 1".into());
+        }
+        model.fine_steps = n;
+    }
+    let dt = model.dt();
+    let every = ((meas_dt / dt).round() as usize).max(1);
     let np = truth.len();
     let mut res = ConsistencyResult {
         nees: Vec::new(),
@@ -432,6 +443,7 @@ pub fn consistency_study(
             spec,
             &SimOptions {
                 duration_s,
+                dt_s: Some(dt),
                 seed,
                 quantization: if quantize {
                     ufss_quantization(spec)
@@ -441,9 +453,18 @@ pub fn consistency_study(
                 ..Default::default()
             },
         )?;
+        // Measurements at the model file's rate (1 Hz) whatever the fine step.
+        let mut log = sim_log(&data, "<nees>");
+        if every > 1 {
+            let keep = |v: &Vec<f64>| v.iter().step_by(every).copied().collect::<Vec<f64>>();
+            log.t = keep(&log.t);
+            log.u = log.u.iter().map(keep).collect();
+            log.z = log.z.iter().map(keep).collect();
+            log.lines = (0..log.t.len()).map(|i| i + 2).collect();
+        }
         let mut ro = RunOptions::for_model(&model);
         ro.holdout_fraction = 0.0;
-        let r = identify(&model, &sim_log(&data, "<nees>"), &ro).map_err(|e| e.to_string())?;
+        let r = identify(&model, &log, &ro).map_err(|e| e.to_string())?;
         let e: Vec<f64> = r.estimate.iter().zip(&truth).map(|(a, b)| a - b).collect();
         let nees = nees(&e, &r.covariance, np).ok_or("parameter covariance not invertible")?;
         res.nees.push(nees);

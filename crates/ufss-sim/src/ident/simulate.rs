@@ -53,7 +53,7 @@ impl Default for SimOptions {
             duration_s: 600.0,
             dt_s: None,
             excitation: vec![Excitation::Square {
-                amplitude: 5.0,
+                amplitude: 2.0,
                 period_s: 60.0,
             }],
             seed: 0,
