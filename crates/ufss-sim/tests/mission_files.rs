@@ -164,9 +164,15 @@ fn unknown_keys_wrong_types_and_syntax() {
     let m = err("[launch\nlat_deg = 1").to_string();
     assert!(m.starts_with("m.toml:1"), "{m}");
     let m = err(&GOOD.replace("min_battery_percent = 30\n", "")).to_string();
-    assert!(m.contains("safety.min_battery_percent: missing field"), "{m}");
+    assert!(
+        m.contains("safety.min_battery_percent: missing field"),
+        "{m}"
+    );
     let m = refused("speed_kn = 5", "speed_kn = \"fast\"");
-    assert!(m.contains("waypoint[1].speed_kn: invalid type: string \"fast\", expected a number"), "{m}");
+    assert!(
+        m.contains("waypoint[1].speed_kn: invalid type: string \"fast\", expected a number"),
+        "{m}"
+    );
 }
 
 #[test]
