@@ -279,3 +279,34 @@ fn remus100_matches_fossens_python_vehicle_simulator() {
     sim.run(200.0, 1000, |_, _| Command::mixed(0.0, 0.0, 0.0, 1525.0));
     assert!((sim.x[6] - 2.553646).abs() < 0.005, "u = {}", sim.x[6]);
 }
+
+#[test]
+fn slowly_varying_tidal_current_moves_the_vehicle_back_and_forth() {
+    let ocean = Ocean {
+        tidal_amplitude_ne: [0.4, 0.0],
+        tidal_period_s: 1200.0,
+        ..Ocean::uniform(1026.0)
+    };
+    let d = model("remus100", ocean);
+    let mut x = [0.0; 12];
+    x[2] = 20.0;
+    let inp = Inputs {
+        fins: [0.0; 4],
+        rpm: 0.0,
+    };
+    let h = 0.1;
+    let mut north_max = f64::MIN;
+    for k in 0..12_000 {
+        x = d.rk4_step(k as f64 * h, &x, &inp, h);
+        if k == 6000 {
+            // Half a period: the water has moved 2 A T / (2 pi) = 153 m north.
+            north_max = x[0];
+        }
+    }
+    assert!(
+        (north_max - 0.4 * 1200.0 / std::f64::consts::PI).abs() < 15.0,
+        "{north_max}"
+    );
+    // A full period: back near the start.
+    assert!(x[0].abs() < 15.0, "after one period {}", x[0]);
+}
