@@ -18,12 +18,16 @@ def test_wordlength_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixt
     assert names == {"ill_conditioned.csv", "long_run.csv", "long_run_summary.csv", "wordlength.json", "wordlength.png"}
     ill = pd.read_csv(out / "ill_conditioned.csv")
     assert set(ill["method"]) == {"ud", "conventional", "joseph"}
-    assert set(ill["dtype"]) == {"f64", "f32"}
+    assert set(ill["dtype"]) == {"f64", "f32", "f16", "bf16"}
     # The findings the study exists for: U-D stays positive definite everywhere; the
     # conventional f32 filter fails outright below sqrt(eps_f32) = 3.4e-4.
     assert ill.loc[ill["method"] == "ud", "positive_definite"].all()
     conv32 = ill[(ill["method"] == "conventional") & (ill["dtype"] == "f32")]
     assert conv32.loc[conv32["failed"], "d"].max() < 3.5e-4
+    # In bfloat16 too: U-D positive definite to d = 2^-7, the conventional form refused.
+    bf = ill[ill["dtype"] == "bf16"]
+    assert bf.loc[bf["method"] == "ud", "positive_definite"].all()
+    assert bf.loc[bf["method"] == "conventional", "failed"].any()
     long = pd.read_csv(out / "long_run.csv")
     assert long["step"].max() == 20000
     assert set(long["case"]) == {"random constants", "Markov, tau = 1 h"}

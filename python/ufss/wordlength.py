@@ -1,7 +1,8 @@
 """The word-length study: U-D against the covariance forms, in f64 and f32.
 
 Part 1 is the ill-conditioned measurement update of ``shared/reference/test-problems.md`` §1
-(Dyer & McReynolds; Grewal & Andrews) swept over ``d``; part 2 a long 1 Hz run of a poorly
+(Dyer & McReynolds; Grewal & Andrews) swept over ``d`` in f64, f32 and the two 16-bit
+floating-point words (IEEE binary16, bfloat16); part 2 a long 1 Hz run of a poorly
 observable parameter-augmented depth/pitch model in f32 against an f64 U-D reference. The
 numerics are in Rust (``ufss_sim::studies::wordlength``); this module tabulates and plots.
 """
@@ -138,7 +139,7 @@ class WordlengthStudy:
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(2, 2, figsize=(13, 9))
-        styles = {"f64": "-", "f32": "--"}
+        styles = {"f64": "-", "f32": "--", "f16": ":", "bf16": "-."}
         colors = {"ud": "C0", "conventional": "C3", "joseph": "C1"}
         for (m, w), g in self.ill.groupby(["method", "dtype"], sort=False):
             g = g.sort_values("d")
@@ -153,13 +154,18 @@ class WordlengthStudy:
             (ax[0, 0], "ill-conditioned update: thin-direction variance, relative error"),
             (ax[0, 1], "ill-conditioned update: max |P - P_exact| / max |P_exact|"),
         ):
-            for eps, w in ((np.finfo(np.float64).eps, "f64"), (np.finfo(np.float32).eps, "f32")):
+            for eps, w in (
+                (np.finfo(np.float64).eps, "f64"),
+                (np.finfo(np.float32).eps, "f32"),
+                (np.finfo(np.float16).eps, "f16"),
+                (2.0**-7, "bf16"),
+            ):
                 a.axvline(np.sqrt(eps), color="0.6", lw=0.8, ls=styles[w])
             a.set_xlabel("d")
             a.set_title(title, fontsize=10)
             a.set_ylim(1e-17, 1e3)
             a.grid(True, which="major", alpha=0.3)
-        ax[0, 0].text(0.98, 0.03, "x (top): not positive definite or S <= 0\ngrey lines: sqrt(eps), f64 solid, f32 dashed", transform=ax[0, 0].transAxes, ha="right", va="bottom", fontsize=8)
+        ax[0, 0].text(0.98, 0.03, "x (top): not positive definite or S <= 0\ngrey: sqrt(eps); f64 -, f32 --, f16 :, bf16 -.", transform=ax[0, 0].transAxes, ha="right", va="bottom", fontsize=8)
         ax[0, 0].legend(fontsize=7, loc="lower left")
         case_styles = dict(zip(self.long["case"].unique(), ["-", ":", "-."]))
         f32 = self.long[self.long["dtype"] == "f32"]

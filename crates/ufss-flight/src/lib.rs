@@ -34,3 +34,7 @@ pub mod real;
 pub mod ud;
 
 pub use real::Real;
+
+/// The 16-bit float crate behind the `half` feature's [`Real`] words (`f16`, `bf16`).
+#[cfg(feature = "half")]
+pub use half;

@@ -38,3 +38,34 @@ impl Real for f32 {
         self as f64
     }
 }
+
+/// IEEE binary16 (11-bit significand, epsilon 9.8e-4, range 6e-5 .. 65504): a 16-bit word,
+/// for word-length studies (feature `half`). Each operation is done in f32 and rounded to f16,
+/// which is correctly rounded since f32 carries more than 2 x 11 + 2 significand bits.
+#[cfg(feature = "half")]
+impl Real for half::f16 {
+    const NAME: &'static str = "f16";
+    #[inline(always)]
+    fn lit(x: f64) -> Self {
+        half::f16::from_f64(x)
+    }
+    #[inline(always)]
+    fn wide(self) -> f64 {
+        self.to_f64()
+    }
+}
+
+/// bfloat16 (8-bit significand, epsilon 7.8e-3, the range of f32): a 16-bit word with f32's
+/// exponent, for word-length studies (feature `half`).
+#[cfg(feature = "half")]
+impl Real for half::bf16 {
+    const NAME: &'static str = "bf16";
+    #[inline(always)]
+    fn lit(x: f64) -> Self {
+        half::bf16::from_f64(x)
+    }
+    #[inline(always)]
+    fn wide(self) -> f64 {
+        self.to_f64()
+    }
+}

@@ -8,11 +8,18 @@
 //! 2. [`long_run`]: a long (10^6-step) 1 Hz run of a poorly observable parameter-augmented
 //!    depth/pitch model in f32, each filter compared with an f64 U-D reference fed the same
 //!    measurements.
+//!
+//! The sweep also runs in the two 16-bit floating-point words (IEEE binary16 and bfloat16),
+//! the nearest modern analogue of the UFSS computer's 16-bit arithmetic. The long run does not:
+//! probed at 10^5 steps, every mechanization in either 16-bit word lost the state itself
+//! (estimates 10^4 reference sigmas off, covariance errors over 100 %), so the long run in 16
+//! bits measures the state word, not the covariance algorithm.
 
 use nalgebra::{SMatrix, SymmetricEigen};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use ufss_flight::half;
 use ufss_flight::ud::{CovarianceFilter, CovarianceForm, DenseFilter, UdFactors, UdFilter};
 use ufss_flight::Real;
 
@@ -143,11 +150,17 @@ fn ill_word<T: Real>(k_max: i32, rows: &mut Vec<IllRow>) {
     }
 }
 
-/// Sweeps d = 2^-1 .. 2^-k_max64 in f64 and 2^-1 .. 2^-k_max32 in f32 over the three filters.
+/// Sweeps d = 2^-1 .. 2^-k_max64 in f64 and 2^-1 .. 2^-k_max32 in f32 over the three filters,
+/// and the two 16-bit words as far as the problem stays representable in them: in IEEE
+/// binary16 to 2^-6 (below it the thin-direction variance, about d^2 / 5, is no longer a normal
+/// number: the limit there is range, not precision), in bfloat16 to 2^-7 (below it 1 + d
+/// rounds to 1).
 pub fn ill_conditioned_sweep(k_max64: i32, k_max32: i32) -> Vec<IllRow> {
     let mut rows = Vec::new();
     ill_word::<f64>(k_max64, &mut rows);
     ill_word::<f32>(k_max32, &mut rows);
+    ill_word::<half::f16>(6, &mut rows);
+    ill_word::<half::bf16>(7, &mut rows);
     rows
 }
 
@@ -664,6 +677,17 @@ mod tests {
     #[test]
     fn sweep_shows_ud_positive_definite_and_covariance_forms_failing() {
         let rows = ill_conditioned_sweep(40, 20);
+        // bfloat16: U-D stays positive definite to d = 2^-7 where the conventional form fails.
+        assert!(rows
+            .iter()
+            .filter(|r| r.method.word == "bf16" && r.method.kind == "ud")
+            .all(|r| r.positive_definite));
+        assert!(rows.iter().any(|r| r.method
+            == Method {
+                kind: "conventional",
+                word: "bf16"
+            }
+            && r.failed));
         let ud: Vec<_> = rows.iter().filter(|r| r.method.kind == "ud").collect();
         assert!(ud.iter().all(|r| r.positive_definite && !r.failed));
         // The conventional f32 filter fails outright below sqrt(eps_f32).
