@@ -90,6 +90,11 @@ fn depth_step(step_ft: f64) -> Step {
 fn heading_step_is_about_critically_damped_with_30_s_settling() {
     for step in [5.0, 10.0] {
         let s = heading_step(step);
+        println!(
+            "heading step {step} deg: overshoot {:.1} %, 95 % settling {:.1} s",
+            100.0 * s.overshoot,
+            s.settle95
+        );
         assert!(s.overshoot < 0.02, "{step} deg: overshoot {}", s.overshoot);
         assert!(
             (24.0..=36.0).contains(&s.settle95),
@@ -102,6 +107,11 @@ fn heading_step_is_about_critically_damped_with_30_s_settling() {
 #[test]
 fn depth_step_is_underdamped_and_settles_in_minutes() {
     let s = depth_step(10.0);
+    println!(
+        "depth step 10 ft: overshoot {:.1} %, 95 % settling {:.1} s",
+        100.0 * s.overshoot,
+        s.settle95
+    );
     assert!(
         s.overshoot > 0.05 && s.overshoot < 0.4,
         "overshoot {}",
