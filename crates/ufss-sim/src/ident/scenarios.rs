@@ -456,10 +456,9 @@ pub fn consistency_study(
         // Measurements at the model file's rate (1 Hz) whatever the fine step.
         let mut log = sim_log(&data, "<nees>");
         if every > 1 {
-            let keep = |v: &Vec<f64>| v.iter().step_by(every).copied().collect::<Vec<f64>>();
-            log.t = keep(&log.t);
-            log.u = log.u.iter().map(keep).collect();
-            log.z = log.z.iter().map(keep).collect();
+            log.t = decimate(&log.t, every);
+            log.u = log.u.iter().map(|v| decimate(v, every)).collect();
+            log.z = log.z.iter().map(|v| decimate(v, every)).collect();
             log.lines = (0..log.t.len()).map(|i| i + 2).collect();
         }
         let mut ro = RunOptions::for_model(&model);
@@ -478,6 +477,11 @@ pub fn consistency_study(
             .push(e.iter().zip(&truth).map(|(ei, t)| ei / t.abs()).collect());
     }
     Ok(res)
+}
+
+/// Every `every`-th sample.
+fn decimate(v: &[f64], every: usize) -> Vec<f64> {
+    v.iter().step_by(every).copied().collect()
 }
 
 /// e' P^-1 e by Cholesky (None when P is not positive definite).
