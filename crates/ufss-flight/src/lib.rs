@@ -14,6 +14,14 @@
 //!   filter (eqs. (1)-(11), Figs. 8-9), with its per-measurement and dense-covariance baselines.
 //! - [`linalg`]: small fixed-size dense helpers (Phi and Psi by the augmented matrix exponential,
 //!   Van Loan 1978; Higham 2005).
+//! - [`autopilot`]: the Phase I heading and depth/pitch autopilots (seed paper, "Heading
+//!   Control", "Depth/Pitch Control", Figs. 4-6), a roll loop and the four-fin mixer.
+//! - [`nav`]: dead reckoning in WGS-84 latitude/longitude as a U-D Kalman filter on position
+//!   and water current, with gated position fixes ("Navigation and Guidance").
+//! - [`guidance`]: waypoint (steer-to, LOS, integral LOS) and time-scheduled guidance,
+//!   pop-ups for fixes, open-loop speed/trim/ballast commands.
+//! - [`mission`]: the fixed-capacity mission control table and its validation.
+//! - [`ccs`]: one command-and-control cycle: sensor frame in, actuator frame and telemetry out.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
