@@ -1,8 +1,8 @@
 //! Covariance-matrix Kalman filters, kept as references beside the U-D filter.
 
 use super::interface::{
-    check_finite, check_predict, check_scalar, gate_rejects, CovarianceFilter, FilterError,
-    Operand, ScalarUpdate,
+    add_input, check_finite, check_markov, check_predict, check_scalar, gate_rejects, transition,
+    CovarianceFilter, FilterError, Operand, ScalarUpdate,
 };
 use crate::Real;
 
@@ -54,11 +54,7 @@ impl<T: Real, const N: usize> CovarianceFilter<T, N> for DenseFilter<T, N> {
     }
 
     fn add_known_input(&mut self, bu: &[T; N]) -> Result<(), FilterError> {
-        check_finite(Operand::X, bu)?;
-        for i in 0..N {
-            self.x[i] = self.x[i] + bu[i];
-        }
-        Ok(())
+        add_input(&mut self.x, bu)
     }
 
     fn covariance(&self) -> [[T; N]; N] {
@@ -106,15 +102,7 @@ impl<T: Real, const N: usize> CovarianceFilter<T, N> for DenseFilter<T, N> {
                 p[i][j] = s;
             }
         }
-        let mut x = [T::zero(); N];
-        for (i, xi) in x.iter_mut().enumerate() {
-            let mut s = T::zero();
-            for k in 0..N {
-                s = s + phi[i][k] * self.x[k];
-            }
-            *xi = s;
-        }
-        self.x = x;
+        self.x = transition(phi, &self.x);
         self.p = p;
         Ok(())
     }
@@ -208,17 +196,7 @@ impl<T: Real, const N: usize> CovarianceFilter<T, N> for DenseFilter<T, N> {
 
     /// Row and column `index` of P scaled by m, q added to the diagonal entry.
     fn markov(&mut self, index: usize, m: T, q: T) -> Result<(), FilterError> {
-        if index >= N {
-            return Err(FilterError::BadIndex { index });
-        }
-        check_finite(Operand::M, &[m])?;
-        check_finite(Operand::Q, &[q])?;
-        if q < T::zero() {
-            return Err(FilterError::Negative {
-                operand: Operand::Q,
-                index: 0,
-            });
-        }
+        check_markov::<T, N>(index, m, q)?;
         for k in 0..N {
             self.p[index][k] = m * self.p[index][k];
             self.p[k][index] = m * self.p[k][index];

@@ -2,8 +2,8 @@
 
 use super::factors::UdFactors;
 use super::interface::{
-    check_finite, check_predict, check_scalar, gate_rejects, CovarianceFilter, FilterError,
-    Operand, ScalarUpdate,
+    add_input, check_finite, check_markov, check_predict, check_scalar, gate_rejects, transition,
+    CovarianceFilter, FilterError, Operand, ScalarUpdate,
 };
 use crate::Real;
 
@@ -89,11 +89,7 @@ impl<T: Real, const N: usize> CovarianceFilter<T, N> for UdFilter<T, N> {
     }
 
     fn add_known_input(&mut self, bu: &[T; N]) -> Result<(), FilterError> {
-        check_finite(Operand::X, bu)?;
-        for i in 0..N {
-            self.x[i] = self.x[i] + bu[i];
-        }
-        Ok(())
+        add_input(&mut self.x, bu)
     }
 
     fn covariance(&self) -> [[T; N]; N] {
@@ -124,15 +120,7 @@ impl<T: Real, const N: usize> CovarianceFilter<T, N> for UdFilter<T, N> {
         q: &[T],
     ) -> Result<(), FilterError> {
         check_predict(phi, g_columns, q)?;
-        let mut x = [T::zero(); N];
-        for (i, xi) in x.iter_mut().enumerate() {
-            let mut s = T::zero();
-            for k in 0..N {
-                s = s + phi[i][k] * self.x[k];
-            }
-            *xi = s;
-        }
-        self.x = x;
+        self.x = transition(phi, &self.x);
         self.f.thornton(phi, g_columns, q);
         Ok(())
     }
@@ -176,17 +164,7 @@ impl<T: Real, const N: usize> CovarianceFilter<T, N> for UdFilter<T, N> {
 
     /// Colored-noise update on the factors (see [`UdFactors`] internals; Bierman 1977, ch. VI).
     fn markov(&mut self, index: usize, m: T, q: T) -> Result<(), FilterError> {
-        if index >= N {
-            return Err(FilterError::BadIndex { index });
-        }
-        check_finite(Operand::M, &[m])?;
-        check_finite(Operand::Q, &[q])?;
-        if q < T::zero() {
-            return Err(FilterError::Negative {
-                operand: Operand::Q,
-                index: 0,
-            });
-        }
+        check_markov::<T, N>(index, m, q)?;
         self.x[index] = m * self.x[index];
         self.f.colored(index, m, q);
         Ok(())

@@ -357,6 +357,52 @@ pub(crate) fn check_scalar<T: Real, const N: usize>(
     Ok(())
 }
 
+/// Validates a Markov step's arguments (state index, m, q >= 0).
+pub(crate) fn check_markov<T: Real, const N: usize>(
+    index: usize,
+    m: T,
+    q: T,
+) -> Result<(), FilterError> {
+    if index >= N {
+        return Err(FilterError::BadIndex { index });
+    }
+    check_finite(Operand::M, &[m])?;
+    check_finite(Operand::Q, &[q])?;
+    if q < T::zero() {
+        return Err(FilterError::Negative {
+            operand: Operand::Q,
+            index: 0,
+        });
+    }
+    Ok(())
+}
+
+/// x' = Phi x.
+#[inline]
+pub(crate) fn transition<T: Real, const N: usize>(phi: &[[T; N]; N], x: &[T; N]) -> [T; N] {
+    let mut out = [T::zero(); N];
+    for (i, o) in out.iter_mut().enumerate() {
+        let mut s = T::zero();
+        for k in 0..N {
+            s = s + phi[i][k] * x[k];
+        }
+        *o = s;
+    }
+    out
+}
+
+/// x += B u, refusing a non-finite `bu` (the estimate is unchanged then).
+pub(crate) fn add_input<T: Real, const N: usize>(
+    x: &mut [T; N],
+    bu: &[T; N],
+) -> Result<(), FilterError> {
+    check_finite(Operand::X, bu)?;
+    for i in 0..N {
+        x[i] = x[i] + bu[i];
+    }
+    Ok(())
+}
+
 /// The residual test of the seed paper's Fig. 8: reject when y^2 > k^2 S.
 #[inline]
 pub(crate) fn gate_rejects<T: Real>(y: T, s: T, gate: Option<T>) -> bool {
