@@ -476,3 +476,46 @@ fn roll_loop_reduces_a_torque_heel_and_mixes_differentially() {
     let m = mixer4.mix(0.0, 0.0, 1.0 * D2R);
     assert!((m.fins[0] + 1.0 * D2R).abs() < 1e-15 && (m.fins[1] - 1.0 * D2R).abs() < 1e-15);
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// wrap_pi lands in (-pi, pi] and differs from its input by a whole number of turns.
+        #[test]
+        fn wrap_is_a_whole_number_of_turns(a in -1.0e4f64..1.0e4) {
+            let w = wrap_pi(a);
+            let pi = std::f64::consts::PI;
+            prop_assert!(w > -pi && w <= pi);
+            let turns = (a - w) / std::f64::consts::TAU;
+            prop_assert!((turns - turns.round()).abs() < 1e-9);
+        }
+
+        /// The rudder is the paper's law whenever it is inside the limit, else the limit.
+        #[test]
+        fn rudder_is_the_law_or_the_limit(psi in 0.0f64..6.3, psi_c in 0.0f64..6.3, r in -0.3f64..0.3) {
+            let ap = HeadingAutopilot::<f64>::nominal();
+            let out = ap.step(psi, psi_c, r);
+            let law = -0.3 * wrap_pi(psi - psi_c) - 0.3 * r;
+            let lim = 25.0 * D2R;
+            prop_assert!((out.rudder - law.clamp(-lim, lim)).abs() < 1e-12);
+            prop_assert_eq!(out.saturated, law.abs() > lim);
+        }
+
+        /// The pitch command never exceeds the mode's limit; the elevator never exceeds 25 deg.
+        #[test]
+        fn depth_limits_hold(depth_ft in 0.0f64..1500.0, cmd_ft in 0.0f64..1500.0,
+                             theta in -0.5f64..0.5, q in -0.2f64..0.2, i in -0.2f64..0.2) {
+            let ap = DepthAutopilot::<f64>::nominal(1.0);
+            let mut st = DepthState { mode: DepthMode::Depth, integrator: i, dived: true };
+            let out = ap.step(&mut st, &DepthInput {
+                depth: depth_ft * FT, depth_c: cmd_ft * FT, theta, q, dive: true });
+            let lim = match out.mode { DepthMode::Transition => 25.0, _ => 10.0 } * D2R;
+            prop_assert!(out.pitch_c.abs() <= lim + 1e-12);
+            prop_assert!(out.elevator.abs() <= 25.0 * D2R + 1e-12);
+            prop_assert!(st.integrator.abs() <= 10.0 * D2R + 1e-12);
+            if out.integrator_held { prop_assert_eq!(st.integrator, 0.0); }
+        }
+    }
+}

@@ -239,3 +239,22 @@ fn bad_data_is_refused_and_leaves_the_state() {
     cfg.dt = 0.0;
     assert_eq!(Navigator::new(cfg).unwrap_err(), NavError::Config);
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// offset_position inverts ned_offset, and both agree with GeographicLib's distance.
+        #[test]
+        fn offsets_round_trip_and_match_geodesics(lat in -80.0f64..80.0, lon in -180.0f64..180.0,
+                                                   dn in -5000.0f64..5000.0, de in -5000.0f64..5000.0) {
+            let a = LatLon::from_deg(lat, lon);
+            let b = offset_position(&a, dn, de, 0.0);
+            let (n2, e2) = ned_offset(&a, &b, 0.0);
+            prop_assert!((n2 - dn).abs() < 1e-6 && (e2 - de).abs() < 1e-6);
+            let s = dn.hypot(de);
+            prop_assert!((dist(&a, &b) - s).abs() < 0.02 + 1e-6 * s, "{} vs {}", dist(&a, &b), s);
+        }
+    }
+}
