@@ -233,43 +233,29 @@ impl<T: Real, const N: usize> UdFactors<T, N> {
             for k in 0..N {
                 ca[k] = dw[k] * wa[k][j];
             }
-            // D~_j first, on its own short chains, so that its division overlaps the row sums.
-            let mut cb = [T::zero(); N];
-            let (mut d0, mut d1) = (T::zero(), T::zero());
-            for k in 0..N {
-                if k % 2 == 0 {
-                    d0 = d0 + wa[k][j] * ca[k];
-                } else {
-                    d1 = d1 + wa[k][j] * ca[k];
-                }
-            }
-            for k in 0..r {
-                cb[k] = q[k] * wb[k][j];
-                d1 = d1 + wb[k][j] * cb[k];
-            }
-            let dj = d0 + d1;
-            let inv = T::one() / dj;
             // s_i = <w_i, w_j> weighted by [D | q], for every row i at once; s_j is D~_j.
-            // Four partial sums keep the dependency chains short (the loop is latency-bound).
-            let mut acc = [[T::zero(); N]; 4];
+            // Two partial sums halve the dependency chain.
+            let mut s0 = [T::zero(); N];
+            let mut s1 = [T::zero(); N];
             for k in 0..N {
                 let c = ca[k];
-                let s = &mut acc[k % 4];
-                for i in 0..N {
-                    s[i] = s[i] + wa[k][i] * c;
+                if k % 2 == 0 {
+                    for i in 0..N {
+                        s0[i] = s0[i] + wa[k][i] * c;
+                    }
+                } else {
+                    for i in 0..N {
+                        s1[i] = s1[i] + wa[k][i] * c;
+                    }
                 }
             }
             for k in 0..r {
-                let c = cb[k];
-                let s = &mut acc[(N + k) % 4];
+                let c = q[k] * wb[k][j];
                 for i in 0..N {
-                    s[i] = s[i] + wb[k][i] * c;
+                    s1[i] = s1[i] + wb[k][i] * c;
                 }
             }
-            let mut s0 = [T::zero(); N];
-            for i in 0..N {
-                s0[i] = (acc[0][i] + acc[1][i]) + (acc[2][i] + acc[3][i]);
-            }
+            let dj = s0[j] + s1[j];
             self.d[j] = dj;
             if dj <= T::zero() {
                 // Row j carries no weight: nothing to remove from the rows above.
@@ -278,9 +264,10 @@ impl<T: Real, const N: usize> UdFactors<T, N> {
                 }
                 continue;
             }
+            let inv = T::one() / dj;
             let mut coef = [T::zero(); N];
             for i in 0..j {
-                coef[i] = s0[i] * inv;
+                coef[i] = (s0[i] + s1[i]) * inv;
                 self.u[i][j] = coef[i];
             }
             for k in 0..N {
