@@ -216,3 +216,30 @@ fn too_many_waypoints() {
     }
     assert!(err(&text).to_string().contains("at most 64"));
 }
+
+#[test]
+fn nan_and_infinity_are_refused_with_their_line() {
+    for (old, new, key) in [
+        ("lat_deg = 36.71", "lat_deg = nan", "waypoint[1].lat_deg"),
+        ("depth_ft = 200", "depth_ft = inf", "waypoint[1].depth_ft"),
+        (
+            "capture_radius_ft = 100",
+            "capture_radius_ft = +inf",
+            "capture_radius_ft",
+        ),
+        ("end_s = 200", "end_s = nan", "timed[1].end_s"),
+        ("t_s = 50", "t_s = -inf", "command[1].t_s"),
+        (
+            "time_limit_s = 3600",
+            "time_limit_s = nan",
+            "safety.time_limit_s",
+        ),
+    ] {
+        let m = refused(old, new);
+        assert!(m.contains(key) && m.contains("allowed"), "{m}");
+        assert!(
+            !m.contains("flight-side"),
+            "caught before the flight check: {m}"
+        );
+    }
+}

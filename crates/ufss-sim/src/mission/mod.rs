@@ -625,7 +625,14 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
             "not a mission time",
         );
         let end = match (&g.end_s, &g.duration_s) {
-            (Some(e), None) => *e.get_ref(),
+            (Some(e), None) => c.range(
+                e,
+                &format!("{key}end_s"),
+                0.0,
+                7.0 * 86_400.0,
+                "s",
+                "not a mission time",
+            ),
             (None, Some(d)) => {
                 start + c.positive(d, &format!("{key}duration_s"), 7.0 * 86_400.0, "s")
             }
