@@ -10,7 +10,7 @@ import csv
 from pathlib import Path
 from typing import Any
 
-from .identify import staged_output
+from ..io import staged_output
 
 CASES: dict[str, list[str]] = {"fig10": ["A12", "A13"], "fig10_3param": ["A12", "A13", "B11"]}
 

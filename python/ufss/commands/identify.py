@@ -8,43 +8,9 @@ run succeeded: on an error nothing is written.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import os
-import shutil
-import tempfile
 from pathlib import Path
-from typing import Iterator
 
-from ..errors import UfssError
-
-
-@contextlib.contextmanager
-def staged_output(out: Path) -> Iterator[Path]:
-    """Yield a temporary directory beside ``out``; on success move its files into ``out``.
-
-    Parameters
-    ----------
-    out
-        The final output directory (created if needed).
-
-    Yields
-    ------
-    pathlib.Path
-        The staging directory.
-    """
-    parent = out.resolve().parent
-    if not parent.is_dir():
-        raise UfssError(f"{out}: parent directory {parent} does not exist")
-    if out.exists() and not out.is_dir():
-        raise UfssError(f"{out}: exists and is not a directory")
-    tmp = Path(tempfile.mkdtemp(prefix=".ufss-", dir=parent))
-    try:
-        yield tmp
-        out.mkdir(exist_ok=True)
-        for f in tmp.iterdir():
-            os.replace(f, out / f.name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+from ..io import staged_output
 
 
 def _fmt(v: float | None) -> str:

@@ -19,7 +19,7 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-from .identify import staged_output
+from ..io import staged_output
 
 PARAMS2 = ["A12", "A13"]
 PARAMS3 = ["A12", "A13", "B11"]
