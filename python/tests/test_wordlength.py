@@ -59,7 +59,15 @@ def test_bad_arguments_exit_2_and_write_nothing(
     assert list(tmp_path.iterdir()) == []
 
 
-def test_missing_parent_directory(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_missing_parents_are_created_and_removed_again_on_failure(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "no" / "such" / "dir"
-    assert main(["wordlength", "--steps", "10", "--check-every", "5", "--out", str(out)]) == 2
-    assert "parent directory" in capsys.readouterr().err
+    assert main(["wordlength", "--steps", "10", "--check-every", "5", "--out", str(out)]) == 0
+    assert (out / "wordlength.png").exists()
+    # An ancestor that is a file: refused, nothing created.
+    (tmp_path / "file").write_text("x")
+    bad = tmp_path / "file" / "sub" / "dir"
+    assert main(["wordlength", "--steps", "10", "--check-every", "5", "--out", str(bad)]) == 2
+    assert "is not a directory" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "no"]

@@ -23,7 +23,8 @@ def staged_output(out: Path) -> Iterator[Path]:
     Parameters
     ----------
     out
-        The final output directory (created if needed; its parent must exist).
+        The final output directory (created with any missing parents; on failure the
+        parents created are removed again).
 
     Yields
     ------
@@ -33,22 +34,41 @@ def staged_output(out: Path) -> Iterator[Path]:
     Raises
     ------
     UfssError
-        The parent of ``out`` does not exist, or ``out`` exists and is not a directory.
+        ``out`` or an ancestor exists and is not a directory, or writing failed.
     """
     out = Path(out)
-    parent = out.resolve().parent
-    if not parent.is_dir():
-        raise UfssError(f"{out}: parent directory {parent} does not exist")
     if out.exists() and not out.is_dir():
         raise UfssError(f"{out}: exists and is not a directory")
-    tmp = Path(tempfile.mkdtemp(prefix=".ufss-", dir=parent))
+    # Create missing parents (like mkdir -p), remembering them so that a failed command
+    # leaves no trace.
+    parent = out.absolute().parent
+    created: list[Path] = []
+    p = parent
+    while not p.exists():
+        created.append(p)
+        p = p.parent
+    if not p.is_dir():
+        raise UfssError(f"{out}: {p} is not a directory")
+    ok = False
     try:
-        yield tmp
-        out.mkdir(exist_ok=True)
-        for f in tmp.iterdir():
-            os.replace(f, out / f.name)
+        for d in reversed(created):
+            d.mkdir()
+        tmp = Path(tempfile.mkdtemp(prefix=".ufss-", dir=parent))
+        try:
+            yield tmp
+            out.mkdir(exist_ok=True)
+            for f in tmp.iterdir():
+                os.replace(f, out / f.name)
+            ok = True
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    except OSError as exc:
+        raise UfssError(f"{out}: cannot write: {exc.strerror or exc}") from None
     finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if not ok:
+            for d in created:
+                with contextlib.suppress(OSError):
+                    d.rmdir()
 
 
 def write_columns_csv(path: Path, columns: Mapping[str, Sequence[Any]]) -> None:
