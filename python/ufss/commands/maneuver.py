@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UfssError
+from ..io import staged_output
 from ..vehicle import SimulationResult, Vehicle, parse_quantity
 from .trim import add_flight_arguments
 
@@ -120,11 +121,11 @@ def run(args: argparse.Namespace) -> int:
            "amplitude_deg": float(np.degrees(amp)), "rpm": args.rpm,
            "numbers": {k: {"value": val, "unit": u} for k, (val, u) in res.numbers.items()}}
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
         stem = f"{v.name.lower().replace(' ', '')}_{args.kind}"
-        figure(res, args.kind, title, args.out / f"{stem}.png")
-        res.to_pandas().to_csv(args.out / f"{stem}.csv")
-        (args.out / f"{stem}.json").write_text(json.dumps(out, indent=2))
+        with staged_output(args.out) as tmp:
+            figure(res, args.kind, title, tmp / f"{stem}.png")
+            res.to_pandas().to_csv(tmp / f"{stem}.csv")
+            (tmp / f"{stem}.json").write_text(json.dumps(out, indent=2))
         out["files"] = [str(args.out / f"{stem}.{e}") for e in ("png", "csv", "json")]
     if args.json:
         print(json.dumps(out, indent=2))
