@@ -4,5 +4,6 @@
 pub mod filters;
 pub mod ident;
 pub mod mission;
+pub mod sil;
 pub mod studies;
 pub mod vehicle;

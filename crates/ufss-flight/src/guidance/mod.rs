@@ -92,6 +92,10 @@ pub fn crab_heading(course: f64, speed: f64, current: [f64; 2]) -> f64 {
     wrap_2pi(course - crab)
 }
 
+/// Depth (m) above which a completed mission stops the propeller: 10 ft, the paper's
+/// surface band of the depth/pitch loop.
+pub const COMPLETE_STOP_M: f64 = 10.0 * 0.3048;
+
 /// The pop-up phase.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum PopupPhase {
@@ -401,7 +405,11 @@ pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -
     if st.complete {
         source = CommandSource::Complete;
         depth = Some(0.0);
-        if inp.depth_m.is_finite() && inp.depth_m <= table.popup.depth_m.max(0.5) {
+        // Propeller stopped inside the paper's 10 ft surface band ("UFSS Guidance and
+        // Control": the depth integrator is held there, so the loop is type 0 and a vehicle
+        // at speed settles a metre or so below a 0 ft command); the positive buoyancy
+        // finishes the ascent. Found flying the 6-DOF vehicle in the loop (ufss_sim::sil).
+        if inp.depth_m.is_finite() && inp.depth_m <= table.popup.depth_m.max(COMPLETE_STOP_M) {
             st.speed = SpeedCommand::Rpm(0.0);
         }
     } else if !dive {
