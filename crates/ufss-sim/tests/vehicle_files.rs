@@ -30,6 +30,8 @@ fn unknown_key_is_named() {
         m.contains("lenght_ft") && m.contains("unknown field"),
         "{m}"
     );
+    // The key named is the unknown one alone, not the list of allowed keys after it.
+    assert!(m.contains("key `lenght_ft`:"), "{m}");
 }
 
 #[test]

@@ -461,14 +461,12 @@ impl VehicleParams {
             let line = e
                 .span()
                 .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            let key = match (msg.find('`'), msg.rfind('`')) {
-                (Some(a), Some(b)) if b > a && msg.starts_with("unknown field") => {
-                    msg[a + 1..b].to_string()
-                }
-                (Some(a), Some(b)) if b > a && msg.starts_with("missing field") => {
-                    msg[a + 1..b].to_string()
-                }
-                _ => String::new(),
+            // The key is the first back-quoted name of "unknown field `k`, expected one of ..."
+            // or "missing field `k`".
+            let key = if msg.starts_with("unknown field") || msg.starts_with("missing field") {
+                msg.split('`').nth(1).unwrap_or_default().to_string()
+            } else {
+                String::new()
             };
             let mut m = msg.trim().to_string();
             if let Some(l) = line {
