@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
             f"- converged in {d['converged']}/{args.fig10_seeds} runs, by 300 s in "
             f"{d['converged_by_300s']}; median {d['convergence_s_median']} s, max "
             f"{d['convergence_s_max']} s",
-            f"- final |relative error| max over seeds: "
+            "- final |relative error| max over seeds: "
             + ", ".join(f"{p} {100 * e:.2f} %" for p, e in zip(params, d["final_rel_error_max_abs"])),
             f"- truth inside +-3 sigma at the end: {sum(inside3)}/{args.fig10_seeds}",
             "",
