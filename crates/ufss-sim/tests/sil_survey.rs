@@ -53,6 +53,8 @@ fn survey_flies_on_the_6dof_vehicle_with_omega() {
     // Pop-ups and the end at the surface band of the receiver.
     let d = r.column("depth").unwrap();
     assert!(*d.last().unwrap() < 1.0);
+    // Every cycle saw a fresh reading of every sensor.
+    assert!(r.column("sensor_faults").unwrap().iter().all(|f| *f == 0.0));
     // One row per CCS cycle.
     let t = r.column("t").unwrap();
     assert!(t.windows(2).all(|w| (w[1] - w[0] - 1.0).abs() < 1e-6));

@@ -298,6 +298,13 @@ pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -
     let mut geometry = LegGeometry::default();
     let mut leg_heading = None;
     let mut leg_depth = None;
+    // A timed segment commanding the heading overrides the leg: the integral-LOS state is
+    // frozen meanwhile (it would wind up on a cross-track error it cannot act on).
+    let heading_overridden = table
+        .segments
+        .as_slice()
+        .iter()
+        .any(|g| g.start_s <= t && t < g.end_s && g.heading_rad.is_some());
     if !st.complete && st.leg < wps.len() {
         let from = if st.leg == 0 {
             table.launch.position
@@ -336,7 +343,7 @@ pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -
                 TrackMode::IntegralLos { lookahead_m, sigma } => {
                     let e = geometry.cross_m + sigma * st.ilos_integral;
                     let chi = geometry.track_rad - libm_atan2(e, lookahead_m);
-                    if dive && inp.dt_s.is_finite() && inp.dt_s > 0.0 {
+                    if dive && !heading_overridden && inp.dt_s.is_finite() && inp.dt_s > 0.0 {
                         st.ilos_integral += inp.dt_s * lookahead_m * geometry.cross_m
                             / (lookahead_m * lookahead_m + e * e);
                     }

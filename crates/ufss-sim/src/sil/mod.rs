@@ -353,7 +353,7 @@ pub fn run_mission(
     let mut seen_fixes = vec![0usize; o.sensors.fixes.len()];
     let mut final_est = (origin, [0.0; 2]);
 
-    for _ in 0..=cycles {
+    for k in 0..=cycles {
         // Sensors at the cycle time.
         suite.sample(&sim);
         let t = sim.t;
@@ -577,6 +577,9 @@ pub fn run_mission(
         for _ in 0..substeps {
             sim.step(&cmd);
         }
+        // Cycle times exact (k * ccs_dt), so that the 1 Hz A/D samples fall due on them
+        // instead of nanoseconds early after thousands of 0.1 s steps.
+        sim.t = (k + 1) as f64 * o.ccs_dt_s;
     }
 
     let x = sim.x;
