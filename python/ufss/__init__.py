@@ -12,6 +12,7 @@ from .ud import ConventionalFilter, JosephFilter, UDFilter
 from .identify import IdentificationResult, identify
 from . import vehicle
 from .vehicle import SimulationResult, Vehicle, simulate
+from .run import RunResult, run
 
 __all__ = [
     "ud",
@@ -24,5 +25,7 @@ __all__ = [
     "Vehicle",
     "simulate",
     "SimulationResult",
+    "run",
+    "RunResult",
 ]
 __version__ = "0.1.0"

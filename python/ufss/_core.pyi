@@ -169,3 +169,15 @@ def check_mission(path: str) -> dict[str, Any]:
     waypoint_names, timed_segments, commands, track_length_m, deepest_command_m,
     popup_waypoints, popup_interval_s, time_limit_s, max_depth_m, region_vertices)."""
     ...
+
+# --- Software in the loop (crates/ufss-py/src/sil.rs) ----------------------------------------
+
+def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str = "omega",
+                current_ne: tuple[float, float] = (0.0, 0.0),
+                duration_limit_s: float | None = None, step_s: float = 0.1,
+                ccs_dt_s: float = 1.0) -> dict[str, Any]:
+    """Fly a mission file with the flight CCS on the 6-DOF vehicle (GIL released). Returns
+    names, units (SI), data (N x columns, one row per CCS cycle), events (list of dicts: t_s,
+    kind, index, detail), summary (dict), mission (name), waypoints (list of dicts). Raises
+    MissionFileError, VehicleFileError, or ValueError (bad option, fix not omega/gps)."""
+    ...

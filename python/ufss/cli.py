@@ -17,7 +17,7 @@ from .errors import UfssError
 #: Sub-command modules, in the order ``ufss --help`` lists them.
 COMMANDS: tuple[str, ...] = (
     "wordlength", "fig10", "identify", "identify_study", "trim", "linearize", "maneuver",
-    "check",
+    "check", "run", "demo",
 )
 
 

@@ -4,6 +4,7 @@ use pyo3::prelude::*;
 
 mod ident;
 mod mission;
+mod sil;
 mod studies;
 mod ud;
 mod vehicle;
@@ -16,5 +17,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ident::register(m)?;
     vehicle::register(m)?;
     mission::register(m)?;
+    sil::register(m)?;
     Ok(())
 }

@@ -148,8 +148,16 @@ fn runs_repeat_with_the_seed_and_differ_across_seeds() {
             ..o.clone()
         },
     );
-    assert_eq!(a, b);
-    assert_ne!(a.rows, c.rows);
+    let same = |x: &SilRun, y: &SilRun| {
+        x.rows.len() == y.rows.len()
+            && x.rows
+                .iter()
+                .zip(&y.rows)
+                .all(|(p, q)| p.iter().zip(q).all(|(u, v)| u.to_bits() == v.to_bits()))
+    };
+    assert!(same(&a, &b));
+    assert_eq!((&a.events, &a.summary), (&b.events, &b.summary));
+    assert!(!same(&a, &c));
     assert_eq!(a.rows.len(), 301);
 }
 

@@ -86,8 +86,10 @@ impl std::fmt::Display for SilError {
 impl std::error::Error for SilError {}
 
 /// Telemetry columns: name and SI unit, in row order. Flags are 0/1; codes are the flight
-/// code's telemetry codes (`CcsMode::code`, `CommandSource::code`, `DepthMode::code`).
-pub const COLUMNS: [(&str, &str); 52] = [
+/// code's telemetry codes (`CcsMode::code`, `CommandSource::code`, `DepthMode::code`); `fix`
+/// is 0 none, 1 accepted, 2 rejected, and `fix_lat`/`fix_lon` the receiver's fix that cycle
+/// (NaN when none).
+pub const COLUMNS: [(&str, &str); 54] = [
     ("t", "s"),
     // Truth.
     ("lat", "deg"),
@@ -125,6 +127,8 @@ pub const COLUMNS: [(&str, &str); 52] = [
     ("cross_track", "m"),
     ("distance_to_go", "m"),
     ("fix", "code"),
+    ("fix_lat", "deg"),
+    ("fix_lon", "deg"),
     ("sensor_faults", "bits"),
     // CCS commands.
     ("heading_cmd", "rad"),
@@ -532,6 +536,8 @@ pub fn run_mission(
             tel.cross_track_m,
             tel.distance_m,
             fix_code,
+            frame.fix.map_or(f64::NAN, |f| f.position.lat_deg()),
+            frame.fix.map_or(f64::NAN, |f| f.position.lon_deg()),
             f64::from(tel.sensor_faults),
             tel.heading_c,
             tel.heading_error,

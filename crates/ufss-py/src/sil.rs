@@ -1,0 +1,122 @@
+//! Binding of the software-in-the-loop run (seed paper, Fig. 2; `ufss_sim::sil`):
+//! `ufss._core.run_mission(mission, vehicle, seed, fix, current_ne, duration_limit_s, step_s,
+//! ccs_dt_s) -> dict`. Converts and delegates; the run itself is released from the GIL.
+
+use crate::mission::MissionFileError;
+use crate::vehicle::VehicleFileError;
+use numpy::ndarray::Array2;
+use numpy::IntoPyArray;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::path::Path;
+use ufss_sim::mission::load_mission;
+use ufss_sim::sil::{run_mission as sil_run, SilOptions, COLUMNS, NCOL};
+use ufss_sim::vehicle::load_vehicle;
+use ufss_sim::vehicle::sensors::FixSpec;
+
+/// Fly the mission file `mission` on the vehicle `vehicle` (shipped name or TOML path) with
+/// the flight CCS. `fix`: "omega" (the paper's receiver) or "gps". Returns a dict with
+/// "names", "units", "data" (rows by CCS cycle), "events" (list of dicts), "summary" (dict),
+/// "mission" (name) and "waypoints" (list of dicts: name, lat_deg, lon_deg, depth_m).
+#[pyfunction]
+#[pyo3(signature = (mission, vehicle, seed=0, fix="omega", current_ne=(0.0, 0.0),
+    duration_limit_s=None, step_s=0.1, ccs_dt_s=1.0))]
+#[allow(clippy::too_many_arguments)]
+fn run_mission<'py>(
+    py: Python<'py>,
+    mission: &str,
+    vehicle: &str,
+    seed: u64,
+    fix: &str,
+    current_ne: (f64, f64),
+    duration_limit_s: Option<f64>,
+    step_s: f64,
+    ccs_dt_s: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m =
+        load_mission(Path::new(mission)).map_err(|e| MissionFileError::new_err(e.to_string()))?;
+    let v = load_vehicle(vehicle).map_err(|e| VehicleFileError::new_err(e.to_string()))?;
+    let mut o = SilOptions {
+        seed,
+        duration_limit_s,
+        step_s,
+        ccs_dt_s,
+        current_ne: [current_ne.0, current_ne.1],
+        ..SilOptions::default()
+    };
+    o.sensors.fixes = match fix {
+        "omega" => vec![FixSpec::omega()],
+        "gps" => vec![FixSpec::gps()],
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "fix: {other:?} is not one of 'omega', 'gps'"
+            )))
+        }
+    };
+    let table = m.table;
+    let r = py
+        .detach(|| sil_run(&table, &v, &o))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let out = PyDict::new(py);
+    out.set_item("names", COLUMNS.iter().map(|c| c.0).collect::<Vec<_>>())?;
+    out.set_item("units", COLUMNS.iter().map(|c| c.1).collect::<Vec<_>>())?;
+    let data = Array2::from_shape_fn((r.rows.len(), NCOL), |(i, j)| r.rows[i][j]);
+    out.set_item("data", data.into_pyarray(py))?;
+    let events = PyList::empty(py);
+    for e in &r.events {
+        let d = PyDict::new(py);
+        d.set_item("t_s", e.t_s)?;
+        d.set_item("kind", e.kind.name())?;
+        d.set_item("index", e.index)?;
+        d.set_item("detail", &e.detail)?;
+        events.append(d)?;
+    }
+    out.set_item("events", events)?;
+    let s = &r.summary;
+    let d = PyDict::new(py);
+    d.set_item("waypoints_total", s.waypoints_total)?;
+    d.set_item("waypoints_captured", s.waypoints_captured)?;
+    d.set_item("waypoints_passed", s.waypoints_passed)?;
+    d.set_item("completed", s.completed)?;
+    d.set_item("abort", s.abort.map(|b| format!("{b:?}")))?;
+    d.set_item("surfaced", s.surfaced)?;
+    d.set_item("mission_time_s", s.mission_time_s)?;
+    d.set_item("max_depth_m", s.max_depth_m)?;
+    d.set_item("final_position_error_m", s.final_position_error_m)?;
+    d.set_item(
+        "final_distance_to_recovery_m",
+        s.final_distance_to_recovery_m,
+    )?;
+    d.set_item(
+        "completion_distance_to_recovery_m",
+        s.completion_distance_to_recovery_m,
+    )?;
+    d.set_item("fixes_accepted", s.fixes_accepted)?;
+    d.set_item("fixes_rejected", s.fixes_rejected)?;
+    d.set_item("dr_error_percent_max", s.dr_error_percent_max)?;
+    d.set_item("dr_error_percent_mean", s.dr_error_percent_mean)?;
+    d.set_item("current_estimate_ne_m_s", s.current_estimate_ne.to_vec())?;
+    d.set_item("current_truth_ne_m_s", s.current_truth_ne.to_vec())?;
+    d.set_item("distance_run_m", s.distance_run_m)?;
+    out.set_item("summary", d)?;
+    out.set_item("mission", &m.name)?;
+    let wps = PyList::empty(py);
+    for (i, w) in m.table.waypoints.as_slice().iter().enumerate() {
+        let d = PyDict::new(py);
+        d.set_item("name", m.waypoint_names.get(i).cloned().unwrap_or_default())?;
+        d.set_item("lat_deg", w.position.lat_deg())?;
+        d.set_item("lon_deg", w.position.lon_deg())?;
+        d.set_item("depth_m", w.depth_m)?;
+        d.set_item("capture_radius_m", w.capture_radius_m)?;
+        wps.append(d)?;
+    }
+    out.set_item("waypoints", wps)?;
+    Ok(out)
+}
+
+/// Add the software-in-the-loop function to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(run_mission, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,251 @@
+"""``ufss run MISSION [--vehicle V] [--seed N] [--fix omega|gps] [--current N,E] [--out DIR]``:
+fly a mission file with the flight CCS on the 6-DOF vehicle (software in the loop) and write
+the telemetry, the events, the summary and a figure.
+
+Files (all or nothing): ``telemetry.csv`` and ``telemetry.parquet`` (one row per CCS cycle;
+column names carry the unit: ``depth_ft``, ``heading_deg``, ``speed_kn``), ``events.csv``,
+``summary.json``, ``run.png`` (track with waypoints and fixes, depth profile, heading, fins).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import UfssError
+from ..io import staged_output
+from ..run import FIXES, RunResult, run as fly
+from ..vehicle import parse_quantity
+
+FT = 0.3048
+KN = 1852.0 / 3600.0
+LB = 0.45359237
+INCH = 0.0254
+
+#: SI unit -> (file unit suffix, factor dividing the SI value).
+_FILE_UNITS: dict[str, tuple[str, float]] = {
+    "deg": ("deg", 1.0),
+    "rad": ("deg", np.pi / 180.0),
+    "rad/s": ("deg_s", np.pi / 180.0),
+    "m/s": ("kn", KN),
+    "kg": ("lb", LB),
+    "rpm": ("rpm", 1.0),
+    "s": ("s", 1.0),
+    "1": ("frac", 1.0),
+}
+#: Vertical quantities in feet (the paper's depth unit); horizontal distances stay in metres.
+_FEET = {"depth", "depth_cmd", "depth_error"}
+
+
+def file_columns(res: RunResult) -> dict[str, np.ndarray]:
+    """The telemetry with the paper's units in the column names.
+
+    Parameters
+    ----------
+    res
+        The run.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``time_s`` first, then every signal, e.g. ``depth_ft``, ``heading_deg``,
+        ``speed_kn``, ``ballast_cmd_lb``, ``trim_in``, ``mode_code``.
+    """
+    out: dict[str, np.ndarray] = {"time_s": res.time}
+    for name, v in res.signals.items():
+        unit = res.units[name]
+        if name in _FEET:
+            out[f"{name}_ft"] = v / FT
+        elif name in ("trim", "trim_cmd"):
+            out[f"{name}_in"] = v / INCH
+        elif unit in _FILE_UNITS:
+            suffix, k = _FILE_UNITS[unit]
+            out[f"{name}_{suffix}"] = v / k
+        elif unit == "m":
+            out[f"{name}_m"] = v
+        else:  # code, flag, index, bits
+            out[f"{name}_{unit}"] = v
+    return out
+
+
+def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
+    """The summary as (label, value) rows for printing."""
+    s = res.summary
+
+    def opt(v: Any, fmt: str) -> str:
+        return "n/a" if v is None else format(v, fmt)
+
+    ce, ct = s["current_estimate_ne_m_s"], s["current_truth_ne_m_s"]
+    return [
+        ("mission", f"{res.mission} on {res.vehicle}, seed {res.seed}, {res.fix} fixes"),
+        ("waypoints captured", f"{s['waypoints_captured']} of {s['waypoints_total']}"
+                               f" ({s['waypoints_passed']} passed outside the radius)"),
+        ("outcome", ("completed" if s["completed"] else "not completed")
+         + (f", ABORT ({s['abort']})" if s["abort"] else "")
+         + (", surfaced" if s["surfaced"] else ", not at the surface")),
+        ("mission time", f"{s['mission_time_s']:.0f} s ({s['mission_time_s'] / 3600:.2f} h)"),
+        ("max depth", f"{s['max_depth_m'] / FT:.1f} ft"),
+        ("distance run", f"{s['distance_run_m'] / 1852:.2f} nmi"),
+        ("final position error", f"{s['final_position_error_m']:.1f} m (estimate - truth)"),
+        ("recovery point", f"{opt(s['completion_distance_to_recovery_m'], '.0f')} m at completion, "
+                           f"{s['final_distance_to_recovery_m']:.0f} m at the end (truth)"),
+        ("fixes", f"{s['fixes_accepted']} accepted, {s['fixes_rejected']} rejected"),
+        ("DR drift between fixes", f"max {opt(s['dr_error_percent_max'], '.2f')} %, "
+                                   f"mean {opt(s['dr_error_percent_mean'], '.2f')} % of distance run"),
+        ("current (N, E)", f"estimate {ce[0] / KN:.3f}, {ce[1] / KN:.3f} kn; "
+                           f"truth {ct[0] / KN:.3f}, {ct[1] / KN:.3f} kn"),
+        ("wall time", f"{wall_s:.2f} s"),
+    ]
+
+
+def figure(res: RunResult, path: Path) -> None:
+    """Track (lon/lat, waypoints, fixes), depth profile, heading and fins.
+
+    Parameters
+    ----------
+    res
+        The run.
+    path
+        PNG file to write.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s, t = res.signals, res.time / 60.0
+    fig, ax = plt.subplots(2, 2, figsize=(12, 9))
+    a = ax[0, 0]
+    a.plot(s["lon"], s["lat"], label="truth")
+    a.plot(s["est_lon"], s["est_lat"], "--", lw=0.8, label="CCS estimate")
+    wl = [w["lon_deg"] for w in res.waypoints]
+    wa = [w["lat_deg"] for w in res.waypoints]
+    a.plot(wl, wa, "ks", ms=5, label="waypoints")
+    for i, (x, y) in enumerate(zip(wl, wa)):
+        a.annotate(str(i), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    fx = s["fix"]
+    for code, mk, lab in ((1.0, "g.", "fix accepted"), (2.0, "rx", "fix rejected")):
+        m = fx == code
+        if m.any():
+            a.plot(s["fix_lon"][m], s["fix_lat"][m], mk, ms=4, label=lab)
+    a.set_xlabel("longitude (deg)")
+    a.set_ylabel("latitude (deg)")
+    a.set_aspect(1.0 / np.cos(np.radians(np.nanmean(s["lat"]))), adjustable="datalim")
+    a.legend(fontsize=8)
+    a.set_title("track")
+    a = ax[0, 1]
+    a.plot(t, s["depth"] / FT, label="depth")
+    a.plot(t, s["depth_cmd"] / FT, "--", label="command")
+    a.invert_yaxis()
+    a.set_ylabel("depth (ft)")
+    a.set_title("depth profile")
+    a.legend(fontsize=8)
+    a = ax[1, 0]
+    a.plot(t, np.degrees(s["heading"]), label="heading")
+    a.plot(t, np.degrees(s["heading_cmd"]), "--", label="command")
+    a.set_ylabel("heading (deg)")
+    a.set_xlabel("mission time (min)")
+    a.legend(fontsize=8)
+    a = ax[1, 1]
+    a.plot(t, np.degrees(0.5 * (s["upper_rudder"] + s["lower_rudder"])), label="rudder")
+    a.plot(t, np.degrees(0.5 * (s["port_elevator"] + s["starboard_elevator"])), label="elevator")
+    a.set_ylabel("fin (deg)")
+    a.set_xlabel("mission time (min)")
+    a.legend(fontsize=8)
+    sm = res.summary
+    fig.suptitle(f"{res.mission} on {res.vehicle} (seed {res.seed}, {res.fix}): "
+                 f"{sm['waypoints_captured']}/{sm['waypoints_total']} waypoints, "
+                 f"final position error {sm['final_position_error_m']:.0f} m")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def write_outputs(res: RunResult, out: Path, wall_s: float) -> list[Path]:
+    """Write every file into ``out`` (all or nothing).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+    """
+    import pandas as pd
+
+    cols = file_columns(res)
+    names = ["telemetry.csv", "telemetry.parquet", "events.csv", "summary.json", "run.png"]
+    with staged_output(out) as tmp:
+        df = pd.DataFrame(cols)
+        df.to_csv(tmp / names[0], index=False)
+        df.to_parquet(tmp / names[1], engine="pyarrow", index=False)
+        res.events_frame().to_csv(tmp / names[2], index=False)
+        doc = {"mission": res.mission, "vehicle": res.vehicle, "seed": res.seed, "fix": res.fix,
+               "controller": res.controller, "wall_time_s": wall_s, **res.summary}
+        (tmp / names[3]).write_text(json.dumps(doc, indent=2))
+        figure(res, tmp / names[4])
+    return [out / n for n in names]
+
+
+def parse_current(text: str) -> tuple[float, float]:
+    """``"N,E"`` with optional units (``0.1kn,0.2kn``; bare numbers m/s)."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise UfssError(f"--current {text!r}: give NORTH,EAST, e.g. 0.1kn,0.2kn")
+    n, e = (parse_quantity(p.strip(), "speed") for p in parts)
+    return n, e
+
+
+def execute(mission: str, vehicle: str | None, seed: int, fix: str, current: tuple[float, float],
+            out: Path) -> int:
+    """Fly, write and print (shared by ``run`` and ``demo``)."""
+    t0 = time.perf_counter()
+    res = fly(mission, vehicle=vehicle, seed=seed, fix=fix, current=current)
+    wall = time.perf_counter() - t0
+    files = write_outputs(res, out, wall)
+    for label, value in summary_rows(res, wall):
+        print(f"  {label:24s} {value}")
+    for f in files:
+        print(f"  wrote {f}")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``run`` sub-command.
+
+    Parameters
+    ----------
+    subparsers
+        The top-level parser's sub-parsers.
+    """
+    p = subparsers.add_parser("run", help="fly a mission with the flight CCS on the 6-DOF vehicle")
+    p.add_argument("mission", help="mission TOML file (e.g. missions/survey.toml)")
+    p.add_argument("--vehicle", default="ufss", help="shipped vehicle name or TOML path; default ufss")
+    p.add_argument("--seed", type=int, default=0, help="sensor-noise and fix-error seed; default 0")
+    p.add_argument("--fix", choices=FIXES, default="omega", help="position-fix receiver; default omega")
+    p.add_argument("--current", default="0,0",
+                   help="uniform current NORTH,EAST with units (e.g. 0.1kn,0.2kn; bare m/s); default 0,0")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output directory; default out/run-<mission>-seed<N>")
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the sub-command.
+
+    Parameters
+    ----------
+    args
+        Parsed arguments.
+
+    Returns
+    -------
+    int
+        Exit status.
+    """
+    current = parse_current(args.current)
+    out = args.out or Path("out") / f"run-{Path(args.mission).stem}-seed{args.seed}"
+    return execute(args.mission, args.vehicle, args.seed, args.fix, current, out)
