@@ -16,8 +16,10 @@ from .errors import UfssError
 
 #: Sub-command modules, in the order ``ufss --help`` lists them.
 COMMANDS: tuple[str, ...] = (
-    "wordlength", "fig10", "identify", "identify_study", "trim", "linearize", "maneuver",
-    "check", "run", "demo",
+    "demo", "run", "check",                           # Phase I: the CCS flying the vehicle
+    "trim", "linearize", "maneuver",                  # the vehicle
+    "fig10", "identify", "identify_study",            # Phase II: the identifier
+    "wordlength",                                     # the U-D library's word-length study
 )
 
 

@@ -21,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """
     p = subparsers.add_parser(
         "wordlength",
-        help="word-length study: U-D vs conventional vs Joseph, f64 and f32",
+        help="word-length study: U-D vs conventional vs Joseph, f64, f32 and 16-bit",
         description=(
             "Runs the ill-conditioned update of test-problems.md across d in f64 and f32 for the "
             "U-D, conventional and Joseph filters, and a long f32 run of a poorly observable "
