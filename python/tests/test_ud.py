@@ -227,6 +227,8 @@ def test_ill_conditioned_problem_from_python() -> None:
         (lambda f: f.markov([0, 0], 1.0, 1.0, 1.0), r"indices: state index 0 is out of range or repeated"),
         (lambda f: f.markov([0], -1.0, 1.0, 1.0), r"tau: element 0 must be >= 0"),
         (lambda f: f.run(np.eye(3), np.ones((3, 1)), [0.1], np.array([[1.0], [np.nan]]), np.ones((1, 3)), [1.0]), r"step 1: z: element 0 is NaN"),
+        (lambda f: f.run(np.eye(3), np.ones((3, 1)), [0.1], np.ones((4, 2)), np.ones((2, 3)), [1.0, -1.0]), r"r: element 1 must be > 0"),
+        (lambda f: f.run(np.eye(3), np.ones((3, 1)), np.array([[0.1], [-0.1]]), np.ones((2, 1)), np.ones((1, 3)), [1.0]), r"q: element 1 must be >= 0"),
     ],
 )
 @pytest.mark.parametrize("cls", ALL)

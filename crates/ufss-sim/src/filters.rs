@@ -439,6 +439,27 @@ where
                 max: N,
             });
         }
+        // Noise variances are checked whole up front, so an error names the element as the
+        // caller laid it out (the per-step calls would see one element at a time).
+        for (operand, data, positive) in [
+            (Operand::R, seq.r.data, true),
+            (Operand::Q, seq.q.data, false),
+        ] {
+            if let Some(index) = data.iter().position(|v| !v.is_finite()) {
+                return Err(FilterError::NonFinite { operand, index }.into());
+            }
+            if let Some(index) = data
+                .iter()
+                .position(|&v| if positive { v <= 0.0 } else { v < 0.0 })
+            {
+                return Err(if positive {
+                    FilterError::NotPositive { operand, index }
+                } else {
+                    FilterError::Negative { operand, index }
+                }
+                .into());
+            }
+        }
         *out = RunOutput {
             x: Vec::with_capacity(steps * N),
             p_diag: Vec::with_capacity(steps * N),
