@@ -48,7 +48,8 @@ class RunResult:
         Unit of each signal.
     events : list of dict
         ``t_s``, ``kind`` (``waypoint_captured``, ``waypoint_passed``, ``fix_accepted``,
-        ``fix_rejected``, ``mode_change``, ``abort``, ``surfaced``), ``index``, ``detail``.
+        ``fix_rejected``, ``mode_change``, ``abort``, ``surfaced``, ``sensor_screened``,
+        ``popup_timeout``), ``index``, ``detail``.
     summary : dict
         Waypoints captured of total, completion, abort, final position error (m), distance
         to the recovery point (m), max depth (m), mission time (s), fixes, dead-reckoning

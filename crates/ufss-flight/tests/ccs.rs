@@ -265,7 +265,12 @@ fn safety_limits_abort_and_surface() {
             popup: false,
         })
         .unwrap();
-    let ccs = Ccs::<f64>::new(CcsConfig::nominal(1.0), t).unwrap();
+    // The plant is moved 6 m down in one cycle; the depth wild-point gate (3 m per cycle,
+    // `CcsConfig::max_step`, flown in ufss-sim's sil_faults) would hold that reading, so it
+    // is off here.
+    let mut config = CcsConfig::nominal(1.0);
+    config.max_step[2] = f64::INFINITY;
+    let ccs = Ccs::<f64>::new(config, t).unwrap();
     let mut st = ccs.init().unwrap();
     let mut plant = Plant::new();
     run(&ccs, &mut plant, &mut st, 200.0, |_, _, _| {});

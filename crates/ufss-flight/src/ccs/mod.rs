@@ -4,7 +4,8 @@
 //!
 //! [`Ccs`] is configured once (`&self`: gains, limits, the mission control table) and steps a
 //! separate [`CcsState`] (`&mut`). Each cycle: sensor readings are screened (an invalid or
-//! non-finite reading is replaced by the last good one; a heading or depth sensor silent for
+//! non-finite reading, or a wild point beyond the `max_step` gate, is replaced by the last good
+//! one; a heading or depth sensor silent for
 //! too long is a breach); a position fix, if the receiver has one, is applied to navigation;
 //! the safety limits are checked; guidance forms the heading, depth, speed, trim and ballast
 //! commands from the table; the heading, depth/pitch and roll autopilots and the fin mixer
@@ -191,6 +192,12 @@ pub struct CcsConfig<T> {
     /// A heading or depth sensor without a valid reading for more cycles than this is a
     /// breach.
     pub sensor_timeout_cycles: u32,
+    /// Wild-point gate per sensor (speed, heading, depth, pitch, roll, p, q, r, battery): a
+    /// valid reading farther than `max_step[i] * (age + 1)` from the last good value (heading:
+    /// the wrapped difference; `age` the cycles since that value) is rejected like an invalid
+    /// one (held value, fault bit). The bound grows while a sensor is held, so a genuine
+    /// change is accepted after a few cycles. Infinity disables the gate.
+    pub max_step: [f64; 9],
 }
 
 impl<T: Real> CcsConfig<T> {
@@ -209,6 +216,20 @@ impl<T: Real> CcsConfig<T> {
             rpm_per_knot: 161.1 / 5.0,
             max_rpm: 200.0,
             sensor_timeout_cycles: 30,
+            // Depth: 3 m/s (the vehicle at 10 kn straight down is 5 m/s; at 5 kn and the
+            // 30 deg pitch limit, 1.3 m/s); heading: 0.5 rad/s (the rate gyro's range is
+            // 10 deg/s); the others are not gated.
+            max_step: [
+                f64::INFINITY,
+                0.5 * dt_s,
+                3.0 * dt_s,
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::INFINITY,
+            ],
         }
     }
 }
@@ -302,7 +323,7 @@ pub struct CcsTelemetry<T> {
     /// The fix processed this cycle.
     pub fix: Option<FixReport<T>>,
     /// Bit i set when sensor i (speed, heading, depth, pitch, roll, p, q, r, battery) was
-    /// replaced by its last good value this cycle.
+    /// replaced by its last good value this cycle (invalid, non-finite or wild).
     pub sensor_faults: u16,
     /// A pop-up is under way.
     pub popup_active: bool,
@@ -337,6 +358,9 @@ impl<T: Real> Ccs<T> {
         }
         if !(config.max_rpm.is_finite() && config.max_rpm >= 0.0) {
             return Err(CcsError::Config("max_rpm"));
+        }
+        if config.max_step.iter().any(|g| g.is_nan() || *g <= 0.0) {
+            return Err(CcsError::Config("max_step"));
         }
         table.validate()?;
         let navigator = Navigator::new(config.nav)?;
@@ -394,7 +418,20 @@ impl<T: Real> Ccs<T> {
         ];
         let mut faults = 0u16;
         for (i, r) in raw.iter().enumerate() {
-            if r.valid && r.value.is_finite() {
+            let gate = self.config.max_step[i];
+            let wild = st.sensors.seen[i] && gate.is_finite() && {
+                let mut d = (r.value - st.sensors.value[i]).wide();
+                if i == 1 {
+                    // Compass readings are in [0, 2 pi): one turn corrects the difference.
+                    if d > core::f64::consts::PI {
+                        d -= core::f64::consts::TAU;
+                    } else if d < -core::f64::consts::PI {
+                        d += core::f64::consts::TAU;
+                    }
+                }
+                d.abs() > gate * (f64::from(st.sensors.age[i]) + 1.0)
+            };
+            if r.valid && r.value.is_finite() && !wild {
                 st.sensors.value[i] = r.value;
                 st.sensors.age[i] = 0;
                 st.sensors.seen[i] = true;

@@ -170,6 +170,13 @@ pub enum EventKind {
     Abort,
     /// The vehicle reached the surface at the end (mission complete or aborted).
     Surfaced,
+    /// The CCS's screening replaced one or more readings by their last good values this cycle
+    /// (invalid, non-finite or beyond the wild-point gate); `index` is the
+    /// `CcsTelemetry::sensor_faults` bit set, the detail names the sensors.
+    SensorScreened,
+    /// A pop-up ended by its timeout without an accepted fix; `index` is the waypoint
+    /// being steered to.
+    PopupTimeout,
 }
 
 impl EventKind {
@@ -183,6 +190,8 @@ impl EventKind {
             EventKind::ModeChange => "mode_change",
             EventKind::Abort => "abort",
             EventKind::Surfaced => "surfaced",
+            EventKind::SensorScreened => "sensor_screened",
+            EventKind::PopupTimeout => "popup_timeout",
         }
     }
 }
@@ -412,8 +421,32 @@ pub fn run_mission(
         max_depth = max_depth.max(x[2]);
         let dr_before = st.nav.position;
 
+        let timeouts_before = st.guidance.popup_timeouts;
         let (a, tel) = ccs.step(&mut st, &frame);
         let act = a;
+        if tel.sensor_faults != 0 {
+            const NAMES: [&str; 9] = [
+                "speed", "heading", "depth", "pitch", "roll", "p", "q", "r", "battery",
+            ];
+            let names: Vec<&str> = (0..9)
+                .filter(|i| tel.sensor_faults & (1 << i) != 0)
+                .map(|i| NAMES[i])
+                .collect();
+            events.push(SilEvent {
+                t_s: t,
+                kind: EventKind::SensorScreened,
+                index: i64::from(tel.sensor_faults),
+                detail: format!("held last good {}", names.join(", ")),
+            });
+        }
+        if st.guidance.popup_timeouts > timeouts_before {
+            events.push(SilEvent {
+                t_s: t,
+                kind: EventKind::PopupTimeout,
+                index: tel.leg as i64,
+                detail: format!("pop-up timed out at depth {:.1} m without a fix", x[2]),
+            });
+        }
 
         // Events.
         if prev_mode != Some(tel.mode) {

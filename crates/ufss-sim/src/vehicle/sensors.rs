@@ -99,6 +99,46 @@ impl FixSpec {
     }
 }
 
+/// Which sensor a [`FaultWindow`] acts on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultTarget {
+    /// Every analog channel measuring this quantity.
+    Analog(Quantity),
+    /// Every position-fix receiver.
+    Fixes,
+}
+
+/// What a [`FaultWindow`] does to the samples in it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultKind {
+    /// No sample (analog: NaN; receiver: no fix, and its settling time starts again when
+    /// the window ends).
+    Dropout,
+    /// Wild points: this offset (SI) added to every analog sample before the A/D (then
+    /// clipped to the A/D range like any other value). No effect on a receiver.
+    Offset(f64),
+}
+
+/// A deterministic fault injected over `start_s <= t < end_s` (mission time), on top of the
+/// random dropouts and wild points of the specs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultWindow {
+    /// The sensor.
+    pub target: FaultTarget,
+    /// Start (s).
+    pub start_s: f64,
+    /// End (s, exclusive).
+    pub end_s: f64,
+    /// The fault.
+    pub kind: FaultKind,
+}
+
+impl FaultWindow {
+    fn active(&self, t: f64) -> bool {
+        self.start_s <= t && t < self.end_s
+    }
+}
+
 /// The sensor suite of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorConfig {
@@ -106,6 +146,8 @@ pub struct SensorConfig {
     pub analog: Vec<AnalogSpec>,
     /// Position-fix receivers.
     pub fixes: Vec<FixSpec>,
+    /// Injected fault windows (empty: none).
+    pub faults: Vec<FaultWindow>,
 }
 
 impl SensorConfig {
@@ -186,6 +228,7 @@ impl SensorConfig {
                 ),
             ],
             fixes: vec![FixSpec::omega()],
+            faults: Vec::new(),
         }
     }
 }
@@ -311,6 +354,18 @@ impl SensorSuite {
                     -a.wild_size
                 };
             }
+            let mut dropped = false;
+            for w in self
+                .config
+                .faults
+                .iter()
+                .filter(|w| w.target == FaultTarget::Analog(a.quantity) && w.active(t))
+            {
+                match w.kind {
+                    FaultKind::Offset(o) => v += o,
+                    FaultKind::Dropout => dropped = true,
+                }
+            }
             if a.quantity == Quantity::Heading {
                 v = v.rem_euclid(2.0 * std::f64::consts::PI);
             }
@@ -318,11 +373,18 @@ impl SensorSuite {
             if a.dropout_prob > 0.0 && self.rng.random::<f64>() < a.dropout_prob {
                 out = f64::NAN;
             }
+            if dropped {
+                out = f64::NAN;
+            }
             self.channels[i].t.push(t);
             self.channels[i].v.push(out);
         }
+        let fixes_out =
+            self.config.faults.iter().any(|w| {
+                w.target == FaultTarget::Fixes && w.kind == FaultKind::Dropout && w.active(t)
+            });
         for (k, f) in self.config.fixes.iter().enumerate() {
-            if s.x[2] <= f.max_depth_m {
+            if s.x[2] <= f.max_depth_m && !fixes_out {
                 let since = *self.shallow_since[k].get_or_insert(t);
                 if t - since >= f.settle_s && t + 1e-9 >= self.next_fix[k] {
                     self.next_fix[k] = t + f.interval_s;
