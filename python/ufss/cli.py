@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import re
 import sys
-from typing import Sequence
+from typing import NoReturn, Sequence
 
 from .errors import UfssError
 
@@ -23,6 +25,47 @@ COMMANDS: tuple[str, ...] = (
 )
 
 
+#: A value that starts with a minus sign: ``-5kn``, ``-100ft``, ``-.5``, ``-inf``.
+_NEGATIVE = re.compile(r"-(?:\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, ``ufss CMD: error: --option: what``."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``message`` as one line naming the command and exit with status 2."""
+        message = re.sub(r"^argument (\S+?)(?:/\S+)?: ", r"\1: ", message)
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def join_negative_values(argv: Sequence[str]) -> list[str]:
+    """Attach a value that starts with a minus sign to the option before it.
+
+    argparse takes ``--speed -5kn`` for two options ("expected one argument"); no option of
+    ``ufss`` starts with a digit, so ``-5kn`` after an option is its value: it becomes
+    ``--speed=-5kn`` and reaches the option's validator, which says what is allowed.
+
+    Parameters
+    ----------
+    argv
+        Arguments without the program name.
+
+    Returns
+    -------
+    list of str
+        The arguments with such values joined.
+    """
+    out: list[str] = []
+    for a in argv:
+        prev = out[-1] if out else ""
+        if (_NEGATIVE.match(a) and prev.startswith("--") and "=" not in prev
+                and out.count("--") == 0):
+            out[-1] = f"{prev}={a}"
+        else:
+            out.append(a)
+    return out
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Build the argument parser with every sub-command registered.
 
@@ -31,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
     argparse.ArgumentParser
         The top-level parser.
     """
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="ufss",
         description="UFSS guidance, navigation, control and parameter identification.",
     )
@@ -53,9 +96,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 on success, 2 on bad input (with a message on stderr).
+        Exit status: 0 on success, 2 on bad input (with a one-line message on stderr), 130
+        when interrupted (SIGINT), 141 when standard output was closed early (``| head``).
     """
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(
+            join_negative_values(sys.argv[1:] if argv is None else argv))
+    except SystemExit as exc:  # --help, or a bad argument (already reported)
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         return int(args.func(args) or 0)
     except UfssError as exc:
@@ -64,6 +112,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"ufss {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (``ufss ... | head``): nothing more to say to it. Point standard
+        # output at /dev/null so that the interpreter's final flush does not fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+        return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

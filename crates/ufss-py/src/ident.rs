@@ -198,7 +198,7 @@ fn ident_identify<'py>(
     let spec = load_model(model_path)?;
     let ro = run_options(&spec, options)?;
     let log = if let Ok(path) = data.extract::<PathBuf>() {
-        py.detach(|| read_csv(&path, &spec)).map_err(input_err)?
+        crate::interruptible(py, || read_csv(&path, &spec))?.map_err(input_err)?
     } else {
         let d = data.cast::<PyDict>().map_err(|_| {
             input_err("data: a CSV path or a dict of named columns (e.g. a DataFrame) is required")
@@ -217,11 +217,9 @@ fn ident_identify<'py>(
         }
         from_columns(&names, &cols, &spec, "<data>").map_err(input_err)?
     };
-    let r = py
-        .detach(|| identify(&spec, &log, &ro))
-        .map_err(input_err)?;
+    let r = crate::interruptible(py, || identify(&spec, &log, &ro))?.map_err(input_err)?;
     if let Some(p) = history_csv {
-        py.detach(|| write_history_csv(&p, &r))
+        crate::interruptible(py, || write_history_csv(&p, &r))?
             .map_err(|e| input_err(format!("{}: {e}", p.display())))?;
     }
     result_dict(py, r)
@@ -250,7 +248,7 @@ fn ident_fig10<'py>(
         period_s,
         quantize,
     };
-    let r = py.detach(|| fig10(&spec, &opt)).map_err(input_err)?;
+    let r = crate::interruptible(py, || fig10(&spec, &opt))?.map_err(input_err)?;
     let d = result_dict(py, r.run)?;
     d.set_item("truth", r.truth.into_pyarray(py))?;
     d.set_item("convergence_s", r.convergence_s)?;
@@ -346,9 +344,9 @@ fn ident_simulate<'py>(
         wild,
         ..Default::default()
     };
-    let data = py.detach(|| simulate(&spec, &opt)).map_err(input_err)?;
+    let data = crate::interruptible(py, || simulate(&spec, &opt))?.map_err(input_err)?;
     if let Some(p) = &csv_path {
-        py.detach(|| write_csv(p, &spec, &data.t, &data.u, &data.z))
+        crate::interruptible(py, || write_csv(p, &spec, &data.t, &data.u, &data.z))?
             .map_err(|e| input_err(format!("{}: {e}", p.display())))?;
     }
     let d = PyDict::new(py);
@@ -413,25 +411,29 @@ fn ident_study<'py>(
     fine_steps: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = load_model(model_path)?;
+    if seed0.checked_add(seeds).is_none() {
+        return Err(input_err(format!(
+            "seed0 {seed0} + seeds {seeds} overflows the 64-bit seed"
+        )));
+    }
     let (_, truth) = scenario_model(&spec, &parameters).map_err(input_err)?;
     let d = PyDict::new(py);
     d.set_item("truth", &truth)?;
     d.set_item("names", &parameters)?;
     match kind {
         "wild" => {
-            let r = py
-                .detach(|| {
-                    wild_point_study(
-                        &spec,
-                        &parameters,
-                        seed0..seed0 + seeds,
-                        duration_s,
-                        fraction,
-                        sigma_multiple,
-                        &output,
-                    )
-                })
-                .map_err(input_err)?;
+            let r = crate::interruptible(py, || {
+                wild_point_study(
+                    &spec,
+                    &parameters,
+                    seed0..seed0 + seeds,
+                    duration_s,
+                    fraction,
+                    sigma_multiple,
+                    &output,
+                )
+            })?
+            .map_err(input_err)?;
             let l = PyList::empty(py);
             for (seed, n_wild, runs) in r {
                 let e = PyDict::new(py);
@@ -443,25 +445,25 @@ fn ident_study<'py>(
             d.set_item("seeds", l)?;
         }
         "wordlength" => {
-            let r = py
-                .detach(|| wordlength_study(&spec, &parameters, duration_s, seed0, tau_s))
-                .map_err(input_err)?;
+            let r = crate::interruptible(py, || {
+                wordlength_study(&spec, &parameters, duration_s, seed0, tau_s)
+            })?
+            .map_err(input_err)?;
             d.set_item("runs", study_runs(py, &r)?)?;
         }
         "consistency" => {
-            let r = py
-                .detach(|| {
-                    consistency_study(
-                        &spec,
-                        &parameters,
-                        seed0..seed0 + seeds,
-                        duration_s,
-                        quantize,
-                        tau_s,
-                        fine_steps,
-                    )
-                })
-                .map_err(input_err)?;
+            let r = crate::interruptible(py, || {
+                consistency_study(
+                    &spec,
+                    &parameters,
+                    seed0..seed0 + seeds,
+                    duration_s,
+                    quantize,
+                    tau_s,
+                    fine_steps,
+                )
+            })?
+            .map_err(input_err)?;
             d.set_item("nees", r.nees)?;
             d.set_item("inside_2sigma", r.inside_2sigma)?;
             d.set_item("relative_error", r.relative_error)?;

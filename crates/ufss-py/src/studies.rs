@@ -17,7 +17,7 @@ fn wordlength_ill_conditioned(
     if !(1..=60).contains(&k_max64) || !(1..=60).contains(&k_max32) {
         return Err(PyValueError::new_err("k_max64, k_max32: allowed 1 to 60"));
     }
-    let rows = py.detach(|| ill_conditioned_sweep(k_max64, k_max32));
+    let rows = crate::interruptible(py, || ill_conditioned_sweep(k_max64, k_max32))?;
     let d = PyDict::new(py);
     d.set_item(
         "method",
@@ -84,7 +84,7 @@ fn wordlength_long_run(
     let model = LongRunModel::new(amplitude_deg, half_period_s)
         .with_noise_scale(q_scale, r_scale)
         .with_parameter_tau(tau);
-    let run = py.detach(|| long_run(&model, steps, check_every, seed));
+    let run = crate::interruptible(py, || long_run(&model, steps, check_every, seed))?;
     let d = PyDict::new(py);
     let r = &run.rows;
     d.set_item(

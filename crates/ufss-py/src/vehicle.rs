@@ -284,6 +284,8 @@ impl PyVehicle {
         d.set_item("net_buoyancy_n", f.mass.net_buoyancy_n)?;
         d.set_item("max_rpm", f.propeller.max_rpm)?;
         d.set_item("max_power_w", f.propeller.max_power_w)?;
+        d.set_item("cruise_speed_m_s", f.vehicle.cruise_speed_m_s)?;
+        d.set_item("cruise_depth_m", f.vehicle.cruise_depth_m)?;
         d.set_item(
             "fin_limits_rad",
             self.p

@@ -1,11 +1,25 @@
-"""``ufss trim VEHICLE --speed 5kn --depth 100ft [--json]``: level-flight trim."""
+"""``ufss trim VEHICLE [--speed 5kn] [--depth 100ft] [--json]``: level-flight trim; speed and
+depth default to the vehicle file's cruise speed and depth (``[vehicle] cruise_speed_m_s``,
+``cruise_depth_m``)."""
 
 from __future__ import annotations
 
 import argparse
 import json
 
-from ..vehicle import Vehicle, parse_quantity
+from ..errors import UfssError
+from ..units import DEG, FT, KN, format_quantity, quantity
+from ..vehicle import Vehicle
+from .options import name
+
+#: Speeds an option accepts before the vehicle is asked (the trim then says whether the
+#: vehicle reaches it): over 0 up to 60 kn.
+SPEED = quantity("speed", "a speed", "kn", 0.0, 60.0 * KN, low_open=True)
+#: Depths an option accepts: the surface to 1500 ft, the UFSS operating depth range (the
+#: span its depth gauge's A/D covers, ``ufss_sim::ident::simulate::ufss_quantization``).
+DEPTH = quantity("length", "a depth", "ft", 0.0, 1500.0 * FT)
+#: Headings: one turn either way.
+HEADING = quantity("angle", "a heading", "deg", -360.0 * DEG, 360.0 * DEG)
 
 
 def add_flight_arguments(p: argparse.ArgumentParser) -> None:
@@ -16,11 +30,57 @@ def add_flight_arguments(p: argparse.ArgumentParser) -> None:
     p
         The sub-command parser.
     """
-    p.add_argument("vehicle", help="shipped vehicle name (ufss, remus100, npsauv) or path to a TOML file")
-    p.add_argument("--speed", default="5kn", help="through-water speed with unit (kn, m/s, ft/s); default 5kn")
-    p.add_argument("--depth", default="100ft", help="depth with unit (ft, m); default 100ft")
-    p.add_argument("--heading", default="0deg", help="heading with unit (deg, rad); default 0deg")
+    p.add_argument("vehicle", type=name("a vehicle name or file"),
+                   help="shipped vehicle name (ufss, remus100, npsauv) or path to a TOML file")
+    p.add_argument("--speed", type=SPEED, default=None,
+                   help="through-water speed with unit (kn, m/s, ft/s); default the vehicle's "
+                        "cruise speed (ufss 5kn, remus100 1.5m/s, npsauv 1.5m/s)")
+    p.add_argument("--depth", type=DEPTH, default=None,
+                   help="depth with unit (ft, m), 0 to 1500 ft; default the vehicle's cruise "
+                        "depth (ufss 100ft, remus100 10m, npsauv 20m)")
+    p.add_argument("--heading", type=HEADING, default=0.0,
+                   help="heading with unit (deg, rad); default 0deg")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def flight_point(v: Vehicle, args: argparse.Namespace) -> tuple[float, float, float]:
+    """Speed, depth and heading (SI) of the vehicle commands, defaults from the vehicle file.
+
+    Parameters
+    ----------
+    v
+        The vehicle.
+    args
+        Parsed arguments (``speed``, ``depth``, ``heading``; ``None`` for the default).
+
+    Returns
+    -------
+    tuple of float
+        Speed (m/s), depth (m), heading (rad).
+
+    Raises
+    ------
+    UfssError
+        When an option is left out and the vehicle file has no cruise value for it.
+    """
+    s = v.summary()
+    out = []
+    for opt, key, dim, unit in (("speed", "cruise_speed_m_s", "speed", "kn"),
+                                ("depth", "cruise_depth_m", "length", "ft")):
+        value = getattr(args, opt)
+        if value is None:
+            value = s.get(key)
+            if value is None:
+                raise UfssError(f"--{opt}: {v.name} ({v.source}) has no [vehicle] {key}; "
+                                f"give --{opt}")
+        out.append(float(value))
+    return out[0], out[1], float(args.heading)
+
+
+def trim_error(v: Vehicle, speed: float, exc: UfssError) -> UfssError:
+    """The trim's refusal, naming the option: the speed (the only thing a trim can miss)."""
+    return UfssError(f"--speed: {format_quantity(speed, 'speed', 'kn')} "
+                     f"({speed:.4g} m/s): {exc}")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -50,11 +110,11 @@ def run(args: argparse.Namespace) -> int:
         Exit status.
     """
     v = Vehicle.load(args.vehicle)
-    t = v.trim(
-        parse_quantity(args.speed, "speed"),
-        parse_quantity(args.depth, "length"),
-        parse_quantity(args.heading, "angle"),
-    )
+    speed, depth, heading = flight_point(v, args)
+    try:
+        t = v.trim(speed, depth, heading)
+    except UfssError as exc:
+        raise trim_error(v, speed, exc) from None
     d = {"vehicle": v.name, **t.as_dict()}
     if args.json:
         print(json.dumps(d, indent=2))

@@ -159,7 +159,8 @@ fn fit_percent(y: &[f64], yhat: &[f64]) -> Option<f64> {
     Some(100.0 * (1.0 - (num / den).sqrt()))
 }
 
-/// Runs the identifier over `log` with model `spec`.
+/// Runs the identifier over `log` with model `spec`; an error when the log is empty or a
+/// [`crate::cancel::requested`] stops the run.
 pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<IdentifyResult, LogError> {
     let bad = |m: String| LogError {
         file: log.file.clone(),
@@ -172,6 +173,9 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
     }
     if !(opt.fit_horizon_s.is_finite() && opt.fit_horizon_s > 0.0) {
         return Err(bad("fit horizon must be finite and > 0 (s)".into()));
+    }
+    if log.t.is_empty() {
+        return Err(bad("the log has no rows".into()));
     }
     let dt = spec.dt();
     let g = grid(log, dt)?;
@@ -240,6 +244,9 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
     let mut est = vec![0.0; np];
     let mut sig = vec![0.0; np];
     'rows: for i in 0..n_used {
+        if crate::cancel::requested() {
+            return Err(bad("interrupted".into()));
+        }
         if i > 0 {
             for (j, c) in u.iter().enumerate() {
                 urow[j] = c[i - 1];

@@ -96,7 +96,8 @@ pub fn ufss_quantization(spec: &ModelSpec) -> Vec<Option<(f64, f64)>> {
         .collect()
 }
 
-/// Simulates `spec` (its nominal A, B are the truth).
+/// Simulates `spec` (its nominal A, B are the truth); at least one row; an error when a
+/// [`crate::cancel::requested`] stops it.
 pub fn simulate(spec: &ModelSpec, opt: &SimOptions) -> Result<SimData, String> {
     let dt = opt.dt_s.unwrap_or(spec.dt());
     if !(dt.is_finite() && dt > 0.0) {
@@ -114,6 +115,12 @@ pub fn simulate(spec: &ModelSpec, opt: &SimOptions) -> Result<SimData, String> {
         }
     }
     let n = (opt.duration_s / dt).round() as usize;
+    if n == 0 {
+        return Err(format!(
+            "duration_s: {} s is less than one step of {dt} s; no data",
+            opt.duration_s
+        ));
+    }
     let (nx, nu, nz) = (spec.nx(), spec.nu(), spec.nz());
     let (phi, psi) = transition(&spec.a, dt).map_err(|e| e.to_string())?;
     let u: Vec<Vec<f64>> = (0..nu)
@@ -150,6 +157,9 @@ pub fn simulate(spec: &ModelSpec, opt: &SimOptions) -> Result<SimData, String> {
         wild: Vec::with_capacity(n),
     };
     for k in 0..n {
+        if crate::cancel::requested() {
+            return Err("interrupted".into());
+        }
         data.t.push(k as f64 * dt);
         for i in 0..nx {
             data.x[i].push(x[i]);

@@ -505,7 +505,8 @@ fn runner<T: Real>(
 
 /// Runs `steps` 1 Hz steps of [`LongRunModel`] with truth and measurements from `seed`, the f64
 /// U-D filter as reference and U-D, conventional and Joseph filters in f32 (and conventional
-/// and Joseph in f64) fed the same data; compares them every `check_every` steps.
+/// and Joseph in f64) fed the same data; compares them every `check_every` steps. Stops early
+/// (a partial result) when [`crate::cancel::requested`] says so.
 pub fn long_run(model: &LongRunModel, steps: usize, check_every: usize, seed: u64) -> LongRun {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut p0 = [[0.0; LONG_N]; LONG_N];
@@ -545,6 +546,9 @@ pub fn long_run(model: &LongRunModel, steps: usize, check_every: usize, seed: u6
     let sr = model.r.map(f64::sqrt);
     let markov = model.parameter_markov();
     for k in 0..steps {
+        if crate::cancel::requested() {
+            break;
+        }
         let lvl = model.level(k);
         let phi = &model.phi[lvl];
         let bu = &model.bu[lvl];

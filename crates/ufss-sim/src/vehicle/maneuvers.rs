@@ -182,17 +182,67 @@ pub fn steady_speed_at_rpm(d: &Dynamics, rpm: f64, depth: f64, guess: f64) -> Op
     Some((u, avail(u)))
 }
 
+/// Time of the fin step of turning circle, zigzag and pitch step (s).
+pub const STEP_TIME_S: f64 = 10.0;
+
+/// Checks a [`Spec`] against the vehicle: finite numbers, a positive step, a fin amplitude
+/// within the fins' deflection limit, a shaft speed within 0 to the motor's maximum, and a
+/// duration that reaches past the fin step ([`STEP_TIME_S`]; any positive length for the
+/// speed run). The message names the argument, what it was and what is allowed.
+pub fn validate(d: &Dynamics, spec: &Spec) -> Result<(), String> {
+    let p = &d.params;
+    if !(spec.step.is_finite() && spec.step > 0.0 && spec.step <= 1.0) {
+        return Err(format!("step: {} s; allowed over 0 up to 1 s", spec.step));
+    }
+    if !(spec.speed.is_finite() && spec.speed > 0.0) {
+        return Err(format!("speed: {} m/s; allowed over 0", spec.speed));
+    }
+    if !(spec.depth.is_finite() && spec.depth >= 0.0) {
+        return Err(format!("depth: {} m; allowed 0 or more", spec.depth));
+    }
+    let limit = p
+        .fins
+        .iter()
+        .map(|f| f.max_deflection)
+        .fold(f64::INFINITY, f64::min);
+    if !(spec.amplitude.is_finite() && spec.amplitude.abs() <= limit) {
+        return Err(format!(
+            "amplitude: {:.6} deg is beyond the fins' deflection limit of {:.6} deg",
+            spec.amplitude.to_degrees(),
+            limit.to_degrees()
+        ));
+    }
+    if let Some(rpm) = spec.rpm {
+        let max = p.file.propeller.max_rpm;
+        if !(rpm.is_finite() && (0.0..=max).contains(&rpm)) {
+            return Err(format!("rpm: {rpm}; the motor runs 0 to {max} rpm"));
+        }
+    }
+    if let Some(dur) = spec.duration {
+        let min = if spec.kind == Kind::SpeedRun {
+            0.0
+        } else {
+            STEP_TIME_S
+        };
+        if !(dur.is_finite() && dur > min + spec.step) {
+            return Err(format!(
+                "duration: {dur} s; the manoeuvre needs more than {} s",
+                min + spec.step
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Run a manoeuvre (the trim at `speed`, `depth` is the initial condition; fins other than
 /// the manoeuvring pair stay at trim).
 pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
-    if spec.step.is_nan() || spec.step <= 0.0 {
-        return Err(format!("step must be positive; got {}", spec.step));
-    }
+    validate(&d, spec)?;
     let tr = trim_level(&d, spec.speed, spec.depth, 0.0).map_err(|e| e.to_string())?;
     let rpm = spec.rpm.unwrap_or(tr.inputs.rpm);
     let mut sim = Simulator::from_trim(d, &tr, spec.step);
     let a = spec.amplitude;
-    let t0 = 10.0;
+    let t0 = STEP_TIME_S;
     let every = ((1.0 / spec.step).round() as usize).max(1) / 2;
     let every = every.max(1);
     let mut numbers = Vec::new();

@@ -55,6 +55,12 @@ pub struct MetaFile {
     pub description: String,
     /// Where the numbers come from (required: every file documents its provenance).
     pub provenance: String,
+    /// Nominal cruise speed through the water (m/s): the command line's default speed.
+    #[serde(default)]
+    pub cruise_speed_m_s: Option<f64>,
+    /// Nominal cruise depth (m): the command line's default depth.
+    #[serde(default)]
+    pub cruise_depth_m: Option<f64>,
 }
 
 /// `[hull]`: geometry of the body of revolution.
@@ -490,6 +496,12 @@ impl VehicleParams {
     /// Validate a parsed file and derive the SI model.
     pub fn from_file(file: VehicleFile, source: &Path) -> Result<Self, VehicleFileError> {
         let c = Check { file: source };
+        if let Some(v) = file.vehicle.cruise_speed_m_s {
+            c.positive("vehicle.cruise_speed_m_s", v, 100.0, "m/s")?;
+        }
+        if let Some(v) = file.vehicle.cruise_depth_m {
+            c.range("vehicle.cruise_depth_m", v, 0.0, 11_000.0, "m")?;
+        }
         let h = &file.hull;
         c.positive("hull.length_m", h.length_m, 1000.0, "m")?;
         c.positive(

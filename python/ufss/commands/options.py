@@ -1,0 +1,91 @@
+"""Argument types shared by the sub-commands: dimensionless numbers in a range, non-empty
+names and paths. Quantities with units are :func:`ufss.units.quantity`.
+
+Each is an argparse ``type=``: it returns the parsed value or raises
+:class:`argparse.ArgumentTypeError` with a message that says what is allowed, which the
+command line prints as one line ``ufss CMD: error: --option: message``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any, Callable
+
+__all__ = ["number", "name", "path", "SEED_MAX"]
+
+#: Largest seed (the native generators take a 64-bit unsigned seed).
+SEED_MAX = 2**64 - 1
+
+def number(kind: type, what: str, low: float = -math.inf, high: float = math.inf, *,
+           low_open: bool = False, high_open: bool = False) -> Callable[[str], Any]:
+    """An argparse ``type=`` for a dimensionless ``int`` or ``float`` in ``[low, high]``.
+
+    Parameters
+    ----------
+    kind
+        ``int`` or ``float``.
+    what
+        Noun for messages (``"a seed"``).
+    low, high
+        Inclusive range; ``low_open`` excludes ``low``, ``high_open`` excludes ``high``.
+
+    Returns
+    -------
+    callable
+        ``str -> int | float`` raising :class:`argparse.ArgumentTypeError`.
+    """
+    def fmt(v: float) -> str:
+        return f"{int(v)}" if kind is int else f"{v:g}"
+
+    if low != -math.inf and high != math.inf:
+        rng = (f"{'over' if low_open else 'from'} {fmt(low)} "
+               f"{'and under' if high_open else 'to'} {fmt(high)}")
+    elif low != -math.inf:
+        rng = f"{'over' if low_open else 'at least'} {fmt(low)}"
+    else:
+        rng = f"at most {fmt(high)}"
+    noun = "an integer" if kind is int else "a number"
+
+    def parse(text: str) -> float:
+        try:
+            value = kind(text.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f'"{text}" is not {noun}; {what} is {noun} {rng}') from None
+        if kind is not int and not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f'"{text}" is not finite; {what} is {rng}')
+        if (value < low or value > high or (low_open and value == low)
+                or (high_open and value == high)):
+            raise argparse.ArgumentTypeError(
+                f'"{text}" is {"negative" if value < 0 <= low else "out of range"}; '
+                f"{what} is {noun} {rng}")
+        return value
+
+    parse.__name__ = what
+    return parse
+
+
+def name(what: str) -> Callable[[str], str]:
+    """An argparse ``type=`` refusing an empty (or blank) string, e.g. for paths and names."""
+
+    def parse(value: str) -> str:
+        if not value.strip():
+            raise argparse.ArgumentTypeError(f"empty; give {what}")
+        return value
+
+    parse.__name__ = what
+    return parse
+
+
+def path(what: str) -> Callable[[str], Path]:
+    """An argparse ``type=`` for a non-empty path (``--out ""`` would mean the current
+    directory)."""
+    check = name(what)
+
+    def parse(value: str) -> Path:
+        return Path(check(value))
+
+    parse.__name__ = what
+    return parse
