@@ -51,6 +51,7 @@ from typing import TYPE_CHECKING, Any, Iterator
 import numpy as np
 
 from .run import capture_ring, file_columns
+from .units import FT
 
 if TYPE_CHECKING:
     from .run import RunResult
@@ -119,7 +120,7 @@ def mission_geojson(res: RunResult) -> dict[str, Any]:
     for i, w in enumerate(res.waypoints):
         la, lo = float(w["lat_deg"]), float(w["lon_deg"])
         props = {"index": i, "name": str(w["name"]), "depth_m": float(w["depth_m"]),
-                 "depth_ft": float(w["depth_m"]) / 0.3048,
+                 "depth_ft": float(w["depth_m"]) / FT,
                  "capture_radius_m": float(w["capture_radius_m"])}
         feats.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": [lo, la]},
                       "properties": props})

@@ -25,14 +25,13 @@ import numpy as np
 
 from .mcap_log import WARNING_KINDS
 from .run import capture_ring, summary_rows
+from .units import FT, KN
 
 if TYPE_CHECKING:
     from .run import RunResult
 
 __all__ = ["write_report", "FIGURES"]
 
-FT = 0.3048
-KN = 1852.0 / 3600.0
 #: Figure ids and titles, in report order.
 FIGURES: tuple[tuple[str, str], ...] = (
     ("track", "Track: truth and CCS estimate, waypoints, fixes"),

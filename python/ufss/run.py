@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from . import _core
 from .errors import UfssError
+from .units import FT, INCH, KN, LB, NMI
 
 __all__ = ["RunResult", "run", "CONTROLLERS", "FIXES", "file_columns", "summary_rows",
            "capture_ring"]
@@ -246,10 +247,6 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     )
 
 
-FT = 0.3048
-KN = 1852.0 / 3600.0
-LB = 0.45359237
-INCH = 0.0254
 
 #: SI unit -> (file unit suffix, factor dividing the SI value).
 _FILE_UNITS: dict[str, tuple[str, float]] = {
@@ -316,7 +313,7 @@ def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
          + (", surfaced" if s["surfaced"] else ", not at the surface")),
         ("mission time", f"{s['mission_time_s']:.0f} s ({s['mission_time_s'] / 3600:.2f} h)"),
         ("max depth", f"{s['max_depth_m'] / FT:.1f} ft"),
-        ("distance run", f"{s['distance_run_m'] / 1852:.2f} nmi"),
+        ("distance run", f"{s['distance_run_m'] / NMI:.2f} nmi"),
         ("final position error", f"{s['final_position_error_m']:.1f} m (estimate - truth)"),
         ("recovery point", f"{opt(s['completion_distance_to_recovery_m'], '.0f')} m at completion, "
                            f"{opt(s['final_distance_to_recovery_m'], '.0f')} m at the end (truth)"),

@@ -71,7 +71,7 @@ def _units(dimension: str) -> dict[str, float]:
         raise ValueError(f"unknown dimension {dimension!r}; known: {', '.join(UNITS)}") from None
 
 
-def parse_quantity(text: str | float, dimension: str) -> float:
+def parse_quantity(text: str | float, dimension: str, example_unit: str | None = None) -> float:
     """Read a number with its unit and return it in SI.
 
     Parameters
@@ -83,6 +83,8 @@ def parse_quantity(text: str | float, dimension: str) -> float:
     dimension
         A key of :data:`UNITS`: ``"length"``, ``"speed"``, ``"angle"``, ``"time"``,
         ``"rate"``, ``"mass"``, ``"force"``, ``"rpm"``.
+    example_unit
+        The unit messages suggest (default: the dimension's last).
 
     Returns
     -------
@@ -96,7 +98,8 @@ def parse_quantity(text: str | float, dimension: str) -> float:
     """
     units = _units(dimension)
     allowed = ", ".join(units)
-    example = f"5{list(units)[-1] if len(units) > 1 else ''}"
+    suggest = example_unit or (list(units)[-1] if len(units) > 1 else "")
+    example = f"5{suggest}"
     if isinstance(text, (int, float)) and not isinstance(text, bool):
         value = float(text)
         if not math.isfinite(value):
@@ -111,8 +114,8 @@ def parse_quantity(text: str | float, dimension: str) -> float:
         raise UfssError(f"{str(text)!r} is not a finite {dimension}")
     if not unit:
         if len(units) > 1:
-            raise UfssError(f"{str(text)!r} has no unit; write e.g. {m.group(1)}"
-                            f"{list(units)[-1]} (units: {allowed})")
+            raise UfssError(f"{str(text)!r} has no unit; write e.g. {m.group(1)}{suggest} "
+                            f"(units: {allowed})")
         unit = next(iter(units))
     if unit not in units:
         raise UfssError(f"{str(text)!r}: {unit!r} is not a {dimension} unit; allowed: {allowed}")
@@ -184,7 +187,7 @@ class Quantity:
 
     def __call__(self, text: str) -> float:
         try:
-            return self.check(parse_quantity(text, self.dimension), text)
+            return self.check(parse_quantity(text, self.dimension, self.unit), text)
         except UfssError as exc:
             raise argparse.ArgumentTypeError(str(exc)) from None
 

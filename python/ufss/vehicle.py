@@ -1,8 +1,8 @@
 """Vehicle simulation: load a vehicle, trim, linearize, run open loop and standard manoeuvres.
 
 The numerics are in Rust (``ufss_sim::vehicle``); this module converts units, names things
-and shapes the results. SI inside (m, s, rad, kg, N); :func:`parse_quantity` reads the
-paper's units (``5kn``, ``100ft``) at the edge.
+and shapes the results. SI inside (m, s, rad, kg, N); :func:`ufss.units.parse_quantity`
+(re-exported here) reads the paper's units (``5kn``, ``100ft``) at the edge.
 
 Examples
 --------
@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .errors import UfssError
+from .units import FT, KN, parse_quantity
 
 __all__ = [
     "Vehicle",
@@ -48,46 +49,6 @@ INPUT_NAMES: tuple[str, ...] = (
 STATE_UNITS: tuple[str, ...] = (
     "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s",
 )
-
-_UNITS: dict[str, dict[str, float]] = {
-    "speed": {"m/s": 1.0, "kn": 1852.0 / 3600.0, "kt": 1852.0 / 3600.0, "ft/s": 0.3048},
-    "length": {"m": 1.0, "ft": 0.3048, "nmi": 1852.0},
-    "angle": {"rad": 1.0, "deg": np.pi / 180.0},
-    "time": {"s": 1.0, "min": 60.0, "h": 3600.0},
-}
-
-
-def parse_quantity(text: str | float, kind: str) -> float:
-    """Read a number with an optional unit suffix and return it in SI.
-
-    Parameters
-    ----------
-    text
-        E.g. ``"5kn"``, ``"100ft"``, ``"2.5 m/s"``, ``"15deg"``; a bare number is SI.
-    kind
-        ``"speed"``, ``"length"``, ``"angle"`` or ``"time"``.
-
-    Returns
-    -------
-    float
-        The value in SI units (m/s, m, rad, s).
-
-    Raises
-    ------
-    UfssError
-        If the text is not a number with one of the allowed units.
-    """
-    if isinstance(text, (int, float)):
-        return float(text)
-    units = _UNITS[kind]
-    m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z/]*)\s*", text)
-    if not m:
-        raise UfssError(f"{text!r} is not a {kind}; write e.g. 5{list(units)[1]} (units: {', '.join(units)})")
-    value, unit = float(m.group(1)), m.group(2) or list(units)[0]
-    if unit not in units:
-        raise UfssError(f"{text!r}: unknown {kind} unit {unit!r}; allowed: {', '.join(units)}")
-    return value * units[unit]
-
 
 @dataclass(frozen=True)
 class Trim:
@@ -132,9 +93,9 @@ class Trim:
         """The trim in SI and in the paper's units, JSON-ready."""
         return {
             "speed_m_s": self.speed,
-            "speed_kn": self.speed / (1852.0 / 3600.0),
+            "speed_kn": self.speed / KN,
             "depth_m": float(self.x[2]),
-            "depth_ft": float(self.x[2] / 0.3048),
+            "depth_ft": float(self.x[2] / FT),
             "rpm": self.rpm,
             "pitch_deg": float(np.degrees(self.x[4])),
             "roll_deg": float(np.degrees(self.x[3])),
@@ -431,7 +392,7 @@ _CONTROL_KEYS = ("upper_rudder", "lower_rudder", "port_elevator", "starboard_ele
 
 def simulate(vehicle: Vehicle, controls: Mapping[str, ArrayLike] | None = None,
              duration: float = 60.0, *, step: float = 0.1, record_every: int = 1,
-             initial: str = "trim", speed: float = 5.0 * 1852.0 / 3600.0, depth: float = 30.48,
+             initial: str = "trim", speed: float = 5.0 * KN, depth: float = 100.0 * FT,
              heading: float = 0.0, x0: ArrayLike | None = None,
              ocean: Mapping[str, Any] | None = None,
              sensors: bool | Mapping[str, Any] | None = None, seed: int = 0) -> SimulationResult:
@@ -498,7 +459,17 @@ def simulate(vehicle: Vehicle, controls: Mapping[str, ArrayLike] | None = None,
             v = np.full(n, float(v[0]))
         if v.shape != (n,):
             raise UfssError(f"controls[{k!r}]: expected {n} values (one per time), got shape {v.shape}")
+        if not np.isfinite(v).all():
+            raise UfssError(f"controls[{k!r}]: values must be finite")
         cols[k] = v
+    if not np.isfinite(t).all():
+        raise UfssError("controls['t']: times must be finite")
+    if "rpm" in cols:
+        top = float(vehicle.summary()["max_rpm"])
+        bad = np.flatnonzero((cols["rpm"] < 0.0) | (cols["rpm"] > top))
+        if bad.size:
+            raise UfssError(f"controls['rpm']: {cols['rpm'][bad[0]]:g} rpm at t = {t[bad[0]]:g} s; "
+                            f"{vehicle.name}'s motor runs 0 to {top:g} rpm")
     rows = np.full((n, 7), np.nan)
     mixed = any(k in cols for k in ("rudder", "elevator", "roll"))
     single = any(k in cols for k in _CONTROL_KEYS[:4])
@@ -513,6 +484,13 @@ def simulate(vehicle: Vehicle, controls: Mapping[str, ArrayLike] | None = None,
             if k in cols:
                 fins[:, j] += cols[k]
         rows[:, :4] = fins
+        limits = np.asarray(vehicle.summary()["fin_limits_rad"], dtype=float)
+        over = ~(np.abs(fins) <= limits + 1e-12)
+        if over.any():
+            i, j = np.argwhere(over)[0]
+            raise UfssError(f"controls: {_CONTROL_KEYS[j]} {np.degrees(fins[i, j]):.3f} deg at "
+                            f"t = {t[i]:g} s is beyond {vehicle.name}'s fin limit of "
+                            f"{np.degrees(limits[j]):.3f} deg")
     for j, k in enumerate(_CONTROL_KEYS[4:], start=4):
         if k in cols:
             rows[:, j] = cols[k]

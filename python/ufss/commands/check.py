@@ -13,9 +13,8 @@ from typing import Any
 
 from .. import _core
 from ..errors import UfssError
-
-FT = 0.3048
-NMI = 1852.0
+from ..units import FT, NMI
+from .options import name
 
 
 def check_mission(path: str) -> dict[str, Any]:
@@ -79,8 +78,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         The top-level parser's sub-parsers.
     """
     p = subparsers.add_parser("check", help="validate a mission control table file")
-    p.add_argument("mission", help="path to a mission TOML file (e.g. missions/survey.toml)")
-    p.add_argument("--scenario", default=None,
+    p.add_argument("mission", type=name("a mission file"), help="path to a mission TOML file (e.g. missions/survey.toml)")
+    p.add_argument("--scenario", type=name("a scenario file"), default=None,
                    help="also validate this scenario file (scenarios/*.toml) against the mission")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)

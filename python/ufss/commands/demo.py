@@ -10,6 +10,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import UfssError
+from .options import path
 from .run import execute
 
 _ROOT = Path(__file__).resolve().parents[3]
@@ -28,7 +29,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         The top-level parser's sub-parsers.
     """
     p = subparsers.add_parser("demo", help="fly the shipped survey on the UFSS vehicle (seed 0)")
-    p.add_argument("--out", type=Path, default=Path("out") / "demo",
+    p.add_argument("--out", type=path("an output directory"), default=Path("out") / "demo",
                    help="output directory; default out/demo")
     p.set_defaults(func=main)
 

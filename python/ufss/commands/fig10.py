@@ -10,7 +10,12 @@ import csv
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from ..errors import UfssError
 from ..io import staged_output
+from ..units import DEG, quantity
+from .options import SEED_MAX, name, number, path
 
 CASES: dict[str, list[str]] = {"fig10": ["A12", "A13"], "fig10_3param": ["A12", "A13", "B11"]}
 
@@ -27,13 +32,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "fig10",
         help="reproduce the paper's Fig. 10 (parameter identification from simulated data)",
     )
-    p.add_argument("--out", type=Path, default=Path("fig10_out"), help="output directory")
-    p.add_argument("--model", default="ufss_depth", help="model file or name in models/")
-    p.add_argument("--seed", type=int, default=10)
-    p.add_argument("--duration", type=float, default=600.0, help="simulated data length (s)")
-    p.add_argument("--amplitude", type=float, default=2.0, help="square-wave elevator (deg)")
-    p.add_argument("--period", type=float, default=60.0, help="square-wave period (s)")
+    p.add_argument("--out", type=path("an output directory"), default=Path("fig10_out"),
+                   help="output directory; default fig10_out")
+    p.add_argument("--model", type=name("a model file or name"), default="ufss_depth",
+                   help="model file or name in models/; default ufss_depth")
+    p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=10,
+                   help="simulation seed, 0 to 2^64-1; default 10")
+    p.add_argument("--duration", type=quantity("time", "a data length", "s", 0.0, 24 * 3600.0,
+                                               low_open=True), default=600.0,
+                   help="simulated data length with unit (s, min, h), up to 24 h; default 600s")
+    p.add_argument("--amplitude", type=quantity("angle", "an elevator amplitude", "deg", 0.0,
+                                                low_open=True), default=2.0 * DEG,
+                   help="square-wave elevator with unit (deg, rad), over 0 up to the UFSS fin "
+                        "limit; default 2deg")
+    p.add_argument("--period", type=quantity("time", "a square-wave period", "s", 0.0,
+                                             low_open=True), default=60.0,
+                   help="square-wave period with unit (s, min), up to the data length; "
+                        "default 60s")
     p.set_defaults(func=run)
+
+
+def amplitude_deg(args: argparse.Namespace) -> float:
+    """``--amplitude`` in deg (the model's unit), checked against the UFSS fin limit."""
+    from ..vehicle import Vehicle
+    from .trim import fin_limit
+
+    return float(np.degrees(fin_limit(Vehicle.load("ufss"), "--amplitude", args.amplitude)))
 
 
 def run_case(model: str, params: list[str], args: argparse.Namespace) -> dict[str, Any]:
@@ -62,7 +86,7 @@ def run_case(model: str, params: list[str], args: argparse.Namespace) -> dict[st
         params,
         duration_s=args.duration,
         seed=args.seed,
-        amplitude=args.amplitude,
+        amplitude=amplitude_deg(args),
         period_s=args.period,
     )
 
@@ -82,6 +106,10 @@ def run(args: argparse.Namespace) -> int:
     """
     from ..identify import model_path, plot_history, write_json
 
+    amplitude_deg(args)
+    if args.period > args.duration:
+        raise UfssError(f"--period: {args.period:g} s is longer than --duration "
+                        f"({args.duration:g} s): the elevator would never switch")
     model = str(model_path(args.model))
     summary: dict[str, Any] = {}
     with staged_output(args.out) as tmp:

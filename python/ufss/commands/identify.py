@@ -11,6 +11,8 @@ import argparse
 from pathlib import Path
 
 from ..io import staged_output
+from ..units import quantity
+from .options import name, number, path
 
 
 def _fmt(v: float | None) -> str:
@@ -36,17 +38,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "cell is a missing sample. Rows must lie on the model's fine grid (gaps allowed)."
         ),
     )
-    p.add_argument("log", type=Path, help="CSV log")
-    p.add_argument("--model", required=True, help="model file (TOML) or name in models/")
-    p.add_argument("--out", type=Path, default=Path("identify_out"), help="output directory")
+    p.add_argument("log", type=path("a CSV log"), help="CSV log")
+    p.add_argument("--model", type=name("a model file or name"), required=True,
+                   help="model file (TOML) or name in models/")
+    p.add_argument("--out", type=path("an output directory"), default=Path("identify_out"),
+                   help="output directory; default identify_out")
     p.add_argument("--scheme", choices=["batch", "per_measurement"], default="batch")
     p.add_argument("--covariance", choices=["ud", "conventional", "joseph"], default="ud")
     p.add_argument("--dtype", choices=["f64", "f32"], default="f64")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--gate", type=float, default=None, help="residual gate (sigmas)")
+    g.add_argument("--gate", type=number(float, "a residual gate (sigmas)", 0.0, 1e3,
+                                         low_open=True), default=None,
+                   help="residual gate in sigmas, over 0 up to 1000; default the model file's")
     g.add_argument("--no-gate", action="store_true", help="accept every measurement")
-    p.add_argument("--holdout", type=float, default=0.2, help="held-out tail fraction")
-    p.add_argument("--horizon", type=float, default=10.0, help="fit prediction horizon (s)")
+    p.add_argument("--holdout", type=number(float, "a held-out fraction", 0.0, 0.95,
+                                            high_open=True), default=0.2,
+                   help="held-out tail fraction, 0 to under 0.95; default 0.2")
+    p.add_argument("--horizon", type=quantity("time", "a prediction horizon", "s", 0.0, 3600.0,
+                                              low_open=True), default=10.0,
+                   help="fit prediction horizon with unit (s, min), up to 1 h; default 10s")
     p.add_argument("--trim", choices=["none", "mean"], default="none")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.set_defaults(func=run)

@@ -9,7 +9,7 @@
 - Consistency: final parameter NEES over many seeds and the fraction with truth inside
   +-2 sigma.
 
-Writes ``DIR/study.json`` and ``DIR/study.md`` and prints the summary.
+Writes ``DIR/study.json`` and ``DIR/study.md``, prints the summary and where it wrote.
 """
 
 from __future__ import annotations
@@ -20,9 +20,12 @@ from pathlib import Path
 from typing import Any
 
 from ..io import staged_output
+from .options import name, number, path
 
 PARAMS2 = ["A12", "A13"]
 PARAMS3 = ["A12", "A13", "B11"]
+#: Most seeds a study option takes (a bound on the run time).
+SEEDS_MAX = 10_000
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -37,12 +40,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "identify-study",
         help="wild-point, word-length and consistency studies of the identifier",
     )
-    p.add_argument("--out", type=Path, default=Path("identify_study_out"))
-    p.add_argument("--model", default="ufss_depth")
-    p.add_argument("--seeds", type=int, default=100, help="seeds of the consistency study")
-    p.add_argument("--wild-seeds", type=int, default=20)
-    p.add_argument("--fig10-seeds", type=int, default=20)
-    p.add_argument("--hours", type=float, default=2.0, help="word-length log length (h)")
+    p.add_argument("--out", type=path("an output directory"), default=Path("identify_study_out"),
+                   help="output directory; default identify_study_out")
+    p.add_argument("--model", type=name("a model file or name"), default="ufss_depth",
+                   help="model file or name in models/; default ufss_depth")
+    p.add_argument("--seeds", type=number(int, "a number of seeds", 1, SEEDS_MAX), default=100,
+                   help=f"seeds of the consistency study, 1 to {SEEDS_MAX}; default 100")
+    p.add_argument("--wild-seeds", type=number(int, "a number of seeds", 1, SEEDS_MAX),
+                   default=20, help=f"seeds of the wild-point study, 1 to {SEEDS_MAX}; default 20")
+    p.add_argument("--fig10-seeds", type=number(int, "a number of seeds", 1, SEEDS_MAX),
+                   default=20, help=f"seeds of the Fig. 10 runs, 1 to {SEEDS_MAX}; default 20")
+    p.add_argument("--hours", type=number(float, "a log length in hours", 1.0 / 60.0, 24.0),
+                   default=2.0,
+                   help="word-length log length in hours (the option names its unit), 1/60 to "
+                        "24; default 2")
     p.set_defaults(func=run)
 
 
@@ -217,4 +228,5 @@ def run(args: argparse.Namespace) -> int:
         write_json(tmp / "study.json", doc)
         (tmp / "study.md").write_text(text + "\n")
     print(text)
+    print(f"wrote {args.out}/study.json, study.md")
     return 0

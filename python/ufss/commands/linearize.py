@@ -8,8 +8,13 @@ import json
 
 import numpy as np
 
-from ..vehicle import Vehicle, parse_quantity
-from .trim import add_flight_arguments
+from ..errors import UfssError
+from ..units import DEG, quantity
+from ..vehicle import Vehicle
+from .trim import add_flight_arguments, fin_limit, flight_point, trim_error
+
+#: Square-wave period of the depth-model fit: 2 s (two samples of the 1 Hz model) to 10 min.
+PERIOD = quantity("time", "a square-wave period", "s", 2.0, 600.0)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -27,8 +32,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--depth-model", action="store_true",
                    help="the seed paper's 5-state depth/pitch model (x1, pitch rate, pitch, depth rate, depth; "
                         "deg, ft, s) fitted to the 6-DOF response to a square-wave elevator, with fit %% per output")
-    p.add_argument("--amplitude", type=float, default=2.0, help="square-wave elevator amplitude (deg) for --depth-model")
-    p.add_argument("--period", type=float, default=60.0, help="square-wave period (s) for --depth-model")
+    p.add_argument("--amplitude", type=quantity("angle", "an elevator amplitude", "deg", 0.0,
+                                                low_open=True), default=2.0 * DEG,
+                   help="square-wave elevator amplitude with unit (deg, rad) for --depth-model, "
+                        "up to the fins' limit; default 2deg")
+    p.add_argument("--period", type=PERIOD, default=60.0,
+                   help="square-wave period with unit (s, min) for --depth-model, 2 s to 10 min; "
+                        "default 60s")
     p.set_defaults(func=run)
 
 
@@ -46,13 +56,13 @@ def run(args: argparse.Namespace) -> int:
         Exit status.
     """
     v = Vehicle.load(args.vehicle)
+    speed, depth, heading = flight_point(v, args)
     if args.depth_model:
-        return run_depth_model(v, args)
-    lin = v.linearize(
-        parse_quantity(args.speed, "speed"),
-        parse_quantity(args.depth, "length"),
-        parse_quantity(args.heading, "angle"),
-    )
+        return run_depth_model(v, args, speed, depth)
+    try:
+        lin = v.linearize(speed, depth, heading)
+    except UfssError as exc:
+        raise trim_error(v, speed, exc) from None
     if args.plane == "depth":
         A, B, states = lin.depth_plane()
         inputs: tuple[str, ...] = ("elevator",)
@@ -91,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_depth_model(v: Vehicle, args: argparse.Namespace) -> int:
+def run_depth_model(v: Vehicle, args: argparse.Namespace, speed: float, depth: float) -> int:
     """Fit and print the 5-state depth/pitch model.
 
     Parameters
@@ -100,14 +110,19 @@ def run_depth_model(v: Vehicle, args: argparse.Namespace) -> int:
         The vehicle.
     args
         Parsed arguments.
+    speed, depth
+        The trim (m/s, m).
 
     Returns
     -------
     int
         Exit status.
     """
-    m = v.depth_model(parse_quantity(args.speed, "speed"), parse_quantity(args.depth, "length"),
-                      amplitude_deg=args.amplitude, period_s=args.period)
+    amplitude_deg = float(np.degrees(fin_limit(v, "--amplitude", args.amplitude)))
+    try:
+        m = v.depth_model(speed, depth, amplitude_deg=amplitude_deg, period_s=args.period)
+    except UfssError as exc:
+        raise trim_error(v, speed, exc) from None
     A, B = np.asarray(m["A"]), np.asarray(m["B"])
     d = {
         "vehicle": v.name,
@@ -120,7 +135,7 @@ def run_depth_model(v: Vehicle, args: argparse.Namespace) -> int:
         "A": A.tolist(),
         "B": B.tolist(),
         "fit_percent": dict(zip(m["outputs"], m["fit_percent"])),
-        "excitation": {"amplitude_deg": args.amplitude, "period_s": args.period},
+        "excitation": {"amplitude_deg": amplitude_deg, "period_s": args.period},
     }
     if args.json:
         print(json.dumps(d, indent=2))

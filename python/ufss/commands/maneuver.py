@@ -5,16 +5,26 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import UfssError
 from ..io import staged_output
-from ..vehicle import SimulationResult, Vehicle, parse_quantity
-from .trim import add_flight_arguments
+from ..units import DEG, FT, KN, quantity
+from ..vehicle import SimulationResult, Vehicle
+from .options import path
+from .trim import add_flight_arguments, fin_limit, flight_point, rpm_limit, trim_error
 
 KINDS = ("turning-circle", "zigzag", "pitch-step", "speed-run")
+#: Default fin amplitude per manoeuvre (rad): 15 deg rudder (ITTC), and a 2 deg elevator step
+#: for the pitch step, which in the default 60 s climbs the UFSS about 21 m from 100 ft and
+#: keeps it submerged (15 deg broached it at 25 s, 5 deg at 47 s).
+AMPLITUDE = {"turning-circle": 15.0 * DEG, "zigzag": 15.0 * DEG, "pitch-step": 2.0 * DEG,
+             "speed-run": 0.0}
+#: A depth this shallow (m) counts as reaching the surface (the hull's top breaks it).
+SURFACE_M = 0.5
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -28,15 +38,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("maneuver", help="run a standard open-loop manoeuvre from trim")
     add_flight_arguments(p)
     p.add_argument("kind", choices=KINDS, help="the manoeuvre")
-    p.add_argument("--amplitude", default="15deg",
-                   help="rudder (turning circle, zigzag) or elevator (pitch step) deflection; default 15deg")
-    p.add_argument("--rpm", type=float, default=None,
-                   help="shaft speed: the target of speed-run (required there), else held (default trim)")
-    p.add_argument("--duration", default=None, help="simulated time with unit (s, min); default per manoeuvre")
-    p.add_argument("--step", type=float, default=0.1, help="integration step (s)")
+    p.add_argument("--amplitude", type=quantity("angle", "a fin amplitude", "deg", 0.0,
+                                                low_open=True), default=None,
+                   help="rudder (turning circle, zigzag) or elevator (pitch step) deflection with "
+                        "unit (deg, rad), up to the vehicle's fin limit; default 15deg, pitch "
+                        "step 2deg")
+    p.add_argument("--rpm", type=quantity("rpm", "a shaft speed", "rpm", 0.0), default=None,
+                   help="shaft speed (rpm), 0 to the vehicle's maximum: the target of speed-run "
+                        "(required there), else held (default trim)")
+    p.add_argument("--duration", type=quantity("time", "a duration", "s", 0.0, 6 * 3600.0,
+                                               low_open=True), default=None,
+                   help="simulated time with unit (s, min, h), over 10 s (the fin step) up to "
+                        "6 h; default per manoeuvre (600s, zigzag 300s, pitch step 60s)")
+    p.add_argument("--step", type=quantity("time", "an integration step", "s", 0.0, 1.0,
+                                           low_open=True), default=0.1,
+                   help="integration step with unit (s), up to 1 s; default 0.1s")
     p.add_argument("--no-depth-hold", action="store_true",
                    help="fix the elevator at trim instead of holding depth with the paper's Phase I law")
-    p.add_argument("--out", type=Path, default=None, help="directory for the figure, CSV and JSON")
+    p.add_argument("--out", type=path("an output directory"), default=None,
+                   help="directory for the figure, CSV and JSON")
     p.set_defaults(func=run)
 
 
@@ -92,6 +112,24 @@ def figure(res: SimulationResult, kind: str, title: str, path: Path) -> None:
     plt.close(fig)
 
 
+def warn_surface(res: SimulationResult, who: str) -> None:
+    """Warn on standard error when the vehicle reached the surface during the run.
+
+    Parameters
+    ----------
+    res
+        The run.
+    who
+        Prefix of the message (``ufss maneuver pitch-step``).
+    """
+    depth = res.signals["depth"]
+    hit = np.flatnonzero(depth <= SURFACE_M)
+    if hit.size:
+        print(f"{who}: warning: the vehicle reached the surface at t = {res.time[hit[0]]:.1f} s "
+              f"(depth {depth[hit[0]]:.2f} m); the run past it is not level-flight physics",
+              file=sys.stderr)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run and report.
 
@@ -107,14 +145,24 @@ def run(args: argparse.Namespace) -> int:
     """
     v = Vehicle.load(args.vehicle)
     if args.kind == "speed-run" and args.rpm is None:
-        raise UfssError("speed-run needs --rpm (the shaft speed to run at)")
-    speed = parse_quantity(args.speed, "speed")
-    depth = parse_quantity(args.depth, "length")
-    amp = parse_quantity(args.amplitude, "angle")
-    dur = None if args.duration is None else parse_quantity(args.duration, "time")
+        raise UfssError("--rpm: speed-run needs --rpm (the shaft speed to run at)")
+    speed, depth, _ = flight_point(v, args)
+    amp = fin_limit(v, "--amplitude",
+                    AMPLITUDE[args.kind] if args.amplitude is None else args.amplitude)
+    if args.rpm is not None:
+        rpm_limit(v, "--rpm", args.rpm)
+    dur = args.duration
+    if dur is not None and args.kind != "speed-run" and dur <= 10.0 + args.step:
+        raise UfssError(f"--duration: {dur:g} s; {args.kind} steps the fins at 10 s: give more "
+                        f"than {10.0 + args.step:g} s")
+    try:
+        v.trim(speed, depth)
+    except UfssError as exc:
+        raise trim_error(v, speed, exc) from None
     res = v.maneuver(args.kind, speed, depth, amp, rpm=args.rpm, duration=dur, step=args.step,
                      depth_hold=not args.no_depth_hold)
-    title = (f"{v.name} {args.kind}: {speed / (1852 / 3600):.2f} kn, {depth / 0.3048:.0f} ft, "
+    warn_surface(res, f"ufss maneuver {args.kind}")
+    title = (f"{v.name} {args.kind}: {speed / KN:.2f} kn, {depth / FT:.0f} ft, "
              f"amplitude {np.degrees(amp):.1f} deg" + (f", {args.rpm:.0f} rpm" if args.rpm else ""))
     out = {"vehicle": v.name, "maneuver": args.kind, "speed_m_s": speed, "depth_m": depth,
            "depth_hold": not args.no_depth_hold,

@@ -25,8 +25,9 @@ import numpy as np
 
 from ..errors import UfssError
 from ..io import staged_output
-from ..run import CONTROLLERS, FIXES, FT, RunResult, file_columns, run as fly, summary_rows
-from ..vehicle import parse_quantity
+from ..run import CONTROLLERS, FIXES, RunResult, file_columns, run as fly, summary_rows
+from ..units import FT, KN, format_quantity, parse_quantity
+from .options import SEED_MAX, name, number, path
 
 def figure(res: RunResult, path: Path) -> None:
     """Track (lon/lat, waypoints, fixes), depth profile, heading and fins.
@@ -122,12 +123,45 @@ def write_outputs(res: RunResult, out: Path, wall_s: float) -> list[Path]:
 
 
 def parse_current(text: str) -> tuple[float, float]:
-    """``"N,E"`` with optional units (``0.1kn,0.2kn``; bare numbers m/s)."""
+    """``"N,E"``, each with its unit (``0.1kn,0.2kn``, ``0.05m/s,0m/s``): an argparse
+    ``type=``."""
     parts = text.split(",")
     if len(parts) != 2:
-        raise UfssError(f"--current {text!r}: give NORTH,EAST, e.g. 0.1kn,0.2kn")
-    n, e = (parse_quantity(p.strip(), "speed") for p in parts)
+        raise argparse.ArgumentTypeError(f"{text!r}: give NORTH,EAST with units, e.g. 0.1kn,0.2kn")
+    try:
+        n, e = (parse_quantity(p.strip(), "speed", "kn") for p in parts)
+    except UfssError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
     return n, e
+
+
+def check_current(vehicle: str, current: tuple[float, float] | None,
+                  scenario: str | None) -> None:
+    """Refuse a current the vehicle cannot make way against: as fast as its cruise speed
+    (``[vehicle] cruise_speed_m_s``) or faster. The current is ``--current``, else the
+    scenario's.
+
+    Raises
+    ------
+    UfssError
+        Naming ``--current`` or the scenario file.
+    """
+    from ..vehicle import Vehicle
+    from .check import check_scenario
+
+    where = "--current"
+    if current is None:
+        if scenario is None:
+            return
+        current = tuple(check_scenario(scenario)["current_ne_m_s"])  # type: ignore[assignment]
+        where = f"{scenario}: current"
+    v = Vehicle.load(vehicle)
+    cruise = v.summary().get("cruise_speed_m_s")
+    speed = float(np.hypot(*current))
+    if cruise is not None and speed >= cruise:
+        raise UfssError(f"{where}: {format_quantity(speed, 'speed', 'kn')} is as fast as "
+                        f"{v.name}'s cruise speed of {format_quantity(cruise, 'speed', 'kn')} or "
+                        "faster: the vehicle could not make way against it")
 
 
 def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
@@ -156,20 +190,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         The top-level parser's sub-parsers.
     """
     p = subparsers.add_parser("run", help="fly a mission with the flight CCS on the 6-DOF vehicle")
-    p.add_argument("mission", help="mission TOML file (e.g. missions/survey.toml)")
-    p.add_argument("--vehicle", default="ufss", help="shipped vehicle name or TOML path; default ufss")
+    p.add_argument("mission", type=name("a mission file"),
+                   help="mission TOML file (e.g. missions/survey.toml)")
+    p.add_argument("--vehicle", type=name("a vehicle name or file"), default="ufss",
+                   help="shipped vehicle name or TOML path; default ufss")
     p.add_argument("--controller", choices=CONTROLLERS, default="classical",
                    help="flight controller: the paper's Phase I classical autopilots; default classical")
-    p.add_argument("--seed", type=int, default=0, help="sensor-noise and fix-error seed; default 0")
-    p.add_argument("--scenario", default=None,
+    p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=0,
+                   help="sensor-noise and fix-error seed, 0 to 2^64-1; default 0")
+    p.add_argument("--scenario", type=name("a scenario file"), default=None,
                    help="scenario TOML file (scenarios/*.toml): current, receiver, sensor faults, "
                         "acoustic commands; default calm water, no faults, no commands")
     p.add_argument("--fix", choices=FIXES, default=None,
                    help="position-fix receiver; default the scenario's, else omega")
-    p.add_argument("--current", default=None,
-                   help="uniform current NORTH,EAST with units (e.g. 0.1kn,0.2kn; bare m/s); "
-                        "default the scenario's, else 0,0")
-    p.add_argument("--out", type=Path, default=None,
+    p.add_argument("--current", type=parse_current, default=None,
+                   help="uniform current NORTH,EAST, each with its unit (kn, m/s, ft/s; e.g. "
+                        "0.1kn,0.2kn), slower than the vehicle's cruise speed; default the "
+                        "scenario's, else 0kn,0kn")
+    p.add_argument("--out", type=path("an output directory"), default=None,
                    help="output directory; default out/run-<mission>-seed<N>")
     p.set_defaults(func=main)
 
@@ -187,7 +225,8 @@ def main(args: argparse.Namespace) -> int:
     int
         Exit status.
     """
-    current = None if args.current is None else parse_current(args.current)
+    current = args.current
+    check_current(args.vehicle, current, args.scenario)
     out = args.out or Path("out") / f"run-{Path(args.mission).stem}-seed{args.seed}"
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
                    args.controller)

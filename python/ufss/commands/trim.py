@@ -77,6 +77,25 @@ def flight_point(v: Vehicle, args: argparse.Namespace) -> tuple[float, float, fl
     return out[0], out[1], float(args.heading)
 
 
+def fin_limit(v: Vehicle, option: str, angle: float) -> float:
+    """``angle`` (rad) if within the vehicle's smallest fin deflection limit, else an error
+    naming ``option``."""
+    limit = min(v.summary()["fin_limits_rad"])
+    if not abs(angle) <= limit:
+        raise UfssError(f"{option}: {format_quantity(angle, 'angle', 'deg')} is beyond "
+                        f"{v.name}'s fin limit of {format_quantity(limit, 'angle', 'deg')}")
+    return angle
+
+
+def rpm_limit(v: Vehicle, option: str, rpm: float) -> float:
+    """``rpm`` if within 0 to the vehicle's maximum shaft speed, else an error naming
+    ``option``."""
+    top = float(v.summary()["max_rpm"])
+    if not 0.0 <= rpm <= top:
+        raise UfssError(f"{option}: {rpm:g} rpm; {v.name}'s motor runs 0 to {top:g} rpm")
+    return rpm
+
+
 def trim_error(v: Vehicle, speed: float, exc: UfssError) -> UfssError:
     """The trim's refusal, naming the option: the speed (the only thing a trim can miss)."""
     return UfssError(f"--speed: {format_quantity(speed, 'speed', 'kn')} "

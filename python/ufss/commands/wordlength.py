@@ -9,6 +9,12 @@ from pathlib import Path
 
 from ..errors import UfssError
 from ..io import staged_output, write_columns_csv
+from .options import SEED_MAX, number, path
+
+#: Longest long run (steps of 1 s), ten times the default.
+STEPS_MAX = 10_000_000
+#: Default checkpoint spacing (steps), or the run length when shorter.
+CHECK_EVERY = 10_000
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,10 +36,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "wordlength.png."
         ),
     )
-    p.add_argument("--out", type=Path, default=Path("out/wordlength"), help="output directory (default out/wordlength)")
-    p.add_argument("--steps", type=int, default=1_000_000, help="long-run length in 1 s steps (default 1,000,000)")
-    p.add_argument("--check-every", type=int, default=10_000, help="long-run checkpoint spacing (default 10,000)")
-    p.add_argument("--seed", type=int, default=0, help="long-run noise seed (default 0)")
+    p.add_argument("--out", type=path("an output directory"), default=Path("out/wordlength"),
+                   help="output directory (default out/wordlength)")
+    p.add_argument("--steps", type=number(int, "a number of steps", 1, STEPS_MAX),
+                   default=1_000_000,
+                   help=f"long-run length in 1 s steps, 1 to {STEPS_MAX:,} (default 1,000,000)")
+    p.add_argument("--check-every", type=number(int, "a checkpoint spacing", 1, STEPS_MAX),
+                   default=None,
+                   help=f"long-run checkpoint spacing in steps, 1 to --steps (default "
+                        f"{CHECK_EVERY:,}, or --steps when fewer)")
+    p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=0,
+                   help="long-run noise seed, 0 to 2^64-1 (default 0)")
     p.set_defaults(func=main)
 
 
@@ -52,15 +65,13 @@ def main(args: argparse.Namespace) -> int:
     """
     from .. import wordlength
 
-    if args.steps < 1:
-        raise UfssError(f"--steps: {args.steps} must be >= 1")
-    if args.check_every < 1 or args.check_every > args.steps:
-        raise UfssError(f"--check-every: {args.check_every} must be between 1 and --steps ({args.steps})")
-    if args.seed < 0:
-        raise UfssError(f"--seed: {args.seed} must be >= 0")
+    check_every = min(CHECK_EVERY, args.steps) if args.check_every is None else args.check_every
+    if check_every > args.steps:
+        raise UfssError(f"--check-every: {check_every} is more than --steps ({args.steps}); "
+                        f"allowed 1 to {args.steps}")
     with staged_output(args.out) as tmp:
         t0 = time.perf_counter()
-        study = wordlength.run(steps=args.steps, check_every=args.check_every, seed=args.seed)
+        study = wordlength.run(steps=args.steps, check_every=check_every, seed=args.seed)
         elapsed = time.perf_counter() - t0
         write_columns_csv(tmp / "ill_conditioned.csv", study.ill.to_dict("list"))
         write_columns_csv(tmp / "long_run.csv", study.long.to_dict("list"))
