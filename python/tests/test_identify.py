@@ -177,7 +177,7 @@ def test_cli_bad_model_names_key(run_cli, log_csv: Path, tmp_path: Path, capsys)
 
 def test_cli_fig10(run_cli, tmp_path: Path, capsys) -> None:
     out = tmp_path / "f"
-    assert run_cli(["fig10", "--out", str(out), "--duration", "300"]) == 0
+    assert run_cli(["fig10", "--out", str(out), "--duration", "300s"]) == 0
     for f in ("fig10.png", "fig10_history.csv", "fig10_3param.png", "fig10_3param_history.csv"):
         assert (out / f).is_file()
     s = json.loads((out / "fig10.json").read_text())

@@ -113,13 +113,10 @@ def test_cli_bad_input_exits_2_and_writes_nothing(small: Path, tmp_path: Path,
     assert main(["run", str(tmp_path / "missing.toml"), "--out", str(out)]) == 2
     assert "missing.toml" in capsys.readouterr().err
     assert main(["run", str(small), "--current", "0.1", "--out", str(out)]) == 2
-    with pytest.raises(SystemExit) as e:
-        main(["run", str(small), "--controller", "lqr", "--out", str(out)])
-    assert e.value.code == 2 and "classical" in capsys.readouterr().err
+    assert main(["run", str(small), "--controller", "lqr", "--out", str(out)]) == 2
+    assert "classical" in capsys.readouterr().err
     assert not (tmp_path / "new").exists()
-    with pytest.raises(SystemExit) as e:
-        main(["run", str(small), "--seed", "x"])
-    assert e.value.code == 2
+    assert main(["run", str(small), "--seed", "x"]) == 2
 
 
 def test_demo_flies_the_survey(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -99,18 +99,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         Exit status: 0 on success, 2 on bad input (with a one-line message on stderr), 130
         when interrupted (SIGINT), 141 when standard output was closed early (``| head``).
     """
+    argv = join_negative_values(sys.argv[1:] if argv is None else argv)
+    command = next((a for a in argv if not a.startswith("-")), "")
     try:
-        args = build_parser().parse_args(
-            join_negative_values(sys.argv[1:] if argv is None else argv))
-    except SystemExit as exc:  # --help, or a bad argument (already reported)
-        return exc.code if isinstance(exc.code, int) else 2
-    try:
-        return int(args.func(args) or 0)
-    except UfssError as exc:
-        print(f"ufss {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return _dispatch(argv)
     except KeyboardInterrupt:
-        print(f"ufss {args.command}: interrupted", file=sys.stderr)
+        print(f"ufss{' ' + command if command else ''}: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
         # The reader went away (``ufss ... | head``): nothing more to say to it. Point standard
@@ -119,6 +113,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         os.close(devnull)
         return 141
+
+
+def _dispatch(argv: list[str]) -> int:
+    """Parse ``argv`` and run the sub-command; a refusal is one line on standard error."""
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help, or a bad argument (already reported)
+        return exc.code if isinstance(exc.code, int) else 2
+    try:
+        return int(args.func(args) or 0)
+    except UfssError as exc:
+        print(f"ufss {args.command}: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -57,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
     """
     v = Vehicle.load(args.vehicle)
     speed, depth, heading = flight_point(v, args)
+    fin_limit(v, "--amplitude", args.amplitude)
     if args.depth_model:
         return run_depth_model(v, args, speed, depth)
     try:

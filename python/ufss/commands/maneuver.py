@@ -23,8 +23,6 @@ KINDS = ("turning-circle", "zigzag", "pitch-step", "speed-run")
 #: keeps it submerged (15 deg broached it at 25 s, 5 deg at 47 s).
 AMPLITUDE = {"turning-circle": 15.0 * DEG, "zigzag": 15.0 * DEG, "pitch-step": 2.0 * DEG,
              "speed-run": 0.0}
-#: A depth this shallow (m) counts as reaching the surface (the hull's top breaks it).
-SURFACE_M = 0.5
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -112,18 +110,21 @@ def figure(res: SimulationResult, kind: str, title: str, path: Path) -> None:
     plt.close(fig)
 
 
-def warn_surface(res: SimulationResult, who: str) -> None:
-    """Warn on standard error when the vehicle reached the surface during the run.
+def warn_surface(v: Vehicle, res: SimulationResult, who: str) -> None:
+    """Warn on standard error when the vehicle reached the surface during the run (its
+    centre line within half a hull diameter of it).
 
     Parameters
     ----------
+    v
+        The vehicle.
     res
         The run.
     who
         Prefix of the message (``ufss maneuver pitch-step``).
     """
     depth = res.signals["depth"]
-    hit = np.flatnonzero(depth <= SURFACE_M)
+    hit = np.flatnonzero(depth <= 0.5 * float(v.summary()["max_diameter_m"]))
     if hit.size:
         print(f"{who}: warning: the vehicle reached the surface at t = {res.time[hit[0]]:.1f} s "
               f"(depth {depth[hit[0]]:.2f} m); the run past it is not level-flight physics",
@@ -161,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
         raise trim_error(v, speed, exc) from None
     res = v.maneuver(args.kind, speed, depth, amp, rpm=args.rpm, duration=dur, step=args.step,
                      depth_hold=not args.no_depth_hold)
-    warn_surface(res, f"ufss maneuver {args.kind}")
+    warn_surface(v, res, f"ufss maneuver {args.kind}")
     title = (f"{v.name} {args.kind}: {speed / KN:.2f} kn, {depth / FT:.0f} ft, "
              f"amplitude {np.degrees(amp):.1f} deg" + (f", {args.rpm:.0f} rpm" if args.rpm else ""))
     out = {"vehicle": v.name, "maneuver": args.kind, "speed_m_s": speed, "depth_m": depth,

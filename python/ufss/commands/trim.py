@@ -36,8 +36,8 @@ def add_flight_arguments(p: argparse.ArgumentParser) -> None:
                    help="through-water speed with unit (kn, m/s, ft/s); default the vehicle's "
                         "cruise speed (ufss 5kn, remus100 1.5m/s, npsauv 1.5m/s)")
     p.add_argument("--depth", type=DEPTH, default=None,
-                   help="depth with unit (ft, m), 0 to 1500 ft; default the vehicle's cruise "
-                        "depth (ufss 100ft, remus100 10m, npsauv 20m)")
+                   help="depth with unit (ft, m), one hull diameter to 1500 ft; default the "
+                        "vehicle's cruise depth (ufss 100ft, remus100 10m, npsauv 20m)")
     p.add_argument("--heading", type=HEADING, default=0.0,
                    help="heading with unit (deg, rad); default 0deg")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -74,6 +74,11 @@ def flight_point(v: Vehicle, args: argparse.Namespace) -> tuple[float, float, fl
                 raise UfssError(f"--{opt}: {v.name} ({v.source}) has no [vehicle] {key}; "
                                 f"give --{opt}")
         out.append(float(value))
+    least = float(s["max_diameter_m"])
+    if out[1] < least:
+        raise UfssError(f"--depth: {format_quantity(out[1], 'length', 'ft')} is too shallow for "
+                        f"{v.name}: level flight needs the hull under water, at least one hull "
+                        f"diameter ({format_quantity(least, 'length', 'ft')}, {least:g} m)")
     return out[0], out[1], float(args.heading)
 
 
@@ -97,7 +102,8 @@ def rpm_limit(v: Vehicle, option: str, rpm: float) -> float:
 
 
 def trim_error(v: Vehicle, speed: float, exc: UfssError) -> UfssError:
-    """The trim's refusal, naming the option: the speed (the only thing a trim can miss)."""
+    """The trim's refusal, naming the option: the depth is checked before (at least a hull
+    diameter), so what is left is the speed."""
     return UfssError(f"--speed: {format_quantity(speed, 'speed', 'kn')} "
                      f"({speed:.4g} m/s): {exc}")
 
