@@ -78,12 +78,21 @@ def test_simulate_hold_trim_stays_put_and_current_moves_it() -> None:
 
 def test_saturation_is_visible() -> None:
     v = ufss.Vehicle.load("ufss")
-    res = ufss.simulate(v, {"t": [0.0], "rudder": [np.radians(40.0)], "rpm": [500.0]},
+    res = ufss.simulate(v, {"t": [0.0], "rudder": [np.radians(24.0)], "rpm": [200.0]},
                         duration=10.0, speed=5 * KN, depth=100 * FT)
-    assert res.signals["sat_fin_position"].max() == 2  # both rudders beyond 25 deg
-    assert res.signals["sat_fin_rate"].max() >= 1
-    assert res.signals["sat_rpm"].max() == 1
+    assert res.signals["sat_fin_rate"].max() == 2  # both rudders slewing at their rate limit
+    assert res.signals["sat_fin_position"].max() == 0
     assert np.degrees(res.signals["upper_rudder"]).max() <= 25.0 + 1e-9
+
+
+def test_commands_beyond_the_limits_are_refused() -> None:
+    v = ufss.Vehicle.load("ufss")
+    with pytest.raises(UfssError, match="upper_rudder 39.97.* beyond UFSS's fin limit of 25"):
+        ufss.simulate(v, {"t": [0.0], "rudder": [np.radians(40.0)]}, duration=10.0)
+    with pytest.raises(UfssError, match="500 rpm .* 0 to 200 rpm"):
+        ufss.simulate(v, {"t": [0.0], "rpm": [500.0]}, duration=10.0)
+    with pytest.raises(UfssError, match="finite"):
+        ufss.simulate(v, {"t": [0.0], "elevator": [np.nan]}, duration=10.0)
 
 
 def test_simulate_bad_arguments_are_named() -> None:
@@ -102,8 +111,13 @@ def test_parse_quantity() -> None:
     assert parse_quantity("5kn", "speed") == pytest.approx(5 * KN)
     assert parse_quantity("100ft", "length") == pytest.approx(30.48)
     assert parse_quantity("15deg", "angle") == pytest.approx(np.radians(15))
-    with pytest.raises(UfssError, match="unknown speed unit"):
+    with pytest.raises(UfssError, match="'mph' is not a speed unit"):
         parse_quantity("5mph", "speed")
+    with pytest.raises(UfssError, match="has no unit"):
+        parse_quantity("15", "angle")
+    with pytest.raises(UfssError, match="not a finite"):
+        parse_quantity("nan kn", "speed")
+    assert parse_quantity("1500", "rpm") == 1500.0  # one unit: a bare number is that unit
 
 
 def test_cli_trim_json(capsys: pytest.CaptureFixture[str]) -> None:
