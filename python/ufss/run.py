@@ -294,6 +294,19 @@ def file_columns(res: RunResult) -> dict[str, np.ndarray]:
     return out
 
 
+def missed_recovery(res: RunResult) -> float | None:
+    """The true distance (m) from the recovery point when the CCS declared the mission complete,
+    if it is beyond what navigation error explains (the last waypoint's capture radius plus
+    three fix standard deviations); else ``None``. A mission flown against a current it cannot
+    stem "completes" on its estimate tens of kilometres away."""
+    s = res.summary
+    d = s.get("completion_distance_to_recovery_m")
+    if not s["completed"] or d is None or not res.waypoints:
+        return None
+    allowed = float(res.waypoints[-1]["capture_radius_m"]) + 3.0 * float(s.get("fix_sigma_m") or 0.0)
+    return float(d) if d > allowed else None
+
+
 def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
     """The summary as (label, value) rows for printing."""
     s = res.summary
@@ -302,13 +315,16 @@ def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
         return "n/a" if v is None else format(v, fmt)
 
     ce, ct = s["current_estimate_ne_m_s"], s["current_truth_ne_m_s"]
+    missed = missed_recovery(res)
     return [
         ("mission", f"{res.mission} on {res.vehicle}, seed {res.seed}, {res.fix} fixes, "
                     f"scenario {res.scenario}"),
         ("waypoints captured", f"{s['waypoints_captured']} of {s['waypoints_total']}"
                                f" ({s['waypoints_passed']} passed outside the radius"
                                f", {s['waypoints_skipped']} skipped)"),
-        ("outcome", ("completed" if s["completed"] else "not completed")
+        ("outcome", ("not completed" if not s["completed"] else "completed" if missed is None
+                     else f"completed on the CCS's estimate but {missed / 1000:.1f} km from the "
+                          "recovery point (beyond capture radius + 3 fix sigmas)")
          + (f", ABORT ({s['abort']})" if s["abort"] else "")
          + (", surfaced" if s["surfaced"] else ", not at the surface")),
         ("mission time", f"{s['mission_time_s']:.0f} s ({s['mission_time_s'] / 3600:.2f} h)"),

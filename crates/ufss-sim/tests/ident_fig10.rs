@@ -117,3 +117,19 @@ fn fig10_on_the_vehicle_derived_model() {
         assert!(e.abs() < 0.1);
     }
 }
+
+#[test]
+fn fig10_too_short_is_an_error_not_a_panic() {
+    let spec = depth_model();
+    for duration_s in [0.0, 1e-3] {
+        let e = fig10(
+            &spec,
+            &Fig10Options {
+                duration_s,
+                ..Default::default()
+            },
+        )
+        .expect_err("no data");
+        assert!(e.starts_with("duration_s"), "{e}");
+    }
+}

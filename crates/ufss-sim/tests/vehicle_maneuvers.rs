@@ -106,3 +106,93 @@ fn npsauv_steady_speed_matches_healey_model_in_mss() {
     let tr = trim_level(&d, 1.5, 20.0, 0.0).unwrap();
     assert!(tr.x[4].abs() < 1e-6 && tr.residual <= 1e-9);
 }
+
+#[test]
+fn bad_arguments_are_refused_not_panicked_on() {
+    let d = Dynamics::new(load_vehicle("ufss").unwrap(), Ocean::default()).unwrap();
+    let base = spec(Kind::TurningCircle, 5.0 * KN, 100.0 * FT, 15.0, None);
+    let cases: Vec<(Spec, &str)> = vec![
+        (
+            Spec {
+                duration: Some(10.0),
+                ..base.clone()
+            },
+            "duration",
+        ),
+        (
+            Spec {
+                duration: Some(f64::NAN),
+                ..base.clone()
+            },
+            "duration",
+        ),
+        (
+            Spec {
+                kind: Kind::PitchStep,
+                duration: Some(5.0),
+                ..base.clone()
+            },
+            "duration",
+        ),
+        (
+            Spec {
+                amplitude: 90f64.to_radians(),
+                ..base.clone()
+            },
+            "amplitude",
+        ),
+        (
+            Spec {
+                amplitude: f64::NAN,
+                ..base.clone()
+            },
+            "amplitude",
+        ),
+        (
+            Spec {
+                rpm: Some(-100.0),
+                ..base.clone()
+            },
+            "rpm",
+        ),
+        (
+            Spec {
+                rpm: Some(1e9),
+                ..base.clone()
+            },
+            "rpm",
+        ),
+        (
+            Spec {
+                step: 0.0,
+                ..base.clone()
+            },
+            "step",
+        ),
+        (
+            Spec {
+                speed: -1.0,
+                ..base.clone()
+            },
+            "speed",
+        ),
+        (
+            Spec {
+                depth: f64::INFINITY,
+                ..base.clone()
+            },
+            "depth",
+        ),
+    ];
+    for (s, what) in cases {
+        let e = run(d.clone(), &s).expect_err(what);
+        assert!(e.starts_with(what), "{what}: {e}");
+    }
+    let short = Spec {
+        kind: Kind::SpeedRun,
+        rpm: Some(150.0),
+        duration: Some(0.5),
+        ..base
+    };
+    assert!(run(d, &short).is_ok());
+}

@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import UfssError
 from ..io import staged_output
 from ..run import CONTROLLERS, FIXES, RunResult, file_columns, run as fly, summary_rows
-from ..units import FT, KN, format_quantity, parse_quantity
+from ..units import FT, format_quantity, parse_quantity
 from .options import SEED_MAX, name, number, path
 
 def figure(res: RunResult, path: Path) -> None:
