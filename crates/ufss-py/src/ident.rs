@@ -411,6 +411,9 @@ fn ident_study<'py>(
     fine_steps: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = load_model(model_path)?;
+    if seeds == 0 && kind != "wordlength" {
+        return Err(input_err("seeds: 0; a study needs at least 1 seed"));
+    }
     if seed0.checked_add(seeds).is_none() {
         return Err(input_err(format!(
             "seed0 {seed0} + seeds {seeds} overflows the 64-bit seed"

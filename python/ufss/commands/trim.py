@@ -33,11 +33,11 @@ def add_flight_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("vehicle", type=name("a vehicle name or file"),
                    help="shipped vehicle name (ufss, remus100, npsauv) or path to a TOML file")
     p.add_argument("--speed", type=SPEED, default=None,
-                   help="through-water speed with unit (kn, m/s, ft/s); default the vehicle's "
-                        "cruise speed (ufss 5kn, remus100 1.5m/s, npsauv 1.5m/s)")
+                   help="through-water speed with unit (kn, m/s, ft/s); default the vehicle "
+                        "file's cruise speed ([vehicle] cruise_speed_m_s)")
     p.add_argument("--depth", type=DEPTH, default=None,
                    help="depth with unit (ft, m), one hull diameter to 1500 ft; default the "
-                        "vehicle's cruise depth (ufss 100ft, remus100 10m, npsauv 20m)")
+                        "vehicle file's cruise depth ([vehicle] cruise_depth_m)")
     p.add_argument("--heading", type=HEADING, default=0.0,
                    help="heading with unit (deg, rad); default 0deg")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
