@@ -196,3 +196,13 @@ def test_broken_pipe_is_quiet(tmp_path: Path) -> None:
     err = p.communicate(timeout=120)[1].decode()
     assert "Traceback" not in err and "BrokenPipe" not in err, err
     assert p.returncode == 141
+
+
+@pytest.mark.parametrize("command", list(subcommands()))
+def test_unknown_option_is_named_by_its_command(command: str, tmp_path: Path,
+                                                log_csv: str) -> None:
+    with captured() as (_, err):
+        status = cli.main([command, *base_args(command, tmp_path / "out", log_csv), "--nosuch"])
+    assert status == 2
+    assert err.getvalue().splitlines() == [
+        f"ufss {command}: error: unrecognized arguments: --nosuch (see ufss {command} --help)"]

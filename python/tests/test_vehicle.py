@@ -111,7 +111,7 @@ def test_parse_quantity() -> None:
     assert parse_quantity("5kn", "speed") == pytest.approx(5 * KN)
     assert parse_quantity("100ft", "length") == pytest.approx(30.48)
     assert parse_quantity("15deg", "angle") == pytest.approx(np.radians(15))
-    with pytest.raises(UfssError, match="'mph' is not a speed unit"):
+    with pytest.raises(UfssError, match='"mph" is not a speed unit'):
         parse_quantity("5mph", "speed")
     with pytest.raises(UfssError, match="has no unit"):
         parse_quantity("15", "angle")

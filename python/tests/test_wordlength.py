@@ -44,7 +44,7 @@ def test_wordlength_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixt
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--steps", "0"], '--steps: "0" is out of range; a number of steps is an integer from 1'),
+        (["--steps", "0"], '--steps: "0" is zero; a number of steps is an integer from 1'),
         (["--steps", "100", "--check-every", "1000"],
          "--check-every: 1000 is more than --steps (100); allowed 1 to 100"),
         (["--seed", "-1"], '--seed: "-1" is negative; a seed is an integer from 0'),

@@ -107,18 +107,18 @@ def parse_quantity(text: str | float, dimension: str, example_unit: str | None =
         return value
     m = _QUANTITY.fullmatch(str(text))
     if not m:
-        raise UfssError(f"{str(text)!r} is not a {dimension}; write e.g. {example} "
+        raise UfssError(f'"{text}" is not a {dimension}; write e.g. {example} '
                         f"(units: {allowed})")
     value, unit = float(m.group(1)), m.group(2)
     if not math.isfinite(value):
-        raise UfssError(f"{str(text)!r} is not a finite {dimension}")
+        raise UfssError(f'"{text}" is not a finite {dimension}')
     if not unit:
         if len(units) > 1:
-            raise UfssError(f"{str(text)!r} has no unit; write e.g. {m.group(1)}{suggest} "
+            raise UfssError(f'"{text}" has no unit; write e.g. {m.group(1)}{suggest} '
                             f"(units: {allowed})")
         unit = next(iter(units))
     if unit not in units:
-        raise UfssError(f"{str(text)!r}: {unit!r} is not a {dimension} unit; allowed: {allowed}")
+        raise UfssError(f'"{text}": "{unit}" is not a {dimension} unit; allowed: {allowed}')
     return value * units[unit]
 
 

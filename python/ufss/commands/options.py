@@ -58,9 +58,10 @@ def number(kind: type, what: str, low: float = -math.inf, high: float = math.inf
             raise argparse.ArgumentTypeError(f'"{text}" is not finite; {what} is {rng}')
         if (value < low or value > high or (low_open and value == low)
                 or (high_open and value == high)):
-            raise argparse.ArgumentTypeError(
-                f'"{text}" is {"negative" if value < 0 <= low else "out of range"}; '
-                f"{what} is {noun} {rng}")
+            below = value < low or (low_open and value == low)
+            how = ("negative" if value < 0 <= low else "zero" if value == 0 and below
+                   else "too small" if below else "too large")
+            raise argparse.ArgumentTypeError(f'"{text}" is {how}; {what} is {noun} {rng}')
         return value
 
     parse.__name__ = what
