@@ -7,7 +7,7 @@ command line, file I/O, figures and reports.
 
 from __future__ import annotations
 
-from . import ud
+from . import data, ud
 from .ud import ConventionalFilter, JosephFilter, UDFilter
 from .identify import IdentificationResult, identify
 from . import vehicle
@@ -15,6 +15,7 @@ from .vehicle import SimulationResult, Vehicle, simulate
 from .run import RunResult, run
 
 __all__ = [
+    "data",
     "ud",
     "UDFilter",
     "ConventionalFilter",

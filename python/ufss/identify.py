@@ -7,8 +7,11 @@ file and the accepted CSV column names.
 Examples
 --------
 >>> import ufss
->>> res = ufss.identify("flight.csv", "models/ufss_depth.toml")   # doctest: +SKIP
->>> res.estimate["A12"], res.sigma["A12"]                          # doctest: +SKIP
+>>> res = ufss.identify("example", "ufss_depth")      # the shipped example log  # doctest: +SKIP
+>>> res.estimate["A12"], res.sigma["A12"]                                      # doctest: +SKIP
+>>> from ufss.identify import TELEMETRY_COLUMNS     # the telemetry of ufss run / ufss demo
+>>> ufss.identify("out/demo/telemetry.csv", "ufss_depth",                       # doctest: +SKIP
+...               columns=TELEMETRY_COLUMNS, trim="mean")
 """
 
 from __future__ import annotations
@@ -22,13 +25,16 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 import numpy as np
 
 from . import _core
+from . import data as data_files
 from .errors import UfssError
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
     from matplotlib.figure import Figure
 
-__all__ = ["IdentificationResult", "identify", "model_path", "simulate_log"]
+__all__ = [
+    "TELEMETRY_COLUMNS", "IdentificationResult", "identify", "model_path", "simulate_log",
+]
 
 #: Options :func:`identify` passes to the Rust runner, with their allowed values.
 OPTIONS: dict[str, str] = {
@@ -41,16 +47,24 @@ OPTIONS: dict[str, str] = {
     "trim": "'none' or 'mean' (subtract each signal's mean over the identification part)",
 }
 
-_REPO_MODELS = Path(__file__).resolve().parents[2] / "models"
+
+#: The column map (:func:`identify`, ``columns``) for the telemetry of ``ufss run`` and
+#: ``ufss demo`` with the depth/pitch models: the model's elevator input is the autopilot's
+#: elevator command (held between rows), and pitch rate is not in the telemetry.
+TELEMETRY_COLUMNS: dict[str, str | None] = {
+    "elevator_deg": "elevator_cmd_deg",
+    "pitch_rate_dps": None,
+}
 
 
 def model_path(model: str | os.PathLike[str]) -> Path:
-    """Resolve a model argument: a path to a TOML file, or a name in the repository's models/.
+    """Resolve a model argument: a path to a TOML file, or a shipped model name.
 
     Parameters
     ----------
     model
-        ``"models/ufss_depth.toml"``, or just ``"ufss_depth"``.
+        ``"path/to/model.toml"``, or a shipped name such as ``"ufss_depth"``
+        (:func:`ufss.data.names` ``("models")``).
 
     Returns
     -------
@@ -60,15 +74,9 @@ def model_path(model: str | os.PathLike[str]) -> Path:
     Raises
     ------
     UfssError
-        If no such file exists.
+        If it is neither an existing file nor a shipped name (the message lists the names).
     """
-    p = Path(model)
-    if p.is_file():
-        return p
-    for cand in (_REPO_MODELS / p.name, _REPO_MODELS / f"{p.name}.toml"):
-        if cand.is_file():
-            return cand
-    raise UfssError(f"{model}: model file not found (a path, or a name in {_REPO_MODELS})")
+    return data_files.resolve("models", model)
 
 
 def _call(fn: Any, *args: Any, **kwargs: Any) -> Any:
@@ -277,13 +285,40 @@ def plot_history(
     return fig
 
 
+def _with_columns(data: Any, columns: Mapping[str, str | None]) -> Any:
+    """The data with the columns a map names added (see :func:`identify`, ``columns``)."""
+    import pandas as pd
+
+    if isinstance(data, (str, os.PathLike)):
+        path = data_files.resolve("logs", data)
+        try:
+            frame = pd.read_csv(path)
+        except (ValueError, OSError, UnicodeDecodeError) as exc:
+            raise UfssError(f"{data}: cannot read as CSV: {exc}") from None
+        source = str(data)
+    elif hasattr(data, "columns") and hasattr(data, "__getitem__"):
+        frame, source = data.copy(), "data"
+    elif isinstance(data, Mapping):
+        frame, source = pd.DataFrame(dict(data)), "data"
+    else:
+        return data  # refused with the usual message by _data_arg
+    for name, src in columns.items():
+        if not isinstance(name, str) or not name:
+            raise UfssError(f"columns: {name!r}: a column name <signal>_<unit> is required")
+        if src is None or src == "":
+            frame[name] = np.nan  # not logged: every sample of this output missing
+        elif src in frame.columns:
+            frame[name] = frame[src]
+        else:
+            raise UfssError(f"columns: {name}={src}: {source} has no column {src!r}; it has "
+                            f"{', '.join(map(str, frame.columns))}")
+    return frame
+
+
 def _data_arg(data: Any) -> tuple[Any, list[str]]:
     """The data argument for the native call, and the names of non-numeric columns skipped."""
     if isinstance(data, (str, os.PathLike)):
-        p = Path(data)
-        if not p.is_file():
-            raise UfssError(f"{data}: log file not found")
-        return str(p), []
+        return str(data_files.resolve("logs", data)), []
     if hasattr(data, "columns") and hasattr(data, "__getitem__"):  # a DataFrame
         items = [(str(c), data[c]) for c in data.columns]
     elif isinstance(data, Mapping):
@@ -307,6 +342,7 @@ def identify(
     data: Any,
     model: str | os.PathLike[str],
     *,
+    columns: Mapping[str, str | None] | None = None,
     history_csv: str | os.PathLike[str] | None = None,
     **options: Any,
 ) -> IdentificationResult:
@@ -315,11 +351,17 @@ def identify(
     Parameters
     ----------
     data
-        A CSV path, a pandas DataFrame or a mapping of columns named ``<signal>_<unit>``
+        A CSV path or a shipped log name (``"example"``, :func:`ufss.data.names` ``("logs")``),
+        a pandas DataFrame or a mapping of columns named ``<signal>_<unit>``
         (``t_s, elevator_deg, depth_ft, pitch_deg, pitch_rate_dps`` for the depth model; see
         ``docs/identifier.md``). In a DataFrame, NaN in an output column is a missing sample.
     model
-        Model file (TOML) or a name in ``models/``.
+        Model file (TOML) or a shipped model name (``"ufss_depth"``).
+    columns
+        Columns to add before reading, ``{name: source}``: the column ``name`` (a name the
+        identifier recognizes, e.g. ``"elevator_deg"``) is a copy of the log's column
+        ``source``; ``None`` or ``""`` adds it empty (an output that was not logged: every
+        sample missing). :data:`TELEMETRY_COLUMNS` maps the telemetry of ``ufss run``.
     history_csv
         Also write the parameter history to this CSV (fast, from Rust).
     **options
@@ -342,6 +384,8 @@ def identify(
         allowed = ", ".join(sorted(OPTIONS))
         raise UfssError(f"option(s) {', '.join(sorted(unknown))} not known; allowed: {allowed}")
     mp = model_path(model)
+    if columns:
+        data = _with_columns(data, columns)
     arg, skipped = _data_arg(data)
     try:
         raw = _call(
@@ -371,7 +415,7 @@ def simulate_log(
     Parameters
     ----------
     model
-        Model file or name.
+        Model file or shipped model name.
     csv_path
         Write a log with the standard column names there.
     **kwargs

@@ -10,7 +10,7 @@ estimates, commands, modes, integrator and saturations. SI inside; the files wri
 Examples
 --------
 >>> import ufss
->>> r = ufss.run("missions/survey.toml", seed=0)  # doctest: +SKIP
+>>> r = ufss.run("survey", scenario="demo", seed=0)  # doctest: +SKIP
 >>> r.summary["waypoints_captured"], r.to_pandas()["depth"].max()  # doctest: +SKIP
 """
 
@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
+from . import data as data_files
 from .errors import UfssError
 
 __all__ = ["RunResult", "run", "CONTROLLERS", "FIXES", "file_columns", "summary_rows",
@@ -149,7 +150,8 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     Parameters
     ----------
     mission
-        Mission TOML file (``missions/*.toml``).
+        Mission TOML file, or a shipped mission name (``"survey"``, ``"timed"``:
+        :func:`ufss.data.names` ``("missions")``).
     vehicle
         Shipped vehicle name or vehicle TOML path; ``None``: ``"ufss"``.
     controller
@@ -164,8 +166,9 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     duration
         Longest run (s); ``None``: the mission's time limit plus 20 minutes.
     scenario
-        Scenario TOML file (``scenarios/*.toml``: current, receiver, sensor faults, acoustic
-        link and the commands the ship sends); ``None``: calm water, no faults, no commands.
+        Scenario TOML file, or a shipped scenario name (``"demo"``, ``"faults"``): current,
+        receiver, sensor faults, acoustic link and the commands the ship sends; ``None``: calm
+        water, no faults, no commands.
     progress
         ``True``: a progress bar on standard error for runs that take over 2 s; ``False``:
         none; ``None``: a bar when standard error is a terminal; a callable:
@@ -179,8 +182,8 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     Raises
     ------
     UfssError
-        Bad mission or scenario file (file:line: key), vehicle, seed, controller, fix or
-        current.
+        Bad mission or scenario file (file:line: key) or name, vehicle, seed, controller,
+        fix or current.
     """
     vehicle = "ufss" if vehicle is None else str(vehicle)
     if controller not in CONTROLLERS:
@@ -198,11 +201,9 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         if not (np.isfinite(cn) and np.isfinite(ce)):
             raise UfssError(f"current {current!r}: must be finite")
         cur = (cn, ce)
-    path = Path(mission)
-    if not path.is_file():
-        raise UfssError(f"{path}: no such mission file")
-    if scenario is not None and not Path(scenario).is_file():
-        raise UfssError(f"{scenario}: no such scenario file")
+    path = data_files.resolve("missions", mission)
+    if scenario is not None:
+        scenario = data_files.resolve("scenarios", scenario)
     bar = None
     callback: Callable[[float, float], Any] | None
     if callable(progress):

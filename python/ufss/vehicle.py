@@ -286,7 +286,8 @@ class Vehicle:
 
     @classmethod
     def load(cls, name_or_path: str) -> "Vehicle":
-        """Load a shipped vehicle (``"ufss"``, ``"remus100"``, ``"npsauv"``) or a TOML file.
+        """Load a vehicle from a TOML file, or by shipped name (``"ufss"``, ``"remus100"``,
+        ``"npsauv"``: :func:`ufss.data.names` ``("vehicles")``) when no such file exists.
 
         Raises
         ------

@@ -1,5 +1,6 @@
 """``ufss check MISSION [--scenario S] [--json]``: validate a mission control table file
-(``missions/*.toml``) and, with ``--scenario``, a scenario file (``scenarios/*.toml``) against it.
+(``missions/*.toml``, or a shipped mission name) and, with ``--scenario``, a scenario file
+(``scenarios/*.toml``, or a shipped scenario name) against it.
 
 Every problem is reported, one per line, as ``file:line: key: what is wrong; what is allowed``
 and the command exits with status 2; a valid file prints its headline numbers.
@@ -11,7 +12,7 @@ import argparse
 import json
 from typing import Any
 
-from .. import _core
+from .. import _core, data
 from ..errors import UfssError
 
 FT = 0.3048
@@ -24,7 +25,7 @@ def check_mission(path: str) -> dict[str, Any]:
     Parameters
     ----------
     path
-        The mission TOML file.
+        The mission TOML file, or a shipped mission name.
 
     Returns
     -------
@@ -37,7 +38,7 @@ def check_mission(path: str) -> dict[str, Any]:
         When the file is refused; the message lists every problem.
     """
     try:
-        return dict(_core.check_mission(str(path)))
+        return dict(_core.check_mission(str(data.resolve("missions", path))))
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
 
@@ -48,9 +49,9 @@ def check_scenario(path: str, mission: str | None = None) -> dict[str, Any]:
     Parameters
     ----------
     path
-        The scenario TOML file.
+        The scenario TOML file, or a shipped scenario name.
     mission
-        The mission it is to be flown with: a new-depth command beyond the mission's maximum
+        The mission (file or shipped name) it is to be flown with: a new-depth command beyond the mission's maximum
         depth is refused.
 
     Returns
@@ -65,7 +66,9 @@ def check_scenario(path: str, mission: str | None = None) -> dict[str, Any]:
         When either file is refused; the message lists every problem.
     """
     try:
-        return dict(_core.check_scenario(str(path), None if mission is None else str(mission)))
+        sc = data.resolve("scenarios", path)
+        ms = None if mission is None else data.resolve("missions", mission)
+        return dict(_core.check_scenario(str(sc), None if ms is None else str(ms)))
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
 
@@ -79,9 +82,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         The top-level parser's sub-parsers.
     """
     p = subparsers.add_parser("check", help="validate a mission control table file")
-    p.add_argument("mission", help="path to a mission TOML file (e.g. missions/survey.toml)")
+    p.add_argument("mission", help="mission TOML file, or a shipped mission name: "
+                   f"{data.help_names('missions')}")
     p.add_argument("--scenario", default=None,
-                   help="also validate this scenario file (scenarios/*.toml) against the mission")
+                   help="also validate this scenario file (or shipped scenario name: "
+                        f"{data.help_names('scenarios')}) against the mission")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 

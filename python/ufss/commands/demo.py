@@ -1,6 +1,6 @@
-"""``ufss demo [--out DIR]``: the shipped survey (``missions/survey.toml``) flown by the flight
-CCS on the 6-DOF UFSS vehicle with the paper's sensors, seed 0, in the demo scenario
-(``scenarios/demo.toml``: OMEGA fixes, a uniform current of 0.1 m/s north and 0.15 m/s east
+"""``ufss demo [--out DIR]``: the shipped survey (mission ``survey``, ``missions/survey.toml``)
+flown by the flight CCS on the 6-DOF UFSS vehicle with the paper's sensors, seed 0, in the demo
+scenario (``demo``, ``scenarios/demo.toml``: OMEGA fixes, a uniform current of 0.1 m/s north and 0.15 m/s east
 (0.35 kn), an acoustic link from a ship at the launch point with two status pings and a
 new-depth command); writes the same files as ``ufss run``."""
 
@@ -9,14 +9,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import UfssError
+from .. import data
 from .run import execute
 
-_ROOT = Path(__file__).resolve().parents[3]
-#: The shipped survey mission, found from the package (source checkout layout).
-SURVEY = _ROOT / "missions" / "survey.toml"
-#: The demo's scenario.
-SCENARIO = _ROOT / "scenarios" / "demo.toml"
+#: The shipped mission the demo flies (:func:`ufss.data.names` ``("missions")``).
+MISSION = "survey"
+#: The shipped scenario it is flown in.
+SCENARIO = "demo"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -46,8 +45,7 @@ def main(args: argparse.Namespace) -> int:
     int
         Exit status.
     """
-    for f in (SURVEY, SCENARIO):
-        if not f.is_file():
-            raise UfssError(f"{f}: the shipped demo file is missing")
-    print(f"ufss demo: {SURVEY.name} on ufss, seed 0, scenario {SCENARIO.name}")
-    return execute(str(SURVEY), "ufss", 0, None, None, args.out, str(SCENARIO))
+    mission = data.shipped("missions", MISSION)
+    scenario = data.shipped("scenarios", SCENARIO)
+    print(f"ufss demo: {mission.name} on ufss, seed 0, scenario {scenario.name}")
+    return execute(str(mission), "ufss", 0, None, None, args.out, str(scenario))

@@ -10,6 +10,7 @@ import csv
 from pathlib import Path
 from typing import Any
 
+from .. import data
 from ..io import staged_output
 
 CASES: dict[str, list[str]] = {"fig10": ["A12", "A13"], "fig10_3param": ["A12", "A13", "B11"]}
@@ -28,7 +29,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="reproduce the paper's Fig. 10 (parameter identification from simulated data)",
     )
     p.add_argument("--out", type=Path, default=Path("fig10_out"), help="output directory")
-    p.add_argument("--model", default="ufss_depth", help="model file or name in models/")
+    p.add_argument("--model", default="ufss_depth",
+                   help="model TOML file, or a shipped model name: "
+                        f"{data.help_names('models')}; default ufss_depth")
     p.add_argument("--seed", type=int, default=10)
     p.add_argument("--duration", type=float, default=600.0, help="simulated data length (s)")
     p.add_argument("--amplitude", type=float, default=2.0, help="square-wave elevator (deg)")

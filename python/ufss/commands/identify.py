@@ -1,4 +1,8 @@
-"""``ufss identify LOG.csv --model MODEL.toml [--out DIR]``: identification from logged data.
+"""``ufss identify LOG.csv --model MODEL.toml [--column NAME=SOURCE ...] [--out DIR]``:
+identification from logged data. LOG and MODEL are files or shipped names (``ufss identify
+example --model ufss_depth`` works out of the box); ``--column`` adds columns the identifier
+recognizes from the log's own (the telemetry of ``ufss run`` / ``ufss demo``:
+``--column elevator_deg=elevator_cmd_deg --column pitch_rate_dps=``).
 
 Writes ``DIR/estimate.json``, ``DIR/history.csv`` and ``DIR/identify.png`` and prints a short
 table. Outputs are written to a temporary directory and moved into place only when the whole
@@ -10,6 +14,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from .. import data
+from ..errors import UfssError
 from ..io import staged_output
 
 
@@ -33,11 +39,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "time_s) and <signal>_<unit> for each model input and output, e.g. "
             "t_s,elevator_deg,depth_ft,pitch_deg,pitch_rate_dps; units convert (depth_m, "
             "pitch_rad, pitch_rate_rad_s, ...); extra columns are ignored; an empty output "
-            "cell is a missing sample. Rows must lie on the model's fine grid (gaps allowed)."
+            "cell is a missing sample. Rows must lie on the model's fine grid (gaps allowed). "
+            "The telemetry.csv of ufss run / ufss demo: --column elevator_deg=elevator_cmd_deg "
+            "--column pitch_rate_dps= --trim mean."
         ),
     )
-    p.add_argument("log", type=Path, help="CSV log")
-    p.add_argument("--model", required=True, help="model file (TOML) or name in models/")
+    p.add_argument("log", type=Path,
+                   help=f"CSV log, or a shipped log name: {data.help_names('logs')}")
+    p.add_argument("--model", required=True,
+                   help=f"model TOML file, or a shipped model name: {data.help_names('models')}")
+    p.add_argument("--column", action="append", default=[], metavar="NAME=SOURCE",
+                   help="add column NAME (e.g. elevator_deg) as a copy of the log's column "
+                        "SOURCE; NAME= (empty) adds an output that was not logged (all samples "
+                        "missing); repeatable")
     p.add_argument("--out", type=Path, default=Path("identify_out"), help="output directory")
     p.add_argument("--scheme", choices=["batch", "per_measurement"], default="batch")
     p.add_argument("--covariance", choices=["ud", "conventional", "joseph"], default="ud")
@@ -79,12 +93,23 @@ def run(args: argparse.Namespace) -> int:
         opts["gate_sigma"] = None
     elif args.gate is not None:
         opts["gate_sigma"] = args.gate
+    columns: dict[str, str | None] = {}
+    for item in args.column:
+        name, eq, source = item.partition("=")
+        if not eq or not name.strip():
+            raise UfssError(f"--column {item!r}: NAME=SOURCE is required (e.g. "
+                            "elevator_deg=elevator_cmd_deg, or pitch_rate_dps= for an output "
+                            "not logged)")
+        columns[name.strip()] = source.strip() or None
     with staged_output(args.out) as tmp:
-        res = identify(args.log, args.model, history_csv=tmp / "history.csv", **opts)
+        res = identify(args.log, args.model, columns=columns, history_csv=tmp / "history.csv",
+                       **opts)
         doc = res.to_json()
         doc["log"] = str(args.log)
         doc["model"] = str(args.model)
         doc["options"] = opts
+        if columns:
+            doc["columns"] = columns
         write_json(tmp / "estimate.json", doc)
         if not args.no_plot:
             res.plot(path=tmp / "identify.png", title=f"{args.log.name}: parameter estimates")

@@ -19,6 +19,7 @@ import statistics
 from pathlib import Path
 from typing import Any
 
+from .. import data
 from ..io import staged_output
 
 PARAMS2 = ["A12", "A13"]
@@ -38,7 +39,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="wild-point, word-length and consistency studies of the identifier",
     )
     p.add_argument("--out", type=Path, default=Path("identify_study_out"))
-    p.add_argument("--model", default="ufss_depth")
+    p.add_argument("--model", default="ufss_depth",
+                   help="model TOML file, or a shipped model name: "
+                        f"{data.help_names('models')}; default ufss_depth")
     p.add_argument("--seeds", type=int, default=100, help="seeds of the consistency study")
     p.add_argument("--wild-seeds", type=int, default=20)
     p.add_argument("--fig10-seeds", type=int, default=20)

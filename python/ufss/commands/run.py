@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import data
 from ..errors import UfssError
 from ..io import staged_output
 from ..run import CONTROLLERS, FIXES, FT, RunResult, file_columns, run as fly, summary_rows
@@ -156,13 +157,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         The top-level parser's sub-parsers.
     """
     p = subparsers.add_parser("run", help="fly a mission with the flight CCS on the 6-DOF vehicle")
-    p.add_argument("mission", help="mission TOML file (e.g. missions/survey.toml)")
-    p.add_argument("--vehicle", default="ufss", help="shipped vehicle name or TOML path; default ufss")
+    p.add_argument("mission", help="mission TOML file, or a shipped mission name: "
+                   f"{data.help_names('missions')}")
+    p.add_argument("--vehicle", default="ufss",
+                   help="vehicle TOML file, or a shipped vehicle name: "
+                        f"{data.help_names('vehicles')}; default ufss")
     p.add_argument("--controller", choices=CONTROLLERS, default="classical",
                    help="flight controller: the paper's Phase I classical autopilots; default classical")
     p.add_argument("--seed", type=int, default=0, help="sensor-noise and fix-error seed; default 0")
     p.add_argument("--scenario", default=None,
-                   help="scenario TOML file (scenarios/*.toml): current, receiver, sensor faults, "
+                   help="scenario TOML file, or a shipped scenario name "
+                        f"({data.help_names('scenarios')}): current, receiver, sensor faults, "
                         "acoustic commands; default calm water, no faults, no commands")
     p.add_argument("--fix", choices=FIXES, default=None,
                    help="position-fix receiver; default the scenario's, else omega")

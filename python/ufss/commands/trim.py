@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from .. import data
 from ..vehicle import Vehicle, parse_quantity
 
 
@@ -16,7 +17,8 @@ def add_flight_arguments(p: argparse.ArgumentParser) -> None:
     p
         The sub-command parser.
     """
-    p.add_argument("vehicle", help="shipped vehicle name (ufss, remus100, npsauv) or path to a TOML file")
+    p.add_argument("vehicle", help="vehicle TOML file, or a shipped vehicle name: "
+                   f"{data.help_names('vehicles')}")
     p.add_argument("--speed", default="5kn", help="through-water speed with unit (kn, m/s, ft/s); default 5kn")
     p.add_argument("--depth", default="100ft", help="depth with unit (ft, m); default 100ft")
     p.add_argument("--heading", default="0deg", help="heading with unit (deg, rad); default 0deg")

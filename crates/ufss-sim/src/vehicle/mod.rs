@@ -29,35 +29,47 @@ use std::path::Path;
 
 /// Vehicle files shipped with the project, by name (`vehicles/<name>.toml`).
 pub const SHIPPED: [(&str, &str); 3] = [
-    ("npsauv", include_str!("../../../../vehicles/npsauv.toml")),
+    (
+        "npsauv",
+        include_str!("../../../../python/ufss/data/vehicles/npsauv.toml"),
+    ),
     (
         "remus100",
-        include_str!("../../../../vehicles/remus100.toml"),
+        include_str!("../../../../python/ufss/data/vehicles/remus100.toml"),
     ),
-    ("ufss", include_str!("../../../../vehicles/ufss.toml")),
+    (
+        "ufss",
+        include_str!("../../../../python/ufss/data/vehicles/ufss.toml"),
+    ),
 ];
 
-/// Load a vehicle by shipped name (`"ufss"`, `"remus100"`, `"npsauv"`) or by path to a
-/// TOML file.
+/// Load a vehicle from a TOML file, or by shipped name (`"ufss"`, `"remus100"`, `"npsauv"`,
+/// with or without `.toml`) when no such file exists: the same rule as the Python package's
+/// `ufss.data.resolve` for every shipped kind of file.
 pub fn load_vehicle(name_or_path: &str) -> Result<VehicleParams, VehicleFileError> {
+    let p = Path::new(name_or_path);
+    if p.is_file() {
+        return VehicleParams::load(p);
+    }
     let key = name_or_path.trim_end_matches(".toml");
     if let Some((name, text)) = SHIPPED.iter().find(|(n, _)| *n == key) {
         return VehicleParams::from_toml_str(text, Path::new(&format!("vehicles/{name}.toml")));
     }
-    let p = Path::new(name_or_path);
-    if p.exists() {
-        return VehicleParams::load(p);
-    }
+    let shipped = SHIPPED
+        .iter()
+        .map(|(n, _)| *n)
+        .collect::<Vec<_>>()
+        .join(", ");
     Err(VehicleFileError {
         file: p.to_path_buf(),
         key: String::new(),
-        message: format!(
-            "no such vehicle file, and not a shipped vehicle name (shipped: {})",
-            SHIPPED
-                .iter()
-                .map(|(n, _)| *n)
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
+        message: if p.is_dir() {
+            format!(
+                "is a folder; a vehicle file (.toml) or a shipped vehicle name is required \
+                 (shipped: {shipped})"
+            )
+        } else {
+            format!("no such vehicle file, and not a shipped vehicle name (shipped: {shipped})")
+        },
     })
 }
