@@ -70,5 +70,5 @@ def test_empty_and_missing(tmp_path: Path) -> None:
     p.write_text(empty)
     with pytest.raises(UfssError, match="the mission is empty"):
         check_mission(str(p))
-    with pytest.raises(UfssError, match="cannot read the mission file"):
+    with pytest.raises(UfssError, match="no such mission file"):
         check_mission(str(tmp_path / "nope.toml"))

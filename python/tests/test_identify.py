@@ -94,7 +94,7 @@ def test_plot_returns_figure(log_csv: Path, tmp_path: Path) -> None:
 def test_bad_options_and_inputs() -> None:
     with pytest.raises(UfssError, match="allowed"):
         identify("nope.csv", MODEL, colour="red")
-    with pytest.raises(UfssError, match="not found"):
+    with pytest.raises(UfssError, match="nope.csv: no such log file"):
         identify("nope.csv", MODEL)
     with pytest.raises(UfssError, match="scheme `x`"):
         identify({"t_s": [0.0]}, MODEL, scheme="x")

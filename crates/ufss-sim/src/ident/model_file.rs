@@ -557,7 +557,7 @@ fn validate(raw: RawModel, file: &str) -> Result<ModelSpec, ModelError> {
 mod tests {
     use super::*;
 
-    const DEPTH: &str = include_str!("../../../../models/ufss_depth.toml");
+    const DEPTH: &str = include_str!("../../../../python/ufss/data/models/ufss_depth.toml");
 
     #[test]
     fn shipped_model_parses() {
