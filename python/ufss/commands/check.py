@@ -51,8 +51,8 @@ def check_scenario(path: str, mission: str | None = None) -> dict[str, Any]:
     path
         The scenario TOML file, or a shipped scenario name.
     mission
-        The mission (file or shipped name) it is to be flown with: a new-depth command beyond the mission's maximum
-        depth is refused.
+        The mission (file or shipped name) it is to be flown with: a new-depth command beyond
+        the mission's maximum depth is refused.
 
     Returns
     -------

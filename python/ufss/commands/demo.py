@@ -1,8 +1,9 @@
 """``ufss demo [--out DIR]``: the shipped survey (mission ``survey``, ``missions/survey.toml``)
 flown by the flight CCS on the 6-DOF UFSS vehicle with the paper's sensors, seed 0, in the demo
-scenario (``demo``, ``scenarios/demo.toml``: OMEGA fixes, a uniform current of 0.1 m/s north and 0.15 m/s east
-(0.35 kn), an acoustic link from a ship at the launch point with two status pings and a
-new-depth command); writes the same files as ``ufss run``."""
+scenario (``demo``, ``scenarios/demo.toml``: OMEGA fixes, a uniform current of 0.1 m/s north
+and 0.15 m/s east (0.35 kn), an acoustic link from a ship at the launch point with two status
+pings and a new-depth command); writes the same files as ``ufss run``. Both files are read from
+the installed package (:mod:`ufss.data`), so the demo runs from any folder."""
 
 from __future__ import annotations
 
