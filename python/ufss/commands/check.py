@@ -1,5 +1,6 @@
 """``ufss check MISSION [--scenario S] [--json]``: validate a mission control table file
-(``missions/*.toml``) and, with ``--scenario``, a scenario file (``scenarios/*.toml``) against it.
+(``missions/*.toml``, or a shipped mission name) and, with ``--scenario``, a scenario file
+(``scenarios/*.toml``, or a shipped scenario name) against it.
 
 Every problem is reported, one per line, as ``file:line: key: what is wrong; what is allowed``
 and the command exits with status 2; a valid file prints its headline numbers.
@@ -11,7 +12,7 @@ import argparse
 import json
 from typing import Any
 
-from .. import _core
+from .. import _core, data
 from ..errors import UfssError
 from ..units import FT, NMI
 from .options import name
@@ -23,7 +24,7 @@ def check_mission(path: str) -> dict[str, Any]:
     Parameters
     ----------
     path
-        The mission TOML file.
+        The mission TOML file, or a shipped mission name.
 
     Returns
     -------
@@ -36,7 +37,7 @@ def check_mission(path: str) -> dict[str, Any]:
         When the file is refused; the message lists every problem.
     """
     try:
-        return dict(_core.check_mission(str(path)))
+        return dict(_core.check_mission(str(data.resolve("missions", path))))
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
 
@@ -47,10 +48,10 @@ def check_scenario(path: str, mission: str | None = None) -> dict[str, Any]:
     Parameters
     ----------
     path
-        The scenario TOML file.
+        The scenario TOML file, or a shipped scenario name.
     mission
-        The mission it is to be flown with: a new-depth command beyond the mission's maximum
-        depth is refused.
+        The mission (file or shipped name) it is to be flown with: a new-depth command beyond
+        the mission's maximum depth is refused.
 
     Returns
     -------
@@ -64,7 +65,9 @@ def check_scenario(path: str, mission: str | None = None) -> dict[str, Any]:
         When either file is refused; the message lists every problem.
     """
     try:
-        return dict(_core.check_scenario(str(path), None if mission is None else str(mission)))
+        sc = data.resolve("scenarios", path)
+        ms = None if mission is None else data.resolve("missions", mission)
+        return dict(_core.check_scenario(str(sc), None if ms is None else str(ms)))
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
 
@@ -78,9 +81,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         The top-level parser's sub-parsers.
     """
     p = subparsers.add_parser("check", help="validate a mission control table file")
-    p.add_argument("mission", type=name("a mission file"), help="path to a mission TOML file (e.g. missions/survey.toml)")
-    p.add_argument("--scenario", type=name("a scenario file"), default=None,
-                   help="also validate this scenario file (scenarios/*.toml) against the mission")
+    p.add_argument("mission", type=name("a mission file or name"),
+                   help="mission TOML file, or a shipped mission name: "
+                   f"{data.help_names('missions')}")
+    p.add_argument("--scenario", type=name("a scenario file or name"), default=None,
+                   help="also validate this scenario file (or shipped scenario name: "
+                        f"{data.help_names('scenarios')}) against the mission")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 

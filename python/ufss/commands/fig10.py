@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import data
 from ..errors import UfssError
 from ..io import staged_output
 from ..units import DEG, quantity
@@ -35,7 +36,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=path("an output directory"), default=Path("fig10_out"),
                    help="output directory; default fig10_out")
     p.add_argument("--model", type=name("a model file or name"), default="ufss_depth",
-                   help="model file or name in models/; default ufss_depth")
+                   help="model TOML file, or a shipped model name: "
+                        f"{data.help_names('models')}; default ufss_depth")
     p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=10,
                    help="simulation seed, 0 to 2^64-1; default 10")
     p.add_argument("--duration", type=quantity("time", "a data length", "s", 0.0, 24 * 3600.0,

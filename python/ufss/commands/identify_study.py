@@ -19,6 +19,7 @@ import statistics
 from pathlib import Path
 from typing import Any
 
+from .. import data
 from ..io import staged_output
 from .options import name, number, path
 
@@ -43,7 +44,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=path("an output directory"), default=Path("identify_study_out"),
                    help="output directory; default identify_study_out")
     p.add_argument("--model", type=name("a model file or name"), default="ufss_depth",
-                   help="model file or name in models/; default ufss_depth")
+                   help="model TOML file, or a shipped model name: "
+                        f"{data.help_names('models')}; default ufss_depth")
     p.add_argument("--seeds", type=number(int, "a number of seeds", 1, SEEDS_MAX), default=100,
                    help=f"seeds of the consistency study, 1 to {SEEDS_MAX}; default 100")
     p.add_argument("--wild-seeds", type=number(int, "a number of seeds", 1, SEEDS_MAX),

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from .. import data
 from ..errors import UfssError
 from ..units import DEG, FT, KN, format_quantity, quantity
 from ..vehicle import Vehicle
@@ -31,7 +32,8 @@ def add_flight_arguments(p: argparse.ArgumentParser) -> None:
         The sub-command parser.
     """
     p.add_argument("vehicle", type=name("a vehicle name or file"),
-                   help="shipped vehicle name (ufss, remus100, npsauv) or path to a TOML file")
+                   help="vehicle TOML file, or a shipped vehicle name: "
+                   f"{data.help_names('vehicles')}")
     p.add_argument("--speed", type=SPEED, default=None,
                    help="through-water speed with unit (kn, m/s, ft/s); default the vehicle "
                         "file's cruise speed ([vehicle] cruise_speed_m_s)")
