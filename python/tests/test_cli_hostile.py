@@ -54,6 +54,8 @@ def kind(action: argparse.Action) -> str:
         return "name"
     if name.startswith("path."):
         return "path"
+    if name.startswith("assignment."):
+        return "assignment"
     if t is not None and getattr(t, "__name__", "") == "parse_current":
         return "quantity_pair"
     return f"unknown ({t!r})"
@@ -71,6 +73,8 @@ def values(action: argparse.Action) -> list[str]:
         return [*HOSTILE, "1,2", "nankn,0kn", "1e300kn,0kn", "0kn", "1kn,2kn,3kn", "50kn,0kn"]
     if k == "name":
         return ["", " ", "nosuch/file"]
+    if k == "assignment":
+        return ["", " ", "x", "=x", " =x"]
     if k == "path":
         return ["", " ", SURVEY]  # an existing file is no output directory
     return list(HOSTILE)

@@ -84,8 +84,7 @@ def test_commands_take_shipped_names_and_list_them(tmp_path: Path, monkeypatch, 
                         (["identify", "--help"], "ufss_depth, ufss_depth_vehicle"),
                         (["identify", "--help"], "example"),
                         (["trim", "--help"], "npsauv, remus100, ufss")):
-        with pytest.raises(SystemExit):
-            main(argv)
+        assert main(argv) == 0
         assert names in " ".join(capsys.readouterr().out.split()), argv
 
 
@@ -131,6 +130,6 @@ def test_run_telemetry_identifies_with_the_column_map(tmp_path: Path, capsys) ->
     assert main(argv + columns) == 0
     capsys.readouterr()
     assert main(argv + ["--column", "elevator_deg"]) == 2
-    assert "--column 'elevator_deg': NAME=SOURCE is required" in capsys.readouterr().err
+    assert '--column: "elevator_deg" is not NAME=VALUE' in capsys.readouterr().err
     with pytest.raises(UfssError, match="has no column 'rudder_cmd'; it has time_s, lat_deg"):
         ufss.identify(tel, "ufss_depth", columns={"elevator_deg": "rudder_cmd"})

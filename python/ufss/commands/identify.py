@@ -15,10 +15,9 @@ import argparse
 from pathlib import Path
 
 from .. import data
-from ..errors import UfssError
 from ..io import staged_output
 from ..units import quantity
-from .options import name, number, path
+from .options import assignment, name, number, path
 
 
 def _fmt(v: float | None) -> str:
@@ -51,6 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--model", type=name("a model file or name"), required=True,
                    help=f"model TOML file, or a shipped model name: {data.help_names('models')}")
     p.add_argument("--column", action="append", default=[], metavar="NAME=SOURCE",
+                   type=assignment("a column map", "elevator_deg=elevator_cmd_deg"),
                    help="add column NAME (e.g. elevator_deg) as a copy of the log's column "
                         "SOURCE; NAME= (empty) adds an output that was not logged (all samples "
                         "missing); repeatable")
@@ -102,14 +102,7 @@ def run(args: argparse.Namespace) -> int:
         opts["gate_sigma"] = None
     elif args.gate is not None:
         opts["gate_sigma"] = args.gate
-    columns: dict[str, str | None] = {}
-    for item in args.column:
-        name, eq, source = item.partition("=")
-        if not eq or not name.strip():
-            raise UfssError(f"--column {item!r}: NAME=SOURCE is required (e.g. "
-                            "elevator_deg=elevator_cmd_deg, or pitch_rate_dps= for an output "
-                            "not logged)")
-        columns[name.strip()] = source.strip() or None
+    columns: dict[str, str | None] = dict(args.column)
     with staged_output(args.out) as tmp:
         res = identify(args.log, args.model, columns=columns, history_csv=tmp / "history.csv",
                        **opts)

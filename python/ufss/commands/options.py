@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 from typing import Any, Callable
 
-__all__ = ["number", "name", "path", "SEED_MAX"]
+__all__ = ["number", "name", "path", "assignment", "SEED_MAX"]
 
 #: Largest seed (the native generators take a 64-bit unsigned seed).
 SEED_MAX = 2**64 - 1
@@ -87,6 +87,24 @@ def path(what: str) -> Callable[[str], Path]:
 
     def parse(value: str) -> Path:
         return Path(check(value))
+
+    parse.__name__ = what
+    return parse
+
+
+def assignment(what: str, example: str) -> Callable[[str], tuple[str, str | None]]:
+    """An argparse ``type=`` for ``NAME=VALUE`` (e.g. a column map ``elevator_deg=elevator_cmd_deg``).
+
+    Returns ``(NAME, VALUE)``, VALUE ``None`` when empty (``NAME=``); refuses a missing ``=``
+    or an empty NAME.
+    """
+
+    def parse(text: str) -> tuple[str, str | None]:
+        key, eq, value = text.partition("=")
+        if not eq or not key.strip():
+            raise argparse.ArgumentTypeError(f'"{text}" is not NAME=VALUE; {what} is NAME=VALUE, '
+                                             f"e.g. {example}")
+        return key.strip(), value.strip() or None
 
     parse.__name__ = what
     return parse
