@@ -7,19 +7,27 @@ reference; ours is ``predict(Phi, G, q)`` + ``update(z, H, r)`` per step, and ``
 the whole sequence in one call.
 
 Run: ``.venv/bin/python benches/ud_python.py [--steps N] [--repeat K]``. Prints a table and
-writes nothing. Timings are wall-clock medians over K repeats on this machine.
+writes nothing. The variants run interleaved, one of each per round, so a load change on a
+shared machine hits them alike; each time is the median over K rounds, and the ratio to FilterPy
+is the median of the per-round ratios (with its range over the rounds). BLAS is pinned to one
+thread before numpy loads: the 7 x 7 products are far below OpenBLAS's threading threshold, and
+its idle worker threads would otherwise spin on the cores the filters run on.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 from typing import Callable
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from ufss.ud import UDFilter
+import numpy as np  # noqa: E402 (after the thread settings)
+
+from ufss.ud import UDFilter  # noqa: E402
 
 N, M = 7, 3
 
@@ -39,14 +47,11 @@ def problem(steps: int, seed: int = 0) -> dict[str, np.ndarray]:
     return {"Phi": phi, "G": g, "q": q, "H": h, "r": r, "z": z}
 
 
-def median_time(fn: Callable[[], None], repeat: int) -> float:
-    """Median wall time of ``fn`` over ``repeat`` runs, in seconds."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+def once(fn: Callable[[], None]) -> float:
+    """Wall time of one call of ``fn``, in seconds."""
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
 
 
 def main() -> None:
@@ -90,15 +95,24 @@ def main() -> None:
         return go
 
     fp_steps = min(steps, 2000)
-    t_fp = median_time(filterpy_loop, args.repeat) / fp_steps
-    rows = [("FilterPy KalmanFilter predict+update", t_fp)]
+    variants: list[tuple[str, Callable[[], None], int]] = [
+        ("FilterPy KalmanFilter predict+update", filterpy_loop, fp_steps)]
     for dtype in ("f64", "f32"):
-        rows.append((f"UDFilter predict+update per step ({dtype})", median_time(ud_loop(dtype), args.repeat) / steps))
-        rows.append((f"UDFilter.run batch ({dtype})", median_time(ud_batch(dtype), args.repeat) / steps))
-    print(f"{N} states, {M} measurements per step; {steps} steps (FilterPy {fp_steps}); median of {args.repeat}")
-    print(f"{'filter':48s} {'us/step':>10s} {'vs FilterPy':>12s}")
-    for name, t in rows:
-        print(f"{name:48s} {t * 1e6:10.3f} {t_fp / t:11.1f}x")
+        variants.append((f"UDFilter predict+update per step ({dtype})", ud_loop(dtype), steps))
+        variants.append((f"UDFilter.run batch ({dtype})", ud_batch(dtype), steps))
+    per_step: dict[str, list[float]] = {name: [] for name, _, _ in variants}
+    for _ in range(args.repeat):
+        for name, fn, k in variants:
+            per_step[name].append(once(fn) / k)
+    fp = per_step[variants[0][0]]
+    print(f"{N} states, {M} measurements per step; {steps} steps (FilterPy {fp_steps}); "
+          f"median of {args.repeat} interleaved rounds")
+    print(f"{'filter':48s} {'us/step':>10s} {'vs FilterPy':>12s} {'(range)':>14s}")
+    for name, _, _ in variants:
+        ts = per_step[name]
+        ratios = [f / t for f, t in zip(fp, ts)]
+        print(f"{name:48s} {statistics.median(ts) * 1e6:10.3f} {statistics.median(ratios):11.1f}x"
+              f" {min(ratios):6.1f}-{max(ratios):.1f}x")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,10 @@
 """U-D factorized Kalman filtering, with conventional and Joseph covariance references.
 
 The filters run in the flight code (``ufss-flight``, Rust, ``no_std``) at the word length you
-choose (``dtype="f64"`` or ``"f32"``); numpy arrays go in and come out as ``float64``.
+choose (``dtype="f64"`` or ``"f32"``); numpy arrays go in (any float dtype) and come out in the
+filter's word: ``float64`` for an ``f64`` filter, ``float32`` for an ``f32`` one (``x``, ``P``,
+``U``, ``D``, the ``y``/``S`` arrays of a vector update and every ``run`` output; a scalar update's
+``y`` and ``S`` are Python floats holding the filter's value exactly).
 
 The covariance of :class:`UDFilter` is kept as Bierman's factors ``P = U D U'`` (U unit upper
 triangular, D diagonal): Thornton's modified weighted Gram-Schmidt time update, Bierman's scalar
@@ -56,6 +59,8 @@ class _Filter(_core.KalmanFilter):
     costs one native call.
     """
 
+    # No instance dict: attribute look-ups of the native methods stay on the type.
+    __slots__ = ()
     _kind: str = ""
 
     def __new__(cls, x: ArrayLike, P: ArrayLike, dtype: str = "f64") -> "_Filter":
@@ -107,6 +112,7 @@ class UDFilter(_Filter):
     Properties ``x``, ``P`` (rebuilt), ``U``, ``D``, ``n_states``, ``dtype``, ``kind``.
     """
 
+    __slots__ = ()
     _kind = "ud"
 
     def __getstate__(self) -> dict[str, Any]:
@@ -120,6 +126,7 @@ class UDFilter(_Filter):
 class ConventionalFilter(_Filter):
     """Kalman filter carrying ``P``, measurement update ``P - K h P`` (not symmetrized)."""
 
+    __slots__ = ()
     _kind = "conventional"
 
 
@@ -127,6 +134,7 @@ class JosephFilter(_Filter):
     """Kalman filter carrying ``P``, Joseph measurement update
     ``(I - K h) P (I - K h)' + K r K'``."""
 
+    __slots__ = ()
     _kind = "joseph"
 
 

@@ -1,11 +1,17 @@
 //! Bindings of the U-D library: `ufss._core.KalmanFilter`, wrapped by `ufss.ud`'s
-//! `UDFilter`, `ConventionalFilter` and `JosephFilter`. Arrays are converted to row-major
-//! `f64` and handed to [`ufss_sim::filters::AnyFilter`]; shapes are checked here so the
-//! error can name the argument and its expected shape.
+//! `UDFilter`, `ConventionalFilter` and `JosephFilter`. Arrays are read as row-major `f64`
+//! (a float64 array is copied out directly, anything else goes through numpy) and handed to
+//! [`ufss_sim::filters::AnyFilter`]; shapes are checked here so the error can name the argument
+//! and its expected shape. Results are new numpy-owned arrays in the filter's own word
+//! (float64 or float32).
+//!
+//! A per-step `predict` + `update` costs two native calls: the argument shapes live on the
+//! stack, and the results are numpy-owned arrays (a Rust-owned array would need a capsule
+//! object per array).
 
-use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
+    AllowTypeChange, Element, IntoPyArray, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
     PyUntypedArrayMethods,
 };
 use pyo3::create_exception;
@@ -26,51 +32,99 @@ create_exception!(
 /// into one.
 type Arr<'py> = Bound<'py, PyAny>;
 
-/// Row-major values and shape of an array argument.
+/// Most dimensions an argument may have (a per-step series of matrices).
+const MAX_DIMS: usize = 3;
+
+/// Row-major values and shape of an array argument (the shape on the stack).
 struct Data {
     v: Vec<f64>,
-    shape: Vec<usize>,
+    dims: [usize; MAX_DIMS],
+    ndim: usize,
+}
+
+impl Data {
+    fn shape(&self) -> &[usize] {
+        &self.dims[..self.ndim]
+    }
+
+    fn new(name: &str, v: Vec<f64>, shape: &[usize]) -> PyResult<Self> {
+        if shape.len() > MAX_DIMS {
+            return Err(PyValueError::new_err(format!(
+                "{name}: expected at most {MAX_DIMS} dimensions, got shape {}",
+                shape_str(shape)
+            )));
+        }
+        let mut dims = [0; MAX_DIMS];
+        dims[..shape.len()].copy_from_slice(shape);
+        Ok(Self {
+            v,
+            dims,
+            ndim: shape.len(),
+        })
+    }
 }
 
 /// Reads an argument without a numpy round trip where it can: a Python float or int directly,
-/// a float64 ndarray by view, anything else through `numpy.asarray(dtype=float64)`.
+/// a float64 ndarray by copy (or through a borrowed view when strided), anything else through
+/// `numpy.asarray(dtype=float64)`.
 fn data(name: &str, a: &Arr<'_>) -> PyResult<Data> {
     if a.is_instance_of::<PyFloat>() || a.is_instance_of::<PyInt>() {
-        return Ok(Data {
-            v: vec![a.extract::<f64>()?],
-            shape: Vec::new(),
-        });
+        return Data::new(name, vec![a.extract::<f64>()?], &[]);
     }
-    let owned;
     let arr: &Bound<'_, PyArrayDyn<f64>> = match a.cast::<PyArrayDyn<f64>>() {
         Ok(x) => x,
         Err(_) => {
             let like: PyArrayLikeDyn<'_, f64, AllowTypeChange> = a.extract().map_err(|e| {
                 PyValueError::new_err(format!("{name}: not an array of numbers ({e})"))
             })?;
-            owned = like;
-            return Ok(view_data(&owned.as_array(), owned.shape()));
+            return Data::new(name, view_values(&like.as_array()), like.shape());
         }
     };
     // A contiguous array is copied out directly; a strided one goes through a borrowed view.
     if let Ok(v) = arr.to_vec() {
-        return Ok(Data {
-            v,
-            shape: arr.shape().to_vec(),
-        });
+        return Data::new(name, v, arr.shape());
     }
     let ro = arr.try_readonly()?;
-    Ok(view_data(&ro.as_array(), arr.shape()))
+    Data::new(name, view_values(&ro.as_array()), arr.shape())
 }
 
-fn view_data(view: &numpy::ndarray::ArrayViewD<'_, f64>, shape: &[usize]) -> Data {
-    let v = match view.as_slice() {
+fn view_values(view: &numpy::ndarray::ArrayViewD<'_, f64>) -> Vec<f64> {
+    match view.as_slice() {
         Some(s) => s.to_vec(),
         None => view.iter().copied().collect(),
-    };
-    Data {
-        v,
-        shape: shape.to_vec(),
+    }
+}
+
+/// A new numpy-owned array of shape `dims` holding `vals` (row-major; `vals` yields exactly
+/// the product of `dims` items, else the rest is zero).
+fn filled<'py, T: Element + Copy + Default>(
+    py: Python<'py>,
+    dims: &[usize],
+    vals: impl Iterator<Item = T>,
+) -> PyResult<Bound<'py, PyAny>> {
+    // SAFETY: a C-contiguous array of `dims`; every element is written below before the array
+    // is handed to Python, and nothing else refers to its data yet.
+    let a = unsafe { PyArrayDyn::<T>::new(py, dims, false) };
+    let s = unsafe { a.as_slice_mut() }
+        .map_err(|_| PyValueError::new_err("internal: a new array is not contiguous"))?;
+    let mut vals = vals;
+    for d in s.iter_mut() {
+        *d = vals.next().unwrap_or_default();
+    }
+    Ok(a.into_any())
+}
+
+/// `vals` (row-major, shape `dims`) as a new array in the filter's word: float64 for an f64
+/// filter, float32 for an f32 one (the f32 values are exact: they were widened from f32).
+fn word_array<'py>(
+    py: Python<'py>,
+    word: Word,
+    dims: &[usize],
+    vals: &[f64],
+) -> PyResult<Bound<'py, PyAny>> {
+    match word {
+        Word::F64 => filled(py, dims, vals.iter().copied()),
+        Word::F32 => filled(py, dims, vals.iter().map(|&v| v as f32)),
     }
 }
 
@@ -139,23 +193,29 @@ impl PyFilter {
 
     fn vector(&self, name: &str, a: &Arr<'_>) -> PyResult<Vec<f64>> {
         let d = data(name, a)?;
-        if d.shape != [self.n()] {
-            return Err(bad_shape(name, &format!("({},)", self.n()), &d.shape));
+        if d.shape() != [self.n()] {
+            return Err(bad_shape(name, &format!("({},)", self.n()), d.shape()));
         }
         Ok(d.v)
     }
 
     fn matrix(&self, name: &str, a: &Arr<'_>) -> PyResult<Vec<f64>> {
         let d = data(name, a)?;
-        if d.shape != [self.n(), self.n()] {
+        if d.shape() != [self.n(), self.n()] {
             let n = self.n();
-            return Err(bad_shape(name, &format!("({n}, {n})"), &d.shape));
+            return Err(bad_shape(name, &format!("({n}, {n})"), d.shape()));
         }
         Ok(d.v)
     }
 
-    fn square(m: usize) -> Array2<f64> {
-        Array2::zeros((m, m))
+    /// `vals` as a new array of shape `dims` in this filter's word.
+    fn array<'py>(
+        &self,
+        py: Python<'py>,
+        dims: &[usize],
+        vals: &[f64],
+    ) -> PyResult<Bound<'py, PyAny>> {
+        word_array(py, self.f.word(), dims, vals)
     }
 }
 
@@ -168,17 +228,17 @@ impl PyFilter {
         let kind = parse_kind(kind)?;
         let word = parse_word(dtype)?;
         let xd = data("x", &x)?;
-        if xd.shape.len() != 1 || xd.shape[0] == 0 || xd.shape[0] > MAX_STATES {
+        if xd.shape().len() != 1 || xd.shape()[0] == 0 || xd.shape()[0] > MAX_STATES {
             return Err(bad_shape(
                 "x",
                 &format!("(n,) with 1 <= n <= {MAX_STATES}"),
-                &xd.shape,
+                xd.shape(),
             ));
         }
-        let n = xd.shape[0];
+        let n = xd.shape()[0];
         let pd = data("P", &P)?;
-        if pd.shape != [n, n] {
-            return Err(bad_shape("P", &format!("({n}, {n})"), &pd.shape));
+        if pd.shape() != [n, n] {
+            return Err(bad_shape("P", &format!("({n}, {n})"), pd.shape()));
         }
         Ok(Self {
             f: AnyFilter::new(kind, word, &xd.v, &pd.v).map_err(to_py)?,
@@ -203,31 +263,27 @@ impl PyFilter {
         self.f.mechanization().name()
     }
 
-    /// State estimate (a copy).
+    /// State estimate (a copy, in the filter's word).
     #[getter]
-    fn x<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        PyArray1::from_vec(py, self.f.x())
+    fn x<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.array(py, &[self.n()], &self.f.x())
     }
 
-    /// Covariance (rebuilt from the factors for U-D).
+    /// Covariance (rebuilt from the factors for U-D; in the filter's word).
     #[getter]
     #[allow(non_snake_case)]
-    fn P<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+    fn P<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.n();
-        Array2::from_shape_vec((n, n), self.f.p())
-            .unwrap_or_else(|_| Self::square(n))
-            .into_pyarray(py)
+        self.array(py, &[n, n], &self.f.p())
     }
 
-    /// Unit upper-triangular factor U (U-D filters only).
+    /// Unit upper-triangular factor U (U-D filters only; in the filter's word).
     #[getter]
     #[allow(non_snake_case)]
-    fn U<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    fn U<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let n = self.n();
         match self.f.ud() {
-            Some((u, _)) => Ok(Array2::from_shape_vec((n, n), u)
-                .unwrap_or_else(|_| Self::square(n))
-                .into_pyarray(py)),
+            Some((u, _)) => self.array(py, &[n, n], &u),
             None => Err(PyAttributeError::new_err(format!(
                 "U: a {} filter carries P, not U-D factors",
                 self.kind()
@@ -235,12 +291,12 @@ impl PyFilter {
         }
     }
 
-    /// Diagonal factor D (U-D filters only).
+    /// Diagonal factor D (U-D filters only; in the filter's word).
     #[getter]
     #[allow(non_snake_case)]
-    fn D<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    fn D<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         match self.f.ud() {
-            Some((_, d)) => Ok(Array1::from(d).into_pyarray(py)),
+            Some((_, d)) => self.array(py, &[self.n()], &d),
             None => Err(PyAttributeError::new_err(format!(
                 "D: a {} filter carries P, not U-D factors",
                 self.kind()
@@ -261,13 +317,13 @@ impl PyFilter {
         let n = self.n();
         let phi = self.matrix("Phi", &Phi)?;
         let g = data("G", &G)?;
-        let r = match g.shape.as_slice() {
+        let r = match g.shape() {
             [a] if *a == n => 1,
             [a, r] if *a == n => *r,
-            _ => return Err(bad_shape("G", &format!("({n}, r) or ({n},)"), &g.shape)),
+            _ => return Err(bad_shape("G", &format!("({n}, r) or ({n},)"), g.shape())),
         };
         let q = data("q", &q)?;
-        let full = match q.shape.as_slice() {
+        let full = match q.shape() {
             [] if r == 1 => false,
             [a] if *a == r => false,
             [a, b] if *a == r && *b == r => true,
@@ -275,7 +331,7 @@ impl PyFilter {
                 return Err(bad_shape(
                     "q",
                     &format!("({r},) variances or ({r}, {r}) covariance"),
-                    &q.shape,
+                    q.shape(),
                 ))
             }
         };
@@ -295,26 +351,26 @@ impl PyFilter {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let n = self.n();
         let (z, h, r) = (data("z", &z)?, data("h", &h)?, data("r", &r)?);
-        let scalar = z.shape.is_empty();
+        let scalar = z.shape().is_empty();
         let m = if scalar {
-            if h.shape != [n] {
-                return Err(bad_shape("h", &format!("({n},) for a scalar z"), &h.shape));
+            if h.shape() != [n] {
+                return Err(bad_shape("h", &format!("({n},) for a scalar z"), h.shape()));
             }
-            if !r.shape.is_empty() {
-                return Err(bad_shape("r", "() (a scalar) for a scalar z", &r.shape));
+            if !r.shape().is_empty() {
+                return Err(bad_shape("r", "() (a scalar) for a scalar z", r.shape()));
             }
             1
         } else {
-            if z.shape.len() != 1 {
-                return Err(bad_shape("z", "() or (m,)", &z.shape));
+            if z.shape().len() != 1 {
+                return Err(bad_shape("z", "() or (m,)", z.shape()));
             }
-            let m = z.shape[0];
-            if h.shape != [m, n] {
-                return Err(bad_shape("h", &format!("({m}, {n})"), &h.shape));
+            let m = z.shape()[0];
+            if h.shape() != [m, n] {
+                return Err(bad_shape("h", &format!("({m}, {n})"), h.shape()));
             }
             m
         };
-        let full = match r.shape.as_slice() {
+        let full = match r.shape() {
             [] if scalar => false,
             [a] if *a == m && !scalar => false,
             [a, b] if *a == m && *b == m && !scalar => true,
@@ -322,7 +378,7 @@ impl PyFilter {
                 return Err(bad_shape(
                     "r",
                     &format!("({m},) variances or ({m}, {m}) covariance"),
-                    &r.shape,
+                    r.shape(),
                 ))
             }
         };
@@ -339,10 +395,18 @@ impl PyFilter {
             );
         }
         // numpy-owned arrays (a copy of m values) are cheaper to make than Rust-owned ones.
-        let acc = PyArray1::from_iter(py, out.iter().map(|u| u.accepted));
-        let y = PyArray1::from_iter(py, out.iter().map(|u| u.y));
-        let s = PyArray1::from_iter(py, out.iter().map(|u| u.s));
-        PyTuple::new(py, [acc.into_any(), y.into_any(), s.into_any()])
+        let acc = filled(py, &[m], out.iter().map(|u| u.accepted))?;
+        let (y, s) = match self.f.word() {
+            Word::F64 => (
+                filled(py, &[m], out.iter().map(|u| u.y))?,
+                filled(py, &[m], out.iter().map(|u| u.s))?,
+            ),
+            Word::F32 => (
+                filled(py, &[m], out.iter().map(|u| u.y as f32))?,
+                filled(py, &[m], out.iter().map(|u| u.s as f32))?,
+            ),
+        };
+        PyTuple::new(py, [acc, y, s])
     }
 
     /// First-order Markov propagation of the given states over dt.
@@ -360,10 +424,10 @@ impl PyFilter {
         let k = idx.len();
         let spread = |name: &str, a: &Arr<'_>| -> PyResult<Vec<f64>> {
             let d = data(name, a)?;
-            match d.shape.as_slice() {
+            match d.shape() {
                 [] => Ok(vec![d.v[0]; k]),
                 [m] if *m == k => Ok(d.v),
-                _ => Err(bad_shape(name, &format!("() or ({k},)"), &d.shape)),
+                _ => Err(bad_shape(name, &format!("() or ({k},)"), d.shape())),
             }
         };
         let tau = spread("tau", &tau)?;
@@ -403,17 +467,17 @@ impl PyFilter {
     ) -> PyResult<Bound<'py, PyDict>> {
         let n = self.n();
         let z = data("z", &z)?;
-        let (steps, m) = match z.shape.as_slice() {
+        let (steps, m) = match z.shape() {
             [t, m] => (*t, *m),
             [t] => (*t, 1),
-            _ => return Err(bad_shape("z", "(steps, m) or (steps,)", &z.shape)),
+            _ => return Err(bad_shape("z", "(steps, m) or (steps,)", z.shape())),
         };
         let series = |name: &str, d: &Data, block: &[usize]| -> PyResult<bool> {
-            if d.shape == block {
+            if d.shape() == block {
                 Ok(false)
-            } else if d.shape.len() == block.len() + 1
-                && d.shape[0] == steps
-                && d.shape[1..] == *block
+            } else if d.shape().len() == block.len() + 1
+                && d.shape()[0] == steps
+                && d.shape()[1..] == *block
             {
                 Ok(true)
             } else {
@@ -421,21 +485,21 @@ impl PyFilter {
                 Err(bad_shape(
                     name,
                     &format!("{b} or (steps={steps}, {})", &b[1..b.len() - 1]),
-                    &d.shape,
+                    d.shape(),
                 ))
             }
         };
         let phi = data("Phi", &Phi)?;
         let phi_ps = series("Phi", &phi, &[n, n])?;
         let g = data("G", &G)?;
-        let r_in = match g.shape.as_slice() {
+        let r_in = match g.shape() {
             [a, r] if *a == n => *r,
             [_, a, r] if *a == n => *r,
             _ => {
                 return Err(bad_shape(
                     "G",
                     &format!("({n}, r) or (steps, {n}, r)"),
-                    &g.shape,
+                    g.shape(),
                 ))
             }
         };
@@ -487,28 +551,27 @@ impl PyFilter {
         let res = py.detach(|| f.run(&seq, store_P));
         let out = res.map_err(to_py)?;
         let d = PyDict::new(py);
-        let shaped = |v: Vec<f64>, c: usize| Array2::from_shape_vec((steps, c), v);
-        let bad = |_| PyValueError::new_err("run: output shape mismatch");
-        d.set_item("x", shaped(out.x, n).map_err(bad)?.into_pyarray(py))?;
-        d.set_item(
-            "P_diag",
-            shaped(out.p_diag, n).map_err(bad)?.into_pyarray(py),
-        )?;
+        let word = self.f.word();
+        let series = |v: Vec<f64>, dims: &[usize]| -> PyResult<Bound<'py, PyAny>> {
+            match word {
+                // Handed over without a copy.
+                Word::F64 => Ok(ArrayD::from_shape_vec(IxDyn(dims), v)
+                    .map_err(|_| PyValueError::new_err("run: output shape mismatch"))?
+                    .into_pyarray(py)
+                    .into_any()),
+                Word::F32 => word_array(py, word, dims, &v),
+            }
+        };
+        d.set_item("x", series(out.x, &[steps, n])?)?;
+        d.set_item("P_diag", series(out.p_diag, &[steps, n])?)?;
         if let Some(p) = out.p {
-            d.set_item(
-                "P",
-                Array3::from_shape_vec((steps, n, n), p)
-                    .map_err(bad)?
-                    .into_pyarray(py),
-            )?;
+            d.set_item("P", series(p, &[steps, n, n])?)?;
         }
-        d.set_item("y", shaped(out.y, m).map_err(bad)?.into_pyarray(py))?;
-        d.set_item("S", shaped(out.s, m).map_err(bad)?.into_pyarray(py))?;
+        d.set_item("y", series(out.y, &[steps, m])?)?;
+        d.set_item("S", series(out.s, &[steps, m])?)?;
         d.set_item(
             "accepted",
-            Array2::from_shape_vec((steps, m), out.accepted)
-                .map_err(bad)?
-                .into_pyarray(py),
+            filled(py, &[steps, m], out.accepted.into_iter())?,
         )?;
         Ok(d)
     }
