@@ -22,7 +22,8 @@ from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 from mcap_protobuf.schema import build_file_descriptor_set
 
 import ufss
-from ufss.commands.run import file_columns, write_outputs
+from ufss.commands.run import write_outputs
+from ufss.telemetry import file_columns
 from ufss.mcap_log import EPOCH_UNIX_S, WARNING_KINDS, write_mcap
 from ufss.report import FIGURES, OPEN_EVENTS, write_report
 
@@ -370,3 +371,67 @@ def test_write_outputs_writes_all_seven_files(res: ufss.RunResult, tmp_path: Pat
     # The method and the function write the same MCAP bytes (no wall clock inside).
     res.write_mcap(tmp_path / "again.mcap")
     assert (tmp_path / "again.mcap").read_bytes() == (out / "run.mcap").read_bytes()
+
+
+def test_modules_import_the_leaf_not_each_other() -> None:
+    # run, report and mcap_log share ufss.telemetry and import none of each other (at module
+    # level or inside a function); the leaf imports none of them at module level.
+    import ast
+
+    import ufss.telemetry
+
+    pkg = Path(ufss.telemetry.__file__).parent
+    mods = {"run", "report", "mcap_log"}
+
+    def imported(name: str, top_only: bool) -> set[str]:
+        tree = ast.parse((pkg / f"{name}.py").read_text())
+        nodes = tree.body if top_only else list(ast.walk(tree))
+        out = set()
+        for n in nodes:
+            if isinstance(n, ast.ImportFrom) and n.level == 1:
+                out |= {n.module} if n.module else {a.name for a in n.names}
+        return out
+
+    for m in mods:
+        deps = imported(m, top_only=False)
+        assert "telemetry" in deps, m
+        assert not deps & (mods - {m}), f"{m} imports {deps & mods}"
+    assert not imported("telemetry", top_only=True) & mods
+
+
+def test_code_columns_are_named_categories(res: ufss.RunResult) -> None:
+    from ufss.telemetry import CATEGORIES, column, file_frame
+
+    df = file_frame(res)
+    for name, cats in CATEGORIES.items():
+        assert df[name].dtype == "category", name
+        assert list(df[name].cat.categories) == list(cats.values()), name
+        codes = res.signals[name]
+        assert [cats[int(c)] for c in codes] == list(df[name]), name
+    # The mode names are the mode_change events' details (index: the new mode's code).
+    for e in res.events:
+        if e["kind"] == "mode_change":
+            assert CATEGORIES["mode"][int(e["index"])] == e["detail"]
+    assert df["integrator_held"].dtype == bool
+    assert "rpm" in df and "rpm_rpm" not in df and "rpm_cmd" in df
+    assert "battery_soc_fraction" in df
+    assert column("rpm", "rpm").label == "rpm (rpm)"
+    assert column("battery_soc", "1").unit == "fraction"
+    assert not any(c.endswith(("_flag", "_code", "_frac", "_1")) for c in df.columns)
+
+
+def test_event_severity_covers_every_kind(res: ufss.RunResult) -> None:
+    from ufss.telemetry import EVENT_SEVERITY
+
+    assert set(EVENT_SEVERITY.values()) == {"info", "warning"}
+    assert {e["kind"] for e in res.events} <= set(EVENT_SEVERITY)
+    assert WARNING_KINDS == {k for k, v in EVENT_SEVERITY.items() if v == "warning"}
+
+
+def test_heading_unwrapped_for_plots() -> None:
+    from ufss.telemetry import unwrap_deg
+
+    h = np.radians([170.0, 179.0, -179.0, -170.0, np.nan, -160.0])
+    out = unwrap_deg(h)
+    assert out[:4] == pytest.approx([170.0, 179.0, 181.0, 190.0])
+    assert np.isnan(out[4]) and out[5] == pytest.approx(200.0)

@@ -85,12 +85,16 @@ def test_cli_run_writes_every_file(small: Path, tmp_path: Path,
     pq = pd.read_parquet(out / "telemetry.parquet")
     assert list(csv.columns) == list(pq.columns)
     for c in ("time_s", "lat_deg", "depth_ft", "heading_deg", "speed_kn", "depth_cmd_ft",
-              "rudder_cmd_deg", "ballast_cmd_lb", "trim_in", "mode_code", "position_error_m"):
+              "rudder_cmd_deg", "ballast_cmd_lb", "trim_in", "mode", "position_error_m", "rpm",
+              "battery_soc_fraction", "integrator_held"):
         assert c in csv.columns, c
     assert csv["depth_ft"].max() == pytest.approx(pq["depth_ft"].max())
     assert 95 < csv["depth_ft"].max() < 110
     s = json.loads((out / "summary.json").read_text())
     assert s["waypoints_captured"] == 2 and s["seed"] == 0 and s["vehicle"] == "ufss"
+    assert s["scenario"] == "calm" and "scenario" in text
+    assert set(csv["mode"]) <= {"pre-dive", "mission", "pop-up", "complete"}
+    assert pq["mode"].dtype == "category" and pq["integrator_held"].dtype == bool
     assert s["current_truth_ne_m_s"] == pytest.approx([0.1 * 1852 / 3600] * 2)
     ev = pd.read_csv(out / "events.csv")
     assert (ev["kind"] == "waypoint_captured").sum() == 2

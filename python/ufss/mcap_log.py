@@ -31,10 +31,11 @@ Channels
     the planned route (launch, then the waypoints) as a LineString.
 ``/telemetry`` : ``ufss.Telemetry``, one per CCS cycle
     A flat object of every signal in the files' units (the ``telemetry.csv`` columns:
-    ``depth_ft``, ``heading_deg``, ``speed_kn``...); ``null`` where the value is missing
-    (NaN) or not finite. JSON: schema ``ufss.Telemetry`` (``jsonschema``), encoding ``json``.
+    ``depth_ft``, ``heading_deg``, ``speed_kn``..., flags as ``true``/``false``, codes by
+    name: ``"mode": "mission"``; see :mod:`ufss.telemetry`); ``null`` where the value is
+    missing (NaN) or not finite. JSON: schema ``ufss.Telemetry`` (``jsonschema``), encoding ``json``.
 ``/events`` : ``foxglove.Log``, one per event
-    Level INFO, WARNING (``WARNING_KINDS``) for aborts, rejected fixes, screened sensors,
+    Level INFO, WARNING (severity ``"warning"`` in ``ufss.telemetry.EVENT_SEVERITY``) for aborts, rejected fixes, screened sensors,
     pop-up timeouts and lost or refused acoustic words; message ``kind: detail``, name
     ``ufss.ccs``.
 
@@ -46,14 +47,11 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterator
+from typing import Any, Iterator
 
 import numpy as np
 
-from .run import capture_ring, file_columns
-
-if TYPE_CHECKING:
-    from .run import RunResult
+from .telemetry import FT, WARNING_KINDS, RunResult, capture_ring, code_of, file_columns
 
 __all__ = ["write_mcap", "mission_geojson", "EPOCH_UNIX_S", "WARNING_KINDS"]
 
@@ -64,9 +62,6 @@ EPOCH_UNIX_S: int = 946_684_800
 INFO, WARNING = 2, 3
 #: ``foxglove.LocationFix.PositionCovarianceType`` values used (UNKNOWN, DIAGONAL_KNOWN).
 _COV_UNKNOWN, _COV_DIAGONAL = 0, 2
-#: Event kinds logged as WARNING.
-WARNING_KINDS = frozenset({"abort", "fix_rejected", "sensor_screened", "popup_timeout",
-                           "acoustic_lost", "acoustic_rejected"})
 
 _COLORS = {
     "truth": {"r": 0.12, "g": 0.47, "b": 0.71, "a": 1.0},
@@ -119,7 +114,7 @@ def mission_geojson(res: RunResult) -> dict[str, Any]:
     for i, w in enumerate(res.waypoints):
         la, lo = float(w["lat_deg"]), float(w["lon_deg"])
         props = {"index": i, "name": str(w["name"]), "depth_m": float(w["depth_m"]),
-                 "depth_ft": float(w["depth_m"]) / 0.3048,
+                 "depth_ft": float(w["depth_m"]) / FT,
                  "capture_radius_m": float(w["capture_radius_m"])}
         feats.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": [lo, la]},
                       "properties": props})
@@ -180,31 +175,49 @@ def _positions(res: RunResult, lat: str, lon: str, frame: str, color: str,
         yield ns, m.SerializeToString()
 
 
-def _telemetry(res: RunResult) -> tuple[list[str], Iterator[tuple[int, bytes]]]:
-    """The ``/telemetry`` field names and (log time ns, JSON bytes) per cycle."""
+def _json_values(v: np.ndarray) -> list[str]:
+    """One file column as JSON texts: numbers (``null`` where not finite), ``true``/``false``
+    for the flags, names for the codes (``null`` where missing)."""
+    if v.dtype == object:
+        return [json.dumps(x) for x in v.tolist()]
+    if v.dtype == bool:
+        return ["true" if x else "false" for x in v.tolist()]
+    f = np.asarray(v, dtype=np.float64)
+    r = [repr(x) for x in f.tolist()]
+    for i in np.flatnonzero(~np.isfinite(f)).tolist():
+        r[i] = "null"
+    return r
+
+
+def _json_type(v: np.ndarray) -> list[str]:
+    """The JSON schema types of one file column."""
+    if v.dtype == object:
+        return ["string", "null"]
+    if v.dtype == bool:
+        return ["boolean"]
+    return ["number", "null"]
+
+
+def _telemetry(res: RunResult) -> tuple[dict[str, list[str]], Iterator[tuple[int, bytes]]]:
+    """The ``/telemetry`` field types by name and (log time ns, JSON bytes) per cycle."""
 
     cols = file_columns(res)
     keys = list(cols)
-    strs = []
-    for k in keys:
-        v = np.asarray(cols[k], dtype=np.float64)
-        r = [repr(x) for x in v.tolist()]
-        bad = np.flatnonzero(~np.isfinite(v))
-        for i in bad.tolist():
-            r[i] = "null"
-        strs.append(r)
+    strs = [_json_values(cols[k]) for k in keys]
     tmpl = "{" + ",".join(json.dumps(k) + ":%s" for k in keys) + "}"
     t = res.time.tolist()
-    return keys, ((_ns(t[i]), (tmpl % row).encode()) for i, row in enumerate(zip(*strs)))
+    types = {k: _json_type(cols[k]) for k in keys}
+    return types, ((_ns(t[i]), (tmpl % row).encode()) for i, row in enumerate(zip(*strs)))
 
 
-def _telemetry_schema(names: list[str]) -> dict[str, Any]:
+def _telemetry_schema(types: dict[str, list[str]]) -> dict[str, Any]:
     return {
         "title": "ufss.Telemetry",
         "description": "One UFSS CCS cycle: every telemetry signal in the file units "
-                       "(the column names carry the unit); null where missing",
+                       "(the column names carry the unit; flags boolean, codes by name); "
+                       "null where missing",
         "type": "object",
-        "properties": {n: {"type": ["number", "null"]} for n in names},
+        "properties": {n: {"type": t} for n, t in types.items()},
     }
 
 
@@ -232,7 +245,7 @@ def write_mcap(res: RunResult, path: str | Path) -> None:
 
     s = res.signals
     n = len(res.time)
-    tel_keys, tel_msgs = _telemetry(res)
+    tel_types, tel_msgs = _telemetry(res)
     with open(path, "wb") as fh:
         w = Writer(fh)
         w.start(profile="", library="ufss (mcap-python, mcap-protobuf-support)")
@@ -242,7 +255,7 @@ def write_mcap(res: RunResult, path: str | Path) -> None:
                                     "epoch": "2000-01-01T00:00:00Z + mission time"})
 
         loc, geo, log = (register_schema(w, c) for c in (LocationFix, GeoJSON, Log))
-        tel_schema = _telemetry_schema(tel_keys)
+        tel_schema = _telemetry_schema(tel_types)
         tel = w.register_schema(name=tel_schema["title"], encoding="jsonschema",
                                 data=json.dumps(tel_schema).encode())
         chan = {topic: w.register_channel(topic=topic, message_encoding=enc, schema_id=sid)
@@ -278,10 +291,9 @@ def write_mcap(res: RunResult, path: str | Path) -> None:
         if sigma is not None and math.isfinite(float(sigma)):
             v = np.full(n, float(sigma) ** 2)
             var = (v, v)
-        for code, topic, color in ((1.0, "/fix/accepted", "accepted"),
-                                   (2.0, "/fix/rejected", "rejected")):
-            add(topic, _positions(res, "fix_lat", "fix_lon", "receiver", color, var,
-                                  np.flatnonzero(s["fix"] == code)))
+        for outcome in ("accepted", "rejected"):
+            add(f"/fix/{outcome}", _positions(res, "fix_lat", "fix_lon", "receiver", outcome, var,
+                                              np.flatnonzero(s["fix"] == code_of("fix", outcome))))
         add("/telemetry", tel_msgs)
 
         def logs() -> Iterator[tuple[int, bytes]]:

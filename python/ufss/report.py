@@ -19,20 +19,15 @@ import html
 import io
 from collections import Counter
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from .mcap_log import WARNING_KINDS
-from .run import capture_ring, summary_rows
+from .telemetry import (WARNING_KINDS, RunResult, capture_ring, code_of, column, summary_rows,
+                        unwrap_deg)
 
-if TYPE_CHECKING:
-    from .run import RunResult
+__all__ = ["write_report", "write_figure", "FIGURES"]
 
-__all__ = ["write_report", "FIGURES"]
-
-FT = 0.3048
-KN = 1852.0 / 3600.0
 #: Figure ids and titles, in report order.
 FIGURES: tuple[tuple[str, str], ...] = (
     ("track", "Track: truth and CCS estimate, waypoints, fixes"),
@@ -61,10 +56,6 @@ figure{margin:1em 0}figure img{max-width:100%;height:auto}figcaption{font-size:.
 tr.warn td{color:#a40000}summary{cursor:pointer;font-weight:600}
 """
 
-#: Event kinds highlighted in the table: those logged as WARNING in the MCAP file.
-_WARN = WARNING_KINDS
-
-
 def _png(fig: Any) -> str:
     """The figure as a base64 PNG ``data:`` URI; closes the figure."""
     import matplotlib.pyplot as plt
@@ -76,9 +67,48 @@ def _png(fig: Any) -> str:
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _fix_times(res: RunResult) -> dict[float, np.ndarray]:
+def _fix_times(res: RunResult) -> dict[str, np.ndarray]:
+    """Mission times (s) of the accepted and of the rejected fixes."""
     fx = res.signals["fix"]
-    return {1.0: res.time[fx == 1.0], 2.0: res.time[fx == 2.0]}
+    return {o: res.time[fx == code_of("fix", o)] for o in ("accepted", "rejected")}
+
+
+def _label(res: RunResult, name: str) -> str:
+    """The axis label of signal ``name`` in the file units, e.g. ``"depth (ft)"``."""
+    return column(name, res.units[name]).label
+
+
+def _in_file_units(res: RunResult, name: str) -> np.ndarray:
+    """Signal ``name`` in the file units (``depth`` in ft, angles in deg, speeds in kn)."""
+    return res.signals[name] / column(name, res.units[name]).scale
+
+
+def _track(a: Any, res: RunResult, ms: float = 6.0) -> None:
+    """The track map on axes ``a``: truth and estimate, waypoints numbered in their capture
+    circles, accepted and rejected fixes; latitude and longitude in plain decimal degrees
+    (no offset label), one degree of latitude as long as its metres in longitude."""
+    from matplotlib.ticker import MaxNLocator
+
+    s = res.signals
+    a.plot(s["lon"], s["lat"], lw=1.2, label="truth")
+    a.plot(s["est_lon"], s["est_lat"], "--", lw=0.9, label="CCS estimate")
+    for i, w in enumerate(res.waypoints):
+        x, y = capture_ring(float(w["lat_deg"]), float(w["lon_deg"]), float(w["capture_radius_m"]))
+        a.plot(x, y, "k-", lw=0.6, alpha=0.6, label="capture radius" if i == 0 else None)
+        a.plot(w["lon_deg"], w["lat_deg"], "ks", ms=4, label="waypoints" if i == 0 else None)
+        a.annotate(str(i), (w["lon_deg"], w["lat_deg"]), textcoords="offset points",
+                   xytext=(5, 5), fontsize=9)
+    for outcome, mk in (("accepted", "g^"), ("rejected", "rx")):
+        m = s["fix"] == code_of("fix", outcome)
+        if m.any():
+            a.plot(s["fix_lon"][m], s["fix_lat"][m], mk, ms=ms, label=f"fix {outcome}")
+    a.set_xlabel("longitude (deg)")
+    a.set_ylabel("latitude (deg)")
+    lat0 = np.nanmean(s["lat"]) if np.isfinite(s["lat"]).any() else 0.0
+    a.set_aspect(1.0 / np.cos(np.radians(lat0)), adjustable="datalim")
+    a.ticklabel_format(axis="both", style="plain", useOffset=False)
+    a.xaxis.set_major_locator(MaxNLocator(5))
+    a.grid(alpha=0.3)
 
 
 def _figures(res: RunResult) -> dict[str, str]:
@@ -110,44 +140,27 @@ def _figures(res: RunResult) -> dict[str, str]:
 
     # Track map.
     fig, a = plt.subplots(figsize=(8.0, 6.0))
-    a.plot(s["lon"], s["lat"], lw=1.2, label="truth")
-    a.plot(s["est_lon"], s["est_lat"], "--", lw=0.9, label="CCS estimate")
-    for i, w in enumerate(res.waypoints):
-        x, y = capture_ring(float(w["lat_deg"]), float(w["lon_deg"]), float(w["capture_radius_m"]))
-        a.plot(x, y, "k-", lw=0.6, alpha=0.6, label="capture radius" if i == 0 else None)
-        a.plot(w["lon_deg"], w["lat_deg"], "ks", ms=4, label="waypoints" if i == 0 else None)
-        a.annotate(str(i), (w["lon_deg"], w["lat_deg"]), textcoords="offset points",
-                   xytext=(5, 5), fontsize=9)
-    for code, mk, lab in ((1.0, "g^", "fix accepted"), (2.0, "rx", "fix rejected")):
-        m = s["fix"] == code
-        if m.any():
-            a.plot(s["fix_lon"][m], s["fix_lat"][m], mk, ms=6, label=lab)
-    a.set_xlabel("longitude (deg)")
-    a.set_ylabel("latitude (deg)")
-    lat0 = np.nanmean(s["lat"]) if np.isfinite(s["lat"]).any() else 0.0
-    a.set_aspect(1.0 / np.cos(np.radians(lat0)), adjustable="datalim")
-    a.ticklabel_format(useOffset=False)
-    a.grid(alpha=0.3)
+    _track(a, res)
     legend(a)
     fig.subplots_adjust(left=0.11, right=0.78, bottom=0.08, top=0.97)
     out["track"] = _png(fig)
 
     fig, a = plt.subplots(figsize=wide)
-    series(a, "depth (ft)", (s["depth"] / FT, "-", "depth (truth)"),
-           (s["depth_cmd"] / FT, "--", "command"))
+    series(a, _label(res, "depth"), (_in_file_units(res, "depth"), "-", "depth (truth)"),
+           (_in_file_units(res, "depth_cmd"), "--", "command"))
     a.invert_yaxis()
     margins(fig)
     out["depth"] = _png(fig)
 
     fig, a = plt.subplots(figsize=wide)
-    series(a, "heading (deg)", (np.degrees(s["heading"]), "-", "heading (truth)"),
-           (np.degrees(s["heading_cmd"]), "--", "command"))
+    series(a, "heading (deg, unwrapped)", (unwrap_deg(s["heading"]), "-", "heading (truth)"),
+           (unwrap_deg(s["heading_cmd"]), "--", "command"))
     margins(fig)
     out["heading"] = _png(fig)
 
     fig, a = plt.subplots(figsize=wide)
-    series(a, "pitch (deg)", (np.degrees(s["pitch"]), "-", "pitch (truth)"),
-           (np.degrees(s["pitch_cmd"]), "--", "command"))
+    series(a, _label(res, "pitch"), (_in_file_units(res, "pitch"), "-", "pitch (truth)"),
+           (_in_file_units(res, "pitch_cmd"), "--", "command"))
     margins(fig)
     out["pitch"] = _png(fig)
 
@@ -162,25 +175,74 @@ def _figures(res: RunResult) -> dict[str, str]:
     radius = np.hypot(s["est_sd_north"], s["est_sd_east"])
     series(a, "position error (m)", (s["position_error"], "-", "|estimate - truth|"),
            (radius, "--", "1-sigma radius (est.)"))
-    for (code, times), color, lab in zip(_fix_times(res).items(), ("g", "r"),
-                                          ("fix accepted", "fix rejected")):
+    for (outcome, times), color in zip(_fix_times(res).items(), ("g", "r")):
         for k, tf in enumerate(times / 60.0):
-            a.axvline(tf, color=color, lw=0.8, alpha=0.7, label=lab if k == 0 else None)
+            a.axvline(tf, color=color, lw=0.8, alpha=0.7, label=f"fix {outcome}" if k == 0 else None)
     legend(a)
     margins(fig)
     out["nav_error"] = _png(fig)
 
     fig, ax = plt.subplots(2, 1, figsize=(8.0, 4.8), sharex=True)
     for a, c in zip(ax, ("north", "east")):
-        a.plot(t, s[f"est_current_{c}"] / KN, "-", lw=1.0, label="CCS estimate")
-        a.plot(t, s[f"current_{c}"] / KN, "--", lw=1.0, label="truth")
-        a.set_ylabel(f"current {c} (kn)")
+        a.plot(t, _in_file_units(res, f"est_current_{c}"), "-", lw=1.0, label="CCS estimate")
+        a.plot(t, _in_file_units(res, f"current_{c}"), "--", lw=1.0, label="truth")
+        a.set_ylabel(_label(res, f"current_{c}"))
         a.grid(alpha=0.3)
         legend(a)
     ax[1].set_xlabel("mission time (min)")
     margins(fig, bottom=0.1)
     out["current"] = _png(fig)
     return out
+
+
+def write_figure(res: RunResult, path: str | Path) -> None:
+    """The run's overview figure (``run.png``): track (latitude and longitude in plain
+    degrees, waypoints, fixes), depth profile, heading (unwrapped) and fins.
+
+    Parameters
+    ----------
+    res
+        The run.
+    path
+        PNG file to write (overwritten).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s, t = res.signals, res.time / 60.0
+    fig, ax = plt.subplots(2, 2, figsize=(12, 9))
+    a = ax[0, 0]
+    _track(a, res, ms=4.0)
+    a.legend(fontsize=8)
+    a.set_title("track")
+    a = ax[0, 1]
+    a.plot(t, _in_file_units(res, "depth"), label="depth")
+    a.plot(t, _in_file_units(res, "depth_cmd"), "--", label="command")
+    a.invert_yaxis()
+    a.set_ylabel(_label(res, "depth"))
+    a.set_title("depth profile")
+    a.legend(fontsize=8)
+    a = ax[1, 0]
+    a.plot(t, unwrap_deg(s["heading"]), label="heading")
+    a.plot(t, unwrap_deg(s["heading_cmd"]), "--", label="command")
+    a.set_ylabel("heading (deg, unwrapped)")
+    a.set_xlabel("mission time (min)")
+    a.legend(fontsize=8)
+    a = ax[1, 1]
+    a.plot(t, np.degrees(0.5 * (s["upper_rudder"] + s["lower_rudder"])), label="rudder")
+    a.plot(t, np.degrees(0.5 * (s["port_elevator"] + s["starboard_elevator"])), label="elevator")
+    a.set_ylabel("fin (deg)")
+    a.set_xlabel("mission time (min)")
+    a.legend(fontsize=8)
+    sm = res.summary
+    fig.suptitle(f"{res.mission} on {res.vehicle} (scenario {res.scenario}, seed {res.seed}, "
+                 f"{res.fix}): {sm['waypoints_captured']}/{sm['waypoints_total']} waypoints, "
+                 f"final position error {sm['final_position_error_m']:.0f} m")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
 
 
 def _summary_table(res: RunResult, wall_s: float | None) -> str:
@@ -200,7 +262,7 @@ def _events_table(res: RunResult) -> str:
     rows = []
     for e in ev:
         kind = str(e["kind"])
-        cls = " class=\"warn\"" if kind in _WARN else ""
+        cls = " class=\"warn\"" if kind in WARNING_KINDS else ""
         rows.append(f"<tr{cls}><td class=\"num\">{float(e['t_s']):.0f}</td>"
                     f"<td>{html.escape(kind)}</td><td class=\"num\">{html.escape(str(e.get('index', '')))}</td>"
                     f"<td>{html.escape(str(e.get('detail', '')))}</td></tr>")

@@ -16,128 +16,25 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 import sys
 from typing import Any, Callable
 
 import numpy as np
-from numpy.typing import NDArray
 
 from . import _core
 from .errors import UfssError
+from .telemetry import FT, RunResult, capture_ring, file_columns, summary_rows
 
-__all__ = ["RunResult", "run", "CONTROLLERS", "FIXES", "file_columns", "summary_rows",
+# RunResult and the file presentation live in the leaf module ``ufss.telemetry`` (shared
+# with ``ufss.report`` and ``ufss.mcap_log``); they are re-exported here.
+__all__ = ["RunResult", "run", "CONTROLLERS", "FIXES", "FT", "file_columns", "summary_rows",
            "capture_ring"]
 
 #: Controllers the flight CCS offers: the paper's Phase I classical autopilots.
 CONTROLLERS: tuple[str, ...] = ("classical",)
 #: Position-fix receivers: the paper's OMEGA, or GPS.
 FIXES: tuple[str, ...] = ("omega", "gps")
-
-
-@dataclass
-class RunResult:
-    """A finished software-in-the-loop run.
-
-    Attributes
-    ----------
-    time : ndarray, shape (N,)
-        Mission time of each CCS cycle (s).
-    signals : dict of str to ndarray
-        Telemetry columns (SI; ``units`` gives each unit; codes and flags as floats).
-    units : dict of str to str
-        Unit of each signal.
-    events : list of dict
-        ``t_s``, ``kind`` (``waypoint_captured``, ``waypoint_passed``, ``fix_accepted``,
-        ``fix_rejected``, ``mode_change``, ``abort``, ``surfaced``, ``sensor_screened``,
-        ``popup_timeout``, ``waypoint_skipped``, ``acoustic_sent``, ``acoustic_lost``,
-        ``acoustic_received``, ``acoustic_rejected``, ``acoustic_reply``), ``index``,
-        ``detail``.
-    summary : dict
-        Waypoints captured of total, completion, abort, final position error (m), distance
-        to the recovery point (m), max depth (m), mission time (s), fixes, dead-reckoning
-        drift between fixes (% of distance run), current estimate and truth (m/s), the
-        receiver's sigma (``fix_sigma_m``), acoustic commands sent/carried out and status
-        replies heard, waypoints skipped.
-    mission : str
-        Mission name.
-    waypoints : list of dict
-        The mission's waypoints (name, lat_deg, lon_deg, depth_m, capture_radius_m).
-    vehicle, seed, fix, controller
-        What was flown.
-    scenario : str
-        Scenario name (``"calm"`` without a scenario file).
-    current : tuple of float
-        Uniform current flown in, north and east (m/s).
-    """
-
-    time: NDArray[np.float64]
-    signals: dict[str, NDArray[np.float64]]
-    units: dict[str, str]
-    events: list[dict[str, Any]]
-    summary: dict[str, Any]
-    mission: str
-    waypoints: list[dict[str, Any]] = field(default_factory=list)
-    vehicle: str = "ufss"
-    seed: int = 0
-    fix: str = "omega"
-    controller: str = "classical"
-    scenario: str = "calm"
-    current: tuple[float, float] = (0.0, 0.0)
-
-    def __getitem__(self, name: str) -> NDArray[np.float64]:
-        return self.signals[name]
-
-    def to_pandas(self) -> Any:
-        """The telemetry as a :class:`pandas.DataFrame` indexed by time (s); units in
-        ``df.attrs["units"]``."""
-        import pandas as pd
-
-        df = pd.DataFrame(self.signals, index=pd.Index(self.time, name="time"))
-        df.attrs["units"] = dict(self.units)
-        return df
-
-    def events_frame(self) -> Any:
-        """The events as a :class:`pandas.DataFrame` (columns t_s, kind, index, detail)."""
-        import pandas as pd
-
-        return pd.DataFrame(self.events, columns=["t_s", "kind", "index", "detail"])
-
-    def write_mcap(self, path: str | Path) -> None:
-        """Write the run as an MCAP file for Foxglove and Rerun (Foxglove protobuf schemas for
-        the positions, mission and events; JSON for the telemetry).
-
-        Parameters
-        ----------
-        path
-            File to write (overwritten).
-
-        See Also
-        --------
-        ufss.mcap_log.write_mcap : the channels (``/truth/position``, ``/nav/position``,
-            ``/fix/accepted``, ``/fix/rejected``, ``/mission``, ``/telemetry``, ``/events``)
-            and the time base (2000-01-01 UTC plus mission time).
-        """
-        from .mcap_log import write_mcap
-
-        write_mcap(self, path)
-
-    def report(self, path: str | Path) -> None:
-        """Write a self-contained HTML report of the run (inline CSS and figures).
-
-        Parameters
-        ----------
-        path
-            File to write (overwritten).
-
-        See Also
-        --------
-        ufss.report.write_report : what the report holds.
-        """
-        from .report import write_report
-
-        write_report(self, path)
 
 
 def run(mission: str | Path, vehicle: str | None = None, controller: str = "classical",
@@ -244,116 +141,6 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         scenario=str(d["scenario"]),
         current=(float(cne[0]), float(cne[1])),
     )
-
-
-FT = 0.3048
-KN = 1852.0 / 3600.0
-LB = 0.45359237
-INCH = 0.0254
-
-#: SI unit -> (file unit suffix, factor dividing the SI value).
-_FILE_UNITS: dict[str, tuple[str, float]] = {
-    "deg": ("deg", 1.0),
-    "rad": ("deg", np.pi / 180.0),
-    "rad/s": ("deg_s", np.pi / 180.0),
-    "m/s": ("kn", KN),
-    "kg": ("lb", LB),
-    "rpm": ("rpm", 1.0),
-    "s": ("s", 1.0),
-    "1": ("frac", 1.0),
-}
-#: Vertical quantities in feet (the paper's depth unit); horizontal distances stay in metres.
-_FEET = {"depth", "depth_cmd", "depth_error"}
-
-
-def file_columns(res: RunResult) -> dict[str, np.ndarray]:
-    """The telemetry with the paper's units in the column names.
-
-    Parameters
-    ----------
-    res
-        The run.
-
-    Returns
-    -------
-    dict of str to ndarray
-        ``time_s`` first, then every signal, e.g. ``depth_ft``, ``heading_deg``,
-        ``speed_kn``, ``ballast_cmd_lb``, ``trim_in``, ``mode_code``.
-    """
-    out: dict[str, np.ndarray] = {"time_s": res.time}
-    for name, v in res.signals.items():
-        unit = res.units[name]
-        if name in _FEET:
-            out[f"{name}_ft"] = v / FT
-        elif name in ("trim", "trim_cmd"):
-            out[f"{name}_in"] = v / INCH
-        elif unit in _FILE_UNITS:
-            suffix, k = _FILE_UNITS[unit]
-            out[f"{name}_{suffix}"] = v / k
-        elif unit == "m":
-            out[f"{name}_m"] = v
-        else:  # code, flag, index, bits
-            out[f"{name}_{unit}"] = v
-    return out
-
-
-def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
-    """The summary as (label, value) rows for printing."""
-    s = res.summary
-
-    def opt(v: Any, fmt: str) -> str:
-        return "n/a" if v is None else format(v, fmt)
-
-    ce, ct = s["current_estimate_ne_m_s"], s["current_truth_ne_m_s"]
-    return [
-        ("mission", f"{res.mission} on {res.vehicle}, seed {res.seed}, {res.fix} fixes, "
-                    f"scenario {res.scenario}"),
-        ("waypoints captured", f"{s['waypoints_captured']} of {s['waypoints_total']}"
-                               f" ({s['waypoints_passed']} passed outside the radius"
-                               f", {s['waypoints_skipped']} skipped)"),
-        ("outcome", ("completed" if s["completed"] else "not completed")
-         + (f", ABORT ({s['abort']})" if s["abort"] else "")
-         + (", surfaced" if s["surfaced"] else ", not at the surface")),
-        ("mission time", f"{s['mission_time_s']:.0f} s ({s['mission_time_s'] / 3600:.2f} h)"),
-        ("max depth", f"{s['max_depth_m'] / FT:.1f} ft"),
-        ("distance run", f"{s['distance_run_m'] / 1852:.2f} nmi"),
-        ("final position error", f"{s['final_position_error_m']:.1f} m (estimate - truth)"),
-        ("recovery point", f"{opt(s['completion_distance_to_recovery_m'], '.0f')} m at completion, "
-                           f"{opt(s['final_distance_to_recovery_m'], '.0f')} m at the end (truth)"),
-        ("fixes", f"{s['fixes_accepted']} accepted, {s['fixes_rejected']} rejected"),
-        ("acoustic link", f"{s['acoustic_sent']} commands sent, {s['acoustic_acted']} carried out, "
-                          f"{s['acoustic_replies']} status replies heard"),
-        ("DR drift between fixes", f"max {opt(s['dr_error_percent_max'], '.2f')} %, "
-                                   f"mean {opt(s['dr_error_percent_mean'], '.2f')} % of distance run"),
-        ("current (N, E)", f"estimate {ce[0] / KN:.3f}, {ce[1] / KN:.3f} kn; "
-                           f"truth {ct[0] / KN:.3f}, {ct[1] / KN:.3f} kn"),
-        ("wall time", f"{wall_s:.2f} s"),
-    ]
-
-
-def capture_ring(lat_deg: float, lon_deg: float, radius_m: float,
-                 n: int = 48) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """A closed circle of ``radius_m`` about a point, for maps (flat earth about the point).
-
-    Parameters
-    ----------
-    lat_deg, lon_deg
-        The centre (deg).
-    radius_m
-        Radius (m).
-    n
-        Segments; the ring has ``n + 1`` points, the last equal to the first.
-
-    Returns
-    -------
-    lon, lat : ndarray, shape (n + 1,)
-        The ring (deg).
-    """
-    a = np.linspace(0.0, 2.0 * np.pi, n + 1)
-    a[-1] = 0.0
-    r_lat = radius_m / 111_132.954  # m per degree of latitude (mean meridian)
-    r_lon = r_lat / max(np.cos(np.radians(lat_deg)), 1e-9)
-    return lon_deg + r_lon * np.sin(a), lat_deg + r_lat * np.cos(a)
 
 
 def _progress_bar(name: str) -> tuple[Any, Callable[[float, float], None]]:

@@ -6,8 +6,9 @@ an MCAP file and an HTML report. A progress bar on standard error (a terminal) f
 2 s.
 
 Files (all or nothing): ``telemetry.csv`` and ``telemetry.parquet`` (one row per CCS cycle;
-column names carry the unit: ``depth_ft``, ``heading_deg``, ``speed_kn``), ``events.csv``,
-``summary.json``, ``run.png`` (track with waypoints and fixes, depth profile, heading, fins),
+column names carry the unit: ``depth_ft``, ``heading_deg``, ``speed_kn``; flags are booleans,
+codes categories by name: ``mode``, ``source``, ``fix``, ``depth_mode``; see
+:mod:`ufss.telemetry`), ``events.csv``, ``summary.json`` (mission, scenario, vehicle...), ``run.png`` (track with waypoints and fixes, depth profile, heading, fins),
 ``run.mcap`` (for Foxglove: truth, estimate and fixes as ``foxglove.LocationFix``, the mission
 as ``foxglove.GeoJSON``, the telemetry in the file units, the events as ``foxglove.Log``; see
 :mod:`ufss.mcap_log`) and ``report.html`` (one self-contained page: summary, seven figures,
@@ -21,74 +22,11 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import UfssError
 from ..io import staged_output
-from ..run import CONTROLLERS, FIXES, FT, RunResult, file_columns, run as fly, summary_rows
+from ..run import CONTROLLERS, FIXES, RunResult, run as fly
+from ..telemetry import file_frame, summary_document, summary_rows
 from ..vehicle import parse_quantity
-
-def figure(res: RunResult, path: Path) -> None:
-    """Track (lon/lat, waypoints, fixes), depth profile, heading and fins.
-
-    Parameters
-    ----------
-    res
-        The run.
-    path
-        PNG file to write.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    s, t = res.signals, res.time / 60.0
-    fig, ax = plt.subplots(2, 2, figsize=(12, 9))
-    a = ax[0, 0]
-    a.plot(s["lon"], s["lat"], label="truth")
-    a.plot(s["est_lon"], s["est_lat"], "--", lw=0.8, label="CCS estimate")
-    wl = [w["lon_deg"] for w in res.waypoints]
-    wa = [w["lat_deg"] for w in res.waypoints]
-    a.plot(wl, wa, "ks", ms=5, label="waypoints")
-    for i, (x, y) in enumerate(zip(wl, wa)):
-        a.annotate(str(i), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
-    fx = s["fix"]
-    for code, mk, lab in ((1.0, "g.", "fix accepted"), (2.0, "rx", "fix rejected")):
-        m = fx == code
-        if m.any():
-            a.plot(s["fix_lon"][m], s["fix_lat"][m], mk, ms=4, label=lab)
-    a.set_xlabel("longitude (deg)")
-    a.set_ylabel("latitude (deg)")
-    a.set_aspect(1.0 / np.cos(np.radians(np.nanmean(s["lat"]))), adjustable="datalim")
-    a.legend(fontsize=8)
-    a.set_title("track")
-    a = ax[0, 1]
-    a.plot(t, s["depth"] / FT, label="depth")
-    a.plot(t, s["depth_cmd"] / FT, "--", label="command")
-    a.invert_yaxis()
-    a.set_ylabel("depth (ft)")
-    a.set_title("depth profile")
-    a.legend(fontsize=8)
-    a = ax[1, 0]
-    a.plot(t, np.degrees(s["heading"]), label="heading")
-    a.plot(t, np.degrees(s["heading_cmd"]), "--", label="command")
-    a.set_ylabel("heading (deg)")
-    a.set_xlabel("mission time (min)")
-    a.legend(fontsize=8)
-    a = ax[1, 1]
-    a.plot(t, np.degrees(0.5 * (s["upper_rudder"] + s["lower_rudder"])), label="rudder")
-    a.plot(t, np.degrees(0.5 * (s["port_elevator"] + s["starboard_elevator"])), label="elevator")
-    a.set_ylabel("fin (deg)")
-    a.set_xlabel("mission time (min)")
-    a.legend(fontsize=8)
-    sm = res.summary
-    fig.suptitle(f"{res.mission} on {res.vehicle} (seed {res.seed}, {res.fix}): "
-                 f"{sm['waypoints_captured']}/{sm['waypoints_total']} waypoints, "
-                 f"final position error {sm['final_position_error_m']:.0f} m")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def write_outputs(res: RunResult, out: Path, wall_s: float) -> list[Path]:
@@ -99,23 +37,18 @@ def write_outputs(res: RunResult, out: Path, wall_s: float) -> list[Path]:
     list of pathlib.Path
         The files written.
     """
-    import pandas as pd
-
     from ..mcap_log import write_mcap
-    from ..report import write_report
+    from ..report import write_figure, write_report
 
-    cols = file_columns(res)
     names = ["telemetry.csv", "telemetry.parquet", "events.csv", "summary.json", "run.png",
              "run.mcap", "report.html"]
     with staged_output(out) as tmp:
-        df = pd.DataFrame(cols)
+        df = file_frame(res)
         df.to_csv(tmp / names[0], index=False)
         df.to_parquet(tmp / names[1], engine="pyarrow", index=False)
         res.events_frame().to_csv(tmp / names[2], index=False)
-        doc = {"mission": res.mission, "vehicle": res.vehicle, "seed": res.seed, "fix": res.fix,
-               "controller": res.controller, "wall_time_s": wall_s, **res.summary}
-        (tmp / names[3]).write_text(json.dumps(doc, indent=2))
-        figure(res, tmp / names[4])
+        (tmp / names[3]).write_text(json.dumps(summary_document(res, wall_s), indent=2))
+        write_figure(res, tmp / names[4])
         write_mcap(res, tmp / names[5])
         write_report(res, tmp / names[6], wall_s=wall_s)
     return [out / n for n in names]
