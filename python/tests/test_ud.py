@@ -275,3 +275,32 @@ def test_factorize() -> None:
         factorize(np.array([[1.0, 2.0], [2.0, 1.0]]))
     with pytest.raises(ValueError, match="square"):
         factorize(np.ones((2, 3)))
+
+
+@pytest.mark.parametrize("dtype,np_dtype", [("f64", np.float64), ("f32", np.float32)])
+def test_results_come_in_the_filters_word(dtype: str, np_dtype: type) -> None:
+    f = UDFilter(np.zeros(3), np.eye(3), dtype=dtype)
+    f.predict(np.eye(3), np.eye(3)[:, :1], [0.1])
+    acc, y, s = f.update(np.array([0.5, -0.2]), np.eye(3)[:2], np.array([0.1, 0.2]))
+    assert acc.dtype == bool and y.dtype == np_dtype and s.dtype == np_dtype
+    for a in (f.x, f.P, f.U, f.D):
+        assert a.dtype == np_dtype
+    out = f.run(np.eye(3), np.eye(3)[:, :1], [0.1], np.zeros((4, 2)), np.eye(3)[:2], [0.1, 0.2])
+    assert {k: v.dtype for k, v in out.items()} == {
+        "x": np_dtype, "P_diag": np_dtype, "y": np_dtype, "S": np_dtype, "accepted": bool}
+    c = ConventionalFilter(np.zeros(2), np.eye(2), dtype=dtype)
+    assert c.x.dtype == np_dtype and c.P.dtype == np_dtype
+
+
+def test_bad_update_leaves_the_filter_unchanged_and_names_the_argument() -> None:
+    f = UDFilter(np.zeros(3), np.eye(3))
+    x, u, d = f.x, f.U, f.D
+    with pytest.raises(ValueError, match="r"):
+        f.update(np.array([0.5, -0.2]), np.eye(3)[:2], np.array([0.1, 0.0]))
+    with pytest.raises(ValueError, match="h: expected shape"):
+        f.update(np.array([0.5, -0.2]), np.eye(3), np.array([0.1, 0.1]))
+    with pytest.raises(ValueError, match="z"):
+        f.update(np.array([np.nan, -0.2]), np.eye(3)[:2], np.array([0.1, 0.1]))
+    with pytest.raises(ValueError, match="at most 3 dimensions"):
+        f.predict(np.zeros((1, 1, 1, 3)), np.eye(3)[:, :1], [0.1])
+    assert (f.x == x).all() and (f.U == u).all() and (f.D == d).all()

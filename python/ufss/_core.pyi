@@ -3,10 +3,21 @@
 Each section belongs to one area of the bindings (``crates/ufss-py/src/<area>.rs``).
 """
 
-from typing import Any, Callable
+from typing import Any, Callable, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from typing_extensions import Self, disjoint_base
+
+__all__ = [
+    "KalmanFilter", "CovarianceError", "MAX_STATES", "wordlength_ill_conditioned",
+    "wordlength_long_run", "ident_identify", "ident_fig10", "ident_simulate", "ident_study",
+    "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
+    "MissionFileError", "run_mission",
+]
+
+#: An array in the filter's word: float64 for an ``f64`` filter, float32 for an ``f32`` one.
+_Word = NDArray[np.float64] | NDArray[np.float32]
 
 # --- U-D library (crates/ufss-py/src/ud.rs) -------------------------------------------------
 
@@ -15,6 +26,7 @@ MAX_STATES: int
 class CovarianceError(ArithmeticError):
     """The covariance lost positive definiteness (innovation variance h P h' + r <= 0)."""
 
+@disjoint_base
 class KalmanFilter:
     """Kalman filter of 1..MAX_STATES states, word ``dtype``, covariance ``kind``.
 
@@ -22,7 +34,7 @@ class KalmanFilter:
     Use the subclasses in :mod:`ufss.ud`.
     """
 
-    def __new__(cls, kind: str, x: ArrayLike, P: ArrayLike, dtype: str = "f64") -> "KalmanFilter": ...
+    def __new__(cls, kind: str, x: ArrayLike, P: ArrayLike, dtype: str = "f64") -> Self: ...
     @property
     def n_states(self) -> int: ...
     @property
@@ -30,16 +42,16 @@ class KalmanFilter:
     @property
     def kind(self) -> str: ...
     @property
-    def x(self) -> NDArray[np.float64]:
-        """State estimate, (n,) (a copy)."""
+    def x(self) -> _Word:
+        """State estimate, (n,) (a copy, in the filter's word)."""
     @property
-    def P(self) -> NDArray[np.float64]:
-        """Covariance, (n, n) (rebuilt from the factors for U-D)."""
+    def P(self) -> _Word:
+        """Covariance, (n, n) (rebuilt from the factors for U-D; in the filter's word)."""
     @property
-    def U(self) -> NDArray[np.float64]:
+    def U(self) -> _Word:
         """Unit upper-triangular factor, (n, n); AttributeError for covariance filters."""
     @property
-    def D(self) -> NDArray[np.float64]:
+    def D(self) -> _Word:
         """Diagonal factor, (n,); AttributeError for covariance filters."""
     def variance_along(self, v: ArrayLike) -> float:
         """v' P v; from the factors for U-D (sum_i D_i (U' v)_i^2)."""
@@ -56,7 +68,8 @@ class KalmanFilter:
         """Measurement update as sequential scalars, returning (accepted, y, S).
 
         Scalar: z float, h (n,), r float -> (bool, float, float). Vector: z (m,), h (m, n),
-        r (m,) variances or (m, m) covariance (whitened first) -> three (m,) arrays. A
+        r (m,) variances or (m, m) covariance (whitened first) -> three (m,) arrays (bool, and
+        y, S in the filter's word). A
         measurement with y^2 > gate^2 S is rejected and changes nothing. ValueError on bad
         input; CovarianceError when a covariance filter's S <= 0 (unchanged either way).
         """
@@ -78,9 +91,26 @@ class KalmanFilter:
 
         Phi, G, q, H, r: one value for all steps or one per step (leading steps axis);
         z (steps, m); valid (steps, m) mask. Returns x, P_diag (steps, n), y, S, accepted
-        (steps, m) and P (steps, n, n) when store_P.
+        (steps, m) and P (steps, n, n) when store_P, in the filter's word (accepted bool).
         """
     def _set_ud(self, x: ArrayLike, U: ArrayLike, D: ArrayLike) -> None: ...
+
+# --- Numerical studies (crates/ufss-py/src/studies.rs) -------------------------------------
+
+def wordlength_ill_conditioned(k_max64: int = 50, k_max32: int = 24) -> dict[str, list[Any]]:
+    """The ill-conditioned sweep, d = 2^-1 .. 2^-k_max (each word): equal-length columns."""
+def wordlength_long_run(
+    steps: int = 1_000_000,
+    check_every: int = 10_000,
+    seed: int = 0,
+    amplitude_deg: float = 2.0,
+    half_period_s: int = 30,
+    q_scale: float = 1.0,
+    r_scale: float = 1.0,
+    parameter_tau_s: float | None = None,
+) -> tuple[dict[str, list[Any]], list[dict[str, Any]], float]:
+    """The long run of the parameter-augmented depth/pitch model: (checkpoint columns,
+    summary rows, final condition number of the reference covariance)."""
 
 # --- Identifier (crates/ufss-py/src/ident.rs) -----------------------------------------------
 
@@ -137,6 +167,7 @@ def ident_study(
 class VehicleFileError(ValueError):
     """A vehicle file was refused: the message names the file, the key and the allowed range."""
 
+@final
 class VehicleModel:
     """A loaded, validated vehicle (wrapped by :class:`ufss.vehicle.Vehicle`)."""
 
@@ -158,6 +189,11 @@ class VehicleModel:
     def maneuver(self, kind: str, speed: float, depth: float, amplitude: float,
                  rpm: float | None = None, duration: float | None = None, step: float = 0.1,
                  depth_hold: bool = True, ocean: dict[str, Any] | None = None) -> dict[str, Any]: ...
+    def depth_model(self, speed: float, depth: float, amplitude_deg: float = 2.0,
+                    period_s: float = 60.0, duration_s: float = 600.0, step: float = 0.1,
+                    ocean: dict[str, Any] | None = None) -> dict[str, Any]:
+        """The seed paper's 5-state depth/pitch model fitted to the 6-DOF response to a
+        square-wave elevator: A, B, names, state_units, inputs, fit_percent, outputs, trim."""
 
 # --- Mission files (crates/ufss-py/src/mission.rs) -------------------------------------------
 

@@ -8,7 +8,7 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any, Hashable, Iterator, Mapping, Sequence
 
 from .errors import UfssError
 
@@ -71,7 +71,7 @@ def staged_output(out: Path) -> Iterator[Path]:
                     d.rmdir()
 
 
-def write_columns_csv(path: Path, columns: Mapping[str, Sequence[Any]]) -> None:
+def write_columns_csv(path: Path, columns: Mapping[Hashable, Sequence[Any]]) -> None:
     """Write equal-length columns as a CSV with a header row.
 
     Parameters
@@ -79,7 +79,8 @@ def write_columns_csv(path: Path, columns: Mapping[str, Sequence[Any]]) -> None:
     path
         Destination file.
     columns
-        Column name to values; floats are written with ``repr`` precision.
+        Column name (written with ``str``) to values; floats are written with ``repr``
+        precision.
     """
     names = list(columns)
     n = len(columns[names[0]]) if names else 0

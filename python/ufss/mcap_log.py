@@ -58,10 +58,6 @@ __all__ = ["write_mcap", "mission_geojson", "EPOCH_UNIX_S", "WARNING_KINDS"]
 #: Mission time 0 in Unix seconds: 2000-01-01T00:00:00 UTC.
 EPOCH_UNIX_S: int = 946_684_800
 
-#: ``foxglove.Log.Level`` values used (INFO, WARNING).
-INFO, WARNING = 2, 3
-#: ``foxglove.LocationFix.PositionCovarianceType`` values used (UNKNOWN, DIAGONAL_KNOWN).
-_COV_UNKNOWN, _COV_DIAGONAL = 0, 2
 
 _COLORS = {
     "truth": {"r": 0.12, "g": 0.47, "b": 0.71, "a": 1.0},
@@ -164,9 +160,9 @@ def _positions(res: RunResult, lat: str, lon: str, frame: str, color: str,
         ns = _ns(t[k])
         sec, nsec = divmod(ns, 1_000_000_000)
         if isf(ve[k]) and isf(vn[k]):
-            cov, typ = [ve[k], 0.0, 0.0, 0.0, vn[k], 0.0, 0.0, 0.0, 0.0], _COV_DIAGONAL
+            cov, typ = [ve[k], 0.0, 0.0, 0.0, vn[k], 0.0, 0.0, 0.0, 0.0], LocationFix.DIAGONAL_KNOWN
         else:
-            cov, typ = zero, _COV_UNKNOWN
+            cov, typ = zero, LocationFix.UNKNOWN
         m = LocationFix(timestamp=Timestamp(seconds=sec, nanos=nsec), frame_id=frame,
                         latitude=la[k], longitude=lo[k], altitude=alt[k],
                         position_covariance=cov, position_covariance_type=typ, color=col)
@@ -301,7 +297,7 @@ def write_mcap(res: RunResult, path: str | Path) -> None:
                 ns = _ns(e["t_s"])
                 kind, detail = str(e["kind"]), str(e.get("detail", ""))
                 yield ns, Log(timestamp=_stamp(ns),
-                              level=WARNING if kind in WARNING_KINDS else INFO,
+                              level=Log.WARNING if kind in WARNING_KINDS else Log.INFO,
                               message=f"{kind}: {detail}" if detail else kind,
                               name="ufss.ccs", file="", line=0).SerializeToString()
 

@@ -138,7 +138,8 @@ class JosephFilter(_Filter):
     _kind = "joseph"
 
 
-def factorize(P: ArrayLike, dtype: str = "f64") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def factorize(P: ArrayLike, dtype: str = "f64") -> tuple[NDArray[np.floating[Any]],
+                                                         NDArray[np.floating[Any]]]:
     """U-D factorization ``P = U diag(D) U'`` (Bierman 1977, p. 52), in the flight code.
 
     Parameters
@@ -151,7 +152,8 @@ def factorize(P: ArrayLike, dtype: str = "f64") -> tuple[NDArray[np.float64], ND
     Returns
     -------
     U, D
-        Unit upper-triangular ``(n, n)`` and the diagonal ``(n,)``.
+        Unit upper-triangular ``(n, n)`` and the diagonal ``(n,)``, in the word ``dtype``
+        (float64 or float32).
 
     Raises
     ------

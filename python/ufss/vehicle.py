@@ -421,7 +421,7 @@ def _ocean(o: Mapping[str, Any] | None) -> dict[str, Any] | None:
         return None
     if not isinstance(o, Mapping):
         raise UfssError("ocean must be a mapping (dict)")
-    return {k: (list(np.asarray(v, float).tolist()) if not np.isscalar(v) else float(v))
+    return {k: (float(v) if np.ndim(v) == 0 else list(np.asarray(v, float).tolist()))
             for k, v in o.items()}
 
 

@@ -94,10 +94,11 @@ class WordlengthStudy:
             f"  {'filter':24s} {'word':4s} {'smallest d PD':>14s} {'smallest d thin<1%':>19s} "
             f"{'first d not PD':>15s} {'first d S<=0':>13s}"
         )
-        for r in t.itertuples():
+        for r in t.to_dict("records"):
             lines.append(
-                f"  {METHOD_LABEL[r.method]:24s} {r.dtype:4s} {r.smallest_d_pd:14.2e} "
-                f"{r.smallest_d_thin_1pct:19.2e} {r.first_d_not_pd:15.2e} {r.first_d_failed:13.2e}"
+                f"  {METHOD_LABEL[r['method']]:24s} {r['dtype']:4s} {r['smallest_d_pd']:14.2e} "
+                f"{r['smallest_d_thin_1pct']:19.2e} {r['first_d_not_pd']:15.2e} "
+                f"{r['first_d_failed']:13.2e}"
             )
         lines.append("")
         lines.append(
@@ -105,18 +106,19 @@ class WordlengthStudy:
             "observable parameters, each filter against an f64 U-D reference:"
         )
         for case, g in self.long_summary.groupby("case", sort=False):
-            lines.append(f"  parameters as {case} (final condition number of P {self.final_condition[case]:.2e}):")
+            lines.append(f"  parameters as {case} (final condition number of P "
+                         f"{self.final_condition[str(case)]:.2e}):")
             lines.append(
                 f"    {'filter':24s} {'word':4s} {'max P_ii rel err':>16s} {'max thin rel err':>16s} "
                 f"{'max |x-xref|/sd':>15s} {'max asymmetry':>13s} {'first not PD':>12s} {'S<=0 at':>9s}"
             )
-            for r in g.itertuples():
-                npd = "never" if pd.isna(r.first_not_pd_step) else f"{int(r.first_not_pd_step):,}"
-                fail = "never" if pd.isna(r.failed_at_step) else f"{int(r.failed_at_step):,}"
+            for r in g.to_dict("records"):
+                npd = "never" if pd.isna(r["first_not_pd_step"]) else f"{int(r['first_not_pd_step']):,}"
+                fail = "never" if pd.isna(r["failed_at_step"]) else f"{int(r['failed_at_step']):,}"
                 lines.append(
-                    f"    {METHOD_LABEL[r.method]:24s} {r.dtype:4s} {r.max_P_diag_rel_err:16.2e} "
-                    f"{r.max_thin_rel_err:16.2e} {r.max_x_dev_sigma:15.2e} {r.max_asymmetry:13.2e} "
-                    f"{npd:>12s} {fail:>9s}"
+                    f"    {METHOD_LABEL[r['method']]:24s} {r['dtype']:4s} "
+                    f"{r['max_P_diag_rel_err']:16.2e} {r['max_thin_rel_err']:16.2e} "
+                    f"{r['max_x_dev_sigma']:15.2e} {r['max_asymmetry']:13.2e} {npd:>12s} {fail:>9s}"
                 )
         return "\n".join(lines)
 
@@ -141,7 +143,8 @@ class WordlengthStudy:
         fig, ax = plt.subplots(2, 2, figsize=(13, 9))
         styles = {"f64": "-", "f32": "--", "f16": ":", "bf16": "-."}
         colors = {"ud": "C0", "conventional": "C3", "joseph": "C1"}
-        for (m, w), g in self.ill.groupby(["method", "dtype"], sort=False):
+        for (method, word), g in self.ill.groupby(["method", "dtype"], sort=False):
+            m, w = str(method), str(word)
             g = g.sort_values("d")
             lab = f"{METHOD_LABEL[m]} {w}"
             for a, col in ((ax[0, 0], "thin_rel_err"), (ax[0, 1], "P_rel_err")):

@@ -152,8 +152,8 @@ def run(args: argparse.Namespace) -> int:
         wl = _call(
             _core.ident_study, model, "wordlength", PARAMS2, duration_s=dur, seed0=0, tau_s=tau
         )
-        runs = {r["label"]: r for r in wl["runs"]}
-        ref = runs["U-D f64"]["estimate"]
+        by_label = {r["label"]: r for r in wl["runs"]}
+        ref = by_label["U-D f64"]["estimate"]
         lines += [
             f"## Word length ({args.hours:g} h log, seed 0, {tlabel}; truth {wl['truth']})",
             "",
@@ -162,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
             "|---|---|---|---|---|---|---|",
         ]
         wld: dict[str, Any] = {"duration_s": dur, "tau_s": tau, "runs": {}}
-        for lab, r in runs.items():
+        for lab, r in by_label.items():
             est = r["estimate"]
             diff = max(abs(a - b) / abs(b) for a, b in zip(est, ref))
             err = max(abs(e) for e in r["relative_error"])
