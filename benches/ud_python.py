@@ -7,9 +7,11 @@ reference; ours is ``predict(Phi, G, q)`` + ``update(z, H, r)`` per step, and ``
 the whole sequence in one call.
 
 Run: ``.venv/bin/python benches/ud_python.py [--steps N] [--repeat K]``. Prints a table and
-writes nothing. The variants run interleaved, one of each per round, so a load change on a
-shared machine hits them alike; each time is the median over K rounds, and the ratio to FilterPy
-is the median of the per-round ratios (with its range over the rounds). BLAS is pinned to one
+writes nothing. Times are the process's CPU time (``time.process_time``: on a shared machine
+the wall clock also counts the time other processes hold the core), and the variants run
+interleaved, one of each per round, so a load change hits them alike; each time is the median
+over K rounds, and the ratio to FilterPy is the median of the per-round ratios (with its range
+over the rounds). ``--wall`` times the wall clock instead. BLAS is pinned to one
 thread before numpy loads: the 7 x 7 products are far below OpenBLAS's threading threshold, and
 its idle worker threads would otherwise spin on the cores the filters run on.
 """
@@ -47,18 +49,19 @@ def problem(steps: int, seed: int = 0) -> dict[str, np.ndarray]:
     return {"Phi": phi, "G": g, "q": q, "H": h, "r": r, "z": z}
 
 
-def once(fn: Callable[[], None]) -> float:
-    """Wall time of one call of ``fn``, in seconds."""
-    t0 = time.perf_counter()
+def once(fn: Callable[[], None], clock: Callable[[], float]) -> float:
+    """Time of one call of ``fn`` on ``clock``, in seconds."""
+    t0 = clock()
     fn()
-    return time.perf_counter() - t0
+    return clock() - t0
 
 
 def main() -> None:
     """Measure and print the comparison."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=20000)
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--wall", action="store_true", help="time the wall clock, not CPU time")
     args = ap.parse_args()
     p = problem(args.steps)
     steps = args.steps
@@ -101,12 +104,13 @@ def main() -> None:
         variants.append((f"UDFilter predict+update per step ({dtype})", ud_loop(dtype), steps))
         variants.append((f"UDFilter.run batch ({dtype})", ud_batch(dtype), steps))
     per_step: dict[str, list[float]] = {name: [] for name, _, _ in variants}
+    clock = time.perf_counter if args.wall else time.process_time
     for _ in range(args.repeat):
         for name, fn, k in variants:
-            per_step[name].append(once(fn) / k)
+            per_step[name].append(once(fn, clock) / k)
     fp = per_step[variants[0][0]]
     print(f"{N} states, {M} measurements per step; {steps} steps (FilterPy {fp_steps}); "
-          f"median of {args.repeat} interleaved rounds")
+          f"median of {args.repeat} interleaved rounds, {'wall' if args.wall else 'CPU'} time")
     print(f"{'filter':48s} {'us/step':>10s} {'vs FilterPy':>12s} {'(range)':>14s}")
     for name, _, _ in variants:
         ts = per_step[name]

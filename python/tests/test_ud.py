@@ -304,3 +304,16 @@ def test_bad_update_leaves_the_filter_unchanged_and_names_the_argument() -> None
     with pytest.raises(ValueError, match="at most 3 dimensions"):
         f.predict(np.zeros((1, 1, 1, 3)), np.eye(3)[:, :1], [0.1])
     assert (f.x == x).all() and (f.U == u).all() and (f.D == d).all()
+
+
+def test_vector_update_beyond_the_stack_buffer_equals_scalar_updates() -> None:
+    # 20 measurements (over the 16 kept on the stack) give the same as 20 scalar updates.
+    rng = np.random.default_rng(3)
+    h = rng.normal(size=(20, 3))
+    z, r = rng.normal(size=20), rng.uniform(0.5, 1.0, 20)
+    a, b = UDFilter(np.zeros(3), np.eye(3)), UDFilter(np.zeros(3), np.eye(3))
+    acc, y, s = a.update(z, h, r)
+    for k in range(20):
+        ok, yk, sk = b.update(float(z[k]), h[k], float(r[k]))
+        assert (ok, yk, sk) == (acc[k], y[k], s[k])
+    assert (a.x == b.x).all() and (a.U == b.U).all() and (a.D == b.D).all()

@@ -18,7 +18,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyArithmeticError, PyAttributeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat, PyInt, PyTuple};
-use ufss_flight::ud::FilterError;
+use ufss_flight::ud::{FilterError, ScalarUpdate, MAX_MEASUREMENTS};
 use ufss_sim::filters::{AnyError, AnyFilter, Mechanization, Sequence, Series, Word, MAX_STATES};
 
 create_exception!(
@@ -382,7 +382,19 @@ impl PyFilter {
                 ))
             }
         };
-        let out = self.f.update(&z.v, &h.v, &r.v, full, gate).map_err(to_py)?;
+        // Results on the stack for up to 16 measurements.
+        let mut small = [ScalarUpdate::<f64>::default(); MAX_MEASUREMENTS];
+        let mut large = Vec::new();
+        let out: &mut [ScalarUpdate<f64>] = if m <= MAX_MEASUREMENTS {
+            &mut small[..m]
+        } else {
+            large.resize(m, ScalarUpdate::default());
+            &mut large
+        };
+        self.f
+            .update_into(&z.v, &h.v, &r.v, full, gate, out)
+            .map_err(to_py)?;
+        let out = &*out;
         if scalar {
             let u = out[0];
             return PyTuple::new(

@@ -9,7 +9,7 @@
 use std::fmt;
 use ufss_flight::ud::{
     CovarianceFilter, CovarianceForm, DenseFilter, FilterError, Operand, ScalarUpdate, UdFactors,
-    UdFilter,
+    UdFilter, MAX_MEASUREMENTS,
 };
 use ufss_flight::Real;
 
@@ -229,7 +229,8 @@ trait Dyn: Send + Sync {
         r: &[f64],
         full: bool,
         gate: Option<f64>,
-    ) -> Result<Vec<ScalarUpdate<f64>>, FilterError>;
+        out: &mut [ScalarUpdate<f64>],
+    ) -> Result<(), FilterError>;
     fn markov(
         &mut self,
         idx: &[usize],
@@ -390,19 +391,51 @@ where
         r: &[f64],
         full: bool,
         gate: Option<f64>,
-    ) -> Result<Vec<ScalarUpdate<f64>>, FilterError> {
+        out: &mut [ScalarUpdate<f64>],
+    ) -> Result<(), FilterError> {
         let m = z.len();
         len_check(Operand::H, m * N, h.len())?;
-        let rows = rows_of::<T, N>(h, m);
-        let mut out = vec![ScalarUpdate::<T>::default(); m];
-        let (z, r) = (lits::<T>(z), lits::<T>(r));
+        len_check(Operand::Z, m, out.len())?;
         let gate = gate.map(T::lit);
-        if full {
-            self.f.update_correlated(&z, &rows, &r, gate, &mut out)?;
+        if m <= MAX_MEASUREMENTS && r.len() <= MAX_MEASUREMENTS * MAX_MEASUREMENTS {
+            // Up to 16 measurements (the flight code's bound for a correlated update) on the
+            // stack: a per-step call from Python allocates nothing here.
+            let mut rows = [[T::zero(); N]; MAX_MEASUREMENTS];
+            for (a, row) in rows[..m].iter_mut().enumerate() {
+                *row = vec_of::<T, N>(&h[a * N..(a + 1) * N]);
+            }
+            let mut zz = [T::zero(); MAX_MEASUREMENTS];
+            let mut rr = [T::zero(); MAX_MEASUREMENTS * MAX_MEASUREMENTS];
+            let mut res = [ScalarUpdate::<T>::default(); MAX_MEASUREMENTS];
+            for (d, &v) in zz.iter_mut().zip(z) {
+                *d = T::lit(v);
+            }
+            for (d, &v) in rr.iter_mut().zip(r) {
+                *d = T::lit(v);
+            }
+            let (z, r, res) = (&zz[..m], &rr[..r.len()], &mut res[..m]);
+            if full {
+                self.f.update_correlated(z, &rows[..m], r, gate, res)?;
+            } else {
+                self.f.update_vector(z, &rows[..m], r, gate, res)?;
+            }
+            for (o, u) in out.iter_mut().zip(res.iter()) {
+                *o = widen(*u);
+            }
         } else {
-            self.f.update_vector(&z, &rows, &r, gate, &mut out)?;
+            let rows = rows_of::<T, N>(h, m);
+            let mut res = vec![ScalarUpdate::<T>::default(); m];
+            let (z, r) = (lits::<T>(z), lits::<T>(r));
+            if full {
+                self.f.update_correlated(&z, &rows, &r, gate, &mut res)?;
+            } else {
+                self.f.update_vector(&z, &rows, &r, gate, &mut res)?;
+            }
+            for (o, u) in out.iter_mut().zip(res) {
+                *o = widen(u);
+            }
         }
-        Ok(out.into_iter().map(widen).collect())
+        Ok(())
     }
 
     fn markov(
@@ -706,7 +739,23 @@ impl AnyFilter {
         full: bool,
         gate: Option<f64>,
     ) -> Result<Vec<ScalarUpdate<f64>>, AnyError> {
-        Ok(self.inner.update(z, h, r, full, gate)?)
+        let mut out = vec![ScalarUpdate::default(); z.len()];
+        self.update_into(z, h, r, full, gate, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`AnyFilter::update`] into `out` (`z.len()` results), allocating nothing for up to
+    /// 16 measurements.
+    pub fn update_into(
+        &mut self,
+        z: &[f64],
+        h: &[f64],
+        r: &[f64],
+        full: bool,
+        gate: Option<f64>,
+        out: &mut [ScalarUpdate<f64>],
+    ) -> Result<(), AnyError> {
+        Ok(self.inner.update(z, h, r, full, gate, out)?)
     }
 
     /// First-order Markov propagation of the states `idx` over `dt`.
