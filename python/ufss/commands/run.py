@@ -89,7 +89,7 @@ def check_current(vehicle: str, current: tuple[float, float] | None,
     if current is None:
         if scenario is None:
             return
-        current = tuple(check_scenario(scenario)["current_ne_m_s"])  # type: ignore[assignment]
+        current = tuple(check_scenario(scenario)["current_ne_m_s"])
         where = f"{scenario}: current"
     v = Vehicle.load(vehicle)
     cruise = v.summary().get("cruise_speed_m_s")
