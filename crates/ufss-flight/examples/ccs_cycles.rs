@@ -11,7 +11,9 @@
 //! heading oscillation, with sensor noise from a cheap LCG, a dropped depth sample every 97
 //! cycles, and an OMEGA fix (1.5 nmi CEP) every 600 cycles.
 use std::hint::black_box;
-use ufss_flight::ccs::{Ccs, CcsConfig, CcsState, PositionFix, Reading, SensorFrame};
+use ufss_flight::ccs::{
+    Ccs, CcsConfig, CcsState, PerSensor, PositionFix, Reading, Sensor, SensorFrame,
+};
 use ufss_flight::mission::{MissionTable, SpeedCommand, TimedSegment, TimedSetpoint, Waypoint};
 use ufss_flight::nav::{offset_position, LatLon};
 
@@ -72,19 +74,18 @@ fn main() {
         let psi = (std::f64::consts::FRAC_PI_2 + 0.05 * (t / 60.0).sin() + 0.005 * noise())
             .rem_euclid(std::f64::consts::TAU);
         let frame = SensorFrame {
-            speed: Reading::ok(2.572 + 0.02 * noise()),
-            heading: Reading::ok(psi),
-            depth: if k % 97 == 96 {
-                Reading::missing()
-            } else {
-                Reading::ok(depth)
-            },
-            pitch: Reading::ok(0.01 * noise()),
-            roll: Reading::ok(0.002 * noise()),
-            p: Reading::ok(0.001 * noise()),
-            q: Reading::ok(0.001 * noise()),
-            r: Reading::ok(0.001 * noise()),
-            battery: Reading::ok(1.0 - 1e-6 * t),
+            analog: PerSensor::from_fn(|s| match s {
+                Sensor::Speed => Reading::ok(2.572 + 0.02 * noise()),
+                Sensor::Heading => Reading::ok(psi),
+                Sensor::Depth if k % 97 == 96 => Reading::missing(),
+                Sensor::Depth => Reading::ok(depth),
+                Sensor::Pitch => Reading::ok(0.01 * noise()),
+                Sensor::Roll => Reading::ok(0.002 * noise()),
+                Sensor::RollRate | Sensor::PitchRate | Sensor::YawRate => {
+                    Reading::ok(0.001 * noise())
+                }
+                Sensor::Battery => Reading::ok(1.0 - 1e-6 * t),
+            }),
             fix: (k % 600 == 599).then(|| PositionFix {
                 position: st.nav.position,
                 sigma_m: 1.5 * 1852.0 / 1.1774,

@@ -3,8 +3,8 @@
 //! surface elevator, pop-up fix, completion, sensor screening, safety aborts, zero allocation.
 
 use ufss_flight::ccs::{
-    ActuatorFrame, Breach, Ccs, CcsConfig, CcsError, CcsMode, CcsState, CcsTelemetry, PositionFix,
-    Reading, SensorFrame,
+    ActuatorFrame, Breach, Ccs, CcsConfig, CcsError, CcsMode, CcsState, CcsTelemetry, PerSensor,
+    PositionFix, Reading, Sensor, SensorFrame,
 };
 use ufss_flight::guidance::CommandSource;
 use ufss_flight::mission::{MissionTable, SpeedCommand, Waypoint};
@@ -112,15 +112,19 @@ impl Plant {
     fn sensors<T: Real>(&self, with_fix: bool) -> SensorFrame<T> {
         let ok = |x: f64| Reading::ok(T::lit(x));
         SensorFrame {
-            speed: ok(self.u),
-            heading: ok(self.psi.rem_euclid(std::f64::consts::TAU)),
-            depth: ok(self.depth),
-            pitch: ok(self.theta),
-            roll: ok(self.phi),
-            p: ok(self.p),
-            q: ok(self.q),
-            r: ok(self.r),
-            battery: ok(0.9),
+            analog: PerSensor::from_fn(|s| {
+                ok(match s {
+                    Sensor::Speed => self.u,
+                    Sensor::Heading => self.psi.rem_euclid(std::f64::consts::TAU),
+                    Sensor::Depth => self.depth,
+                    Sensor::Pitch => self.theta,
+                    Sensor::Roll => self.phi,
+                    Sensor::RollRate => self.p,
+                    Sensor::PitchRate => self.q,
+                    Sensor::YawRate => self.r,
+                    Sensor::Battery => 0.9,
+                })
+            }),
             // A GPS-like fix, 7 m off, while the antenna is within 1.2 m of the surface.
             fix: (with_fix && self.depth < 1.2).then(|| PositionFix {
                 position: offset_position(&self.pos, 5.0, -5.0, 0.0),
@@ -138,7 +142,7 @@ fn run<T: Real>(
     seconds: f64,
     mut check: impl FnMut(&Plant, &ActuatorFrame<T>, &CcsTelemetry<T>),
 ) {
-    let dt = ccs.config.dt_s;
+    let dt = ccs.dt_s();
     for _ in 0..(seconds / dt).round() as usize {
         let (a, tel) = ccs.step(st, &plant.sensors(true));
         check(plant, &a, &tel);
@@ -236,8 +240,8 @@ fn sensor_dropouts_are_held_then_abort() {
     let mut plant = Plant::new();
     run(&ccs, &mut plant, &mut st, 300.0, |_, _, _| {});
     let mut frame = plant.sensors::<f64>(false);
-    frame.heading = Reading::missing();
-    frame.q.value = f64::NAN;
+    frame.analog[Sensor::Heading] = Reading::missing();
+    frame.analog[Sensor::PitchRate].value = f64::NAN;
     let (_, tel) = ccs.step(&mut st, &frame);
     assert_eq!(tel.sensor_faults, (1 << 1) | (1 << 6));
     assert_eq!(tel.mode, CcsMode::Mission);
@@ -362,7 +366,7 @@ fn safety_limits_abort_and_surface() {
     // `CcsConfig::max_step`, flown in ufss-sim's sil_faults) would hold that reading, so it
     // is off here.
     let mut config = CcsConfig::nominal(1.0);
-    config.max_step[2] = f64::INFINITY;
+    config.max_step[Sensor::Depth] = f64::INFINITY;
     let ccs = Ccs::<f64>::new(config, t).unwrap();
     let mut st = ccs.init().unwrap();
     let mut plant = Plant::new();
@@ -403,7 +407,7 @@ fn safety_limits_abort_and_surface() {
     let ccs = Ccs::<f64>::new(CcsConfig::nominal(1.0), mission()).unwrap();
     let mut st = ccs.init().unwrap();
     let mut frame = Plant::new().sensors::<f64>(false);
-    frame.battery = Reading::ok(0.1);
+    frame.analog[Sensor::Battery] = Reading::ok(0.1);
     assert_eq!(
         ccs.step(&mut st, &frame).1.mode,
         CcsMode::Abort(Breach::Battery)

@@ -1,7 +1,8 @@
 //! Golden replay (DESIGN.md, testing): a fixed input sequence through every filter, output
 //! compared with the committed `tests/golden/filters.csv`. A change that alters the numbers on
 //! purpose re-blesses the file in the same commit:
-//! `UFSS_BLESS=1 cargo test --release -p ufss-flight --test golden`.
+//! `UFSS_BLESS=1 cargo test --release -p ufss-flight --test golden` rewrites it and fails
+//! (saying what changed); the next run without `UFSS_BLESS` passes on the new file.
 //!
 //! The sequence: a 5-state model with the seed paper's depth/pitch pattern, two noise inputs, a
 //! Markov step on state 0 every step, three gated scalar measurements (one of them a wild point
@@ -125,40 +126,93 @@ fn produce() -> String {
     s
 }
 
+/// Compares `got` with the golden text `want`; the first difference, or `None`.
+fn difference(got: &str, want: &str) -> Option<String> {
+    let (gl, wl): (Vec<_>, Vec<_>) = (got.lines().collect(), want.lines().collect());
+    if gl.len() != wl.len() {
+        return Some(format!(
+            "row count {} against golden {}",
+            gl.len(),
+            wl.len()
+        ));
+    }
+    if gl.first() != wl.first() {
+        return Some("header differs".into());
+    }
+    for (g, w) in gl.iter().zip(&wl).skip(1) {
+        let (gf, wf): (Vec<_>, Vec<_>) = (g.split(',').collect(), w.split(',').collect());
+        if gf.len() < 3 || gf.len() != wf.len() || gf[..2] != wf[..2] {
+            return Some(format!("row {g:?} against golden {w:?}"));
+        }
+        if gf[2].starts_with("refused") || wf[2].starts_with("refused") {
+            if g != w {
+                return Some(format!("row {g:?} against golden {w:?}"));
+            }
+            continue;
+        }
+        if gf.last() != wf.last() {
+            return Some(format!("{}: rejected count at step {}", gf[0], gf[1]));
+        }
+        let tol = if gf[0].ends_with("f32") { 1e-6 } else { 1e-12 };
+        for (a, b) in gf[2..gf.len() - 1].iter().zip(&wf[2..wf.len() - 1]) {
+            let (a, b): (f64, f64) = match (a.parse(), b.parse()) {
+                (Ok(a), Ok(b)) => (a, b),
+                _ => return Some(format!("unreadable number in {g:?} or {w:?}")),
+            };
+            if (a - b).abs().is_nan() || (a - b).abs() > tol * b.abs().max(1e-3) {
+                return Some(format!(
+                    "{} step {}: {a:e} against golden {b:e}",
+                    gf[0], gf[1]
+                ));
+            }
+        }
+    }
+    None
+}
+
+/// The replay against the committed file. With `UFSS_BLESS` set the comparison is made first
+/// and the file rewritten only then; the test fails whenever the numbers changed, blessed or
+/// not, so a run with `UFSS_BLESS` set never passes silently: commit the new file and run
+/// again without it.
 #[test]
 fn filters_replay_the_golden_file() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/filters.csv");
     let got = produce();
-    if std::env::var_os("UFSS_BLESS").is_some() {
+    let want = std::fs::read_to_string(path).unwrap_or_default();
+    let diff = if want.is_empty() {
+        Some(format!("no golden file at {path}"))
+    } else {
+        difference(&got, &want)
+    };
+    let bless = std::env::var_os("UFSS_BLESS").is_some();
+    if bless && (diff.is_some() || got != want) {
         std::fs::write(path, &got).unwrap();
-    }
-    let want = std::fs::read_to_string(path).expect("golden file (bless with UFSS_BLESS=1)");
-    let (gl, wl): (Vec<_>, Vec<_>) = (got.lines().collect(), want.lines().collect());
-    assert_eq!(gl.len(), wl.len(), "row count");
-    assert_eq!(gl[0], wl[0], "header");
-    for (g, w) in gl.iter().zip(&wl).skip(1) {
-        let (gf, wf): (Vec<_>, Vec<_>) = (g.split(',').collect(), w.split(',').collect());
-        assert_eq!(gf[..2], wf[..2], "row key");
-        if gf[2].starts_with("refused") || wf[2].starts_with("refused") {
-            assert_eq!(g, w);
-            continue;
-        }
-        assert_eq!(
-            gf.last(),
-            wf.last(),
-            "{}: rejected count at step {}",
-            gf[0],
-            gf[1]
+        panic!(
+            "UFSS_BLESS: {path} rewritten ({}); review and commit it, then run again without \
+             UFSS_BLESS",
+            diff.as_deref()
+                .unwrap_or("last digits changed within tolerance")
         );
-        let tol = if gf[0].ends_with("f32") { 1e-6 } else { 1e-12 };
-        for (a, b) in gf[2..gf.len() - 1].iter().zip(&wf[2..wf.len() - 1]) {
-            let (a, b): (f64, f64) = (a.parse().unwrap(), b.parse().unwrap());
-            assert!(
-                (a - b).abs() <= tol * b.abs().max(1e-3),
-                "{} step {}: {a:e} against golden {b:e}",
-                gf[0],
-                gf[1]
-            );
-        }
     }
+    if let Some(d) = diff {
+        panic!("{d} (if the change is intended, bless with UFSS_BLESS=1)");
+    }
+}
+
+#[test]
+fn the_comparison_catches_a_changed_number() {
+    let got = produce();
+    assert_eq!(difference(&got, &got), None);
+    let mut lines: Vec<String> = got.lines().map(String::from).collect();
+    let row = lines
+        .iter()
+        .position(|l| l.starts_with("ud_f64,"))
+        .expect("a ud_f64 row");
+    let mut fields: Vec<String> = lines[row].split(',').map(String::from).collect();
+    let v: f64 = fields[2].parse().unwrap();
+    fields[2] = format!("{:.17e}", v + 1e-6 * v.abs().max(1.0));
+    lines[row] = fields.join(",");
+    let changed = lines.join("\n") + "\n";
+    assert!(difference(&got, &changed).is_some());
+    assert!(difference(&got, &got[..got.len() / 2]).is_some());
 }

@@ -4,7 +4,9 @@
 //! segment, pop-up fixes and recovery, inside its safety limits.
 
 use std::path::Path;
-use ufss_flight::ccs::{ActuatorFrame, Ccs, CcsConfig, CcsMode, PositionFix, Reading, SensorFrame};
+use ufss_flight::ccs::{
+    ActuatorFrame, Ccs, CcsConfig, CcsMode, PerSensor, PositionFix, Reading, Sensor, SensorFrame,
+};
 use ufss_flight::guidance::CommandSource;
 use ufss_flight::nav::{ned_offset, offset_position, LatLon};
 use ufss_sim::mission::load_mission;
@@ -44,15 +46,18 @@ impl Plant {
     fn sensors(&self, k: usize) -> SensorFrame<f64> {
         let ok = Reading::ok;
         SensorFrame {
-            speed: ok(self.u),
-            heading: ok(self.psi.rem_euclid(std::f64::consts::TAU)),
-            depth: ok(self.depth),
-            pitch: ok(self.theta),
-            roll: ok(0.0),
-            p: ok(0.0),
-            q: ok(self.q),
-            r: ok(self.r),
-            battery: ok(0.8),
+            analog: PerSensor::from_fn(|s| {
+                ok(match s {
+                    Sensor::Speed => self.u,
+                    Sensor::Heading => self.psi.rem_euclid(std::f64::consts::TAU),
+                    Sensor::Depth => self.depth,
+                    Sensor::Pitch => self.theta,
+                    Sensor::PitchRate => self.q,
+                    Sensor::YawRate => self.r,
+                    Sensor::Battery => 0.8,
+                    Sensor::Roll | Sensor::RollRate => 0.0,
+                })
+            }),
             fix: (self.depth < 1.2 && k % 10 == 0).then(|| PositionFix {
                 position: offset_position(&self.pos, 8.0, 6.0, 0.0),
                 sigma_m: 15.0,

@@ -926,7 +926,7 @@ mod tests {
     /// The nominal (open-loop) CCS on the same frames leaves the tank at the table's value.
     #[test]
     fn in_the_ccs_the_closed_loop_takes_over_and_an_abort_empties_the_tank() {
-        use crate::ccs::{Ccs, CcsConfig, CcsMode, Reading, SensorFrame};
+        use crate::ccs::{Ccs, CcsConfig, CcsMode, PerSensor, Reading, Sensor, SensorFrame};
         use crate::mission::{MissionTable, SpeedCommand, TimedSegment};
         use crate::nav::LatLon;
         let mut t = MissionTable::default();
@@ -951,15 +951,15 @@ mod tests {
         // force balance reads (Z_alpha - Z_de) pitch.
         let pitch = 100.0 / (c.z_alpha_n_per_rad - c.z_elevator_n_per_rad);
         let frame = SensorFrame {
-            speed: Reading::ok(c.u_ref),
-            heading: Reading::ok(0.0),
-            depth: Reading::ok(100.0),
-            pitch: Reading::ok(pitch),
-            roll: Reading::ok(0.0),
-            p: Reading::ok(0.0),
-            q: Reading::ok(0.0),
-            r: Reading::ok(0.0),
-            battery: Reading::ok(1.0),
+            analog: PerSensor::from_fn(|s| {
+                Reading::ok(match s {
+                    Sensor::Speed => c.u_ref,
+                    Sensor::Depth => 100.0,
+                    Sensor::Pitch => pitch,
+                    Sensor::Battery => 1.0,
+                    _ => 0.0,
+                })
+            }),
             ..SensorFrame::default()
         };
         let fly = |closed: bool| {

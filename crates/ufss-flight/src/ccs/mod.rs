@@ -16,73 +16,19 @@
 
 use crate::acoustic::{AcousticCommand, DecodeError, StatusReply};
 use crate::autopilot::{
-    BallastControl, BallastInput, BallastState, DepthAutopilot, DepthInput, DepthMode, DepthState,
-    FinMixer, HeadingAutopilot, RollAutopilot,
+    BallastControl, BallastInput, BallastOutput, BallastState, DepthAutopilot, DepthInput,
+    DepthMode, DepthOutput, DepthState, FinMixer, HeadingAutopilot, HeadingOutput, MixedFins,
+    RollAutopilot, RollOutput,
 };
-use crate::guidance::{self, CommandSource, GuidanceInput, GuidanceState, LegEvent};
+use crate::guidance::{
+    self, CommandSource, GuidanceInput, GuidanceOutput, GuidanceState, LegEvent,
+};
 use crate::mission::{inside_region, MissionError, MissionTable, SpeedCommand};
 use crate::nav::{FixReport, LatLon, NavConfig, NavError, NavState, Navigator};
 use crate::Real;
 
-/// One sensor reading and whether the sensor vouches for it.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Reading<T> {
-    /// The value (SI).
-    pub value: T,
-    /// False when the sensor flagged the sample (dropout, out of range).
-    pub valid: bool,
-}
-
-impl<T: Real> Reading<T> {
-    /// A valid reading.
-    pub fn ok(value: T) -> Self {
-        Self { value, valid: true }
-    }
-    /// A missing reading.
-    pub fn missing() -> Self {
-        Self {
-            value: T::nan(),
-            valid: false,
-        }
-    }
-}
-
-/// A position fix from the OMEGA or GPS receiver.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PositionFix {
-    /// The fix.
-    pub position: LatLon,
-    /// Its one-sigma error per axis (m).
-    pub sigma_m: f64,
-}
-
-/// The sensor frame read at the start of a cycle (SI: m/s, rad, m, rad/s).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SensorFrame<T> {
-    /// Speed log: through-water speed (m/s).
-    pub speed: Reading<T>,
-    /// Compass heading (rad from true north).
-    pub heading: Reading<T>,
-    /// Pressure depth (m).
-    pub depth: Reading<T>,
-    /// Pitch (rad, nose up).
-    pub pitch: Reading<T>,
-    /// Roll (rad, starboard down).
-    pub roll: Reading<T>,
-    /// Roll rate p (rad/s).
-    pub p: Reading<T>,
-    /// Pitch rate q (rad/s).
-    pub q: Reading<T>,
-    /// Yaw rate r (rad/s).
-    pub r: Reading<T>,
-    /// Battery state of charge (0..1).
-    pub battery: Reading<T>,
-    /// A position fix, when the receiver produced one this cycle.
-    pub fix: Option<PositionFix>,
-    /// An acoustic command word, when the command decoder received one this cycle
-    /// ([`crate::acoustic`]).
-    pub acoustic: Option<u32>,
-}
+mod sensors;
+pub use sensors::{HeldSensors, PerSensor, PositionFix, Reading, Sensor, SensorFrame};
 
 /// The actuator command frame written at the end of a cycle.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -205,12 +151,12 @@ pub struct CcsConfig<T> {
     /// A heading or depth sensor without a valid reading for more cycles than this is a
     /// breach.
     pub sensor_timeout_cycles: u32,
-    /// Wild-point gate per sensor (speed, heading, depth, pitch, roll, p, q, r, battery): a
-    /// valid reading farther than `max_step[i] * (age + 1)` from the last good value (heading:
+    /// Wild-point gate per sensor: a
+    /// valid reading farther than `max_step[s] * (age + 1)` from the last good value (heading:
     /// the wrapped difference; `age` the cycles since that value) is rejected like an invalid
     /// one (held value, fault bit). The bound grows while a sensor is held, so a genuine
     /// change is accepted after a few cycles. Infinity disables the gate.
-    pub max_step: [f64; 9],
+    pub max_step: PerSensor<f64>,
     /// Ballast control: open loop (the paper's flown system, nominal) or the closed loop the
     /// paper describes as designed but not implemented (`autopilot::BallastController`); the
     /// mission table's `ballast` may switch it and set its target and floor.
@@ -236,32 +182,14 @@ impl<T: Real> CcsConfig<T> {
             // Depth: 3 m/s (the vehicle at 10 kn straight down is 5 m/s; at 5 kn and the
             // 30 deg pitch limit, 1.3 m/s); heading: 0.5 rad/s (the rate gyro's range is
             // 10 deg/s); the others are not gated.
-            max_step: [
-                f64::INFINITY,
-                0.5 * dt_s,
-                3.0 * dt_s,
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::INFINITY,
-            ],
+            max_step: PerSensor::from_fn(|s| match s {
+                Sensor::Heading => 0.5 * dt_s,
+                Sensor::Depth => 3.0 * dt_s,
+                _ => f64::INFINITY,
+            }),
             ballast: BallastControl::open_loop(dt_s),
         }
     }
-}
-
-/// Held sensor values and how many cycles each has been stale (index: speed, heading, depth,
-/// pitch, roll, p, q, r, battery).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct HeldSensors<T> {
-    /// Last good values.
-    pub value: [T; 9],
-    /// Cycles since each was last good (0 = fresh this cycle).
-    pub age: [u32; 9],
-    /// Whether each has ever been good.
-    pub seen: [bool; 9],
 }
 
 /// The CCS state (everything that changes).
@@ -342,8 +270,8 @@ pub struct CcsTelemetry<T> {
     pub current: [T; 2],
     /// The fix processed this cycle.
     pub fix: Option<FixReport<T>>,
-    /// Bit i set when sensor i (speed, heading, depth, pitch, roll, p, q, r, battery) was
-    /// replaced by its last good value this cycle (invalid, non-finite or wild).
+    /// Bit [`Sensor::bit`] set for each sensor whose reading was replaced by its last good
+    /// value this cycle (invalid, non-finite or wild).
     pub sensor_faults: u16,
     /// A pop-up is under way.
     pub popup_active: bool,
@@ -372,13 +300,12 @@ pub struct AcousticReport {
     pub acted: bool,
 }
 
-/// The configured CCS.
+/// The configured CCS: settings and table checked once by [`Ccs::new`] and read-only after
+/// (the navigator and the ballast control are derived from them there).
 #[derive(Clone, Copy, Debug)]
 pub struct Ccs<T> {
-    /// Settings.
-    pub config: CcsConfig<T>,
-    /// The mission control table.
-    pub table: MissionTable,
+    config: CcsConfig<T>,
+    table: MissionTable,
     navigator: Navigator<T>,
     ballast: BallastControl<T>,
 }
@@ -401,7 +328,7 @@ impl<T: Real> Ccs<T> {
         if !(config.max_rpm.is_finite() && config.max_rpm >= 0.0) {
             return Err(CcsError::Config("max_rpm"));
         }
-        if config.max_step.iter().any(|g| g.is_nan() || *g <= 0.0) {
+        if config.max_step.iter().any(|(_, g)| g.is_nan() || *g <= 0.0) {
             return Err(CcsError::Config("max_step"));
         }
         table.validate()?;
@@ -431,6 +358,22 @@ impl<T: Real> Ccs<T> {
         })
     }
 
+    /// The settings (as checked by [`Ccs::new`]).
+    pub fn config(&self) -> &CcsConfig<T> {
+        &self.config
+    }
+
+    /// The mission control table (as checked by [`Ccs::new`]).
+    pub fn table(&self) -> &MissionTable {
+        &self.table
+    }
+
+    /// Cycle period (s).
+    pub fn dt_s(&self) -> f64 {
+        self.config.dt_s
+    }
+
+    /// The shaft speed for a speed command, limited to `0..=max_rpm` (0 when not finite).
     fn rpm(&self, s: SpeedCommand) -> f64 {
         let v = match s {
             SpeedCommand::Rpm(r) => r,
@@ -445,270 +388,322 @@ impl<T: Real> Ccs<T> {
 
     /// One CCS cycle: sensor frame in, actuator frame and telemetry out. Never panics; bad
     /// sensor data is screened, and a navigation refusal leaves the estimate where it was.
+    ///
+    /// Phases: screen the readings, apply the position fix, obey the acoustic command, check
+    /// the safety limits, guide, fly (autopilots, ballast, mixer), dead-reckon to the next
+    /// cycle.
     pub fn step(
         &self,
         st: &mut CcsState<T>,
-        sensors: &SensorFrame<T>,
+        frame: &SensorFrame<T>,
     ) -> (ActuatorFrame<T>, CcsTelemetry<T>) {
         let t_s = st.cycle as f64 * self.config.dt_s;
-        // Screen the sensors.
-        let raw = [
-            sensors.speed,
-            sensors.heading,
-            sensors.depth,
-            sensors.pitch,
-            sensors.roll,
-            sensors.p,
-            sensors.q,
-            sensors.r,
-            sensors.battery,
-        ];
-        let mut faults = 0u16;
-        for (i, r) in raw.iter().enumerate() {
-            let gate = self.config.max_step[i];
-            let wild = st.sensors.seen[i] && gate.is_finite() && {
-                let mut d = (r.value - st.sensors.value[i]).wide();
-                if i == 1 {
-                    // Compass readings are in [0, 2 pi): one turn corrects the difference.
-                    if d > core::f64::consts::PI {
-                        d -= core::f64::consts::TAU;
-                    } else if d < -core::f64::consts::PI {
-                        d += core::f64::consts::TAU;
-                    }
-                }
-                d.abs() > gate * (f64::from(st.sensors.age[i]) + 1.0)
-            };
-            if r.valid && r.value.is_finite() && !wild {
-                st.sensors.value[i] = r.value;
-                st.sensors.age[i] = 0;
-                st.sensors.seen[i] = true;
-            } else {
-                st.sensors.age[i] = st.sensors.age[i].saturating_add(1);
-                faults |= 1 << i;
+        let sensor_faults = st.sensors.screen(&frame.analog, &self.config.max_step);
+        let held = st.sensors.value;
+        let fix = frame
+            .fix
+            .and_then(|f| self.apply_fix(st, &f, held[Sensor::Depth]));
+        let (acoustic, transponder) = match frame.acoustic {
+            Some(word) => {
+                let (report, reply) = self.obey_acoustic(st, word, &held);
+                (Some(report), reply)
             }
-        }
-        let v = st.sensors.value;
-        let (speed, heading, depth, pitch, roll, p, q, r, battery) =
-            (v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8]);
-        // Navigation: the fix at this cycle's time.
-        let mut fix_report = None;
-        if let Some(f) = sensors.fix {
-            if let Ok(rep) = self
-                .navigator
-                .fix(&mut st.nav, &f.position, T::lit(f.sigma_m), depth)
-            {
-                fix_report = Some(rep);
-            }
-        }
-        let fix_accepted = fix_report.is_some_and(|r| r.accepted);
-        // The acoustic command decoder.
-        let mut acoustic = None;
-        let mut transponder = None;
-        if let Some(word) = sensors.acoustic {
-            let decoded = crate::acoustic::decode(word).and_then(|c| match c {
-                AcousticCommand::NewDepth { depth_m }
-                    if depth_m > self.table.safety.max_depth_m =>
-                {
-                    Err(DecodeError::DepthOutOfRange)
-                }
-                c => Ok(c),
-            });
-            let aborting = matches!(st.mode, CcsMode::Abort(_));
-            let acted = match decoded {
-                Ok(AcousticCommand::StatusPing) => {
-                    transponder = StatusReply {
-                        depth_m: depth.wide(),
-                        position: st.nav.position,
-                        mode: st.mode.code(),
-                        leg: st.guidance.leg.min(255) as u8,
-                    }
-                    .encode()
-                    .ok();
-                    transponder.is_some()
-                }
-                Ok(_) if aborting => false,
-                Ok(AcousticCommand::AbortSurface) => {
-                    st.mode = CcsMode::Abort(Breach::Commanded);
-                    st.abort_heading = heading;
-                    true
-                }
-                Ok(AcousticCommand::NewDepth { depth_m }) => {
-                    st.guidance.override_depth(depth_m);
-                    true
-                }
-                Ok(AcousticCommand::NewHeading { heading_rad }) => {
-                    st.guidance.override_heading(heading_rad);
-                    true
-                }
-                Ok(AcousticCommand::SkipWaypoint) => {
-                    st.guidance.skip_waypoint();
-                    true
-                }
-                Err(_) => false,
-            };
-            acoustic = Some(AcousticReport {
-                word,
-                decoded,
-                acted,
-            });
-        }
-        // Safety.
-        let s = &self.table.safety;
-        if !matches!(st.mode, CcsMode::Abort(_)) {
-            let limit = self.config.sensor_timeout_cycles;
-            let breach = if st.sensors.age[1] > limit || st.sensors.age[2] > limit {
-                Some(Breach::SensorLoss)
-            } else if depth.wide() > s.max_depth_m {
-                Some(Breach::MaxDepth)
-            } else if t_s >= s.time_limit_s {
-                Some(Breach::TimeLimit)
-            } else if !inside_region(s.region.as_slice(), &st.nav.position) {
-                Some(Breach::Region)
-            } else if st.sensors.seen[8] && battery.wide() < s.min_battery {
-                Some(Breach::Battery)
-            } else {
-                None
-            };
-            if let Some(b) = breach {
-                st.mode = CcsMode::Abort(b);
-                st.abort_heading = heading;
-            }
-        }
-        // Guidance. During an abort it is evaluated on a copy (the leg geometry stays in the
-        // telemetry) but does not advance: no captures, pop-ups or timed commands.
-        let aborting = matches!(st.mode, CcsMode::Abort(_));
-        let c = st.nav.current();
-        let mut held: GuidanceState;
-        let gs = if aborting {
-            held = st.guidance;
-            &mut held
-        } else {
-            &mut st.guidance
+            None => (None, None),
         };
-        let mut g = guidance::step(
-            &self.table,
-            gs,
-            &GuidanceInput {
-                t_s,
-                dt_s: self.config.dt_s,
-                position: st.nav.position,
-                depth_m: depth.wide(),
-                heading_rad: heading.wide(),
-                speed_mps: speed.wide(),
-                current: [c[0].wide(), c[1].wide()],
-                fix_accepted,
-            },
-        );
-        if aborting {
-            g.event = LegEvent::None;
-            g.trim_m = st.guidance.trim_m;
-        }
-        let (heading_c, depth_c, dive, rpm, ballast, trim) = if aborting {
-            (
-                st.abort_heading,
-                T::zero(),
-                true,
-                self.rpm(SpeedCommand::Rpm(s.abort_rpm)),
-                0.0,
-                g.trim_m,
-            )
-        } else {
-            st.mode = match g.source {
-                CommandSource::Surface => CcsMode::PreDive,
-                CommandSource::Complete => CcsMode::Complete,
-                CommandSource::Popup => CcsMode::Popup,
-                _ => CcsMode::Mission,
-            };
-            (
-                T::lit(g.heading_rad),
-                T::lit(g.depth_m),
-                g.dive,
-                self.rpm(g.speed),
-                g.ballast_kg,
-                g.trim_m,
-            )
-        };
-        // Autopilots.
-        let h = self.config.heading.step(heading, heading_c, r);
-        let d = self.config.depth.step(
-            &mut st.depth,
-            &DepthInput {
-                depth,
-                depth_c,
-                theta: pitch,
-                q,
-                dive,
-            },
-        );
-        // Ballast: the table's command, or the closed loop once it has taken over; an abort
-        // empties the tank whatever the mode.
-        let steady_allowed = st.mode == CcsMode::Mission && d.mode == DepthMode::Depth;
-        let b = self.ballast.controller.step(
-            &mut st.ballast,
-            &BallastInput {
-                open_loop_kg: T::lit(ballast),
-                closed_loop: self.ballast.closed_loop,
-                steady_allowed,
-                speed,
-                pitch,
-                elevator: d.elevator,
-                q,
-                r,
-                depth,
-                depth_error: d.error,
-            },
-        );
-        let ballast = if aborting { 0.0 } else { b.ballast_kg.wide() };
-        let ro = self.config.roll.step(roll, T::zero(), p);
-        let m = self.config.mixer.mix(h.rudder, d.elevator, ro.roll);
+        self.check_safety(st, t_s, &held);
+        let (guided, cmd) = self.guide(st, t_s, &held, fix.is_some_and(|r| r.accepted));
+        let flown = self.fly(st, &held, &cmd);
         let (position, position_sd, current) =
             (st.nav.position, st.nav.position_sd(), st.nav.current());
-        // Dead reckoning to the next cycle.
-        let _ = self.navigator.predict(&mut st.nav, speed, heading, depth);
+        let _ = self.navigator.predict(
+            &mut st.nav,
+            held[Sensor::Speed],
+            held[Sensor::Heading],
+            held[Sensor::Depth],
+        );
         st.cycle += 1;
         let act = ActuatorFrame {
-            fins: m.fins,
-            rpm: T::lit(rpm),
-            ballast_kg: T::lit(ballast),
-            trim_m: T::lit(trim),
+            fins: flown.fins.fins,
+            rpm: T::lit(cmd.rpm),
+            ballast_kg: T::lit(flown.ballast_kg),
+            trim_m: T::lit(cmd.trim_m),
             transponder,
         };
         let tel = CcsTelemetry {
             t_s,
             cycle: st.cycle - 1,
             mode: st.mode,
-            source: g.source,
-            leg: g.leg,
-            event: g.event,
-            heading_c,
-            heading_error: h.error,
-            depth_c,
-            depth_error: d.error,
-            pitch_c: d.pitch_c,
-            depth_mode: d.mode,
-            integrator: d.integrator,
-            integrator_held: d.integrator_held,
-            rudder: h.rudder,
-            elevator: d.elevator,
-            roll_deflection: m.roll_applied,
-            rudder_saturated: h.saturated,
-            pitch_saturated: d.pitch_saturated,
-            elevator_saturated: d.elevator_saturated,
-            roll_saturated: ro.saturated || m.roll_limited,
-            cross_track_m: g.geometry.cross_m,
-            distance_m: g.geometry.distance_m,
+            source: guided.source,
+            leg: guided.leg,
+            event: guided.event,
+            heading_c: cmd.heading_c,
+            heading_error: flown.heading.error,
+            depth_c: cmd.depth_c,
+            depth_error: flown.depth.error,
+            pitch_c: flown.depth.pitch_c,
+            depth_mode: flown.depth.mode,
+            integrator: flown.depth.integrator,
+            integrator_held: flown.depth.integrator_held,
+            rudder: flown.heading.rudder,
+            elevator: flown.depth.elevator,
+            roll_deflection: flown.fins.roll_applied,
+            rudder_saturated: flown.heading.saturated,
+            pitch_saturated: flown.depth.pitch_saturated,
+            elevator_saturated: flown.depth.elevator_saturated,
+            roll_saturated: flown.roll.saturated || flown.fins.roll_limited,
+            cross_track_m: guided.geometry.cross_m,
+            distance_m: guided.geometry.distance_m,
             position,
             position_sd,
             current,
-            fix: fix_report,
-            sensor_faults: faults,
-            popup_active: g.popup_active,
-            rpm: T::lit(rpm),
-            ballast_kg: T::lit(ballast),
-            net_buoyancy_est: b.estimate_n,
-            ballast_active: b.active && !aborting,
+            fix,
+            sensor_faults,
+            popup_active: guided.popup_active,
+            rpm: T::lit(cmd.rpm),
+            ballast_kg: T::lit(flown.ballast_kg),
+            net_buoyancy_est: flown.ballast.estimate_n,
+            ballast_active: flown.ballast.active && !cmd.aborting,
             acoustic,
         };
         (act, tel)
     }
+
+    /// Navigation: the receiver's fix at this cycle's time (a refused fix changes nothing).
+    fn apply_fix(&self, st: &mut CcsState<T>, f: &PositionFix, depth: T) -> Option<FixReport<T>> {
+        self.navigator
+            .fix(&mut st.nav, &f.position, T::lit(f.sigma_m), depth)
+            .ok()
+    }
+
+    /// The acoustic command decoder: decodes `word` (a depth beyond the mission's maximum is
+    /// refused) and carries it out; a status ping is answered with the transponder's reply.
+    fn obey_acoustic(
+        &self,
+        st: &mut CcsState<T>,
+        word: u32,
+        held: &PerSensor<T>,
+    ) -> (AcousticReport, Option<[u32; 4]>) {
+        let decoded = crate::acoustic::decode(word).and_then(|c| match c {
+            AcousticCommand::NewDepth { depth_m } if depth_m > self.table.safety.max_depth_m => {
+                Err(DecodeError::DepthOutOfRange)
+            }
+            c => Ok(c),
+        });
+        let aborting = matches!(st.mode, CcsMode::Abort(_));
+        let mut transponder = None;
+        let acted = match decoded {
+            Ok(AcousticCommand::StatusPing) => {
+                transponder = StatusReply {
+                    depth_m: held[Sensor::Depth].wide(),
+                    position: st.nav.position,
+                    mode: st.mode.code(),
+                    leg: st.guidance.leg.min(255) as u8,
+                }
+                .encode()
+                .ok();
+                transponder.is_some()
+            }
+            Ok(_) if aborting => false,
+            Ok(AcousticCommand::AbortSurface) => {
+                st.mode = CcsMode::Abort(Breach::Commanded);
+                st.abort_heading = held[Sensor::Heading];
+                true
+            }
+            Ok(AcousticCommand::NewDepth { depth_m }) => {
+                st.guidance.override_depth(depth_m);
+                true
+            }
+            Ok(AcousticCommand::NewHeading { heading_rad }) => {
+                st.guidance.override_heading(heading_rad);
+                true
+            }
+            Ok(AcousticCommand::SkipWaypoint) => {
+                st.guidance.skip_waypoint();
+                true
+            }
+            Err(_) => false,
+        };
+        let report = AcousticReport {
+            word,
+            decoded,
+            acted,
+        };
+        (report, transponder)
+    }
+
+    /// The safety limits, in priority order; the first breached latches the abort and the
+    /// heading it holds.
+    fn check_safety(&self, st: &mut CcsState<T>, t_s: f64, held: &PerSensor<T>) {
+        if matches!(st.mode, CcsMode::Abort(_)) {
+            return;
+        }
+        let limits = &self.table.safety;
+        let timeout = self.config.sensor_timeout_cycles;
+        let age = &st.sensors.age;
+        let breach = if age[Sensor::Heading] > timeout || age[Sensor::Depth] > timeout {
+            Some(Breach::SensorLoss)
+        } else if held[Sensor::Depth].wide() > limits.max_depth_m {
+            Some(Breach::MaxDepth)
+        } else if t_s >= limits.time_limit_s {
+            Some(Breach::TimeLimit)
+        } else if !inside_region(limits.region.as_slice(), &st.nav.position) {
+            Some(Breach::Region)
+        } else if st.sensors.seen[Sensor::Battery]
+            && held[Sensor::Battery].wide() < limits.min_battery
+        {
+            Some(Breach::Battery)
+        } else {
+            None
+        };
+        if let Some(b) = breach {
+            st.mode = CcsMode::Abort(b);
+            st.abort_heading = held[Sensor::Heading];
+        }
+    }
+
+    /// Guidance and the commands of the cycle; sets the mode from the command source. During
+    /// an abort guidance is evaluated on a copy (the leg geometry stays in the telemetry) but
+    /// does not advance: no captures, pop-ups or timed commands; the commands are the abort's.
+    fn guide(
+        &self,
+        st: &mut CcsState<T>,
+        t_s: f64,
+        held: &PerSensor<T>,
+        fix_accepted: bool,
+    ) -> (GuidanceOutput, Commands<T>) {
+        let aborting = matches!(st.mode, CcsMode::Abort(_));
+        let current = st.nav.current();
+        let input = GuidanceInput {
+            t_s,
+            dt_s: self.config.dt_s,
+            position: st.nav.position,
+            depth_m: held[Sensor::Depth].wide(),
+            heading_rad: held[Sensor::Heading].wide(),
+            speed_mps: held[Sensor::Speed].wide(),
+            current: [current[0].wide(), current[1].wide()],
+            fix_accepted,
+        };
+        if aborting {
+            let mut copy = st.guidance;
+            let mut guided = guidance::step(&self.table, &mut copy, &input);
+            guided.event = LegEvent::None;
+            guided.trim_m = st.guidance.trim_m;
+            let cmd = Commands {
+                aborting,
+                heading_c: st.abort_heading,
+                depth_c: T::zero(),
+                dive: true,
+                rpm: self.rpm(SpeedCommand::Rpm(self.table.safety.abort_rpm)),
+                ballast_kg: 0.0,
+                trim_m: guided.trim_m,
+            };
+            return (guided, cmd);
+        }
+        let guided = guidance::step(&self.table, &mut st.guidance, &input);
+        st.mode = match guided.source {
+            CommandSource::Surface => CcsMode::PreDive,
+            CommandSource::Complete => CcsMode::Complete,
+            CommandSource::Popup => CcsMode::Popup,
+            _ => CcsMode::Mission,
+        };
+        let cmd = Commands {
+            aborting,
+            heading_c: T::lit(guided.heading_rad),
+            depth_c: T::lit(guided.depth_m),
+            dive: guided.dive,
+            rpm: self.rpm(guided.speed),
+            ballast_kg: guided.ballast_kg,
+            trim_m: guided.trim_m,
+        };
+        (guided, cmd)
+    }
+
+    /// The autopilots (heading, depth/pitch, roll), the ballast (the table's command, or the
+    /// closed loop once it has taken over; an abort empties the tank whatever the mode) and
+    /// the fin mixer.
+    fn fly(&self, st: &mut CcsState<T>, held: &PerSensor<T>, cmd: &Commands<T>) -> Flown<T> {
+        let (speed, pitch, q, r, depth) = (
+            held[Sensor::Speed],
+            held[Sensor::Pitch],
+            held[Sensor::PitchRate],
+            held[Sensor::YawRate],
+            held[Sensor::Depth],
+        );
+        let heading = self
+            .config
+            .heading
+            .step(held[Sensor::Heading], cmd.heading_c, r);
+        let depth_out = self.config.depth.step(
+            &mut st.depth,
+            &DepthInput {
+                depth,
+                depth_c: cmd.depth_c,
+                theta: pitch,
+                q,
+                dive: cmd.dive,
+            },
+        );
+        let steady_allowed = st.mode == CcsMode::Mission && depth_out.mode == DepthMode::Depth;
+        let ballast = self.ballast.controller.step(
+            &mut st.ballast,
+            &BallastInput {
+                open_loop_kg: T::lit(cmd.ballast_kg),
+                closed_loop: self.ballast.closed_loop,
+                steady_allowed,
+                speed,
+                pitch,
+                elevator: depth_out.elevator,
+                q,
+                r,
+                depth,
+                depth_error: depth_out.error,
+            },
+        );
+        let ballast_kg = if cmd.aborting {
+            0.0
+        } else {
+            ballast.ballast_kg.wide()
+        };
+        let roll = self
+            .config
+            .roll
+            .step(held[Sensor::Roll], T::zero(), held[Sensor::RollRate]);
+        let fins = self
+            .config
+            .mixer
+            .mix(heading.rudder, depth_out.elevator, roll.roll);
+        Flown {
+            heading,
+            depth: depth_out,
+            ballast,
+            ballast_kg,
+            roll,
+            fins,
+        }
+    }
+}
+
+/// The commands guidance (or the abort) gives the autopilots in one cycle.
+struct Commands<T> {
+    /// An abort is under way.
+    aborting: bool,
+    heading_c: T,
+    depth_c: T,
+    dive: bool,
+    /// Shaft speed (rpm).
+    rpm: f64,
+    /// Open-loop ballast tank command (kg).
+    ballast_kg: f64,
+    trim_m: f64,
+}
+
+/// What the autopilots, the ballast control and the mixer made of the commands.
+struct Flown<T> {
+    heading: HeadingOutput<T>,
+    depth: DepthOutput<T>,
+    ballast: BallastOutput<T>,
+    /// Tank command sent (kg): the controller's, or 0 during an abort.
+    ballast_kg: f64,
+    roll: RollOutput<T>,
+    fins: MixedFins<T>,
 }
