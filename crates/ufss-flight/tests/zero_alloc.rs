@@ -136,7 +136,9 @@ mod ccs_cycle {
             SensorFrame {
                 analog: PerSensor::from_fn(|s| match s {
                     Sensor::Speed => ok(self.u),
-                    Sensor::Heading if k % 131 == 130 => ok((self.psi + 2.0).rem_euclid(6.283)),
+                    Sensor::Heading if k % 131 == 130 => {
+                        ok((self.psi + 2.0).rem_euclid(std::f64::consts::TAU))
+                    }
                     Sensor::Heading => ok(self.psi.rem_euclid(std::f64::consts::TAU)),
                     Sensor::Depth if k % 97 == 96 => Reading::missing(),
                     Sensor::Depth => ok(self.depth),
