@@ -27,7 +27,7 @@ fn six_dof_log(duration_s: f64, amp_deg: f64) -> Log {
     let n = duration_s as usize;
     for k in 0..n {
         let de = if (k / 30) % 2 == 0 { amp } else { -amp };
-        let x = sim.x;
+        let x = *sim.state();
         log.t.push(k as f64);
         log.u[0].push(de.to_degrees());
         log.z[0].push((x[2] - z0) / FT);
@@ -36,7 +36,7 @@ fn six_dof_log(duration_s: f64, amp_deg: f64) -> Log {
         log.lines.push(k + 2);
         let cmd = Command::mixed(0.0, e0 + de, 0.0, rpm);
         for _ in 0..20 {
-            sim.step(&cmd);
+            sim.step(&cmd).unwrap();
         }
     }
     log

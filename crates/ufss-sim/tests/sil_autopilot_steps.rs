@@ -38,7 +38,7 @@ impl Loop {
 
     /// One CCS sample from the vehicle state.
     fn step(&mut self, s: &Simulator, psi_c: f64, depth_c: f64, dive: bool, rpm: f64) -> Command {
-        let x = &s.x;
+        let x = s.state();
         let h = self.heading.step(x[5], psi_c, x[11]);
         let d = self.depth.step(
             &mut self.st,
@@ -78,6 +78,7 @@ fn fly(
         }
         c
     })
+    .unwrap()
 }
 
 fn trimmed() -> (Simulator, Trim, Loop) {

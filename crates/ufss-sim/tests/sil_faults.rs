@@ -7,7 +7,7 @@ use ufss_flight::ccs::Breach;
 use ufss_sim::mission::load_mission;
 use ufss_sim::sil::{run_mission, EventKind, SilOptions, SilRun};
 use ufss_sim::vehicle::load_vehicle;
-use ufss_sim::vehicle::sensors::{FaultKind, FaultTarget, FaultWindow, FixSpec, Quantity};
+use ufss_sim::vehicle::sensors::{FaultKind, FaultTarget, FaultWindow, FixSpec, Sensor};
 
 const FT: f64 = 0.3048;
 
@@ -70,7 +70,7 @@ fn completed(r: &SilRun) {
 fn a_burst_of_depth_wild_points_is_rejected() {
     let (a, b) = (500.0, 510.0);
     let r = survey(vec![window(
-        FaultTarget::Analog(Quantity::Depth),
+        FaultTarget::Analog(Sensor::Depth),
         a,
         b,
         FaultKind::Offset(100.0),
@@ -101,7 +101,7 @@ fn a_compass_dropout_is_held_and_a_long_one_aborts() {
     let (a, b) = (600.0, 620.0);
     let dropout = |b| {
         window(
-            FaultTarget::Analog(Quantity::Heading),
+            FaultTarget::Analog(Sensor::Heading),
             a,
             b,
             FaultKind::Dropout,

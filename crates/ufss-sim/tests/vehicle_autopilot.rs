@@ -43,14 +43,16 @@ fn heading_step(step_deg: f64) -> Step {
     let mut sim = Simulator::from_trim(d, &tr, 0.1);
     let psic = tr.x[5] + step_deg.to_radians();
     let mut cmd = Command::mixed(tr.rudder, tr.elevator, 0.0, tr.inputs.rpm);
-    let rec = sim.run(200.0, 1, |t, s| {
-        if (t - t.round()).abs() < 1e-6 {
-            let e = (s.x[5] - psic).to_degrees();
-            let dr = (-0.3 * e - 0.3 * s.x[11].to_degrees()).clamp(-25.0, 25.0);
-            cmd = Command::mixed(tr.rudder + dr.to_radians(), tr.elevator, 0.0, tr.inputs.rpm);
-        }
-        cmd
-    });
+    let rec = sim
+        .run(200.0, 1, |t, s| {
+            if (t - t.round()).abs() < 1e-6 {
+                let e = (s.state()[5] - psic).to_degrees();
+                let dr = (-0.3 * e - 0.3 * s.state()[11].to_degrees()).clamp(-25.0, 25.0);
+                cmd = Command::mixed(tr.rudder + dr.to_radians(), tr.elevator, 0.0, tr.inputs.rpm);
+            }
+            cmd
+        })
+        .unwrap();
     let y = rec.signal("yaw").unwrap();
     let resp: Vec<f64> = y
         .iter()
@@ -67,20 +69,24 @@ fn depth_step(step_ft: f64) -> Step {
     // Integrator pre-set to its steady value (the vehicle starts trimmed in depth mode).
     let mut integ = tr.x[4].to_degrees() + tr.elevator.to_degrees();
     let mut cmd = Command::mixed(tr.rudder, tr.elevator, 0.0, tr.inputs.rpm);
-    let rec = sim.run(900.0, 1, |t, s| {
-        if (t - t.round()).abs() < 1e-6 {
-            let e = -s.x[2] / FT - hc;
-            let thc = (kd * e + integ).clamp(-10.0, 10.0);
-            if e.abs() <= 25.0 && s.x[2] / FT >= 10.0 {
-                integ += ki * kd * e;
-            }
-            let de = (-(s.x[4].to_degrees() - thc) - s.x[10].to_degrees()).clamp(-25.0, 25.0);
-            let dr = (-0.3 * (s.x[5] - tr.x[5]).to_degrees() - 0.3 * s.x[11].to_degrees())
+    let rec = sim
+        .run(900.0, 1, |t, s| {
+            if (t - t.round()).abs() < 1e-6 {
+                let e = -s.state()[2] / FT - hc;
+                let thc = (kd * e + integ).clamp(-10.0, 10.0);
+                if e.abs() <= 25.0 && s.state()[2] / FT >= 10.0 {
+                    integ += ki * kd * e;
+                }
+                let de = (-(s.state()[4].to_degrees() - thc) - s.state()[10].to_degrees())
+                    .clamp(-25.0, 25.0);
+                let dr = (-0.3 * (s.state()[5] - tr.x[5]).to_degrees()
+                    - 0.3 * s.state()[11].to_degrees())
                 .clamp(-25.0, 25.0);
-            cmd = Command::mixed(dr.to_radians(), de.to_radians(), 0.0, tr.inputs.rpm);
-        }
-        cmd
-    });
+                cmd = Command::mixed(dr.to_radians(), de.to_radians(), 0.0, tr.inputs.rpm);
+            }
+            cmd
+        })
+        .unwrap();
     let z = rec.signal("depth").unwrap();
     let resp: Vec<f64> = z.iter().map(|v| (v - tr.x[2]) / FT / step_ft).collect();
     measure(&rec.t, &resp)

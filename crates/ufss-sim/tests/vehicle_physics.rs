@@ -173,9 +173,11 @@ fn current_acts_through_relative_velocity_under_way() {
                 trim_m: 0.0,
             },
             0.05,
-        );
-        sim.run(200.0, 100, |_, _| Command::mixed(0.0, 0.0, 0.0, 1000.0));
-        (sim.x[6], sim.speed())
+        )
+        .unwrap();
+        sim.run(200.0, 100, |_, _| Command::mixed(0.0, 0.0, 0.0, 1000.0))
+            .unwrap();
+        (sim.state()[6], sim.speed())
     };
     let (u0, s0) = run(0.0);
     let (u1, s1) = run(-0.4);
@@ -205,12 +207,27 @@ fn depth_profile_current_is_felt_at_depth_only() {
     assert!(drift(80.0) > 0.3 * 300.0 * 0.8);
 }
 
+/// At rest, level, heading north, at depth `z` (m), actuators neutral; step `h` (s).
+fn released_at(d: Dynamics, z: f64, h: f64) -> Simulator {
+    let (ballast_kg, trim_m) = d.mass_state();
+    let mut x = [0.0; 12];
+    x[2] = z;
+    let act = ActuatorState {
+        fins: [0.0; 4],
+        rpm: 0.0,
+        ballast_kg,
+        trim_m,
+    };
+    Simulator::new(d, x, act, h).unwrap()
+}
+
 #[test]
 fn vehicle_floats_at_the_surface_with_reduced_buoyancy() {
     let d = model("ufss", Ocean::default());
-    let mut sim = Simulator::at_surface(d, 0.0, 0.05);
-    sim.x[2] = 2.0; // released 2 m down: it rises and floats
-    let rec = sim.run(600.0, 20, |_, _| Command::mixed(0.0, 0.0, 0.0, 0.0));
+    let mut sim = released_at(d, 2.0, 0.05); // released 2 m down: it rises and floats
+    let rec = sim
+        .run(600.0, 20, |_, _| Command::mixed(0.0, 0.0, 0.0, 0.0))
+        .unwrap();
     let frac = rec.signal("submerged_fraction").unwrap();
     let nb = rec.signal("net_buoyancy").unwrap();
     let f_end = *frac.last().unwrap();
@@ -221,9 +238,9 @@ fn vehicle_floats_at_the_surface_with_reduced_buoyancy() {
         nb.last().unwrap()
     );
     assert!(
-        sim.x[2] < 0.6 && sim.x[2] > 0.3,
+        sim.state()[2] < 0.6 && sim.state()[2] > 0.3,
         "axis depth {} (radius 0.61 m)",
-        sim.x[2]
+        sim.state()[2]
     );
 }
 
@@ -232,9 +249,11 @@ fn running_at_the_surface_with_up_elevator_broaches_and_stays_up() {
     // Paper: before the dive the elevators are held 15 deg up for a tail-down surface run.
     let d = model("ufss", Ocean::default());
     let mut sim = Simulator::at_surface(d, 0.0, 0.05);
-    let rec = sim.run(300.0, 20, |_, _| {
-        Command::mixed(0.0, 15f64.to_radians(), 0.0, 160.0)
-    });
+    let rec = sim
+        .run(300.0, 20, |_, _| {
+            Command::mixed(0.0, 15f64.to_radians(), 0.0, 160.0)
+        })
+        .unwrap();
     let frac = rec.signal("submerged_fraction").unwrap();
     let depth = rec.signal("depth").unwrap();
     assert!(frac.iter().all(|f| *f < 1.0), "should stay at the surface");
@@ -274,10 +293,11 @@ fn remus100_matches_fossens_python_vehicle_simulator() {
     // PythonVehicleSimulator (commit c717e07) remus100.py, stepInput with zero fins and 1525 rpm,
     // Euler at 0.02 s, 200 s from rest at 10 m: u = 2.553646 m/s, depth 10.5879 m.
     let d = model("remus100", Ocean::uniform(1026.0));
-    let mut sim = Simulator::at_surface(d, 0.0, 0.02);
-    sim.x[2] = 10.0;
-    sim.run(200.0, 1000, |_, _| Command::mixed(0.0, 0.0, 0.0, 1525.0));
-    assert!((sim.x[6] - 2.553646).abs() < 0.005, "u = {}", sim.x[6]);
+    let mut sim = released_at(d, 10.0, 0.02);
+    sim.run(200.0, 1000, |_, _| Command::mixed(0.0, 0.0, 0.0, 1525.0))
+        .unwrap();
+    let u = sim.state()[6];
+    assert!((u - 2.553646).abs() < 0.005, "u = {u}");
 }
 
 #[test]

@@ -17,8 +17,8 @@ fn trimmed(h: f64) -> Simulator {
 
 fn hold(s: &Simulator) -> Command {
     Command {
-        fins: s.act.fins,
-        rpm: s.act.rpm,
+        fins: s.actuators().fins,
+        rpm: s.actuators().rpm,
         ballast_kg: None,
         trim_m: None,
     }
@@ -31,7 +31,8 @@ fn analog_samples_are_12_bit_quantized_at_their_rate() {
     sim.run(60.0, 100, |_, s| {
         su.sample(s);
         hold(s)
-    });
+    })
+    .unwrap();
     let depth = su
         .channels
         .iter()
@@ -63,7 +64,8 @@ fn dropouts_and_wild_points_are_injected_and_seeded() {
         sim.run(1000.0, 1000, |_, s| {
             su.sample(s);
             hold(s)
-        });
+        })
+        .unwrap();
         su.channels
             .into_iter()
             .find(|c| c.name == "depth_gauge")
@@ -100,7 +102,8 @@ fn omega_fixes_only_near_the_surface_after_settling() {
     sim.run(600.0, 1000, |_, s| {
         su.sample(s);
         hold(s)
-    });
+    })
+    .unwrap();
     assert!(su.fixes[0].is_empty());
     // Floating at the surface: the first fix after the settling time.
     let mut sim = Simulator::at_surface(ufss(), 0.0, 0.5);
@@ -108,7 +111,8 @@ fn omega_fixes_only_near_the_surface_after_settling() {
     sim.run(600.0, 1000, |_, s| {
         su.sample(s);
         hold(s)
-    });
+    })
+    .unwrap();
     let f = &su.fixes[0];
     assert!(
         !f.is_empty() && f[0].t >= 120.0 && f[0].t < 121.0,
@@ -127,7 +131,8 @@ fn omega_error_is_about_1_5_nmi_cep_and_correlated_over_hours() {
         sim.run(200.0, 1000, |_, s| {
             su.sample(s);
             hold(s)
-        });
+        })
+        .unwrap();
         let f = &su.fixes[0];
         let e0 = ((f[0].north - 0.0).powi(2) + f[0].east.powi(2)).sqrt();
         radial.push(e0);
@@ -158,9 +163,10 @@ fn gps_option_gives_metre_level_fixes() {
         sim.run(40.0, 1000, |_, s| {
             su.sample(s);
             hold(s)
-        });
+        })
+        .unwrap();
         let f = su.fixes[0][0];
-        radial.push((f.north.powi(2) + (f.east - sim.x[1]).powi(2)).sqrt());
+        radial.push((f.north.powi(2) + (f.east - sim.state()[1]).powi(2)).sqrt());
     }
     radial.sort_by(f64::total_cmp);
     let cep = radial[radial.len() / 2];
@@ -170,7 +176,7 @@ fn gps_option_gives_metre_level_fixes() {
 #[test]
 fn battery_lasts_about_24_hours_at_design_speed() {
     let mut sim = trimmed(0.5);
-    sim.run(3600.0, 100_000, |_, s| hold(s));
+    sim.run(3600.0, 100_000, |_, s| hold(s)).unwrap();
     let hours = 1.0 / (1.0 - sim.soc());
     assert!((20.0..28.0).contains(&hours), "endurance {hours} h");
 }
@@ -181,7 +187,7 @@ fn ballast_pump_and_trim_drive_are_rate_and_range_limited() {
     let mut cmd = hold(&sim);
     cmd.ballast_kg = Some(100.0); // beyond the 40 kg tank
     cmd.trim_m = Some(0.2);
-    let rec = sim.run(10.0, 1, |_, _| cmd);
+    let rec = sim.run(10.0, 1, |_, _| cmd).unwrap();
     let b = rec.signal("ballast").unwrap();
     let tr = rec.signal("trim").unwrap();
     // 0.05 kg/s and 0.01 m/s.

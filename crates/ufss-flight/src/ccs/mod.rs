@@ -262,7 +262,9 @@ pub struct CcsTelemetry<T> {
     pub cross_track_m: f64,
     /// Distance to the target waypoint (m).
     pub distance_m: f64,
-    /// Estimated position.
+    /// Estimated position at the start of the cycle, before this cycle's fix.
+    pub prior_position: LatLon,
+    /// Estimated position (after this cycle's fix, before dead reckoning to the next cycle).
     pub position: LatLon,
     /// One-sigma position uncertainty north, east (m).
     pub position_sd: [T; 2],
@@ -275,6 +277,8 @@ pub struct CcsTelemetry<T> {
     pub sensor_faults: u16,
     /// A pop-up is under way.
     pub popup_active: bool,
+    /// A pop-up ended this cycle by its timeout, without an accepted fix.
+    pub popup_timed_out: bool,
     /// Commanded rpm.
     pub rpm: T,
     /// Ballast tank command (kg).
@@ -398,6 +402,7 @@ impl<T: Real> Ccs<T> {
         frame: &SensorFrame<T>,
     ) -> (ActuatorFrame<T>, CcsTelemetry<T>) {
         let t_s = st.cycle as f64 * self.config.dt_s;
+        let (prior_position, popup_timeouts) = (st.nav.position, st.guidance.popup_timeouts);
         let sensor_faults = st.sensors.screen(&frame.analog, &self.config.max_step);
         let held = st.sensors.value;
         let fix = frame
@@ -453,12 +458,14 @@ impl<T: Real> Ccs<T> {
             roll_saturated: flown.roll.saturated || flown.fins.roll_limited,
             cross_track_m: guided.geometry.cross_m,
             distance_m: guided.geometry.distance_m,
+            prior_position,
             position,
             position_sd,
             current,
             fix,
             sensor_faults,
             popup_active: guided.popup_active,
+            popup_timed_out: st.guidance.popup_timeouts > popup_timeouts,
             rpm: T::lit(cmd.rpm),
             ballast_kg: T::lit(flown.ballast_kg),
             net_buoyancy_est: flown.ballast.estimate_n,

@@ -9,7 +9,7 @@
 use super::{toml_problem, Checker, MissionFileError, S};
 use crate::sil::acoustic::{AcousticConfig, ScheduledCommand, SOUND_SPEED_M_S};
 use crate::sil::SilOptions;
-use crate::vehicle::sensors::{FaultKind, FaultTarget, FaultWindow, FixSpec, Quantity};
+use crate::vehicle::sensors::{FaultKind, FaultTarget, FaultWindow, FixSpec, Sensor};
 use serde::Deserialize;
 use std::path::Path;
 use ufss_flight::acoustic::{AcousticCommand, MAX_COMMAND_DEPTH_FT};
@@ -74,6 +74,7 @@ struct FaultDoc {
     offset_deg: Option<S<f64>>,
     offset_kn: Option<S<f64>>,
     offset_deg_s: Option<S<f64>>,
+    offset_frac: Option<S<f64>>,
 }
 
 /// The position-fix receiver a scenario asks for.
@@ -110,6 +111,10 @@ pub struct Scenario {
     pub acoustic: AcousticConfig,
     /// Deterministic sensor faults.
     pub faults: Vec<FaultWindow>,
+    /// What is allowed but likely a mistake, against the mission the scenario was checked
+    /// with (`file:line: key: message`), e.g. an acoustic command sent after the mission's
+    /// time limit.
+    pub warnings: Vec<String>,
 }
 
 impl Default for Scenario {
@@ -121,6 +126,7 @@ impl Default for Scenario {
             receiver: None,
             acoustic: AcousticConfig::default(),
             faults: Vec::new(),
+            warnings: Vec::new(),
         }
     }
 }
@@ -138,28 +144,22 @@ impl Scenario {
     }
 }
 
-const SENSORS: [(&str, Option<Quantity>); 9] = [
-    ("speed", Some(Quantity::Speed)),
-    ("heading", Some(Quantity::Heading)),
-    ("depth", Some(Quantity::Depth)),
-    ("pitch", Some(Quantity::Pitch)),
-    ("roll", Some(Quantity::Roll)),
-    ("roll_rate", Some(Quantity::RollRate)),
-    ("pitch_rate", Some(Quantity::PitchRate)),
-    ("yaw_rate", Some(Quantity::YawRate)),
-    ("fixes", None),
-];
+/// The fault target that is not an A/D channel: every position-fix receiver.
+const FIXES: &str = "fixes";
 const COMMANDS: &str = "abort, new_depth, new_heading, skip_waypoint, status_ping";
 
 /// Parses and validates scenario TOML text; `source` names the file in messages. With the
 /// `mission` it is to be flown with, a new-depth command beyond the mission's maximum depth
-/// is refused too (the CCS would refuse it in flight).
+/// is refused too (the CCS would refuse it in flight), and a command sent after the mission's
+/// time limit is a warning ([`Scenario::warnings`]).
+///
+/// Phases: the TOML, the name, the ocean, the receiver, the acoustic link and its commands,
+/// the faults, the checks against the mission; every problem is collected before refusing.
 pub fn parse_scenario(
     text: &str,
     source: &Path,
     mission: Option<&super::Mission>,
 ) -> Result<Scenario, MissionFileError> {
-    let max_ft = mission.map_or(MAX_COMMAND_DEPTH_FT, |m| m.table.safety.max_depth_m / FT);
     let fail = |problems| MissionFileError {
         file: source.to_path_buf(),
         problems,
@@ -169,346 +169,399 @@ pub fn parse_scenario(
         text,
         problems: vec![],
     };
+    let name = doc.name.clone().unwrap_or_else(|| {
+        source
+            .file_stem()
+            .map_or("scenario".into(), |s| s.to_string_lossy().into_owned())
+    });
     let mut sc = Scenario {
-        name: doc.name.clone().unwrap_or_else(|| {
-            source
-                .file_stem()
-                .map_or("scenario".into(), |s| s.to_string_lossy().into_owned())
-        }),
+        name,
         description: doc.description.clone().unwrap_or_default(),
-        ..Scenario::default()
+        current_ne: doc
+            .ocean
+            .as_ref()
+            .map_or([0.0, 0.0], |o| ocean_current(&mut c, o)),
+        receiver: doc.receiver.as_ref().and_then(|r| receiver(&mut c, r)),
+        acoustic: doc
+            .acoustic
+            .as_ref()
+            .map_or_else(AcousticConfig::default, |a| {
+                acoustic_link(&mut c, a, mission)
+            }),
+        faults: doc
+            .fault
+            .iter()
+            .enumerate()
+            .filter_map(|(i, f)| fault(&mut c, i, f))
+            .collect(),
+        warnings: Vec::new(),
     };
-
-    if let Some(o) = &doc.ocean {
-        let mut current = |v: &S<[f64; 2]>, key: &str, k: f64, unit: &str, hi: f64| {
-            let [n, e] = *v.get_ref();
-            if !(n.is_finite() && e.is_finite() && n.hypot(e) <= hi) {
-                c.at(
-                    v,
-                    key,
-                    format!("[{n}, {e}] is not a current; give [north, east], at most {hi} {unit} in all"),
-                );
-            }
-            [n * k, e * k]
-        };
-        sc.current_ne = match (&o.current_kn, &o.current_m_s) {
-            (Some(v), None) => current(v, "ocean.current_kn", KN, "kn", 5.0),
-            (None, Some(v)) => current(v, "ocean.current_m_s", 1.0, "m/s", 2.5),
-            (Some(v), Some(_)) => {
-                c.at(
-                    v,
-                    "ocean.current_kn",
-                    "both current_kn and current_m_s given; give one",
-                );
-                [0.0, 0.0]
-            }
-            (None, None) => [0.0, 0.0],
-        };
+    if !c.problems.is_empty() {
+        c.problems.sort_by_key(|p| p.line.unwrap_or(usize::MAX));
+        return Err(fail(c.problems));
     }
+    if let (Some(m), Some(a)) = (mission, &doc.acoustic) {
+        sc.warnings = commands_after_the_end(text, source, a, m);
+    }
+    Ok(sc)
+}
 
-    if let Some(r) = &doc.receiver {
-        sc.receiver = match r.fix.get_ref().as_str() {
-            "omega" => Some(Receiver::Omega),
-            "gps" => Some(Receiver::Gps),
-            other => {
+/// `[ocean]`: the uniform current, in kn or m/s (north, east).
+fn ocean_current(c: &mut Checker, o: &OceanDoc) -> [f64; 2] {
+    let mut current = |v: &S<[f64; 2]>, key: &str, k: f64, unit: &str, hi: f64| {
+        let [n, e] = *v.get_ref();
+        if !(n.is_finite() && e.is_finite() && n.hypot(e) <= hi) {
+            c.at(
+                v,
+                key,
+                format!(
+                    "[{n}, {e}] is not a current; give [north, east], at most {hi} {unit} in all"
+                ),
+            );
+        }
+        [n * k, e * k]
+    };
+    match (&o.current_kn, &o.current_m_s) {
+        (Some(v), None) => current(v, "ocean.current_kn", KN, "kn", 5.0),
+        (None, Some(v)) => current(v, "ocean.current_m_s", 1.0, "m/s", 2.5),
+        (Some(v), Some(_)) => {
+            c.at(
+                v,
+                "ocean.current_kn",
+                "both current_kn and current_m_s given; give one",
+            );
+            [0.0, 0.0]
+        }
+        (None, None) => [0.0, 0.0],
+    }
+}
+
+/// `[receiver]`: which position-fix receiver.
+fn receiver(c: &mut Checker, r: &ReceiverDoc) -> Option<Receiver> {
+    match r.fix.get_ref().as_str() {
+        "omega" => Some(Receiver::Omega),
+        "gps" => Some(Receiver::Gps),
+        other => {
+            c.at(
+                &r.fix,
+                "receiver.fix",
+                format!("{other:?} is not a receiver; allowed \"omega\", \"gps\""),
+            );
+            None
+        }
+    }
+}
+
+/// `[acoustic]`: the ship, the water and the commands sent (in time order).
+fn acoustic_link(
+    c: &mut Checker,
+    a: &AcousticDoc,
+    mission: Option<&super::Mission>,
+) -> AcousticConfig {
+    let mut cfg = AcousticConfig::default();
+    match (&a.ship_lat_deg, &a.ship_lon_deg) {
+        (Some(la), Some(lo)) => cfg.ship = Some(super::lat_lon(c, la, lo, "acoustic.ship_")),
+        (Some(v), None) | (None, Some(v)) => c.at(
+            v,
+            "acoustic.ship_lat_deg",
+            "give both ship_lat_deg and ship_lon_deg, or neither (the launch point)",
+        ),
+        (None, None) => {}
+    }
+    cfg.sound_speed_m_s = match &a.sound_speed_m_s {
+        Some(v) => c.range(
+            v,
+            "acoustic.sound_speed_m_s",
+            1300.0,
+            1700.0,
+            "m/s",
+            "not a sea-water sound speed",
+        ),
+        None => SOUND_SPEED_M_S,
+    };
+    let probability = |c: &mut Checker, v: &Option<S<f64>>, key: &str, default: f64| {
+        v.as_ref().map_or(default, |v| {
+            c.range(v, key, 0.0, 1.0, "", "not a probability")
+        })
+    };
+    cfg.loss_probability = probability(
+        c,
+        &a.loss_probability,
+        "acoustic.loss_probability",
+        cfg.loss_probability,
+    );
+    cfg.bit_error_probability = probability(
+        c,
+        &a.bit_error_probability,
+        "acoustic.bit_error_probability",
+        cfg.bit_error_probability,
+    );
+    let mut last: Option<f64> = None;
+    for (i, d) in a.command.iter().enumerate() {
+        let key = format!("acoustic.command[{}].", i + 1);
+        let t = c.range(
+            &d.t_s,
+            &format!("{key}t_s"),
+            0.0,
+            1e7,
+            "s",
+            "not a mission time",
+        );
+        if let Some(l) = last.filter(|l| t < *l) {
+            c.at(
+                &d.t_s,
+                &format!("{key}t_s"),
+                format!(
+                    "{t} s is before the previous command's {l} s; give the commands in time order"
+                ),
+            );
+        }
+        last = Some(t);
+        if let Some(command) = command(c, &key, d, mission) {
+            cfg.commands.push(ScheduledCommand { t_s: t, command });
+        }
+    }
+    cfg
+}
+
+/// One `[[acoustic.command]]`: the command and its argument (only new_depth takes depth_ft,
+/// only new_heading heading_deg).
+fn command(
+    c: &mut Checker,
+    key: &str,
+    d: &CommandDoc,
+    mission: Option<&super::Mission>,
+) -> Option<AcousticCommand> {
+    let name = d.send.get_ref().as_str();
+    for (arg, given, takes) in [
+        ("depth_ft", &d.depth_ft, "new_depth"),
+        ("heading_deg", &d.heading_deg, "new_heading"),
+    ] {
+        if let Some(v) = given.as_ref().filter(|_| name != takes) {
+            c.at(
+                v,
+                &format!("{key}{arg}"),
+                format!("only {takes} takes {arg}, not {name}"),
+            );
+        }
+    }
+    let max_ft = mission.map_or(MAX_COMMAND_DEPTH_FT, |m| m.table.safety.max_depth_m / FT);
+    match name {
+        "abort" => Some(AcousticCommand::AbortSurface),
+        "skip_waypoint" => Some(AcousticCommand::SkipWaypoint),
+        "status_ping" => Some(AcousticCommand::StatusPing),
+        "new_depth" => match &d.depth_ft {
+            Some(v) => {
+                let what = if mission.is_some() {
+                    "beyond the mission's max_depth_ft"
+                } else {
+                    "not an operating depth"
+                };
+                let ft = c.range(v, &format!("{key}depth_ft"), 0.0, max_ft, "ft", what);
+                Some(AcousticCommand::NewDepth { depth_m: ft * FT })
+            }
+            None => {
                 c.at(
-                    &r.fix,
-                    "receiver.fix",
-                    format!("{other:?} is not a receiver; allowed \"omega\", \"gps\""),
+                    &d.send,
+                    &format!("{key}depth_ft"),
+                    "new_depth needs depth_ft (0..1500 ft)",
                 );
                 None
             }
-        };
-    }
-
-    if let Some(a) = &doc.acoustic {
-        let cfg = &mut sc.acoustic;
-        match (&a.ship_lat_deg, &a.ship_lon_deg) {
-            (Some(la), Some(lo)) => {
-                let p = super::lat_lon(&mut c, la, lo, "acoustic.ship_");
-                cfg.ship = Some(p);
-            }
-            (Some(v), None) | (None, Some(v)) => c.at(
-                v,
-                "acoustic.ship_lat_deg",
-                "give both ship_lat_deg and ship_lon_deg, or neither (the launch point)",
-            ),
-            (None, None) => {}
-        }
-        if let Some(v) = &a.sound_speed_m_s {
-            cfg.sound_speed_m_s = c.range(
-                v,
-                "acoustic.sound_speed_m_s",
-                1300.0,
-                1700.0,
-                "m/s",
-                "not a sea-water sound speed",
-            );
-        } else {
-            cfg.sound_speed_m_s = SOUND_SPEED_M_S;
-        }
-        if let Some(v) = &a.loss_probability {
-            cfg.loss_probability = c.range(
-                v,
-                "acoustic.loss_probability",
-                0.0,
-                1.0,
-                "",
-                "not a probability",
-            );
-        }
-        if let Some(v) = &a.bit_error_probability {
-            cfg.bit_error_probability = c.range(
-                v,
-                "acoustic.bit_error_probability",
-                0.0,
-                1.0,
-                "",
-                "not a probability",
-            );
-        }
-        let mut last: Option<f64> = None;
-        for (i, d) in a.command.iter().enumerate() {
-            let key = format!("acoustic.command[{}].", i + 1);
-            let t = c.range(
-                &d.t_s,
-                &format!("{key}t_s"),
-                0.0,
-                1e7,
-                "s",
-                "not a mission time",
-            );
-            if let Some(l) = last {
-                if t < l {
-                    c.at(
-                        &d.t_s,
-                        &format!("{key}t_s"),
-                        format!("{t} s is before the previous command's {l} s; give the commands in time order"),
-                    );
-                }
-            }
-            last = Some(t);
-            let name = d.send.get_ref().as_str();
-            let want_depth = name == "new_depth";
-            let want_heading = name == "new_heading";
-            if !want_depth {
-                if let Some(v) = &d.depth_ft {
-                    c.at(
-                        v,
-                        &format!("{key}depth_ft"),
-                        format!("only new_depth takes depth_ft, not {name}"),
-                    );
-                }
-            }
-            if !want_heading {
-                if let Some(v) = &d.heading_deg {
+        },
+        "new_heading" => match &d.heading_deg {
+            Some(v) => {
+                let h = *v.get_ref();
+                if !(h.is_finite() && (0.0..360.0).contains(&h)) {
                     c.at(
                         v,
                         &format!("{key}heading_deg"),
-                        format!("only new_heading takes heading_deg, not {name}"),
+                        format!("{h} is not a heading; allowed 0 <= heading < 360 deg"),
                     );
                 }
+                Some(AcousticCommand::NewHeading {
+                    heading_rad: h.to_radians(),
+                })
             }
-            let command = match name {
-                "abort" => Some(AcousticCommand::AbortSurface),
-                "skip_waypoint" => Some(AcousticCommand::SkipWaypoint),
-                "status_ping" => Some(AcousticCommand::StatusPing),
-                "new_depth" => match &d.depth_ft {
-                    Some(v) => {
-                        let ft = c.range(
-                            v,
-                            &format!("{key}depth_ft"),
-                            0.0,
-                            max_ft,
-                            "ft",
-                            if mission.is_some() {
-                                "beyond the mission's max_depth_ft"
-                            } else {
-                                "not an operating depth"
-                            },
-                        );
-                        Some(AcousticCommand::NewDepth { depth_m: ft * FT })
-                    }
-                    None => {
-                        c.at(
-                            &d.send,
-                            &format!("{key}depth_ft"),
-                            "new_depth needs depth_ft (0..1500 ft)",
-                        );
-                        None
-                    }
-                },
-                "new_heading" => match &d.heading_deg {
-                    Some(v) => {
-                        let h = *v.get_ref();
-                        if !(h.is_finite() && (0.0..360.0).contains(&h)) {
-                            c.at(
-                                v,
-                                &format!("{key}heading_deg"),
-                                format!("{h} is not a heading; allowed 0 <= heading < 360 deg"),
-                            );
-                        }
-                        Some(AcousticCommand::NewHeading {
-                            heading_rad: h.to_radians(),
-                        })
-                    }
-                    None => {
-                        c.at(
-                            &d.send,
-                            &format!("{key}heading_deg"),
-                            "new_heading needs heading_deg (0..360 deg)",
-                        );
-                        None
-                    }
-                },
-                other => {
-                    c.at(
-                        &d.send,
-                        &format!("{key}send"),
-                        format!("{other:?} is not a command; allowed {COMMANDS}"),
-                    );
-                    None
-                }
-            };
-            if let Some(command) = command {
-                cfg.commands.push(ScheduledCommand { t_s: t, command });
+            None => {
+                c.at(
+                    &d.send,
+                    &format!("{key}heading_deg"),
+                    "new_heading needs heading_deg (0..360 deg)",
+                );
+                None
             }
+        },
+        other => {
+            c.at(
+                &d.send,
+                &format!("{key}send"),
+                format!("{other:?} is not a command; allowed {COMMANDS}"),
+            );
+            None
         }
     }
+}
 
-    for (i, f) in doc.fault.iter().enumerate() {
-        let key = format!("fault[{}].", i + 1);
-        let start = c.range(
-            &f.start_s,
-            &format!("{key}start_s"),
-            0.0,
-            1e7,
-            "s",
-            "not a mission time",
-        );
-        let end = c.range(
+/// What a fault's sensor name names: an A/D channel ([`Sensor::name`]) or the receivers.
+fn fault_target(c: &mut Checker, key: &str, f: &FaultDoc) -> Option<FaultTarget> {
+    let name = f.sensor.get_ref().as_str();
+    if name == FIXES {
+        return Some(FaultTarget::Fixes);
+    }
+    if let Some(s) = Sensor::from_name(name) {
+        return Some(FaultTarget::Analog(s));
+    }
+    let allowed: Vec<&str> = Sensor::ALL
+        .iter()
+        .map(|s| s.name())
+        .chain([FIXES])
+        .collect();
+    c.at(
+        &f.sensor,
+        &format!("{key}sensor"),
+        format!("{name:?} is not a sensor; allowed {}", allowed.join(", ")),
+    );
+    None
+}
+
+/// The offset key of a sensor's faults (it carries the sensor's unit) and its factor to SI;
+/// `None` for the receivers (their faults can only be dropouts).
+fn offset_key(target: FaultTarget) -> Option<(&'static str, f64)> {
+    match target {
+        FaultTarget::Analog(s) => Some(match s {
+            Sensor::Depth => ("offset_ft", FT),
+            Sensor::Speed => ("offset_kn", KN),
+            Sensor::Heading | Sensor::Pitch | Sensor::Roll => ("offset_deg", 1f64.to_radians()),
+            Sensor::RollRate | Sensor::PitchRate | Sensor::YawRate => {
+                ("offset_deg_s", 1f64.to_radians())
+            }
+            Sensor::Battery => ("offset_frac", 1.0),
+        }),
+        FaultTarget::Fixes => None,
+    }
+}
+
+/// One `[[fault]]`: the window, the sensor and the kind (a dropout, or an offset in the
+/// sensor's unit).
+fn fault(c: &mut Checker, i: usize, f: &FaultDoc) -> Option<FaultWindow> {
+    let key = format!("fault[{}].", i + 1);
+    let time = |c: &mut Checker, v: &S<f64>, k: &str| {
+        c.range(v, &format!("{key}{k}"), 0.0, 1e7, "s", "not a mission time")
+    };
+    let start = time(c, &f.start_s, "start_s");
+    let end = time(c, &f.end_s, "end_s");
+    if end <= start {
+        c.at(
             &f.end_s,
             &format!("{key}end_s"),
-            0.0,
-            1e7,
-            "s",
-            "not a mission time",
+            format!("{end} s is not after start_s {start} s"),
         );
-        if end <= start {
+    }
+    let name = f.sensor.get_ref().as_str();
+    let target = fault_target(c, &key, f);
+    let unit = target.and_then(offset_key);
+    let (unit_key, factor) = unit.unwrap_or(("", 1.0));
+    let kind = f.kind.get_ref().as_str();
+    let mut offset = None;
+    for (k_name, v) in [
+        ("offset_ft", &f.offset_ft),
+        ("offset_deg", &f.offset_deg),
+        ("offset_kn", &f.offset_kn),
+        ("offset_deg_s", &f.offset_deg_s),
+        ("offset_frac", &f.offset_frac),
+    ] {
+        let Some(v) = v else { continue };
+        let at = format!("{key}{k_name}");
+        if kind != "offset" {
             c.at(
-                &f.end_s,
-                &format!("{key}end_s"),
-                format!("{end} s is not after start_s {start} s"),
+                v,
+                &at,
+                format!("only kind = \"offset\" takes an offset, not {kind:?}"),
+            );
+        } else if k_name != unit_key {
+            c.at(
+                v,
+                &at,
+                if unit_key.is_empty() {
+                    "a receiver fault can only be a dropout".to_string()
+                } else {
+                    format!("the {name} sensor's offset is {unit_key}")
+                },
+            );
+        } else {
+            let x = *v.get_ref();
+            if !x.is_finite() {
+                c.at(v, &at, format!("{x} must be finite"));
+            }
+            offset = Some(x * factor);
+        }
+    }
+    let fk = match (kind, offset) {
+        ("dropout", _) => Some(FaultKind::Dropout),
+        ("offset", Some(o)) => Some(FaultKind::Offset(o)),
+        ("offset", None) => {
+            let (at, message) = if unit_key.is_empty() {
+                ("kind", "a receiver fault can only be a dropout".to_string())
+            } else {
+                (unit_key, format!("kind = \"offset\" needs {unit_key}"))
+            };
+            c.at(&f.kind, &format!("{key}{at}"), message);
+            None
+        }
+        (other, _) => {
+            c.at(
+                &f.kind,
+                &format!("{key}kind"),
+                format!("{other:?} is not a fault; allowed \"dropout\", \"offset\""),
+            );
+            None
+        }
+    };
+    Some(FaultWindow {
+        target: target?,
+        start_s: start,
+        end_s: end,
+        kind: fk?,
+    })
+}
+
+/// Warnings (`file:line: key: message`) for acoustic commands sent at or after the mission's
+/// time limit: by then the CCS has aborted, and it carries out nothing but a status ping.
+fn commands_after_the_end(
+    text: &str,
+    source: &Path,
+    a: &AcousticDoc,
+    m: &super::Mission,
+) -> Vec<String> {
+    let limit = m.table.safety.time_limit_s;
+    let mut w = Checker {
+        text,
+        problems: vec![],
+    };
+    for (i, d) in a.command.iter().enumerate() {
+        let t = *d.t_s.get_ref();
+        if t >= limit {
+            w.at(
+                &d.t_s,
+                &format!("acoustic.command[{}].t_s", i + 1),
+                format!(
+                    "{t} s is at or after the mission's time limit ({limit} s, safety.time_limit_s): \
+                     the vehicle will have aborted, and only a status ping is answered then"
+                ),
             );
         }
-        let name = f.sensor.get_ref().as_str();
-        let target = match SENSORS.iter().find(|(n, _)| *n == name) {
-            Some((_, Some(q))) => Some(FaultTarget::Analog(*q)),
-            Some((_, None)) => Some(FaultTarget::Fixes),
-            None => {
-                let allowed: Vec<&str> = SENSORS.iter().map(|s| s.0).collect();
-                c.at(
-                    &f.sensor,
-                    &format!("{key}sensor"),
-                    format!("{name:?} is not a sensor; allowed {}", allowed.join(", ")),
-                );
-                None
-            }
-        };
-        // The offset's key carries the sensor's unit.
-        let (unit_key, k) = match target {
-            Some(FaultTarget::Analog(Quantity::Depth)) => ("offset_ft", FT),
-            Some(FaultTarget::Analog(Quantity::Speed)) => ("offset_kn", KN),
-            Some(FaultTarget::Analog(Quantity::Heading | Quantity::Pitch | Quantity::Roll)) => {
-                ("offset_deg", 1f64.to_radians())
-            }
-            Some(FaultTarget::Analog(_)) => ("offset_deg_s", 1f64.to_radians()),
-            _ => ("", 1.0),
-        };
-        let given = [
-            ("offset_ft", &f.offset_ft),
-            ("offset_deg", &f.offset_deg),
-            ("offset_kn", &f.offset_kn),
-            ("offset_deg_s", &f.offset_deg_s),
-        ];
-        let kind = f.kind.get_ref().as_str();
-        let mut offset = None;
-        for (k_name, v) in given {
-            if let Some(v) = v {
-                if kind != "offset" {
-                    c.at(
-                        v,
-                        &format!("{key}{k_name}"),
-                        format!("only kind = \"offset\" takes an offset, not {kind:?}"),
-                    );
-                } else if k_name != unit_key {
-                    c.at(
-                        v,
-                        &format!("{key}{k_name}"),
-                        if unit_key.is_empty() {
-                            "a receiver fault can only be a dropout".to_string()
-                        } else {
-                            format!("the {name} sensor's offset is {unit_key}")
-                        },
-                    );
-                } else {
-                    let x = *v.get_ref();
-                    if !x.is_finite() {
-                        c.at(v, &format!("{key}{k_name}"), format!("{x} must be finite"));
-                    }
-                    offset = Some(x * k);
-                }
-            }
-        }
-        let fk = match kind {
-            "dropout" => Some(FaultKind::Dropout),
-            "offset" => match offset {
-                Some(o) => Some(FaultKind::Offset(o)),
-                None => {
-                    c.at(
-                        &f.kind,
-                        &format!(
-                            "{key}{}",
-                            if unit_key.is_empty() {
-                                "kind"
-                            } else {
-                                unit_key
-                            }
-                        ),
-                        if unit_key.is_empty() {
-                            "a receiver fault can only be a dropout".to_string()
-                        } else {
-                            format!("kind = \"offset\" needs {unit_key}")
-                        },
-                    );
-                    None
-                }
-            },
-            other => {
-                c.at(
-                    &f.kind,
-                    &format!("{key}kind"),
-                    format!("{other:?} is not a fault; allowed \"dropout\", \"offset\""),
-                );
-                None
-            }
-        };
-        if let (Some(target), Some(kind)) = (target, fk) {
-            sc.faults.push(FaultWindow {
-                target,
-                start_s: start,
-                end_s: end,
-                kind,
-            });
-        }
     }
-
-    if c.problems.is_empty() {
-        Ok(sc)
-    } else {
-        c.problems.sort_by_key(|p| p.line.unwrap_or(usize::MAX));
-        Err(fail(c.problems))
-    }
+    w.problems
+        .into_iter()
+        .map(|p| {
+            MissionFileError {
+                file: source.to_path_buf(),
+                problems: vec![p],
+            }
+            .to_string()
+        })
+        .collect()
 }
 
 /// Reads and validates a scenario file (for `mission`, when given: see [`parse_scenario`]).

@@ -20,17 +20,18 @@
 //! receiver's fixes into geodetic fixes).
 
 pub mod acoustic;
+mod observers;
+pub mod telemetry;
+pub mod world;
 
-use crate::vehicle::sensors::{FixSpec, SensorConfig, SensorSuite};
-use crate::vehicle::{Command, Dynamics, Ocean, Simulator, VehicleParams};
-use acoustic::{AcousticConfig, AcousticLink, LinkEvent};
-use ufss_flight::acoustic::AcousticCommand;
-use ufss_flight::ccs::{
-    Breach, Ccs, CcsConfig, CcsError, CcsMode, PositionFix, Reading, SensorFrame,
-};
-use ufss_flight::guidance::{CommandSource, LegEvent};
+use crate::vehicle::sensors::{FixSpec, SensorConfig};
+use crate::vehicle::VehicleParams;
+use acoustic::AcousticConfig;
+use observers::{EventLog, Metrics};
+use telemetry::Snapshot;
+use ufss_flight::ccs::{Breach, Ccs, CcsConfig, CcsError};
 use ufss_flight::mission::MissionTable;
-use ufss_flight::nav::{ned_offset, offset_position, LatLon};
+use world::World;
 
 /// Options of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,79 +105,7 @@ impl std::fmt::Display for SilError {
 
 impl std::error::Error for SilError {}
 
-/// Telemetry columns: name and SI unit, in row order. Flags are 0/1; codes are the flight
-/// code's telemetry codes (`CcsMode::code`, `CommandSource::code`, `DepthMode::code`); `fix`
-/// is 0 none, 1 accepted, 2 rejected, and `fix_lat`/`fix_lon` the receiver's fix that cycle
-/// (NaN when none).
-pub const COLUMNS: [(&str, &str); 57] = [
-    ("t", "s"),
-    // Truth.
-    ("lat", "deg"),
-    ("lon", "deg"),
-    ("north", "m"),
-    ("east", "m"),
-    ("depth", "m"),
-    ("heading", "rad"),
-    ("pitch", "rad"),
-    ("roll", "rad"),
-    ("speed", "m/s"),
-    ("current_north", "m/s"),
-    ("current_east", "m/s"),
-    ("battery_soc", "1"),
-    // Actual actuator positions.
-    ("upper_rudder", "rad"),
-    ("lower_rudder", "rad"),
-    ("port_elevator", "rad"),
-    ("starboard_elevator", "rad"),
-    ("rpm", "rpm"),
-    ("ballast", "kg"),
-    ("trim", "m"),
-    // CCS estimates.
-    ("est_lat", "deg"),
-    ("est_lon", "deg"),
-    ("est_sd_north", "m"),
-    ("est_sd_east", "m"),
-    ("est_current_north", "m/s"),
-    ("est_current_east", "m/s"),
-    ("position_error", "m"),
-    // CCS modes and guidance.
-    ("mode", "code"),
-    ("source", "code"),
-    ("leg", "index"),
-    ("cross_track", "m"),
-    ("distance_to_go", "m"),
-    ("fix", "code"),
-    ("fix_lat", "deg"),
-    ("fix_lon", "deg"),
-    ("sensor_faults", "bits"),
-    // CCS commands.
-    ("heading_cmd", "rad"),
-    ("heading_error", "rad"),
-    ("depth_cmd", "m"),
-    ("depth_error", "m"),
-    ("pitch_cmd", "rad"),
-    ("depth_mode", "code"),
-    ("integrator", "rad"),
-    ("integrator_held", "flag"),
-    ("rudder_cmd", "rad"),
-    ("elevator_cmd", "rad"),
-    ("roll_cmd", "rad"),
-    ("rpm_cmd", "rpm"),
-    ("ballast_cmd", "kg"),
-    ("trim_cmd", "m"),
-    ("rudder_saturated", "flag"),
-    ("pitch_saturated", "flag"),
-    ("elevator_saturated", "flag"),
-    ("roll_saturated", "flag"),
-    // Ballast: the true net buoyancy (fully submerged buoyancy at the depth minus the weight
-    // with the tank's water), the CCS's steady-flight estimate of it (NaN until valid), and
-    // whether the closed-loop ballast controller has the tank.
-    ("net_buoyancy", "N"),
-    ("net_buoyancy_est", "N"),
-    ("ballast_active", "flag"),
-];
-/// Number of telemetry columns.
-pub const NCOL: usize = COLUMNS.len();
+pub use telemetry::{COLUMNS, NCOL};
 
 /// What happened.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -326,101 +255,6 @@ impl SilRun {
     }
 }
 
-fn mode_name(m: CcsMode) -> String {
-    match m {
-        CcsMode::PreDive => "pre-dive".into(),
-        CcsMode::Mission => "mission".into(),
-        CcsMode::Popup => "pop-up".into(),
-        CcsMode::Complete => "complete".into(),
-        CcsMode::Abort(b) => format!("abort ({b:?})"),
-    }
-}
-
-/// The events-log entry of something the acoustic link did; `sent_truth` is the vehicle's
-/// true position when a reply was transmitted (its estimate is compared with it).
-fn link_event(e: &LinkEvent, sent_truth: &LatLon) -> SilEvent {
-    let reply_op = i64::from(ufss_flight::acoustic::OP_STATUS_REPLY);
-    match *e {
-        LinkEvent::Sent {
-            t_s,
-            command,
-            range_m,
-            arrives_s,
-            damaged,
-        } => {
-            let what = describe(&command);
-            let (kind, detail) = match arrives_s {
-                Some(a) => (
-                    EventKind::AcousticSent,
-                    format!(
-                        "{what}: range {range_m:.0} m, heard at {a:.1} s{}",
-                        if damaged { " (damaged on the way)" } else { "" }
-                    ),
-                ),
-                None => (
-                    EventKind::AcousticLost,
-                    format!("{what}: lost on the way down (range {range_m:.0} m)"),
-                ),
-            };
-            SilEvent {
-                t_s,
-                kind,
-                index: i64::from(command.opcode()),
-                detail,
-            }
-        }
-        LinkEvent::Reply {
-            t_s,
-            reply: Some(r),
-        } => {
-            let (dn, de) = ned_offset(sent_truth, &r.position, 0.0);
-            SilEvent {
-                t_s,
-                kind: EventKind::AcousticReply,
-                index: reply_op,
-                detail: format!(
-                    "status: depth {:.1} ft, position {:.5}, {:.5} deg ({:.0} m from truth), \
-                     mode {}, waypoint {}",
-                    r.depth_m / 0.3048,
-                    r.position.lat_deg(),
-                    r.position.lon_deg(),
-                    dn.hypot(de),
-                    r.mode,
-                    r.leg
-                ),
-            }
-        }
-        LinkEvent::Reply { t_s, reply: None } => SilEvent {
-            t_s,
-            kind: EventKind::AcousticRejected,
-            index: reply_op,
-            detail: "status reply damaged: refused by its CRC".into(),
-        },
-        LinkEvent::ReplyLost { t_s } => SilEvent {
-            t_s,
-            kind: EventKind::AcousticLost,
-            index: reply_op,
-            detail: "status reply lost on the way up".into(),
-        },
-    }
-}
-
-fn describe(c: &AcousticCommand) -> String {
-    match *c {
-        AcousticCommand::NewDepth { depth_m } => format!("new depth {:.1} ft", depth_m / 0.3048),
-        AcousticCommand::NewHeading { heading_rad } => {
-            format!("new heading {:.2} deg", heading_rad.to_degrees())
-        }
-        AcousticCommand::AbortSurface => "abort and surface".into(),
-        AcousticCommand::SkipWaypoint => "skip to the next waypoint".into(),
-        AcousticCommand::StatusPing => "status ping".into(),
-    }
-}
-
-fn flag(b: bool) -> f64 {
-    f64::from(u8::from(b))
-}
-
 /// Depth (m) below which the vehicle counts as at the surface at the end of a run.
 const SURFACED_M: f64 = 1.0;
 
@@ -449,7 +283,54 @@ pub fn run_mission_observed(
     options: &SilOptions,
     observer: &mut dyn FnMut(f64, f64) -> bool,
 ) -> Result<SilRun, SilError> {
-    let o = options;
+    let (substeps, limit) = check_options(table, options)?;
+    let ccs =
+        Ccs::new(CcsConfig::<f64>::nominal(options.ccs_dt_s), *table).map_err(SilError::Ccs)?;
+    let mut st = ccs.init().map_err(SilError::Ccs)?;
+    let mut world = World::new(table, vehicle, options, substeps)?;
+    let cycles = (limit / options.ccs_dt_s).floor() as usize;
+    let mut rows = Vec::with_capacity(cycles + 1);
+    let mut log = EventLog::default();
+    let mut metrics = Metrics::new(table, &world.truth());
+    let mut surfaced = false;
+    for k in 0..=cycles {
+        // The mission clock: exact multiples of the CCS period.
+        let t_s = k as f64 * options.ccs_dt_s;
+        if k % PROGRESS_EVERY == 0 && !observer(t_s, limit) {
+            return Err(SilError::Cancelled { t_s });
+        }
+        let frame = world.sense(t_s);
+        let truth = world.truth();
+        let (act, tel) = ccs.step(&mut st, &frame);
+        let link = world.transmit(t_s, &act);
+        let snap = Snapshot {
+            t_s,
+            truth: &truth,
+            tel: &tel,
+            act: &act,
+            fix: frame.fix,
+            link: &link,
+        };
+        log.observe(&snap);
+        metrics.observe(table, &snap);
+        rows.push(telemetry::row(&snap));
+        if Metrics::mission_over(&snap) && truth.x[2] < SURFACED_M {
+            surfaced = true;
+            log.surfaced(t_s, truth.x[2]);
+            break;
+        }
+        world.actuate(&act)?;
+    }
+    Ok(SilRun {
+        rows,
+        events: log.finish(),
+        summary: metrics.summary(table, &world.truth(), surfaced),
+    })
+}
+
+/// Checks the options against each other; returns the integration steps per CCS cycle and
+/// the run's duration limit (s).
+fn check_options(table: &MissionTable, o: &SilOptions) -> Result<(usize, f64), SilError> {
     if !(o.step_s.is_finite() && o.step_s > 0.0) {
         return Err(SilError::Option(format!(
             "integration step must be positive; got {} s",
@@ -482,389 +363,5 @@ pub fn run_mission_observed(
         )));
     }
     o.acoustic.validate().map_err(SilError::Option)?;
-    let ccs = Ccs::new(CcsConfig::<f64>::nominal(o.ccs_dt_s), *table).map_err(SilError::Ccs)?;
-    let mut st = ccs.init().map_err(SilError::Ccs)?;
-    let mut ocean = Ocean::default_for(vehicle.file.mass.reference_density_kg_m3);
-    ocean.current_uniform[0] += o.current_ne[0];
-    ocean.current_uniform[1] += o.current_ne[1];
-    let dynamics = Dynamics::new(vehicle.clone(), ocean).map_err(|e| SilError::Vehicle(e.0))?;
-    let origin = table.launch.position;
-    let psi0 = table.waypoints.as_slice().first().map_or(0.0, |w| {
-        let (dn, de) = ned_offset(&origin, &w.position, 0.0);
-        de.atan2(dn)
-    });
-    let mut sim = Simulator::at_surface(dynamics, psi0, o.step_s);
-    let mut suite = SensorSuite::new(o.sensors.clone(), o.seed);
-
-    let cycles = (limit / o.ccs_dt_s).floor() as usize;
-    let mut rows = Vec::with_capacity(cycles + 1);
-    let mut events = Vec::new();
-    let mut captured = vec![false; table.waypoints.len()];
-    let mut passed = 0usize;
-    let mut prev_mode: Option<CcsMode> = None;
-    let (mut fixes_ok, mut fixes_bad) = (0usize, 0usize);
-    let mut max_depth = 0.0f64;
-    let mut distance = 0.0f64;
-    let mut dist_at_fix = 0.0f64;
-    let mut err_after_fix = (0.0f64, 0.0f64);
-    let mut dr_pct = Vec::new();
-    let mut completed = false;
-    let mut at_completion = None;
-    let mut abort = None;
-    let mut surfaced = false;
-    let mut last_ne = (sim.x[0], sim.x[1]);
-
-    let mut link = AcousticLink::new(o.acoustic.clone(), o.seed);
-    let ship_ne = ned_offset(&origin, &link.ship(&origin), 0.0);
-    let mut link_events = Vec::new();
-    let mut replies_truth = std::collections::VecDeque::new();
-    let (mut skipped, mut acoustic_sent, mut acoustic_acted, mut acoustic_replies) =
-        (0usize, 0usize, 0usize, 0usize);
-
-    let mut seen_fixes = vec![0usize; o.sensors.fixes.len()];
-    let mut final_est = (origin, [0.0; 2]);
-
-    for k in 0..=cycles {
-        if k % PROGRESS_EVERY == 0 && !observer(sim.t, limit) {
-            return Err(SilError::Cancelled { t_s: sim.t });
-        }
-        // Sensors at the cycle time.
-        suite.sample(&sim);
-        let t = sim.t;
-        let read = |i: usize| -> Reading<f64> {
-            match suite.channels.get(i) {
-                Some(c) if c.t.last().is_some_and(|&ts| (ts - t).abs() < 1e-6) => {
-                    let v = *c.v.last().unwrap_or(&f64::NAN);
-                    if v.is_finite() {
-                        Reading::ok(v)
-                    } else {
-                        Reading::missing()
-                    }
-                }
-                _ => Reading::missing(),
-            }
-        };
-        let mut frame = SensorFrame {
-            battery: Reading::ok(sim.soc()),
-            ..SensorFrame::default()
-        };
-        for (i, a) in o.sensors.analog.iter().enumerate() {
-            use crate::vehicle::sensors::Quantity as Q;
-            let slot = match a.quantity {
-                Q::Speed => &mut frame.speed,
-                Q::Heading => &mut frame.heading,
-                Q::Depth => &mut frame.depth,
-                Q::Pitch => &mut frame.pitch,
-                Q::Roll => &mut frame.roll,
-                Q::RollRate => &mut frame.p,
-                Q::PitchRate => &mut frame.q,
-                Q::YawRate => &mut frame.r,
-            };
-            *slot = read(i);
-        }
-        for (k, spec) in o.sensors.fixes.iter().enumerate() {
-            let list = &suite.fixes[k];
-            if list.len() > seen_fixes[k] {
-                seen_fixes[k] = list.len();
-                if let Some(f) = list.last() {
-                    frame.fix = Some(PositionFix {
-                        position: offset_position(&origin, f.north, f.east, 0.0),
-                        sigma_m: spec.sigma_m,
-                    });
-                }
-            }
-        }
-        // Truth at the cycle time.
-        let x = sim.x;
-        let truth = offset_position(&origin, x[0], x[1], 0.0);
-        distance += (x[0] - last_ne.0).hypot(x[1] - last_ne.1);
-        last_ne = (x[0], x[1]);
-        max_depth = max_depth.max(x[2]);
-        let dr_before = st.nav.position;
-
-        // The acoustic link: the slant range from the ship at the surface.
-        let range = (x[0] - ship_ne.0).hypot(x[1] - ship_ne.1).hypot(x[2]);
-        frame.acoustic = link.downlink(t, range, &mut link_events);
-
-        let timeouts_before = st.guidance.popup_timeouts;
-        let (a, tel) = ccs.step(&mut st, &frame);
-        let act = a;
-        if let Some(r) = tel.acoustic {
-            let (kind, detail) = match r.decoded {
-                Ok(c) if r.acted => {
-                    acoustic_acted += 1;
-                    (EventKind::AcousticReceived, describe(&c))
-                }
-                Ok(c) => (
-                    EventKind::AcousticRejected,
-                    format!("{} not carried out: {}", describe(&c), mode_name(tel.mode)),
-                ),
-                Err(e) => (
-                    EventKind::AcousticRejected,
-                    format!("word {:#010x} refused by the decoder: {e:?}", r.word),
-                ),
-            };
-            events.push(SilEvent {
-                t_s: t,
-                kind,
-                index: i64::from(r.word >> 28),
-                detail,
-            });
-        }
-        if act.transponder.is_some() {
-            replies_truth.push_back(truth);
-        }
-        link.uplink(t, range, act.transponder, &mut link_events);
-        for e in link_events.drain(..) {
-            acoustic_sent += usize::from(matches!(e, LinkEvent::Sent { .. }));
-            acoustic_replies += usize::from(matches!(e, LinkEvent::Reply { reply: Some(_), .. }));
-            let sent_truth = match e {
-                LinkEvent::Sent { .. } => None,
-                _ => replies_truth.pop_front(),
-            };
-            events.push(link_event(&e, &sent_truth.unwrap_or(truth)));
-        }
-        if tel.sensor_faults != 0 {
-            const NAMES: [&str; 9] = [
-                "speed", "heading", "depth", "pitch", "roll", "p", "q", "r", "battery",
-            ];
-            let names: Vec<&str> = (0..9)
-                .filter(|i| tel.sensor_faults & (1 << i) != 0)
-                .map(|i| NAMES[i])
-                .collect();
-            events.push(SilEvent {
-                t_s: t,
-                kind: EventKind::SensorScreened,
-                index: i64::from(tel.sensor_faults),
-                detail: format!("held last good {}", names.join(", ")),
-            });
-        }
-        if st.guidance.popup_timeouts > timeouts_before {
-            events.push(SilEvent {
-                t_s: t,
-                kind: EventKind::PopupTimeout,
-                index: tel.leg as i64,
-                detail: format!("pop-up timed out at depth {:.1} m without a fix", x[2]),
-            });
-        }
-
-        // Events.
-        if prev_mode != Some(tel.mode) {
-            if let CcsMode::Abort(b) = tel.mode {
-                abort = Some(b);
-                events.push(SilEvent {
-                    t_s: t,
-                    kind: EventKind::Abort,
-                    index: i64::from(b.code()),
-                    detail: format!("{b:?} breach at depth {:.1} m", x[2]),
-                });
-            }
-            events.push(SilEvent {
-                t_s: t,
-                kind: EventKind::ModeChange,
-                index: i64::from(tel.mode.code()),
-                detail: mode_name(tel.mode),
-            });
-            prev_mode = Some(tel.mode);
-        }
-        if tel.mode == CcsMode::Complete && !completed {
-            completed = true;
-            at_completion = table.waypoints.as_slice().last().map(|w| {
-                let (dn, de) = ned_offset(&w.position, &truth, 0.0);
-                dn.hypot(de)
-            });
-        }
-        let leg_event = match tel.event {
-            LegEvent::Captured(i) => {
-                if let Some(c) = captured.get_mut(i) {
-                    *c = true;
-                }
-                Some((i, EventKind::WaypointCaptured, "captured"))
-            }
-            LegEvent::Passed(i) => {
-                passed += 1;
-                Some((i, EventKind::WaypointPassed, "passed outside its radius"))
-            }
-            LegEvent::Skipped(i) => {
-                skipped += 1;
-                Some((i, EventKind::WaypointSkipped, "skipped on acoustic command"))
-            }
-            LegEvent::None => None,
-        };
-        if let Some((i, kind, what)) = leg_event {
-            events.push(SilEvent {
-                t_s: t,
-                kind,
-                index: i as i64,
-                detail: format!("waypoint {i} {what}"),
-            });
-        }
-        let mut fix_code = 0.0;
-        if let Some(r) = tel.fix {
-            let mag = r.y[0].hypot(r.y[1]);
-            if r.accepted {
-                fix_code = 1.0;
-                fixes_ok += 1;
-                // Dead-reckoning drift since the previous accepted fix: the change of the
-                // error vector (estimate - truth) from just after that fix to just before
-                // this one, per metre run over the ground.
-                let before = ned_offset(&truth, &dr_before, 0.0);
-                let after = ned_offset(&truth, &tel.position, 0.0);
-                let run = distance - dist_at_fix;
-                if run > 100.0 {
-                    let g = (before.0 - err_after_fix.0).hypot(before.1 - err_after_fix.1);
-                    dr_pct.push(100.0 * g / run);
-                }
-                err_after_fix = after;
-                dist_at_fix = distance;
-            } else {
-                fix_code = 2.0;
-                fixes_bad += 1;
-            }
-            events.push(SilEvent {
-                t_s: t,
-                kind: if r.accepted {
-                    EventKind::FixAccepted
-                } else {
-                    EventKind::FixRejected
-                },
-                index: -1,
-                detail: format!("innovation {mag:.0} m, chi2 {:.2}", r.chi2),
-            });
-        }
-
-        // The row.
-        let (en, ee) = ned_offset(&truth, &tel.position, 0.0);
-        let cur = sim.dynamics.ocean.current_ned(x[2], t);
-        let rad = |v: f64| v.to_degrees();
-        let row: [f64; NCOL] = [
-            t,
-            rad(truth.lat),
-            rad(truth.lon),
-            x[0],
-            x[1],
-            x[2],
-            x[5].rem_euclid(std::f64::consts::TAU),
-            x[4],
-            x[3],
-            sim.speed(),
-            cur[0],
-            cur[1],
-            sim.soc(),
-            sim.act.fins[0],
-            sim.act.fins[1],
-            sim.act.fins[2],
-            sim.act.fins[3],
-            sim.act.rpm,
-            sim.act.ballast_kg,
-            sim.act.trim_m,
-            rad(tel.position.lat),
-            rad(tel.position.lon),
-            tel.position_sd[0],
-            tel.position_sd[1],
-            tel.current[0],
-            tel.current[1],
-            en.hypot(ee),
-            f64::from(tel.mode.code()),
-            f64::from(tel.source.code()),
-            tel.leg as f64,
-            tel.cross_track_m,
-            tel.distance_m,
-            fix_code,
-            frame.fix.map_or(f64::NAN, |f| f.position.lat_deg()),
-            frame.fix.map_or(f64::NAN, |f| f.position.lon_deg()),
-            f64::from(tel.sensor_faults),
-            tel.heading_c,
-            tel.heading_error,
-            tel.depth_c,
-            tel.depth_error,
-            tel.pitch_c,
-            f64::from(tel.depth_mode.code()),
-            tel.integrator,
-            flag(tel.integrator_held),
-            tel.rudder,
-            tel.elevator,
-            tel.roll_deflection,
-            act.rpm,
-            act.ballast_kg,
-            act.trim_m,
-            flag(tel.rudder_saturated),
-            flag(tel.pitch_saturated),
-            flag(tel.elevator_saturated),
-            flag(tel.roll_saturated),
-            sim.dynamics.buoyancy_at(x[2]) - sim.dynamics.props.m * crate::vehicle::params::G,
-            tel.net_buoyancy_est,
-            flag(tel.ballast_active),
-        ];
-        rows.push(row);
-        final_est = (tel.position, tel.current);
-
-        // End of the run: the mission is over and the vehicle is at the surface.
-        let over = tel.source == CommandSource::Complete || matches!(tel.mode, CcsMode::Abort(_));
-        if over && x[2] < SURFACED_M {
-            surfaced = true;
-            events.push(SilEvent {
-                t_s: t,
-                kind: EventKind::Surfaced,
-                index: -1,
-                detail: format!("at the surface, depth {:.2} m", x[2]),
-            });
-            break;
-        }
-        // Actuators: the frame held until the next cycle.
-        let cmd = Command {
-            fins: act.fins,
-            rpm: act.rpm,
-            ballast_kg: Some(act.ballast_kg),
-            trim_m: Some(act.trim_m),
-        };
-        for _ in 0..substeps {
-            sim.step(&cmd);
-        }
-        // Cycle times exact (k * ccs_dt), so that the 1 Hz A/D samples fall due on them
-        // instead of nanoseconds early after thousands of 0.1 s steps.
-        sim.t = (k + 1) as f64 * o.ccs_dt_s;
-    }
-
-    // Link events carry their own times (a command is sent, a reply heard, between cycles):
-    // the log in time order, same-time events in the order they happened.
-    events.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
-    let x = sim.x;
-    let truth = offset_position(&origin, x[0], x[1], 0.0);
-    let (en, ee) = ned_offset(&truth, &final_est.0, 0.0);
-    let recovery = table.waypoints.as_slice().last().map_or(f64::NAN, |w| {
-        let (dn, de) = ned_offset(&w.position, &truth, 0.0);
-        dn.hypot(de)
-    });
-    let cur = sim.dynamics.ocean.current_ned(x[2], sim.t);
-    let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
-    let summary = SilSummary {
-        waypoints_total: table.waypoints.len(),
-        waypoints_captured: captured.iter().filter(|c| **c).count(),
-        waypoints_passed: passed,
-        waypoints_skipped: skipped,
-        acoustic_sent,
-        acoustic_acted,
-        acoustic_replies,
-        completed,
-        abort,
-        surfaced,
-        mission_time_s: rows.last().map_or(0.0, |r| r[0]),
-        max_depth_m: max_depth,
-        final_position_error_m: en.hypot(ee),
-        final_distance_to_recovery_m: recovery,
-        completion_distance_to_recovery_m: at_completion,
-        fixes_accepted: fixes_ok,
-        fixes_rejected: fixes_bad,
-        dr_error_percent_max: dr_pct.iter().cloned().reduce(f64::max),
-        dr_error_percent_mean: mean(&dr_pct),
-        current_estimate_ne: final_est.1,
-        current_truth_ne: [cur[0], cur[1]],
-        distance_run_m: distance,
-    };
-    Ok(SilRun {
-        rows,
-        events,
-        summary,
-    })
+    Ok((substeps, limit))
 }

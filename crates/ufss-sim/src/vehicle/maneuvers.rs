@@ -200,15 +200,17 @@ pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
         Kind::TurningCircle => {
             let dur = spec.duration.unwrap_or(600.0);
             let mut hold = PhaseOneHold::new(spec.depth, 0.0, tr.x[4], tr.elevator);
-            let rec = sim.run(dur, every, |t, s| {
-                let dr = if t >= t0 { tr.rudder + a } else { tr.rudder };
-                let de = if spec.depth_hold {
-                    hold.update(t, &s.x).1
-                } else {
-                    tr.elevator
-                };
-                Command::mixed(dr, de, 0.0, if t >= t0 { rpm } else { tr.inputs.rpm })
-            });
+            let rec = sim
+                .run(dur, every, |t, s| {
+                    let dr = if t >= t0 { tr.rudder + a } else { tr.rudder };
+                    let de = if spec.depth_hold {
+                        hold.update(t, s.state()).1
+                    } else {
+                        tr.elevator
+                    };
+                    Command::mixed(dr, de, 0.0, if t >= t0 { rpm } else { tr.inputs.rpm })
+                })
+                .map_err(|e| e.to_string())?;
             let psi = unwrap_angles(&rec.signal("yaw").unwrap_or_default());
             let n = rec.signal("north").unwrap_or_default();
             let e = rec.signal("east").unwrap_or_default();
@@ -260,23 +262,25 @@ pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
             let mut sign = 1.0;
             let psi0 = tr.x[5];
             let mut hold = PhaseOneHold::new(spec.depth, 0.0, tr.x[4], tr.elevator);
-            let rec = sim.run(dur, every, |t, s| {
-                let de = if spec.depth_hold {
-                    hold.update(t, &s.x).1
-                } else {
-                    tr.elevator
-                };
-                if t < t0 {
-                    return Command::mixed(tr.rudder, de, 0.0, tr.inputs.rpm);
-                }
-                let dpsi = s.x[5] - psi0;
-                if sign > 0.0 && dpsi >= a {
-                    sign = -1.0;
-                } else if sign < 0.0 && dpsi <= -a {
-                    sign = 1.0;
-                }
-                Command::mixed(tr.rudder + sign * a, de, 0.0, rpm)
-            });
+            let rec = sim
+                .run(dur, every, |t, s| {
+                    let de = if spec.depth_hold {
+                        hold.update(t, s.state()).1
+                    } else {
+                        tr.elevator
+                    };
+                    if t < t0 {
+                        return Command::mixed(tr.rudder, de, 0.0, tr.inputs.rpm);
+                    }
+                    let dpsi = s.state()[5] - psi0;
+                    if sign > 0.0 && dpsi >= a {
+                        sign = -1.0;
+                    } else if sign < 0.0 && dpsi <= -a {
+                        sign = 1.0;
+                    }
+                    Command::mixed(tr.rudder + sign * a, de, 0.0, rpm)
+                })
+                .map_err(|e| e.to_string())?;
             let psi = unwrap_angles(&rec.signal("yaw").unwrap_or_default());
             let dpsi: Vec<f64> = psi.iter().map(|p| p - psi0).collect();
             // Overshoots: extreme heading beyond +-a after each switch.
@@ -319,14 +323,16 @@ pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
         }
         Kind::PitchStep => {
             let dur = spec.duration.unwrap_or(60.0);
-            let rec = sim.run(dur, every, |t, _| {
-                let de = if t >= t0 {
-                    tr.elevator + a
-                } else {
-                    tr.elevator
-                };
-                Command::mixed(tr.rudder, de, 0.0, rpm)
-            });
+            let rec = sim
+                .run(dur, every, |t, _| {
+                    let de = if t >= t0 {
+                        tr.elevator + a
+                    } else {
+                        tr.elevator
+                    };
+                    Command::mixed(tr.rudder, de, 0.0, rpm)
+                })
+                .map_err(|e| e.to_string())?;
             let th = rec.signal("pitch").unwrap_or_default();
             let q = rec.signal("q").unwrap_or_default();
             let z = rec.signal("depth").unwrap_or_default();
@@ -359,14 +365,16 @@ pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
             };
             let dur = spec.duration.unwrap_or(600.0);
             let mut hold = PhaseOneHold::new(spec.depth, 0.0, tr.x[4], tr.elevator);
-            let rec = sim.run(dur, every, |t, s| {
-                if spec.depth_hold {
-                    let (dr, de) = hold.update(t, &s.x);
-                    Command::mixed(dr, de, 0.0, target)
-                } else {
-                    Command::mixed(tr.rudder, tr.elevator, 0.0, target)
-                }
-            });
+            let rec = sim
+                .run(dur, every, |t, s| {
+                    if spec.depth_hold {
+                        let (dr, de) = hold.update(t, s.state());
+                        Command::mixed(dr, de, 0.0, target)
+                    } else {
+                        Command::mixed(tr.rudder, tr.elevator, 0.0, target)
+                    }
+                })
+                .map_err(|e| e.to_string())?;
             let sp = rec.signal("speed").unwrap_or_default();
             let fin = *sp.last().unwrap_or(&0.0);
             let tail = &sp[sp.len() * 9 / 10..];
@@ -374,7 +382,8 @@ pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
                 - tail.iter().cloned().fold(f64::MAX, f64::min);
             numbers.push(("final_speed", fin, "m/s"));
             numbers.push(("final_speed_kn", fin / (1852.0 / 3600.0), "kn"));
-            if let Some((u, n)) = steady_speed_at_rpm(&sim.dynamics, target, spec.depth, spec.speed)
+            if let Some((u, n)) =
+                steady_speed_at_rpm(sim.dynamics(), target, spec.depth, spec.speed)
             {
                 numbers.push(("level_flight_speed", u, "m/s"));
                 numbers.push(("level_flight_speed_kn", u / (1852.0 / 3600.0), "kn"));

@@ -112,11 +112,13 @@ pub fn depth_model(
         }
     };
     let mut u = Vec::new();
-    let rec = sim.run(duration_s, 1, |t, _| {
-        let s = sq(t);
-        u.push(s * amplitude_deg);
-        Command::mixed(tr.rudder, tr.elevator + s * amp, 0.0, tr.inputs.rpm)
-    });
+    let rec = sim
+        .run(duration_s, 1, |t, _| {
+            let s = sq(t);
+            u.push(s * amplitude_deg);
+            Command::mixed(tr.rudder, tr.elevator + s * amp, 0.0, tr.inputs.rpm)
+        })
+        .map_err(|e| e.to_string())?;
     // Samples y_k at t_k = k h (k = 0..n-1) with the input held over [t_k, t_k+1).
     let n = u.len();
     let y: Vec<[f64; 3]> = rec.rows[..n]

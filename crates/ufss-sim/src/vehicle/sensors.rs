@@ -1,32 +1,17 @@
 //! Sensors between the vehicle and the command-and-control computer: analog sensors through
 //! a 12-bit A/D converter (noise, bias, rate, range, dropouts, wild points), an OMEGA
 //! receiver that fixes only near the surface after a settling time with hours-correlated
-//! 1-2 nmi error, and a GPS option. One seeded ChaCha generator per run.
+//! 1-2 nmi error, and a GPS option, and the battery monitor's A/D channel. One seeded ChaCha
+//! generator per run for the sensors of the paper's suite, and one of its own (derived from the
+//! same seed) for the battery monitor, so adding or changing it leaves the other sensors'
+//! noise as it was.
 use super::sim::Simulator;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-/// What an analog sensor measures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Quantity {
-    /// Speed log: through-water speed (m/s).
-    Speed,
-    /// Compass heading, 0..2 pi (rad).
-    Heading,
-    /// Pressure depth (m).
-    Depth,
-    /// Pitch (rad).
-    Pitch,
-    /// Roll (rad).
-    Roll,
-    /// Roll rate p (rad/s).
-    RollRate,
-    /// Pitch rate q (rad/s).
-    PitchRate,
-    /// Yaw rate r (rad/s).
-    YawRate,
-}
+/// What an analog channel measures: the CCS's sensor channel it feeds.
+pub use ufss_flight::ccs::Sensor;
 
 /// One analog sensor and its A/D channel.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,8 +20,8 @@ pub struct AnalogSpec {
     pub name: &'static str,
     /// Unit (SI).
     pub unit: &'static str,
-    /// Measured quantity.
-    pub quantity: Quantity,
+    /// Measured quantity: the CCS channel it feeds.
+    pub quantity: Sensor,
     /// Sample rate (Hz).
     pub rate_hz: f64,
     /// White-noise standard deviation (SI).
@@ -103,7 +88,7 @@ impl FixSpec {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FaultTarget {
     /// Every analog channel measuring this quantity.
-    Analog(Quantity),
+    Analog(Sensor),
     /// Every position-fix receiver.
     Fixes,
 }
@@ -142,8 +127,11 @@ impl FaultWindow {
 /// The sensor suite of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorConfig {
-    /// Analog channels.
+    /// Analog channels (the paper's suite; one generator).
     pub analog: Vec<AnalogSpec>,
+    /// The battery monitor's channel (state of charge, [`Sensor::Battery`]), sampled with a
+    /// generator of its own; `None`: no monitor (the CCS reads no battery).
+    pub battery: Option<AnalogSpec>,
     /// Position-fix receivers.
     pub fixes: Vec<FixSpec>,
     /// Injected fault windows (empty: none).
@@ -173,62 +161,77 @@ impl SensorConfig {
                 a(
                     "speed_log",
                     "m/s",
-                    Quantity::Speed,
+                    Sensor::Speed,
                     0.02,
                     (0.0, 10.0 * 1852.0 / 3600.0),
                 ),
                 a(
                     "compass",
                     "rad",
-                    Quantity::Heading,
+                    Sensor::Heading,
                     0.5 * d,
                     (0.0, 2.0 * std::f64::consts::PI),
                 ),
                 a(
                     "depth_gauge",
                     "m",
-                    Quantity::Depth,
+                    Sensor::Depth,
                     0.1,
                     (0.0, 2000.0 * 0.3048),
                 ),
                 a(
                     "pitch",
                     "rad",
-                    Quantity::Pitch,
+                    Sensor::Pitch,
                     0.1 * d,
                     (-45.0 * d, 45.0 * d),
                 ),
-                a(
-                    "roll",
-                    "rad",
-                    Quantity::Roll,
-                    0.1 * d,
-                    (-45.0 * d, 45.0 * d),
-                ),
+                a("roll", "rad", Sensor::Roll, 0.1 * d, (-45.0 * d, 45.0 * d)),
                 a(
                     "roll_rate",
                     "rad/s",
-                    Quantity::RollRate,
+                    Sensor::RollRate,
                     0.05 * d,
                     (-10.0 * d, 10.0 * d),
                 ),
                 a(
                     "pitch_rate",
                     "rad/s",
-                    Quantity::PitchRate,
+                    Sensor::PitchRate,
                     0.05 * d,
                     (-10.0 * d, 10.0 * d),
                 ),
                 a(
                     "yaw_rate",
                     "rad/s",
-                    Quantity::YawRate,
+                    Sensor::YawRate,
                     0.05 * d,
                     (-10.0 * d, 10.0 * d),
                 ),
             ],
+            battery: Some(AnalogSpec::battery_monitor()),
             fixes: vec![FixSpec::omega()],
             faults: Vec::new(),
+        }
+    }
+}
+
+impl AnalogSpec {
+    /// The battery monitor: state of charge through the 12-bit A/D over 0..1 at 1 Hz, with
+    /// 0.5 % noise (a coulomb-counting monitor's reading, not truth).
+    pub fn battery_monitor() -> Self {
+        Self {
+            name: "battery_monitor",
+            unit: "1",
+            quantity: Sensor::Battery,
+            rate_hz: 1.0,
+            noise_sd: 0.005,
+            bias: 0.0,
+            range: (0.0, 1.0),
+            bits: 12,
+            dropout_prob: 0.0,
+            wild_prob: 0.0,
+            wild_size: 0.0,
         }
     }
 }
@@ -269,21 +272,78 @@ pub struct Fix {
     pub east: f64,
 }
 
+/// Mixed into the run's seed for the battery monitor's generator.
+const BATTERY_SEED_MIX: u64 = 0xBA77_E2F0_0D5E_ED01;
+
 /// Running sensors: configuration and state (next sample times, fix error processes).
 #[derive(Debug, Clone)]
 pub struct SensorSuite {
     /// Configuration.
     pub config: SensorConfig,
     rng: ChaCha8Rng,
+    battery_rng: ChaCha8Rng,
     next: Vec<f64>,
+    battery_next: f64,
     fix_err: Vec<[f64; 2]>,
     fix_err_t: Vec<f64>,
     shallow_since: Vec<Option<f64>>,
     next_fix: Vec<f64>,
-    /// Analog samples, one channel per sensor.
+    /// Analog samples, one channel per sensor of `config.analog`.
     pub channels: Vec<Channel>,
+    /// The battery monitor's samples (empty without one).
+    pub battery: Channel,
     /// Fixes, per receiver.
     pub fixes: Vec<Vec<Fix>>,
+}
+
+fn channel_of(a: &AnalogSpec) -> Channel {
+    Channel {
+        name: a.name.into(),
+        unit: a.unit.into(),
+        ..Channel::default()
+    }
+}
+
+/// One A/D sample of `a` at `t` from the true value: bias, noise and random wild points from
+/// `rng`, the fault windows acting on the channel, a compass wrapped to one turn, the
+/// converter, random dropouts (NaN).
+fn sample_analog(
+    a: &AnalogSpec,
+    truth: f64,
+    t: f64,
+    faults: &[FaultWindow],
+    rng: &mut ChaCha8Rng,
+) -> f64 {
+    let mut v = truth + a.bias;
+    v += a.noise_sd * rng.sample::<f64, _>(StandardNormal);
+    if a.wild_prob > 0.0 && rng.random::<f64>() < a.wild_prob {
+        v += if rng.random::<bool>() {
+            a.wild_size
+        } else {
+            -a.wild_size
+        };
+    }
+    let mut dropped = false;
+    for w in faults
+        .iter()
+        .filter(|w| w.target == FaultTarget::Analog(a.quantity) && w.active(t))
+    {
+        match w.kind {
+            FaultKind::Offset(o) => v += o,
+            FaultKind::Dropout => dropped = true,
+        }
+    }
+    if a.quantity.is_bearing() {
+        v = v.rem_euclid(2.0 * std::f64::consts::PI);
+    }
+    let mut out = quantize(v, a.range.0, a.range.1, a.bits);
+    if a.dropout_prob > 0.0 && rng.random::<f64>() < a.dropout_prob {
+        out = f64::NAN;
+    }
+    if dropped {
+        out = f64::NAN;
+    }
+    out
 }
 
 impl SensorSuite {
@@ -303,88 +363,82 @@ impl SensorSuite {
         let n = config.analog.len();
         let m = config.fixes.len();
         Self {
-            channels: config
-                .analog
-                .iter()
-                .map(|a| Channel {
-                    name: a.name.into(),
-                    unit: a.unit.into(),
-                    ..Channel::default()
-                })
-                .collect(),
+            channels: config.analog.iter().map(channel_of).collect(),
+            battery: config.battery.as_ref().map(channel_of).unwrap_or_default(),
             fixes: vec![Vec::new(); m],
             next: vec![0.0; n],
+            battery_next: 0.0,
             fix_err,
             fix_err_t: vec![0.0; m],
             shallow_since: vec![None; m],
             next_fix: vec![0.0; m],
             rng,
+            battery_rng: ChaCha8Rng::seed_from_u64(seed ^ BATTERY_SEED_MIX),
             config,
         }
     }
 
-    fn truth(q: Quantity, s: &Simulator) -> f64 {
-        let x = &s.x;
+    /// The true value of what `q` measures.
+    fn truth(q: Sensor, s: &Simulator) -> f64 {
+        let x = s.state();
         match q {
-            Quantity::Speed => s.speed(),
-            Quantity::Heading => x[5].rem_euclid(2.0 * std::f64::consts::PI),
-            Quantity::Depth => x[2],
-            Quantity::Pitch => x[4],
-            Quantity::Roll => x[3],
-            Quantity::RollRate => x[9],
-            Quantity::PitchRate => x[10],
-            Quantity::YawRate => x[11],
+            Sensor::Speed => s.speed(),
+            Sensor::Heading => x[5].rem_euclid(2.0 * std::f64::consts::PI),
+            Sensor::Depth => x[2],
+            Sensor::Pitch => x[4],
+            Sensor::Roll => x[3],
+            Sensor::RollRate => x[9],
+            Sensor::PitchRate => x[10],
+            Sensor::YawRate => x[11],
+            Sensor::Battery => s.soc(),
         }
     }
 
     /// Take the samples due at the simulator's time.
     pub fn sample(&mut self, s: &Simulator) {
-        let t = s.t;
+        let t = s.t();
         for (i, a) in self.config.analog.iter().enumerate() {
             if t + 1e-9 < self.next[i] || a.rate_hz <= 0.0 {
                 continue;
             }
             self.next[i] += 1.0 / a.rate_hz;
-            let mut v = Self::truth(a.quantity, s) + a.bias;
-            v += a.noise_sd * self.rng.sample::<f64, _>(StandardNormal);
-            if a.wild_prob > 0.0 && self.rng.random::<f64>() < a.wild_prob {
-                v += if self.rng.random::<bool>() {
-                    a.wild_size
-                } else {
-                    -a.wild_size
-                };
-            }
-            let mut dropped = false;
-            for w in self
-                .config
-                .faults
-                .iter()
-                .filter(|w| w.target == FaultTarget::Analog(a.quantity) && w.active(t))
-            {
-                match w.kind {
-                    FaultKind::Offset(o) => v += o,
-                    FaultKind::Dropout => dropped = true,
-                }
-            }
-            if a.quantity == Quantity::Heading {
-                v = v.rem_euclid(2.0 * std::f64::consts::PI);
-            }
-            let mut out = quantize(v, a.range.0, a.range.1, a.bits);
-            if a.dropout_prob > 0.0 && self.rng.random::<f64>() < a.dropout_prob {
-                out = f64::NAN;
-            }
-            if dropped {
-                out = f64::NAN;
-            }
+            let v = sample_analog(
+                a,
+                Self::truth(a.quantity, s),
+                t,
+                &self.config.faults,
+                &mut self.rng,
+            );
             self.channels[i].t.push(t);
-            self.channels[i].v.push(out);
+            self.channels[i].v.push(v);
         }
+        if let Some(a) = &self.config.battery {
+            if t + 1e-9 >= self.battery_next && a.rate_hz > 0.0 {
+                self.battery_next += 1.0 / a.rate_hz;
+                let v = sample_analog(
+                    a,
+                    Self::truth(a.quantity, s),
+                    t,
+                    &self.config.faults,
+                    &mut self.battery_rng,
+                );
+                self.battery.t.push(t);
+                self.battery.v.push(v);
+            }
+        }
+        self.sample_fixes(s);
+    }
+
+    /// The receivers' fixes due at the simulator's time.
+    fn sample_fixes(&mut self, s: &Simulator) {
+        let t = s.t();
+        let x = s.state();
         let fixes_out =
             self.config.faults.iter().any(|w| {
                 w.target == FaultTarget::Fixes && w.kind == FaultKind::Dropout && w.active(t)
             });
         for (k, f) in self.config.fixes.iter().enumerate() {
-            if s.x[2] <= f.max_depth_m && !fixes_out {
+            if x[2] <= f.max_depth_m && !fixes_out {
                 let since = *self.shallow_since[k].get_or_insert(t);
                 if t - since >= f.settle_s && t + 1e-9 >= self.next_fix[k] {
                     self.next_fix[k] = t + f.interval_s;
@@ -402,8 +456,8 @@ impl SensorSuite {
                     self.fix_err_t[k] = t;
                     self.fixes[k].push(Fix {
                         t,
-                        north: s.x[0] + self.fix_err[k][0],
-                        east: s.x[1] + self.fix_err[k][1],
+                        north: x[0] + self.fix_err[k][0],
+                        east: x[1] + self.fix_err[k][1],
                     });
                 }
             } else {

@@ -1,7 +1,7 @@
 //! Fixed-step simulation of the vehicle with its actuators and battery, and a recorder of
 //! named signals with units.
 use super::actuators::{shaft_power, step_actuators, ActuatorState, Command, Saturation};
-use super::dynamics::{Dynamics, Inputs, State, Wrenches};
+use super::dynamics::{Dynamics, Inputs, ModelError, State, Wrenches};
 use super::trim::Trim;
 
 /// Recorded signals: name and unit, in record order.
@@ -50,41 +50,92 @@ pub struct BatteryState {
     pub drawn_wh: f64,
 }
 
-/// A running simulation.
+/// A running simulation. Time is kept as the number of steps taken, so it does not drift:
+/// see [`Simulator::t`].
 #[derive(Debug, Clone)]
 pub struct Simulator {
-    /// The model.
-    pub dynamics: Dynamics,
-    /// Vehicle state.
-    pub x: State,
-    /// Actuators.
-    pub act: ActuatorState,
-    /// Battery.
-    pub battery: BatteryState,
-    /// Time (s).
-    pub t: f64,
-    /// Integration step (s).
-    pub h: f64,
-    /// Saturations of the last step.
-    pub last_saturation: Saturation,
+    dynamics: Dynamics,
+    x: State,
+    act: ActuatorState,
+    battery: BatteryState,
+    steps: u64,
+    h: f64,
+    last_saturation: Saturation,
     last_power: f64,
 }
 
 impl Simulator {
-    /// A simulator at state `x0` with actuators at `act0`, step `h` (s).
-    pub fn new(dynamics: Dynamics, x0: State, act0: ActuatorState, h: f64) -> Self {
-        let mut s = Self {
+    /// A simulator at state `x0` with actuators at `act0` (the ballast and trim mass set on
+    /// the model from them), step `h` (s).
+    pub fn new(
+        mut dynamics: Dynamics,
+        x0: State,
+        act0: ActuatorState,
+        h: f64,
+    ) -> Result<Self, ModelError> {
+        dynamics.set_mass_state(act0.ballast_kg, act0.trim_m)?;
+        Ok(Self::assemble(dynamics, x0, act0, h))
+    }
+
+    fn assemble(dynamics: Dynamics, x: State, act: ActuatorState, h: f64) -> Self {
+        Self {
             dynamics,
-            x: x0,
-            act: act0,
+            x,
+            act,
             battery: BatteryState::default(),
-            t: 0.0,
+            steps: 0,
             h,
             last_saturation: Saturation::default(),
             last_power: 0.0,
-        };
-        let _ = s.dynamics.set_mass_state(act0.ballast_kg, act0.trim_m);
-        s
+        }
+    }
+
+    /// The model.
+    pub fn dynamics(&self) -> &Dynamics {
+        &self.dynamics
+    }
+
+    /// Vehicle state (12 elements, `dynamics` module docs).
+    pub fn state(&self) -> &State {
+        &self.x
+    }
+
+    /// Actuator positions.
+    pub fn actuators(&self) -> &ActuatorState {
+        &self.act
+    }
+
+    /// Battery.
+    pub fn battery(&self) -> &BatteryState {
+        &self.battery
+    }
+
+    /// Integration step (s).
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Saturations of the last step.
+    pub fn last_saturation(&self) -> &Saturation {
+        &self.last_saturation
+    }
+
+    /// Time (s): steps taken times the step, computed as `steps / (1 / h)` when `1 / h` is a
+    /// whole number (0.1 s, 0.05 s: the time is then exact at whole seconds, so a sampler
+    /// due at 1 Hz meets it exactly), else `steps * h`.
+    pub fn t(&self) -> f64 {
+        let n = self.steps as f64;
+        let rate = 1.0 / self.h;
+        if rate.fract() == 0.0 {
+            n / rate
+        } else {
+            n * self.h
+        }
     }
 
     /// Start from a trim (actuators at the trim values, nominal ballast and trim mass).
@@ -96,7 +147,7 @@ impl Simulator {
             ballast_kg: b,
             trim_m: tm,
         };
-        Self::new(dynamics, trim.x, act, h)
+        Self::assemble(dynamics, trim.x, act, h)
     }
 
     /// Start at rest floating at the surface (level, at the depth where buoyancy equals
@@ -112,43 +163,56 @@ impl Simulator {
             ballast_kg: b,
             trim_m: tm,
         };
-        Self::new(dynamics, x, act, h)
+        Self::assemble(dynamics, x, act, h)
     }
 
     /// Through-water speed (m/s).
     pub fn speed(&self) -> f64 {
-        let vc = self.dynamics.current_body(self.t, &self.x);
+        let vc = self.dynamics.current_body(self.t(), &self.x);
         ((self.x[6] - vc[0]).powi(2) + (self.x[7] - vc[1]).powi(2) + (self.x[8] - vc[2]).powi(2))
             .sqrt()
     }
 
     /// Advance one step: actuators toward `cmd`, then one RK4 step of the rigid body with the
-    /// actuator positions held, then the battery.
-    pub fn step(&mut self, cmd: &Command) {
+    /// actuator positions held, then the battery. Refused (the model's error) when the new
+    /// ballast and trim give no valid mass properties, or when the integrated state is not
+    /// finite; the simulator is then left as it was.
+    pub fn step(&mut self, cmd: &Command) -> Result<(), ModelError> {
         let p = &self.dynamics.params;
         let rho = self.dynamics.ocean.water(self.x[2]).density;
         let va = (1.0 - p.file.propeller.wake_fraction) * self.speed();
-        self.last_saturation = step_actuators(p, &mut self.act, cmd, self.h, va, rho);
-        let power = shaft_power(p, self.act.rpm, va, rho);
-        self.last_power = power;
+        let mut act = self.act;
+        let saturation = step_actuators(p, &mut act, cmd, self.h, va, rho);
+        let power = shaft_power(p, act.rpm, va, rho);
+        let mut battery = self.battery;
         if let Some(bt) = &p.file.battery {
             let elec = power / bt.motor_efficiency + bt.hotel_power_w;
             let peukert = (elec / bt.rated_power_w).powf(bt.peukert_exponent - 1.0);
-            self.battery.drawn_wh += elec * peukert * self.h / 3600.0;
+            battery.drawn_wh += elec * peukert * self.h / 3600.0;
         }
         let (b0, t0) = self.dynamics.mass_state();
-        if b0 != self.act.ballast_kg || t0 != self.act.trim_m {
-            // Mass properties change only while the pump or trim drive runs.
-            let _ = self
-                .dynamics
-                .set_mass_state(self.act.ballast_kg, self.act.trim_m);
-        }
+        // Mass properties change only while the pump or trim drive runs.
+        self.dynamics.set_mass_state(act.ballast_kg, act.trim_m)?;
         let inp = Inputs {
-            fins: self.act.fins,
-            rpm: self.act.rpm,
+            fins: act.fins,
+            rpm: act.rpm,
         };
-        self.x = self.dynamics.rk4_step(self.t, &self.x, &inp, self.h);
-        self.t += self.h;
+        let x = self.dynamics.rk4_step(self.t(), &self.x, &inp, self.h);
+        if !x.iter().all(|v| v.is_finite()) {
+            // Back to the mass state of the last good step (valid: it was in use).
+            self.dynamics.set_mass_state(b0, t0)?;
+            return Err(ModelError(format!(
+                "the vehicle state is not finite after the step at t = {} s",
+                self.t()
+            )));
+        }
+        self.x = x;
+        self.act = act;
+        self.battery = battery;
+        self.last_saturation = saturation;
+        self.last_power = power;
+        self.steps += 1;
+        Ok(())
     }
 
     /// Battery state of charge (1 = full); 1 when the vehicle has no battery.
@@ -167,8 +231,8 @@ impl Simulator {
         };
         let _ = self
             .dynamics
-            .derivative_with(self.t, &self.x, &inp, Some(&mut w));
-        let cur = self.dynamics.ocean.current_ned(self.x[2], self.t);
+            .derivative_with(self.t(), &self.x, &inp, Some(&mut w));
+        let cur = self.dynamics.ocean.current_ned(self.x[2], self.t());
         let water = self.dynamics.ocean.water(self.x[2]);
         let s = &self.last_saturation;
         let x = &self.x;
@@ -210,23 +274,29 @@ impl Simulator {
     }
 
     /// Run for `duration` seconds with commands from `control(t, sim)`, recording every
-    /// `record_every` steps (the first record is the initial state).
-    pub fn run<F>(&mut self, duration: f64, record_every: usize, mut control: F) -> Record
+    /// `record_every` steps (the first record is the initial state). Stops at the first step
+    /// refused ([`Simulator::step`]).
+    pub fn run<F>(
+        &mut self,
+        duration: f64,
+        record_every: usize,
+        mut control: F,
+    ) -> Result<Record, ModelError>
     where
         F: FnMut(f64, &Simulator) -> Command,
     {
         let n = (duration / self.h).round() as usize;
         let every = record_every.max(1);
         let mut rec = Record::default();
-        rec.push(self.t, self.record());
+        rec.push(self.t(), self.record());
         for k in 0..n {
-            let cmd = control(self.t, self);
-            self.step(&cmd);
+            let cmd = control(self.t(), self);
+            self.step(&cmd)?;
             if (k + 1) % every == 0 {
-                rec.push(self.t, self.record());
+                rec.push(self.t(), self.record());
             }
         }
-        rec
+        Ok(rec)
     }
 }
 
@@ -393,10 +463,13 @@ pub fn simulate_open_loop_sensed(
                 ballast_kg: b,
                 trim_m: tm,
             };
-            (Simulator::new(dynamics, *x, act, h), None)
+            (
+                Simulator::new(dynamics, *x, act, h).map_err(|e| e.to_string())?,
+                None,
+            )
         }
     };
-    let base = sim.act;
+    let base = *sim.actuators();
     let cmds: Vec<Command> = rows
         .iter()
         .map(|r| {
@@ -425,15 +498,17 @@ pub fn simulate_open_loop_sensed(
         cmd: cmds,
     };
     let mut suite = sensors.map(|(c, seed)| super::sensors::SensorSuite::new(c, seed));
-    let rec = sim.run(duration, record_every, |t, s| {
-        if let Some(su) = suite.as_mut() {
-            su.sample(s);
-        }
-        if sched.cmd.is_empty() {
-            hold
-        } else {
-            sched.at(t)
-        }
-    });
+    let rec = sim
+        .run(duration, record_every, |t, s| {
+            if let Some(su) = suite.as_mut() {
+                su.sample(s);
+            }
+            if sched.cmd.is_empty() {
+                hold
+            } else {
+                sched.at(t)
+            }
+        })
+        .map_err(|e| e.to_string())?;
     Ok((rec, trim, suite))
 }

@@ -1,0 +1,157 @@
+//! The telemetry row: one table of channels, each its name, SI unit and how its value is read
+//! from the cycle's snapshot (truth, the CCS's telemetry and actuator frame). [`COLUMNS`] and
+//! every row are derived from it, so a column's name and value cannot drift apart.
+//!
+//! Flags are 0/1; codes are the flight code's telemetry codes (`CcsMode::code`,
+//! `CommandSource::code`, `DepthMode::code`); `fix` is 0 none, 1 accepted, 2 rejected, and
+//! `fix_lat`/`fix_lon` the receiver's fix that cycle (NaN when none).
+
+use super::acoustic::LinkEvent;
+use super::world::Truth;
+use ufss_flight::ccs::{ActuatorFrame, CcsTelemetry, PositionFix};
+use ufss_flight::nav::ned_offset;
+
+/// What one cycle produced: what its row and the observers (event log, metrics) are made
+/// from.
+pub struct Snapshot<'a> {
+    /// Mission time (s).
+    pub t_s: f64,
+    /// The vehicle's truth at the cycle.
+    pub truth: &'a Truth,
+    /// What the CCS decided.
+    pub tel: &'a CcsTelemetry<f64>,
+    /// What the CCS commanded.
+    pub act: &'a ActuatorFrame<f64>,
+    /// The receiver's fix handed to the CCS this cycle.
+    pub fix: Option<PositionFix>,
+    /// What the acoustic link did since the last cycle.
+    pub link: &'a [LinkEvent],
+}
+
+/// One telemetry channel.
+pub struct Column {
+    /// Name.
+    pub name: &'static str,
+    /// SI unit (or `code`, `flag`, `bits`, `index`).
+    pub unit: &'static str,
+    /// Its value in a snapshot.
+    pub value: fn(&Snapshot) -> f64,
+}
+
+const fn col(name: &'static str, unit: &'static str, value: fn(&Snapshot) -> f64) -> Column {
+    Column { name, unit, value }
+}
+
+fn flag(b: bool) -> f64 {
+    f64::from(u8::from(b))
+}
+
+/// Fix code: 0 none, 1 accepted, 2 rejected.
+fn fix_code(s: &Snapshot) -> f64 {
+    match s.tel.fix {
+        None => 0.0,
+        Some(r) if r.accepted => 1.0,
+        Some(_) => 2.0,
+    }
+}
+
+/// Distance from the estimated position to truth (m).
+fn position_error(s: &Snapshot) -> f64 {
+    let (en, ee) = ned_offset(&s.truth.position, &s.tel.position, 0.0);
+    en.hypot(ee)
+}
+
+/// The telemetry channels, in row order.
+pub const CHANNELS: &[Column] = &[
+    col("t", "s", |s| s.t_s),
+    // Truth.
+    col("lat", "deg", |s| s.truth.position.lat.to_degrees()),
+    col("lon", "deg", |s| s.truth.position.lon.to_degrees()),
+    col("north", "m", |s| s.truth.x[0]),
+    col("east", "m", |s| s.truth.x[1]),
+    col("depth", "m", |s| s.truth.x[2]),
+    col("heading", "rad", |s| {
+        s.truth.x[5].rem_euclid(std::f64::consts::TAU)
+    }),
+    col("pitch", "rad", |s| s.truth.x[4]),
+    col("roll", "rad", |s| s.truth.x[3]),
+    col("speed", "m/s", |s| s.truth.speed),
+    col("current_north", "m/s", |s| s.truth.current_ned[0]),
+    col("current_east", "m/s", |s| s.truth.current_ned[1]),
+    col("battery_soc", "1", |s| s.truth.soc),
+    // Actual actuator positions.
+    col("upper_rudder", "rad", |s| s.truth.act.fins[0]),
+    col("lower_rudder", "rad", |s| s.truth.act.fins[1]),
+    col("port_elevator", "rad", |s| s.truth.act.fins[2]),
+    col("starboard_elevator", "rad", |s| s.truth.act.fins[3]),
+    col("rpm", "rpm", |s| s.truth.act.rpm),
+    col("ballast", "kg", |s| s.truth.act.ballast_kg),
+    col("trim", "m", |s| s.truth.act.trim_m),
+    // CCS estimates.
+    col("est_lat", "deg", |s| s.tel.position.lat.to_degrees()),
+    col("est_lon", "deg", |s| s.tel.position.lon.to_degrees()),
+    col("est_sd_north", "m", |s| s.tel.position_sd[0]),
+    col("est_sd_east", "m", |s| s.tel.position_sd[1]),
+    col("est_current_north", "m/s", |s| s.tel.current[0]),
+    col("est_current_east", "m/s", |s| s.tel.current[1]),
+    col("position_error", "m", position_error),
+    // CCS modes and guidance.
+    col("mode", "code", |s| f64::from(s.tel.mode.code())),
+    col("source", "code", |s| f64::from(s.tel.source.code())),
+    col("leg", "index", |s| s.tel.leg as f64),
+    col("cross_track", "m", |s| s.tel.cross_track_m),
+    col("distance_to_go", "m", |s| s.tel.distance_m),
+    col("fix", "code", fix_code),
+    col("fix_lat", "deg", |s| {
+        s.fix.map_or(f64::NAN, |f| f.position.lat_deg())
+    }),
+    col("fix_lon", "deg", |s| {
+        s.fix.map_or(f64::NAN, |f| f.position.lon_deg())
+    }),
+    col("sensor_faults", "bits", |s| f64::from(s.tel.sensor_faults)),
+    // CCS commands.
+    col("heading_cmd", "rad", |s| s.tel.heading_c),
+    col("heading_error", "rad", |s| s.tel.heading_error),
+    col("depth_cmd", "m", |s| s.tel.depth_c),
+    col("depth_error", "m", |s| s.tel.depth_error),
+    col("pitch_cmd", "rad", |s| s.tel.pitch_c),
+    col("depth_mode", "code", |s| f64::from(s.tel.depth_mode.code())),
+    col("integrator", "rad", |s| s.tel.integrator),
+    col("integrator_held", "flag", |s| flag(s.tel.integrator_held)),
+    col("rudder_cmd", "rad", |s| s.tel.rudder),
+    col("elevator_cmd", "rad", |s| s.tel.elevator),
+    col("roll_cmd", "rad", |s| s.tel.roll_deflection),
+    col("rpm_cmd", "rpm", |s| s.act.rpm),
+    col("ballast_cmd", "kg", |s| s.act.ballast_kg),
+    col("trim_cmd", "m", |s| s.act.trim_m),
+    col("rudder_saturated", "flag", |s| flag(s.tel.rudder_saturated)),
+    col("pitch_saturated", "flag", |s| flag(s.tel.pitch_saturated)),
+    col("elevator_saturated", "flag", |s| {
+        flag(s.tel.elevator_saturated)
+    }),
+    col("roll_saturated", "flag", |s| flag(s.tel.roll_saturated)),
+    // Ballast: the true net buoyancy, the CCS's steady-flight estimate of it (NaN until
+    // valid), and whether the closed-loop ballast controller has the tank.
+    col("net_buoyancy", "N", |s| s.truth.net_buoyancy_n),
+    col("net_buoyancy_est", "N", |s| s.tel.net_buoyancy_est),
+    col("ballast_active", "flag", |s| flag(s.tel.ballast_active)),
+];
+
+/// Number of telemetry columns.
+pub const NCOL: usize = CHANNELS.len();
+
+/// Telemetry columns: name and unit, in row order ([`CHANNELS`]).
+pub const COLUMNS: [(&str, &str); NCOL] = {
+    let mut out = [("", ""); NCOL];
+    let mut i = 0;
+    while i < NCOL {
+        out[i] = (CHANNELS[i].name, CHANNELS[i].unit);
+        i += 1;
+    }
+    out
+};
+
+/// The row of a snapshot.
+pub fn row(s: &Snapshot) -> [f64; NCOL] {
+    std::array::from_fn(|i| (CHANNELS[i].value)(s))
+}
