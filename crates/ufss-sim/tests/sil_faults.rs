@@ -174,3 +174,39 @@ fn a_missed_fix_times_the_popup_out_and_the_mission_continues() {
         d.iter().map(|d| d / FT).collect::<Vec<_>>()
     );
 }
+
+/// The battery monitor feeds the CCS like the other channels: a scenario's dropout of the
+/// `battery` sensor is held and logged by name, and the survey still completes.
+#[test]
+fn a_battery_monitor_dropout_is_screened_by_name() {
+    let r = survey(vec![window(
+        FaultTarget::Analog(Sensor::Battery),
+        300.0,
+        305.0,
+        FaultKind::Dropout,
+    )]);
+    completed(&r);
+    let held: Vec<&str> = r
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::SensorScreened && (300.0..305.0).contains(&e.t_s))
+        .map(|e| e.detail.as_str())
+        .collect();
+    assert_eq!(held, vec!["held last good battery"; 5]);
+    assert_eq!(screened(&r, Sensor::Battery.bit(), 0.0, 1e9), 5);
+}
+
+/// A battery monitor reading far low (a scenario's offset on `battery`) trips the battery
+/// limit: the CCS acts on the monitor, not on truth (which stays near full).
+#[test]
+fn a_low_battery_reading_aborts_the_mission() {
+    let r = survey(vec![window(
+        FaultTarget::Analog(Sensor::Battery),
+        400.0,
+        1e6,
+        FaultKind::Offset(-0.95),
+    )]);
+    assert_eq!(r.summary.abort, Some(Breach::Battery), "{:?}", r.summary);
+    let soc = r.column("battery_soc").unwrap();
+    assert!(soc.iter().all(|s| *s > 0.5), "truth stays high");
+}

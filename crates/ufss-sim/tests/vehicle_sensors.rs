@@ -207,3 +207,46 @@ fn ballast_pump_and_trim_drive_are_rate_and_range_limited() {
     let nb = rec.signal("net_buoyancy").unwrap();
     assert!((nb[0] - nb.last().unwrap() - 0.5 * 9.80665).abs() < 0.05);
 }
+
+/// The battery monitor is an A/D channel like the others (12-bit over 0..1, noisy, not
+/// truth) with a generator of its own: the paper's channels and fixes are bit for bit the
+/// same with or without it.
+#[test]
+fn the_battery_monitor_is_quantized_noisy_and_leaves_the_other_sensors_alone() {
+    let fly = |cfg: SensorConfig| {
+        let mut sim = trimmed(0.1);
+        let mut su = SensorSuite::new(cfg, 11);
+        let mut soc = Vec::new();
+        sim.run(300.0, 1000, |_, s| {
+            su.sample(s);
+            if su.battery.t.len() > soc.len() {
+                soc.push(s.soc());
+            }
+            hold(s)
+        })
+        .unwrap();
+        (su, soc)
+    };
+    let (with, soc) = fly(SensorConfig::ufss());
+    let mut cfg = SensorConfig::ufss();
+    cfg.battery = None;
+    let (without, _) = fly(cfg);
+    assert_eq!(with.channels, without.channels);
+    assert_eq!(with.fixes, without.fixes);
+    assert!(without.battery.v.is_empty());
+    let b = &with.battery;
+    assert_eq!(b.t.len(), 300, "1 Hz for 300 s");
+    let lsb = 1.0 / 4095.0;
+    let err: Vec<f64> = b.v.iter().zip(&soc).map(|(v, s)| v - s).collect();
+    for v in &b.v {
+        assert!(
+            ((v / lsb) - (v / lsb).round()).abs() < 1e-6,
+            "off the grid: {v}"
+        );
+    }
+    let sd = (err.iter().map(|e| e * e).sum::<f64>() / err.len() as f64).sqrt();
+    assert!(
+        sd > 0.003 && sd < 0.008,
+        "monitor noise {sd} (0.005 nominal)"
+    );
+}

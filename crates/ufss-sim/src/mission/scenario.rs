@@ -677,5 +677,49 @@ kind = "dropout"
         assert!(e.contains("s.toml:4: acoustic.command[1].depth_ft: 600 is beyond the mission's max_depth_ft; allowed 0..500"), "{e}");
         let e = problems("[ocean]\ncurrent_kn = [\"a\", 1]\n");
         assert!(e.contains("s.toml:2"), "{e}");
+        let e = problems("[[fault]]\nsensor = \"p\"\nstart_s = 1\nend_s = 2\nkind = \"dropout\"\n");
+        assert!(
+            e.contains("allowed speed, heading, depth, pitch, roll, roll_rate, pitch_rate, yaw_rate, battery, fixes"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn sensor_faults_name_the_ccs_channels() {
+        for s in Sensor::ALL {
+            let (key, _) = offset_key(FaultTarget::Analog(s)).unwrap();
+            let t = format!(
+                "[[fault]]\nsensor = \"{}\"\nstart_s = 1\nend_s = 2\nkind = \"offset\"\n{key} = 0.5\n",
+                s.name()
+            );
+            let sc = parse(&t).unwrap();
+            assert_eq!(sc.faults[0].target, FaultTarget::Analog(s));
+        }
+        let e = problems("[[fault]]\nsensor = \"battery\"\nstart_s = 1\nend_s = 2\nkind = \"offset\"\noffset_ft = 3\n");
+        assert!(
+            e.contains("the battery sensor's offset is offset_frac"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn commands_after_the_missions_time_limit_are_warned_about() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let m = super::super::load_mission(&root.join("missions/survey.toml")).unwrap();
+        let limit = m.table.safety.time_limit_s;
+        let t = format!(
+            "[[acoustic.command]]\nt_s = 10\nsend = \"status_ping\"\n[[acoustic.command]]\nt_s = {}\nsend = \"abort\"\n",
+            limit + 60.0
+        );
+        let sc = parse_scenario(&t, Path::new("s.toml"), Some(&m)).unwrap();
+        assert_eq!(sc.warnings.len(), 1, "{:?}", sc.warnings);
+        assert!(
+            sc.warnings[0].starts_with("s.toml:5: acoustic.command[2].t_s: ")
+                && sc.warnings[0].contains("time limit"),
+            "{:?}",
+            sc.warnings
+        );
+        // Without a mission there is no end to be after.
+        assert!(parse(&t).unwrap().warnings.is_empty());
     }
 }
