@@ -78,6 +78,7 @@ fn check_scenario<'py>(
     d.set_item("loss_probability", s.acoustic.loss_probability)?;
     d.set_item("bit_error_probability", s.acoustic.bit_error_probability)?;
     d.set_item("sound_speed_m_s", s.acoustic.sound_speed_m_s)?;
+    d.set_item("warnings", &s.warnings)?;
     Ok(d)
 }
 

@@ -2,13 +2,16 @@
 (``missions/*.toml``) and, with ``--scenario``, a scenario file (``scenarios/*.toml``) against it.
 
 Every problem is reported, one per line, as ``file:line: key: what is wrong; what is allowed``
-and the command exits with status 2; a valid file prints its headline numbers.
+and the command exits with status 2; a valid file prints its headline numbers, and what is
+allowed but likely a mistake (an acoustic command after the mission's time limit) as
+``warning: file:line: key: ...`` on standard error.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from typing import Any
 
 from .. import _core
@@ -57,7 +60,8 @@ def check_scenario(path: str, mission: str | None = None) -> dict[str, Any]:
     -------
     dict
         Summary: name, current (m/s), receiver, fault and acoustic-command counts, link
-        settings.
+        settings, and ``warnings`` (``file:line: key: message`` strings: allowed but likely a
+        mistake against the mission, e.g. an acoustic command after its time limit).
 
     Raises
     ------
@@ -128,4 +132,6 @@ def run(args: argparse.Namespace) -> int:
         cmds = ", ".join(sc["acoustic_vocabulary"]) or "none"
         print(f"  acoustic         {sc['acoustic_commands']:6d}  commands ({cmds}); "
               f"loss {sc['loss_probability']:.2f}, bit error {sc['bit_error_probability']:.2f}")
+        for w in sc["warnings"]:
+            print(f"warning: {w}", file=sys.stderr)
     return 0
