@@ -2,13 +2,16 @@
 //! (seed paper, Fig. 2: sensors -> A/D -> CCS at 1 Hz -> actuators, and "UFSS Guidance and
 //! Control").
 //!
-//! The vehicle is integrated at its own step (0.1 s, docs/vehicle-ufss.md section 9). At each
-//! CCS cycle the vehicle's sensor suite (12-bit A/D channels, OMEGA or GPS receiver; one
-//! seeded generator) is sampled and its readings, and only its readings, fill the CCS
-//! [`SensorFrame`]; the battery reading is the battery monitor's state of charge. The
-//! [`ActuatorFrame`](ufss_flight::ccs::ActuatorFrame) the cycle returns is held (zero-order hold) on the vehicle's actuators
-//! until the next cycle. One telemetry row is recorded per cycle: truth and the CCS's
-//! estimates, commands, modes, integrator and saturations at the same instant.
+//! Three parts. The world ([`world::World`]): the vehicle integrated at its own step (0.1 s,
+//! docs/vehicle-ufss.md section 9), its sensor suite (12-bit A/D channels, OMEGA or GPS
+//! receiver, one seeded generator; the battery monitor's A/D channel with one of its own),
+//! whose readings, and only its readings, fill the CCS [`SensorFrame`](ufss_flight::ccs::SensorFrame),
+//! and its actuators, on which the [`ActuatorFrame`](ufss_flight::ccs::ActuatorFrame) a cycle
+//! returns is held (zero-order hold) until the next cycle. The flight computer it drives:
+//! `ufss_flight::ccs::Ccs` and its state. The observers of each cycle's
+//! [`telemetry::Snapshot`] (truth, the CCS's telemetry and commands, the link's doings): the
+//! telemetry row ([`telemetry::CHANNELS`]: truth beside the CCS's estimates, commands, modes,
+//! integrator and saturations at the same instant), the event log and the summary metrics.
 //!
 //! The acoustic link ([`acoustic`]) carries the scheduled commands of [`SilOptions::acoustic`]
 //! from the ship to the CCS's decoder (`SensorFrame::acoustic`) and the transponder's replies
