@@ -3,14 +3,14 @@
 //! configurable).
 //!
 //! [`Ccs`] is configured once (`&self`: gains, limits, the mission control table) and steps a
-//! separate [`CcsState`] (`&mut`). Each cycle: sensor readings are screened (an invalid or
-//! non-finite reading, or a wild point beyond the `max_step` gate, is replaced by the last good
-//! one; a heading or depth sensor silent for
-//! too long is a breach); a position fix, if the receiver has one, is applied to navigation;
-//! an acoustic command word, if the decoder received one, is decoded and carried out
-//! ([`crate::acoustic`]: abort, new depth or heading until the leg ends, skip a waypoint, or
-//! a status ping answered in [`ActuatorFrame::transponder`]); the safety limits are checked; guidance forms the heading, depth, speed, trim and ballast
-//! commands from the table; the heading, depth/pitch and roll autopilots and the fin mixer
+//! separate [`CcsState`] (`&mut`). Each cycle: the readings of the named sensor channels
+//! ([`Sensor`]) are screened (an invalid or non-finite reading, or a wild point beyond the
+//! `max_step` gate, is replaced by the last good one; a heading or depth sensor silent for too
+//! long is a breach); a position fix, if the receiver has one, is applied to navigation; an
+//! acoustic command word, if the decoder received one, is decoded and carried out
+//! ([`crate::acoustic`]: abort, new depth or heading until the leg ends, skip a waypoint, or a
+//! status ping answered in [`ActuatorFrame::transponder`]); the safety limits are checked;
+//! guidance forms the heading, depth, speed, trim and ballast commands from the table; the heading, depth/pitch and roll autopilots and the fin mixer
 //! form the actuator commands; navigation dead-reckons to the next cycle. Everything the cycle
 //! decided is returned in [`CcsTelemetry`].
 
@@ -151,10 +151,9 @@ pub struct CcsConfig<T> {
     /// A heading or depth sensor without a valid reading for more cycles than this is a
     /// breach.
     pub sensor_timeout_cycles: u32,
-    /// Wild-point gate per sensor: a
-    /// valid reading farther than `max_step[s] * (age + 1)` from the last good value (heading:
-    /// the wrapped difference; `age` the cycles since that value) is rejected like an invalid
-    /// one (held value, fault bit). The bound grows while a sensor is held, so a genuine
+    /// Wild-point gate per sensor: a valid reading farther than `max_step[s] * (age + 1)`
+    /// from the last good value (heading: the wrapped difference; `age` the cycles since that
+    /// value) is rejected like an invalid one (held value, fault bit). The bound grows while a sensor is held, so a genuine
     /// change is accepted after a few cycles. Infinity disables the gate.
     pub max_step: PerSensor<f64>,
     /// Ballast control: open loop (the paper's flown system, nominal) or the closed loop the
