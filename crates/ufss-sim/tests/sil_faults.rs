@@ -7,7 +7,7 @@ use ufss_flight::ccs::Breach;
 use ufss_sim::mission::load_mission;
 use ufss_sim::sil::{run_mission, EventKind, SilOptions, SilRun};
 use ufss_sim::vehicle::load_vehicle;
-use ufss_sim::vehicle::sensors::{FaultKind, FaultTarget, FaultWindow, FixSpec, Quantity};
+use ufss_sim::vehicle::sensors::{FaultKind, FaultTarget, FaultWindow, FixSpec, Sensor};
 
 const FT: f64 = 0.3048;
 
@@ -70,7 +70,7 @@ fn completed(r: &SilRun) {
 fn a_burst_of_depth_wild_points_is_rejected() {
     let (a, b) = (500.0, 510.0);
     let r = survey(vec![window(
-        FaultTarget::Analog(Quantity::Depth),
+        FaultTarget::Analog(Sensor::Depth),
         a,
         b,
         FaultKind::Offset(100.0),
@@ -101,7 +101,7 @@ fn a_compass_dropout_is_held_and_a_long_one_aborts() {
     let (a, b) = (600.0, 620.0);
     let dropout = |b| {
         window(
-            FaultTarget::Analog(Quantity::Heading),
+            FaultTarget::Analog(Sensor::Heading),
             a,
             b,
             FaultKind::Dropout,
@@ -173,4 +173,40 @@ fn a_missed_fix_times_the_popup_out_and_the_mission_continues() {
         "{:?}",
         d.iter().map(|d| d / FT).collect::<Vec<_>>()
     );
+}
+
+/// The battery monitor feeds the CCS like the other channels: a scenario's dropout of the
+/// `battery` sensor is held and logged by name, and the survey still completes.
+#[test]
+fn a_battery_monitor_dropout_is_screened_by_name() {
+    let r = survey(vec![window(
+        FaultTarget::Analog(Sensor::Battery),
+        300.0,
+        305.0,
+        FaultKind::Dropout,
+    )]);
+    completed(&r);
+    let held: Vec<&str> = r
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::SensorScreened && (300.0..305.0).contains(&e.t_s))
+        .map(|e| e.detail.as_str())
+        .collect();
+    assert_eq!(held, vec!["held last good battery"; 5]);
+    assert_eq!(screened(&r, Sensor::Battery.bit(), 0.0, 1e9), 5);
+}
+
+/// A battery monitor reading far low (a scenario's offset on `battery`) trips the battery
+/// limit: the CCS acts on the monitor, not on truth (which stays near full).
+#[test]
+fn a_low_battery_reading_aborts_the_mission() {
+    let r = survey(vec![window(
+        FaultTarget::Analog(Sensor::Battery),
+        400.0,
+        1e6,
+        FaultKind::Offset(-0.95),
+    )]);
+    assert_eq!(r.summary.abort, Some(Breach::Battery), "{:?}", r.summary);
+    let soc = r.column("battery_soc").unwrap();
+    assert!(soc.iter().all(|s| *s > 0.5), "truth stays high");
 }
