@@ -12,10 +12,73 @@ use super::params::{FinFlow, Planes, VehicleParams, G};
 
 /// Number of dynamic states.
 pub const NX: usize = 12;
-/// Names of the states, in order.
-pub const STATE_NAMES: [&str; NX] = [
-    "north", "east", "depth", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r",
-];
+
+/// Indices into the 12-element [`State`]: position in NED (`eta_1`), Euler angles
+/// (`eta_2`, zyx convention), body linear velocities (`nu_1`) and body rates (`nu_2`)
+/// (Fossen 2021, eqs. (2.19)-(2.20)). The only place these positions are defined.
+pub mod idx {
+    /// North position (m).
+    pub const NORTH: usize = 0;
+    /// East position (m).
+    pub const EAST: usize = 1;
+    /// Depth of the body origin, positive down (m).
+    pub const DEPTH: usize = 2;
+    /// Roll angle phi (rad).
+    pub const ROLL: usize = 3;
+    /// Pitch angle theta (rad).
+    pub const PITCH: usize = 4;
+    /// Yaw (heading) angle psi (rad).
+    pub const YAW: usize = 5;
+    /// Surge velocity u (m/s).
+    pub const U: usize = 6;
+    /// Sway velocity v (m/s).
+    pub const V: usize = 7;
+    /// Heave velocity w (m/s).
+    pub const W: usize = 8;
+    /// Roll rate p (rad/s).
+    pub const P: usize = 9;
+    /// Pitch rate q (rad/s).
+    pub const Q: usize = 10;
+    /// Yaw rate r (rad/s).
+    pub const R: usize = 11;
+}
+use idx::{DEPTH, EAST, NORTH, P, PITCH, Q, R, ROLL, U, V, W, YAW};
+
+/// Names of the states, in [`idx`] order.
+pub const STATE_NAMES: [&str; NX] = {
+    let mut n = [""; NX];
+    n[NORTH] = "north";
+    n[EAST] = "east";
+    n[DEPTH] = "depth";
+    n[ROLL] = "roll";
+    n[PITCH] = "pitch";
+    n[YAW] = "yaw";
+    n[U] = "u";
+    n[V] = "v";
+    n[W] = "w";
+    n[P] = "p";
+    n[Q] = "q";
+    n[R] = "r";
+    n
+};
+
+/// Linear velocity `(u, v, w)` of state `x` (m/s).
+#[inline]
+pub fn linear_velocity(x: &State) -> V3 {
+    [x[U], x[V], x[W]]
+}
+
+/// Body rates `(p, q, r)` of state `x` (rad/s).
+#[inline]
+pub fn angular_velocity(x: &State) -> V3 {
+    [x[P], x[Q], x[R]]
+}
+
+/// Body velocity `nu = (u, v, w, p, q, r)` of state `x`.
+#[inline]
+pub fn body_velocity(x: &State) -> V6 {
+    [x[U], x[V], x[W], x[P], x[Q], x[R]]
+}
 
 /// 12-element state vector.
 pub type State = [f64; NX];
@@ -299,8 +362,8 @@ impl Dynamics {
         if self.still {
             return [0.0; 3];
         }
-        let r = rzyx(x[3], x[4], x[5]);
-        mat3t_vec(&r, self.ocean.current_ned(x[2], t))
+        let r = rzyx(x[ROLL], x[PITCH], x[YAW]);
+        mat3t_vec(&r, self.ocean.current_ned(x[DEPTH], t))
     }
 
     /// State derivative `x_dot = f(t, x, u)` (the model equations in the module docs).
@@ -317,24 +380,24 @@ impl Dynamics {
         out: Option<&mut Wrenches>,
     ) -> State {
         let p = &self.params;
-        let (phi, theta, psi) = (x[3], x[4], x[5]);
+        let (phi, theta, psi) = (x[ROLL], x[PITCH], x[YAW]);
         let rot = rzyx(phi, theta, psi);
-        let v_abs = [x[6], x[7], x[8]];
-        let w = [x[9], x[10], x[11]];
+        let v_abs = linear_velocity(x);
+        let w = angular_velocity(x);
         // Current and relative velocity.
         let (v_c, vc_dot) = if self.still {
             ([0.0; 3], [0.0; 3])
         } else {
-            let vcn = self.ocean.current_ned(x[2], t);
+            let vcn = self.ocean.current_ned(x[DEPTH], t);
             let vc = mat3t_vec(&rot, vcn);
             let pdot = mat3_vec(&rot, v_abs);
-            let an = self.ocean.current_rate_ned(x[2], pdot[2], t);
+            let an = self.ocean.current_rate_ned(x[DEPTH], pdot[2], t);
             let an_b = mat3t_vec(&rot, an);
             let wx = cross(w, vc);
             (vc, [an_b[0] - wx[0], an_b[1] - wx[1], an_b[2] - wx[2]])
         };
         let vr = [v_abs[0] - v_c[0], v_abs[1] - v_c[1], v_abs[2] - v_c[2]];
-        let water = self.ocean.water(x[2]);
+        let water = self.ocean.water(x[DEPTH]);
         let rho = water.density;
         let ur2 = dot(vr, vr);
         let ur = ur2.sqrt();
@@ -367,7 +430,7 @@ impl Dynamics {
         add(&mut tau_g, fw, self.props.r_g);
         let reach = self.max_x * theta.sin().abs() + self.max_radius * 1.01 + p.r_b[2].abs();
         let mut frac = 1.0;
-        if x[2] - reach > 0.0 {
+        if x[DEPTH] - reach > 0.0 {
             let fb = [
                 -b_full * down_b[0],
                 -b_full * down_b[1],
@@ -378,7 +441,7 @@ impl Dynamics {
             let mut sub = 0.0;
             for s in &self.strips {
                 let pt = [s.0, p.r_b[1], p.r_b[2]];
-                let depth = x[2] + dot(down_b, pt);
+                let depth = x[DEPTH] + dot(down_b, pt);
                 let a = submerged_fraction(depth, s.2);
                 if a > 0.0 {
                     let bi = b_full * s.1 / self.strip_total * a;
@@ -649,20 +712,21 @@ impl Dynamics {
             ct
         };
         let tt = st / ct;
-        [
-            pdot[0],
-            pdot[1],
-            pdot[2],
-            w[0] + (sf * w[1] + cf * w[2]) * tt,
-            cf * w[1] - sf * w[2],
-            (sf * w[1] + cf * w[2]) / ct,
-            nr_dot[0] + vc_dot[0],
-            nr_dot[1] + vc_dot[1],
-            nr_dot[2] + vc_dot[2],
-            nr_dot[3],
-            nr_dot[4],
-            nr_dot[5],
-        ]
+        let mut xd = [0.0; NX];
+        xd[NORTH] = pdot[0];
+        xd[EAST] = pdot[1];
+        xd[DEPTH] = pdot[2];
+        // Euler-angle rates, eta_2_dot = T(eta_2) nu_2 (Fossen 2021, eq. (2.41)).
+        xd[ROLL] = w[0] + (sf * w[1] + cf * w[2]) * tt;
+        xd[PITCH] = cf * w[1] - sf * w[2];
+        xd[YAW] = (sf * w[1] + cf * w[2]) / ct;
+        xd[U] = nr_dot[0] + vc_dot[0];
+        xd[V] = nr_dot[1] + vc_dot[1];
+        xd[W] = nr_dot[2] + vc_dot[2];
+        xd[P] = nr_dot[3];
+        xd[Q] = nr_dot[4];
+        xd[R] = nr_dot[5];
+        xd
     }
 
     /// One classical 4th-order Runge-Kutta step of length `h` with inputs held
@@ -692,13 +756,13 @@ impl Dynamics {
                 mt[i][j] += self.params.m_a[i][j];
             }
         }
-        let nu = [x[6], x[7], x[8], x[9], x[10], x[11]];
+        let nu = body_velocity(x);
         let mn = mat6_vec(&mt, &nu);
         let kin = 0.5 * nu.iter().zip(mn.iter()).map(|(a, b)| a * b).sum::<f64>();
-        let rot = rzyx(x[3], x[4], x[5]);
-        let zg = x[2] + mat3_vec(&rot, self.props.r_g)[2];
-        let zb = x[2] + mat3_vec(&rot, self.params.r_b)[2];
-        kin - self.props.m * G * zg + self.buoyancy_at(x[2]) * zb
+        let rot = rzyx(x[ROLL], x[PITCH], x[YAW]);
+        let zg = x[DEPTH] + mat3_vec(&rot, self.props.r_g)[2];
+        let zb = x[DEPTH] + mat3_vec(&rot, self.params.r_b)[2];
+        kin - self.props.m * G * zg + self.buoyancy_at(x[DEPTH]) * zb
     }
 }
 

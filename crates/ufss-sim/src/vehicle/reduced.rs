@@ -11,7 +11,7 @@
 //! into A11 and the depth-rate row. The result reports the fit per output,
 //! `fit = 100 (1 - |y - y_hat| / |y - mean(y)|)` (Ljung 1999, the `compare` measure).
 use super::actuators::Command;
-use super::dynamics::Dynamics;
+use super::dynamics::{idx, Dynamics};
 use super::math::solve_dense;
 use super::sim::Simulator;
 use super::trim::{trim_level, Trim};
@@ -122,10 +122,11 @@ pub fn depth_model(
     let y: Vec<[f64; 3]> = rec.rows[..n]
         .iter()
         .map(|r| {
+            // A record row starts with the state, in `idx` order.
             [
-                (r[2] - tr.x[2]) / FT,
-                (r[4] - tr.x[4]).to_degrees(),
-                r[10].to_degrees(),
+                (r[idx::DEPTH] - tr.x[idx::DEPTH]) / FT,
+                (r[idx::PITCH] - tr.x[idx::PITCH]).to_degrees(),
+                r[idx::Q].to_degrees(),
             ]
         })
         .collect();

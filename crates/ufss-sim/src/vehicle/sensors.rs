@@ -2,6 +2,7 @@
 //! a 12-bit A/D converter (noise, bias, rate, range, dropouts, wild points), an OMEGA
 //! receiver that fixes only near the surface after a settling time with hours-correlated
 //! 1-2 nmi error, and a GPS option. One seeded ChaCha generator per run.
+use super::dynamics::idx;
 use super::sim::Simulator;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -327,13 +328,13 @@ impl SensorSuite {
         let x = &s.x;
         match q {
             Quantity::Speed => s.speed(),
-            Quantity::Heading => x[5].rem_euclid(2.0 * std::f64::consts::PI),
-            Quantity::Depth => x[2],
-            Quantity::Pitch => x[4],
-            Quantity::Roll => x[3],
-            Quantity::RollRate => x[9],
-            Quantity::PitchRate => x[10],
-            Quantity::YawRate => x[11],
+            Quantity::Heading => x[idx::YAW].rem_euclid(2.0 * std::f64::consts::PI),
+            Quantity::Depth => x[idx::DEPTH],
+            Quantity::Pitch => x[idx::PITCH],
+            Quantity::Roll => x[idx::ROLL],
+            Quantity::RollRate => x[idx::P],
+            Quantity::PitchRate => x[idx::Q],
+            Quantity::YawRate => x[idx::R],
         }
     }
 
@@ -384,7 +385,7 @@ impl SensorSuite {
                 w.target == FaultTarget::Fixes && w.kind == FaultKind::Dropout && w.active(t)
             });
         for (k, f) in self.config.fixes.iter().enumerate() {
-            if s.x[2] <= f.max_depth_m && !fixes_out {
+            if s.x[idx::DEPTH] <= f.max_depth_m && !fixes_out {
                 let since = *self.shallow_since[k].get_or_insert(t);
                 if t - since >= f.settle_s && t + 1e-9 >= self.next_fix[k] {
                     self.next_fix[k] = t + f.interval_s;
@@ -402,8 +403,8 @@ impl SensorSuite {
                     self.fix_err_t[k] = t;
                     self.fixes[k].push(Fix {
                         t,
-                        north: s.x[0] + self.fix_err[k][0],
-                        east: s.x[1] + self.fix_err[k][1],
+                        north: s.x[idx::NORTH] + self.fix_err[k][0],
+                        east: s.x[idx::EAST] + self.fix_err[k][1],
                     });
                 }
             } else {

@@ -1,7 +1,7 @@
 //! Fixed-step simulation of the vehicle with its actuators and battery, and a recorder of
 //! named signals with units.
 use super::actuators::{shaft_power, step_actuators, ActuatorState, Command, Saturation};
-use super::dynamics::{Dynamics, Inputs, State, Wrenches};
+use super::dynamics::{idx, Dynamics, Inputs, State, Wrenches, NX};
 use super::trim::Trim;
 
 /// Recorded signals: name and unit, in record order.
@@ -42,6 +42,24 @@ pub const SIGNALS: [(&str, &str); 33] = [
 ];
 /// Number of recorded signals.
 pub const NSIG: usize = SIGNALS.len();
+
+// The record starts with the state, named as in `STATE_NAMES`.
+const _: () = {
+    let mut i = 0;
+    while i < NX {
+        let (a, b) = (
+            SIGNALS[i].0.as_bytes(),
+            super::dynamics::STATE_NAMES[i].as_bytes(),
+        );
+        assert!(a.len() == b.len());
+        let mut k = 0;
+        while k < a.len() {
+            assert!(a[k] == b[k]);
+            k += 1;
+        }
+        i += 1;
+    }
+};
 
 /// Battery state: energy drawn (Wh, Peukert-weighted).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -103,9 +121,9 @@ impl Simulator {
     /// weight), heading `psi`, actuators neutral.
     pub fn at_surface(dynamics: Dynamics, psi: f64, h: f64) -> Self {
         let (b, tm) = dynamics.mass_state();
-        let mut x = [0.0; 12];
-        x[5] = psi;
-        x[2] = floating_depth(&dynamics);
+        let mut x = [0.0; NX];
+        x[idx::YAW] = psi;
+        x[idx::DEPTH] = floating_depth(&dynamics);
         let act = ActuatorState {
             fins: [0.0; 4],
             rpm: 0.0,
@@ -118,15 +136,15 @@ impl Simulator {
     /// Through-water speed (m/s).
     pub fn speed(&self) -> f64 {
         let vc = self.dynamics.current_body(self.t, &self.x);
-        ((self.x[6] - vc[0]).powi(2) + (self.x[7] - vc[1]).powi(2) + (self.x[8] - vc[2]).powi(2))
-            .sqrt()
+        let v = super::dynamics::linear_velocity(&self.x);
+        ((v[0] - vc[0]).powi(2) + (v[1] - vc[1]).powi(2) + (v[2] - vc[2]).powi(2)).sqrt()
     }
 
     /// Advance one step: actuators toward `cmd`, then one RK4 step of the rigid body with the
     /// actuator positions held, then the battery.
     pub fn step(&mut self, cmd: &Command) {
         let p = &self.dynamics.params;
-        let rho = self.dynamics.ocean.water(self.x[2]).density;
+        let rho = self.dynamics.ocean.water(self.x[idx::DEPTH]).density;
         let va = (1.0 - p.file.propeller.wake_fraction) * self.speed();
         self.last_saturation = step_actuators(p, &mut self.act, cmd, self.h, va, rho);
         let power = shaft_power(p, self.act.rpm, va, rho);
@@ -168,23 +186,10 @@ impl Simulator {
         let _ = self
             .dynamics
             .derivative_with(self.t, &self.x, &inp, Some(&mut w));
-        let cur = self.dynamics.ocean.current_ned(self.x[2], self.t);
-        let water = self.dynamics.ocean.water(self.x[2]);
+        let cur = self.dynamics.ocean.current_ned(self.x[idx::DEPTH], self.t);
+        let water = self.dynamics.ocean.water(self.x[idx::DEPTH]);
         let s = &self.last_saturation;
-        let x = &self.x;
-        [
-            x[0],
-            x[1],
-            x[2],
-            x[3],
-            x[4],
-            x[5],
-            x[6],
-            x[7],
-            x[8],
-            x[9],
-            x[10],
-            x[11],
+        let derived = [
             self.speed(),
             self.act.fins[0],
             self.act.fins[1],
@@ -206,7 +211,12 @@ impl Simulator {
             f64::from(u8::from(s.rpm_limit || s.rpm_rate)),
             f64::from(u8::from(s.power_limit)),
             f64::from(u8::from(s.ballast_limit || s.trim_limit)),
-        ]
+        ];
+        // The state first, in `idx` order (the first NX entries of SIGNALS), then the rest.
+        let mut row = [0.0; NSIG];
+        row[..NX].copy_from_slice(&self.x);
+        row[NX..].copy_from_slice(&derived);
+        row
     }
 
     /// Run for `duration` seconds with commands from `control(t, sim)`, recording every
@@ -241,8 +251,8 @@ pub fn floating_depth(d: &Dynamics) -> f64 {
     };
     let heave = |z: f64| {
         let mut w = Wrenches::default();
-        let mut x = [0.0; 12];
-        x[2] = z;
+        let mut x = [0.0; NX];
+        x[idx::DEPTH] = z;
         let _ = d.derivative_with(0.0, &x, &inp, Some(&mut w));
         w.restoring[2]
     };

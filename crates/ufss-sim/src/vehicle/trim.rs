@@ -1,5 +1,5 @@
 //! Trim for steady level flight and numerical linearization about it.
-use super::dynamics::{Dynamics, Inputs, State, NX};
+use super::dynamics::{idx, Dynamics, Inputs, State, NX};
 use super::math::solve_dense;
 
 /// Number of inputs of the linear model: four fins (rad) and shaft speed (rpm).
@@ -46,9 +46,14 @@ impl std::fmt::Display for TrimError {
 impl std::error::Error for TrimError {}
 
 fn unpack(y: &[f64; 8], depth: f64, heading: f64) -> (State, Inputs) {
-    let x = [
-        0.0, 0.0, depth, y[3], y[4], heading, y[0], y[1], y[2], 0.0, 0.0, 0.0,
-    ];
+    let mut x = [0.0; NX];
+    x[idx::DEPTH] = depth;
+    x[idx::ROLL] = y[3];
+    x[idx::PITCH] = y[4];
+    x[idx::YAW] = heading;
+    x[idx::U] = y[0];
+    x[idx::V] = y[1];
+    x[idx::W] = y[2];
     let inp = Inputs {
         fins: Inputs::mix(y[5], y[6], 0.0),
         rpm: y[7],
@@ -60,13 +65,13 @@ fn residual(d: &Dynamics, y: &[f64; 8], depth: f64, heading: f64, speed: f64) ->
     let (x, inp) = unpack(y, depth, heading);
     let f = d.derivative(0.0, &x, &inp);
     [
-        f[6],
-        f[7],
-        f[8],
-        f[9],
-        f[10],
-        f[11],
-        f[2],
+        f[idx::U],
+        f[idx::V],
+        f[idx::W],
+        f[idx::P],
+        f[idx::Q],
+        f[idx::R],
+        f[idx::DEPTH],
         (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt() - speed,
     ]
 }
