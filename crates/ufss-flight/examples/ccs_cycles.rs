@@ -87,7 +87,7 @@ fn main() {
             battery: Reading::ok(1.0 - 1e-6 * t),
             fix: (k % 600 == 599).then(|| PositionFix {
                 position: st.nav.position,
-                sigma_m: 1.5 * 1852.0 / 1.1774,
+                sigma_m: 1.5 * ufss_flight::units::NMI / 1.1774,
             }),
             acoustic: None,
         };

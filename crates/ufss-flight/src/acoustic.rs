@@ -49,7 +49,7 @@ pub const OP_PING: u8 = 0x5;
 /// Opcode of the transponder's status reply header.
 pub const OP_STATUS_REPLY: u8 = 0xA;
 
-const FT: f64 = 0.3048;
+use crate::units::FT;
 /// Largest depth a command can carry (ft): the UFSS's deepest operating depth (paper,
 /// "Research Vehicle Overview": 25 to 1500 ft).
 pub const MAX_COMMAND_DEPTH_FT: f64 = 1500.0;

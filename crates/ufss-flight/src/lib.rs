@@ -42,6 +42,7 @@ pub mod mission;
 pub mod nav;
 pub mod real;
 pub mod ud;
+pub mod units;
 
 pub use real::Real;
 

@@ -10,7 +10,7 @@ const SIM_S: f64 = 1000.0; // simulated seconds per iteration
 
 fn bench(c: &mut Criterion) {
     let d = Dynamics::new(load_vehicle("ufss").unwrap(), Ocean::default()).unwrap();
-    let tr = trim_level(&d, 5.0 * 1852.0 / 3600.0, 30.48, 0.0).unwrap();
+    let tr = trim_level(&d, 5.0 * ufss_flight::units::KN, 30.48, 0.0).unwrap();
     // A manoeuvre, not a trim: 10 deg rudder, so every term is exercised.
     let inp = Inputs {
         fins: Inputs::mix(tr.rudder + 0.1745, tr.elevator, 0.0),

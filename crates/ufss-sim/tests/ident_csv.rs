@@ -87,7 +87,7 @@ fn units_extra_columns_and_gaps() {
         let depth = if k % 7 == 0 {
             String::new()
         } else {
-            format!("{}", data.z[0][k] * 0.3048)
+            format!("{}", data.z[0][k] * ufss_flight::units::FT)
         };
         text += &format!(
             "x,{},{},{},{},{},1\n",

@@ -9,7 +9,13 @@ use ufss_sim::vehicle::{linearize, load_vehicle, trim_level, Dynamics, Ocean};
 #[test]
 fn vehicle_derived_model_matches_the_vehicle() {
     let d = Dynamics::new(load_vehicle("ufss").unwrap(), Ocean::default()).unwrap();
-    let tr = trim_level(&d, 5.0 * 1852.0 / 3600.0, 100.0 * 0.3048, 0.0).unwrap();
+    let tr = trim_level(
+        &d,
+        5.0 * ufss_flight::units::KN,
+        100.0 * ufss_flight::units::FT,
+        0.0,
+    )
+    .unwrap();
     let p = linearize(&d, &tr.x, &tr.inputs).depth_plane();
     assert_eq!(p.states, vec!["w", "q", "depth", "pitch"]);
     let (a, b) = depth_plane_to_paper(&p.a, &p.b);

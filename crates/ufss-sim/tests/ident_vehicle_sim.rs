@@ -5,13 +5,13 @@ use ufss_sim::ident::scenarios::scenario_model;
 use ufss_sim::ident::{identify, Log, ModelSpec, RunOptions};
 use ufss_sim::vehicle::{load_vehicle, trim_level, Command, Dynamics, Ocean, Simulator};
 
-const FT: f64 = 0.3048;
+use ufss_flight::units::FT;
 
 /// 6-DOF run at 5 kn, 100 ft: elevator trim +- `amp_deg` square wave of 60 s period, shaft at
 /// trim rpm; sampled at 1 Hz as (t, elevator perturbation deg, depth ft, pitch deg, q deg/s).
 fn six_dof_log(duration_s: f64, amp_deg: f64) -> Log {
     let d = Dynamics::new(load_vehicle("ufss").unwrap(), Ocean::default()).unwrap();
-    let tr = trim_level(&d, 5.0 * 1852.0 / 3600.0, 100.0 * FT, 0.0).unwrap();
+    let tr = trim_level(&d, 5.0 * ufss_flight::units::KN, 100.0 * FT, 0.0).unwrap();
     let (z0, th0) = (tr.x[2], tr.x[4]);
     let e0 = tr.elevator;
     let rpm = tr.inputs.rpm;

@@ -78,7 +78,7 @@ fn the_survey_mission_flies_from_launch_to_recovery() {
         u: 0.0,
         current: [0.06, 0.08],
     };
-    let ft = 0.3048;
+    let ft = ufss_flight::units::FT;
     let mut modes = vec![];
     let (mut max_depth, mut fixes, mut timed) = (0.0f64, 0, 0);
     let mut at_completion = None;

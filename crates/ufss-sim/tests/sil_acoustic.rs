@@ -10,7 +10,7 @@ use ufss_sim::sil::acoustic::{AcousticConfig, ScheduledCommand};
 use ufss_sim::sil::{run_mission, EventKind, SilOptions, SilRun};
 use ufss_sim::vehicle::load_vehicle;
 
-const FT: f64 = 0.3048;
+use ufss_flight::units::FT;
 
 fn survey(acoustic: AcousticConfig) -> SilRun {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");

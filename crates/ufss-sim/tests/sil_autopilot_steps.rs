@@ -11,8 +11,7 @@ use ufss_flight::autopilot::{
 };
 use ufss_sim::vehicle::*;
 
-const FT: f64 = 0.3048;
-const KN: f64 = 1852.0 / 3600.0;
+use ufss_flight::units::{FT, KN};
 
 struct Loop {
     heading: HeadingAutopilot<f64>,

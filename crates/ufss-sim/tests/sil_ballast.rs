@@ -22,8 +22,7 @@ use ufss_sim::vehicle::dynamics::Wrenches;
 use ufss_sim::vehicle::params::G;
 use ufss_sim::vehicle::*;
 
-const FT: f64 = 0.3048;
-const KN: f64 = 1852.0 / 3600.0;
+use ufss_flight::units::{FT, KN};
 const LB: f64 = 0.453_592_37;
 
 /// The deep mission; `control` is "open" or "closed".

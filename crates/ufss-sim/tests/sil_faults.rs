@@ -9,7 +9,7 @@ use ufss_sim::sil::{run_mission, EventKind, SilOptions, SilRun};
 use ufss_sim::vehicle::load_vehicle;
 use ufss_sim::vehicle::sensors::{FaultKind, FaultTarget, FaultWindow, FixSpec, Quantity};
 
-const FT: f64 = 0.3048;
+use ufss_flight::units::FT;
 
 fn survey(faults: Vec<FaultWindow>) -> SilRun {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");

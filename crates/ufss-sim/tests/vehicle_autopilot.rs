@@ -10,8 +10,7 @@
 //! of error or above 10 ft; elevator = -(theta - theta_c) - q; limits 25 deg, theta_c 10 deg.
 use ufss_sim::vehicle::*;
 
-const FT: f64 = 0.3048;
-const KN: f64 = 1852.0 / 3600.0;
+use ufss_flight::units::{FT, KN};
 
 struct Step {
     overshoot: f64,

@@ -2,8 +2,7 @@
 use ufss_sim::vehicle::maneuvers::{run, steady_speed_at_rpm, Kind, Spec};
 use ufss_sim::vehicle::*;
 
-const FT: f64 = 0.3048;
-const KN: f64 = 1852.0 / 3600.0;
+use ufss_flight::units::{FT, KN};
 
 fn spec(kind: Kind, speed: f64, depth: f64, amp_deg: f64, rpm: Option<f64>) -> Spec {
     Spec {

@@ -2,8 +2,7 @@
 //! surface, buoyancy with depth, and agreement with Fossen's REMUS 100.
 use ufss_sim::vehicle::*;
 
-const FT: f64 = 0.3048;
-const KN: f64 = 1852.0 / 3600.0;
+use ufss_flight::units::{FT, KN};
 
 fn model(name: &str, ocean: Ocean) -> Dynamics {
     Dynamics::new(load_vehicle(name).expect("shipped vehicle"), ocean).expect("model")

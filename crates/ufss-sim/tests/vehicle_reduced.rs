@@ -5,7 +5,16 @@ use ufss_sim::vehicle::*;
 #[test]
 fn depth_model_has_the_papers_structure_and_fits_the_6dof_response() {
     let d = Dynamics::new(load_vehicle("ufss").unwrap(), Ocean::default()).unwrap();
-    let m = depth_model(&d, 5.0 * 1852.0 / 3600.0, 30.48, 2.0, 60.0, 600.0, 0.1).unwrap();
+    let m = depth_model(
+        &d,
+        5.0 * ufss_flight::units::KN,
+        30.48,
+        2.0,
+        60.0,
+        600.0,
+        0.1,
+    )
+    .unwrap();
     println!("A = {:?}\nB = {:?}\nfit = {:?}", m.a, m.b, m.fit_percent);
     // Sparsity: A11 A12 A13 A21 A32 A41 A42 A43 A44 A54, B11.
     for i in 0..5 {

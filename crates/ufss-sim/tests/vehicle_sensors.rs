@@ -2,8 +2,7 @@
 use ufss_sim::vehicle::sensors::{FixSpec, SensorConfig, SensorSuite};
 use ufss_sim::vehicle::*;
 
-const FT: f64 = 0.3048;
-const KN: f64 = 1852.0 / 3600.0;
+use ufss_flight::units::{FT, KN};
 
 fn ufss() -> Dynamics {
     Dynamics::new(load_vehicle("ufss").unwrap(), Ocean::default()).unwrap()
@@ -135,7 +134,7 @@ fn omega_error_is_about_1_5_nmi_cep_and_correlated_over_hours() {
         wander.push(((x1.north - x0.north).powi(2) + (x1.east - x0.east).powi(2)).sqrt());
     }
     radial.sort_by(f64::total_cmp);
-    let cep_nmi = radial[radial.len() / 2] / 1852.0;
+    let cep_nmi = radial[radial.len() / 2] / ufss_flight::units::NMI;
     assert!((1.0..2.0).contains(&cep_nmi), "CEP {cep_nmi} nmi");
     // 80 s apart with a 6 h correlation time: the error moves by about
     // 1.1774 sigma sqrt(2 (1 - exp(-80/21600))) = 240 m (median), against 2800 m CEP.

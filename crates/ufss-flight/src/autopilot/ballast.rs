@@ -114,10 +114,9 @@ use super::{clamp_sym, deg, FT};
 use crate::mission::{BallastMode, BallastPlan};
 use crate::Real;
 
-/// Standard gravity (m/s^2).
-const G: f64 = 9.80665;
-/// One pound-force in newtons.
-pub const LBF: f64 = 4.448_221_615_260_5;
+/// One pound-force in newtons (defined in [`crate::units`]).
+pub use crate::units::LBF;
+use crate::units::{G, KN};
 
 /// The ballast estimator and controller settings (SI: N, kg, m, s, rad).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -184,7 +183,7 @@ impl<T: Real> BallastController<T> {
             min_n: T::lit(3.0 * LBF),
             z_alpha_n_per_rad: T::lit(-12170.0),
             z_elevator_n_per_rad: T::lit(1165.0),
-            u_ref: T::lit(5.0 * 1852.0 / 3600.0),
+            u_ref: T::lit(5.0 * KN),
             tau_s: T::lit(120.0),
             depth_rate_tau_s: T::lit(30.0),
             k_i: T::lit(1.0 / 600.0),

@@ -36,8 +36,8 @@ pub(crate) fn deg<T: Real>(x: f64) -> T {
     T::lit(x.to_radians())
 }
 
-/// Feet to metres (international foot).
-pub const FT: f64 = 0.3048;
+/// Feet to metres (international foot; defined in [`crate::units`]).
+pub use crate::units::FT;
 
 /// Limits `x` to `[-limit, limit]`; returns the limited value and whether it was limited.
 /// A NaN input gives zero and reports saturation (no NaN ever reaches an actuator).

@@ -10,6 +10,7 @@
 use crate::autopilot::wrap_pi;
 use crate::mission::{MissionTable, SpeedCommand, TrackMode};
 use crate::nav::{ned_offset, LatLon};
+use crate::units::FT;
 use num_traits::Float;
 
 /// Where the vehicle is relative to a leg from `from` to `to`.
@@ -94,7 +95,7 @@ pub fn crab_heading(course: f64, speed: f64, current: [f64; 2]) -> f64 {
 
 /// Depth (m) above which a completed mission stops the propeller: 10 ft, the paper's
 /// surface band of the depth/pitch loop.
-pub const COMPLETE_STOP_M: f64 = 10.0 * 0.3048;
+pub const COMPLETE_STOP_M: f64 = 10.0 * FT;
 
 /// The pop-up phase.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -11,6 +11,7 @@
 //! [`MissionTable::validate`] is the flight code's own check of a table, whoever built it.
 
 use crate::nav::LatLon;
+use crate::units::FT;
 
 /// Maximum number of waypoints.
 pub const MAX_WAYPOINTS: usize = 64;
@@ -19,7 +20,7 @@ pub const MAX_TIMED: usize = 64;
 /// Maximum number of vertices of the operating-region polygon.
 pub const MAX_REGION_VERTICES: usize = 32;
 /// The UFSS's deepest operating depth, 1500 ft (paper, "Research Vehicle Overview").
-pub const UFSS_MAX_DEPTH_M: f64 = 1500.0 * 0.3048;
+pub const UFSS_MAX_DEPTH_M: f64 = 1500.0 * FT;
 
 /// A list of at most `N` items in an array (no heap).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -524,8 +525,8 @@ impl core::fmt::Display for MissionError {
                 f,
                 "{what} {}: depth {:.1} ft is outside 0..{:.1} ft",
                 index + 1,
-                value / 0.3048,
-                max / 0.3048
+                value / FT,
+                max / FT
             ),
             MissionError::Speed { what, index } => {
                 write!(f, "{what} {}: speed must be finite and >= 0", index + 1)

@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::Path;
 use ufss_flight::ident::{Entry, Matrix};
+use ufss_flight::units;
 
 /// Largest sizes the ground-side runner dispatches to (states, inputs, outputs, parameters).
 pub const MAX_STATES: usize = 12;
@@ -144,31 +145,26 @@ pub struct ModelSpec {
     pub initial_state_sigma: Vec<f64>,
 }
 
-/// Units a model may state, with their dimension and factor to the dimension's base unit
-/// (angle: deg, length: ft, time: s).
-pub const UNITS: &[(&str, &str, f64)] = &[
-    ("deg", "angle", 1.0),
-    ("rad", "angle", 57.295_779_513_082_32),
-    ("deg/s", "angular rate", 1.0),
-    ("rad/s", "angular rate", 57.295_779_513_082_32),
-    ("deg/s^2", "angular acceleration", 1.0),
-    ("rad/s^2", "angular acceleration", 57.295_779_513_082_32),
-    ("ft", "length", 1.0),
-    ("m", "length", 1.0 / 0.3048),
-    ("ft/s", "speed", 1.0),
-    ("m/s", "speed", 1.0 / 0.3048),
-    ("ft/s^2", "acceleration", 1.0),
-    ("m/s^2", "acceleration", 1.0 / 0.3048),
-    ("s", "time", 1.0),
-    ("1", "dimensionless", 1.0),
+/// Units a model may state (their dimensions and sizes are in [`ufss_flight::units::UNITS`]).
+pub const UNITS: &[&str] = &[
+    "deg", "rad", "deg/s", "rad/s", "deg/s^2", "rad/s^2", "ft", "m", "ft/s", "m/s", "ft/s^2",
+    "m/s^2", "s", "1",
 ];
 
-/// Dimension and factor to base of a unit string.
+/// The paper's unit of each dimension (deg, ft, s): what model values are expressed in.
+const PAPER_UNITS: &[&str] = &["deg", "deg/s", "deg/s^2", "ft", "ft/s", "ft/s^2", "s", "1"];
+
+/// Dimension of a model unit string and its factor to the paper's unit of that dimension.
 pub fn unit_info(u: &str) -> Option<(&'static str, f64)> {
-    UNITS
+    if !UNITS.contains(&u) {
+        return None;
+    }
+    let unit = units::unit(u)?;
+    let base = PAPER_UNITS
         .iter()
-        .find(|(n, _, _)| *n == u)
-        .map(|&(_, d, f)| (d, f))
+        .filter_map(|b| units::unit(b))
+        .find(|b| b.dimension == unit.dimension)?;
+    Some((unit.dimension, unit.si / base.si))
 }
 
 impl ModelSpec {
@@ -352,7 +348,7 @@ fn units_or_default(
     }
     for s in &u {
         if unit_info(s).is_none() {
-            let allowed: Vec<&str> = UNITS.iter().map(|u| u.0).collect();
+            let allowed: Vec<&str> = UNITS.to_vec();
             return Err(e(format!(
                 "unknown unit `{s}`; allowed: {}",
                 allowed.join(", ")

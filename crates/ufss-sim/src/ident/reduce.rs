@@ -2,12 +2,14 @@
 //! structure (eq. (1)), used to make `models/ufss_depth_vehicle.toml` (derivation in
 //! `docs/identifier.md`, "Vehicle-derived model").
 
+use ufss_flight::units::FT;
+
 /// The 5-state model x = (x1 (deg/s^2), pitch rate (deg/s), pitch (deg), depth rate (ft/s),
 /// depth (ft)), u = elevator (deg), from the depth plane (w (m/s), q (rad/s), z (m),
 /// theta (rad); elevator (rad)) by exact elimination of w with x1 = q' - b_q delta_e and
 /// x4 = z' (the buoyancy-with-depth column is dropped). Returns (A 5 x 5, B 5 x 1).
 pub fn depth_plane_to_paper(a: &[Vec<f64>], b: &[f64]) -> ([[f64; 5]; 5], [f64; 5]) {
-    let ft = 1.0 / 0.3048;
+    let ft = 1.0 / FT;
     let dg = 180.0 / std::f64::consts::PI;
     // x_new = S x_old, A_new = S A S^-1, b_new = S b / dg (elevator rad -> deg).
     let s = [ft, dg, ft, dg];

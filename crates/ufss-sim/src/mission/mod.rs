@@ -17,10 +17,7 @@ use ufss_flight::mission::{
 };
 use ufss_flight::nav::{ned_offset, LatLon};
 
-const FT: f64 = 0.3048;
-const LB: f64 = 0.453_592_37;
-const INCH: f64 = 0.0254;
-const LBF: f64 = 4.448_221_615_260_5;
+use ufss_flight::units::{FT, INCH, LB, LBF};
 /// Deepest operating depth of the UFSS (paper, "Research Vehicle Overview": 25 to 1500 ft).
 pub const UFSS_MAX_DEPTH_FT: f64 = 1500.0;
 /// Largest shaft speed (paper: 0 to 200 rpm).

@@ -14,8 +14,7 @@ use serde::Deserialize;
 use std::path::Path;
 use ufss_flight::acoustic::{AcousticCommand, MAX_COMMAND_DEPTH_FT};
 
-const FT: f64 = 0.3048;
-const KN: f64 = 1852.0 / 3600.0;
+use ufss_flight::units::{FT, KN};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]

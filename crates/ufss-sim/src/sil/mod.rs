@@ -31,6 +31,7 @@ use ufss_flight::ccs::{
 use ufss_flight::guidance::{CommandSource, LegEvent};
 use ufss_flight::mission::MissionTable;
 use ufss_flight::nav::{ned_offset, offset_position, LatLon};
+use ufss_flight::units::FT;
 
 /// Options of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -381,7 +382,7 @@ fn link_event(e: &LinkEvent, sent_truth: &LatLon) -> SilEvent {
                 detail: format!(
                     "status: depth {:.1} ft, position {:.5}, {:.5} deg ({:.0} m from truth), \
                      mode {}, waypoint {}",
-                    r.depth_m / 0.3048,
+                    r.depth_m / FT,
                     r.position.lat_deg(),
                     r.position.lon_deg(),
                     dn.hypot(de),
@@ -407,7 +408,7 @@ fn link_event(e: &LinkEvent, sent_truth: &LatLon) -> SilEvent {
 
 fn describe(c: &AcousticCommand) -> String {
     match *c {
-        AcousticCommand::NewDepth { depth_m } => format!("new depth {:.1} ft", depth_m / 0.3048),
+        AcousticCommand::NewDepth { depth_m } => format!("new depth {:.1} ft", depth_m / FT),
         AcousticCommand::NewHeading { heading_rad } => {
             format!("new heading {:.2} deg", heading_rad.to_degrees())
         }

@@ -86,7 +86,7 @@ impl PhaseOneHold {
 
     /// (rudder, elevator) in rad for the state `x` at time `t` (updated once a second).
     pub fn update(&mut self, t: f64, x: &super::dynamics::State) -> (f64, f64) {
-        const FT: f64 = 0.3048;
+        use ufss_flight::units::FT;
         if self.last.is_some_and(|l| t - l < 1.0 - 1e-9) {
             return self.out;
         }
@@ -373,11 +373,11 @@ pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
             let spread = tail.iter().cloned().fold(f64::MIN, f64::max)
                 - tail.iter().cloned().fold(f64::MAX, f64::min);
             numbers.push(("final_speed", fin, "m/s"));
-            numbers.push(("final_speed_kn", fin / (1852.0 / 3600.0), "kn"));
+            numbers.push(("final_speed_kn", fin / ufss_flight::units::KN, "kn"));
             if let Some((u, n)) = steady_speed_at_rpm(&sim.dynamics, target, spec.depth, spec.speed)
             {
                 numbers.push(("level_flight_speed", u, "m/s"));
-                numbers.push(("level_flight_speed_kn", u / (1852.0 / 3600.0), "kn"));
+                numbers.push(("level_flight_speed_kn", u / ufss_flight::units::KN, "kn"));
                 numbers.push(("level_flight_rpm", n, "rpm"));
             }
             numbers.push(("speed_spread_last_10pct", spread, "m/s"));

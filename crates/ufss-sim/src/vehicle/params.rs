@@ -10,7 +10,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// Standard gravity (m/s^2).
-pub const G: f64 = 9.80665;
+pub use ufss_flight::units::G;
 
 /// Relative tolerance of the buoyancy consistency check: `|rho V g - m g - B_net|` must not
 /// exceed this fraction of the displacement `rho V g`.

@@ -16,7 +16,7 @@ use super::math::solve_dense;
 use super::sim::Simulator;
 use super::trim::{trim_level, Trim};
 
-const FT: f64 = 0.3048;
+use ufss_flight::units::FT;
 
 /// The identified 5-state depth/pitch model.
 #[derive(Debug, Clone)]

@@ -7,6 +7,7 @@ use super::sim::Simulator;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use ufss_flight::units::{FT, KN, NMI};
 
 /// What an analog sensor measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,7 +83,7 @@ impl FixSpec {
             max_depth_m: 0.9144 + 0.61,
             settle_s: 120.0,
             interval_s: 10.0,
-            sigma_m: 1.5 * 1852.0 / 1.1774,
+            sigma_m: 1.5 * NMI / 1.1774,
             correlation_s: 6.0 * 3600.0,
         }
     }
@@ -171,13 +172,7 @@ impl SensorConfig {
         };
         Self {
             analog: vec![
-                a(
-                    "speed_log",
-                    "m/s",
-                    Quantity::Speed,
-                    0.02,
-                    (0.0, 10.0 * 1852.0 / 3600.0),
-                ),
+                a("speed_log", "m/s", Quantity::Speed, 0.02, (0.0, 10.0 * KN)),
                 a(
                     "compass",
                     "rad",
@@ -185,13 +180,7 @@ impl SensorConfig {
                     0.5 * d,
                     (0.0, 2.0 * std::f64::consts::PI),
                 ),
-                a(
-                    "depth_gauge",
-                    "m",
-                    Quantity::Depth,
-                    0.1,
-                    (0.0, 2000.0 * 0.3048),
-                ),
+                a("depth_gauge", "m", Quantity::Depth, 0.1, (0.0, 2000.0 * FT)),
                 a(
                     "pitch",
                     "rad",
