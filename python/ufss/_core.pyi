@@ -159,6 +159,10 @@ class VehicleModel:
                  rpm: float | None = None, duration: float | None = None, step: float = 0.1,
                  depth_hold: bool = True, ocean: dict[str, Any] | None = None) -> dict[str, Any]: ...
 
+def mix_fins(rudder: ArrayLike, elevator: ArrayLike, roll: ArrayLike) -> NDArray[np.float64]:
+    """Fin deflections (n, 4) (rad: upper, lower rudder, port, starboard elevator) from rudder,
+    elevator and roll commands (rad), by the flight code's one mixing law (``FinMixer``)."""
+
 # --- Mission files (crates/ufss-py/src/mission.rs) -------------------------------------------
 
 class MissionFileError(ValueError):

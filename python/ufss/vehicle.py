@@ -508,7 +508,7 @@ def simulate(vehicle: Vehicle, controls: Mapping[str, ArrayLike] | None = None,
         if initial == "trim":
             base = vehicle.trim(speed, depth, heading, ocean).fins
         dr, de, da = (cols.get(k, np.zeros(n)) for k in ("rudder", "elevator", "roll"))
-        fins = np.stack([dr - da, dr + da, de - da, de + da], axis=1) + base
+        fins = _core.mix_fins(dr, de, da) + base
         for j, k in enumerate(_CONTROL_KEYS[:4]):
             if k in cols:
                 fins[:, j] += cols[k]

@@ -8,6 +8,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use ufss_flight::autopilot::FinMixer;
 use ufss_sim::vehicle::sensors::{FixSpec, SensorConfig};
 use ufss_sim::vehicle::sim::NSIG;
 use ufss_sim::vehicle::trim::{INPUT_NAMES, NU};
@@ -550,8 +551,39 @@ impl PyVehicle {
     }
 }
 
+/// Four fin deflections (rad; columns upper rudder, lower rudder, port and starboard
+/// elevator) from rudder, elevator and roll commands (rad, equal-length 1-D arrays), by the
+/// flight code's one mixing law, `FinMixer::unlimited` (no limit, roll on all four surfaces):
+/// `[r - a, r + a, e - a, e + a]`; a NaN command gives zero deflection.
+#[pyfunction]
+fn mix_fins<'py>(
+    py: Python<'py>,
+    rudder: PyArrayLike1<'py, f64, AllowTypeChange>,
+    elevator: PyArrayLike1<'py, f64, AllowTypeChange>,
+    roll: PyArrayLike1<'py, f64, AllowTypeChange>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let (r, e, a) = (rudder.as_array(), elevator.as_array(), roll.as_array());
+    if r.len() != e.len() || r.len() != a.len() {
+        return Err(PyValueError::new_err(format!(
+            "mix_fins: rudder, elevator and roll need the same length; got {}, {} and {}",
+            r.len(),
+            e.len(),
+            a.len()
+        )));
+    }
+    let mixer = FinMixer::<f64>::unlimited();
+    let mut out = Array2::<f64>::zeros((r.len(), 4));
+    for (k, mut row) in out.rows_mut().into_iter().enumerate() {
+        for (j, v) in mixer.mix(r[k], e[k], a[k]).fins.into_iter().enumerate() {
+            row[j] = v;
+        }
+    }
+    Ok(out.into_pyarray(py))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyVehicle>()?;
+    m.add_function(wrap_pyfunction!(mix_fins, m)?)?;
     m.add("VehicleFileError", m.py().get_type::<VehicleFileError>())?;
     Ok(())
 }

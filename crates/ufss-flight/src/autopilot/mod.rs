@@ -10,7 +10,8 @@
 //! original analog design", 1 Hz); the one dynamic element, the depth integrator, is advanced by
 //! rectangular integration as the paper says.
 //!
-//! Sign conventions (Fossen; the vehicle simulator's `Inputs::mix`): positive rudder turns the
+//! Sign conventions (Fossen; [`FinMixer`] is the one mixing law, also behind the vehicle
+//! simulator's `Inputs::mix` and Python's `ufss.vehicle`): positive rudder turns the
 //! vehicle to starboard (positive yaw moment), positive elevator (trailing edge up) pitches the
 //! nose up, a positive roll deflection rolls starboard down. Pitch is positive nose up. The
 //! paper's depth loop works on height `h = -depth`, so its negative gains are stabilising; see
@@ -94,7 +95,18 @@ pub struct MixedFins<T> {
 }
 
 impl<T: Real> FinMixer<T> {
+    /// No limit and roll on all four surfaces: the mixing of an open-loop command
+    /// (`rudder`, `elevator`, `roll`) given straight to the fins, as the vehicle simulator
+    /// takes it. Finite inputs pass through unchanged: `[r - a, r + a, e - a, e + a]`.
+    pub fn unlimited() -> Self {
+        Self {
+            fin_limit: T::lit(f64::INFINITY),
+            roll_on_rudders: true,
+        }
+    }
+
     /// Mixes `rudder`, `elevator` and `roll` (rad; rudder and elevator already limited).
+    /// A NaN command gives zero deflection (as [`clamp_sym`]).
     pub fn mix(&self, rudder: T, elevator: T, roll: T) -> MixedFins<T> {
         let (rudder, _) = clamp_sym(rudder, self.fin_limit);
         let (elevator, _) = clamp_sym(elevator, self.fin_limit);

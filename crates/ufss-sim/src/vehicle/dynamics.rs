@@ -9,6 +9,7 @@
 use super::math::{cross, dot, mat3_vec, mat3t_vec, mat6_inv, mat6_vec, rzyx, M6, V3, V6};
 use super::ocean::Ocean;
 use super::params::{FinFlow, Planes, VehicleParams, G};
+use ufss_flight::autopilot::FinMixer;
 
 /// Number of dynamic states.
 pub const NX: usize = 12;
@@ -93,17 +94,13 @@ pub struct Inputs {
 }
 
 impl Inputs {
-    /// Fin deflections from rudder, elevator and roll (differential) commands (rad):
-    /// upper = dr - da, lower = dr + da, port = de - da, starboard = de + da. Positive
-    /// rudder turns to starboard, positive elevator pitches nose up, positive roll command
-    /// rolls starboard down.
+    /// Fin deflections from rudder, elevator and roll (differential) commands (rad), by the
+    /// flight code's one mixing law, [`FinMixer::unlimited`] (no limit, roll on all four
+    /// surfaces): upper = dr - da, lower = dr + da, port = de - da, starboard = de + da.
+    /// Positive rudder turns to starboard, positive elevator pitches nose up, positive roll
+    /// command rolls starboard down. A NaN command gives zero deflection.
     pub fn mix(rudder: f64, elevator: f64, roll: f64) -> [f64; 4] {
-        [
-            rudder - roll,
-            rudder + roll,
-            elevator - roll,
-            elevator + roll,
-        ]
+        FinMixer::unlimited().mix(rudder, elevator, roll).fins
     }
 }
 
