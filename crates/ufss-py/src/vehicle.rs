@@ -51,15 +51,8 @@ fn ocean_from(d: Option<&Bound<'_, PyDict>>, reference_density: f64) -> PyResult
         }
     }
     let mut o = match d.get_item("density")? {
-        Some(v) => {
-            let rho: f64 = v.extract()?;
-            if !(990.0..=1060.0).contains(&rho) {
-                return Err(PyValueError::new_err(format!(
-                    "ocean: density {rho} kg/m^3 outside [990, 1060]"
-                )));
-            }
-            Ocean::uniform(rho)
-        }
+        // The density range and the profile lengths are checked by `Dynamics::new`.
+        Some(v) => Ocean::uniform(v.extract()?),
         None => Ocean::default_for(reference_density),
     };
     if let Some(v) = d.get_item("current_ned")? {
@@ -70,11 +63,6 @@ fn ocean_from(d: Option<&Bound<'_, PyDict>>, reference_density: f64) -> PyResult
     }
     if let Some(v) = d.get_item("current_profile_ne")? {
         o.current_profile_ne = v.extract()?;
-    }
-    if o.current_profile_depth_m.len() != o.current_profile_ne.len() {
-        return Err(PyValueError::new_err(
-            "ocean: current_profile_depth_m and current_profile_ne need the same length",
-        ));
     }
     if let Some(v) = d.get_item("tidal_amplitude_ne")? {
         o.tidal_amplitude_ne = v.extract()?;
@@ -87,10 +75,8 @@ fn ocean_from(d: Option<&Bound<'_, PyDict>>, reference_density: f64) -> PyResult
         "profile_temperature_c",
         "profile_salinity_psu",
     ];
-    let mut any = false;
     for k in prof {
         if let Some(v) = d.get_item(k)? {
-            any = true;
             let vals: Vec<f64> = v.extract()?;
             match k {
                 "profile_depth_m" => o.profile_depth_m = vals,
@@ -98,14 +84,6 @@ fn ocean_from(d: Option<&Bound<'_, PyDict>>, reference_density: f64) -> PyResult
                 _ => o.profile_salinity_psu = vals,
             }
         }
-    }
-    if any
-        && (o.profile_depth_m.len() != o.profile_temperature_c.len()
-            || o.profile_depth_m.len() != o.profile_salinity_psu.len())
-    {
-        return Err(PyValueError::new_err(
-            "ocean: profile_depth_m, profile_temperature_c and profile_salinity_psu need the same length",
-        ));
     }
     Ok(o)
 }

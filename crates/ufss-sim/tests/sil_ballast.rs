@@ -229,8 +229,8 @@ fn closed_loop_holds_the_target_where_open_loop_drifts_heavy() {
 fn closed_loop_keeps_a_lightly_ballasted_vehicle_positive_deep() {
     let v = load_vehicle("ufss").unwrap();
     let d = Dynamics::new(v, Ocean::default()).unwrap();
-    let (nominal, _) = d.mass_state();
-    let b200 = d.buoyancy_at(200.0 * FT) - d.props.m * G;
+    let (nominal, _) = d.nominal_mass_state();
+    let b200 = d.buoyancy_at(200.0 * FT) - d.nominal_mass().m * G;
     let tank_kg = nominal + (b200 - 8.0 * LBF) / G;
     let tank_lb = tank_kg / LB;
     let open = figures(&fly(&mission("open", tank_lb)));
@@ -291,10 +291,11 @@ fn coefficients_match_the_vehicle_model() {
         (20.0, 1300.0, 4.0, 0.03),
         (10.0, 100.0, 3.0, 0.06),
     ] {
-        let mut d = Dynamics::new(v.clone(), Ocean::default()).unwrap();
-        d.set_mass_state(kg, 0.0).unwrap();
+        let d = Dynamics::new(v.clone(), Ocean::default())
+            .unwrap()
+            .with_mass_state(kg, 0.0);
         let z = depth_ft * FT;
-        let truth = d.buoyancy_at(z) - d.props.m * G;
+        let truth = d.buoyancy_at(z) - d.nominal_mass().m * G;
         let tr = trim_level(&d, kn * KN, z, 0.0).unwrap();
         let est = c.net_buoyancy(kn * KN, tr.x[4], tr.elevator, 0.0);
         println!("{kg} kg, {depth_ft} ft, {kn} kn: truth {truth:.1} N, balance {est:.1} N");

@@ -49,8 +49,8 @@ fn mixed_commands_move_the_model_the_documented_way() {
     ] {
         let mut inp = tr.inputs;
         let add = Inputs::mix(cmd.0, cmd.1, cmd.2);
-        for j in 0..4 {
-            inp.fins[j] += add[j];
+        for (f, a) in inp.fins.iter_mut().zip(add) {
+            *f += a;
         }
         let f = d.derivative(0.0, &tr.x, &inp);
         assert!(f[k] - base[k] > 0.0, "{cmd:?}: {} vs {}", f[k], base[k]);

@@ -54,7 +54,7 @@ fn unforced_energy_never_grows() {
 #[test]
 fn roll_is_stable_with_the_half_inch_offset() {
     let d = model("ufss", Ocean::default());
-    assert!((d.params.r_g[2] - d.params.r_b[2] - 0.5 * 0.0254).abs() < 1e-6);
+    assert!((d.params().r_g[2] - d.params().r_b[2] - 0.5 * 0.0254).abs() < 1e-6);
     // At rest, deep: a 20 deg roll decays and oscillates about zero.
     let mut x = [0.0; 12];
     x[2] = 100.0;

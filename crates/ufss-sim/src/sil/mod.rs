@@ -736,7 +736,7 @@ pub fn run_mission_observed(
 
         // The row.
         let (en, ee) = ned_offset(&truth, &tel.position, 0.0);
-        let cur = sim.dynamics.ocean.current_ned(x[2], t);
+        let cur = sim.dynamics.ocean().current_ned(x[2], t);
         let rad = |v: f64| v.to_degrees();
         let row: [f64; NCOL] = [
             t,
@@ -793,7 +793,7 @@ pub fn run_mission_observed(
             flag(tel.pitch_saturated),
             flag(tel.elevator_saturated),
             flag(tel.roll_saturated),
-            sim.dynamics.buoyancy_at(x[2]) - sim.dynamics.props.m * crate::vehicle::params::G,
+            sim.dynamics.buoyancy_at(x[2]) - sim.mass().m * crate::vehicle::params::G,
             tel.net_buoyancy_est,
             flag(tel.ballast_active),
         ];
@@ -837,7 +837,7 @@ pub fn run_mission_observed(
         let (dn, de) = ned_offset(&w.position, &truth, 0.0);
         dn.hypot(de)
     });
-    let cur = sim.dynamics.ocean.current_ned(x[2], sim.t);
+    let cur = sim.dynamics.ocean().current_ned(x[2], sim.t);
     let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
     let summary = SilSummary {
         waypoints_total: table.waypoints.len(),

@@ -146,18 +146,19 @@ struct FinC {
     fossen: bool,
 }
 
-/// The vehicle in its ocean, ready to integrate.
+/// The vehicle in its ocean, ready to integrate: a pure model. Its settings (vehicle, ocean)
+/// are checked once by [`Dynamics::new`] and read through getters; it holds no state. The
+/// ballast water and trim-mass position belong to the actuator state: a caller turns them
+/// into [`MassProps`] with [`Dynamics::mass_props`] and passes them to
+/// [`Dynamics::derivative_in`] / [`Dynamics::rk4_step_in`] (the plain forms use the nominal
+/// ballast and trim of the vehicle file).
 #[derive(Debug, Clone)]
 pub struct Dynamics {
-    /// Vehicle parameters.
-    pub params: VehicleParams,
-    /// Ocean.
-    pub ocean: Ocean,
-    /// Current mass properties.
-    pub props: MassProps,
+    params: VehicleParams,
+    ocean: Ocean,
+    nominal: MassProps,
+    nominal_state: (f64, f64),
     still: bool,
-    ballast_kg: f64,
-    trim_m: f64,
     // Precomputed constants.
     strips: Vec<(f64, f64, f64, f64)>, // x (body, at CB offset), weight, radius, 0.5 Cd D dx
     strip_total: f64,
@@ -195,8 +196,12 @@ fn skew_mul(r: V3) -> [[f64; 3]; 3] {
 }
 
 impl Dynamics {
-    /// Build the model at the nominal ballast and trim of the vehicle file.
+    /// Build the model of `params` in `ocean`, checking the ocean ([`Ocean::check`]) and that
+    /// the mass matrix `M_RB + M_A` is invertible at every ballast and trim-mass position
+    /// the actuators can reach (so [`Dynamics::mass_props`] cannot fail).
     pub fn new(params: VehicleParams, ocean: Ocean) -> Result<Self, ModelError> {
+        ocean.check().map_err(ModelError)?;
+        check_mass_range(&params)?;
         let ballast_kg = params.file.ballast.as_ref().map_or(0.0, |b| b.nominal_kg);
         let strip_area: Vec<f64> = params.strips.iter().map(|s| s.2 * s.2 * s.1).collect();
         let tot: f64 = strip_area.iter().sum();
@@ -246,14 +251,13 @@ impl Dynamics {
             .map(|s| (s.0 - xc0 + params.r_b[0]).abs() + 0.5 * s.1)
             .fold(0.0, f64::max);
         let max_radius = 0.5 * params.file.hull.max_diameter_m;
-        let props = Self::mass_props_for(&params, ballast_kg, 0.0)?;
+        let nominal = mass_props_for(&params, ballast_kg, 0.0)?;
         Ok(Self {
             still: ocean.is_still(),
             params,
             ocean,
-            props,
-            ballast_kg,
-            trim_m: 0.0,
+            nominal,
+            nominal_state: (ballast_kg, 0.0),
             strips,
             strip_total: tot,
             fins,
@@ -262,82 +266,46 @@ impl Dynamics {
         })
     }
 
-    /// Mass properties with `ballast_kg` of water in the tank and the trim mass moved `trim_m`
-    /// forward of its nominal position. The inertia about the CG is held at the file's value
-    /// (ballast and trim masses are small against the vehicle's).
-    pub fn mass_props_for(
-        p: &VehicleParams,
-        ballast_kg: f64,
-        trim_m: f64,
-    ) -> Result<MassProps, ModelError> {
-        let m0 = p.mass;
-        let (nom, r_t) = p
-            .file
-            .ballast
-            .as_ref()
-            .map_or((0.0, [0.0; 3]), |b| (b.nominal_kg, b.position_m));
-        let dm = ballast_kg - nom;
-        let m_hg = p.file.trim_mass.as_ref().map_or(0.0, |t| t.mass_kg);
-        let m = m0 + dm;
-        let mut r_g = [0.0; 3];
-        for k in 0..3 {
-            r_g[k] = (m0 * p.r_g[k] + dm * r_t[k]) / m;
-        }
-        r_g[0] += m_hg * trim_m / m;
-        let [ix, iy, iz] = p.inertia;
-        let rr = dot(r_g, r_g);
-        let mut i_o = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                let ig = if i == j { [ix, iy, iz][i] } else { 0.0 };
-                i_o[i][j] = ig + m * (if i == j { rr } else { 0.0 } - r_g[i] * r_g[j]);
-            }
-        }
-        let s = skew_mul(r_g);
-        let mut m_rb = [[0.0; 6]; 6];
-        for i in 0..3 {
-            m_rb[i][i] = m;
-            for j in 0..3 {
-                m_rb[i][3 + j] = -m * s[i][j];
-                m_rb[3 + i][j] = m * s[i][j];
-                m_rb[3 + i][3 + j] = i_o[i][j];
-            }
-        }
-        let mut mt = m_rb;
-        for i in 0..6 {
-            for j in 0..6 {
-                mt[i][j] += p.m_a[i][j];
-            }
-        }
-        let m_inv = mat6_inv(&mt).ok_or_else(|| {
-            ModelError(format!(
-                "{}: the mass matrix M_RB + M_A is singular; check [mass] and [added_mass]",
-                p.source.display()
-            ))
-        })?;
-        Ok(MassProps {
-            m,
-            r_g,
-            i_o,
-            m_rb,
-            m_inv,
-        })
+    /// The vehicle parameters (validated when loaded).
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
     }
 
-    /// Set the ballast water (kg) and trim-mass offset (m); recomputes mass properties only
-    /// when they change.
-    pub fn set_mass_state(&mut self, ballast_kg: f64, trim_m: f64) -> Result<(), ModelError> {
-        if ballast_kg != self.ballast_kg || trim_m != self.trim_m {
-            self.props = Self::mass_props_for(&self.params, ballast_kg, trim_m)?;
-            self.ballast_kg = ballast_kg;
-            self.trim_m = trim_m;
-        }
-        Ok(())
+    /// The ocean (checked by [`Dynamics::new`]).
+    pub fn ocean(&self) -> &Ocean {
+        &self.ocean
     }
 
-    /// Ballast water (kg) and trim offset (m) in use.
-    pub fn mass_state(&self) -> (f64, f64) {
-        (self.ballast_kg, self.trim_m)
+    /// Nominal ballast water (kg) and trim-mass offset (m) of the vehicle file.
+    pub fn nominal_mass_state(&self) -> (f64, f64) {
+        self.nominal_state
+    }
+
+    /// The same model with `ballast_kg` of water and the trim mass `trim_m` forward as its
+    /// nominal mass state (limited as in [`Self::mass_props`]): what [`Self::derivative`],
+    /// trims and simulators started from it use.
+    pub fn with_mass_state(&self, ballast_kg: f64, trim_m: f64) -> Self {
+        let mut d = self.clone();
+        d.nominal = self.mass_props(ballast_kg, trim_m);
+        d.nominal_state = reachable(&self.params, ballast_kg, trim_m);
+        d
+    }
+
+    /// Mass properties at the nominal ballast and trim.
+    pub fn nominal_mass(&self) -> &MassProps {
+        &self.nominal
+    }
+
+    /// Mass properties with `ballast_kg` of water in the tank and the trim mass `trim_m`
+    /// forward of its nominal position, each limited to what the tank and the trim drive can
+    /// reach. The inertia about the CG is held at the file's value (ballast and trim masses
+    /// are small against the vehicle's).
+    pub fn mass_props(&self, ballast_kg: f64, trim_m: f64) -> MassProps {
+        let (b, t) = reachable(&self.params, ballast_kg, trim_m);
+        // `check_mass_range` in `new` showed M_RB + M_A positive definite over the reachable
+        // range (m > 0, inertia positive, M_A positive semi-definite), so it inverts.
+        mass_props_for(&self.params, b, t)
+            .expect("M_RB + M_A is positive definite (checked in Dynamics::new)")
     }
 
     /// Buoyancy force (N) when fully submerged at depth `z`: rho(z) V(z) g.
@@ -363,14 +331,28 @@ impl Dynamics {
         mat3t_vec(&r, self.ocean.current_ned(x[DEPTH], t))
     }
 
-    /// State derivative `x_dot = f(t, x, u)` (the model equations in the module docs).
+    /// State derivative `x_dot = f(t, x, u)` (the model equations in the module docs) at the
+    /// nominal ballast and trim.
     pub fn derivative(&self, t: f64, x: &State, inp: &Inputs) -> State {
-        self.derivative_with(t, x, inp, None)
+        self.derivative_in(&self.nominal, t, x, inp, None)
     }
 
     /// As [`Self::derivative`], optionally reporting the force breakdown.
     pub fn derivative_with(
         &self,
+        t: f64,
+        x: &State,
+        inp: &Inputs,
+        out: Option<&mut Wrenches>,
+    ) -> State {
+        self.derivative_in(&self.nominal, t, x, inp, out)
+    }
+
+    /// State derivative with the mass properties `mass` (from [`Self::mass_props`]),
+    /// optionally reporting the force breakdown.
+    pub fn derivative_in(
+        &self,
+        mass: &MassProps,
         t: f64,
         x: &State,
         inp: &Inputs,
@@ -421,10 +403,10 @@ impl Dynamics {
             );
             rho * vol * G
         };
-        let weight = self.props.m * G;
+        let weight = mass.m * G;
         let down_b = [rot[2][0], rot[2][1], rot[2][2]]; // NED down axis in body coordinates
         let fw = [weight * down_b[0], weight * down_b[1], weight * down_b[2]];
-        add(&mut tau_g, fw, self.props.r_g);
+        add(&mut tau_g, fw, mass.r_g);
         let reach = self.max_x * theta.sin().abs() + self.max_radius * 1.01 + p.r_b[2].abs();
         let mut frac = 1.0;
         if x[DEPTH] - reach > 0.0 {
@@ -458,11 +440,11 @@ impl Dynamics {
 
         // --- Coriolis-centripetal: rigid body (linear-velocity independent, Fossen 2021,
         // eq. (3.60)) and added mass (eq. (6.43)), both on the relative velocity. ---
-        let m = self.props.m;
-        let rg = self.props.r_g;
+        let m = mass.m;
+        let rg = mass.r_g;
         let wv = cross(w, vr);
         let wrw = cross(w, cross(rg, w));
-        let io = &self.props.i_o;
+        let io = &mass.i_o;
         let iw = [dot(io[0], w), dot(io[1], w), dot(io[2], w)];
         let top = [
             m * (wv[0] - wrw[0]),
@@ -699,7 +681,7 @@ impl Dynamics {
         }
 
         // --- Accelerations and kinematics. ---
-        let nr_dot = mat6_vec(&self.props.m_inv, &tau);
+        let nr_dot = mat6_vec(&mass.m_inv, &tau);
         let pdot = mat3_vec(&rot, v_abs);
         let (sf, cf) = phi.sin_cos();
         let (st, ct) = theta.sin_cos();
@@ -727,15 +709,21 @@ impl Dynamics {
     }
 
     /// One classical 4th-order Runge-Kutta step of length `h` with inputs held
-    /// (zero-order hold) over the step.
+    /// (zero-order hold) over the step, at the nominal ballast and trim.
     pub fn rk4_step(&self, t: f64, x: &State, inp: &Inputs, h: f64) -> State {
-        let k1 = self.derivative(t, x, inp);
+        self.rk4_step_in(&self.nominal, t, x, inp, h)
+    }
+
+    /// As [`Self::rk4_step`] with the mass properties `mass` held over the step.
+    pub fn rk4_step_in(&self, mass: &MassProps, t: f64, x: &State, inp: &Inputs, h: f64) -> State {
+        let f = |t: f64, x: &State| self.derivative_in(mass, t, x, inp, None);
+        let k1 = f(t, x);
         let x2 = axpy(x, 0.5 * h, &k1);
-        let k2 = self.derivative(t + 0.5 * h, &x2, inp);
+        let k2 = f(t + 0.5 * h, &x2);
         let x3 = axpy(x, 0.5 * h, &k2);
-        let k3 = self.derivative(t + 0.5 * h, &x3, inp);
+        let k3 = f(t + 0.5 * h, &x3);
         let x4 = axpy(x, h, &k3);
-        let k4 = self.derivative(t + h, &x4, inp);
+        let k4 = f(t + h, &x4);
         let mut y = *x;
         for i in 0..NX {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -745,9 +733,9 @@ impl Dynamics {
 
     /// Mechanical energy for a still, uniform ocean, fully submerged (J):
     /// `1/2 nu^T (M_RB + M_A) nu + B z_B - W z_G` (NED, z down), the Lyapunov function of
-    /// Fossen 2021, Section 6.6 (passivity of C and D).
+    /// Fossen 2021, Section 6.6 (passivity of C and D); nominal ballast and trim.
     pub fn mechanical_energy(&self, x: &State) -> f64 {
-        let mut mt = self.props.m_rb;
+        let mut mt = self.nominal.m_rb;
         for i in 0..6 {
             for j in 0..6 {
                 mt[i][j] += self.params.m_a[i][j];
@@ -757,10 +745,144 @@ impl Dynamics {
         let mn = mat6_vec(&mt, &nu);
         let kin = 0.5 * nu.iter().zip(mn.iter()).map(|(a, b)| a * b).sum::<f64>();
         let rot = rzyx(x[ROLL], x[PITCH], x[YAW]);
-        let zg = x[DEPTH] + mat3_vec(&rot, self.props.r_g)[2];
+        let zg = x[DEPTH] + mat3_vec(&rot, self.nominal.r_g)[2];
         let zb = x[DEPTH] + mat3_vec(&rot, self.params.r_b)[2];
-        kin - self.props.m * G * zg + self.buoyancy_at(x[DEPTH]) * zb
+        kin - self.nominal.m * G * zg + self.buoyancy_at(x[DEPTH]) * zb
     }
+}
+
+/// Mass properties with `ballast_kg` of water in the tank and the trim mass moved `trim_m`
+/// forward of its nominal position. The inertia about the CG is held at the file's value
+/// (ballast and trim masses are small against the vehicle's).
+fn mass_props_for(
+    p: &VehicleParams,
+    ballast_kg: f64,
+    trim_m: f64,
+) -> Result<MassProps, ModelError> {
+    let m0 = p.mass;
+    let (nom, r_t) = p
+        .file
+        .ballast
+        .as_ref()
+        .map_or((0.0, [0.0; 3]), |b| (b.nominal_kg, b.position_m));
+    let dm = ballast_kg - nom;
+    let m_hg = p.file.trim_mass.as_ref().map_or(0.0, |t| t.mass_kg);
+    let m = m0 + dm;
+    let mut r_g = [0.0; 3];
+    for k in 0..3 {
+        r_g[k] = (m0 * p.r_g[k] + dm * r_t[k]) / m;
+    }
+    r_g[0] += m_hg * trim_m / m;
+    let [ix, iy, iz] = p.inertia;
+    let rr = dot(r_g, r_g);
+    let mut i_o = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            let ig = if i == j { [ix, iy, iz][i] } else { 0.0 };
+            i_o[i][j] = ig + m * (if i == j { rr } else { 0.0 } - r_g[i] * r_g[j]);
+        }
+    }
+    let s = skew_mul(r_g);
+    let mut m_rb = [[0.0; 6]; 6];
+    for i in 0..3 {
+        m_rb[i][i] = m;
+        for j in 0..3 {
+            m_rb[i][3 + j] = -m * s[i][j];
+            m_rb[3 + i][j] = m * s[i][j];
+            m_rb[3 + i][3 + j] = i_o[i][j];
+        }
+    }
+    let mut mt = m_rb;
+    for i in 0..6 {
+        for j in 0..6 {
+            mt[i][j] += p.m_a[i][j];
+        }
+    }
+    let m_inv = mat6_inv(&mt).ok_or_else(|| {
+        ModelError(format!(
+            "{}: the mass matrix M_RB + M_A is singular; check [mass] and [added_mass]",
+            p.source.display()
+        ))
+    })?;
+    Ok(MassProps {
+        m,
+        r_g,
+        i_o,
+        m_rb,
+        m_inv,
+    })
+}
+
+/// Ballast (kg) and trim offset (m) limited to what the tank and the trim drive reach.
+fn reachable(p: &VehicleParams, ballast_kg: f64, trim_m: f64) -> (f64, f64) {
+    let b = p
+        .file
+        .ballast
+        .as_ref()
+        .map_or(ballast_kg, |b| ballast_kg.clamp(0.0, b.capacity_kg));
+    let t = p
+        .file
+        .trim_mass
+        .as_ref()
+        .map_or(trim_m, |t| trim_m.clamp(t.travel_m[0], t.travel_m[1]));
+    (b, t)
+}
+
+/// `M_RB + M_A` must be invertible wherever the actuators can take the ballast and trim
+/// mass. `M_RB` is positive definite when the mass is positive and the principal inertia
+/// positive (the Schur complement of `m I` in eq. (3.44) is the inertia about the CG), so
+/// it is enough that the mass stays positive with the tank empty and that `M_A` is positive
+/// semi-definite (the fluid's kinetic energy is never negative; Fossen 2021, Section 6.3).
+/// The corners of the range are inverted as well, to catch ill-conditioning.
+fn check_mass_range(p: &VehicleParams) -> Result<(), ModelError> {
+    let src = p.source.display();
+    let nominal = p.file.ballast.as_ref().map_or(0.0, |b| b.nominal_kg);
+    if p.mass - nominal <= 0.0 {
+        return Err(ModelError(format!(
+            "{src}: mass.mass_kg {} leaves no dry mass once the {} kg of nominal ballast is pumped out; the mass must stay positive",
+            p.mass, nominal
+        )));
+    }
+    if !positive_semidefinite(&p.m_a) {
+        return Err(ModelError(format!(
+            "{src}: added_mass: the added-mass matrix is not positive semi-definite (a coupling exceeds the geometric mean of its diagonal terms); allowed: |coupling| <= sqrt(product of the two diagonal terms)"
+        )));
+    }
+    let bs = p
+        .file
+        .ballast
+        .as_ref()
+        .map_or([0.0; 2], |b| [0.0, b.capacity_kg]);
+    let ts = p.file.trim_mass.as_ref().map_or([0.0; 2], |t| t.travel_m);
+    for b in bs {
+        for t in ts {
+            mass_props_for(p, b, t)?;
+        }
+    }
+    Ok(())
+}
+
+/// Whether the symmetric 6 x 6 matrix `m` is positive semi-definite (Cholesky of
+/// `m + eps I`, eps relative to the largest diagonal term).
+fn positive_semidefinite(m: &M6) -> bool {
+    let eps = 1e-12
+        * (0..6)
+            .map(|i| m[i][i].abs())
+            .fold(0.0, f64::max)
+            .max(f64::MIN_POSITIVE);
+    let mut l = [[0.0; 6]; 6];
+    for j in 0..6 {
+        let d = m[j][j] + eps - (0..j).map(|k| l[j][k] * l[j][k]).sum::<f64>();
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        l[j][j] = d.sqrt();
+        for i in j + 1..6 {
+            let v = 0.5 * (m[i][j] + m[j][i]) - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
+            l[i][j] = v / l[j][j];
+        }
+    }
+    true
 }
 
 #[inline]

@@ -135,8 +135,8 @@ fn unwrap_angles(y: &[f64]) -> Vec<f64> {
 /// motor can hold there (power limit): bisection on the trim speed. Returns
 /// `(speed, rpm_used)`; `None` if no trim is found.
 pub fn steady_speed_at_rpm(d: &Dynamics, rpm: f64, depth: f64, guess: f64) -> Option<(f64, f64)> {
-    let p = &d.params;
-    let rho = d.ocean.water(depth).density;
+    let p = d.params();
+    let rho = d.ocean().water(depth).density;
     let wake = 1.0 - p.file.propeller.wake_fraction;
     // rpm available at speed u (command clamped by the rpm and power limits); a speed where
     // no trim exists counts as "too fast" above the guess and "too slow" below it.

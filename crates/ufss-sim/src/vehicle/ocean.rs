@@ -77,7 +77,34 @@ impl Default for Ocean {
     }
 }
 
+/// Densities (kg/m^3) an ocean's reference density may take: fresh water near 4 degC
+/// (1000) to the densest sea water (about 1050 in deep, cold, salty basins), with margin.
+pub const DENSITY_RANGE: (f64, f64) = (990.0, 1060.0);
+
 impl Ocean {
+    /// Checks the settings a model relies on: the reference density in [`DENSITY_RANGE`],
+    /// and each profile with one value per depth. Called by [`super::Dynamics::new`], so
+    /// every model is built on a checked ocean; the message names the setting.
+    pub fn check(&self) -> Result<(), String> {
+        let (lo, hi) = DENSITY_RANGE;
+        if !(lo..=hi).contains(&self.rho0) {
+            return Err(format!(
+                "ocean: density {} kg/m^3 outside [{lo}, {hi}]",
+                self.rho0
+            ));
+        }
+        if self.current_profile_depth_m.len() != self.current_profile_ne.len() {
+            return Err(
+                "ocean: current_profile_depth_m and current_profile_ne need the same length".into(),
+            );
+        }
+        let n = self.profile_depth_m.len();
+        if n == 0 || self.profile_temperature_c.len() != n || self.profile_salinity_psu.len() != n {
+            return Err("ocean: profile_depth_m, profile_temperature_c and profile_salinity_psu need the same, non-zero length".into());
+        }
+        Ok(())
+    }
+
     /// An isothermal, isohaline ocean of constant density `rho` with no current
     /// (used for comparisons with models that assume constant density).
     pub fn uniform(rho: f64) -> Self {

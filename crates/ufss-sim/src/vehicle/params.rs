@@ -576,8 +576,8 @@ impl VehicleParams {
         c.range(
             "mass.reference_density_kg_m3",
             m.reference_density_kg_m3,
-            990.0,
-            1060.0,
+            super::ocean::DENSITY_RANGE.0,
+            super::ocean::DENSITY_RANGE.1,
             "kg/m^3",
         )?;
         for (i, v) in m.inertia_kg_m2.iter().enumerate() {

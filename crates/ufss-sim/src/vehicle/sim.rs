@@ -1,7 +1,7 @@
 //! Fixed-step simulation of the vehicle with its actuators and battery, and a recorder of
 //! named signals with units.
 use super::actuators::{shaft_power, step_actuators, ActuatorState, Command, Saturation};
-use super::dynamics::{idx, Dynamics, Inputs, State, Wrenches, NX};
+use super::dynamics::{idx, Dynamics, Inputs, MassProps, State, Wrenches, NX};
 use super::trim::Trim;
 
 /// Recorded signals: name and unit, in record order.
@@ -86,12 +86,15 @@ pub struct Simulator {
     /// Saturations of the last step.
     pub last_saturation: Saturation,
     last_power: f64,
+    /// Mass properties at the actuators' ballast and trim (recomputed when they move).
+    mass: MassProps,
 }
 
 impl Simulator {
     /// A simulator at state `x0` with actuators at `act0`, step `h` (s).
     pub fn new(dynamics: Dynamics, x0: State, act0: ActuatorState, h: f64) -> Self {
-        let mut s = Self {
+        let mass = dynamics.mass_props(act0.ballast_kg, act0.trim_m);
+        Self {
             dynamics,
             x: x0,
             act: act0,
@@ -100,14 +103,18 @@ impl Simulator {
             h,
             last_saturation: Saturation::default(),
             last_power: 0.0,
-        };
-        let _ = s.dynamics.set_mass_state(act0.ballast_kg, act0.trim_m);
-        s
+            mass,
+        }
+    }
+
+    /// Mass properties in use (at the actuators' ballast and trim-mass position).
+    pub fn mass(&self) -> &MassProps {
+        &self.mass
     }
 
     /// Start from a trim (actuators at the trim values, nominal ballast and trim mass).
     pub fn from_trim(dynamics: Dynamics, trim: &Trim, h: f64) -> Self {
-        let (b, tm) = dynamics.mass_state();
+        let (b, tm) = dynamics.nominal_mass_state();
         let act = ActuatorState {
             fins: trim.inputs.fins,
             rpm: trim.inputs.rpm,
@@ -120,7 +127,7 @@ impl Simulator {
     /// Start at rest floating at the surface (level, at the depth where buoyancy equals
     /// weight), heading `psi`, actuators neutral.
     pub fn at_surface(dynamics: Dynamics, psi: f64, h: f64) -> Self {
-        let (b, tm) = dynamics.mass_state();
+        let (b, tm) = dynamics.nominal_mass_state();
         let mut x = [0.0; NX];
         x[idx::YAW] = psi;
         x[idx::DEPTH] = floating_depth(&dynamics);
@@ -143,9 +150,10 @@ impl Simulator {
     /// Advance one step: actuators toward `cmd`, then one RK4 step of the rigid body with the
     /// actuator positions held, then the battery.
     pub fn step(&mut self, cmd: &Command) {
-        let p = &self.dynamics.params;
-        let rho = self.dynamics.ocean.water(self.x[idx::DEPTH]).density;
+        let p = &self.dynamics.params();
+        let rho = self.dynamics.ocean().water(self.x[idx::DEPTH]).density;
         let va = (1.0 - p.file.propeller.wake_fraction) * self.speed();
+        let (ballast0, trim0) = (self.act.ballast_kg, self.act.trim_m);
         self.last_saturation = step_actuators(p, &mut self.act, cmd, self.h, va, rho);
         let power = shaft_power(p, self.act.rpm, va, rho);
         self.last_power = power;
@@ -154,26 +162,32 @@ impl Simulator {
             let peukert = (elec / bt.rated_power_w).powf(bt.peukert_exponent - 1.0);
             self.battery.drawn_wh += elec * peukert * self.h / 3600.0;
         }
-        let (b0, t0) = self.dynamics.mass_state();
-        if b0 != self.act.ballast_kg || t0 != self.act.trim_m {
+        if self.act.ballast_kg != ballast0 || self.act.trim_m != trim0 {
             // Mass properties change only while the pump or trim drive runs.
-            let _ = self
+            self.mass = self
                 .dynamics
-                .set_mass_state(self.act.ballast_kg, self.act.trim_m);
+                .mass_props(self.act.ballast_kg, self.act.trim_m);
         }
         let inp = Inputs {
             fins: self.act.fins,
             rpm: self.act.rpm,
         };
-        self.x = self.dynamics.rk4_step(self.t, &self.x, &inp, self.h);
+        self.x = self
+            .dynamics
+            .rk4_step_in(&self.mass, self.t, &self.x, &inp, self.h);
         self.t += self.h;
     }
 
     /// Battery state of charge (1 = full); 1 when the vehicle has no battery.
     pub fn soc(&self) -> f64 {
-        self.dynamics.params.file.battery.as_ref().map_or(1.0, |b| {
-            (1.0 - self.battery.drawn_wh / b.capacity_wh).max(0.0)
-        })
+        self.dynamics
+            .params()
+            .file
+            .battery
+            .as_ref()
+            .map_or(1.0, |b| {
+                (1.0 - self.battery.drawn_wh / b.capacity_wh).max(0.0)
+            })
     }
 
     /// The current values of [`SIGNALS`].
@@ -185,9 +199,12 @@ impl Simulator {
         };
         let _ = self
             .dynamics
-            .derivative_with(self.t, &self.x, &inp, Some(&mut w));
-        let cur = self.dynamics.ocean.current_ned(self.x[idx::DEPTH], self.t);
-        let water = self.dynamics.ocean.water(self.x[idx::DEPTH]);
+            .derivative_in(&self.mass, self.t, &self.x, &inp, Some(&mut w));
+        let cur = self
+            .dynamics
+            .ocean()
+            .current_ned(self.x[idx::DEPTH], self.t);
+        let water = self.dynamics.ocean().water(self.x[idx::DEPTH]);
         let s = &self.last_saturation;
         let derived = [
             self.speed(),
@@ -198,7 +215,7 @@ impl Simulator {
             self.act.rpm,
             self.act.ballast_kg,
             self.act.trim_m,
-            w.buoyancy.0 - self.dynamics.props.m * super::params::G,
+            w.buoyancy.0 - self.mass.m * super::params::G,
             w.buoyancy.1,
             water.density,
             cur[0],
@@ -244,7 +261,7 @@ impl Simulator {
 /// force zero (bisection over the hull's radius band). Returns a depth below the surface
 /// band when the vehicle is heavy (it then sinks).
 pub fn floating_depth(d: &Dynamics) -> f64 {
-    let r = 0.5 * d.params.file.hull.max_diameter_m;
+    let r = 0.5 * d.params().file.hull.max_diameter_m;
     let inp = Inputs {
         fins: [0.0; 4],
         rpm: 0.0,
@@ -396,7 +413,7 @@ pub fn simulate_open_loop_sensed(
         }
         Initial::Surface { heading } => (Simulator::at_surface(dynamics, *heading, h), None),
         Initial::State { x, fins, rpm } => {
-            let (b, tm) = dynamics.mass_state();
+            let (b, tm) = dynamics.nominal_mass_state();
             let act = ActuatorState {
                 fins: *fins,
                 rpm: *rpm,

@@ -87,7 +87,7 @@ pub fn trim_level(d: &Dynamics, speed: f64, depth: f64, heading: f64) -> Result<
             "speed must be positive; got {speed} m/s"
         )));
     }
-    let max_rpm = d.params.file.propeller.max_rpm;
+    let max_rpm = d.params().file.propeller.max_rpm;
     // Initial rpm: thrust = drag guess from the axial drag coefficient.
     let mut y = [speed, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3 * max_rpm];
     // Scan rpm for the best starting point (surge balance).
@@ -151,8 +151,8 @@ pub fn trim_level(d: &Dynamics, speed: f64, depth: f64, heading: f64) -> Result<
             "no level-flight trim found at {speed:.3} m/s, {depth:.1} m (residual {res:.3e} after {it} iterations); the speed may be beyond what the propeller ({max_rpm:.0} rpm) and fins can hold"
         )));
     }
-    let lim = d.params.fins[2].max_deflection;
-    if y[6].abs() > lim || y[5].abs() > d.params.fins[0].max_deflection {
+    let lim = d.params().fins[2].max_deflection;
+    if y[6].abs() > lim || y[5].abs() > d.params().fins[0].max_deflection {
         return Err(TrimError(format!(
             "trim needs rudder {:.1} deg, elevator {:.1} deg, beyond the fin limit {:.1} deg",
             y[5].to_degrees(),
