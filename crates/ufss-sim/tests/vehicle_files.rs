@@ -30,8 +30,9 @@ fn unknown_key_is_named() {
         m.contains("lenght_ft") && m.contains("unknown field"),
         "{m}"
     );
-    // The key named is the unknown one alone, not the list of allowed keys after it.
-    assert!(m.contains("key `lenght_ft`:"), "{m}");
+    // The key named is the unknown one alone (in its table), not the list of allowed keys
+    // after it.
+    assert!(m.contains(": hull.lenght_ft: unknown field"), "{m}");
 }
 
 #[test]
@@ -97,7 +98,12 @@ fn bad_choice_lists_the_allowed_values() {
 #[test]
 fn wrong_type_is_reported_not_panicked() {
     let m = refuse(&UFSS.replace("strips = 24", "strips = \"many\""));
-    assert!(m.contains("line"), "{m}");
+    let line = UFSS
+        .lines()
+        .position(|l| l.starts_with("strips = 24"))
+        .unwrap()
+        + 1;
+    assert!(m.contains(&format!(":{line}: hull.strips: ")), "{m}");
 }
 
 #[test]
@@ -109,4 +115,33 @@ fn missing_file_names_the_path_and_the_shipped_names() {
         e.contains("no/such/vehicle.toml") && e.contains("ufss"),
         "{e}"
     );
+}
+
+#[test]
+fn every_problem_is_reported_one_line_each_with_its_line_and_key() {
+    let text = UFSS
+        .replace("crossflow_cd = 0.8", "crossflow_cd = 9.0")
+        .replace("coriolis = \"full\"", "coriolis = \"partial\"")
+        .replacen("max_deflection_deg = 25.0", "max_deflection_deg = 95.0", 1);
+    let m = refuse(&text);
+    let lines: Vec<&str> = m.lines().collect();
+    let line_of = |pat: &str| text.lines().position(|l| l.starts_with(pat)).unwrap() + 1;
+    let want = [
+        (line_of("crossflow_cd = 9.0"), "hull.crossflow_cd"),
+        (line_of("coriolis = "), "added_mass.coriolis"),
+        (
+            line_of("max_deflection_deg = 95.0"),
+            "fin[name=\"upper_rudder\"].max_deflection_deg",
+        ),
+    ];
+    for (line, key) in want {
+        let prefix = format!("bad/vehicle.toml:{line}: {key}: ");
+        assert!(
+            lines
+                .iter()
+                .any(|l| l.starts_with(&prefix) && l.contains("allowed")),
+            "no line starting {prefix:?} in:\n{m}"
+        );
+    }
+    assert_eq!(lines.len(), 3, "{m}");
 }

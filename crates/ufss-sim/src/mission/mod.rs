@@ -8,8 +8,7 @@
 pub mod scenario;
 
 use serde::Deserialize;
-use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use toml::Spanned;
 use ufss_flight::mission::{
     BallastMode, BreachAction, MissionTable, SpeedCommand, TimedSegment, TimedSetpoint, TrackMode,
@@ -131,47 +130,12 @@ struct CommandDoc {
     ballast_lb: Option<S<f64>>,
 }
 
-/// One problem in a mission file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Problem {
-    /// 1-based line, when known.
-    pub line: Option<usize>,
-    /// The key (dotted path, e.g. `waypoint[2].lat_deg`), empty for the file as a whole.
-    pub key: String,
-    /// What is wrong and what is allowed.
-    pub message: String,
-}
+pub use crate::files::Problem;
+use crate::files::{toml_problem, FileError};
 
-/// A refused mission file: every problem found.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MissionFileError {
-    /// The file (or `<string>`).
-    pub file: PathBuf,
-    /// The problems, in file order.
-    pub problems: Vec<Problem>,
-}
-
-impl fmt::Display for MissionFileError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for (i, p) in self.problems.iter().enumerate() {
-            if i > 0 {
-                writeln!(f)?;
-            }
-            write!(f, "{}", self.file.display())?;
-            if let Some(l) = p.line {
-                write!(f, ":{l}")?;
-            }
-            if p.key.is_empty() {
-                write!(f, ": {}", p.message)?;
-            } else {
-                write!(f, ": {}: {}", p.key, p.message)?;
-            }
-        }
-        Ok(())
-    }
-}
-
-impl std::error::Error for MissionFileError {}
+/// A refused mission or scenario file: every problem found, one line each
+/// ([`crate::files::FileError`]).
+pub type MissionFileError = FileError;
 
 /// A parsed, validated mission.
 #[derive(Debug, Clone, PartialEq)]
@@ -251,12 +215,7 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn line_of(&self, offset: usize) -> usize {
-        let end = offset.min(self.text.len());
-        self.text.as_bytes()[..end]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1
+        crate::files::line_of(self.text, offset)
     }
     fn add(&mut self, line: Option<usize>, key: impl Into<String>, message: impl Into<String>) {
         self.problems.push(Problem {
@@ -896,77 +855,5 @@ pub fn load_mission(path: &Path) -> Result<Mission, MissionFileError> {
 
 /// The text of a `what` (mission, scenario) file, or a refusal naming it.
 fn read_file(path: &Path, what: &str) -> Result<String, MissionFileError> {
-    std::fs::read_to_string(path).map_err(|e| MissionFileError {
-        file: path.to_path_buf(),
-        problems: vec![Problem {
-            line: None,
-            key: String::new(),
-            message: format!("cannot read the {what} file: {e}"),
-        }],
-    })
-}
-
-/// A TOML or type error as a [`Problem`]: the line from the span, the key from the message or
-/// the line's `key =`, prefixed by its table (`waypoint[2].`), Rust type names in words.
-fn toml_problem(text: &str, e: &toml::de::Error) -> Problem {
-    let msg = e
-        .message()
-        .trim()
-        .replace("expected f64", "expected a number");
-    let start = e.span().map(|s| s.start.min(text.len()));
-    let line = start.map(|s| text.as_bytes()[..s].iter().filter(|&&b| b == b'\n').count() + 1);
-    let quoted = msg.find('`').and_then(|a| {
-        msg[a + 1..]
-            .find('`')
-            .map(|len| msg[a + 1..a + 1 + len].to_string())
-    });
-    let named = msg.starts_with("unknown field") || msg.starts_with("missing field");
-    let lines: Vec<&str> = text.lines().collect();
-    let mut key = match (named, quoted) {
-        (true, Some(k)) => k,
-        _ => line
-            .and_then(|l| lines.get(l - 1))
-            .and_then(|t| t.split_once('='))
-            .map(|(k, _)| k.trim().to_string())
-            .unwrap_or_default(),
-    };
-    // The table the line belongs to.
-    if let Some(l) = line {
-        let mut table = None;
-        for t in lines.iter().take(l).rev() {
-            let t = t.trim();
-            if t.starts_with('[') {
-                table = Some(t);
-                break;
-            }
-        }
-        if let Some(t) = table {
-            let prefix = if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split("]]").next())
-            {
-                let name = name.trim();
-                let header = format!("[[{name}]]");
-                let n = lines
-                    .iter()
-                    .take(l)
-                    .filter(|x| x.trim().starts_with(&header))
-                    .count();
-                format!("{name}[{n}]")
-            } else {
-                t.trim_start_matches('[')
-                    .split(']')
-                    .next()
-                    .unwrap_or("")
-                    .trim()
-                    .to_string()
-            };
-            if !prefix.is_empty() && !key.is_empty() && !key.starts_with('[') {
-                key = format!("{prefix}.{key}");
-            }
-        }
-    }
-    let mut message = msg.clone();
-    if msg.starts_with("unknown field") {
-        message.push_str("; remove it or check its spelling and unit suffix");
-    }
-    Problem { line, key, message }
+    std::fs::read_to_string(path).map_err(|e| FileError::unreadable(path, what, &e))
 }

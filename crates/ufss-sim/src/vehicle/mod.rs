@@ -48,10 +48,11 @@ pub fn load_vehicle(name_or_path: &str) -> Result<VehicleParams, VehicleFileErro
     if p.exists() {
         return VehicleParams::load(p);
     }
-    Err(VehicleFileError {
-        file: p.to_path_buf(),
-        key: String::new(),
-        message: format!(
+    Err(VehicleFileError::one(
+        p,
+        None,
+        "",
+        format!(
             "no such vehicle file, and not a shipped vehicle name (shipped: {})",
             SHIPPED
                 .iter()
@@ -59,5 +60,5 @@ pub fn load_vehicle(name_or_path: &str) -> Result<VehicleParams, VehicleFileErro
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
-    })
+    ))
 }

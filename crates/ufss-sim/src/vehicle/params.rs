@@ -5,8 +5,9 @@
 //! Unknown keys, missing required keys and non-physical values are refused with a message
 //! naming the file, the key, the value and the allowed range.
 use super::math::{cross, M6, V3};
+use crate::files::{key_line, FileError, Problem};
 use serde::Deserialize;
-use std::fmt;
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
 /// Standard gravity (m/s^2).
@@ -16,34 +17,9 @@ pub use ufss_flight::units::G;
 /// exceed this fraction of the displacement `rho V g`.
 pub const BUOYANCY_TOLERANCE: f64 = 0.005;
 
-/// A refused vehicle file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct VehicleFileError {
-    /// The file (or `<string>` for text parsed from memory).
-    pub file: PathBuf,
-    /// The key (dotted path) at fault, empty when the file as a whole is at fault.
-    pub key: String,
-    /// What is wrong and what is allowed.
-    pub message: String,
-}
-
-impl fmt::Display for VehicleFileError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.key.is_empty() {
-            write!(f, "{}: {}", self.file.display(), self.message)
-        } else {
-            write!(
-                f,
-                "{}: key `{}`: {}",
-                self.file.display(),
-                self.key,
-                self.message
-            )
-        }
-    }
-}
-
-impl std::error::Error for VehicleFileError {}
+/// A refused vehicle file: every problem found, one line each
+/// ([`crate::files::FileError`]: `file:line: key: what; what is allowed`).
+pub type VehicleFileError = FileError;
 
 /// `[vehicle]`: identity and provenance.
 #[derive(Debug, Clone, Deserialize)]
@@ -391,137 +367,131 @@ pub struct VehicleParams {
     pub fins: [Fin; 4],
 }
 
-fn err(file: &Path, key: &str, message: impl Into<String>) -> VehicleFileError {
-    VehicleFileError {
-        file: file.to_path_buf(),
-        key: key.to_string(),
-        message: message.into(),
-    }
-}
-
+/// Collects every problem of one vehicle file, each with its key and (when the text is
+/// known) its line.
 struct Check<'a> {
     file: &'a Path,
+    text: Option<&'a str>,
+    problems: RefCell<Vec<Problem>>,
 }
 
-impl Check<'_> {
-    fn range(
-        &self,
-        key: &str,
-        v: f64,
-        lo: f64,
-        hi: f64,
-        unit: &str,
-    ) -> Result<(), VehicleFileError> {
+impl<'a> Check<'a> {
+    fn new(file: &'a Path, text: Option<&'a str>) -> Self {
+        Self {
+            file,
+            text,
+            problems: RefCell::new(Vec::new()),
+        }
+    }
+    fn add(&self, key: &str, message: impl Into<String>) {
+        self.problems.borrow_mut().push(Problem {
+            line: self.text.and_then(|t| key_line(t, key)),
+            key: key.to_string(),
+            message: message.into(),
+        });
+    }
+    fn range(&self, key: &str, v: f64, lo: f64, hi: f64, unit: &str) {
         if !v.is_finite() || v < lo || v > hi {
-            return Err(err(
-                self.file,
+            self.add(
                 key,
                 format!("value {v} is out of range; allowed [{lo}, {hi}] {unit}"),
-            ));
+            );
         }
-        Ok(())
     }
-    fn positive(&self, key: &str, v: f64, hi: f64, unit: &str) -> Result<(), VehicleFileError> {
+    fn positive(&self, key: &str, v: f64, hi: f64, unit: &str) {
         if !v.is_finite() || v <= 0.0 || v > hi {
-            return Err(err(
-                self.file,
+            self.add(
                 key,
                 format!("value {v} is out of range; allowed (0, {hi}] {unit}"),
-            ));
+            );
         }
-        Ok(())
     }
-    fn choice<'s>(
-        &self,
-        key: &str,
-        v: &'s str,
-        allowed: &[&str],
-    ) -> Result<&'s str, VehicleFileError> {
+    /// `v` when allowed; otherwise the problem is recorded and the first allowed value stands
+    /// in (the file is refused at the end of the checks).
+    fn choice<'s>(&self, key: &str, v: &'s str, allowed: &[&'s str]) -> &'s str {
         if allowed.contains(&v) {
-            Ok(v)
+            v
         } else {
-            Err(err(
-                self.file,
+            self.add(
                 key,
                 format!(
                     "value \"{v}\" is not allowed; allowed: {}",
                     allowed.join(", ")
                 ),
-            ))
+            );
+            allowed[0]
         }
+    }
+    /// Every problem found, in file order, or nothing.
+    fn finish(&self) -> Result<(), VehicleFileError> {
+        let problems = self.problems.take();
+        if problems.is_empty() {
+            return Ok(());
+        }
+        Err(FileError {
+            file: self.file.to_path_buf(),
+            problems,
+        }
+        .in_file_order())
     }
 }
 
 impl VehicleParams {
     /// Parse and validate vehicle TOML text; `source` names the file in error messages.
     pub fn from_toml_str(text: &str, source: &Path) -> Result<Self, VehicleFileError> {
-        let file: VehicleFile = toml::from_str(text).map_err(|e| {
-            let msg = e.message().to_string();
-            // toml/serde name the offending key in the message; add the line for context.
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            // The key is the first back-quoted name of "unknown field `k`, expected one of ..."
-            // or "missing field `k`".
-            let key = if msg.starts_with("unknown field") || msg.starts_with("missing field") {
-                msg.split('`').nth(1).unwrap_or_default().to_string()
-            } else {
-                String::new()
-            };
-            let mut m = msg.trim().to_string();
-            if let Some(l) = line {
-                m = format!("{m} (line {l})");
-            }
-            if msg.starts_with("unknown field") {
-                m.push_str("; remove it or check its spelling and unit suffix");
-            }
-            err(source, &key, m)
-        })?;
-        Self::from_file(file, source)
+        let file: VehicleFile =
+            toml::from_str(text).map_err(|e| FileError::toml(source, text, &e))?;
+        Self::checked(file, source, Some(text))
     }
 
     /// Read a vehicle file from disk.
     pub fn load(path: &Path) -> Result<Self, VehicleFileError> {
         let text = std::fs::read_to_string(path)
-            .map_err(|e| err(path, "", format!("cannot read the vehicle file: {e}")))?;
+            .map_err(|e| FileError::unreadable(path, "vehicle", &e))?;
         Self::from_toml_str(&text, path)
     }
 
     /// Validate a parsed file and derive the SI model.
     pub fn from_file(file: VehicleFile, source: &Path) -> Result<Self, VehicleFileError> {
-        let c = Check { file: source };
+        Self::checked(file, source, None)
+    }
+
+    fn checked(
+        file: VehicleFile,
+        source: &Path,
+        text: Option<&str>,
+    ) -> Result<Self, VehicleFileError> {
+        let c = Check::new(source, text);
         let h = &file.hull;
-        c.positive("hull.length_m", h.length_m, 1000.0, "m")?;
+        c.positive("hull.length_m", h.length_m, 1000.0, "m");
         c.positive(
             "hull.max_diameter_m",
             h.max_diameter_m,
             h.length_m,
             "m (at most hull.length_m)",
-        )?;
+        );
         c.positive(
             "hull.volume_m3",
             h.volume_m3,
             h.length_m * h.max_diameter_m.powi(2),
             "m^3 (at most length x diameter^2)",
-        )?;
+        );
         if h.profile_x_m.len() < 2 || h.profile_x_m.len() != h.profile_diameter_m.len() {
-            return Err(err(
-                source,
-                "hull.profile_diameter_m",
+            c.add("hull.profile_diameter_m",
                 format!(
                     "needs the same number of entries as hull.profile_x_m (at least 2); got {} and {}",
                     h.profile_diameter_m.len(),
                     h.profile_x_m.len()
                 ),
-            ));
+            );
         }
         for w in h.profile_x_m.windows(2) {
             if w[1] >= w[0] {
-                return Err(err(
-                    source,
+                c.add(
                     "hull.profile_x_m",
                     "stations must be strictly decreasing (nose first, body x forward positive)",
-                ));
+                );
+                break;
             }
         }
         for (i, &d) in h.profile_diameter_m.iter().enumerate() {
@@ -531,21 +501,20 @@ impl VehicleParams {
                 0.0,
                 h.max_diameter_m * 1.0001,
                 "m (0 to hull.max_diameter_m)",
-            )?;
+            );
         }
         if !(2..=200).contains(&h.strips) {
-            return Err(err(
-                source,
+            c.add(
                 "hull.strips",
                 format!("value {} is out of range; allowed [2, 200]", h.strips),
-            ));
+            );
         }
-        c.range("hull.crossflow_cd", h.crossflow_cd, 0.0, 3.0, "")?;
+        c.range("hull.crossflow_cd", h.crossflow_cd, 0.0, 3.0, "");
         let crossflow_planes = match c.choice(
             "hull.crossflow_planes",
             &h.crossflow_planes,
             &["both", "horizontal"],
-        )? {
+        ) {
             "both" => Planes::Both,
             _ => Planes::Horizontal,
         };
@@ -555,41 +524,40 @@ impl VehicleParams {
             0.0,
             1e-8,
             "1/Pa",
-        )?;
+        );
         c.range(
             "hull.thermal_expansion_per_k",
             h.thermal_expansion_per_k,
             -1e-3,
             1e-3,
             "1/K",
-        )?;
+        );
         c.range(
             "hull.reference_temperature_c",
             h.reference_temperature_c,
             -5.0,
             40.0,
             "deg C",
-        )?;
+        );
 
         let m = &file.mass;
-        c.positive("mass.mass_kg", m.mass_kg, 1e7, "kg")?;
+        c.positive("mass.mass_kg", m.mass_kg, 1e7, "kg");
         c.range(
             "mass.reference_density_kg_m3",
             m.reference_density_kg_m3,
             super::ocean::DENSITY_RANGE.0,
             super::ocean::DENSITY_RANGE.1,
             "kg/m^3",
-        )?;
+        );
         for (i, v) in m.inertia_kg_m2.iter().enumerate() {
-            c.positive(&format!("mass.inertia_kg_m2[{i}]"), *v, 1e9, "kg m^2")?;
+            c.positive(&format!("mass.inertia_kg_m2[{i}]"), *v, 1e9, "kg m^2");
         }
         let [ix, iy, iz] = m.inertia_kg_m2;
         if ix + iy < iz || iy + iz < ix || ix + iz < iy {
-            return Err(err(
-                source,
+            c.add(
                 "mass.inertia_kg_m2",
                 "principal moments violate the triangle inequality (Ix + Iy >= Iz etc.)",
-            ));
+            );
         }
         for (k, r) in [("mass.cg_m", m.cg_m), ("mass.cb_m", m.cb_m)] {
             for (i, v) in r.iter().enumerate() {
@@ -599,26 +567,26 @@ impl VehicleParams {
                     -0.5 * h.length_m,
                     0.5 * h.length_m,
                     "m (within half the hull length of CO)",
-                )?;
+                );
             }
         }
         if m.cg_m[2] <= m.cb_m[2] {
-            return Err(err(source, "mass.cg_m", format!(
+            c.add("mass.cg_m", format!(
                 "the CG must be below the CB for roll stability: cg_m[2] = {} must exceed cb_m[2] = {} (z down)",
                 m.cg_m[2], m.cb_m[2]
-            )));
+            ));
         }
         let displacement = m.reference_density_kg_m3 * h.volume_m3 * G;
         let residual = displacement - m.mass_kg * G - m.net_buoyancy_n;
         if residual.abs() > BUOYANCY_TOLERANCE * displacement {
-            return Err(err(source, "mass.net_buoyancy_n", format!(
+            c.add("mass.net_buoyancy_n", format!(
                 "inconsistent with volume and mass: rho V g - m g = {:.1} N but net_buoyancy_n = {:.1} N; \
                  allowed difference {:.1} N ({}% of the displacement)",
                 displacement - m.mass_kg * G,
                 m.net_buoyancy_n,
                 BUOYANCY_TOLERANCE * displacement,
                 BUOYANCY_TOLERANCE * 100.0
-            )));
+            ));
         }
 
         let a = &file.added_mass;
@@ -636,13 +604,13 @@ impl VehicleParams {
                 0.0,
                 10.0 * m.mass_kg.max(1.0) * h.length_m.powi(2).max(1.0),
                 unit,
-            )?;
+            );
         }
         let ca_pruned = c.choice(
             "added_mass.coriolis",
             &a.coriolis,
             &["full", "fossen_pruned"],
-        )? == "fossen_pruned";
+        ) == "fossen_pruned";
 
         let d = &file.damping;
         for (i, v) in d.linear.iter().enumerate() {
@@ -652,7 +620,7 @@ impl VehicleParams {
                 0.0,
                 1e9,
                 "(SI, non-negative: damping may not add energy)",
-            )?;
+            );
         }
         c.range(
             "damping.linear_fade_per_m_s",
@@ -660,80 +628,79 @@ impl VehicleParams {
             0.0,
             100.0,
             "1/(m/s)",
-        )?;
+        );
         c.range(
             "damping.roll_quadratic",
             d.roll_quadratic,
             0.0,
             1e9,
             "N m s^2/rad^2",
-        )?;
+        );
 
         let l = &file.lift;
-        c.range("lift.area_m2", l.area_m2, 0.0, 1e4, "m^2")?;
+        c.range("lift.area_m2", l.area_m2, 0.0, 1e4, "m^2");
         c.range(
             "lift.cl_alpha_per_rad",
             l.cl_alpha_per_rad,
             0.0,
             10.0,
             "1/rad",
-        )?;
+        );
         if let Some(v) = l.cl_alpha_vertical_per_rad {
-            c.range("lift.cl_alpha_vertical_per_rad", v, 0.0, 10.0, "1/rad")?;
+            c.range("lift.cl_alpha_vertical_per_rad", v, 0.0, 10.0, "1/rad");
         }
-        c.range("lift.cd0", l.cd0, 0.0, 2.0, "")?;
-        c.positive("lift.aspect_ratio", l.aspect_ratio, 100.0, "")?;
-        c.positive("lift.oswald", l.oswald, 1.0, "")?;
-        c.range("lift.x_m", l.x_m, -0.5 * h.length_m, 0.5 * h.length_m, "m")?;
-        let lift_planes = match c.choice("lift.planes", &l.planes, &["both", "vertical"])? {
+        c.range("lift.cd0", l.cd0, 0.0, 2.0, "");
+        c.positive("lift.aspect_ratio", l.aspect_ratio, 100.0, "");
+        c.positive("lift.oswald", l.oswald, 1.0, "");
+        c.range("lift.x_m", l.x_m, -0.5 * h.length_m, 0.5 * h.length_m, "m");
+        let lift_planes = match c.choice("lift.planes", &l.planes, &["both", "vertical"]) {
             "both" => Planes::Both,
             _ => Planes::Vertical,
         };
 
         if file.fin.len() != 4 {
-            return Err(err(
-                source,
+            c.add(
                 "fin",
                 format!(
                     "exactly four [[fin]] tables are needed ({}); got {}",
                     FIN_NAMES.join(", "),
                     file.fin.len()
                 ),
-            ));
+            );
         }
         let mut fins: Vec<Fin> = Vec::with_capacity(4);
         for (i, want) in FIN_NAMES.iter().enumerate() {
             let Some(f) = file.fin.iter().find(|f| f.name == *want) else {
-                return Err(err(
-                    source,
+                c.add(
                     &format!("fin[{i}].name"),
                     format!(
                         "no fin named \"{want}\"; the four fins must be named {}",
                         FIN_NAMES.join(", ")
                     ),
-                ));
+                );
+                continue;
             };
             let k = |s: &str| format!("fin[name=\"{want}\"].{s}");
-            c.range(&k("area_m2"), f.area_m2, 0.0, 1e3, "m^2")?;
+            c.range(&k("area_m2"), f.area_m2, 0.0, 1e3, "m^2");
             c.range(
                 &k("cl_alpha_per_rad"),
                 f.cl_alpha_per_rad,
                 0.0,
                 2.0 * std::f64::consts::PI,
                 "1/rad",
-            )?;
-            c.range(&k("cd0"), f.cd0, 0.0, 2.0, "")?;
+            );
+            c.range(&k("cd0"), f.cd0, 0.0, 2.0, "");
             c.range(
                 &k("deflection_effectiveness"),
                 f.deflection_effectiveness,
                 0.0,
                 1.0,
                 "",
-            )?;
-            c.range(&k("stall_deg"), f.stall_deg, 1.0, 89.0, "deg")?;
-            c.positive(&k("max_deflection_deg"), f.max_deflection_deg, 90.0, "deg")?;
-            c.positive(&k("max_rate_deg_s"), f.max_rate_deg_s, 1e4, "deg/s")?;
-            c.range(&k("time_constant_s"), f.time_constant_s, 0.0, 100.0, "s")?;
+            );
+            c.range(&k("stall_deg"), f.stall_deg, 1.0, 89.0, "deg");
+            c.positive(&k("max_deflection_deg"), f.max_deflection_deg, 90.0, "deg");
+            c.positive(&k("max_rate_deg_s"), f.max_rate_deg_s, 1e4, "deg/s");
+            c.range(&k("time_constant_s"), f.time_constant_s, 0.0, 100.0, "s");
             for (j, v) in f.position_m.iter().enumerate() {
                 c.range(
                     &k(&format!("position_m[{j}]")),
@@ -741,9 +708,9 @@ impl VehicleParams {
                     -h.length_m,
                     h.length_m,
                     "m",
-                )?;
+                );
             }
-            let flow = match c.choice(&k("flow_model"), &f.flow_model, &["local", "fossen"])? {
+            let flow = match c.choice(&k("flow_model"), &f.flow_model, &["local", "fossen"]) {
                 "local" => FinFlow::Local,
                 _ => FinFlow::Fossen,
             };
@@ -774,11 +741,12 @@ impl VehicleParams {
             };
             let s = super::math::dot(normal, want_dir);
             if s.abs() < 0.5 {
-                return Err(err(source, &k("position_m"), format!(
+                c.add(&k("position_m"), format!(
                     "a {} must stand {}; its position gives a fin plane that cannot produce that force",
                     if rudder { "rudder" } else { "elevator" },
                     if rudder { "vertically (y = 0)" } else { "horizontally (z = 0)" }
-                )));
+                ));
+                continue;
             }
             fins.push(Fin {
                 name: want.to_string(),
@@ -803,48 +771,48 @@ impl VehicleParams {
             p.diameter_m,
             h.max_diameter_m * 2.0,
             "m",
-        )?;
-        c.range("propeller.kt0", p.kt0, 0.0, 2.0, "")?;
+        );
+        c.range("propeller.kt0", p.kt0, 0.0, 2.0, "");
         c.range(
             "propeller.kt_slope",
             p.kt_slope,
             -5.0,
             0.0,
             "(dKT/dJ, non-positive)",
-        )?;
-        c.range("propeller.kq0", p.kq0, 0.0, 1.0, "")?;
+        );
+        c.range("propeller.kq0", p.kq0, 0.0, 1.0, "");
         c.range(
             "propeller.kq_slope",
             p.kq_slope,
             -2.0,
             0.0,
             "(dKQ/dJ, non-positive)",
-        )?;
-        c.range("propeller.wake_fraction", p.wake_fraction, 0.0, 0.6, "")?;
+        );
+        c.range("propeller.wake_fraction", p.wake_fraction, 0.0, 0.6, "");
         c.range(
             "propeller.thrust_deduction",
             p.thrust_deduction,
             0.0,
             0.5,
             "",
-        )?;
+        );
         c.range(
             "propeller.roll_torque_factor",
             p.roll_torque_factor,
             -1.0,
             1.0,
             "",
-        )?;
-        c.positive("propeller.max_rpm", p.max_rpm, 1e5, "rpm")?;
-        c.positive("propeller.max_power_w", p.max_power_w, 1e8, "W")?;
+        );
+        c.positive("propeller.max_rpm", p.max_rpm, 1e5, "rpm");
+        c.positive("propeller.max_power_w", p.max_power_w, 1e8, "W");
         c.range(
             "propeller.time_constant_s",
             p.time_constant_s,
             0.0,
             100.0,
             "s",
-        )?;
-        c.positive("propeller.max_rate_rpm_s", p.max_rate_rpm_s, 1e6, "rpm/s")?;
+        );
+        c.positive("propeller.max_rate_rpm_s", p.max_rate_rpm_s, 1e6, "rpm/s");
 
         if let Some(b) = &file.ballast {
             c.range(
@@ -853,15 +821,15 @@ impl VehicleParams {
                 0.0,
                 m.mass_kg,
                 "kg (at most the vehicle mass)",
-            )?;
+            );
             c.range(
                 "ballast.nominal_kg",
                 b.nominal_kg,
                 0.0,
                 b.capacity_kg,
                 "kg (0 to ballast.capacity_kg)",
-            )?;
-            c.positive("ballast.pump_rate_kg_s", b.pump_rate_kg_s, 1e4, "kg/s")?;
+            );
+            c.positive("ballast.pump_rate_kg_s", b.pump_rate_kg_s, 1e4, "kg/s");
             for (j, v) in b.position_m.iter().enumerate() {
                 c.range(
                     &format!("ballast.position_m[{j}]"),
@@ -869,7 +837,7 @@ impl VehicleParams {
                     -0.5 * h.length_m,
                     0.5 * h.length_m,
                     "m",
-                )?;
+                );
             }
         }
         if let Some(t) = &file.trim_mass {
@@ -879,36 +847,44 @@ impl VehicleParams {
                 0.0,
                 0.5 * m.mass_kg,
                 "kg (at most half the vehicle mass)",
-            )?;
+            );
             c.range(
                 "trim_mass.travel_m[0]",
                 t.travel_m[0],
                 -h.length_m,
                 0.0,
                 "m (aft limit, <= 0)",
-            )?;
+            );
             c.range(
                 "trim_mass.travel_m[1]",
                 t.travel_m[1],
                 0.0,
                 h.length_m,
                 "m (forward limit, >= 0)",
-            )?;
-            c.positive("trim_mass.rate_m_s", t.rate_m_s, 100.0, "m/s")?;
+            );
+            c.positive("trim_mass.rate_m_s", t.rate_m_s, 100.0, "m/s");
         }
         if let Some(bt) = &file.battery {
-            c.positive("battery.capacity_wh", bt.capacity_wh, 1e9, "Wh")?;
-            c.range("battery.hotel_power_w", bt.hotel_power_w, 0.0, 1e7, "W")?;
-            c.positive("battery.motor_efficiency", bt.motor_efficiency, 1.0, "")?;
+            c.positive("battery.capacity_wh", bt.capacity_wh, 1e9, "Wh");
+            c.range("battery.hotel_power_w", bt.hotel_power_w, 0.0, 1e7, "W");
+            c.positive("battery.motor_efficiency", bt.motor_efficiency, 1.0, "");
             c.range(
                 "battery.peukert_exponent",
                 bt.peukert_exponent,
                 1.0,
                 1.6,
                 "",
-            )?;
-            c.positive("battery.rated_power_w", bt.rated_power_w, 1e8, "W")?;
+            );
+            c.positive("battery.rated_power_w", bt.rated_power_w, 1e8, "W");
         }
+
+        let endpoints = c.choice(
+            "hull.strip_rule",
+            &h.strip_rule,
+            &["midpoint", "fossen_endpoints"],
+        ) == "fossen_endpoints";
+        // Every check done: refuse the file with all its problems, or derive the model.
+        c.finish()?;
 
         // Added-mass matrix in CO (symmetric).
         let mut m_a = [[0.0; 6]; 6];
@@ -930,11 +906,6 @@ impl VehicleParams {
         let x_tail = *h.profile_x_m.last().unwrap_or(&x_nose);
         let n = h.strips;
         let dx = (x_nose - x_tail) / n as f64;
-        let endpoints = c.choice(
-            "hull.strip_rule",
-            &h.strip_rule,
-            &["midpoint", "fossen_endpoints"],
-        )? == "fossen_endpoints";
         let strips = if endpoints {
             (0..=n)
                 .map(|i| {
@@ -953,7 +924,7 @@ impl VehicleParams {
 
         let fins: [Fin; 4] = fins
             .try_into()
-            .map_err(|_| err(source, "fin", "internal: fin list"))?;
+            .map_err(|_| FileError::one(source, None, "fin", "internal: fin list"))?;
         Ok(Self {
             mass: m.mass_kg,
             r_g: m.cg_m,
