@@ -167,8 +167,8 @@ fn table_of_line(lines: &[&str], l: usize) -> Option<String> {
 /// The 1-based line of dotted `key` in TOML `text`, for problems found after parsing (when
 /// the parser's spans are gone): `hull.length_m`, `mass.inertia_kg_m2[0]` (the line of
 /// `inertia_kg_m2`), `fin[name="upper_rudder"].area_m2` (in the `[[fin]]` table with that
-/// name), `fin[2].area_m2` (the second `[[fin]]`). Falls back to the table's header line;
-/// `None` when neither is in the text.
+/// name), `fin[2].area_m2` (the second `[[fin]]`), `noise.q` (the line of `noise = { q = .. }`).
+/// Falls back to the table's header line; `None` when neither is in the text.
 pub fn key_line(text: &str, key: &str) -> Option<usize> {
     let lines: Vec<&str> = text.lines().collect();
     let (table, leaf) = match key.rsplit_once('.') {
@@ -189,8 +189,12 @@ pub fn key_line(text: &str, key: &str) -> Option<usize> {
             return header;
         }
     }
-    // A key naming a table itself (`fin`, `fin[2]`).
-    block(&lines, key).and_then(|b| b.2)
+    // A key naming a table itself (`fin`, `fin[2]`), or inside an inline table (the line
+    // of the table's own key).
+    block(&lines, key).and_then(|b| b.2).or_else(|| {
+        key.rsplit_once('.')
+            .and_then(|(head, _)| key_line(text, head))
+    })
 }
 
 /// Lines `[start, end)` (0-based) of the table named `table` and its header's 1-based line.

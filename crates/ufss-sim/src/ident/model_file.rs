@@ -5,9 +5,9 @@
 //! allowed. The accepted keys are documented in `docs/identifier.md` and shown by
 //! `models/ufss_depth.toml`.
 
+use crate::files::{key_line, FileError, Problem};
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use std::fmt;
 use std::path::Path;
 use ufss_flight::ident::{Entry, Matrix};
 use ufss_flight::units;
@@ -21,29 +21,47 @@ pub const MAX_OUTPUTS: usize = 8;
 /// Largest number of identified parameters.
 pub const MAX_PARAMETERS: usize = 6;
 
-/// A model file that could not be used: the file, the key (dotted path) and why.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ModelError {
-    /// File name (or `<string>`).
-    pub file: String,
-    /// Dotted key, e.g. `parameters.A99`; empty for a syntax error (whose message carries the
-    /// line and column).
-    pub key: String,
-    /// What is wrong and what is allowed.
-    pub message: String,
+/// A model file that could not be used: every problem found, one line each
+/// ([`crate::files::FileError`]: `file:line: key: what; what is allowed`).
+pub type ModelError = FileError;
+
+/// One problem at `key` (dotted path, e.g. `parameters.A99`) of model file `file`.
+fn problem(file: &str, key: &str, message: String) -> ModelError {
+    FileError::one(file, None, key, message)
 }
 
-impl fmt::Display for ModelError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.key.is_empty() {
-            write!(f, "{}: {}", self.file, self.message)
+/// Every problem of one model file, gathered while the checks run on.
+struct Collect<'a> {
+    file: &'a str,
+    problems: Vec<Problem>,
+}
+
+impl Collect<'_> {
+    fn add(&mut self, key: &str, message: String) {
+        self.problems
+            .extend(problem(self.file, key, message).problems);
+    }
+    /// The value of a check, or `None` with its problems recorded.
+    fn take<T>(&mut self, r: Result<T, ModelError>) -> Option<T> {
+        match r {
+            Ok(v) => Some(v),
+            Err(e) => {
+                self.problems.extend(e.problems);
+                None
+            }
+        }
+    }
+    fn finish(self) -> Result<(), ModelError> {
+        if self.problems.is_empty() {
+            Ok(())
         } else {
-            write!(f, "{}: key `{}`: {}", self.file, self.key, self.message)
+            Err(FileError {
+                file: self.file.into(),
+                problems: self.problems,
+            })
         }
     }
 }
-
-impl std::error::Error for ModelError {}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -171,22 +189,21 @@ impl ModelSpec {
     /// Reads and validates a model file.
     pub fn from_file(path: &Path) -> Result<Self, ModelError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError {
-            file: file.clone(),
-            key: String::new(),
-            message: format!("cannot read: {e}"),
-        })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| FileError::unreadable(path, "model", &e))?;
         Self::from_str_named(&text, &file)
     }
 
     /// Parses and validates model text; `file` names it in messages.
     pub fn from_str_named(text: &str, file: &str) -> Result<Self, ModelError> {
-        let raw: RawModel = toml::from_str(text).map_err(|e| ModelError {
-            file: file.to_string(),
-            key: String::new(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
-        validate(raw, file)
+        let raw: RawModel = toml::from_str(text).map_err(|e| FileError::toml(file, text, &e))?;
+        validate(raw, file).map_err(|mut e| {
+            // Checks run on the parsed model: find each key's line in the text.
+            for p in &mut e.problems {
+                p.line = p.line.or_else(|| key_line(text, &p.key));
+            }
+            e.in_file_order()
+        })
     }
 
     /// Number of states.
@@ -251,11 +268,7 @@ impl ModelSpec {
     }
 
     fn err(&self, key: &str, message: String) -> ModelError {
-        ModelError {
-            file: self.file.clone(),
-            key: key.to_string(),
-            message,
-        }
+        problem(&self.file, key, message)
     }
 
     /// Allowed parameter names, for messages (`A11..A55, B11..B51`).
@@ -334,11 +347,7 @@ fn units_or_default(
     given: Option<Vec<String>>,
     n: usize,
 ) -> Result<Vec<String>, ModelError> {
-    let e = |message: String| ModelError {
-        file: file.to_string(),
-        key: key.to_string(),
-        message,
-    };
+    let e = |message: String| problem(file, key, message);
     let u = given.unwrap_or_else(|| vec!["1".to_string(); n]);
     if u.len() != n {
         return Err(e(format!(
@@ -359,11 +368,7 @@ fn units_or_default(
 }
 
 fn check_names(file: &str, key: &str, names: &[String], max: usize) -> Result<(), ModelError> {
-    let e = |message: String| ModelError {
-        file: file.to_string(),
-        key: key.to_string(),
-        message,
-    };
+    let e = |message: String| problem(file, key, message);
     if names.is_empty() || names.len() > max {
         return Err(e(format!(
             "between 1 and {max} names required, {} given",
@@ -392,11 +397,7 @@ fn check_matrix(
     cols: usize,
     what: &str,
 ) -> Result<(), ModelError> {
-    let e = |message: String| ModelError {
-        file: file.to_string(),
-        key: key.to_string(),
-        message,
-    };
+    let e = |message: String| problem(file, key, message);
     if m.len() != rows || m.iter().any(|r| r.len() != cols) {
         let shape: Vec<String> = m.iter().map(|r| r.len().to_string()).collect();
         return Err(e(format!(
@@ -418,32 +419,38 @@ fn check_matrix(
 }
 
 fn validate(raw: RawModel, file: &str) -> Result<ModelSpec, ModelError> {
-    let err = |key: &str, message: String| ModelError {
-        file: file.to_string(),
-        key: key.to_string(),
-        message,
+    let mut c = Collect {
+        file,
+        problems: Vec::new(),
     };
-    check_names(file, "states", &raw.states, MAX_STATES)?;
-    check_names(file, "inputs", &raw.inputs, MAX_INPUTS)?;
-    check_names(file, "outputs", &raw.outputs, MAX_OUTPUTS)?;
+    // Names, units and matrix shapes.
+    c.take(check_names(file, "states", &raw.states, MAX_STATES));
+    c.take(check_names(file, "inputs", &raw.inputs, MAX_INPUTS));
+    c.take(check_names(file, "outputs", &raw.outputs, MAX_OUTPUTS));
     let (nx, nu, nz) = (raw.states.len(), raw.inputs.len(), raw.outputs.len());
-    let state_units = units_or_default(file, "state_units", raw.state_units, nx)?;
-    let input_units = units_or_default(file, "input_units", raw.input_units, nu)?;
-    let output_units = units_or_default(file, "output_units", raw.output_units, nz)?;
-    check_matrix(file, "A", &raw.a, nx, nx, "states x states")?;
-    check_matrix(file, "B", &raw.b, nx, nu, "states x inputs")?;
-    check_matrix(file, "H", &raw.h, nz, nx, "outputs x states")?;
+    let mut units = |key: &str, given, n| {
+        c.take(units_or_default(file, key, given, n))
+            .unwrap_or_default()
+    };
+    let state_units = units("state_units", raw.state_units, nx);
+    let input_units = units("input_units", raw.input_units, nu);
+    let output_units = units("output_units", raw.output_units, nz);
+    c.take(check_matrix(file, "A", &raw.a, nx, nx, "states x states"));
+    c.take(check_matrix(file, "B", &raw.b, nx, nu, "states x inputs"));
+    c.take(check_matrix(file, "H", &raw.h, nz, nx, "outputs x states"));
+    // Noise.
     let mut process_noise = Vec::new();
     for (k, &v) in &raw.process_noise {
         let key = format!("process_noise.{k}");
         let Some(i) = raw.states.iter().position(|s| s == k) else {
-            return Err(err(
+            c.add(
                 &key,
                 format!("not a state; allowed: {}", raw.states.join(", ")),
-            ));
+            );
+            continue;
         };
         if !(v.is_finite() && v >= 0.0) {
-            return Err(err(&key, "must be a finite standard deviation >= 0".into()));
+            c.add(&key, "must be a finite standard deviation >= 0".into());
         }
         process_noise.push((i, v));
     }
@@ -452,61 +459,58 @@ fn validate(raw: RawModel, file: &str) -> Result<ModelSpec, ModelError> {
     for (k, &v) in &raw.measurement_noise {
         let key = format!("measurement_noise.{k}");
         let Some(i) = raw.outputs.iter().position(|s| s == k) else {
-            return Err(err(
+            c.add(
                 &key,
                 format!("not an output; allowed: {}", raw.outputs.join(", ")),
-            ));
+            );
+            continue;
         };
         if !(v.is_finite() && v > 0.0) {
-            return Err(err(&key, "must be a finite standard deviation > 0".into()));
+            c.add(&key, "must be a finite standard deviation > 0".into());
         }
         measurement_sigma[i] = v;
     }
-    if let Some(i) = measurement_sigma.iter().position(|v| v.is_nan()) {
-        return Err(err(
-            "measurement_noise",
-            format!(
-                "missing output `{}`; every output needs a sigma",
-                raw.outputs[i]
-            ),
-        ));
+    for (i, v) in measurement_sigma.iter().enumerate() {
+        if v.is_nan() {
+            c.add(
+                "measurement_noise",
+                format!(
+                    "missing output `{}`; every output needs a sigma",
+                    raw.outputs[i]
+                ),
+            );
+        }
     }
+    // Identifier settings.
     let id = &raw.identifier;
     if !(id.batch_s.is_finite() && id.batch_s > 0.0) {
-        return Err(err(
-            "identifier.batch_s",
-            "must be finite and > 0 (s)".into(),
-        ));
+        c.add("identifier.batch_s", "must be finite and > 0 (s)".into());
     }
     if !(1..=1000).contains(&id.fine_steps) {
-        return Err(err(
+        c.add(
             "identifier.fine_steps",
             "must be an integer in 1..=1000".into(),
-        ));
+        );
     }
     if let Some(g) = id.gate_sigma {
         if !(g.is_finite() && g > 0.0) {
-            return Err(err(
-                "identifier.gate_sigma",
-                "must be finite and > 0".into(),
-            ));
+            c.add("identifier.gate_sigma", "must be finite and > 0".into());
         }
     }
     let mut initial_state_sigma = vec![1.0; nx];
-    if let Some(m) = &id.initial_state_sigma {
-        for (k, &v) in m {
-            let key = format!("identifier.initial_state_sigma.{k}");
-            let Some(i) = raw.states.iter().position(|s| s == k) else {
-                return Err(err(
-                    &key,
-                    format!("not a state; allowed: {}", raw.states.join(", ")),
-                ));
-            };
-            if !(v.is_finite() && v > 0.0) {
-                return Err(err(&key, "must be finite and > 0".into()));
-            }
-            initial_state_sigma[i] = v;
+    for (k, &v) in id.initial_state_sigma.iter().flatten() {
+        let key = format!("identifier.initial_state_sigma.{k}");
+        let Some(i) = raw.states.iter().position(|s| s == k) else {
+            c.add(
+                &key,
+                format!("not a state; allowed: {}", raw.states.join(", ")),
+            );
+            continue;
+        };
+        if !(v.is_finite() && v > 0.0) {
+            c.add(&key, "must be finite and > 0".into());
         }
+        initial_state_sigma[i] = v;
     }
     let mut spec = ModelSpec {
         file: file.to_string(),
@@ -529,23 +533,29 @@ fn validate(raw: RawModel, file: &str) -> Result<ModelSpec, ModelError> {
         gate_sigma: id.gate_sigma,
         initial_state_sigma,
     };
+    // Parameters to identify.
     if raw.parameters.is_empty() || raw.parameters.len() > MAX_PARAMETERS {
-        return Err(err(
+        c.add(
             "parameters",
             format!(
                 "between 1 and {MAX_PARAMETERS} [parameters.<name>] tables required, {} given",
                 raw.parameters.len()
             ),
-        ));
+        );
     }
     for (name, p) in &raw.parameters {
         let key = format!("parameters.{name}");
-        let pe = check_parameter(&spec, &key, name, p.initial, p.sigma, p.tau_s)?;
+        let Some(pe) = c.take(check_parameter(
+            &spec, &key, name, p.initial, p.sigma, p.tau_s,
+        )) else {
+            continue;
+        };
         if spec.parameters.iter().any(|q| q.entry == pe.entry) {
-            return Err(err(&key, "names an entry already named".into()));
+            c.add(&key, "names an entry already named".into());
         }
         spec.parameters.push(pe);
     }
+    c.finish()?;
     Ok(spec)
 }
 
@@ -569,17 +579,49 @@ mod tests {
         let text = DEPTH.replace("batch_s = 5.0", "batch_s = 5.0\nbatch_size = 3");
         let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
         let s = e.to_string();
-        assert!(s.starts_with("m.toml: "), "{s}");
-        assert!(s.contains("batch_size") && s.contains("line"), "{s}");
+        let line = text
+            .lines()
+            .position(|l| l.starts_with("batch_size"))
+            .unwrap()
+            + 1;
+        assert!(
+            s.starts_with(&format!(
+                "m.toml:{line}: identifier.batch_size: unknown field"
+            )),
+            "{s}"
+        );
+        assert_eq!(s.lines().count(), 1, "one line: {s}");
         assert!(s.contains("fine_steps"), "lists what is allowed: {s}");
+    }
+
+    #[test]
+    fn every_problem_is_reported_one_line_each() {
+        let text = DEPTH
+            .replace("batch_s = 5.0", "batch_s = -5.0")
+            .replace("[parameters.A13]", "[parameters.B12]");
+        let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
+        let s = e.to_string();
+        let line_of = |pat: &str| text.lines().position(|l| l.starts_with(pat)).unwrap() + 1;
+        assert_eq!(s.lines().count(), 2, "{s}");
+        for (pat, key) in [
+            ("batch_s = -5.0", "identifier.batch_s"),
+            ("[parameters.B12]", "parameters.B12"),
+        ] {
+            let prefix = format!("m.toml:{}: {key}: ", line_of(pat));
+            assert!(
+                s.lines().any(|l| l.starts_with(&prefix)),
+                "{prefix:?} in {s}"
+            );
+        }
     }
 
     #[test]
     fn parameter_not_an_entry() {
         let text = DEPTH.replace("[parameters.A13]", "[parameters.B12]");
         let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
-        assert_eq!(e.key, "parameters.B12");
-        assert!(e.message.contains("B11..B51"), "{}", e.message);
+        let p = &e.problems[0];
+        assert_eq!(p.key, "parameters.B12");
+        assert!(p.message.contains("B11..B51"), "{}", p.message);
     }
 
     #[test]
@@ -589,16 +631,16 @@ mod tests {
             "B = [[2.534855], [0.0]]",
         );
         let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
-        assert_eq!(e.key, "B");
-        assert!(e.message.contains("5 x 1"), "{}", e.message);
+        assert_eq!(e.problems[0].key, "B");
+        assert!(e.problems[0].message.contains("5 x 1"), "{e}");
         let text = DEPTH.replace("pitch_rate = 0.05 }", "pitch_rat = 0.05 }");
         let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
-        assert_eq!(e.key, "measurement_noise.pitch_rat");
+        assert_eq!(e.problems[0].key, "measurement_noise.pitch_rat");
         let text = DEPTH.replace(
             "\"ft\", \"deg\", \"deg/s\"]",
             "\"ft\", \"deg\", \"furlong\"]",
         );
         let e = ModelSpec::from_str_named(&text, "m.toml").unwrap_err();
-        assert_eq!(e.key, "output_units");
+        assert_eq!(e.problems[0].key, "output_units");
     }
 }
