@@ -159,9 +159,9 @@ def test_cli_bad_log_exits_2_and_writes_nothing(
 def test_cli_bad_model_names_key(run_cli, log_csv: Path, tmp_path: Path, capsys) -> None:
     text = MODEL.read_text()
     cases = [
-        (text.replace("gate_sigma = 4.0", "gate_sigma = 4.0\ngate = 3"), ["unknown field `gate`", "line"]),
+        (text.replace("gate_sigma = 4.0", "gate_sigma = 4.0\ngate = 3"), ["unknown field `gate`", ": identifier.gate: unknown field"]),
         (text.replace("[parameters.A13]", "[parameters.A16]"), ["parameters.A16", "not an entry"]),
-        (text.replace("[0.0, 0.0, 0.0, 0.0, 1.0],\n  [0.0, 0.0, 1.0", "[0.0, 0.0, 1.0], \n  [0.0, 0.0, 1.0"), ["`H`", "3 x 5"]),
+        (text.replace("[0.0, 0.0, 0.0, 0.0, 1.0],\n  [0.0, 0.0, 1.0", "[0.0, 0.0, 1.0], \n  [0.0, 0.0, 1.0"), [": H: ", "3 x 5"]),
     ]
     for i, (t, needles) in enumerate(cases):
         m = tmp_path / f"m{i}.toml"

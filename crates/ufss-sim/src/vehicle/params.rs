@@ -436,6 +436,504 @@ impl<'a> Check<'a> {
     }
 }
 
+/// The added-mass matrix M_A in CO (symmetric; Fossen 2021, eq. (6.33)).
+fn added_mass_matrix(a: &AddedMassFile) -> M6 {
+    let mut m_a = [[0.0; 6]; 6];
+    m_a[0][0] = a.surge_kg;
+    m_a[1][1] = a.sway_kg;
+    m_a[2][2] = a.heave_kg;
+    m_a[3][3] = a.roll_kg_m2;
+    m_a[4][4] = a.pitch_kg_m2;
+    m_a[5][5] = a.yaw_kg_m2;
+    m_a[1][5] = a.sway_yaw_kg_m;
+    m_a[5][1] = a.sway_yaw_kg_m;
+    m_a[2][4] = a.heave_pitch_kg_m;
+    m_a[4][2] = a.heave_pitch_kg_m;
+    m_a
+}
+
+/// Hull strips (body x of the centre, width, diameter), nose to tail with the diameter
+/// interpolated in the profile: midpoints, or Fossen's end points when `endpoints`.
+fn hull_strips(h: &HullFile, endpoints: bool) -> Vec<(f64, f64, f64)> {
+    let xs: Vec<f64> = h.profile_x_m.iter().rev().copied().collect();
+    let ds: Vec<f64> = h.profile_diameter_m.iter().rev().copied().collect();
+    let x_nose = h.profile_x_m[0];
+    let x_tail = *h.profile_x_m.last().unwrap_or(&x_nose);
+    let n = h.strips;
+    let dx = (x_nose - x_tail) / n as f64;
+    if endpoints {
+        (0..=n)
+            .map(|i| {
+                let x = x_tail + i as f64 * dx;
+                (x, dx, super::math::interp(&xs, &ds, x))
+            })
+            .collect()
+    } else {
+        (0..n)
+            .map(|i| {
+                let x = x_tail + (i as f64 + 0.5) * dx;
+                (x, dx, super::math::interp(&xs, &ds, x))
+            })
+            .collect()
+    }
+}
+
+/// Checks the hull: dimensions, profile, strips, cross-flow and compressibility.
+fn check_hull(c: &Check<'_>, file: &VehicleFile) -> Planes {
+    let h = &file.hull;
+    c.positive("hull.length_m", h.length_m, 1000.0, "m");
+    c.positive(
+        "hull.max_diameter_m",
+        h.max_diameter_m,
+        h.length_m,
+        "m (at most hull.length_m)",
+    );
+    c.positive(
+        "hull.volume_m3",
+        h.volume_m3,
+        h.length_m * h.max_diameter_m.powi(2),
+        "m^3 (at most length x diameter^2)",
+    );
+    if h.profile_x_m.len() < 2 || h.profile_x_m.len() != h.profile_diameter_m.len() {
+        c.add(
+            "hull.profile_diameter_m",
+            format!(
+                "needs the same number of entries as hull.profile_x_m (at least 2); got {} and {}",
+                h.profile_diameter_m.len(),
+                h.profile_x_m.len()
+            ),
+        );
+    }
+    for w in h.profile_x_m.windows(2) {
+        if w[1] >= w[0] {
+            c.add(
+                "hull.profile_x_m",
+                "stations must be strictly decreasing (nose first, body x forward positive)",
+            );
+            break;
+        }
+    }
+    for (i, &d) in h.profile_diameter_m.iter().enumerate() {
+        c.range(
+            &format!("hull.profile_diameter_m[{i}]"),
+            d,
+            0.0,
+            h.max_diameter_m * 1.0001,
+            "m (0 to hull.max_diameter_m)",
+        );
+    }
+    if !(2..=200).contains(&h.strips) {
+        c.add(
+            "hull.strips",
+            format!("value {} is out of range; allowed [2, 200]", h.strips),
+        );
+    }
+    c.range("hull.crossflow_cd", h.crossflow_cd, 0.0, 3.0, "");
+    let crossflow_planes = match c.choice(
+        "hull.crossflow_planes",
+        &h.crossflow_planes,
+        &["both", "horizontal"],
+    ) {
+        "both" => Planes::Both,
+        _ => Planes::Horizontal,
+    };
+    c.range(
+        "hull.compressibility_per_pa",
+        h.compressibility_per_pa,
+        0.0,
+        1e-8,
+        "1/Pa",
+    );
+    c.range(
+        "hull.thermal_expansion_per_k",
+        h.thermal_expansion_per_k,
+        -1e-3,
+        1e-3,
+        "1/K",
+    );
+    c.range(
+        "hull.reference_temperature_c",
+        h.reference_temperature_c,
+        -5.0,
+        40.0,
+        "deg C",
+    );
+    crossflow_planes
+}
+
+/// Checks the mass: mass, inertia, CG below CB, and the buoyancy balance.
+fn check_mass(c: &Check<'_>, file: &VehicleFile) -> () {
+    let h = &file.hull;
+    let m = &file.mass;
+    c.positive("mass.mass_kg", m.mass_kg, 1e7, "kg");
+    c.range(
+        "mass.reference_density_kg_m3",
+        m.reference_density_kg_m3,
+        super::ocean::DENSITY_RANGE.0,
+        super::ocean::DENSITY_RANGE.1,
+        "kg/m^3",
+    );
+    for (i, v) in m.inertia_kg_m2.iter().enumerate() {
+        c.positive(&format!("mass.inertia_kg_m2[{i}]"), *v, 1e9, "kg m^2");
+    }
+    let [ix, iy, iz] = m.inertia_kg_m2;
+    if ix + iy < iz || iy + iz < ix || ix + iz < iy {
+        c.add(
+            "mass.inertia_kg_m2",
+            "principal moments violate the triangle inequality (Ix + Iy >= Iz etc.)",
+        );
+    }
+    for (k, r) in [("mass.cg_m", m.cg_m), ("mass.cb_m", m.cb_m)] {
+        for (i, v) in r.iter().enumerate() {
+            c.range(
+                &format!("{k}[{i}]"),
+                *v,
+                -0.5 * h.length_m,
+                0.5 * h.length_m,
+                "m (within half the hull length of CO)",
+            );
+        }
+    }
+    if m.cg_m[2] <= m.cb_m[2] {
+        c.add("mass.cg_m", format!(
+            "the CG must be below the CB for roll stability: cg_m[2] = {} must exceed cb_m[2] = {} (z down)",
+            m.cg_m[2], m.cb_m[2]
+        ));
+    }
+    let displacement = m.reference_density_kg_m3 * h.volume_m3 * G;
+    let residual = displacement - m.mass_kg * G - m.net_buoyancy_n;
+    if residual.abs() > BUOYANCY_TOLERANCE * displacement {
+        c.add("mass.net_buoyancy_n", format!(
+            "inconsistent with volume and mass: rho V g - m g = {:.1} N but net_buoyancy_n = {:.1} N; \
+             allowed difference {:.1} N ({}% of the displacement)",
+            displacement - m.mass_kg * G,
+            m.net_buoyancy_n,
+            BUOYANCY_TOLERANCE * displacement,
+            BUOYANCY_TOLERANCE * 100.0
+        ));
+    }
+}
+
+/// Checks the added mass: the diagonal terms and the Coriolis form (true: Fossen-pruned).
+fn check_added_mass(c: &Check<'_>, file: &VehicleFile) -> bool {
+    let h = &file.hull;
+    let m = &file.mass;
+    let a = &file.added_mass;
+    for (k, v, unit) in [
+        ("added_mass.surge_kg", a.surge_kg, "kg"),
+        ("added_mass.sway_kg", a.sway_kg, "kg"),
+        ("added_mass.heave_kg", a.heave_kg, "kg"),
+        ("added_mass.roll_kg_m2", a.roll_kg_m2, "kg m^2"),
+        ("added_mass.pitch_kg_m2", a.pitch_kg_m2, "kg m^2"),
+        ("added_mass.yaw_kg_m2", a.yaw_kg_m2, "kg m^2"),
+    ] {
+        c.range(
+            k,
+            v,
+            0.0,
+            10.0 * m.mass_kg.max(1.0) * h.length_m.powi(2).max(1.0),
+            unit,
+        );
+    }
+    let ca_pruned = c.choice(
+        "added_mass.coriolis",
+        &a.coriolis,
+        &["full", "fossen_pruned"],
+    ) == "fossen_pruned";
+    ca_pruned
+}
+
+/// Checks the damping: linear, fading and quadratic roll terms, none adding energy.
+fn check_damping(c: &Check<'_>, file: &VehicleFile) -> () {
+    let d = &file.damping;
+    for (i, v) in d.linear.iter().enumerate() {
+        c.range(
+            &format!("damping.linear[{i}]"),
+            *v,
+            0.0,
+            1e9,
+            "(SI, non-negative: damping may not add energy)",
+        );
+    }
+    c.range(
+        "damping.linear_fade_per_m_s",
+        d.linear_fade_per_m_s,
+        0.0,
+        100.0,
+        "1/(m/s)",
+    );
+    c.range(
+        "damping.roll_quadratic",
+        d.roll_quadratic,
+        0.0,
+        1e9,
+        "N m s^2/rad^2",
+    );
+}
+
+/// Checks the hull lift: area, slopes, drag, planes.
+fn check_lift(c: &Check<'_>, file: &VehicleFile) -> Planes {
+    let h = &file.hull;
+    let l = &file.lift;
+    c.range("lift.area_m2", l.area_m2, 0.0, 1e4, "m^2");
+    c.range(
+        "lift.cl_alpha_per_rad",
+        l.cl_alpha_per_rad,
+        0.0,
+        10.0,
+        "1/rad",
+    );
+    if let Some(v) = l.cl_alpha_vertical_per_rad {
+        c.range("lift.cl_alpha_vertical_per_rad", v, 0.0, 10.0, "1/rad");
+    }
+    c.range("lift.cd0", l.cd0, 0.0, 2.0, "");
+    c.positive("lift.aspect_ratio", l.aspect_ratio, 100.0, "");
+    c.positive("lift.oswald", l.oswald, 1.0, "");
+    c.range("lift.x_m", l.x_m, -0.5 * h.length_m, 0.5 * h.length_m, "m");
+    let lift_planes = match c.choice("lift.planes", &l.planes, &["both", "vertical"]) {
+        "both" => Planes::Both,
+        _ => Planes::Vertical,
+    };
+    lift_planes
+}
+
+/// Checks the fins: the four named surfaces, their sections and geometry.
+fn check_fins(c: &Check<'_>, file: &VehicleFile) -> Vec<Fin> {
+    let h = &file.hull;
+    if file.fin.len() != 4 {
+        c.add(
+            "fin",
+            format!(
+                "exactly four [[fin]] tables are needed ({}); got {}",
+                FIN_NAMES.join(", "),
+                file.fin.len()
+            ),
+        );
+    }
+    let mut fins: Vec<Fin> = Vec::with_capacity(4);
+    for (i, want) in FIN_NAMES.iter().enumerate() {
+        let Some(f) = file.fin.iter().find(|f| f.name == *want) else {
+            c.add(
+                &format!("fin[{i}].name"),
+                format!(
+                    "no fin named \"{want}\"; the four fins must be named {}",
+                    FIN_NAMES.join(", ")
+                ),
+            );
+            continue;
+        };
+        let k = |s: &str| format!("fin[name=\"{want}\"].{s}");
+        c.range(&k("area_m2"), f.area_m2, 0.0, 1e3, "m^2");
+        c.range(
+            &k("cl_alpha_per_rad"),
+            f.cl_alpha_per_rad,
+            0.0,
+            2.0 * std::f64::consts::PI,
+            "1/rad",
+        );
+        c.range(&k("cd0"), f.cd0, 0.0, 2.0, "");
+        c.range(
+            &k("deflection_effectiveness"),
+            f.deflection_effectiveness,
+            0.0,
+            1.0,
+            "",
+        );
+        c.range(&k("stall_deg"), f.stall_deg, 1.0, 89.0, "deg");
+        c.positive(&k("max_deflection_deg"), f.max_deflection_deg, 90.0, "deg");
+        c.positive(&k("max_rate_deg_s"), f.max_rate_deg_s, 1e4, "deg/s");
+        c.range(&k("time_constant_s"), f.time_constant_s, 0.0, 100.0, "s");
+        for (j, v) in f.position_m.iter().enumerate() {
+            c.range(
+                &k(&format!("position_m[{j}]")),
+                *v,
+                -h.length_m,
+                h.length_m,
+                "m",
+            );
+        }
+        let flow = match c.choice(&k("flow_model"), &f.flow_model, &["local", "fossen"]) {
+            "local" => FinFlow::Local,
+            _ => FinFlow::Fossen,
+        };
+        let rudder = want.ends_with("rudder");
+        // Span direction: from the axis out through the fin; on the axis, by kind.
+        let (py, pz) = (f.position_m[1], f.position_m[2]);
+        let rr = (py * py + pz * pz).sqrt();
+        let span: V3 = if rr > 1e-9 {
+            [0.0, py / rr, pz / rr]
+        } else if rudder {
+            if *want == "upper_rudder" {
+                [0.0, 0.0, -1.0]
+            } else {
+                [0.0, 0.0, 1.0]
+            }
+        } else if *want == "starboard_elevator" {
+            [0.0, 1.0, 0.0]
+        } else {
+            [0.0, -1.0, 0.0]
+        };
+        let normal = cross([1.0, 0.0, 0.0], span);
+        // Positive rudder: force to port (-y) at the tail, i.e. positive (starboard) yaw
+        // moment; positive elevator ("up", trailing edge up): downward force, nose up.
+        let want_dir: V3 = if rudder {
+            [0.0, -1.0, 0.0]
+        } else {
+            [0.0, 0.0, 1.0]
+        };
+        let s = super::math::dot(normal, want_dir);
+        if s.abs() < 0.5 {
+            c.add(
+                &k("position_m"),
+                format!(
+                "a {} must stand {}; its position gives a fin plane that cannot produce that force",
+                if rudder { "rudder" } else { "elevator" },
+                if rudder { "vertically (y = 0)" } else { "horizontally (z = 0)" }
+            ),
+            );
+            continue;
+        }
+        fins.push(Fin {
+            name: want.to_string(),
+            r: f.position_m,
+            normal,
+            sign: s.signum(),
+            area: f.area_m2,
+            cl_alpha: f.cl_alpha_per_rad,
+            cd0: f.cd0,
+            effectiveness: f.deflection_effectiveness,
+            stall: f.stall_deg.to_radians(),
+            max_deflection: f.max_deflection_deg.to_radians(),
+            max_rate: f.max_rate_deg_s.to_radians(),
+            time_constant: f.time_constant_s,
+            flow,
+        });
+    }
+    fins
+}
+
+/// Checks the propeller: open-water coefficients, limits and lags.
+fn check_propeller(c: &Check<'_>, file: &VehicleFile) -> () {
+    let h = &file.hull;
+    let p = &file.propeller;
+    c.positive(
+        "propeller.diameter_m",
+        p.diameter_m,
+        h.max_diameter_m * 2.0,
+        "m",
+    );
+    c.range("propeller.kt0", p.kt0, 0.0, 2.0, "");
+    c.range(
+        "propeller.kt_slope",
+        p.kt_slope,
+        -5.0,
+        0.0,
+        "(dKT/dJ, non-positive)",
+    );
+    c.range("propeller.kq0", p.kq0, 0.0, 1.0, "");
+    c.range(
+        "propeller.kq_slope",
+        p.kq_slope,
+        -2.0,
+        0.0,
+        "(dKQ/dJ, non-positive)",
+    );
+    c.range("propeller.wake_fraction", p.wake_fraction, 0.0, 0.6, "");
+    c.range(
+        "propeller.thrust_deduction",
+        p.thrust_deduction,
+        0.0,
+        0.5,
+        "",
+    );
+    c.range(
+        "propeller.roll_torque_factor",
+        p.roll_torque_factor,
+        -1.0,
+        1.0,
+        "",
+    );
+    c.positive("propeller.max_rpm", p.max_rpm, 1e5, "rpm");
+    c.positive("propeller.max_power_w", p.max_power_w, 1e8, "W");
+    c.range(
+        "propeller.time_constant_s",
+        p.time_constant_s,
+        0.0,
+        100.0,
+        "s",
+    );
+    c.positive("propeller.max_rate_rpm_s", p.max_rate_rpm_s, 1e6, "rpm/s");
+}
+
+/// Checks the ballast tank, trim mass and battery, when fitted.
+fn check_stores(c: &Check<'_>, file: &VehicleFile) -> () {
+    let h = &file.hull;
+    let m = &file.mass;
+    if let Some(b) = &file.ballast {
+        c.range(
+            "ballast.capacity_kg",
+            b.capacity_kg,
+            0.0,
+            m.mass_kg,
+            "kg (at most the vehicle mass)",
+        );
+        c.range(
+            "ballast.nominal_kg",
+            b.nominal_kg,
+            0.0,
+            b.capacity_kg,
+            "kg (0 to ballast.capacity_kg)",
+        );
+        c.positive("ballast.pump_rate_kg_s", b.pump_rate_kg_s, 1e4, "kg/s");
+        for (j, v) in b.position_m.iter().enumerate() {
+            c.range(
+                &format!("ballast.position_m[{j}]"),
+                *v,
+                -0.5 * h.length_m,
+                0.5 * h.length_m,
+                "m",
+            );
+        }
+    }
+    if let Some(t) = &file.trim_mass {
+        c.range(
+            "trim_mass.mass_kg",
+            t.mass_kg,
+            0.0,
+            0.5 * m.mass_kg,
+            "kg (at most half the vehicle mass)",
+        );
+        c.range(
+            "trim_mass.travel_m[0]",
+            t.travel_m[0],
+            -h.length_m,
+            0.0,
+            "m (aft limit, <= 0)",
+        );
+        c.range(
+            "trim_mass.travel_m[1]",
+            t.travel_m[1],
+            0.0,
+            h.length_m,
+            "m (forward limit, >= 0)",
+        );
+        c.positive("trim_mass.rate_m_s", t.rate_m_s, 100.0, "m/s");
+    }
+    if let Some(bt) = &file.battery {
+        c.positive("battery.capacity_wh", bt.capacity_wh, 1e9, "Wh");
+        c.range("battery.hotel_power_w", bt.hotel_power_w, 0.0, 1e7, "W");
+        c.positive("battery.motor_efficiency", bt.motor_efficiency, 1.0, "");
+        c.range(
+            "battery.peukert_exponent",
+            bt.peukert_exponent,
+            1.0,
+            1.6,
+            "",
+        );
+        c.positive("battery.rated_power_w", bt.rated_power_w, 1e8, "W");
+    }
+}
+
 impl VehicleParams {
     /// Parse and validate vehicle TOML text; `source` names the file in error messages.
     pub fn from_toml_str(text: &str, source: &Path) -> Result<Self, VehicleFileError> {
@@ -462,422 +960,18 @@ impl VehicleParams {
         text: Option<&str>,
     ) -> Result<Self, VehicleFileError> {
         let c = Check::new(source, text);
+        // Each part of the file in turn; every problem is collected.
+        let crossflow_planes = check_hull(&c, &file);
+        check_mass(&c, &file);
+        let ca_pruned = check_added_mass(&c, &file);
+        check_damping(&c, &file);
+        let lift_planes = check_lift(&c, &file);
+        let fins = check_fins(&c, &file);
+        check_propeller(&c, &file);
+        check_stores(&c, &file);
         let h = &file.hull;
-        c.positive("hull.length_m", h.length_m, 1000.0, "m");
-        c.positive(
-            "hull.max_diameter_m",
-            h.max_diameter_m,
-            h.length_m,
-            "m (at most hull.length_m)",
-        );
-        c.positive(
-            "hull.volume_m3",
-            h.volume_m3,
-            h.length_m * h.max_diameter_m.powi(2),
-            "m^3 (at most length x diameter^2)",
-        );
-        if h.profile_x_m.len() < 2 || h.profile_x_m.len() != h.profile_diameter_m.len() {
-            c.add("hull.profile_diameter_m",
-                format!(
-                    "needs the same number of entries as hull.profile_x_m (at least 2); got {} and {}",
-                    h.profile_diameter_m.len(),
-                    h.profile_x_m.len()
-                ),
-            );
-        }
-        for w in h.profile_x_m.windows(2) {
-            if w[1] >= w[0] {
-                c.add(
-                    "hull.profile_x_m",
-                    "stations must be strictly decreasing (nose first, body x forward positive)",
-                );
-                break;
-            }
-        }
-        for (i, &d) in h.profile_diameter_m.iter().enumerate() {
-            c.range(
-                &format!("hull.profile_diameter_m[{i}]"),
-                d,
-                0.0,
-                h.max_diameter_m * 1.0001,
-                "m (0 to hull.max_diameter_m)",
-            );
-        }
-        if !(2..=200).contains(&h.strips) {
-            c.add(
-                "hull.strips",
-                format!("value {} is out of range; allowed [2, 200]", h.strips),
-            );
-        }
-        c.range("hull.crossflow_cd", h.crossflow_cd, 0.0, 3.0, "");
-        let crossflow_planes = match c.choice(
-            "hull.crossflow_planes",
-            &h.crossflow_planes,
-            &["both", "horizontal"],
-        ) {
-            "both" => Planes::Both,
-            _ => Planes::Horizontal,
-        };
-        c.range(
-            "hull.compressibility_per_pa",
-            h.compressibility_per_pa,
-            0.0,
-            1e-8,
-            "1/Pa",
-        );
-        c.range(
-            "hull.thermal_expansion_per_k",
-            h.thermal_expansion_per_k,
-            -1e-3,
-            1e-3,
-            "1/K",
-        );
-        c.range(
-            "hull.reference_temperature_c",
-            h.reference_temperature_c,
-            -5.0,
-            40.0,
-            "deg C",
-        );
-
         let m = &file.mass;
-        c.positive("mass.mass_kg", m.mass_kg, 1e7, "kg");
-        c.range(
-            "mass.reference_density_kg_m3",
-            m.reference_density_kg_m3,
-            super::ocean::DENSITY_RANGE.0,
-            super::ocean::DENSITY_RANGE.1,
-            "kg/m^3",
-        );
-        for (i, v) in m.inertia_kg_m2.iter().enumerate() {
-            c.positive(&format!("mass.inertia_kg_m2[{i}]"), *v, 1e9, "kg m^2");
-        }
-        let [ix, iy, iz] = m.inertia_kg_m2;
-        if ix + iy < iz || iy + iz < ix || ix + iz < iy {
-            c.add(
-                "mass.inertia_kg_m2",
-                "principal moments violate the triangle inequality (Ix + Iy >= Iz etc.)",
-            );
-        }
-        for (k, r) in [("mass.cg_m", m.cg_m), ("mass.cb_m", m.cb_m)] {
-            for (i, v) in r.iter().enumerate() {
-                c.range(
-                    &format!("{k}[{i}]"),
-                    *v,
-                    -0.5 * h.length_m,
-                    0.5 * h.length_m,
-                    "m (within half the hull length of CO)",
-                );
-            }
-        }
-        if m.cg_m[2] <= m.cb_m[2] {
-            c.add("mass.cg_m", format!(
-                "the CG must be below the CB for roll stability: cg_m[2] = {} must exceed cb_m[2] = {} (z down)",
-                m.cg_m[2], m.cb_m[2]
-            ));
-        }
-        let displacement = m.reference_density_kg_m3 * h.volume_m3 * G;
-        let residual = displacement - m.mass_kg * G - m.net_buoyancy_n;
-        if residual.abs() > BUOYANCY_TOLERANCE * displacement {
-            c.add("mass.net_buoyancy_n", format!(
-                "inconsistent with volume and mass: rho V g - m g = {:.1} N but net_buoyancy_n = {:.1} N; \
-                 allowed difference {:.1} N ({}% of the displacement)",
-                displacement - m.mass_kg * G,
-                m.net_buoyancy_n,
-                BUOYANCY_TOLERANCE * displacement,
-                BUOYANCY_TOLERANCE * 100.0
-            ));
-        }
-
         let a = &file.added_mass;
-        for (k, v, unit) in [
-            ("added_mass.surge_kg", a.surge_kg, "kg"),
-            ("added_mass.sway_kg", a.sway_kg, "kg"),
-            ("added_mass.heave_kg", a.heave_kg, "kg"),
-            ("added_mass.roll_kg_m2", a.roll_kg_m2, "kg m^2"),
-            ("added_mass.pitch_kg_m2", a.pitch_kg_m2, "kg m^2"),
-            ("added_mass.yaw_kg_m2", a.yaw_kg_m2, "kg m^2"),
-        ] {
-            c.range(
-                k,
-                v,
-                0.0,
-                10.0 * m.mass_kg.max(1.0) * h.length_m.powi(2).max(1.0),
-                unit,
-            );
-        }
-        let ca_pruned = c.choice(
-            "added_mass.coriolis",
-            &a.coriolis,
-            &["full", "fossen_pruned"],
-        ) == "fossen_pruned";
-
-        let d = &file.damping;
-        for (i, v) in d.linear.iter().enumerate() {
-            c.range(
-                &format!("damping.linear[{i}]"),
-                *v,
-                0.0,
-                1e9,
-                "(SI, non-negative: damping may not add energy)",
-            );
-        }
-        c.range(
-            "damping.linear_fade_per_m_s",
-            d.linear_fade_per_m_s,
-            0.0,
-            100.0,
-            "1/(m/s)",
-        );
-        c.range(
-            "damping.roll_quadratic",
-            d.roll_quadratic,
-            0.0,
-            1e9,
-            "N m s^2/rad^2",
-        );
-
-        let l = &file.lift;
-        c.range("lift.area_m2", l.area_m2, 0.0, 1e4, "m^2");
-        c.range(
-            "lift.cl_alpha_per_rad",
-            l.cl_alpha_per_rad,
-            0.0,
-            10.0,
-            "1/rad",
-        );
-        if let Some(v) = l.cl_alpha_vertical_per_rad {
-            c.range("lift.cl_alpha_vertical_per_rad", v, 0.0, 10.0, "1/rad");
-        }
-        c.range("lift.cd0", l.cd0, 0.0, 2.0, "");
-        c.positive("lift.aspect_ratio", l.aspect_ratio, 100.0, "");
-        c.positive("lift.oswald", l.oswald, 1.0, "");
-        c.range("lift.x_m", l.x_m, -0.5 * h.length_m, 0.5 * h.length_m, "m");
-        let lift_planes = match c.choice("lift.planes", &l.planes, &["both", "vertical"]) {
-            "both" => Planes::Both,
-            _ => Planes::Vertical,
-        };
-
-        if file.fin.len() != 4 {
-            c.add(
-                "fin",
-                format!(
-                    "exactly four [[fin]] tables are needed ({}); got {}",
-                    FIN_NAMES.join(", "),
-                    file.fin.len()
-                ),
-            );
-        }
-        let mut fins: Vec<Fin> = Vec::with_capacity(4);
-        for (i, want) in FIN_NAMES.iter().enumerate() {
-            let Some(f) = file.fin.iter().find(|f| f.name == *want) else {
-                c.add(
-                    &format!("fin[{i}].name"),
-                    format!(
-                        "no fin named \"{want}\"; the four fins must be named {}",
-                        FIN_NAMES.join(", ")
-                    ),
-                );
-                continue;
-            };
-            let k = |s: &str| format!("fin[name=\"{want}\"].{s}");
-            c.range(&k("area_m2"), f.area_m2, 0.0, 1e3, "m^2");
-            c.range(
-                &k("cl_alpha_per_rad"),
-                f.cl_alpha_per_rad,
-                0.0,
-                2.0 * std::f64::consts::PI,
-                "1/rad",
-            );
-            c.range(&k("cd0"), f.cd0, 0.0, 2.0, "");
-            c.range(
-                &k("deflection_effectiveness"),
-                f.deflection_effectiveness,
-                0.0,
-                1.0,
-                "",
-            );
-            c.range(&k("stall_deg"), f.stall_deg, 1.0, 89.0, "deg");
-            c.positive(&k("max_deflection_deg"), f.max_deflection_deg, 90.0, "deg");
-            c.positive(&k("max_rate_deg_s"), f.max_rate_deg_s, 1e4, "deg/s");
-            c.range(&k("time_constant_s"), f.time_constant_s, 0.0, 100.0, "s");
-            for (j, v) in f.position_m.iter().enumerate() {
-                c.range(
-                    &k(&format!("position_m[{j}]")),
-                    *v,
-                    -h.length_m,
-                    h.length_m,
-                    "m",
-                );
-            }
-            let flow = match c.choice(&k("flow_model"), &f.flow_model, &["local", "fossen"]) {
-                "local" => FinFlow::Local,
-                _ => FinFlow::Fossen,
-            };
-            let rudder = want.ends_with("rudder");
-            // Span direction: from the axis out through the fin; on the axis, by kind.
-            let (py, pz) = (f.position_m[1], f.position_m[2]);
-            let rr = (py * py + pz * pz).sqrt();
-            let span: V3 = if rr > 1e-9 {
-                [0.0, py / rr, pz / rr]
-            } else if rudder {
-                if *want == "upper_rudder" {
-                    [0.0, 0.0, -1.0]
-                } else {
-                    [0.0, 0.0, 1.0]
-                }
-            } else if *want == "starboard_elevator" {
-                [0.0, 1.0, 0.0]
-            } else {
-                [0.0, -1.0, 0.0]
-            };
-            let normal = cross([1.0, 0.0, 0.0], span);
-            // Positive rudder: force to port (-y) at the tail, i.e. positive (starboard) yaw
-            // moment; positive elevator ("up", trailing edge up): downward force, nose up.
-            let want_dir: V3 = if rudder {
-                [0.0, -1.0, 0.0]
-            } else {
-                [0.0, 0.0, 1.0]
-            };
-            let s = super::math::dot(normal, want_dir);
-            if s.abs() < 0.5 {
-                c.add(&k("position_m"), format!(
-                    "a {} must stand {}; its position gives a fin plane that cannot produce that force",
-                    if rudder { "rudder" } else { "elevator" },
-                    if rudder { "vertically (y = 0)" } else { "horizontally (z = 0)" }
-                ));
-                continue;
-            }
-            fins.push(Fin {
-                name: want.to_string(),
-                r: f.position_m,
-                normal,
-                sign: s.signum(),
-                area: f.area_m2,
-                cl_alpha: f.cl_alpha_per_rad,
-                cd0: f.cd0,
-                effectiveness: f.deflection_effectiveness,
-                stall: f.stall_deg.to_radians(),
-                max_deflection: f.max_deflection_deg.to_radians(),
-                max_rate: f.max_rate_deg_s.to_radians(),
-                time_constant: f.time_constant_s,
-                flow,
-            });
-        }
-
-        let p = &file.propeller;
-        c.positive(
-            "propeller.diameter_m",
-            p.diameter_m,
-            h.max_diameter_m * 2.0,
-            "m",
-        );
-        c.range("propeller.kt0", p.kt0, 0.0, 2.0, "");
-        c.range(
-            "propeller.kt_slope",
-            p.kt_slope,
-            -5.0,
-            0.0,
-            "(dKT/dJ, non-positive)",
-        );
-        c.range("propeller.kq0", p.kq0, 0.0, 1.0, "");
-        c.range(
-            "propeller.kq_slope",
-            p.kq_slope,
-            -2.0,
-            0.0,
-            "(dKQ/dJ, non-positive)",
-        );
-        c.range("propeller.wake_fraction", p.wake_fraction, 0.0, 0.6, "");
-        c.range(
-            "propeller.thrust_deduction",
-            p.thrust_deduction,
-            0.0,
-            0.5,
-            "",
-        );
-        c.range(
-            "propeller.roll_torque_factor",
-            p.roll_torque_factor,
-            -1.0,
-            1.0,
-            "",
-        );
-        c.positive("propeller.max_rpm", p.max_rpm, 1e5, "rpm");
-        c.positive("propeller.max_power_w", p.max_power_w, 1e8, "W");
-        c.range(
-            "propeller.time_constant_s",
-            p.time_constant_s,
-            0.0,
-            100.0,
-            "s",
-        );
-        c.positive("propeller.max_rate_rpm_s", p.max_rate_rpm_s, 1e6, "rpm/s");
-
-        if let Some(b) = &file.ballast {
-            c.range(
-                "ballast.capacity_kg",
-                b.capacity_kg,
-                0.0,
-                m.mass_kg,
-                "kg (at most the vehicle mass)",
-            );
-            c.range(
-                "ballast.nominal_kg",
-                b.nominal_kg,
-                0.0,
-                b.capacity_kg,
-                "kg (0 to ballast.capacity_kg)",
-            );
-            c.positive("ballast.pump_rate_kg_s", b.pump_rate_kg_s, 1e4, "kg/s");
-            for (j, v) in b.position_m.iter().enumerate() {
-                c.range(
-                    &format!("ballast.position_m[{j}]"),
-                    *v,
-                    -0.5 * h.length_m,
-                    0.5 * h.length_m,
-                    "m",
-                );
-            }
-        }
-        if let Some(t) = &file.trim_mass {
-            c.range(
-                "trim_mass.mass_kg",
-                t.mass_kg,
-                0.0,
-                0.5 * m.mass_kg,
-                "kg (at most half the vehicle mass)",
-            );
-            c.range(
-                "trim_mass.travel_m[0]",
-                t.travel_m[0],
-                -h.length_m,
-                0.0,
-                "m (aft limit, <= 0)",
-            );
-            c.range(
-                "trim_mass.travel_m[1]",
-                t.travel_m[1],
-                0.0,
-                h.length_m,
-                "m (forward limit, >= 0)",
-            );
-            c.positive("trim_mass.rate_m_s", t.rate_m_s, 100.0, "m/s");
-        }
-        if let Some(bt) = &file.battery {
-            c.positive("battery.capacity_wh", bt.capacity_wh, 1e9, "Wh");
-            c.range("battery.hotel_power_w", bt.hotel_power_w, 0.0, 1e7, "W");
-            c.positive("battery.motor_efficiency", bt.motor_efficiency, 1.0, "");
-            c.range(
-                "battery.peukert_exponent",
-                bt.peukert_exponent,
-                1.0,
-                1.6,
-                "",
-            );
-            c.positive("battery.rated_power_w", bt.rated_power_w, 1e8, "W");
-        }
-
         let endpoints = c.choice(
             "hull.strip_rule",
             &h.strip_rule,
@@ -886,42 +980,9 @@ impl VehicleParams {
         // Every check done: refuse the file with all its problems, or derive the model.
         c.finish()?;
 
-        // Added-mass matrix in CO (symmetric).
-        let mut m_a = [[0.0; 6]; 6];
-        m_a[0][0] = a.surge_kg;
-        m_a[1][1] = a.sway_kg;
-        m_a[2][2] = a.heave_kg;
-        m_a[3][3] = a.roll_kg_m2;
-        m_a[4][4] = a.pitch_kg_m2;
-        m_a[5][5] = a.yaw_kg_m2;
-        m_a[1][5] = a.sway_yaw_kg_m;
-        m_a[5][1] = a.sway_yaw_kg_m;
-        m_a[2][4] = a.heave_pitch_kg_m;
-        m_a[4][2] = a.heave_pitch_kg_m;
-
-        // Strips: midpoint rule over the hull from nose to tail, diameter interpolated.
-        let xs: Vec<f64> = h.profile_x_m.iter().rev().copied().collect();
-        let ds: Vec<f64> = h.profile_diameter_m.iter().rev().copied().collect();
-        let x_nose = h.profile_x_m[0];
-        let x_tail = *h.profile_x_m.last().unwrap_or(&x_nose);
-        let n = h.strips;
-        let dx = (x_nose - x_tail) / n as f64;
-        let strips = if endpoints {
-            (0..=n)
-                .map(|i| {
-                    let x = x_tail + i as f64 * dx;
-                    (x, dx, super::math::interp(&xs, &ds, x))
-                })
-                .collect()
-        } else {
-            (0..n)
-                .map(|i| {
-                    let x = x_tail + (i as f64 + 0.5) * dx;
-                    (x, dx, super::math::interp(&xs, &ds, x))
-                })
-                .collect()
-        };
-
+        // Derived model.
+        let m_a = added_mass_matrix(a);
+        let strips = hull_strips(h, endpoints);
         let fins: [Fin; 4] = fins
             .try_into()
             .map_err(|_| FileError::one(source, None, "fin", "internal: fin list"))?;
