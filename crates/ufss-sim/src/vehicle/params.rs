@@ -562,7 +562,7 @@ fn check_hull(c: &Check<'_>, file: &VehicleFile) -> Planes {
 }
 
 /// Checks the mass: mass, inertia, CG below CB, and the buoyancy balance.
-fn check_mass(c: &Check<'_>, file: &VehicleFile) -> () {
+fn check_mass(c: &Check<'_>, file: &VehicleFile) {
     let h = &file.hull;
     let m = &file.mass;
     c.positive("mass.mass_kg", m.mass_kg, 1e7, "kg");
@@ -644,7 +644,7 @@ fn check_added_mass(c: &Check<'_>, file: &VehicleFile) -> bool {
 }
 
 /// Checks the damping: linear, fading and quadratic roll terms, none adding energy.
-fn check_damping(c: &Check<'_>, file: &VehicleFile) -> () {
+fn check_damping(c: &Check<'_>, file: &VehicleFile) {
     let d = &file.damping;
     for (i, v) in d.linear.iter().enumerate() {
         c.range(
@@ -813,7 +813,7 @@ fn check_fins(c: &Check<'_>, file: &VehicleFile) -> Vec<Fin> {
 }
 
 /// Checks the propeller: open-water coefficients, limits and lags.
-fn check_propeller(c: &Check<'_>, file: &VehicleFile) -> () {
+fn check_propeller(c: &Check<'_>, file: &VehicleFile) {
     let h = &file.hull;
     let p = &file.propeller;
     c.positive(
@@ -866,7 +866,7 @@ fn check_propeller(c: &Check<'_>, file: &VehicleFile) -> () {
 }
 
 /// Checks the ballast tank, trim mass and battery, when fitted.
-fn check_stores(c: &Check<'_>, file: &VehicleFile) -> () {
+fn check_stores(c: &Check<'_>, file: &VehicleFile) {
     let h = &file.hull;
     let m = &file.mass;
     if let Some(b) = &file.ballast {
