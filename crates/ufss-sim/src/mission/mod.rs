@@ -314,19 +314,28 @@ fn lat_lon(c: &mut Checker<'_>, lat: &S<f64>, lon: &S<f64>, key: &str) -> LatLon
     LatLon::from_deg(la, lo)
 }
 
-/// Parses and validates mission TOML text; `source` names the file in messages.
-pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileError> {
-    let fail = |problems| MissionFileError {
-        file: source.to_path_buf(),
-        problems,
-    };
-    let doc: Doc = toml::from_str(text).map_err(|e| fail(vec![toml_problem(text, &e)]))?;
-    let mut c = Checker {
-        text,
-        problems: vec![],
-    };
-    let mut table = MissionTable::default();
+/// A depth in feet (`v` at `key`) checked against the UFSS's operating range and the
+/// mission's `max_depth_ft`; returns it in metres.
+fn depth_ft(c: &mut Checker<'_>, max_depth_ft: f64, v: &S<f64>, key: &str) -> f64 {
+    let x = *v.get_ref();
+    if !(x.is_finite() && (0.0..=UFSS_MAX_DEPTH_FT).contains(&x)) {
+        c.at(
+            v,
+            key,
+            format!("{x} ft is not an operating depth; allowed 0..{UFSS_MAX_DEPTH_FT} ft"),
+        );
+    } else if x > max_depth_ft {
+        c.at(
+            v,
+            key,
+            format!("{x} ft is deeper than this mission's safety.max_depth_ft = {max_depth_ft}; allowed 0..{max_depth_ft} ft"),
+        );
+    }
+    x * FT
+}
 
+/// Checks the safety limits: maximum depth (it bounds every other depth), time, battery, abort speed and the operating region; returns the maximum depth (ft).
+fn check_safety(c: &mut Checker<'_>, table: &mut MissionTable, doc: &Doc) -> f64 {
     // Safety first: the maximum depth bounds every other depth.
     let s = &doc.safety;
     let max_depth_ft = c.positive(
@@ -409,27 +418,14 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
             let _ = table.safety.region.push(LatLon::from_deg(la, lo));
         }
     }
-    let depth = |c: &mut Checker<'_>, v: &S<f64>, key: &str| -> f64 {
-        let x = *v.get_ref();
-        if !(x.is_finite() && (0.0..=UFSS_MAX_DEPTH_FT).contains(&x)) {
-            c.at(
-                v,
-                key,
-                format!("{x} ft is not an operating depth; allowed 0..{UFSS_MAX_DEPTH_FT} ft"),
-            );
-        } else if x > max_depth_ft {
-            c.at(
-                v,
-                key,
-                format!("{x} ft is deeper than this mission's safety.max_depth_ft = {max_depth_ft}; allowed 0..{max_depth_ft} ft"),
-            );
-        }
-        x * FT
-    };
+    max_depth_ft
+}
 
+/// Checks the launch point, dive time and launch speed, trim and ballast.
+fn check_launch(c: &mut Checker<'_>, table: &mut MissionTable, doc: &Doc) {
     // Launch.
     let l = &doc.launch;
-    table.launch.position = lat_lon(&mut c, &l.lat_deg, &l.lon_deg, "launch.");
+    table.launch.position = lat_lon(c, &l.lat_deg, &l.lon_deg, "launch.");
     table.launch.dive_at_s = c.range(
         &l.dive_at_s,
         "launch.dive_at_s",
@@ -468,7 +464,10 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
         }
         None => 0.0,
     };
+}
 
+/// Checks the guidance settings (track mode, look-ahead).
+fn check_guidance(c: &mut Checker<'_>, table: &mut MissionTable, doc: &Doc) {
     // Guidance.
     if let Some(g) = &doc.guidance {
         let look = g
@@ -499,7 +498,10 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
             }
         };
     }
+}
 
+/// Checks the pop-up settings (the defaults when the table is absent).
+fn check_popup(c: &mut Checker<'_>, table: &mut MissionTable, doc: &Doc, max_depth_ft: f64) {
     // Pop-up.
     match &doc.popup {
         Some(p) => {
@@ -507,7 +509,7 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
                 .interval_s
                 .as_ref()
                 .map(|v| c.positive(v, "popup.interval_s", 7.0 * 86_400.0, "s"));
-            table.popup.depth_m = depth(&mut c, &p.depth_ft, "popup.depth_ft");
+            table.popup.depth_m = depth_ft(c, max_depth_ft, &p.depth_ft, "popup.depth_ft");
             table.popup.timeout_s = c.positive(&p.timeout_s, "popup.timeout_s", 86_400.0, "s");
             table.popup.float = p.float.unwrap_or(true);
         }
@@ -517,7 +519,16 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
             table.popup.float = true;
         }
     }
+}
 
+/// Checks the waypoints and the region they must stay in; returns their names.
+fn check_waypoints(
+    c: &mut Checker<'_>,
+    table: &mut MissionTable,
+    doc: &Doc,
+    max_depth_ft: f64,
+) -> Vec<String> {
+    let l = &doc.launch;
     // Waypoints.
     let mut names = vec![];
     if doc.waypoint.len() > MAX_WAYPOINTS {
@@ -544,7 +555,7 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
     }
     for (i, w) in doc.waypoint.iter().enumerate() {
         let key = format!("waypoint[{}].", i + 1);
-        let position = lat_lon(&mut c, &w.lat_deg, &w.lon_deg, &key);
+        let position = lat_lon(c, &w.lat_deg, &w.lon_deg, &key);
         let line = Some(c.line_of(w.lat_deg.span().start));
         let radius = c.positive(
             &w.capture_radius_ft,
@@ -554,7 +565,7 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
         );
         let wp = Waypoint {
             position,
-            depth_m: depth(&mut c, &w.depth_ft, &format!("{key}depth_ft")),
+            depth_m: depth_ft(c, max_depth_ft, &w.depth_ft, &format!("{key}depth_ft")),
             speed: c.speed(&w.speed_rpm, &w.speed_kn, &key, line, false),
             capture_radius_m: radius * FT,
             popup: w.popup.unwrap_or(false),
@@ -576,7 +587,11 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
         );
         let _ = table.waypoints.push(wp);
     }
+    names
+}
 
+/// Checks the timed heading/depth segments.
+fn check_timed(c: &mut Checker<'_>, table: &mut MissionTable, doc: &Doc, max_depth_ft: f64) {
     // Timed heading/depth segments.
     if doc.timed.len() > MAX_TIMED {
         c.add(
@@ -668,7 +683,7 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
         let d = g
             .depth_ft
             .as_ref()
-            .map(|v| depth(&mut c, v, &format!("{key}depth_ft")));
+            .map(|v| depth_ft(c, max_depth_ft, v, &format!("{key}depth_ft")));
         if heading.is_none() && d.is_none() {
             c.add(
                 Some(line),
@@ -683,7 +698,10 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
             depth_m: d,
         });
     }
+}
 
+/// Checks the ballast control settings.
+fn check_ballast(c: &mut Checker<'_>, table: &mut MissionTable, doc: &Doc) {
     // Ballast control.
     if let Some(b) = &doc.ballast {
         match b.control.get_ref().as_str() {
@@ -736,7 +754,10 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
         table.ballast.net_buoyancy_n = target.map(|v| v * LBF);
         table.ballast.min_net_buoyancy_n = floor.map(|v| v * LBF);
     }
+}
 
+/// Checks the timed speed/trim/ballast commands, and that the mission is not empty.
+fn check_commands(c: &mut Checker<'_>, table: &mut MissionTable, doc: &Doc) {
     // Timed speed/trim/ballast commands.
     if doc.command.len() > MAX_TIMED {
         c.add(
@@ -820,6 +841,32 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
             "the mission is empty: give at least one [[waypoint]] or [[timed]] segment",
         );
     }
+}
+
+/// Parses and validates mission TOML text; `source` names the file in messages.
+pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileError> {
+    let fail = |problems| MissionFileError {
+        file: source.to_path_buf(),
+        problems,
+    };
+    let doc: Doc = toml::from_str(text).map_err(|e| fail(vec![toml_problem(text, &e)]))?;
+    let mut c = Checker {
+        text,
+        problems: vec![],
+    };
+    let mut table = MissionTable::default();
+
+    // Each part of the file in turn; every problem is collected.
+    // Safety first: the maximum depth bounds every other depth.
+    let max_depth_ft = check_safety(&mut c, &mut table, &doc);
+    check_launch(&mut c, &mut table, &doc);
+    check_guidance(&mut c, &mut table, &doc);
+    check_popup(&mut c, &mut table, &doc, max_depth_ft);
+    let names = check_waypoints(&mut c, &mut table, &doc, max_depth_ft);
+    check_timed(&mut c, &mut table, &doc, max_depth_ft);
+    check_ballast(&mut c, &mut table, &doc);
+    check_commands(&mut c, &mut table, &doc);
+
     if c.problems.is_empty() {
         // The flight code's own check, as a last line of defence.
         if let Err(e) = table.validate() {
