@@ -221,7 +221,7 @@ impl PyVehicle {
     fn dynamics(&self, ocean: Option<&Bound<'_, PyDict>>) -> PyResult<Dynamics> {
         Dynamics::new(
             self.p.clone(),
-            ocean_from(ocean, self.p.file.mass.reference_density_kg_m3)?,
+            ocean_from(ocean, self.p.file().mass.reference_density_kg_m3)?,
         )
         .map_err(|e| PyValueError::new_err(e.to_string()))
     }
@@ -246,12 +246,12 @@ impl PyVehicle {
     /// The file the vehicle came from.
     #[getter]
     fn source(&self) -> String {
-        self.p.source.display().to_string()
+        self.p.source().display().to_string()
     }
 
     /// Main particulars (SI).
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let f = &self.p.file;
+        let f = self.p.file();
         let d = PyDict::new(py);
         d.set_item("name", &f.vehicle.name)?;
         d.set_item("description", &f.vehicle.description)?;
@@ -266,7 +266,7 @@ impl PyVehicle {
         d.set_item(
             "fin_limits_rad",
             self.p
-                .fins
+                .fins()
                 .iter()
                 .map(|x| x.max_deflection)
                 .collect::<Vec<_>>(),

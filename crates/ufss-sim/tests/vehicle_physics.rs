@@ -11,9 +11,11 @@ fn model(name: &str, ocean: Ocean) -> Dynamics {
 /// A vehicle in a uniform ocean with an incompressible, thermally inert hull, so that the
 /// restoring forces derive from a potential and `Dynamics::mechanical_energy` is exact.
 fn conservative(name: &str) -> Dynamics {
-    let mut p = load_vehicle(name).unwrap();
-    p.file.hull.compressibility_per_pa = 0.0;
-    p.file.hull.thermal_expansion_per_k = 0.0;
+    let p = load_vehicle(name).unwrap();
+    let mut f = p.file().clone();
+    f.hull.compressibility_per_pa = 0.0;
+    f.hull.thermal_expansion_per_k = 0.0;
+    let p = VehicleParams::from_file(f, p.source()).unwrap();
     Dynamics::new(p, Ocean::uniform(1025.0)).unwrap()
 }
 
@@ -54,7 +56,7 @@ fn unforced_energy_never_grows() {
 #[test]
 fn roll_is_stable_with_the_half_inch_offset() {
     let d = model("ufss", Ocean::default());
-    assert!((d.params().r_g[2] - d.params().r_b[2] - 0.5 * 0.0254).abs() < 1e-6);
+    assert!((d.params().r_g()[2] - d.params().r_b()[2] - 0.5 * 0.0254).abs() < 1e-6);
     // At rest, deep: a 20 deg roll decays and oscillates about zero.
     let mut x = [0.0; 12];
     x[2] = 100.0;

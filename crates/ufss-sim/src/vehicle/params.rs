@@ -336,35 +336,37 @@ pub const FIN_NAMES: [&str; 4] = [
     "starboard_elevator",
 ];
 
-/// Validated vehicle model in SI units.
+/// Validated vehicle model in SI units: built only by the checked constructors
+/// ([`VehicleParams::from_toml_str`], [`VehicleParams::load`], [`VehicleParams::from_file`])
+/// and read through getters, so a model is never changed after its checks.
 #[derive(Debug, Clone)]
 pub struct VehicleParams {
     /// As read from the file.
-    pub file: VehicleFile,
+    pub(crate) file: VehicleFile,
     /// Where it was read from.
-    pub source: PathBuf,
+    pub(crate) source: PathBuf,
     /// Mass (kg) at nominal ballast.
-    pub mass: f64,
+    pub(crate) mass: f64,
     /// CG relative to CO at nominal trim (m).
-    pub r_g: V3,
+    pub(crate) r_g: V3,
     /// CB relative to CO (m).
-    pub r_b: V3,
+    pub(crate) r_b: V3,
     /// Principal inertia about CG (kg m^2).
-    pub inertia: V3,
+    pub(crate) inertia: V3,
     /// Added-mass matrix (CO).
-    pub m_a: M6,
+    pub(crate) m_a: M6,
     /// Fossen-pruned C_A.
-    pub ca_pruned: bool,
+    pub(crate) ca_pruned: bool,
     /// Displaced volume at reference conditions (m^3).
-    pub volume: f64,
+    pub(crate) volume: f64,
     /// Strip centres (body x, m), widths (m) and diameters (m).
-    pub strips: Vec<(f64, f64, f64)>,
+    pub(crate) strips: Vec<(f64, f64, f64)>,
     /// Cross-flow planes.
-    pub crossflow_planes: Planes,
+    pub(crate) crossflow_planes: Planes,
     /// Lift planes.
-    pub lift_planes: Planes,
+    pub(crate) lift_planes: Planes,
     /// Fins in [`FIN_NAMES`] order.
-    pub fins: [Fin; 4],
+    pub(crate) fins: [Fin; 4],
 }
 
 /// Collects every problem of one vehicle file, each with its key and (when the text is
@@ -1006,5 +1008,50 @@ impl VehicleParams {
     /// Vehicle name.
     pub fn name(&self) -> &str {
         &self.file.vehicle.name
+    }
+
+    /// The file as read (validated; units as the file's key suffixes).
+    pub fn file(&self) -> &VehicleFile {
+        &self.file
+    }
+
+    /// Where the file came from (for messages).
+    pub fn source(&self) -> &Path {
+        &self.source
+    }
+
+    /// Mass including the nominal ballast (kg).
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+
+    /// CG relative to CO (m, body axes).
+    pub fn r_g(&self) -> V3 {
+        self.r_g
+    }
+
+    /// CB relative to CO (m, body axes).
+    pub fn r_b(&self) -> V3 {
+        self.r_b
+    }
+
+    /// Principal inertia about the CG (kg m^2).
+    pub fn inertia(&self) -> V3 {
+        self.inertia
+    }
+
+    /// Added-mass matrix M_A in CO.
+    pub fn added_mass(&self) -> &M6 {
+        &self.m_a
+    }
+
+    /// Displaced volume at reference conditions (m^3).
+    pub fn volume(&self) -> f64 {
+        self.volume
+    }
+
+    /// The four fins in [`FIN_NAMES`] order.
+    pub fn fins(&self) -> &[Fin; 4] {
+        &self.fins
     }
 }
