@@ -145,3 +145,20 @@ fn every_problem_is_reported_one_line_each_with_its_line_and_key() {
     }
     assert_eq!(lines.len(), 3, "{m}");
 }
+
+#[test]
+fn the_model_checks_its_ocean_not_only_the_bindings() {
+    use ufss_sim::vehicle::{Dynamics, Ocean};
+    let p = load_vehicle("ufss").unwrap();
+    let e = Dynamics::new(p.clone(), Ocean::uniform(1200.0))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("ocean: density 1200") && e.contains("[990, 1060]"),
+        "{e}"
+    );
+    let mut o = Ocean::default();
+    o.profile_salinity_psu.pop();
+    let e = Dynamics::new(p, o).unwrap_err().to_string();
+    assert!(e.contains("profile_salinity_psu"), "{e}");
+}
