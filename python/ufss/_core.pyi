@@ -195,6 +195,10 @@ class VehicleModel:
         """The seed paper's 5-state depth/pitch model fitted to the 6-DOF response to a
         square-wave elevator: A, B, names, state_units, inputs, fit_percent, outputs, trim."""
 
+def mix_fins(rudder: ArrayLike, elevator: ArrayLike, roll: ArrayLike) -> NDArray[np.float64]:
+    """Fin deflections (n, 4) (rad: upper, lower rudder, port, starboard elevator) from rudder,
+    elevator and roll commands (rad), by the flight code's one mixing law (``FinMixer``)."""
+
 # --- Mission files (crates/ufss-py/src/mission.rs) -------------------------------------------
 
 class MissionFileError(ValueError):

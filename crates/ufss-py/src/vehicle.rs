@@ -8,6 +8,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use ufss_flight::autopilot::FinMixer;
 use ufss_sim::vehicle::sensors::{FixSpec, SensorConfig};
 use ufss_sim::vehicle::sim::NSIG;
 use ufss_sim::vehicle::trim::{INPUT_NAMES, NU};
@@ -50,15 +51,8 @@ fn ocean_from(d: Option<&Bound<'_, PyDict>>, reference_density: f64) -> PyResult
         }
     }
     let mut o = match d.get_item("density")? {
-        Some(v) => {
-            let rho: f64 = v.extract()?;
-            if !(990.0..=1060.0).contains(&rho) {
-                return Err(PyValueError::new_err(format!(
-                    "ocean: density {rho} kg/m^3 outside [990, 1060]"
-                )));
-            }
-            Ocean::uniform(rho)
-        }
+        // The density range and the profile lengths are checked by `Dynamics::new`.
+        Some(v) => Ocean::uniform(v.extract()?),
         None => Ocean::default_for(reference_density),
     };
     if let Some(v) = d.get_item("current_ned")? {
@@ -69,11 +63,6 @@ fn ocean_from(d: Option<&Bound<'_, PyDict>>, reference_density: f64) -> PyResult
     }
     if let Some(v) = d.get_item("current_profile_ne")? {
         o.current_profile_ne = v.extract()?;
-    }
-    if o.current_profile_depth_m.len() != o.current_profile_ne.len() {
-        return Err(PyValueError::new_err(
-            "ocean: current_profile_depth_m and current_profile_ne need the same length",
-        ));
     }
     if let Some(v) = d.get_item("tidal_amplitude_ne")? {
         o.tidal_amplitude_ne = v.extract()?;
@@ -86,10 +75,8 @@ fn ocean_from(d: Option<&Bound<'_, PyDict>>, reference_density: f64) -> PyResult
         "profile_temperature_c",
         "profile_salinity_psu",
     ];
-    let mut any = false;
     for k in prof {
         if let Some(v) = d.get_item(k)? {
-            any = true;
             let vals: Vec<f64> = v.extract()?;
             match k {
                 "profile_depth_m" => o.profile_depth_m = vals,
@@ -97,14 +84,6 @@ fn ocean_from(d: Option<&Bound<'_, PyDict>>, reference_density: f64) -> PyResult
                 _ => o.profile_salinity_psu = vals,
             }
         }
-    }
-    if any
-        && (o.profile_depth_m.len() != o.profile_temperature_c.len()
-            || o.profile_depth_m.len() != o.profile_salinity_psu.len())
-    {
-        return Err(PyValueError::new_err(
-            "ocean: profile_depth_m, profile_temperature_c and profile_salinity_psu need the same length",
-        ));
     }
     Ok(o)
 }
@@ -242,7 +221,7 @@ impl PyVehicle {
     fn dynamics(&self, ocean: Option<&Bound<'_, PyDict>>) -> PyResult<Dynamics> {
         Dynamics::new(
             self.p.clone(),
-            ocean_from(ocean, self.p.file.mass.reference_density_kg_m3)?,
+            ocean_from(ocean, self.p.file().mass.reference_density_kg_m3)?,
         )
         .map_err(|e| PyValueError::new_err(e.to_string()))
     }
@@ -267,12 +246,12 @@ impl PyVehicle {
     /// The file the vehicle came from.
     #[getter]
     fn source(&self) -> String {
-        self.p.source.display().to_string()
+        self.p.source().display().to_string()
     }
 
     /// Main particulars (SI).
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let f = &self.p.file;
+        let f = self.p.file();
         let d = PyDict::new(py);
         d.set_item("name", &f.vehicle.name)?;
         d.set_item("description", &f.vehicle.description)?;
@@ -289,7 +268,7 @@ impl PyVehicle {
         d.set_item(
             "fin_limits_rad",
             self.p
-                .fins
+                .fins()
                 .iter()
                 .map(|x| x.max_deflection)
                 .collect::<Vec<_>>(),
@@ -552,8 +531,39 @@ impl PyVehicle {
     }
 }
 
+/// Four fin deflections (rad; columns upper rudder, lower rudder, port and starboard
+/// elevator) from rudder, elevator and roll commands (rad, equal-length 1-D arrays), by the
+/// flight code's one mixing law, `FinMixer::unlimited` (no limit, roll on all four surfaces):
+/// `[r - a, r + a, e - a, e + a]`; a NaN command gives zero deflection.
+#[pyfunction]
+fn mix_fins<'py>(
+    py: Python<'py>,
+    rudder: PyArrayLike1<'py, f64, AllowTypeChange>,
+    elevator: PyArrayLike1<'py, f64, AllowTypeChange>,
+    roll: PyArrayLike1<'py, f64, AllowTypeChange>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let (r, e, a) = (rudder.as_array(), elevator.as_array(), roll.as_array());
+    if r.len() != e.len() || r.len() != a.len() {
+        return Err(PyValueError::new_err(format!(
+            "mix_fins: rudder, elevator and roll need the same length; got {}, {} and {}",
+            r.len(),
+            e.len(),
+            a.len()
+        )));
+    }
+    let mixer = FinMixer::<f64>::unlimited();
+    let mut out = Array2::<f64>::zeros((r.len(), 4));
+    for (k, mut row) in out.rows_mut().into_iter().enumerate() {
+        for (j, v) in mixer.mix(r[k], e[k], a[k]).fins.into_iter().enumerate() {
+            row[j] = v;
+        }
+    }
+    Ok(out.into_pyarray(py))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyVehicle>()?;
+    m.add_function(wrap_pyfunction!(mix_fins, m)?)?;
     m.add("VehicleFileError", m.py().get_type::<VehicleFileError>())?;
     Ok(())
 }

@@ -2,6 +2,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 pub mod cancel;
+pub mod files;
 pub mod filters;
 pub mod ident;
 pub mod mission;

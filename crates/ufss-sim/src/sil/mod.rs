@@ -27,6 +27,7 @@ mod observers;
 pub mod telemetry;
 pub mod world;
 
+use crate::vehicle::dynamics::idx;
 use crate::vehicle::sensors::{FixSpec, SensorConfig};
 use crate::vehicle::VehicleParams;
 use acoustic::AcousticConfig;
@@ -317,9 +318,9 @@ pub fn run_mission_observed(
         log.observe(&snap);
         metrics.observe(table, &snap);
         rows.push(telemetry::row(&snap));
-        if Metrics::mission_over(&snap) && truth.x[2] < SURFACED_M {
+        if Metrics::mission_over(&snap) && truth.x[idx::DEPTH] < SURFACED_M {
             surfaced = true;
-            log.surfaced(t_s, truth.x[2]);
+            log.surfaced(t_s, truth.x[idx::DEPTH]);
             break;
         }
         world.actuate(&act)?;

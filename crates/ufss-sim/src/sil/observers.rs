@@ -6,12 +6,14 @@ use super::acoustic::LinkEvent;
 use super::telemetry::Snapshot;
 use super::world::Truth;
 use super::{EventKind, SilEvent, SilSummary};
+use crate::vehicle::dynamics::idx;
 use std::collections::VecDeque;
 use ufss_flight::acoustic::AcousticCommand;
 use ufss_flight::ccs::{Breach, CcsMode, Sensor};
 use ufss_flight::guidance::{CommandSource, LegEvent};
 use ufss_flight::mission::MissionTable;
 use ufss_flight::nav::{ned_offset, LatLon};
+use ufss_flight::units::FT;
 
 /// The event log.
 #[derive(Default)]
@@ -36,7 +38,7 @@ impl EventLog {
     /// handled, the link's doings, screened sensors, a pop-up timeout, an abort and a mode
     /// change, a leg event, a fix.
     pub fn observe(&mut self, s: &Snapshot) {
-        let (t, tel, depth) = (s.t_s, s.tel, s.truth.x[2]);
+        let (t, tel, depth) = (s.t_s, s.tel, s.truth.x[idx::DEPTH]);
         self.acoustic(s);
         if tel.sensor_faults != 0 {
             let names: Vec<&str> = Sensor::ALL
@@ -197,7 +199,7 @@ impl Metrics {
             fixes_rejected: 0,
             max_depth: 0.0,
             distance: 0.0,
-            last_ne: (start.x[0], start.x[1]),
+            last_ne: (start.x[idx::NORTH], start.x[idx::EAST]),
             dist_at_fix: 0.0,
             err_after_fix: (0.0, 0.0),
             dr_pct: Vec::new(),
@@ -209,9 +211,9 @@ impl Metrics {
     /// One cycle's figures.
     pub fn observe(&mut self, table: &MissionTable, s: &Snapshot) {
         let (x, tel, truth) = (&s.truth.x, s.tel, &s.truth.position);
-        self.distance += (x[0] - self.last_ne.0).hypot(x[1] - self.last_ne.1);
-        self.last_ne = (x[0], x[1]);
-        self.max_depth = self.max_depth.max(x[2]);
+        self.distance += (x[idx::NORTH] - self.last_ne.0).hypot(x[idx::EAST] - self.last_ne.1);
+        self.last_ne = (x[idx::NORTH], x[idx::EAST]);
+        self.max_depth = self.max_depth.max(x[idx::DEPTH]);
         for e in s.link {
             self.acoustic_sent += usize::from(matches!(e, LinkEvent::Sent { .. }));
             self.acoustic_replies +=
@@ -357,7 +359,7 @@ fn link_event(e: &LinkEvent, sent_truth: &LatLon) -> SilEvent {
                 detail: format!(
                     "status: depth {:.1} ft, position {:.5}, {:.5} deg ({:.0} m from truth), \
                      mode {}, waypoint {}",
-                    r.depth_m / 0.3048,
+                    r.depth_m / FT,
                     r.position.lat_deg(),
                     r.position.lon_deg(),
                     dn.hypot(de),
@@ -383,7 +385,7 @@ fn link_event(e: &LinkEvent, sent_truth: &LatLon) -> SilEvent {
 
 fn describe(c: &AcousticCommand) -> String {
     match *c {
-        AcousticCommand::NewDepth { depth_m } => format!("new depth {:.1} ft", depth_m / 0.3048),
+        AcousticCommand::NewDepth { depth_m } => format!("new depth {:.1} ft", depth_m / FT),
         AcousticCommand::NewHeading { heading_rad } => {
             format!("new heading {:.2} deg", heading_rad.to_degrees())
         }

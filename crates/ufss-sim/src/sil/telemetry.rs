@@ -8,6 +8,7 @@
 
 use super::acoustic::LinkEvent;
 use super::world::Truth;
+use crate::vehicle::dynamics::idx;
 use ufss_flight::ccs::{ActuatorFrame, CcsTelemetry, PositionFix};
 use ufss_flight::nav::ned_offset;
 
@@ -67,14 +68,14 @@ pub const CHANNELS: &[Column] = &[
     // Truth.
     col("lat", "deg", |s| s.truth.position.lat.to_degrees()),
     col("lon", "deg", |s| s.truth.position.lon.to_degrees()),
-    col("north", "m", |s| s.truth.x[0]),
-    col("east", "m", |s| s.truth.x[1]),
-    col("depth", "m", |s| s.truth.x[2]),
+    col("north", "m", |s| s.truth.x[idx::NORTH]),
+    col("east", "m", |s| s.truth.x[idx::EAST]),
+    col("depth", "m", |s| s.truth.x[idx::DEPTH]),
     col("heading", "rad", |s| {
-        s.truth.x[5].rem_euclid(std::f64::consts::TAU)
+        s.truth.x[idx::YAW].rem_euclid(std::f64::consts::TAU)
     }),
-    col("pitch", "rad", |s| s.truth.x[4]),
-    col("roll", "rad", |s| s.truth.x[3]),
+    col("pitch", "rad", |s| s.truth.x[idx::PITCH]),
+    col("roll", "rad", |s| s.truth.x[idx::ROLL]),
     col("speed", "m/s", |s| s.truth.speed),
     col("current_north", "m/s", |s| s.truth.current_ned[0]),
     col("current_east", "m/s", |s| s.truth.current_ned[1]),

@@ -6,7 +6,7 @@
 use super::acoustic::{AcousticLink, LinkEvent};
 use super::{SilError, SilOptions};
 use crate::vehicle::actuators::ActuatorState;
-use crate::vehicle::dynamics::State;
+use crate::vehicle::dynamics::{idx, State};
 use crate::vehicle::sensors::{Channel, SensorSuite};
 use crate::vehicle::{Command, Dynamics, Ocean, Simulator, VehicleParams};
 use ufss_flight::ccs::{ActuatorFrame, PositionFix, Reading, Sensor, SensorFrame};
@@ -84,21 +84,21 @@ impl World {
         let d = sim.dynamics();
         Truth {
             x,
-            position: offset_position(&self.origin, x[0], x[1], 0.0),
+            position: offset_position(&self.origin, x[idx::NORTH], x[idx::EAST], 0.0),
             speed: sim.speed(),
-            current_ned: d.ocean.current_ned(x[2], sim.t()),
+            current_ned: d.ocean().current_ned(x[idx::DEPTH], sim.t()),
             soc: sim.soc(),
             act: *sim.actuators(),
-            net_buoyancy_n: d.buoyancy_at(x[2]) - d.props.m * crate::vehicle::params::G,
+            net_buoyancy_n: d.buoyancy_at(x[idx::DEPTH]) - sim.mass().m * crate::vehicle::params::G,
         }
     }
 
     /// Slant range from the ship at the surface to the vehicle (m).
     fn range_m(&self) -> f64 {
         let x = self.sim.state();
-        (x[0] - self.ship_ne.0)
-            .hypot(x[1] - self.ship_ne.1)
-            .hypot(x[2])
+        (x[idx::NORTH] - self.ship_ne.0)
+            .hypot(x[idx::EAST] - self.ship_ne.1)
+            .hypot(x[idx::DEPTH])
     }
 
     /// The sensor frame of the cycle at mission time `t_s`: the A/D samples due now (a

@@ -2,7 +2,7 @@
 //! 7.5-04-02-01; Fossen 2021, Section 7.6) from a trim: turning circle, zigzag, pitch step
 //! and speed run, with their key numbers.
 use super::actuators::Command;
-use super::dynamics::Dynamics;
+use super::dynamics::{idx, Dynamics};
 use super::sim::{Record, Simulator};
 use super::trim::trim_level;
 use std::str::FromStr;
@@ -86,20 +86,20 @@ impl PhaseOneHold {
 
     /// (rudder, elevator) in rad for the state `x` at time `t` (updated once a second).
     pub fn update(&mut self, t: f64, x: &super::dynamics::State) -> (f64, f64) {
-        const FT: f64 = 0.3048;
+        use ufss_flight::units::FT;
         if self.last.is_some_and(|l| t - l < 1.0 - 1e-9) {
             return self.out;
         }
         self.last = Some(t);
-        let e = (self.depth_cmd - x[2]) / FT; // h - h_c in ft, h = -z
+        let e = (self.depth_cmd - x[idx::DEPTH]) / FT; // h - h_c in ft, h = -z
         let thc = (-0.3 * e + self.integ_deg).clamp(-10.0, 10.0);
-        if e.abs() <= 25.0 && x[2] / FT >= 10.0 {
+        if e.abs() <= 25.0 && x[idx::DEPTH] / FT >= 10.0 {
             self.integ_deg += 0.01 * -0.3 * e;
         }
-        let de = (-(x[4].to_degrees() - thc) - x[10].to_degrees()).clamp(-25.0, 25.0);
-        let mut epsi = (x[5] - self.heading_cmd).to_degrees();
+        let de = (-(x[idx::PITCH].to_degrees() - thc) - x[idx::Q].to_degrees()).clamp(-25.0, 25.0);
+        let mut epsi = (x[idx::YAW] - self.heading_cmd).to_degrees();
         epsi = (epsi + 180.0).rem_euclid(360.0) - 180.0;
-        let dr = (-0.3 * epsi - 0.3 * x[11].to_degrees()).clamp(-25.0, 25.0);
+        let dr = (-0.3 * epsi - 0.3 * x[idx::R].to_degrees()).clamp(-25.0, 25.0);
         self.out = (dr.to_radians(), de.to_radians());
         self.out
     }
@@ -135,8 +135,8 @@ fn unwrap_angles(y: &[f64]) -> Vec<f64> {
 /// motor can hold there (power limit): bisection on the trim speed. Returns
 /// `(speed, rpm_used)`; `None` if no trim is found.
 pub fn steady_speed_at_rpm(d: &Dynamics, rpm: f64, depth: f64, guess: f64) -> Option<(f64, f64)> {
-    let p = &d.params;
-    let rho = d.ocean.water(depth).density;
+    let p = d.params();
+    let rho = d.ocean().water(depth).density;
     let wake = 1.0 - p.file.propeller.wake_fraction;
     // rpm available at speed u (command clamped by the rpm and power limits); a speed where
     // no trim exists counts as "too fast" above the guess and "too slow" below it.
@@ -190,7 +190,7 @@ pub const STEP_TIME_S: f64 = 10.0;
 /// duration that reaches past the fin step ([`STEP_TIME_S`]; any positive length for the
 /// speed run). The message names the argument, what it was and what is allowed.
 pub fn validate(d: &Dynamics, spec: &Spec) -> Result<(), String> {
-    let p = &d.params;
+    let p = d.params();
     if !(spec.step.is_finite() && spec.step > 0.0 && spec.step <= 1.0) {
         return Err(format!("step: {} s; allowed over 0 up to 1 s", spec.step));
     }
@@ -249,7 +249,7 @@ pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
     match spec.kind {
         Kind::TurningCircle => {
             let dur = spec.duration.unwrap_or(600.0);
-            let mut hold = PhaseOneHold::new(spec.depth, 0.0, tr.x[4], tr.elevator);
+            let mut hold = PhaseOneHold::new(spec.depth, 0.0, tr.x[idx::PITCH], tr.elevator);
             let rec = sim
                 .run(dur, every, |t, s| {
                     let dr = if t >= t0 { tr.rudder + a } else { tr.rudder };
@@ -310,8 +310,8 @@ pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
         Kind::Zigzag => {
             let dur = spec.duration.unwrap_or(300.0);
             let mut sign = 1.0;
-            let psi0 = tr.x[5];
-            let mut hold = PhaseOneHold::new(spec.depth, 0.0, tr.x[4], tr.elevator);
+            let psi0 = tr.x[idx::YAW];
+            let mut hold = PhaseOneHold::new(spec.depth, 0.0, tr.x[idx::PITCH], tr.elevator);
             let rec = sim
                 .run(dur, every, |t, s| {
                     let de = if spec.depth_hold {
@@ -414,7 +414,7 @@ pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
                 return Err("speed-run needs rpm".into());
             };
             let dur = spec.duration.unwrap_or(600.0);
-            let mut hold = PhaseOneHold::new(spec.depth, 0.0, tr.x[4], tr.elevator);
+            let mut hold = PhaseOneHold::new(spec.depth, 0.0, tr.x[idx::PITCH], tr.elevator);
             let rec = sim
                 .run(dur, every, |t, s| {
                     if spec.depth_hold {
@@ -431,12 +431,12 @@ pub fn run(d: Dynamics, spec: &Spec) -> Result<Outcome, String> {
             let spread = tail.iter().cloned().fold(f64::MIN, f64::max)
                 - tail.iter().cloned().fold(f64::MAX, f64::min);
             numbers.push(("final_speed", fin, "m/s"));
-            numbers.push(("final_speed_kn", fin / (1852.0 / 3600.0), "kn"));
+            numbers.push(("final_speed_kn", fin / ufss_flight::units::KN, "kn"));
             if let Some((u, n)) =
                 steady_speed_at_rpm(sim.dynamics(), target, spec.depth, spec.speed)
             {
                 numbers.push(("level_flight_speed", u, "m/s"));
-                numbers.push(("level_flight_speed_kn", u / (1852.0 / 3600.0), "kn"));
+                numbers.push(("level_flight_speed_kn", u / ufss_flight::units::KN, "kn"));
                 numbers.push(("level_flight_rpm", n, "rpm"));
             }
             numbers.push(("speed_spread_last_10pct", spread, "m/s"));

@@ -60,16 +60,13 @@ pub fn load_vehicle(name_or_path: &str) -> Result<VehicleParams, VehicleFileErro
         .map(|(n, _)| *n)
         .collect::<Vec<_>>()
         .join(", ");
-    Err(VehicleFileError {
-        file: p.to_path_buf(),
-        key: String::new(),
-        message: if p.is_dir() {
-            format!(
-                "is a folder; a vehicle file (.toml) or a shipped vehicle name is required \
-                 (shipped: {shipped})"
-            )
-        } else {
-            format!("no such vehicle file, and not a shipped vehicle name (shipped: {shipped})")
-        },
-    })
+    let message = if p.is_dir() {
+        format!(
+            "is a folder; a vehicle file (.toml) or a shipped vehicle name is required \
+             (shipped: {shipped})"
+        )
+    } else {
+        format!("no such vehicle file, and not a shipped vehicle name (shipped: {shipped})")
+    };
+    Err(VehicleFileError::one(p, None, "", message))
 }

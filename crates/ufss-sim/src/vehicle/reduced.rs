@@ -11,12 +11,12 @@
 //! into A11 and the depth-rate row. The result reports the fit per output,
 //! `fit = 100 (1 - |y - y_hat| / |y - mean(y)|)` (Ljung 1999, the `compare` measure).
 use super::actuators::Command;
-use super::dynamics::Dynamics;
+use super::dynamics::{idx, Dynamics};
 use super::math::solve_dense;
 use super::sim::Simulator;
 use super::trim::{trim_level, Trim};
 
-const FT: f64 = 0.3048;
+use ufss_flight::units::FT;
 
 /// The identified 5-state depth/pitch model.
 #[derive(Debug, Clone)]
@@ -124,10 +124,11 @@ pub fn depth_model(
     let y: Vec<[f64; 3]> = rec.rows[..n]
         .iter()
         .map(|r| {
+            // A record row starts with the state, in `idx` order.
             [
-                (r[2] - tr.x[2]) / FT,
-                (r[4] - tr.x[4]).to_degrees(),
-                r[10].to_degrees(),
+                (r[idx::DEPTH] - tr.x[idx::DEPTH]) / FT,
+                (r[idx::PITCH] - tr.x[idx::PITCH]).to_degrees(),
+                r[idx::Q].to_degrees(),
             ]
         })
         .collect();

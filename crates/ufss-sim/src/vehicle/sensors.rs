@@ -5,10 +5,12 @@
 //! generator per run for the sensors of the paper's suite, and one of its own (derived from the
 //! same seed) for the battery monitor, so adding or changing it leaves the other sensors'
 //! noise as it was.
+use super::dynamics::idx;
 use super::sim::Simulator;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use ufss_flight::units::{FT, KN, NMI};
 
 /// What an analog channel measures: the CCS's sensor channel it feeds.
 pub use ufss_flight::ccs::Sensor;
@@ -66,7 +68,7 @@ impl FixSpec {
             max_depth_m: 0.9144 + 0.61,
             settle_s: 120.0,
             interval_s: 10.0,
-            sigma_m: 1.5 * 1852.0 / 1.1774,
+            sigma_m: 1.5 * NMI / 1.1774,
             correlation_s: 6.0 * 3600.0,
         }
     }
@@ -158,13 +160,7 @@ impl SensorConfig {
         };
         Self {
             analog: vec![
-                a(
-                    "speed_log",
-                    "m/s",
-                    Sensor::Speed,
-                    0.02,
-                    (0.0, 10.0 * 1852.0 / 3600.0),
-                ),
+                a("speed_log", "m/s", Sensor::Speed, 0.02, (0.0, 10.0 * KN)),
                 a(
                     "compass",
                     "rad",
@@ -172,13 +168,7 @@ impl SensorConfig {
                     0.5 * d,
                     (0.0, 2.0 * std::f64::consts::PI),
                 ),
-                a(
-                    "depth_gauge",
-                    "m",
-                    Sensor::Depth,
-                    0.1,
-                    (0.0, 2000.0 * 0.3048),
-                ),
+                a("depth_gauge", "m", Sensor::Depth, 0.1, (0.0, 2000.0 * FT)),
                 a(
                     "pitch",
                     "rad",
@@ -383,13 +373,13 @@ impl SensorSuite {
         let x = s.state();
         match q {
             Sensor::Speed => s.speed(),
-            Sensor::Heading => x[5].rem_euclid(2.0 * std::f64::consts::PI),
-            Sensor::Depth => x[2],
-            Sensor::Pitch => x[4],
-            Sensor::Roll => x[3],
-            Sensor::RollRate => x[9],
-            Sensor::PitchRate => x[10],
-            Sensor::YawRate => x[11],
+            Sensor::Heading => x[idx::YAW].rem_euclid(2.0 * std::f64::consts::PI),
+            Sensor::Depth => x[idx::DEPTH],
+            Sensor::Pitch => x[idx::PITCH],
+            Sensor::Roll => x[idx::ROLL],
+            Sensor::RollRate => x[idx::P],
+            Sensor::PitchRate => x[idx::Q],
+            Sensor::YawRate => x[idx::R],
             Sensor::Battery => s.soc(),
         }
     }
@@ -438,7 +428,7 @@ impl SensorSuite {
                 w.target == FaultTarget::Fixes && w.kind == FaultKind::Dropout && w.active(t)
             });
         for (k, f) in self.config.fixes.iter().enumerate() {
-            if x[2] <= f.max_depth_m && !fixes_out {
+            if x[idx::DEPTH] <= f.max_depth_m && !fixes_out {
                 let since = *self.shallow_since[k].get_or_insert(t);
                 if t - since >= f.settle_s && t + 1e-9 >= self.next_fix[k] {
                     self.next_fix[k] = t + f.interval_s;
@@ -456,8 +446,8 @@ impl SensorSuite {
                     self.fix_err_t[k] = t;
                     self.fixes[k].push(Fix {
                         t,
-                        north: x[0] + self.fix_err[k][0],
-                        east: x[1] + self.fix_err[k][1],
+                        north: x[idx::NORTH] + self.fix_err[k][0],
+                        east: x[idx::EAST] + self.fix_err[k][1],
                     });
                 }
             } else {

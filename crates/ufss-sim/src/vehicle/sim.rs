@@ -1,7 +1,7 @@
 //! Fixed-step simulation of the vehicle with its actuators and battery, and a recorder of
 //! named signals with units.
 use super::actuators::{shaft_power, step_actuators, ActuatorState, Command, Saturation};
-use super::dynamics::{Dynamics, Inputs, ModelError, State, Wrenches};
+use super::dynamics::{idx, Dynamics, Inputs, MassProps, ModelError, State, Wrenches, NX};
 use super::trim::Trim;
 
 /// Recorded signals: name and unit, in record order.
@@ -43,6 +43,24 @@ pub const SIGNALS: [(&str, &str); 33] = [
 /// Number of recorded signals.
 pub const NSIG: usize = SIGNALS.len();
 
+// The record starts with the state, named as in `STATE_NAMES`.
+const _: () = {
+    let mut i = 0;
+    while i < NX {
+        let (a, b) = (
+            SIGNALS[i].0.as_bytes(),
+            super::dynamics::STATE_NAMES[i].as_bytes(),
+        );
+        assert!(a.len() == b.len());
+        let mut k = 0;
+        while k < a.len() {
+            assert!(a[k] == b[k]);
+            k += 1;
+        }
+        i += 1;
+    }
+};
+
 /// Battery state: energy drawn (Wh, Peukert-weighted).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BatteryState {
@@ -62,22 +80,35 @@ pub struct Simulator {
     h: f64,
     last_saturation: Saturation,
     last_power: f64,
+    /// Mass properties at the actuators' ballast and trim (recomputed when they move).
+    mass: MassProps,
 }
 
 impl Simulator {
-    /// A simulator at state `x0` with actuators at `act0` (the ballast and trim mass set on
-    /// the model from them), step `h` (s).
+    /// A simulator at state `x0` with actuators at `act0` (the mass properties from their
+    /// ballast and trim-mass position), step `h` (s). Refused when `h` is not a positive,
+    /// finite step or `x0` is not finite.
     pub fn new(
-        mut dynamics: Dynamics,
+        dynamics: Dynamics,
         x0: State,
         act0: ActuatorState,
         h: f64,
     ) -> Result<Self, ModelError> {
-        dynamics.set_mass_state(act0.ballast_kg, act0.trim_m)?;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(ModelError(format!(
+                "integration step {h} s: a step is a positive, finite number of seconds"
+            )));
+        }
+        if !x0.iter().all(|v| v.is_finite()) {
+            return Err(ModelError(format!(
+                "initial state {x0:?}: every element must be finite"
+            )));
+        }
         Ok(Self::assemble(dynamics, x0, act0, h))
     }
 
     fn assemble(dynamics: Dynamics, x: State, act: ActuatorState, h: f64) -> Self {
+        let mass = dynamics.mass_props(act.ballast_kg, act.trim_m);
         Self {
             dynamics,
             x,
@@ -87,6 +118,7 @@ impl Simulator {
             h,
             last_saturation: Saturation::default(),
             last_power: 0.0,
+            mass,
         }
     }
 
@@ -138,9 +170,14 @@ impl Simulator {
         }
     }
 
+    /// Mass properties in use (at the actuators' ballast and trim-mass position).
+    pub fn mass(&self) -> &MassProps {
+        &self.mass
+    }
+
     /// Start from a trim (actuators at the trim values, nominal ballast and trim mass).
     pub fn from_trim(dynamics: Dynamics, trim: &Trim, h: f64) -> Self {
-        let (b, tm) = dynamics.mass_state();
+        let (b, tm) = dynamics.nominal_mass_state();
         let act = ActuatorState {
             fins: trim.inputs.fins,
             rpm: trim.inputs.rpm,
@@ -153,10 +190,10 @@ impl Simulator {
     /// Start at rest floating at the surface (level, at the depth where buoyancy equals
     /// weight), heading `psi`, actuators neutral.
     pub fn at_surface(dynamics: Dynamics, psi: f64, h: f64) -> Self {
-        let (b, tm) = dynamics.mass_state();
-        let mut x = [0.0; 12];
-        x[5] = psi;
-        x[2] = floating_depth(&dynamics);
+        let (b, tm) = dynamics.nominal_mass_state();
+        let mut x = [0.0; NX];
+        x[idx::YAW] = psi;
+        x[idx::DEPTH] = floating_depth(&dynamics);
         let act = ActuatorState {
             fins: [0.0; 4],
             rpm: 0.0,
@@ -169,17 +206,16 @@ impl Simulator {
     /// Through-water speed (m/s).
     pub fn speed(&self) -> f64 {
         let vc = self.dynamics.current_body(self.t(), &self.x);
-        ((self.x[6] - vc[0]).powi(2) + (self.x[7] - vc[1]).powi(2) + (self.x[8] - vc[2]).powi(2))
-            .sqrt()
+        let v = super::dynamics::linear_velocity(&self.x);
+        ((v[0] - vc[0]).powi(2) + (v[1] - vc[1]).powi(2) + (v[2] - vc[2]).powi(2)).sqrt()
     }
 
     /// Advance one step: actuators toward `cmd`, then one RK4 step of the rigid body with the
-    /// actuator positions held, then the battery. Refused (the model's error) when the new
-    /// ballast and trim give no valid mass properties, or when the integrated state is not
+    /// actuator positions held, then the battery. Refused when the integrated state is not
     /// finite; the simulator is then left as it was.
     pub fn step(&mut self, cmd: &Command) -> Result<(), ModelError> {
-        let p = &self.dynamics.params;
-        let rho = self.dynamics.ocean.water(self.x[2]).density;
+        let p = self.dynamics.params();
+        let rho = self.dynamics.ocean().water(self.x[idx::DEPTH]).density;
         let va = (1.0 - p.file.propeller.wake_fraction) * self.speed();
         let mut act = self.act;
         let saturation = step_actuators(p, &mut act, cmd, self.h, va, rho);
@@ -190,17 +226,18 @@ impl Simulator {
             let peukert = (elec / bt.rated_power_w).powf(bt.peukert_exponent - 1.0);
             battery.drawn_wh += elec * peukert * self.h / 3600.0;
         }
-        let (b0, t0) = self.dynamics.mass_state();
         // Mass properties change only while the pump or trim drive runs.
-        self.dynamics.set_mass_state(act.ballast_kg, act.trim_m)?;
+        let moved = act.ballast_kg != self.act.ballast_kg || act.trim_m != self.act.trim_m;
+        let new_mass = moved.then(|| self.dynamics.mass_props(act.ballast_kg, act.trim_m));
+        let mass = new_mass.as_ref().unwrap_or(&self.mass);
         let inp = Inputs {
             fins: act.fins,
             rpm: act.rpm,
         };
-        let x = self.dynamics.rk4_step(self.t(), &self.x, &inp, self.h);
+        let x = self
+            .dynamics
+            .rk4_step_in(mass, self.t(), &self.x, &inp, self.h);
         if !x.iter().all(|v| v.is_finite()) {
-            // Back to the mass state of the last good step (valid: it was in use).
-            self.dynamics.set_mass_state(b0, t0)?;
             return Err(ModelError(format!(
                 "the vehicle state is not finite after the step at t = {} s",
                 self.t()
@@ -208,6 +245,9 @@ impl Simulator {
         }
         self.x = x;
         self.act = act;
+        if let Some(m) = new_mass {
+            self.mass = m;
+        }
         self.battery = battery;
         self.last_saturation = saturation;
         self.last_power = power;
@@ -217,9 +257,14 @@ impl Simulator {
 
     /// Battery state of charge (1 = full); 1 when the vehicle has no battery.
     pub fn soc(&self) -> f64 {
-        self.dynamics.params.file.battery.as_ref().map_or(1.0, |b| {
-            (1.0 - self.battery.drawn_wh / b.capacity_wh).max(0.0)
-        })
+        self.dynamics
+            .params()
+            .file
+            .battery
+            .as_ref()
+            .map_or(1.0, |b| {
+                (1.0 - self.battery.drawn_wh / b.capacity_wh).max(0.0)
+            })
     }
 
     /// The current values of [`SIGNALS`].
@@ -231,24 +276,14 @@ impl Simulator {
         };
         let _ = self
             .dynamics
-            .derivative_with(self.t(), &self.x, &inp, Some(&mut w));
-        let cur = self.dynamics.ocean.current_ned(self.x[2], self.t());
-        let water = self.dynamics.ocean.water(self.x[2]);
+            .derivative_in(&self.mass, self.t(), &self.x, &inp, Some(&mut w));
+        let cur = self
+            .dynamics
+            .ocean()
+            .current_ned(self.x[idx::DEPTH], self.t());
+        let water = self.dynamics.ocean().water(self.x[idx::DEPTH]);
         let s = &self.last_saturation;
-        let x = &self.x;
-        [
-            x[0],
-            x[1],
-            x[2],
-            x[3],
-            x[4],
-            x[5],
-            x[6],
-            x[7],
-            x[8],
-            x[9],
-            x[10],
-            x[11],
+        let derived = [
             self.speed(),
             self.act.fins[0],
             self.act.fins[1],
@@ -257,7 +292,7 @@ impl Simulator {
             self.act.rpm,
             self.act.ballast_kg,
             self.act.trim_m,
-            w.buoyancy.0 - self.dynamics.props.m * super::params::G,
+            w.buoyancy.0 - self.mass.m * super::params::G,
             w.buoyancy.1,
             water.density,
             cur[0],
@@ -270,7 +305,12 @@ impl Simulator {
             f64::from(u8::from(s.rpm_limit || s.rpm_rate)),
             f64::from(u8::from(s.power_limit)),
             f64::from(u8::from(s.ballast_limit || s.trim_limit)),
-        ]
+        ];
+        // The state first, in `idx` order (the first NX entries of SIGNALS), then the rest.
+        let mut row = [0.0; NSIG];
+        row[..NX].copy_from_slice(&self.x);
+        row[NX..].copy_from_slice(&derived);
+        row
     }
 
     /// Run for `duration` seconds with commands from `control(t, sim)`, recording every
@@ -304,15 +344,15 @@ impl Simulator {
 /// force zero (bisection over the hull's radius band). Returns a depth below the surface
 /// band when the vehicle is heavy (it then sinks).
 pub fn floating_depth(d: &Dynamics) -> f64 {
-    let r = 0.5 * d.params.file.hull.max_diameter_m;
+    let r = 0.5 * d.params().file.hull.max_diameter_m;
     let inp = Inputs {
         fins: [0.0; 4],
         rpm: 0.0,
     };
     let heave = |z: f64| {
         let mut w = Wrenches::default();
-        let mut x = [0.0; 12];
-        x[2] = z;
+        let mut x = [0.0; NX];
+        x[idx::DEPTH] = z;
         let _ = d.derivative_with(0.0, &x, &inp, Some(&mut w));
         w.restoring[2]
     };
@@ -456,7 +496,7 @@ pub fn simulate_open_loop_sensed(
         }
         Initial::Surface { heading } => (Simulator::at_surface(dynamics, *heading, h), None),
         Initial::State { x, fins, rpm } => {
-            let (b, tm) = dynamics.mass_state();
+            let (b, tm) = dynamics.nominal_mass_state();
             let act = ActuatorState {
                 fins: *fins,
                 rpm: *rpm,

@@ -1,5 +1,5 @@
 //! Trim for steady level flight and numerical linearization about it.
-use super::dynamics::{Dynamics, Inputs, State, NX};
+use super::dynamics::{idx, Dynamics, Inputs, State, NX};
 use super::math::solve_dense;
 
 /// Number of inputs of the linear model: four fins (rad) and shaft speed (rpm).
@@ -46,9 +46,14 @@ impl std::fmt::Display for TrimError {
 impl std::error::Error for TrimError {}
 
 fn unpack(y: &[f64; 8], depth: f64, heading: f64) -> (State, Inputs) {
-    let x = [
-        0.0, 0.0, depth, y[3], y[4], heading, y[0], y[1], y[2], 0.0, 0.0, 0.0,
-    ];
+    let mut x = [0.0; NX];
+    x[idx::DEPTH] = depth;
+    x[idx::ROLL] = y[3];
+    x[idx::PITCH] = y[4];
+    x[idx::YAW] = heading;
+    x[idx::U] = y[0];
+    x[idx::V] = y[1];
+    x[idx::W] = y[2];
     let inp = Inputs {
         fins: Inputs::mix(y[5], y[6], 0.0),
         rpm: y[7],
@@ -60,13 +65,13 @@ fn residual(d: &Dynamics, y: &[f64; 8], depth: f64, heading: f64, speed: f64) ->
     let (x, inp) = unpack(y, depth, heading);
     let f = d.derivative(0.0, &x, &inp);
     [
-        f[6],
-        f[7],
-        f[8],
-        f[9],
-        f[10],
-        f[11],
-        f[2],
+        f[idx::U],
+        f[idx::V],
+        f[idx::W],
+        f[idx::P],
+        f[idx::Q],
+        f[idx::R],
+        f[idx::DEPTH],
         (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt() - speed,
     ]
 }
@@ -82,7 +87,7 @@ pub fn trim_level(d: &Dynamics, speed: f64, depth: f64, heading: f64) -> Result<
             "speed must be positive; got {speed} m/s"
         )));
     }
-    let max_rpm = d.params.file.propeller.max_rpm;
+    let max_rpm = d.params().file.propeller.max_rpm;
     // Initial rpm: thrust = drag guess from the axial drag coefficient.
     let mut y = [speed, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.3 * max_rpm];
     // Scan rpm for the best starting point (surge balance).
@@ -146,8 +151,8 @@ pub fn trim_level(d: &Dynamics, speed: f64, depth: f64, heading: f64) -> Result<
             "no level-flight trim found at {speed:.3} m/s, {depth:.1} m (residual {res:.3e} after {it} iterations); the speed may be beyond what the propeller ({max_rpm:.0} rpm) and fins can hold"
         )));
     }
-    let lim = d.params.fins[2].max_deflection;
-    if y[6].abs() > lim || y[5].abs() > d.params.fins[0].max_deflection {
+    let lim = d.params().fins[2].max_deflection;
+    if y[6].abs() > lim || y[5].abs() > d.params().fins[0].max_deflection {
         return Err(TrimError(format!(
             "trim needs rudder {:.1} deg, elevator {:.1} deg, beyond the fin limit {:.1} deg",
             y[5].to_degrees(),
