@@ -9,15 +9,16 @@
 //! stack, and the results are numpy-owned arrays (a Rust-owned array would need a capsule
 //! object per array).
 
-use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::ndarray::{ArrayD, Dimension, IntoDimension, IxDyn};
 use numpy::{
-    AllowTypeChange, Element, IntoPyArray, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
-    PyUntypedArrayMethods,
+    npyffi, AllowTypeChange, Element, IntoPyArray, PyArray, PyArrayDyn, PyArrayLikeDyn,
+    PyArrayMethods, PyUntypedArrayMethods,
 };
 use pyo3::create_exception;
 use pyo3::exceptions::{PyArithmeticError, PyAttributeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat, PyInt, PyTuple};
+use std::ffi::{c_char, c_int};
 use ufss_flight::ud::{FilterError, ScalarUpdate, MAX_MEASUREMENTS};
 use ufss_sim::filters::{AnyError, AnyFilter, Mechanization, Sequence, Series, Word, MAX_STATES};
 
@@ -35,27 +36,56 @@ type Arr<'py> = Bound<'py, PyAny>;
 /// Most dimensions an argument may have (a per-step series of matrices).
 const MAX_DIMS: usize = 3;
 
+/// The values of an array argument, row-major.
+enum Values<'a> {
+    /// A Python float or int.
+    One(f64),
+    /// The data of a C-contiguous, aligned float64 ndarray, read in place.
+    Borrowed(&'a [f64]),
+    /// A copy (a strided array, or numpy's conversion of anything else).
+    Owned(Vec<f64>),
+}
+
 /// Row-major values and shape of an array argument (the shape on the stack).
-struct Data {
-    v: Vec<f64>,
+struct Data<'a> {
+    v: Values<'a>,
     dims: [usize; MAX_DIMS],
     ndim: usize,
 }
 
-impl Data {
+impl<'a> Data<'a> {
     fn shape(&self) -> &[usize] {
         &self.dims[..self.ndim]
     }
 
-    fn new(name: &str, v: Vec<f64>, shape: &[usize]) -> PyResult<Self> {
-        if shape.len() > MAX_DIMS {
-            return Err(PyValueError::new_err(format!(
-                "{name}: expected at most {MAX_DIMS} dimensions, got shape {}",
-                shape_str(shape)
-            )));
+    fn values(&self) -> &[f64] {
+        match &self.v {
+            Values::One(v) => std::slice::from_ref(v),
+            Values::Borrowed(s) => s,
+            Values::Owned(v) => v,
         }
+    }
+
+    /// The same argument holding its own copy of the values.
+    fn into_owned(self) -> Data<'static> {
+        let v = match self.v {
+            Values::One(v) => Values::One(v),
+            Values::Borrowed(s) => Values::Owned(s.to_vec()),
+            Values::Owned(v) => Values::Owned(v),
+        };
+        Data {
+            v,
+            dims: self.dims,
+            ndim: self.ndim,
+        }
+    }
+
+    fn new(name: &str, v: Values<'a>, shape: &[usize]) -> PyResult<Self> {
+        check_ndim(name, shape)?;
         let mut dims = [0; MAX_DIMS];
-        dims[..shape.len()].copy_from_slice(shape);
+        for (d, &s) in dims.iter_mut().zip(shape) {
+            *d = s;
+        }
         Ok(Self {
             v,
             dims,
@@ -64,28 +94,92 @@ impl Data {
     }
 }
 
-/// Reads an argument without a numpy round trip where it can: a Python float or int directly,
-/// a float64 ndarray by copy (or through a borrowed view when strided), anything else through
-/// `numpy.asarray(dtype=float64)`.
-fn data(name: &str, a: &Arr<'_>) -> PyResult<Data> {
-    if a.is_instance_of::<PyFloat>() || a.is_instance_of::<PyInt>() {
-        return Data::new(name, vec![a.extract::<f64>()?], &[]);
+fn check_ndim(name: &str, shape: &[usize]) -> PyResult<()> {
+    if shape.len() > MAX_DIMS {
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected at most {MAX_DIMS} dimensions, got shape {}",
+            shape_str(shape)
+        )));
     }
-    let arr: &Bound<'_, PyArrayDyn<f64>> = match a.cast::<PyArrayDyn<f64>>() {
-        Ok(x) => x,
+    Ok(())
+}
+
+/// An array argument on its way in: [`arg`] reads everything but a float64 ndarray at once
+/// (numpy's conversion may run Python code: `__array__`, `__float__`, sequences), and
+/// [`Pending::read`] then reads a float64 ndarray without running any. A call reads all its
+/// arguments with [`arg`] first and only then [`Pending::read`]s them, so no Python code runs
+/// while a borrowed slice ([`Values::Borrowed`]) is live; it must not run Python code or
+/// release the GIL while it uses them either (a call that releases the GIL takes
+/// [`Data::into_owned`] copies).
+enum Pending<'a, 'py> {
+    Read(Data<'a>),
+    Array(&'a str, &'a Bound<'py, PyArrayDyn<f64>>),
+}
+
+/// Phase one of reading an argument (see [`Pending`]): a Python float or int directly, anything
+/// but a float64 ndarray through `numpy.asarray(dtype=float64)`.
+fn arg<'a, 'py>(name: &'a str, a: &'a Arr<'py>) -> PyResult<Pending<'a, 'py>> {
+    if a.is_instance_of::<PyFloat>() || a.is_instance_of::<PyInt>() {
+        return Ok(Pending::Read(Data::new(
+            name,
+            Values::One(a.extract::<f64>()?),
+            &[],
+        )?));
+    }
+    match a.cast::<PyArrayDyn<f64>>() {
+        Ok(arr) => {
+            // Checked here too so that errors come in argument order.
+            check_ndim(name, arr.shape())?;
+            Ok(Pending::Array(name, arr))
+        }
         Err(_) => {
             let like: PyArrayLikeDyn<'_, f64, AllowTypeChange> = a.extract().map_err(|e| {
                 PyValueError::new_err(format!("{name}: not an array of numbers ({e})"))
             })?;
-            return Data::new(name, view_values(&like.as_array()), like.shape());
+            let v = view_values(&like.as_array());
+            Ok(Pending::Read(Data::new(
+                name,
+                Values::Owned(v),
+                like.shape(),
+            )?))
         }
-    };
-    // A contiguous array is copied out directly; a strided one goes through a borrowed view.
-    if let Ok(v) = arr.to_vec() {
-        return Data::new(name, v, arr.shape());
     }
-    let ro = arr.try_readonly()?;
-    Data::new(name, view_values(&ro.as_array()), arr.shape())
+}
+
+impl<'a> Pending<'a, '_> {
+    /// Phase two: a C-contiguous aligned float64 ndarray in place (no copy), a strided one by
+    /// copy through a borrowed view.
+    fn read(self) -> PyResult<Data<'a>> {
+        let (name, arr) = match self {
+            Pending::Read(d) => return Ok(d),
+            Pending::Array(name, arr) => (name, arr),
+        };
+        // SAFETY: `arr` is a live float64 ndarray (its dtype was checked by the cast, so the
+        // elements are native f64) held by the caller for 'a, and the flags say its `len`
+        // elements lie contiguously at `data`, aligned. The GIL is held and no Python code
+        // runs while the slice is in use (see `Pending`), so nothing can free, resize or
+        // write the buffer meanwhile; no Rust code holds a mutable borrow of a caller's array.
+        let flags = unsafe { (*npyffi::objects::_PyArray_GET_ITEM_DATA(arr.as_array_ptr())).flags };
+        let carray = npyffi::NPY_ARRAY_C_CONTIGUOUS | npyffi::NPY_ARRAY_ALIGNED;
+        if flags & carray == carray {
+            if arr.len() == 0 {
+                return Data::new(name, Values::Borrowed(&[]), arr.shape());
+            }
+            let s = unsafe { std::slice::from_raw_parts(arr.data().cast_const(), arr.len()) };
+            return Data::new(name, Values::Borrowed(s), arr.shape());
+        }
+        let ro = arr.try_readonly()?;
+        Data::new(
+            name,
+            Values::Owned(view_values(&ro.as_array())),
+            arr.shape(),
+        )
+    }
+}
+
+/// Reads one argument (both phases of [`Pending`]).
+fn data<'a>(name: &'a str, a: &'a Arr<'_>) -> PyResult<Data<'a>> {
+    arg(name, a)?.read()
 }
 
 fn view_values(view: &numpy::ndarray::ArrayViewD<'_, f64>) -> Vec<f64> {
@@ -97,14 +191,14 @@ fn view_values(view: &numpy::ndarray::ArrayViewD<'_, f64>) -> Vec<f64> {
 
 /// A new numpy-owned array of shape `dims` holding `vals` (row-major; `vals` yields exactly
 /// the product of `dims` items, else the rest is zero).
-fn filled<'py, T: Element + Copy + Default>(
+fn filled<'py, T: Element + Copy + Default, D: Dimension>(
     py: Python<'py>,
-    dims: &[usize],
+    dims: impl IntoDimension<Dim = D>,
     vals: impl Iterator<Item = T>,
 ) -> PyResult<Bound<'py, PyAny>> {
     // SAFETY: a C-contiguous array of `dims`; every element is written below before the array
     // is handed to Python, and nothing else refers to its data yet.
-    let a = unsafe { PyArrayDyn::<T>::new(py, dims, false) };
+    let a = unsafe { PyArray::<T, D>::new(py, dims, false) };
     let s = unsafe { a.as_slice_mut() }
         .map_err(|_| PyValueError::new_err("internal: a new array is not contiguous"))?;
     let mut vals = vals;
@@ -125,6 +219,92 @@ fn word_array<'py>(
     match word {
         Word::F64 => filled(py, dims, vals.iter().copied()),
         Word::F32 => filled(py, dims, vals.iter().map(|&v| v as f32)),
+    }
+}
+
+/// Writes a vector update's results into the previous result tuple `last` and says so, when
+/// that is indistinguishable from making a new one: nothing but the filter refers to the tuple
+/// or to any of its arrays any more (reference count 1: the caller dropped them; a view,
+/// memoryview or container holding one counts as a reference), no weak reference was taken,
+/// and each array is still a plain, writeable, numpy-owned 1-d array of `m` elements in its
+/// dtype (bool, then the filter's word twice). CPython's `zip` reuses its result tuple on the
+/// same condition. Otherwise leaves everything as it was and returns false.
+fn recycle(last: &Bound<'_, PyTuple>, m: usize, word: Word, out: &[ScalarUpdate<f64>]) -> bool {
+    // SAFETY: reads the reference count of a live object.
+    if unsafe { pyo3::ffi::Py_REFCNT(last.as_ptr()) } != 1 || last.len() != 3 {
+        return false;
+    }
+    let word_type = match word {
+        Word::F64 => npyffi::NPY_TYPES::NPY_DOUBLE,
+        Word::F32 => npyffi::NPY_TYPES::NPY_FLOAT,
+    };
+    let want = [npyffi::NPY_TYPES::NPY_BOOL, word_type, word_type];
+    let mut data = [std::ptr::null_mut(); 3];
+    for (k, (item, ty)) in last.iter_borrowed().zip(want).enumerate() {
+        match own_array(&item, m, ty) {
+            Some(p) => data[k] = p,
+            None => return false,
+        }
+    }
+    // SAFETY: each pointer is the data of an aligned, contiguous, writeable array of m
+    // elements of the checked type, owned by that array, which nothing but `last` refers to.
+    unsafe {
+        let acc = std::slice::from_raw_parts_mut(data[0].cast::<bool>(), m);
+        for (d, u) in acc.iter_mut().zip(out) {
+            *d = u.accepted;
+        }
+        match word {
+            Word::F64 => {
+                put(data[1].cast::<f64>(), out.iter().map(|u| u.y));
+                put(data[2].cast::<f64>(), out.iter().map(|u| u.s));
+            }
+            Word::F32 => {
+                put(data[1].cast::<f32>(), out.iter().map(|u| u.y as f32));
+                put(data[2].cast::<f32>(), out.iter().map(|u| u.s as f32));
+            }
+        }
+    }
+    true
+}
+
+/// Writes `vals` at `p`, one after another.
+///
+/// # Safety
+/// `p` points to at least as many writeable, aligned `T` as `vals` yields.
+unsafe fn put<T>(p: *mut T, vals: impl Iterator<Item = T>) {
+    for (k, v) in vals.enumerate() {
+        unsafe { p.add(k).write(v) };
+    }
+}
+
+/// The data pointer of `a` when it is an ndarray referred to only by its container, of
+/// exact type `numpy.ndarray`, 1-d with `m` elements of native type `ty`, owning its aligned,
+/// contiguous, writeable data, with no base and no weak references.
+fn own_array(a: &Borrowed<'_, '_, PyAny>, m: usize, ty: npyffi::NPY_TYPES) -> Option<*mut u8> {
+    let py = a.py();
+    // SAFETY: PyArray_CheckExact only reads the type; the fields are read after it said the
+    // object is an ndarray, and the descriptor of a live array is live.
+    unsafe {
+        if pyo3::ffi::Py_REFCNT(a.as_ptr()) != 1 || npyffi::PyArray_CheckExact(py, a.as_ptr()) == 0
+        {
+            return None;
+        }
+        let f = &*npyffi::objects::_PyArray_GET_ITEM_DATA(a.as_ptr().cast());
+        let want = npyffi::NPY_ARRAY_C_CONTIGUOUS
+            | npyffi::NPY_ARRAY_ALIGNED
+            | npyffi::NPY_ARRAY_WRITEABLE
+            | npyffi::NPY_ARRAY_OWNDATA;
+        let d = &(*f.descr).fields;
+        let native = d.byteorder == b'=' as c_char || d.byteorder == b'|' as c_char;
+        let ok = f.nd == 1
+            && *f.dimensions == m as npyffi::npy_intp
+            && f.flags & want == want
+            && f.base.is_null()
+            && f.weakreflist.is_null()
+            && !f.data.is_null()
+            && native
+            && d.type_num == ty as c_int;
+        ok.then_some(f.data.cast::<u8>())
     }
 }
 
@@ -184,6 +364,9 @@ fn parse_word(dtype: &str) -> PyResult<Word> {
 #[pyclass(subclass, module = "ufss._core", name = "KalmanFilter")]
 pub struct PyFilter {
     f: AnyFilter,
+    /// The last vector update's result `(accepted, y, S)`, handed out again by the next one
+    /// when nothing but this field refers to it any more (see [`recycle`]).
+    last: Option<Py<PyTuple>>,
 }
 
 impl PyFilter {
@@ -191,21 +374,21 @@ impl PyFilter {
         self.f.n()
     }
 
-    fn vector(&self, name: &str, a: &Arr<'_>) -> PyResult<Vec<f64>> {
-        let d = data(name, a)?;
+    /// `d` (argument `name`) checked to be an n-vector.
+    fn vector<'a>(&self, name: &str, d: Data<'a>) -> PyResult<Data<'a>> {
         if d.shape() != [self.n()] {
             return Err(bad_shape(name, &format!("({},)", self.n()), d.shape()));
         }
-        Ok(d.v)
+        Ok(d)
     }
 
-    fn matrix(&self, name: &str, a: &Arr<'_>) -> PyResult<Vec<f64>> {
-        let d = data(name, a)?;
+    /// `d` (argument `name`) checked to be an n x n matrix.
+    fn matrix<'a>(&self, name: &str, d: Data<'a>) -> PyResult<Data<'a>> {
         if d.shape() != [self.n(), self.n()] {
             let n = self.n();
             return Err(bad_shape(name, &format!("({n}, {n})"), d.shape()));
         }
-        Ok(d.v)
+        Ok(d)
     }
 
     /// `vals` as a new array of shape `dims` in this filter's word.
@@ -227,7 +410,8 @@ impl PyFilter {
     fn new(kind: &str, x: Arr<'_>, P: Arr<'_>, dtype: &str) -> PyResult<Self> {
         let kind = parse_kind(kind)?;
         let word = parse_word(dtype)?;
-        let xd = data("x", &x)?;
+        let (xd, pd) = (arg("x", &x)?, arg("P", &P)?);
+        let xd = xd.read()?;
         if xd.shape().len() != 1 || xd.shape()[0] == 0 || xd.shape()[0] > MAX_STATES {
             return Err(bad_shape(
                 "x",
@@ -236,12 +420,13 @@ impl PyFilter {
             ));
         }
         let n = xd.shape()[0];
-        let pd = data("P", &P)?;
+        let pd = pd.read()?;
         if pd.shape() != [n, n] {
             return Err(bad_shape("P", &format!("({n}, {n})"), pd.shape()));
         }
         Ok(Self {
-            f: AnyFilter::new(kind, word, &xd.v, &pd.v).map_err(to_py)?,
+            f: AnyFilter::new(kind, word, xd.values(), pd.values()).map_err(to_py)?,
+            last: None,
         })
     }
 
@@ -306,8 +491,8 @@ impl PyFilter {
 
     /// v' P v (from the factors for U-D).
     fn variance_along(&self, v: Arr<'_>) -> PyResult<f64> {
-        let v = self.vector("v", &v)?;
-        self.f.variance_along(&v).map_err(to_py)
+        let v = self.vector("v", data("v", &v)?)?;
+        self.f.variance_along(v.values()).map_err(to_py)
     }
 
     /// Time update x' = Phi x + G w.
@@ -315,14 +500,15 @@ impl PyFilter {
     #[allow(non_snake_case)]
     fn predict(&mut self, Phi: Arr<'_>, G: Arr<'_>, q: Arr<'_>) -> PyResult<()> {
         let n = self.n();
-        let phi = self.matrix("Phi", &Phi)?;
-        let g = data("G", &G)?;
+        let (phi, g, q) = (arg("Phi", &Phi)?, arg("G", &G)?, arg("q", &q)?);
+        let phi = self.matrix("Phi", phi.read()?)?;
+        let g = g.read()?;
         let r = match g.shape() {
             [a] if *a == n => 1,
             [a, r] if *a == n => *r,
             _ => return Err(bad_shape("G", &format!("({n}, r) or ({n},)"), g.shape())),
         };
-        let q = data("q", &q)?;
+        let q = q.read()?;
         let full = match q.shape() {
             [] if r == 1 => false,
             [a] if *a == r => false,
@@ -335,7 +521,9 @@ impl PyFilter {
                 ))
             }
         };
-        self.f.predict(&phi, &g.v, r, &q.v, full).map_err(to_py)
+        self.f
+            .predict(phi.values(), g.values(), r, q.values(), full)
+            .map_err(to_py)
     }
 
     /// Measurement update: scalar (z float, h (n,), r float) -> (accepted, y, S), or vector
@@ -350,7 +538,8 @@ impl PyFilter {
         gate: Option<f64>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let n = self.n();
-        let (z, h, r) = (data("z", &z)?, data("h", &h)?, data("r", &r)?);
+        let (z, h, r) = (arg("z", &z)?, arg("h", &h)?, arg("r", &r)?);
+        let (z, h, r) = (z.read()?, h.read()?, r.read()?);
         let scalar = z.shape().is_empty();
         let m = if scalar {
             if h.shape() != [n] {
@@ -392,7 +581,7 @@ impl PyFilter {
             &mut large
         };
         self.f
-            .update_into(&z.v, &h.v, &r.v, full, gate, out)
+            .update_into(z.values(), h.values(), r.values(), full, gate, out)
             .map_err(to_py)?;
         let out = &*out;
         if scalar {
@@ -406,19 +595,27 @@ impl PyFilter {
                 ],
             );
         }
+        let word = self.f.word();
+        if let Some(last) = self.last.as_ref().map(|t| t.bind(py)) {
+            if recycle(last, m, word, out) {
+                return Ok(last.clone());
+            }
+        }
         // numpy-owned arrays (a copy of m values) are cheaper to make than Rust-owned ones.
-        let acc = filled(py, &[m], out.iter().map(|u| u.accepted))?;
+        let acc = filled(py, [m], out.iter().map(|u| u.accepted))?;
         let (y, s) = match self.f.word() {
             Word::F64 => (
-                filled(py, &[m], out.iter().map(|u| u.y))?,
-                filled(py, &[m], out.iter().map(|u| u.s))?,
+                filled(py, [m], out.iter().map(|u| u.y))?,
+                filled(py, [m], out.iter().map(|u| u.s))?,
             ),
             Word::F32 => (
-                filled(py, &[m], out.iter().map(|u| u.y as f32))?,
-                filled(py, &[m], out.iter().map(|u| u.s as f32))?,
+                filled(py, [m], out.iter().map(|u| u.y as f32))?,
+                filled(py, [m], out.iter().map(|u| u.s as f32))?,
             ),
         };
-        PyTuple::new(py, [acc, y, s])
+        let t = PyTuple::new(py, [acc, y, s])?;
+        self.last = Some(t.clone().unbind());
+        Ok(t)
     }
 
     /// First-order Markov propagation of the given states over dt.
@@ -437,8 +634,8 @@ impl PyFilter {
         let spread = |name: &str, a: &Arr<'_>| -> PyResult<Vec<f64>> {
             let d = data(name, a)?;
             match d.shape() {
-                [] => Ok(vec![d.v[0]; k]),
-                [m] if *m == k => Ok(d.v),
+                [] => Ok(vec![d.values()[0]; k]),
+                [m] if *m == k => Ok(d.values().to_vec()),
                 _ => Err(bad_shape(name, &format!("() or ({k},)"), d.shape())),
             }
         };
@@ -454,10 +651,12 @@ impl PyFilter {
         if self.f.mechanization() != Mechanization::UD {
             return Err(PyValueError::new_err("_set_ud: not a U-D filter"));
         }
-        let x = self.vector("x", &x)?;
-        let u = self.matrix("U", &U)?;
-        let d = self.vector("D", &D)?;
-        self.f = AnyFilter::from_ud(self.f.word(), &x, &u, &d).map_err(to_py)?;
+        let (x, u, d) = (arg("x", &x)?, arg("U", &U)?, arg("D", &D)?);
+        let x = self.vector("x", x.read()?)?;
+        let u = self.matrix("U", u.read()?)?;
+        let d = self.vector("D", d.read()?)?;
+        self.f =
+            AnyFilter::from_ud(self.f.word(), x.values(), u.values(), d.values()).map_err(to_py)?;
         Ok(())
     }
 
@@ -478,7 +677,8 @@ impl PyFilter {
         store_P: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let n = self.n();
-        let z = data("z", &z)?;
+        // Owned copies: the run releases the GIL.
+        let z = data("z", &z)?.into_owned();
         let (steps, m) = match z.shape() {
             [t, m] => (*t, *m),
             [t] => (*t, 1),
@@ -501,9 +701,9 @@ impl PyFilter {
                 ))
             }
         };
-        let phi = data("Phi", &Phi)?;
+        let phi = data("Phi", &Phi)?.into_owned();
         let phi_ps = series("Phi", &phi, &[n, n])?;
-        let g = data("G", &G)?;
+        let g = data("G", &G)?.into_owned();
         let r_in = match g.shape() {
             [a, r] if *a == n => *r,
             [_, a, r] if *a == n => *r,
@@ -516,11 +716,11 @@ impl PyFilter {
             }
         };
         let g_ps = series("G", &g, &[n, r_in])?;
-        let q = data("q", &q)?;
+        let q = data("q", &q)?.into_owned();
         let q_ps = series("q", &q, &[r_in])?;
-        let h = data("H", &H)?;
+        let h = data("H", &H)?.into_owned();
         let h_ps = series("H", &h, &[m, n])?;
-        let rr = data("r", &r)?;
+        let rr = data("r", &r)?.into_owned();
         let r_ps = series("r", &rr, &[m])?;
         let mask: Option<Vec<bool>> = match valid {
             None => None,
@@ -536,24 +736,24 @@ impl PyFilter {
             noise_inputs: r_in,
             measurements: m,
             phi: Series {
-                data: &phi.v,
+                data: phi.values(),
                 per_step: phi_ps,
             },
             g: Series {
-                data: &g.v,
+                data: g.values(),
                 per_step: g_ps,
             },
             q: Series {
-                data: &q.v,
+                data: q.values(),
                 per_step: q_ps,
             },
-            z: &z.v,
+            z: z.values(),
             h: Series {
-                data: &h.v,
+                data: h.values(),
                 per_step: h_ps,
             },
             r: Series {
-                data: &rr.v,
+                data: rr.values(),
                 per_step: r_ps,
             },
             valid: mask.as_deref(),
@@ -583,7 +783,7 @@ impl PyFilter {
         d.set_item("S", series(out.s, &[steps, m])?)?;
         d.set_item(
             "accepted",
-            filled(py, &[steps, m], out.accepted.into_iter())?,
+            filled(py, [steps, m], out.accepted.into_iter())?,
         )?;
         Ok(d)
     }

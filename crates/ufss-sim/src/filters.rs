@@ -376,7 +376,20 @@ where
             });
         }
         let cols = columns_of::<T, N>(g, r);
-        let q = lits::<T>(q);
+        // q (r <= n variances or an r x r covariance) on the stack: a per-step call from
+        // Python allocates nothing here.
+        let mut stack = [[T::zero(); N]; N];
+        let heap;
+        let q: &[T] = if q.len() <= N * N {
+            let flat = stack.as_flattened_mut();
+            for (d, &v) in flat.iter_mut().zip(q) {
+                *d = T::lit(v);
+            }
+            &flat[..q.len()]
+        } else {
+            heap = lits::<T>(q);
+            &heap
+        };
         if full {
             self.f.predict_correlated(&mat_of(phi), &cols[..r], &q)
         } else {
@@ -405,11 +418,19 @@ where
                 *row = vec_of::<T, N>(&h[a * N..(a + 1) * N]);
             }
             let mut zz = [T::zero(); MAX_MEASUREMENTS];
-            let mut rr = [T::zero(); MAX_MEASUREMENTS * MAX_MEASUREMENTS];
             let mut res = [ScalarUpdate::<T>::default(); MAX_MEASUREMENTS];
             for (d, &v) in zz.iter_mut().zip(z) {
                 *d = T::lit(v);
             }
+            // m variances in a small buffer; only a full m x m covariance takes the large one.
+            let mut diag = [T::zero(); MAX_MEASUREMENTS];
+            let mut cov;
+            let rr: &mut [T] = if r.len() <= MAX_MEASUREMENTS {
+                &mut diag
+            } else {
+                cov = [T::zero(); MAX_MEASUREMENTS * MAX_MEASUREMENTS];
+                &mut cov
+            };
             for (d, &v) in rr.iter_mut().zip(r) {
                 *d = T::lit(v);
             }
