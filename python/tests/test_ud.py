@@ -317,3 +317,61 @@ def test_vector_update_beyond_the_stack_buffer_equals_scalar_updates() -> None:
         ok, yk, sk = b.update(float(z[k]), h[k], float(r[k]))
         assert (ok, yk, sk) == (acc[k], y[k], s[k])
     assert (a.x == b.x).all() and (a.U == b.U).all() and (a.D == b.D).all()
+
+
+def _step(f: UDFilter, k: int) -> tuple:
+    phi = np.array([[1.0, 0.1, 0.0], [0.0, 1.0, 0.1], [0.0, 0.0, 0.9]])
+    f.predict(phi, np.eye(3)[:, :1], [0.01])
+    return f.update(np.array([0.3 * k, -0.1 * k]), np.eye(3)[:2], np.array([0.1, 0.2]))
+
+
+@pytest.mark.parametrize("dtype", ["f64", "f32"])
+def test_update_results_are_never_overwritten_by_a_later_call(dtype: str) -> None:
+    # A result still referred to (the tuple, one array, a view of it) keeps its values; a
+    # dropped one may be recycled, and then holds exactly what a fresh one would.
+    f = UDFilter(np.zeros(3), np.eye(3), dtype=dtype)
+    ref = UDFilter(np.zeros(3), np.eye(3), dtype=dtype)
+    kept = []
+    for k in range(12):
+        got, want = _step(f, k), _step(ref, k)
+        kept.append(want)  # never dropped: every result of `ref` is a new tuple
+        assert all(
+            (a == b).all() and a.dtype == b.dtype and a.shape == b.shape for a, b in zip(got, want))
+        if k % 4 == 1:
+            held = got
+        elif k % 4 == 2:
+            view = got[1][:]
+        elif k % 4 == 3:
+            got[2].shape = (1, 2)  # reshaped in place, then dropped
+        del got
+    assert len({id(t) for t in kept}) == len(kept)
+    snapshot = [a.copy() for a in held]
+    v = view.copy()
+    for k in range(3):
+        _step(f, k)
+    assert all((a == b).all() for a, b in zip(held, snapshot)) and (view == v).all()
+    acc, y, s = _step(f, 0)
+    assert acc.shape == y.shape == s.shape == (2,) and acc.dtype == bool
+
+
+def test_arguments_in_any_layout_give_the_same_step() -> None:
+    # Contiguous float64 arrays are read in place, anything else copied: same results.
+    rng = np.random.default_rng(5)
+    phi = np.eye(4) + 0.01 * rng.normal(size=(4, 4))
+    g, q = rng.normal(size=(4, 2)), np.array([0.01, 0.02])
+    h, z, r = rng.normal(size=(3, 4)), rng.normal(size=3), np.array([0.1, 0.2, 0.3])
+    layouts = [
+        (phi, g, q, z, h, r),
+        (np.asfortranarray(phi), np.asfortranarray(g), q.tolist(), z.astype(">f8"),
+         h[::-1][::-1], np.repeat(r, 2)[::2]),
+        (phi.tolist(), g.astype(">f8"), np.repeat(q, 3)[::3], np.repeat(z, 2)[::2],
+         np.asfortranarray(h), r.astype(">f8")),
+    ]
+    results = []
+    for phi_, g_, q_, z_, h_, r_ in layouts:
+        f = UDFilter(np.zeros(4), np.eye(4))
+        f.predict(phi_, g_, q_)
+        results.append((f.update(z_, h_, r_), f.x, f.U, f.D))
+    for out, x, u, d in results[1:]:
+        assert all((a == b).all() for a, b in zip(out, results[0][0]))
+        assert (x == results[0][1]).all() and (u == results[0][2]).all() and (d == results[0][3]).all()
