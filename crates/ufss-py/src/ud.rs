@@ -1,13 +1,16 @@
 //! Bindings of the U-D library: `ufss._core.KalmanFilter`, wrapped by `ufss.ud`'s
 //! `UDFilter`, `ConventionalFilter` and `JosephFilter`. Arrays are read as row-major `f64`
-//! (a float64 array is copied out directly, anything else goes through numpy) and handed to
-//! [`ufss_sim::filters::AnyFilter`]; shapes are checked here so the error can name the argument
-//! and its expected shape. Results are new numpy-owned arrays in the filter's own word
-//! (float64 or float32).
+//! (a C-contiguous float64 array in place, a strided one by copy, anything else through
+//! numpy; see [`Pending`]) and handed to [`ufss_sim::filters::AnyFilter`]; shapes are checked
+//! here so the error can name the argument and its expected shape (the values are checked by
+//! the flight filter, which refuses before changing anything). Results are numpy-owned arrays
+//! in the filter's own word (float64 or float32), never shared with a later call.
 //!
-//! A per-step `predict` + `update` costs two native calls: the argument shapes live on the
-//! stack, and the results are numpy-owned arrays (a Rust-owned array would need a capsule
-//! object per array).
+//! A per-step `predict` + `update` costs two native calls and allocates nothing in Rust: the
+//! argument shapes and converted operands live on the stack, float64 arguments are not
+//! copied, and a vector update whose previous result the caller has dropped writes into that
+//! result instead of making three arrays and a tuple ([`recycle`]). Measured in
+//! `benches/ud_python.py` (see `benches/RESULTS.md`).
 
 use numpy::ndarray::{ArrayD, Dimension, IntoDimension, IxDyn};
 use numpy::{

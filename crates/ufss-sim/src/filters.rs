@@ -391,9 +391,9 @@ where
             &heap
         };
         if full {
-            self.f.predict_correlated(&mat_of(phi), &cols[..r], &q)
+            self.f.predict_correlated(&mat_of(phi), &cols[..r], q)
         } else {
-            self.f.predict(&mat_of(phi), &cols[..r], &q)
+            self.f.predict(&mat_of(phi), &cols[..r], q)
         }
     }
 
