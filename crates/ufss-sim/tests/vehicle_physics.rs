@@ -1,5 +1,6 @@
 //! Physics claims of the 6-DOF model: passivity, roll stability, trim, current, free
 //! surface, buoyancy with depth, and agreement with Fossen's REMUS 100.
+use ufss_sim::vehicle::dynamics::idx;
 use ufss_sim::vehicle::*;
 
 use ufss_flight::units::{FT, KN};
@@ -210,9 +211,9 @@ fn depth_profile_current_is_felt_at_depth_only() {
 
 /// At rest, level, heading north, at depth `z` (m), actuators neutral; step `h` (s).
 fn released_at(d: Dynamics, z: f64, h: f64) -> Simulator {
-    let (ballast_kg, trim_m) = d.mass_state();
+    let (ballast_kg, trim_m) = d.nominal_mass_state();
     let mut x = [0.0; 12];
-    x[2] = z;
+    x[idx::DEPTH] = z;
     let act = ActuatorState {
         fins: [0.0; 4],
         rpm: 0.0,
