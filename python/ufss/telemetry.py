@@ -16,6 +16,9 @@ Presentation of the files (``telemetry.csv``, ``telemetry.parquet``, the MCAP ``
   ``pop-up``...), ``source``, ``fix`` (``none``/``accepted``/``rejected``) and ``depth_mode``;
   Parquet stores them dictionary-encoded (pandas ``category``), the CSV and the MCAP write
   the names.
+- one row per CCS cycle (1 s): truth and the CCS's estimates at the cycle time, and the commands
+  the cycle sent (``*_cmd``, ``rudder_cmd``...), which the actuators hold until the next row
+  (zero-order hold), as the identifier assumes when it reads a log.
 
 Examples
 --------
