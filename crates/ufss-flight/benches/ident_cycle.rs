@@ -6,11 +6,12 @@
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
 use ufss_flight::ident::{
-    Entry, Identifier, LinearModel, ParameterSpec, Scheme, Settings, UdIdentifier,
+    Entry, Identifier, LinearModel, ParameterSpec, Scheme, Settings, UdIdentifierState,
 };
 use ufss_flight::linalg::{mat_vec, phi_psi};
 
-type Id = UdIdentifier<f64, 5, 1, 3, 2, 7>;
+type Id = Identifier<f64, 5, 1, 3, 2, 7>;
+type State = UdIdentifierState<f64, 5, 1, 3, 2, 7>;
 
 fn model() -> LinearModel<f64, 5, 1, 3> {
     let mut m = LinearModel::<f64, 5, 1, 3>::zeros();
@@ -53,14 +54,14 @@ fn data(n: usize) -> Vec<([f64; 1], [Option<f64>; 3])> {
         .collect()
 }
 
-fn identifier() -> Id {
+fn identifier() -> (Id, State) {
     let p = |n: &str, s: f64| ParameterSpec {
         entry: Entry::parse(n).unwrap(),
         initial: 0.0,
         sigma: s,
         tau_s: 1e6,
     };
-    Identifier::new(
+    let id = Identifier::new(
         model(),
         [p("A12", 1.0), p("A13", 0.3)],
         Settings {
@@ -69,64 +70,64 @@ fn identifier() -> Id {
             gate_sigma: Some(4.0),
             scheme: Scheme::BatchSequential,
         },
-        [0.0; 5],
-        [1.0; 5],
     )
-    .unwrap()
+    .unwrap();
+    let st = id.init_ud([0.0; 5], [1.0; 5]).unwrap();
+    (id, st)
 }
 
 fn bench(c: &mut Criterion) {
     let d = data(400);
     // Position the filter 200 s into a run (converged), at the start of a batch.
-    let mut base = identifier();
+    let (id, mut base) = identifier();
     for (u, z) in &d[..200] {
-        base.step(u).unwrap();
-        base.measure(z).unwrap();
+        id.step(&mut base, u).unwrap();
+        id.measure(&mut base, z).unwrap();
     }
     assert_eq!(base.steps() % 5, 0);
     let mut g = c.benchmark_group("ident_cycle_5x2_3meas");
     g.bench_function("batch_of_5_cycles_incl_boundary", |b| {
         b.iter_batched(
             || base.clone(),
-            |mut id| {
+            |mut st| {
                 for (u, z) in &d[200..205] {
-                    id.step(black_box(u)).unwrap();
-                    id.measure(black_box(z)).unwrap();
+                    id.step(&mut st, black_box(u)).unwrap();
+                    id.measure(&mut st, black_box(z)).unwrap();
                 }
-                id
+                st
             },
             BatchSize::SmallInput,
         )
     });
     let mut inner = base.clone();
     for (u, z) in &d[200..201] {
-        inner.step(u).unwrap();
-        inner.measure(z).unwrap();
+        id.step(&mut inner, u).unwrap();
+        id.measure(&mut inner, z).unwrap();
     }
     g.bench_function("inner_cycle", |b| {
         b.iter_batched(
             || inner.clone(),
-            |mut id| {
-                id.step(black_box(&d[201].0)).unwrap();
-                id.measure(black_box(&d[201].1)).unwrap();
-                id
+            |mut st| {
+                id.step(&mut st, black_box(&d[201].0)).unwrap();
+                id.measure(&mut st, black_box(&d[201].1)).unwrap();
+                st
             },
             BatchSize::SmallInput,
         )
     });
     let mut before_boundary = base.clone();
     for (u, z) in &d[200..204] {
-        before_boundary.step(u).unwrap();
-        before_boundary.measure(z).unwrap();
+        id.step(&mut before_boundary, u).unwrap();
+        id.measure(&mut before_boundary, z).unwrap();
     }
     g.bench_function("boundary_cycle", |b| {
         b.iter_batched(
             || before_boundary.clone(),
-            |mut id| {
-                id.step(black_box(&d[204].0)).unwrap();
-                assert_eq!(id.steps() % 5, 0);
-                id.measure(black_box(&d[204].1)).unwrap();
-                id
+            |mut st| {
+                id.step(&mut st, black_box(&d[204].0)).unwrap();
+                assert_eq!(st.steps() % 5, 0);
+                id.measure(&mut st, black_box(&d[204].1)).unwrap();
+                st
             },
             BatchSize::SmallInput,
         )

@@ -1,7 +1,7 @@
 //! The batch-sequential extended Kalman filter of the seed paper (eqs. (3)-(11), Figs. 8-9)
 //! and the per-measurement EKF it is contrasted with.
 
-use super::model::{Entry, LinearModel, Matrix};
+use super::model::{b_times, set_entry, Entry, LinearModel, Matrix};
 use crate::linalg::{mat_vec, phi_psi, LinalgError, Mat};
 use crate::ud::{CovarianceFilter, CovarianceForm, DenseFilter, FilterError, UdFactors, UdFilter};
 use crate::Real;
@@ -185,8 +185,15 @@ pub struct MeasurementReport<T, const NZ: usize> {
 }
 
 /// The seed paper's batch-sequential extended Kalman filter for state and parameter
-/// identification (eqs. (3)-(11), Figs. 8-9), generic over the covariance filter `F`
-/// (U-D for the paper's design, a dense covariance filter for the baseline).
+/// identification (eqs. (3)-(11), Figs. 8-9): the validated configuration (model, parameter
+/// list, settings, fine step) built once by [`Identifier::new`]. All mutable state (the
+/// covariance filter, the nominal state and p-bar, Phi_x and Psi in force, counters) lives in
+/// an [`IdentifierState`] made by [`Identifier::init`] (or [`Identifier::init_ud`],
+/// [`Identifier::init_dense`]) and advanced by [`Identifier::step`] and
+/// [`Identifier::measure`]; the configuration is never mutated, so one configuration can drive
+/// any number of independent states (e.g. one per log), each with its own covariance filter
+/// `F` (U-D for the paper's design, a dense covariance filter for the baseline). A state must
+/// only be advanced by the configuration that made it.
 ///
 /// Sizes: `NX` states, `NU` inputs, `NZ` outputs, `NP` parameters, `N = NX + NP` (the
 /// augmented correction vector (delta-x, delta-p) of eq. (6)).
@@ -202,7 +209,6 @@ pub struct MeasurementReport<T, const NZ: usize> {
 #[derive(Clone, Debug)]
 pub struct Identifier<
     T,
-    F,
     const NX: usize,
     const NU: usize,
     const NZ: usize,
@@ -214,9 +220,26 @@ pub struct Identifier<
     settings: Settings<T>,
     dt: T,
     fold_dt: T,
+}
+
+/// The mutable state of one identification run (one log), made by [`Identifier::init`] and
+/// advanced by [`Identifier::step`] / [`Identifier::measure`]. Phi_x, Psi and A, B are derived
+/// from the current nominal p-bar and so belong here, not to the configuration.
+#[derive(Clone, Debug)]
+pub struct IdentifierState<
+    T,
+    F,
+    const NX: usize,
+    const NU: usize,
+    const NZ: usize,
+    const NP: usize,
+    const N: usize,
+> {
     filter: F,
     x_nom: [T; NX],
     p_bar: [T; NP],
+    a: Mat<T, NX>,
+    b: [[T; NU]; NX],
     phi: Mat<T, NX>,
     psi: Mat<T, NX>,
     g: [[T; N]; NX],
@@ -227,43 +250,39 @@ pub struct Identifier<
     rejected: u64,
 }
 
-/// The paper's identifier on U-D factors.
-pub type UdIdentifier<
+/// The state of the paper's identifier on U-D factors (made by [`Identifier::init_ud`]).
+pub type UdIdentifierState<
     T,
     const NX: usize,
     const NU: usize,
     const NZ: usize,
     const NP: usize,
     const N: usize,
-> = Identifier<T, UdFilter<T, N>, NX, NU, NZ, NP, N>;
+> = IdentifierState<T, UdFilter<T, N>, NX, NU, NZ, NP, N>;
 
-/// The identifier on a dense covariance matrix (baseline (b) with [`CovarianceForm::Conventional`]).
-pub type DenseIdentifier<
+/// The state of the identifier on a dense covariance matrix (baseline (b) with
+/// [`CovarianceForm::Conventional`]; made by [`Identifier::init_dense`]).
+pub type DenseIdentifierState<
     T,
     const NX: usize,
     const NU: usize,
     const NZ: usize,
     const NP: usize,
     const N: usize,
-> = Identifier<T, DenseFilter<T, N>, NX, NU, NZ, NP, N>;
+> = IdentifierState<T, DenseFilter<T, N>, NX, NU, NZ, NP, N>;
 
-impl<T, F, const NX: usize, const NU: usize, const NZ: usize, const NP: usize, const N: usize>
-    Identifier<T, F, NX, NU, NZ, NP, N>
+impl<T, const NX: usize, const NU: usize, const NZ: usize, const NP: usize, const N: usize>
+    Identifier<T, NX, NU, NZ, NP, N>
 where
     T: Real,
-    F: FoldableFilter<T, N>,
 {
-    /// Builds the identifier at initial state `x0` (variances `x0_var`) and parameters at their
-    /// `initial` values (variances `sigma^2`, uncorrelated). `make_filter` is handed the initial
-    /// correction vector (zeros, eq. (7)) and the initial diagonal covariance and returns the
-    /// filter to use.
-    pub fn with_filter(
+    /// Validates the configuration: `N = NX + NP`, the model, the settings and the parameter
+    /// list (entries of A or B, distinct, finite initial values, sigma > 0, tau >= 0). The
+    /// model's named entries are set to the parameters' `initial` values.
+    pub fn new(
         model: LinearModel<T, NX, NU, NZ>,
         params: [ParameterSpec<T>; NP],
         settings: Settings<T>,
-        x0: [T; NX],
-        x0_var: [T; NX],
-        make_filter: impl FnOnce([T; N], [T; N]) -> Result<F, FilterError>,
     ) -> Result<Self, IdentError> {
         if N != NX + NP {
             return Err(IdentError::AugmentedSize {
@@ -303,47 +322,88 @@ where
             }
             model.set(&p.entry, p.initial);
         }
-        for i in 0..NX {
-            if !(x0[i].is_finite() && x0_var[i].is_finite() && x0_var[i] > T::zero()) {
-                return Err(IdentError::InitialState { index: i });
-            }
-        }
         let dt = settings.dt();
         let fold_dt = match settings.scheme {
             Scheme::BatchSequential => settings.batch_s,
             Scheme::PerMeasurement => dt,
         };
-        let mut var = [T::zero(); N];
-        var[..NX].copy_from_slice(&x0_var);
-        for (i, p) in params.iter().enumerate() {
-            var[NX + i] = p.sigma * p.sigma;
-        }
-        let filter = make_filter([T::zero(); N], var)?;
-        let mut p_bar = [T::zero(); NP];
-        for (pb, p) in p_bar.iter_mut().zip(params.iter()) {
-            *pb = p.initial;
-        }
-        let (phi, psi) = phi_psi(&model.a, dt).map_err(IdentError::Transition)?;
-        let mut s = Self {
+        Ok(Self {
             model,
             params,
             settings,
             dt,
             fold_dt,
+        })
+    }
+
+    /// A fresh state at initial state `x0` (variances `x0_var`) and parameters at their
+    /// `initial` values (variances `sigma^2`, uncorrelated). `make_filter` is handed the initial
+    /// correction vector (zeros, eq. (7)) and the initial diagonal covariance and returns the
+    /// filter to use. Phi_x, Psi are computed from A(p-bar(t_0)) (eqs. (3a), (4)).
+    pub fn init<F: FoldableFilter<T, N>>(
+        &self,
+        x0: [T; NX],
+        x0_var: [T; NX],
+        make_filter: impl FnOnce([T; N], [T; N]) -> Result<F, FilterError>,
+    ) -> Result<IdentifierState<T, F, NX, NU, NZ, NP, N>, IdentError> {
+        for i in 0..NX {
+            if !(x0[i].is_finite() && x0_var[i].is_finite() && x0_var[i] > T::zero()) {
+                return Err(IdentError::InitialState { index: i });
+            }
+        }
+        let mut var = [T::zero(); N];
+        var[..NX].copy_from_slice(&x0_var);
+        for (i, p) in self.params.iter().enumerate() {
+            var[NX + i] = p.sigma * p.sigma;
+        }
+        let filter = make_filter([T::zero(); N], var)?;
+        let mut p_bar = [T::zero(); NP];
+        for (pb, p) in p_bar.iter_mut().zip(self.params.iter()) {
+            *pb = p.initial;
+        }
+        let (phi, psi) = phi_psi(&self.model.a, self.dt).map_err(IdentError::Transition)?;
+        Ok(IdentifierState {
             filter,
             x_nom: x0,
             p_bar,
+            a: self.model.a,
+            b: self.model.b,
             phi,
             psi,
-            g: [[T::zero(); N]; NX],
+            g: self.noise_columns(&psi),
             k: 0,
             steps: 0,
             folds: 0,
             accepted: 0,
             rejected: 0,
-        };
-        s.g = s.noise_columns(&psi);
-        Ok(s)
+        })
+    }
+
+    /// The paper's design: a fresh state with the covariance kept as U-D factors (Bierman 1977).
+    pub fn init_ud(
+        &self,
+        x0: [T; NX],
+        x0_var: [T; NX],
+    ) -> Result<UdIdentifierState<T, NX, NU, NZ, NP, N>, IdentError> {
+        self.init(x0, x0_var, |x, var| {
+            UdFilter::from_factors(x, UdFactors::diagonal(var))
+        })
+    }
+
+    /// Baseline (b): a fresh state on a dense covariance matrix of the given form.
+    pub fn init_dense(
+        &self,
+        x0: [T; NX],
+        x0_var: [T; NX],
+        form: CovarianceForm,
+    ) -> Result<DenseIdentifierState<T, NX, NU, NZ, NP, N>, IdentError> {
+        self.init(x0, x0_var, |x, var| {
+            let mut p = [[T::zero(); N]; N];
+            for i in 0..N {
+                p[i][i] = var[i];
+            }
+            DenseFilter::new(x, &p, form)
+        })
     }
 
     /// Process-noise input columns in the augmented space: Psi Gamma (eq. (6), (3c)).
@@ -359,16 +419,19 @@ where
     /// Folds delta-p into p-bar and resets delta-p to 0 (Fig. 9, eq. (8)); applies the Markov
     /// model over the fold interval (m = exp(-dt/tau), q = sigma^2 (1 - m^2)); recomputes A(p-bar),
     /// Phi_x and Psi (eqs. (3a), (4)). All-or-nothing.
-    fn fold(&mut self) -> Result<(), IdentError> {
-        let xs = *self.filter.x();
-        let mut p_bar = self.p_bar;
-        let mut model = self.model;
+    fn fold<F: FoldableFilter<T, N>>(
+        &self,
+        st: &mut IdentifierState<T, F, NX, NU, NZ, NP, N>,
+    ) -> Result<(), IdentError> {
+        let xs = *st.filter.x();
+        let mut p_bar = st.p_bar;
+        let (mut a, mut b) = (st.a, st.b);
         for i in 0..NP {
             p_bar[i] = p_bar[i] + xs[NX + i];
-            model.set(&self.params[i].entry, p_bar[i]);
+            set_entry(&mut a, &mut b, &self.params[i].entry, p_bar[i]);
         }
-        let (phi, psi) = phi_psi(&model.a, self.dt).map_err(IdentError::Transition)?;
-        let mut filter = self.filter.clone();
+        let (phi, psi) = phi_psi(&a, self.dt).map_err(IdentError::Transition)?;
+        let mut filter = st.filter.clone();
         let mut zero = xs;
         for v in zero.iter_mut().skip(NX) {
             *v = T::zero();
@@ -383,20 +446,28 @@ where
             sig[i] = self.params[i].sigma;
         }
         filter.markov_decay(&idx, &tau, &sig, self.fold_dt)?;
-        self.filter = filter;
-        self.p_bar = p_bar;
-        self.model = model;
-        self.phi = phi;
-        self.psi = psi;
-        self.g = self.noise_columns(&psi);
-        self.folds += 1;
+        st.filter = filter;
+        st.p_bar = p_bar;
+        st.a = a;
+        st.b = b;
+        st.phi = phi;
+        st.psi = psi;
+        st.g = self.noise_columns(&psi);
+        st.folds += 1;
         Ok(())
     }
 
     /// Phi_xp(j, k): eq. (11) for A entries, the trapezoid rule applied to eq. (9) with
     /// F_xp column i = e_row x(col); for B entries F_xp column i = e_row u(col) is constant over
     /// the step (eq. (3b)), so eq. (9) is integrated exactly: Psi e_row u(col).
-    fn phi_xp(&self, x_k: &[T; NX], x_k1: &[T; NX], u: &[T; NU]) -> [[T; NP]; NX] {
+    fn phi_xp(
+        &self,
+        phi: &Mat<T, NX>,
+        psi: &Mat<T, NX>,
+        x_k: &[T; NX],
+        x_k1: &[T; NX],
+        u: &[T; NU],
+    ) -> [[T; NP]; NX] {
         let half = self.dt * T::lit(0.5);
         let mut out = [[T::zero(); NP]; NX];
         for (i, p) in self.params.iter().enumerate() {
@@ -404,7 +475,7 @@ where
             match p.entry.matrix {
                 Matrix::A => {
                     for (row, o) in out.iter_mut().enumerate() {
-                        let mut v = self.phi[row][r] * x_k[c];
+                        let mut v = phi[row][r] * x_k[c];
                         if row == r {
                             v = v + x_k1[c];
                         }
@@ -413,7 +484,7 @@ where
                 }
                 Matrix::B => {
                     for (row, o) in out.iter_mut().enumerate() {
-                        o[i] = self.psi[row][r] * u[c];
+                        o[i] = psi[row][r] * u[c];
                     }
                 }
             }
@@ -421,42 +492,51 @@ where
         out
     }
 
-    /// Time update over one fine step Dt with input `u` held constant (seed paper eqs. (5), (6),
-    /// Fig. 9); at a batch time the fold of Fig. 9. All-or-nothing.
-    pub fn step(&mut self, u: &[T; NU]) -> Result<(), IdentError> {
+    /// Time update of `st` over one fine step Dt with input `u` held constant (seed paper
+    /// eqs. (5), (6), Fig. 9); at a batch time the fold of Fig. 9. All-or-nothing: `st` is
+    /// unchanged when an error is returned.
+    pub fn step<F: FoldableFilter<T, N>>(
+        &self,
+        st: &mut IdentifierState<T, F, NX, NU, NZ, NP, N>,
+        u: &[T; NU],
+    ) -> Result<(), IdentError> {
         if let Some(index) = u.iter().position(|v| !v.is_finite()) {
             return Err(IdentError::NonFiniteInput { index });
         }
-        let mut next = self.clone();
-        next.step_inner(u)?;
-        *self = next;
+        let mut next = st.clone();
+        self.step_inner(&mut next, u)?;
+        *st = next;
         Ok(())
     }
 
-    fn step_inner(&mut self, u: &[T; NU]) -> Result<(), IdentError> {
-        if self.settings.scheme == Scheme::PerMeasurement && self.steps > 0 {
-            self.fold()?;
+    fn step_inner<F: FoldableFilter<T, N>>(
+        &self,
+        st: &mut IdentifierState<T, F, NX, NU, NZ, NP, N>,
+        u: &[T; NU],
+    ) -> Result<(), IdentError> {
+        if self.settings.scheme == Scheme::PerMeasurement && st.steps > 0 {
+            self.fold(st)?;
         }
-        let x_k = self.x_nom;
-        let bu = self.model.b_times(u);
-        let pbu = mat_vec(&self.psi, &bu);
-        let mut x_k1 = mat_vec(&self.phi, &x_k);
+        let x_k = st.x_nom;
+        let bu = b_times(&st.b, u);
+        let pbu = mat_vec(&st.psi, &bu);
+        let mut x_k1 = mat_vec(&st.phi, &x_k);
         for i in 0..NX {
             x_k1[i] = x_k1[i] + pbu[i];
         }
-        let pxp = self.phi_xp(&x_k, &x_k1, u);
+        let pxp = self.phi_xp(&st.phi, &st.psi, &x_k, &x_k1, u);
         let mut phi_aug = [[T::zero(); N]; N];
         for i in 0..NX {
-            phi_aug[i][..NX].copy_from_slice(&self.phi[i]);
+            phi_aug[i][..NX].copy_from_slice(&st.phi[i]);
             phi_aug[i][NX..].copy_from_slice(&pxp[i]);
         }
         for (i, row) in phi_aug.iter_mut().enumerate().skip(NX) {
             row[i] = T::one();
         }
         let n_w = self.model.n_w;
-        self.filter
-            .predict(&phi_aug, &self.g[..n_w], &self.model.q[..n_w])?;
-        let mut xs = *self.filter.x();
+        st.filter
+            .predict(&phi_aug, &st.g[..n_w], &self.model.q[..n_w])?;
+        let mut xs = *st.filter.x();
         for i in 0..NX {
             x_k1[i] = x_k1[i] + xs[i];
             xs[i] = T::zero();
@@ -467,22 +547,27 @@ where
                 index,
             }));
         }
-        self.filter.set_state(xs)?;
-        self.x_nom = x_k1;
-        self.steps += 1;
-        self.k += 1;
-        if self.settings.scheme == Scheme::BatchSequential && self.k >= self.settings.fine_steps {
-            self.k = 0;
-            self.fold()?;
+        st.filter.set_state(xs)?;
+        st.x_nom = x_k1;
+        st.steps += 1;
+        st.k += 1;
+        if self.settings.scheme == Scheme::BatchSequential && st.k >= self.settings.fine_steps {
+            st.k = 0;
+            self.fold(st)?;
         }
         Ok(())
     }
 
-    /// Measurement update at the current time (Fig. 8): each present output `z[i]` is processed
-    /// as a scalar (Bierman's update on U-D factors for the paper's design), after the residual
-    /// test y^2 <= gate^2 S; a rejected scalar changes nothing. delta-x is folded into the
-    /// nominal afterwards; delta-p is held until the batch time.
-    pub fn measure(&mut self, z: &[Option<T>; NZ]) -> Result<MeasurementReport<T, NZ>, IdentError> {
+    /// Measurement update of `st` at the current time (Fig. 8): each present output `z[i]` is
+    /// processed as a scalar (Bierman's update on U-D factors for the paper's design), after the
+    /// residual test y^2 <= gate^2 S; a rejected scalar changes nothing. delta-x is folded into
+    /// the nominal afterwards; delta-p is held until the batch time. All-or-nothing: `st` is
+    /// unchanged when an error is returned.
+    pub fn measure<F: FoldableFilter<T, N>>(
+        &self,
+        st: &mut IdentifierState<T, F, NX, NU, NZ, NP, N>,
+        z: &[Option<T>; NZ],
+    ) -> Result<MeasurementReport<T, NZ>, IdentError> {
         for (index, zi) in z.iter().enumerate() {
             if let Some(v) = zi {
                 if !v.is_finite() {
@@ -490,7 +575,7 @@ where
                 }
             }
         }
-        let mut filter = self.filter.clone();
+        let mut filter = st.filter.clone();
         let mut report = MeasurementReport {
             accepted: [None; NZ],
             y: [T::zero(); NZ],
@@ -502,7 +587,7 @@ where
             let mut hx = T::zero();
             let mut h = [T::zero(); N];
             for j in 0..NX {
-                hx = hx + self.model.h[i][j] * self.x_nom[j];
+                hx = hx + self.model.h[i][j] * st.x_nom[j];
                 h[j] = self.model.h[i][j];
             }
             let u = filter.update(zi - hx, &h, self.model.r[i], self.settings.gate_sigma)?;
@@ -516,19 +601,47 @@ where
             }
         }
         let mut xs = *filter.x();
-        let mut x_nom = self.x_nom;
+        let mut x_nom = st.x_nom;
         for i in 0..NX {
             x_nom[i] = x_nom[i] + xs[i];
             xs[i] = T::zero();
         }
         filter.set_state(xs)?;
-        self.filter = filter;
-        self.x_nom = x_nom;
-        self.accepted += acc;
-        self.rejected += rej;
+        st.filter = filter;
+        st.x_nom = x_nom;
+        st.accepted += acc;
+        st.rejected += rej;
         Ok(report)
     }
 
+    /// The model with the parameters' entries of A, B at their `initial` values (the state's
+    /// current A, B at p-bar are [`IdentifierState::linearization`]).
+    pub fn model(&self) -> &LinearModel<T, NX, NU, NZ> {
+        &self.model
+    }
+
+    /// The fine step Dt.
+    pub fn dt(&self) -> T {
+        self.dt
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &Settings<T> {
+        &self.settings
+    }
+
+    /// The parameter list.
+    pub fn parameters(&self) -> &[ParameterSpec<T>; NP] {
+        &self.params
+    }
+}
+
+impl<T, F, const NX: usize, const NU: usize, const NZ: usize, const NP: usize, const N: usize>
+    IdentifierState<T, F, NX, NU, NZ, NP, N>
+where
+    T: Real,
+    F: FoldableFilter<T, N>,
+{
     /// Current parameter estimates p-hat = p-bar + delta-p-hat (eq. (8)).
     pub fn estimate(&self) -> [T; NP] {
         let xs = self.filter.x();
@@ -588,9 +701,9 @@ where
         &self.p_bar
     }
 
-    /// The model with A, B at the current nominal p-bar.
-    pub fn model(&self) -> &LinearModel<T, NX, NU, NZ> {
-        &self.model
+    /// A and B at the current nominal p-bar (eqs. (3a), (3b)).
+    pub fn linearization(&self) -> (&Mat<T, NX>, &[[T; NU]; NX]) {
+        (&self.a, &self.b)
     }
 
     /// The covariance filter on (delta-x, delta-p).
@@ -621,72 +734,6 @@ where
     /// Scalar measurements rejected by the residual test.
     pub fn rejected(&self) -> u64 {
         self.rejected
-    }
-
-    /// The fine step Dt.
-    pub fn dt(&self) -> T {
-        self.dt
-    }
-
-    /// The settings.
-    pub fn settings(&self) -> &Settings<T> {
-        &self.settings
-    }
-
-    /// The parameter list.
-    pub fn parameters(&self) -> &[ParameterSpec<T>; NP] {
-        &self.params
-    }
-}
-
-impl<
-        T: Real,
-        const NX: usize,
-        const NU: usize,
-        const NZ: usize,
-        const NP: usize,
-        const N: usize,
-    > Identifier<T, UdFilter<T, N>, NX, NU, NZ, NP, N>
-{
-    /// The paper's design: covariance kept as U-D factors (Bierman 1977).
-    pub fn new(
-        model: LinearModel<T, NX, NU, NZ>,
-        params: [ParameterSpec<T>; NP],
-        settings: Settings<T>,
-        x0: [T; NX],
-        x0_var: [T; NX],
-    ) -> Result<Self, IdentError> {
-        Self::with_filter(model, params, settings, x0, x0_var, |x, var| {
-            UdFilter::from_factors(x, UdFactors::diagonal(var))
-        })
-    }
-}
-
-impl<
-        T: Real,
-        const NX: usize,
-        const NU: usize,
-        const NZ: usize,
-        const NP: usize,
-        const N: usize,
-    > Identifier<T, DenseFilter<T, N>, NX, NU, NZ, NP, N>
-{
-    /// Baseline (b): the same identifier on a dense covariance matrix of the given form.
-    pub fn new_dense(
-        model: LinearModel<T, NX, NU, NZ>,
-        params: [ParameterSpec<T>; NP],
-        settings: Settings<T>,
-        x0: [T; NX],
-        x0_var: [T; NX],
-        form: CovarianceForm,
-    ) -> Result<Self, IdentError> {
-        Self::with_filter(model, params, settings, x0, x0_var, |x, var| {
-            let mut p = [[T::zero(); N]; N];
-            for i in 0..N {
-                p[i][i] = var[i];
-            }
-            DenseFilter::new(x, &p, form)
-        })
     }
 }
 

@@ -4,10 +4,12 @@
 //! - [`LinearModel`], [`Entry`]: the model structure x' = A(p) x + B(p) u + Gamma w,
 //!   z = H x + v (eqs. (1)-(3)) with p a chosen set of entries of A and B named 1-based
 //!   (`A12`, `B11`, ...).
-//! - [`Identifier`]: the batch-sequential filter ([`Scheme::BatchSequential`]) and the
-//!   per-measurement EKF baseline ([`Scheme::PerMeasurement`]), generic over the covariance
-//!   filter: [`UdIdentifier`] (U-D, the paper's design) and [`DenseIdentifier`] (conventional
-//!   covariance, baseline (b)).
+//! - [`Identifier`]: the validated configuration of the batch-sequential filter
+//!   ([`Scheme::BatchSequential`]) and of the per-measurement EKF baseline
+//!   ([`Scheme::PerMeasurement`]); its `step(&self, &mut state, u)` and
+//!   `measure(&self, &mut state, z)` advance an [`IdentifierState`], which is generic over the
+//!   covariance filter: [`UdIdentifierState`] (U-D, the paper's design) and
+//!   [`DenseIdentifierState`] (conventional covariance, baseline (b)).
 //!
 //! How the terse steps of the paper are read is written down in `docs/identifier.md`.
 
@@ -15,8 +17,8 @@ mod identifier;
 mod model;
 
 pub use identifier::{
-    DenseIdentifier, FoldableFilter, IdentError, Identifier, MeasurementReport, ParameterProblem,
-    ParameterSpec, Scheme, Settings, UdIdentifier,
+    DenseIdentifierState, FoldableFilter, IdentError, Identifier, IdentifierState,
+    MeasurementReport, ParameterProblem, ParameterSpec, Scheme, Settings, UdIdentifierState,
 };
 pub use model::{Entry, EntryNameError, LinearModel, Matrix};
 

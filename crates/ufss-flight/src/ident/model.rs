@@ -150,10 +150,7 @@ impl<T: Real, const NX: usize, const NU: usize, const NZ: usize> LinearModel<T, 
 
     /// Whether `e` is inside A (NX x NX) or B (NX x NU).
     pub fn contains(&self, e: &Entry) -> bool {
-        match e.matrix {
-            Matrix::A => e.row < NX && e.col < NX,
-            Matrix::B => e.row < NX && e.col < NU,
-        }
+        contains::<NX, NU>(e)
     }
 
     /// Reads entry `e` (zero when out of range).
@@ -169,25 +166,51 @@ impl<T: Real, const NX: usize, const NU: usize, const NZ: usize> LinearModel<T, 
 
     /// Writes entry `e` (ignored when out of range).
     pub fn set(&mut self, e: &Entry, v: T) {
-        if !self.contains(e) {
-            return;
-        }
-        match e.matrix {
-            Matrix::A => self.a[e.row][e.col] = v,
-            Matrix::B => self.b[e.row][e.col] = v,
-        }
+        set_entry(&mut self.a, &mut self.b, e, v);
     }
 
     /// B u.
     pub fn b_times(&self, u: &[T; NU]) -> [T; NX] {
-        let mut y = [T::zero(); NX];
-        for (i, yi) in y.iter_mut().enumerate() {
-            let mut s = T::zero();
-            for j in 0..NU {
-                s = s + self.b[i][j] * u[j];
-            }
-            *yi = s;
-        }
-        y
+        b_times(&self.b, u)
     }
+}
+
+/// Whether `e` is inside A (NX x NX) or B (NX x NU).
+fn contains<const NX: usize, const NU: usize>(e: &Entry) -> bool {
+    match e.matrix {
+        Matrix::A => e.row < NX && e.col < NX,
+        Matrix::B => e.row < NX && e.col < NU,
+    }
+}
+
+/// Writes entry `e` of (A, B) (ignored when out of range).
+pub(super) fn set_entry<T, const NX: usize, const NU: usize>(
+    a: &mut Mat<T, NX>,
+    b: &mut [[T; NU]; NX],
+    e: &Entry,
+    v: T,
+) {
+    if !contains::<NX, NU>(e) {
+        return;
+    }
+    match e.matrix {
+        Matrix::A => a[e.row][e.col] = v,
+        Matrix::B => b[e.row][e.col] = v,
+    }
+}
+
+/// B u for B stored by rows.
+pub(super) fn b_times<T: Real, const NX: usize, const NU: usize>(
+    b: &[[T; NU]; NX],
+    u: &[T; NU],
+) -> [T; NX] {
+    let mut y = [T::zero(); NX];
+    for (i, yi) in y.iter_mut().enumerate() {
+        let mut s = T::zero();
+        for j in 0..NU {
+            s = s + b[i][j] * u[j];
+        }
+        *yi = s;
+    }
+    y
 }

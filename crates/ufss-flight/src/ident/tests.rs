@@ -115,10 +115,14 @@ fn filter_model<T: Real>(m: &LinearModel<f64, 5, 1, 3>) -> LinearModel<T, 5, 1, 
     }
 }
 
-fn run<T: Real, F: FoldableFilter<T, 7>>(id: &mut Identifier<T, F, 5, 1, 3, 2, 7>, data: &[Data]) {
+fn run<T: Real, F: FoldableFilter<T, 7>>(
+    id: &Identifier<T, 5, 1, 3, 2, 7>,
+    st: &mut IdentifierState<T, F, 5, 1, 3, 2, 7>,
+    data: &[Data],
+) {
     for d in data {
-        id.step(&[T::lit(d.u[0])]).unwrap();
-        id.measure(&d.z.map(|v| Some(T::lit(v)))).unwrap();
+        id.step(st, &[T::lit(d.u[0])]).unwrap();
+        id.measure(st, &d.z.map(|v| Some(T::lit(v)))).unwrap();
     }
 }
 
@@ -129,25 +133,24 @@ fn batch_ud_identifies_a12_a13_from_zero() {
     let truth = truth_model();
     let data = simulate(&truth, 600, 1);
     let params = [spec("A12", 1.0), spec("A13", 0.3)];
-    let mut id: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+    let id = Identifier::<f64, 5, 1, 3, 2, 7>::new(
         filter_model(&truth),
         params,
         settings(Scheme::BatchSequential),
-        [0.0; 5],
-        X0_VAR,
     )
     .unwrap();
+    let mut st = id.init_ud([0.0; 5], X0_VAR).unwrap();
     for d in &data {
-        id.step(&d.u).unwrap();
-        if id.steps() % 5 == 0 {
+        id.step(&mut st, &d.u).unwrap();
+        if st.steps() % 5 == 0 {
             // a batch time: delta-p was folded into p-bar and reset to 0 (Fig. 9)
-            assert_eq!(&id.filter().x()[5..], &[0.0, 0.0]);
-            assert_eq!(id.nominal(), &id.estimate());
+            assert_eq!(&st.filter().x()[5..], &[0.0, 0.0]);
+            assert_eq!(st.nominal(), &st.estimate());
         }
-        id.measure(&d.z.map(Some)).unwrap();
+        id.measure(&mut st, &d.z.map(Some)).unwrap();
     }
-    let p = id.estimate();
-    let s = id.sigma();
+    let p = st.estimate();
+    let s = st.sigma();
     for (i, t) in [-0.5, -0.08].iter().enumerate() {
         assert!(
             (p[i] - t).abs() < 0.1 * t.abs(),
@@ -156,7 +159,7 @@ fn batch_ud_identifies_a12_a13_from_zero() {
         );
         assert!((p[i] - t).abs() < 3.0 * s[i], "p{i} outside 3 sigma");
     }
-    assert_eq!(id.folds(), 120);
+    assert_eq!(st.folds(), 120);
 }
 
 #[test]
@@ -166,19 +169,14 @@ fn three_parameters_including_b11() {
     let mut m = filter_model::<f64>(&truth);
     m.b[0][0] = 0.0;
     let params = [spec("A12", 1.0), spec("A13", 0.3), spec("B11", 0.1)];
-    let mut id: UdIdentifier<f64, 5, 1, 3, 3, 8> = Identifier::new(
-        m,
-        params,
-        settings(Scheme::BatchSequential),
-        [0.0; 5],
-        X0_VAR,
-    )
-    .unwrap();
+    let id = Identifier::<f64, 5, 1, 3, 3, 8>::new(m, params, settings(Scheme::BatchSequential))
+        .unwrap();
+    let mut st = id.init_ud([0.0; 5], X0_VAR).unwrap();
     for d in &data {
-        id.step(&d.u).unwrap();
-        id.measure(&d.z.map(Some)).unwrap();
+        id.step(&mut st, &d.u).unwrap();
+        id.measure(&mut st, &d.z.map(Some)).unwrap();
     }
-    let p = id.estimate();
+    let p = st.estimate();
     for (i, t) in [-0.5, -0.08, 0.04].iter().enumerate() {
         assert!(
             (p[i] - t).abs() < 0.1 * t.abs(),
@@ -193,35 +191,33 @@ fn per_measurement_and_dense_baselines_identify_clean_data() {
     let truth = truth_model();
     let data = simulate(&truth, 600, 3);
     let params = [spec("A12", 1.0), spec("A13", 0.3)];
-    let mut ekf: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+    let ekf_id = Identifier::<f64, 5, 1, 3, 2, 7>::new(
         filter_model(&truth),
         params,
         settings(Scheme::PerMeasurement),
-        [0.0; 5],
-        X0_VAR,
     )
     .unwrap();
-    run(&mut ekf, &data);
+    let mut ekf = ekf_id.init_ud([0.0; 5], X0_VAR).unwrap();
+    run(&ekf_id, &mut ekf, &data);
     assert_eq!(ekf.folds(), 599);
-    let mut dense: DenseIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new_dense(
+    let dense_id = Identifier::<f64, 5, 1, 3, 2, 7>::new(
         filter_model(&truth),
         params,
         settings(Scheme::BatchSequential),
-        [0.0; 5],
-        X0_VAR,
-        CovarianceForm::Joseph,
     )
     .unwrap();
-    run(&mut dense, &data);
-    let mut ud: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+    let mut dense = dense_id
+        .init_dense([0.0; 5], X0_VAR, CovarianceForm::Joseph)
+        .unwrap();
+    run(&dense_id, &mut dense, &data);
+    let ud_id = Identifier::<f64, 5, 1, 3, 2, 7>::new(
         filter_model(&truth),
         params,
         settings(Scheme::BatchSequential),
-        [0.0; 5],
-        X0_VAR,
     )
     .unwrap();
-    run(&mut ud, &data);
+    let mut ud = ud_id.init_ud([0.0; 5], X0_VAR).unwrap();
+    run(&ud_id, &mut ud, &data);
     for (i, t) in [-0.5, -0.08].iter().enumerate() {
         assert!((ekf.estimate()[i] - t).abs() < 0.1 * t.abs());
         // same algorithm, two covariance mechanizations: equal to rounding in f64
@@ -234,30 +230,31 @@ fn rejected_measurement_changes_nothing() {
     let truth = truth_model();
     let data = simulate(&truth, 60, 5);
     let params = [spec("A12", 1.0), spec("A13", 0.3)];
-    let mut id: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+    let id = Identifier::<f64, 5, 1, 3, 2, 7>::new(
         filter_model(&truth),
         params,
         settings(Scheme::BatchSequential),
-        [0.0; 5],
-        X0_VAR,
     )
     .unwrap();
-    run(&mut id, &data);
-    id.step(&[5.0]).unwrap();
-    let before_x = id.state();
-    let before_p = id.estimate();
-    let before_f = *id.filter();
-    let rep = id.measure(&[Some(1e4), None, None]).unwrap();
+    let mut st = id.init_ud([0.0; 5], X0_VAR).unwrap();
+    run(&id, &mut st, &data);
+    id.step(&mut st, &[5.0]).unwrap();
+    let before_x = st.state();
+    let before_p = st.estimate();
+    let before_f = *st.filter();
+    let rep = id.measure(&mut st, &[Some(1e4), None, None]).unwrap();
     assert_eq!(rep.accepted, [Some(false), None, None]);
-    assert_eq!(id.rejected(), 1);
-    assert_eq!(id.state(), before_x);
-    assert_eq!(id.estimate(), before_p);
-    assert_eq!(*id.filter(), before_f);
+    assert_eq!(st.rejected(), 1);
+    assert_eq!(st.state(), before_x);
+    assert_eq!(st.estimate(), before_p);
+    assert_eq!(*st.filter(), before_f);
     // a good one beside it is still used
-    let hx = id.state()[2];
-    let rep = id.measure(&[Some(1e4), Some(hx + 0.05), None]).unwrap();
+    let hx = st.state()[2];
+    let rep = id
+        .measure(&mut st, &[Some(1e4), Some(hx + 0.05), None])
+        .unwrap();
     assert_eq!(rep.accepted, [Some(false), Some(true), None]);
-    assert_ne!(id.state(), before_x);
+    assert_ne!(st.state(), before_x);
 }
 
 #[test]
@@ -265,16 +262,15 @@ fn f32_identifies_close_to_f64() {
     let truth = truth_model();
     let data = simulate(&truth, 600, 11);
     let p64 = {
-        let mut id: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+        let id = Identifier::<f64, 5, 1, 3, 2, 7>::new(
             filter_model(&truth),
             [spec("A12", 1.0), spec("A13", 0.3)],
             settings(Scheme::BatchSequential),
-            [0.0; 5],
-            X0_VAR,
         )
         .unwrap();
-        run(&mut id, &data);
-        id.estimate()
+        let mut st = id.init_ud([0.0; 5], X0_VAR).unwrap();
+        run(&id, &mut st, &data);
+        st.estimate()
     };
     let s32 = Settings {
         batch_s: 5.0f32,
@@ -288,17 +284,16 @@ fn f32_identifies_close_to_f64() {
         sigma: s,
         tau_s: 1e5f32,
     };
-    let mut id: UdIdentifier<f32, 5, 1, 3, 2, 7> = Identifier::new(
+    let id = Identifier::<f32, 5, 1, 3, 2, 7>::new(
         filter_model(&truth),
         [sp("A12", 1.0), sp("A13", 0.3)],
         s32,
-        [0.0; 5],
-        [1.0; 5],
     )
     .unwrap();
-    run(&mut id, &data);
+    let mut st = id.init_ud([0.0; 5], [1.0; 5]).unwrap();
+    run(&id, &mut st, &data);
     for i in 0..2 {
-        let rel = (id.estimate()[i] as f64 - p64[i]).abs() / p64[i].abs();
+        let rel = (st.estimate()[i] as f64 - p64[i]).abs() / p64[i].abs();
         assert!(rel < 0.01, "f32 vs f64 parameter {i}: {rel}");
     }
 }
@@ -307,22 +302,10 @@ fn f32_identifies_close_to_f64() {
 fn construction_refuses_bad_structure() {
     let m = filter_model::<f64>(&truth_model());
     let s = settings(Scheme::BatchSequential);
-    let e = UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
-        m,
-        [spec("A12", 1.0), spec("B21", 0.1)],
-        s,
-        [0.0; 5],
-        X0_VAR,
-    );
+    let e = Identifier::<f64, 5, 1, 3, 2, 7>::new(m, [spec("A12", 1.0), spec("B21", 0.1)], s);
     assert!(e.is_ok(), "B21 is an entry of B (5 x 1)");
-    let e = UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
-        m,
-        [spec("A12", 1.0), spec("B12", 0.1)],
-        s,
-        [0.0; 5],
-        X0_VAR,
-    )
-    .unwrap_err();
+    let e = Identifier::<f64, 5, 1, 3, 2, 7>::new(m, [spec("A12", 1.0), spec("B12", 0.1)], s)
+        .unwrap_err();
     assert_eq!(
         e,
         IdentError::Parameter {
@@ -330,14 +313,8 @@ fn construction_refuses_bad_structure() {
             problem: ParameterProblem::NotAnEntry
         }
     );
-    let e = UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
-        m,
-        [spec("A12", 1.0), spec("A12", 0.1)],
-        s,
-        [0.0; 5],
-        X0_VAR,
-    )
-    .unwrap_err();
+    let e = Identifier::<f64, 5, 1, 3, 2, 7>::new(m, [spec("A12", 1.0), spec("A12", 0.1)], s)
+        .unwrap_err();
     assert!(matches!(
         e,
         IdentError::Parameter {
@@ -345,14 +322,8 @@ fn construction_refuses_bad_structure() {
             ..
         }
     ));
-    let e = UdIdentifier::<f64, 5, 1, 3, 2, 8>::new(
-        m,
-        [spec("A12", 1.0), spec("A13", 0.1)],
-        s,
-        [0.0; 5],
-        X0_VAR,
-    )
-    .unwrap_err();
+    let e = Identifier::<f64, 5, 1, 3, 2, 8>::new(m, [spec("A12", 1.0), spec("A13", 0.1)], s)
+        .unwrap_err();
     assert_eq!(
         e,
         IdentError::AugmentedSize {
@@ -363,42 +334,44 @@ fn construction_refuses_bad_structure() {
     let mut bad = s;
     bad.fine_steps = 0;
     assert!(matches!(
-        UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
-            m,
-            [spec("A12", 1.0), spec("A13", 0.1)],
-            bad,
-            [0.0; 5],
-            X0_VAR
-        ),
+        Identifier::<f64, 5, 1, 3, 2, 7>::new(m, [spec("A12", 1.0), spec("A13", 0.1)], bad),
         Err(IdentError::Settings(_))
     ));
+    // the initial state is checked where it is given: when a state is made
+    let id =
+        Identifier::<f64, 5, 1, 3, 2, 7>::new(m, [spec("A12", 1.0), spec("A13", 0.1)], s).unwrap();
+    let mut var = X0_VAR;
+    var[3] = 0.0;
+    assert_eq!(
+        id.init_ud([0.0; 5], var).unwrap_err(),
+        IdentError::InitialState { index: 3 }
+    );
 }
 
 #[test]
 fn bad_inputs_leave_state_unchanged() {
     let m = filter_model::<f64>(&truth_model());
-    let mut id = UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
+    let id = Identifier::<f64, 5, 1, 3, 2, 7>::new(
         m,
         [spec("A12", 1.0), spec("A13", 0.3)],
         settings(Scheme::BatchSequential),
-        [0.0; 5],
-        X0_VAR,
     )
     .unwrap();
-    id.step(&[1.0]).unwrap();
-    let before = (id.state(), id.estimate(), *id.filter(), id.steps());
+    let mut st = id.init_ud([0.0; 5], X0_VAR).unwrap();
+    id.step(&mut st, &[1.0]).unwrap();
+    let before = (st.state(), st.estimate(), *st.filter(), st.steps());
     assert_eq!(
-        id.step(&[f64::NAN]).unwrap_err(),
+        id.step(&mut st, &[f64::NAN]).unwrap_err(),
         IdentError::NonFiniteInput { index: 0 }
     );
     assert_eq!(
-        id.measure(&[Some(0.0), Some(f64::INFINITY), None])
+        id.measure(&mut st, &[Some(0.0), Some(f64::INFINITY), None])
             .unwrap_err(),
         IdentError::NonFiniteMeasurement { index: 1 }
     );
     assert_eq!(
         before,
-        (id.state(), id.estimate(), *id.filter(), id.steps())
+        (st.state(), st.estimate(), *st.filter(), st.steps())
     );
 }
 
@@ -407,36 +380,31 @@ fn fold_keeps_parameter_covariance_then_applies_markov() {
     let m = filter_model::<f64>(&truth_model());
     let mut p = [spec("A12", 1.0), spec("A13", 0.3)];
     p[0].tau_s = 50.0;
-    let mut id = UdIdentifier::<f64, 5, 1, 3, 2, 7>::new(
-        m,
-        p,
-        settings(Scheme::BatchSequential),
-        [0.0; 5],
-        X0_VAR,
-    )
-    .unwrap();
+    let id =
+        Identifier::<f64, 5, 1, 3, 2, 7>::new(m, p, settings(Scheme::BatchSequential)).unwrap();
+    let mut st = id.init_ud([0.0; 5], X0_VAR).unwrap();
     // Before any measurement, after one batch: var = m^2 sigma^2 + sigma^2 (1 - m^2) = sigma^2.
     for _ in 0..5 {
-        id.step(&[5.0]).unwrap();
+        id.step(&mut st, &[5.0]).unwrap();
     }
-    assert!((id.sigma()[0] - 1.0).abs() < 1e-12);
+    assert!((st.sigma()[0] - 1.0).abs() < 1e-12);
     // With information, the variance relaxes toward sigma^2 by exactly the Markov law.
     let data = simulate(&truth_model(), 40, 2);
     for d in &data[..39] {
-        id.step(&d.u).unwrap();
-        id.measure(&d.z.map(Some)).unwrap();
+        id.step(&mut st, &d.u).unwrap();
+        id.measure(&mut st, &d.z.map(Some)).unwrap();
     }
     // 39 + 5 = 44 steps; the next step ends the 9th batch and folds.
-    let v0 = id.sigma()[0].powi(2);
-    let x_before = id.estimate();
-    id.step(&data[39].u).unwrap();
-    assert_eq!(id.folds(), 9);
+    let v0 = st.sigma()[0].powi(2);
+    let x_before = st.estimate();
+    id.step(&mut st, &data[39].u).unwrap();
+    assert_eq!(st.folds(), 9);
     let mk = (-5.0f64 / 50.0).exp();
     let want = mk * mk * v0 + 1.0 * (1.0 - mk * mk);
-    assert!((id.sigma()[0].powi(2) - want).abs() < 1e-9 * want);
+    assert!((st.sigma()[0].powi(2) - want).abs() < 1e-9 * want);
     // delta-p (held) was folded into the nominal: estimate unchanged by the fold
-    assert!((id.estimate()[0] - x_before[0]).abs() < 1e-15);
-    assert_eq!(id.filter().x()[5], 0.0);
+    assert!((st.estimate()[0] - x_before[0]).abs() < 1e-15);
+    assert_eq!(st.filter().x()[5], 0.0);
 }
 
 #[test]
@@ -460,20 +428,73 @@ fn entry_names_round_trip() {
 fn identifier_cycle_allocates_nothing() {
     let truth = truth_model();
     let data = simulate(&truth, 100, 21);
-    let mut id: UdIdentifier<f64, 5, 1, 3, 2, 7> = Identifier::new(
+    let id = Identifier::<f64, 5, 1, 3, 2, 7>::new(
         filter_model(&truth),
         [spec("A12", 1.0), spec("A13", 0.3)],
         settings(Scheme::BatchSequential),
-        [0.0; 5],
-        X0_VAR,
     )
     .unwrap();
+    let mut st = id.init_ud([0.0; 5], X0_VAR).unwrap();
     let info = allocation_counter::measure(|| {
         for d in &data {
-            id.step(&d.u).unwrap();
-            id.measure(&d.z.map(Some)).unwrap();
+            id.step(&mut st, &d.u).unwrap();
+            id.measure(&mut st, &d.z.map(Some)).unwrap();
         }
     });
-    assert_eq!(id.folds(), 20);
+    assert_eq!(st.folds(), 20);
     assert_eq!(info.count_total, 0);
+}
+
+#[test]
+fn one_configuration_drives_independent_states() {
+    // The point of the settings/state split: one immutable configuration, two logs, two
+    // states; each state ends exactly where a separately built identifier ends, and the
+    // configuration is untouched (it is only borrowed).
+    let truth = truth_model();
+    let logs = [simulate(&truth, 120, 31), simulate(&truth, 120, 32)];
+    let params = [spec("A12", 1.0), spec("A13", 0.3)];
+    let make = || {
+        Identifier::<f64, 5, 1, 3, 2, 7>::new(
+            filter_model(&truth),
+            params,
+            settings(Scheme::BatchSequential),
+        )
+        .unwrap()
+    };
+    let shared = make();
+    let before = (*shared.model(), *shared.parameters(), *shared.settings());
+    let mut a = shared.init_ud([0.0; 5], X0_VAR).unwrap();
+    let mut b = shared
+        .init_dense([0.0; 5], X0_VAR, CovarianceForm::Joseph)
+        .unwrap();
+    // interleaved: advancing one state must not disturb the other
+    for (da, db) in logs[0].iter().zip(logs[1].iter()) {
+        shared.step(&mut a, &da.u).unwrap();
+        shared.step(&mut b, &db.u).unwrap();
+        shared.measure(&mut a, &da.z.map(Some)).unwrap();
+        shared.measure(&mut b, &db.z.map(Some)).unwrap();
+    }
+    let alone_a = make();
+    let mut sa = alone_a.init_ud([0.0; 5], X0_VAR).unwrap();
+    run(&alone_a, &mut sa, &logs[0]);
+    let alone_b = make();
+    let mut sb = alone_b
+        .init_dense([0.0; 5], X0_VAR, CovarianceForm::Joseph)
+        .unwrap();
+    run(&alone_b, &mut sb, &logs[1]);
+    assert_eq!(
+        (a.estimate(), a.state(), *a.filter(), a.folds()),
+        (sa.estimate(), sa.state(), *sa.filter(), sa.folds())
+    );
+    assert_eq!(
+        (b.estimate(), b.state(), *b.filter(), b.folds()),
+        (sb.estimate(), sb.state(), *sb.filter(), sb.folds())
+    );
+    assert_eq!(a.folds(), 24);
+    // different data, different estimates: the states really are independent
+    assert_ne!(a.estimate(), b.estimate());
+    assert_eq!(
+        before,
+        (*shared.model(), *shared.parameters(), *shared.settings())
+    );
 }

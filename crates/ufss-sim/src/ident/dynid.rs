@@ -9,8 +9,8 @@
 
 use super::model_file::{ModelSpec, MAX_INPUTS, MAX_OUTPUTS};
 use ufss_flight::ident::{
-    Entry, FoldableFilter, IdentError, Identifier, LinearModel, Matrix, ParameterSpec, Scheme,
-    Settings,
+    Entry, FoldableFilter, IdentError, Identifier, IdentifierState, LinearModel, Matrix,
+    ParameterSpec, Scheme, Settings,
 };
 use ufss_flight::linalg::{phi_psi, LinalgError};
 use ufss_flight::ud::{CovarianceForm, DenseFilter, UdFactors, UdFilter};
@@ -74,8 +74,10 @@ pub trait DynIdentifier: Send {
     fn rejected(&self) -> u64;
 }
 
+/// The ground-side owner of one flight configuration and the one state it drives.
 struct Wrap<T: Real, F, const NX: usize, const NP: usize, const N: usize> {
-    id: Identifier<T, F, NX, NU_PAD, NZ_PAD, NP, N>,
+    id: Identifier<T, NX, NU_PAD, NZ_PAD, NP, N>,
+    st: IdentifierState<T, F, NX, NU_PAD, NZ_PAD, NP, N>,
     nx: usize,
     nu: usize,
     nz: usize,
@@ -92,7 +94,7 @@ where
         for (d, s) in up.iter_mut().zip(u.iter().take(self.nu)) {
             *d = T::lit(*s);
         }
-        self.id.step(&up)
+        self.id.step(&mut self.st, &up)
     }
     fn measure(&mut self, z: &[f64], accepted: &mut [Option<bool>]) -> Result<(), IdentError> {
         let mut zp = [None; NZ_PAD];
@@ -101,24 +103,24 @@ where
                 *d = Some(T::lit(*s));
             }
         }
-        let r = self.id.measure(&zp)?;
+        let r = self.id.measure(&mut self.st, &zp)?;
         for (a, b) in accepted.iter_mut().zip(r.accepted.iter()) {
             *a = *b;
         }
         Ok(())
     }
     fn estimate(&self, out: &mut [f64]) {
-        for (o, v) in out.iter_mut().zip(self.id.estimate().iter().take(self.np)) {
+        for (o, v) in out.iter_mut().zip(self.st.estimate().iter().take(self.np)) {
             *o = v.wide();
         }
     }
     fn sigma(&self, out: &mut [f64]) {
-        for (o, v) in out.iter_mut().zip(self.id.sigma().iter().take(self.np)) {
+        for (o, v) in out.iter_mut().zip(self.st.sigma().iter().take(self.np)) {
             *o = v.wide();
         }
     }
     fn parameter_covariance(&self, out: &mut [f64]) {
-        let c = self.id.parameter_covariance();
+        let c = self.st.parameter_covariance();
         for i in 0..self.np {
             for j in 0..self.np {
                 out[i * self.np + j] = c[i][j].wide();
@@ -126,12 +128,12 @@ where
         }
     }
     fn state(&self, out: &mut [f64]) {
-        for (o, v) in out.iter_mut().zip(self.id.state().iter().take(self.nx)) {
+        for (o, v) in out.iter_mut().zip(self.st.state().iter().take(self.nx)) {
             *o = v.wide();
         }
     }
     fn transition(&self, phi: &mut [f64], psi: &mut [f64]) {
-        let (p, s) = self.id.transition();
+        let (p, s) = self.st.transition();
         for i in 0..self.nx {
             for j in 0..self.nx {
                 phi[i * self.nx + j] = p[i][j].wide();
@@ -140,7 +142,7 @@ where
         }
     }
     fn rejected(&self) -> u64 {
-        self.id.rejected()
+        self.st.rejected()
     }
 }
 
@@ -211,9 +213,11 @@ where
         xs[i] = T::lit(x0.get(i).copied().unwrap_or(0.0));
         xv[i] = T::lit(spec.initial_state_sigma[i] * spec.initial_state_sigma[i]);
     }
-    let id = Identifier::with_filter(model, params, settings, xs, xv, make)?;
+    let id = Identifier::new(model, params, settings)?;
+    let st = id.init(xs, xv, make)?;
     Ok(Box::new(Wrap {
         id,
+        st,
         nx: spec.nx(),
         nu,
         nz: spec.nz(),
