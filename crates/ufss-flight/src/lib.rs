@@ -23,6 +23,8 @@
 //! - [`mission`]: the fixed-capacity mission control table and its validation.
 //! - [`acoustic`]: the acoustic command link's decoder and the transponder's status reply.
 //! - [`ccs`]: one command-and-control cycle: sensor frame in, actuator frame and telemetry out.
+//! - [`riccati`]: verified discrete and continuous algebraic Riccati solvers (structure-preserving
+//!   doubling, Newton refinement) and LQ regulator design, for the Phase II self-tuning regulator.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -41,6 +43,7 @@ pub mod linalg;
 pub mod mission;
 pub mod nav;
 pub mod real;
+pub mod riccati;
 pub mod ud;
 
 pub use real::Real;

@@ -1,0 +1,215 @@
+//! The discrete algebraic Riccati equation by the structure-preserving doubling algorithm.
+//!
+//! SDA (Chu, Fan, Lin & Wang 2004, Alg. 2.1; Lin & Xu 2006): with `A_0 = A`,
+//! `G_0 = B R^-1 B'`, `H_0 = Q` and `W_k = I + G_k H_k`,
+//!
+//! ```text
+//! A_{k+1} = A_k W_k^-1 A_k
+//! G_{k+1} = G_k + A_k W_k^-1 G_k A_k'
+//! H_{k+1} = H_k + A_k' H_k W_k^-1 A_k
+//! ```
+//!
+//! `H_k` converges quadratically to the stabilizing X when the symplectic pencil has no
+//! eigenvalue on the unit circle (the error after k steps is O(rho^(2^k)), rho the spectral
+//! radius of the closed loop). One LU of `W_k` serves both solves.
+//!
+//! Newton-Hewer refinement (Hewer 1971), in correction form: with `K`, `A_c = A - BK` from X
+//! and the residual `Res(X)`, the Newton iterate is `X + E` where `E - A_c' E A_c = Res(X)`
+//! (a Stein equation, solved here by Smith's squared iteration: `E <- E + P' E P`, `P <- P^2`).
+
+use super::dense::{axpy, finite, fro, mul, mul_nt, right_solve_lt, symmetrize, zeros, Lu, Rect};
+use super::diagnose::diagnose;
+use super::verify::{discrete_parts, finish, validate, Kind};
+use super::{Options, RiccatiError, Solution};
+use crate::Real;
+
+/// Solves the DARE `X = A'XA - A'XB (R + B'XB)^-1 B'XA + Q` for its stabilizing solution,
+/// verified (see [`super::verify_dare`]).
+///
+/// Errors: [`RiccatiError::NonFinite`], [`RiccatiError::NotSymmetric`],
+/// [`RiccatiError::RNotPositiveDefinite`], [`RiccatiError::QNotPositiveSemidefinite`] for bad
+/// input; [`RiccatiError::NotStabilizable`], [`RiccatiError::NotDetectable`],
+/// [`RiccatiError::UnitCircleEigenvalue`] when no stabilizing solution exists;
+/// [`RiccatiError::NotConverged`] or [`RiccatiError::VerificationFailed`] otherwise.
+pub fn dare<T: Real, const N: usize, const M: usize>(
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    r: &Rect<T, M, M>,
+    opts: &Options,
+) -> Result<Solution<T, N, M>, RiccatiError> {
+    let w = validate(a, b, q, r, opts)?;
+    // G = B R^-1 B' = Z Z', Z = B L^-T: symmetric and >= 0 by construction.
+    let z = right_solve_lt(b, &w.r_chol);
+    let g = mul_nt(&z, &z);
+    let outcome = sda(a, &g, q, opts.max_iterations).and_then(|(x, its)| {
+        let (x, kept) = refine(a, b, q, r, x, opts.refine_steps);
+        finish(Kind::Discrete, a, b, q, r, &x, &w, opts, (its, kept))
+    });
+    outcome.map_err(|e| explain(Kind::Discrete, a, b, q, e))
+}
+
+/// Replaces a numerical failure by the structural reason when the PBH tests find one, and a
+/// closed loop on the stability boundary by the boundary-eigenvalue error.
+pub(crate) fn explain<T: Real, const N: usize, const M: usize>(
+    kind: Kind,
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    e: RiccatiError,
+) -> RiccatiError {
+    let numerical = matches!(
+        e,
+        RiccatiError::NotConverged { .. } | RiccatiError::VerificationFailed { .. }
+    );
+    if !numerical {
+        return e;
+    }
+    if let Some(reason) = diagnose(kind, a, b, q) {
+        return reason;
+    }
+    e
+}
+
+/// The SDA iteration; `(X, iterations)`.
+pub(crate) fn sda<T: Real, const N: usize>(
+    a0: &Rect<T, N, N>,
+    g0: &Rect<T, N, N>,
+    h0: &Rect<T, N, N>,
+    max_iterations: u32,
+) -> Result<(Rect<T, N, N>, u32), RiccatiError> {
+    let (mut a, mut g, mut h) = (*a0, *g0, *h0);
+    let tol = T::epsilon().wide() * (N as f64).max(1.0);
+    for it in 1..=max_iterations {
+        let mut wk = mul(&g, &h);
+        for i in 0..N {
+            wk[i][i] = wk[i][i] + T::one();
+        }
+        let Some(lu) = Lu::new(&wk) else {
+            return Err(RiccatiError::NotConverged { iterations: it });
+        };
+        let y1 = lu.solve(&a); // W^-1 A
+        let y2 = lu.solve(&g); // W^-1 G
+                               // H += A' H W^-1 A
+        let hy = mul(&h, &y1);
+        let mut dh = zeros::<T, N, N>();
+        for k in 0..N {
+            for i in 0..N {
+                let aki = a[k][i];
+                for j in 0..N {
+                    dh[i][j] = dh[i][j] + aki * hy[k][j];
+                }
+            }
+        }
+        // G += A W^-1 G A'
+        let dg = mul_nt(&mul(&a, &y2), &a);
+        a = mul(&a, &y1);
+        axpy(&mut h, T::one(), &dh);
+        axpy(&mut g, T::one(), &dg);
+        symmetrize(&mut h);
+        symmetrize(&mut g);
+        if !finite(&h) || !finite(&g) || !finite(&a) {
+            return Err(RiccatiError::NotConverged { iterations: it });
+        }
+        let step = fro(&dh);
+        if step <= tol * fro(&h) {
+            return Ok((h, it));
+        }
+    }
+    Err(RiccatiError::NotConverged {
+        iterations: max_iterations,
+    })
+}
+
+/// Up to `steps` Newton-Hewer corrections, each kept only if it lowers the residual; returns X
+/// and the number kept.
+fn refine<T: Real, const N: usize, const M: usize>(
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    r: &Rect<T, M, M>,
+    mut x: Rect<T, N, N>,
+    steps: u32,
+) -> (Rect<T, N, N>, u32) {
+    let mut kept = 0;
+    for _ in 0..steps {
+        let Some((k, ac, rel)) = discrete_parts(a, b, q, r, &x) else {
+            break;
+        };
+        if rel == 0.0 {
+            break;
+        }
+        let res = residual(a, b, q, &x, &k);
+        let Some(e) = stein(&ac, &res) else { break };
+        let mut xn = x;
+        axpy(&mut xn, T::one(), &e);
+        symmetrize(&mut xn);
+        match discrete_parts(a, b, q, r, &xn) {
+            Some((_, _, reln)) if reln < rel => {
+                x = xn;
+                kept += 1;
+            }
+            _ => break,
+        }
+    }
+    (x, kept)
+}
+
+/// Res(X) = Q + A'XA - A'XB K - X with K given.
+fn residual<T: Real, const N: usize, const M: usize>(
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    x: &Rect<T, N, N>,
+    k: &Rect<T, M, N>,
+) -> Rect<T, N, N> {
+    // A'XA - A'XBK = A'X (A - BK).
+    let ac = super::verify::closed_loop(a, b, k);
+    let xac = mul(x, &ac);
+    let mut res = *q;
+    for i in 0..N {
+        for j in 0..N {
+            let mut s = T::zero();
+            for l in 0..N {
+                s = s + a[l][i] * xac[l][j];
+            }
+            res[i][j] = res[i][j] + s - x[i][j];
+        }
+    }
+    symmetrize(&mut res);
+    res
+}
+
+/// Solves the Stein equation `E - P' E P = C` for a stable P by Smith's squared iteration
+/// (E = sum_k P'^k C P^k, doubling the number of terms each step); `None` if it does not
+/// settle in 64 squarings.
+pub(crate) fn stein<T: Real, const N: usize>(
+    p0: &Rect<T, N, N>,
+    c: &Rect<T, N, N>,
+) -> Option<Rect<T, N, N>> {
+    let mut e = *c;
+    let mut p = *p0;
+    let tol = T::epsilon().wide();
+    for _ in 0..64 {
+        let ep = mul(&e, &p);
+        let mut d = zeros::<T, N, N>();
+        for k in 0..N {
+            for i in 0..N {
+                let pki = p[k][i];
+                for j in 0..N {
+                    d[i][j] = d[i][j] + pki * ep[k][j];
+                }
+            }
+        }
+        axpy(&mut e, T::one(), &d);
+        symmetrize(&mut e);
+        if !finite(&e) {
+            return None;
+        }
+        if fro(&d) <= tol * fro(&e) {
+            return Some(e);
+        }
+        p = mul(&p, &p);
+    }
+    None
+}
