@@ -230,3 +230,320 @@ fn benchmark_collection_closed_forms() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// A rotation by `t` radians, to hide a decoupled problem's structure.
+fn rot(t: f64) -> M2 {
+    [[t.cos(), -t.sin()], [t.sin(), t.cos()]]
+}
+
+fn mm(a: &M2, b: &M2) -> M2 {
+    let mut c = [[0.0; 2]; 2];
+    for i in 0..2 {
+        for j in 0..2 {
+            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j];
+        }
+    }
+    c
+}
+
+fn tr(a: &M2) -> M2 {
+    [[a[0][0], a[1][0]], [a[0][1], a[1][1]]]
+}
+
+/// The other solutions of a DARE: for A = diag(2, 0.5), B = R = Q = I (rotated), each scalar
+/// equation x = a^2 x - a^2 x^2 / (1 + x) + 1 has two roots; only the pair of positive roots is
+/// stabilizing. Every other pair solves the equation to round-off, and a residual-only check
+/// passes it; the verification must refuse it (indefinite X, unstable closed loop).
+#[test]
+fn residual_only_check_would_pass_the_other_solutions() {
+    let t = rot(0.7);
+    let a = mm(&mm(&t, &[[2.0, 0.0], [0.0, 0.5]]), &tr(&t));
+    let b = t;
+    let eye = [[1.0, 0.0], [0.0, 1.0]];
+    let opts = Options::default();
+    // x (1 + x) = a^2 x (1 + x) - a^2 x^2 + 1 + x, i.e. x^2 - a^2 x - 1 = 0.
+    let roots = |a: f64| {
+        let p = a * a;
+        let d = (p * p + 4.0f64).sqrt();
+        ((p + d) / 2.0, (p - d) / 2.0)
+    };
+    let (p1, n1) = roots(2.0);
+    let (p2, n2) = roots(0.5);
+    let good = dare(&a, &b, &eye, &eye, &opts).unwrap();
+    let want = mm(&mm(&t, &[[p1, 0.0], [0.0, p2]]), &tr(&t));
+    assert!(rel_err(&good.x, &want) < 1e-14);
+    for (x1, x2) in [(n1, p2), (p1, n2), (n1, n2)] {
+        let x = mm(&mm(&t, &[[x1, 0.0], [0.0, x2]]), &tr(&t));
+        match verify_dare(
+            &a,
+            &b,
+            &eye,
+            &eye,
+            &x,
+            &Options {
+                residual_tol: Some(1.0),
+                ..opts
+            },
+        ) {
+            Err(RiccatiError::VerificationFailed { which, value, .. }) => {
+                assert!(
+                    matches!(which, Check::PositiveSemidefinite | Check::ClosedLoop),
+                    "{which:?} {value}"
+                );
+            }
+            other => panic!("accepted a non-stabilizing solution: {other:?}"),
+        }
+        // ... although its residual is at round-off level:
+        let strict = Options {
+            residual_tol: Some(1e-14),
+            stability_margin: Some(-1e9),
+            allow_indefinite_q: true,
+            ..opts
+        };
+        let res = verify_dare(&a, &b, &eye, &eye, &x, &strict);
+        assert!(
+            !matches!(
+                res,
+                Err(RiccatiError::VerificationFailed {
+                    which: Check::Residual,
+                    ..
+                })
+            ),
+            "{res:?}"
+        );
+    }
+    // The scalar A = 2, Q = 0: X = 0 solves it exactly and is >= 0, but leaves the loop at 2.
+    let err = verify_dare(&[[2.0]], &[[1.0]], &[[0.0]], &[[1.0]], &[[0.0]], &opts).unwrap_err();
+    assert!(
+        matches!(err, RiccatiError::VerificationFailed { which: Check::ClosedLoop, value, .. } if value == 2.0)
+    );
+    let s = dare::<f64, 1, 1>(&[[2.0]], &[[1.0]], &[[0.0]], &[[1.0]], &opts).unwrap();
+    assert!((s.x[0][0] - 3.0).abs() < 1e-14 && (s.closed_loop[0].0 - 0.5).abs() < 1e-14);
+    // Continuous: A = 1, B = R = 1, Q = 0: X = 0 and X = 2 solve 2x - x^2 = 0; only 2 is stabilizing.
+    let err = verify_care(&[[1.0]], &[[1.0]], &[[0.0]], &[[1.0]], &[[0.0]], &opts).unwrap_err();
+    assert!(matches!(
+        err,
+        RiccatiError::VerificationFailed {
+            which: Check::ClosedLoop,
+            ..
+        }
+    ));
+    let s = care::<f64, 1, 1>(&[[1.0]], &[[1.0]], &[[0.0]], &[[1.0]], &opts).unwrap();
+    assert!((s.x[0][0] - 2.0).abs() < 1e-14);
+}
+
+#[test]
+fn no_stabilizing_solution_is_an_error_with_the_reason() {
+    let opts = Options::default();
+    let eye = [[1.0, 0.0], [0.0, 1.0]];
+    // Unstabilizable: the mode 2 is not reached by B.
+    let a = [[2.0, 0.0], [0.0, 0.5]];
+    let b = [[0.0], [1.0]];
+    let e = dare(&a, &b, &eye, &[[1.0]], &opts).unwrap_err();
+    assert!(
+        matches!(e, RiccatiError::NotStabilizable { eigenvalue } if (eigenvalue.0 - 2.0).abs() < 1e-9),
+        "{e}"
+    );
+    let ac = [[1.0, 0.0], [0.0, -1.0]];
+    let e = care(&ac, &b, &eye, &[[1.0]], &opts).unwrap_err();
+    assert!(matches!(e, RiccatiError::NotStabilizable { .. }), "{e}");
+    // Undetectable on the boundary: the mode 1 (discrete) / 0 (continuous) is unseen by Q.
+    let a = [[1.0, 0.0], [0.0, 0.5]];
+    let b = [[1.0], [1.0]];
+    let q = [[0.0, 0.0], [0.0, 1.0]];
+    let e = dare(&a, &b, &q, &[[1.0]], &opts).unwrap_err();
+    assert!(
+        matches!(e, RiccatiError::NotDetectable { eigenvalue } if (eigenvalue.0 - 1.0).abs() < 1e-9),
+        "{e}"
+    );
+    let a = [[0.0, 0.0], [0.0, -1.0]];
+    let e = care(&a, &b, &q, &[[1.0]], &opts).unwrap_err();
+    assert!(matches!(e, RiccatiError::NotDetectable { .. }), "{e}");
+    // A rotation on the unit circle unseen by Q.
+    let (c, s) = (0.6f64, 0.8f64);
+    let e = dare(
+        &[[c, -s], [s, c]],
+        &[[1.0], [0.0]],
+        &[[0.0, 0.0], [0.0, 0.0]],
+        &[[1.0]],
+        &opts,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, RiccatiError::NotDetectable { eigenvalue } if (eigenvalue.1.abs() - 0.8).abs() < 1e-9),
+        "{e}"
+    );
+    // Indefinite Q: the symplectic pencil can meet the unit circle with every mode observable.
+    // Scalar a = -1, b = r = 1: x (1 + x) = x (1 + x) - x^2 + q (1 + x), i.e. x^2 - q x - q = 0;
+    // q = -4 gives the double root x = -2, closed loop a / (1 + x) = 1: on the unit circle.
+    let lax = Options {
+        allow_indefinite_q: true,
+        ..opts
+    };
+    let e = dare(&[[-1.0]], &[[1.0]], &[[-4.0]], &[[1.0]], &lax).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            RiccatiError::UnitCircleEigenvalue { .. }
+                | RiccatiError::NotConverged { .. }
+                | RiccatiError::VerificationFailed { .. }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn bad_input_names_the_argument() {
+    let opts = Options::default();
+    let eye = [[1.0, 0.0], [0.0, 1.0]];
+    let a = [[0.9, 0.1], [0.0, 0.8]];
+    let b = [[0.0], [1.0]];
+    let mut an = a;
+    an[1][0] = f64::NAN;
+    assert_eq!(
+        dare(&an, &b, &eye, &[[1.0]], &opts).unwrap_err(),
+        RiccatiError::NonFinite {
+            argument: Argument::A
+        }
+    );
+    assert_eq!(
+        care(&a, &[[f64::INFINITY], [0.0]], &eye, &[[1.0]], &opts).unwrap_err(),
+        RiccatiError::NonFinite {
+            argument: Argument::B
+        }
+    );
+    assert_eq!(
+        dare(&a, &b, &eye, &[[0.0]], &opts).unwrap_err(),
+        RiccatiError::RNotPositiveDefinite
+    );
+    assert_eq!(
+        lqr(&a, &b, &eye, &[[-1.0]], &opts).unwrap_err(),
+        RiccatiError::RNotPositiveDefinite
+    );
+    let qi = [[1.0, 0.0], [0.0, -1.0]];
+    assert!(
+        matches!(dlqr(&a, &b, &qi, &[[1.0]], &opts).unwrap_err(), RiccatiError::QNotPositiveSemidefinite { min_eigenvalue } if min_eigenvalue == -1.0)
+    );
+    // dlqr insists on Q >= 0 even when the options allow an indefinite one.
+    let lax = Options {
+        allow_indefinite_q: true,
+        ..opts
+    };
+    assert!(matches!(
+        dlqr(&a, &b, &qi, &[[1.0]], &lax).unwrap_err(),
+        RiccatiError::QNotPositiveSemidefinite { .. }
+    ));
+    assert!(matches!(
+        dare(&a, &b, &[[1.0, 1.0], [0.0, 1.0]], &[[1.0]], &opts).unwrap_err(),
+        RiccatiError::NotSymmetric {
+            argument: Argument::Q,
+            ..
+        }
+    ));
+    let mut x = eye;
+    x[0][0] = f64::NAN;
+    assert_eq!(
+        verify_dare(&a, &b, &eye, &[[1.0]], &x, &opts).unwrap_err(),
+        RiccatiError::NonFinite {
+            argument: Argument::X
+        }
+    );
+    // Every error formats to one line naming its argument.
+    for e in [
+        RiccatiError::NonFinite {
+            argument: Argument::R,
+        },
+        RiccatiError::RNotPositiveDefinite,
+    ] {
+        let s = format!("{e}");
+        assert!(s.contains('R') && !s.contains('\n'), "{s}");
+    }
+}
+
+/// The paper's depth/pitch model (models/ufss_depth.toml, eq. (1)) sampled at 1 s: the DARE
+/// for Q = I, R = 1 in both words, the LQ gains and both against the refined f64 answer.
+#[test]
+fn depth_model_dlqr() {
+    let (phi, gam) = depth_model_1s();
+    let q = ufss_flight::linalg::identity::<f64, 5>();
+    let opts = Options::default();
+    let s = dlqr(&phi, &gam, &q, &[[1.0]], &opts).unwrap();
+    let r = dlqr(
+        &phi,
+        &gam,
+        &q,
+        &[[1.0]],
+        &Options {
+            refine_steps: 2,
+            ..opts
+        },
+    )
+    .unwrap();
+    let e = rel_err(&s.x, &r.x);
+    let v = s.verification;
+    println!(
+        "depth model: its {} residual {:.2e} rho {:.4} X min eig {:.3e} vs refined {e:.2e}",
+        v.iterations, v.relative_residual, v.closed_loop, v.min_eigenvalue
+    );
+    assert!(e < 1e-12 && v.closed_loop < 1.0 && v.min_eigenvalue > 0.0);
+    let s32 = dlqr(
+        &cast::<f32, 5, 5>(&phi),
+        &cast::<f32, 5, 1>(&gam),
+        &cast::<f32, 5, 5>(&q),
+        &[[1.0f32]],
+        &opts,
+    )
+    .unwrap();
+    let e32 = rel_err(&s32.x, &r.x);
+    println!(
+        "depth model f32: its {} residual {:.2e} error {e32:.2e}",
+        s32.verification.iterations, s32.verification.relative_residual
+    );
+    assert!(e32 < 1e-3);
+}
+
+/// Phi = exp(A h), Gamma = Psi B of the depth model for h = 1 s.
+pub fn depth_model_1s() -> ([[f64; 5]; 5], [[f64; 1]; 5]) {
+    let a = [
+        [-11.564649, -8.043377, -0.319678, 0.0, 0.0],
+        [1.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0, 0.0],
+        [-0.058782, -0.129303, -0.023765, -0.154180, 0.0],
+        [0.0, 0.0, 0.0, 1.0, 0.0],
+    ];
+    let b = [2.534855, 0.0, 0.0, 0.0, 0.0];
+    let (phi, psi) = ufss_flight::linalg::phi_psi(&a, 1.0).unwrap();
+    let g = ufss_flight::linalg::mat_vec(&psi, &b);
+    (phi, g.map(|v| [v]))
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+    /// Random 4-state 2-input problems (A scaled to spectral radius up to 1.5, Q = C'C + I/10):
+    /// both solvers verify, and the unrefined answer agrees with the Newton-refined one.
+    #[test]
+    fn random_problems(v in proptest::collection::vec(-1.0f64..1.0, 40), scale in 0.1f64..1.5) {
+        let mut a = [[0.0; 4]; 4];
+        let mut b = [[0.0; 2]; 4];
+        let mut q = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 { a[i][j] = scale * v[4 * i + j]; }
+            for j in 0..2 { b[i][j] = v[16 + 2 * i + j]; }
+        }
+        for i in 0..4 { for j in 0..4 {
+            q[i][j] = (0..4).map(|k| v[24 + 4 * k + i] * v[24 + 4 * k + j]).sum::<f64>() + if i == j { 0.1 } else { 0.0 };
+        } }
+        let r = [[1.0, 0.2], [0.2, 0.5]];
+        let opts = Options::default();
+        let refined = Options { refine_steps: 2, ..opts };
+        for continuous in [false, true] {
+            let (s, t) = if continuous {
+                (care(&a, &b, &q, &r, &opts), care(&a, &b, &q, &r, &refined))
+            } else {
+                (dare(&a, &b, &q, &r, &opts), dare(&a, &b, &q, &r, &refined))
+            };
+            let (s, t) = (s.unwrap(), t.unwrap());
+            proptest::prop_assert!(rel_err(&s.x, &t.x) < 1e-9, "{} {}", continuous, rel_err(&s.x, &t.x));
+        }
+    }
+}

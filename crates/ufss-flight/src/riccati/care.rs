@@ -46,19 +46,79 @@ pub fn care<T: Real, const N: usize, const M: usize>(
     // fall-backs in case the first meets a near-singular A_g or W.
     for factor in [1.0, 2.7, 0.45] {
         let gamma = T::lit(base * factor);
-        let outcome = cayley(a, &g, q, gamma)
-            .ok_or(RiccatiError::NotConverged { iterations: 0 })
-            .and_then(|(a0, g0, h0)| sda(&a0, &g0, &h0, opts.max_iterations))
-            .and_then(|(x, its)| {
-                let (x, kept) = refine(a, b, q, &w, x, opts.refine_steps);
-                finish(Kind::Continuous, a, b, q, r, &x, &w, opts, (its, kept))
-            });
+        let outcome = doubling(a, &g, q, gamma, opts).and_then(|(x, its)| {
+            let (x, kept) = refine(a, b, q, &w, x, opts.refine_steps);
+            finish(Kind::Continuous, a, b, q, r, &x, &w, opts, (its, kept))
+        });
+        match outcome {
+            Ok(s) => return Ok(s),
+            Err(e) => last = e,
+        }
+    }
+    if w.q_psd && matches!(last, RiccatiError::VerificationFailed { .. }) {
+        // As in `dare`: Q blind to an unstable mode leaves the doubling on a non-stabilizing
+        // solution; Newton-Kleinman from the stabilizing gain of the problem with Q + c I
+        // converges to the stabilizing one (Kleinman 1968).
+        let mut qp = *q;
+        let c = T::lit(fro(q).max(1.0));
+        for i in 0..N {
+            qp[i][i] = qp[i][i] + c;
+        }
+        let outcome = doubling(a, &g, &qp, T::lit(base + fro(&qp)), opts).and_then(|(x0, its)| {
+            let x = newton_kleinman(a, b, q, &w, x0, opts.max_iterations)
+                .ok_or(RiccatiError::NotConverged { iterations: its })?;
+            let (x, kept) = refine(a, b, q, &w, x, opts.refine_steps);
+            finish(Kind::Continuous, a, b, q, r, &x, &w, opts, (its, kept))
+        });
         match outcome {
             Ok(s) => return Ok(s),
             Err(e) => last = e,
         }
     }
     Err(explain(Kind::Continuous, a, b, q, last))
+}
+
+/// The Cayley transform at `gamma`, then the SDA.
+fn doubling<T: Real, const N: usize>(
+    a: &Rect<T, N, N>,
+    g: &Rect<T, N, N>,
+    q: &Rect<T, N, N>,
+    gamma: T,
+    opts: &Options,
+) -> Result<(Rect<T, N, N>, u32), RiccatiError> {
+    let (a0, g0, h0) =
+        cayley(a, g, q, gamma).ok_or(RiccatiError::NotConverged { iterations: 0 })?;
+    sda(&a0, &g0, &h0, opts.max_iterations)
+}
+
+/// Newton-Kleinman from the gain of `x0` (stabilizing): `X_{k+1}` solves
+/// `A_c' X + X A_c + Q + K'RK = 0` with `K = R^-1 B'X_k`, until the change is at round-off.
+fn newton_kleinman<T: Real, const N: usize, const M: usize>(
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    w: &super::verify::Weights<T, M>,
+    mut x: Rect<T, N, N>,
+    max_iterations: u32,
+) -> Option<Rect<T, N, N>> {
+    for _ in 0..max_iterations {
+        let (k, ac, _) = continuous_parts(a, b, q, w, &x)?;
+        // K'RK = X B R^-1 B' X = (B'X)' K.
+        let mut c = *q;
+        axpy(
+            &mut c,
+            T::one(),
+            &super::dense::mul_tn(&super::dense::mul_tn(b, &x), &k),
+        );
+        let xn = lyapunov(&ac, &c)?;
+        let mut d = xn;
+        axpy(&mut d, -T::one(), &x);
+        x = xn;
+        if fro(&d) <= 8.0 * T::epsilon().wide() * fro(&x) {
+            break;
+        }
+    }
+    Some(x)
 }
 
 /// `(A_0, G_0, H_0)` of the Cayley-transformed Hamiltonian; `None` when `A - gamma I` or `W`

@@ -46,7 +46,53 @@ pub fn dare<T: Real, const N: usize, const M: usize>(
         let (x, kept) = refine(a, b, q, r, x, opts.refine_steps);
         finish(Kind::Discrete, a, b, q, r, &x, &w, opts, (its, kept))
     });
-    outcome.map_err(|e| explain(Kind::Discrete, a, b, q, e))
+    match outcome {
+        Err(RiccatiError::VerificationFailed { .. }) if w.q_psd => {
+            // With Q >= 0 the doubling meets a non-stabilizing solution when Q does not see an
+            // unstable mode (Q = 0: H_k stays 0). Start Newton-Hewer from the stabilizing gain
+            // of the problem with Q + c I, which converges to the stabilizing solution from
+            // any stabilizing gain (Hewer 1971).
+            let mut qp = *q;
+            let c = T::lit(fro(q).max(1.0));
+            for i in 0..N {
+                qp[i][i] = qp[i][i] + c;
+            }
+            sda(a, &g, &qp, opts.max_iterations)
+                .and_then(|(x0, its)| {
+                    let x = newton_hewer(a, b, q, r, x0, opts.max_iterations)
+                        .ok_or(RiccatiError::NotConverged { iterations: its })?;
+                    let (x, kept) = refine(a, b, q, r, x, opts.refine_steps);
+                    finish(Kind::Discrete, a, b, q, r, &x, &w, opts, (its, kept))
+                })
+                .map_err(|e| explain(Kind::Discrete, a, b, q, e))
+        }
+        other => other.map_err(|e| explain(Kind::Discrete, a, b, q, e)),
+    }
+}
+
+/// Newton-Hewer from the gain of `x0` (stabilizing): `X_{k+1}` solves
+/// `X = A_c' X A_c + Q + K'RK` with `K` from `X_k`, until the change is at round-off.
+fn newton_hewer<T: Real, const N: usize, const M: usize>(
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    r: &Rect<T, M, M>,
+    mut x: Rect<T, N, N>,
+    max_iterations: u32,
+) -> Option<Rect<T, N, N>> {
+    for _ in 0..max_iterations {
+        let (k, ac, _) = discrete_parts(a, b, q, r, &x)?;
+        let mut c = *q;
+        axpy(&mut c, T::one(), &super::dense::mul_tn(&k, &mul(r, &k)));
+        let xn = stein(&ac, &c)?;
+        let mut d = xn;
+        axpy(&mut d, -T::one(), &x);
+        x = xn;
+        if fro(&d) <= 8.0 * T::epsilon().wide() * fro(&x) {
+            break;
+        }
+    }
+    Some(x)
 }
 
 /// Replaces a numerical failure by the structural reason when the PBH tests find one, and a
