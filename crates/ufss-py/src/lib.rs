@@ -2,6 +2,7 @@
 //! `ufss-sim`. No numerics here. Each area has its own module with a `register` function.
 use pyo3::prelude::*;
 
+mod control;
 mod ident;
 mod mission;
 mod sil;
@@ -13,6 +14,7 @@ mod vehicle;
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ud::register(m)?;
+    control::register(m)?;
     studies::register(m)?;
     ident::register(m)?;
     vehicle::register(m)?;

@@ -1,6 +1,7 @@
 //! UFSS ground side (std): studies, simulation and scenario running around the flight code.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+pub mod control;
 pub mod filters;
 pub mod ident;
 pub mod mission;

@@ -43,6 +43,14 @@ pub(crate) fn validate<T: Real, const N: usize, const M: usize>(
         }
     }
     let r_chol = cholesky(r).ok_or(RiccatiError::RNotPositiveDefinite)?;
+    // A positive definite Q (the usual case) is settled by its Cholesky factorization; only
+    // otherwise are its eigenvalues computed.
+    if cholesky(q).is_some() {
+        return Ok(Weights {
+            r_chol,
+            q_psd: true,
+        });
+    }
     let (qmin, qmax) = symmetric_extremes(q).ok_or(RiccatiError::NonFinite {
         argument: Argument::Q,
     })?;
