@@ -46,13 +46,13 @@ pub fn care<T: Real, const N: usize, const M: usize>(
     // fall-backs in case the first meets a near-singular A_g or W.
     for factor in [1.0, 2.7, 0.45] {
         let gamma = T::lit(base * factor);
-        let outcome = doubling(a, &g, q, gamma, opts).and_then(|(x, its)| {
-            let (x, kept) = refine(a, b, q, &w, x, opts.refine_steps);
-            finish(Kind::Continuous, a, b, q, r, &x, &w, opts, (its, kept))
-        });
+        let outcome = doubling(a, &g, q, gamma, opts)
+            .and_then(|(x, its)| settle(a, b, q, r, &w, x, its, opts));
         match outcome {
             Ok(s) => return Ok(s),
-            Err(e) => last = e,
+            // Keep the most telling refusal: a failed check over a breakdown.
+            Err(e) if !matches!(last, RiccatiError::VerificationFailed { .. }) => last = e,
+            Err(_) => {}
         }
     }
     if w.q_psd && matches!(last, RiccatiError::VerificationFailed { .. }) {
@@ -67,8 +67,7 @@ pub fn care<T: Real, const N: usize, const M: usize>(
         let outcome = doubling(a, &g, &qp, T::lit(base + fro(&qp)), opts).and_then(|(x0, its)| {
             let x = newton_kleinman(a, b, q, &w, x0, opts.max_iterations)
                 .ok_or(RiccatiError::NotConverged { iterations: its })?;
-            let (x, kept) = refine(a, b, q, &w, x, opts.refine_steps);
-            finish(Kind::Continuous, a, b, q, r, &x, &w, opts, (its, kept))
+            settle(a, b, q, r, &w, x, its, opts)
         });
         match outcome {
             Ok(s) => return Ok(s),
@@ -209,4 +208,40 @@ fn lyapunov<T: Real, const N: usize>(
     }
     symmetrize(&mut m);
     stein(&phi, &m)
+}
+
+/// Refinement as asked, then the verification; a residual over its tolerance gets up to
+/// [`super::AUTO_REFINE_STEPS`] further Newton steps before the answer is refused.
+#[allow(clippy::too_many_arguments)]
+fn settle<T: Real, const N: usize, const M: usize>(
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    r: &Rect<T, M, M>,
+    w: &super::verify::Weights<T, M>,
+    x: Rect<T, N, N>,
+    its: u32,
+    opts: &Options,
+) -> Result<Solution<T, N, M>, RiccatiError> {
+    let (x, kept) = refine(a, b, q, w, x, opts.refine_steps);
+    match finish(Kind::Continuous, a, b, q, r, &x, w, opts, (its, kept)) {
+        Err(RiccatiError::VerificationFailed {
+            which: super::Check::Residual,
+            ..
+        }) => {
+            let (x, more) = refine(a, b, q, w, x, super::AUTO_REFINE_STEPS);
+            finish(
+                Kind::Continuous,
+                a,
+                b,
+                q,
+                r,
+                &x,
+                w,
+                opts,
+                (its, kept + more),
+            )
+        }
+        other => other,
+    }
 }

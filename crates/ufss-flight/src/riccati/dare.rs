@@ -42,10 +42,8 @@ pub fn dare<T: Real, const N: usize, const M: usize>(
     // G = B R^-1 B' = Z Z', Z = B L^-T: symmetric and >= 0 by construction.
     let z = right_solve_lt(b, &w.r_chol);
     let g = mul_nt(&z, &z);
-    let outcome = sda(a, &g, q, opts.max_iterations).and_then(|(x, its)| {
-        let (x, kept) = refine(a, b, q, r, x, opts.refine_steps);
-        finish(Kind::Discrete, a, b, q, r, &x, &w, opts, (its, kept))
-    });
+    let outcome = sda(a, &g, q, opts.max_iterations)
+        .and_then(|(x, its)| settle(a, b, q, r, &w, x, its, opts));
     match outcome {
         Err(RiccatiError::VerificationFailed { .. }) if w.q_psd => {
             // With Q >= 0 the doubling meets a non-stabilizing solution when Q does not see an
@@ -61,8 +59,7 @@ pub fn dare<T: Real, const N: usize, const M: usize>(
                 .and_then(|(x0, its)| {
                     let x = newton_hewer(a, b, q, r, x0, opts.max_iterations)
                         .ok_or(RiccatiError::NotConverged { iterations: its })?;
-                    let (x, kept) = refine(a, b, q, r, x, opts.refine_steps);
-                    finish(Kind::Discrete, a, b, q, r, &x, &w, opts, (its, kept))
+                    settle(a, b, q, r, &w, x, its, opts)
                 })
                 .map_err(|e| explain(Kind::Discrete, a, b, q, e))
         }
@@ -157,8 +154,12 @@ pub(crate) fn sda<T: Real, const N: usize>(
         if !finite(&h) || !finite(&g) || !finite(&a) {
             return Err(RiccatiError::NotConverged { iterations: it });
         }
+        // Converged when the step is at round-off, or when A_k has vanished (the next step is
+        // O(||A_k||^2) relative: on an ill-conditioned problem round-off noise in H can keep
+        // the step above the first test while nothing more is gained).
         let step = fro(&dh);
-        if step <= tol * fro(&h) {
+        let ak = fro(&a);
+        if step <= tol * fro(&h) || ak * ak <= T::epsilon().wide() {
             return Ok((h, it));
         }
     }
@@ -258,4 +259,30 @@ pub(crate) fn stein<T: Real, const N: usize>(
         p = mul(&p, &p);
     }
     None
+}
+
+/// Refinement as asked, then the verification; a residual over its tolerance gets up to
+/// [`super::AUTO_REFINE_STEPS`] further Newton steps before the answer is refused.
+#[allow(clippy::too_many_arguments)]
+fn settle<T: Real, const N: usize, const M: usize>(
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    r: &Rect<T, M, M>,
+    w: &super::verify::Weights<T, M>,
+    x: Rect<T, N, N>,
+    its: u32,
+    opts: &Options,
+) -> Result<Solution<T, N, M>, RiccatiError> {
+    let (x, kept) = refine(a, b, q, r, x, opts.refine_steps);
+    match finish(Kind::Discrete, a, b, q, r, &x, w, opts, (its, kept)) {
+        Err(RiccatiError::VerificationFailed {
+            which: super::Check::Residual,
+            ..
+        }) => {
+            let (x, more) = refine(a, b, q, r, x, super::AUTO_REFINE_STEPS);
+            finish(Kind::Discrete, a, b, q, r, &x, w, opts, (its, kept + more))
+        }
+        other => other,
+    }
 }

@@ -47,6 +47,10 @@ pub const MAX_STATES: usize = 16;
 /// The largest input dimension the ground-side dispatch instantiates.
 pub const MAX_INPUTS: usize = 4;
 
+/// Newton steps added automatically when a solution's residual is over its tolerance (the
+/// doubling's answer on an ill-conditioned problem; each step is kept only if it helps).
+pub const AUTO_REFINE_STEPS: u32 = 3;
+
 /// An argument of a Riccati problem, for error messages.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Argument {
@@ -230,8 +234,9 @@ impl core::fmt::Display for RiccatiError {
 pub struct Options {
     /// Doubling iterations allowed (each doubles the number of steps the iterate sums).
     pub max_iterations: u32,
-    /// Newton refinement steps after the doubling (0: none). Each costs a Stein/Lyapunov
-    /// solve; a step that does not reduce the residual is discarded.
+    /// Newton refinement steps after the doubling (0: none, unless the residual is over its
+    /// tolerance: then up to [`AUTO_REFINE_STEPS`]). Each costs a Stein/Lyapunov solve; a
+    /// step that does not reduce the residual is discarded.
     pub refine_steps: u32,
     /// Accept an indefinite Q (the Riccati equation is then solved as given and X >= 0 is
     /// reported but not required, since a stabilizing X need not be semidefinite).
