@@ -193,3 +193,25 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
     current_ne_m_s, waypoints (list of dicts). Raises MissionFileError (mission or scenario
     file), VehicleFileError, or ValueError (bad option, fix not omega/gps)."""
     ...
+
+# --- Riccati solvers and LQ design (crates/ufss-py/src/control.rs) ---------------------------
+
+class RiccatiError(ValueError):
+    """No verified stabilizing solution; the reason is in the message."""
+
+RICCATI_MAX_STATES: int
+RICCATI_MAX_INPUTS: int
+
+def riccati(problem: str, a: NDArray[np.float64], b: NDArray[np.float64],
+            q: NDArray[np.float64], r: NDArray[np.float64],
+            x: NDArray[np.float64] | None = None, dtype: str = "f64", refine_steps: int = 0,
+            allow_indefinite_q: bool = False, residual_tol: float | None = None,
+            stability_margin: float | None = None, max_iterations: int = 64,
+            ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.complex128],
+                       dict[str, Any]]:
+    """Solve (or with ``x``, verify) one problem ("dare", "care", "dlqr", "lqr") on 2-D
+    float64 arrays (n x n, n x m, n x n, m x m). Returns X (n x n), K (m x n), the closed-loop
+    eigenvalues (n,) and the verification dict (relative_residual, asymmetry, min_eigenvalue,
+    max_eigenvalue, closed_loop, iterations, refinement_steps). Raises RiccatiError (no
+    verified stabilizing solution) or ValueError (bad input)."""
+    ...

@@ -179,15 +179,16 @@ fn typed<T: Real, const N: usize>(
     let a = square::<T, N>(args.a);
     let q = square::<T, N>(args.q);
     let mut b = [[T::zero(); P]; N];
-    for i in 0..N {
-        for j in 0..m {
-            b[i][j] = T::lit(args.b[i * m + j]);
+    for (row, src) in b.iter_mut().zip(args.b.chunks_exact(m)) {
+        for (v, &w) in row.iter_mut().zip(src) {
+            *v = T::lit(w);
         }
     }
+    // R padded with an identity block.
     let mut r = [[T::zero(); P]; P];
-    for i in 0..P {
-        for j in 0..P {
-            r[i][j] = if i < m && j < m {
+    for (i, row) in r.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = if i < m && j < m {
                 T::lit(args.r[i * m + j])
             } else if i == j {
                 T::one()

@@ -251,7 +251,7 @@ pub(crate) fn cholesky<T: Real, const N: usize>(a: &Rect<T, N, N>) -> Option<Rec
         for k in 0..j {
             d = d - l[j][k] * l[j][k];
         }
-        if !(d > T::zero()) || !d.is_finite() {
+        if d <= T::zero() || !d.is_finite() {
             return None;
         }
         let ljj = d.sqrt();
@@ -308,4 +308,52 @@ pub(crate) fn identity<T: Real, const N: usize>() -> Rect<T, N, N> {
         row[i] = T::one();
     }
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lu_solves_from_both_sides() {
+        let a = [[0.0, 2.0, 1.0], [1.0, 1.0, 0.0], [3.0, 0.0, 1.0]];
+        let b = [[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]];
+        let lu = Lu::new(&a).unwrap();
+        let x = lu.solve(&b);
+        let ax = mul(&a, &x);
+        let y = lu.solve_right(&transpose(&b));
+        let ya = mul(&y, &a);
+        for i in 0..3 {
+            for j in 0..2 {
+                assert!((ax[i][j] - b[i][j]).abs() < 1e-14);
+                assert!((ya[j][i] - b[i][j]).abs() < 1e-14);
+            }
+        }
+        assert!(Lu::new(&[[1.0, 2.0], [2.0, 4.0]]).is_none());
+    }
+
+    #[test]
+    fn cholesky_and_triangular_solve() {
+        let r = [[4.0, 2.0], [2.0, 3.0]];
+        let l = cholesky(&r).unwrap();
+        let llt = mul_nt(&l, &l);
+        assert!(llt
+            .iter()
+            .flatten()
+            .zip(r.iter().flatten())
+            .all(|(u, v)| (u - v).abs() < 1e-14));
+        let b = [[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]];
+        let z = right_solve_lt(&b, &l);
+        // Z Z' = B R^-1 B'.
+        let g = mul_nt(&z, &z);
+        let rinv = Lu::new(&r).unwrap().solve(&identity::<f64, 2>());
+        let want = mul_nt(&mul(&b, &rinv), &b);
+        assert!(g
+            .iter()
+            .flatten()
+            .zip(want.iter().flatten())
+            .all(|(u, v)| (u - v).abs() < 1e-14));
+        assert!(cholesky(&[[1.0, 2.0], [2.0, 1.0]]).is_none());
+        assert!(cholesky(&[[f64::NAN]]).is_none());
+    }
 }

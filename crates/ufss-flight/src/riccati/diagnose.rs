@@ -96,7 +96,7 @@ fn full_row_rank<T: Real, const N: usize, const K: usize>(
             break;
         }
         let nrm = Float::sqrt(best_n);
-        if !(nrm > thresh) {
+        if nrm.is_nan() || nrm <= thresh {
             return false;
         }
         done[best] = true;

@@ -90,6 +90,7 @@ pub(crate) enum Kind {
 
 /// The gain, closed loop, residual and verification of a candidate X (symmetrized first);
 /// `Err` when a check fails. `iterations` and `refinement_steps` are recorded as given.
+#[allow(clippy::too_many_arguments)] // the four matrices of the equation, X, and the context
 pub(crate) fn finish<T: Real, const N: usize, const M: usize>(
     kind: Kind,
     a: &Rect<T, N, N>,
@@ -141,14 +142,14 @@ pub(crate) fn finish<T: Real, const N: usize, const M: usize>(
         iterations: counts.0,
         refinement_steps: counts.1,
     };
-    if !(rel <= tol) {
+    if rel.is_nan() || rel > tol {
         return Err(fail(Check::Residual, rel, tol));
     }
-    if !(asym <= tol) {
+    if asym.is_nan() || asym > tol {
         return Err(fail(Check::Symmetry, asym, tol));
     }
     let rel_min = if xmax > 0.0 { xmin / xmax } else { 0.0 };
-    if w.q_psd && !(rel_min >= -tol) {
+    if w.q_psd && (rel_min.is_nan() || rel_min < -tol) {
         return Err(fail(Check::PositiveSemidefinite, rel_min, -tol));
     }
     if !cl_ok {
