@@ -170,8 +170,8 @@ def dare(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str =
     allow_indefinite_q : bool
         Accept an indefinite Q (then ``X >= 0`` is reported, not required).
     residual_tol, stability_margin : float, optional
-        Verification tolerances (default ``sqrt(eps)`` of the word): relative residual and
-        asymmetry; spectral radius ``<= 1 - margin``.
+        Verification tolerances: relative residual and asymmetry (default ``sqrt(eps)`` of
+        the word); spectral radius ``<= 1 - margin`` (default ``3 sqrt(eps)``).
     max_iterations : int
         Doubling iterations allowed.
 
@@ -201,7 +201,7 @@ def care(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str =
     """Stabilizing solution of ``A'X + XA - X B R^-1 B' X + Q = 0``.
 
     Parameters and errors as for :func:`dare`; the closed loop must have every eigenvalue's
-    real part below ``-margin ||A - BK||_F`` and refinement steps are Newton-Kleinman.
+    real part below ``-margin (||A||_F + ||BK||_F)`` and refinement steps are Newton-Kleinman.
 
     Returns
     -------

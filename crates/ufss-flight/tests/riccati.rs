@@ -100,7 +100,7 @@ fn cases() -> Vec<Case> {
             x: [[se / e, 1.0], [1.0, se]],
             tol64: 5e-16 / e,
             tol_refined: 1e-15,
-            tol32: if e >= 1e-3 { Some(1e-4) } else { None },
+            tol32: if e >= 1e-2 { Some(1e-4) } else { None },
         });
         v.push(Case {
             name: format!("CAREX 2.5 e={e:.0e}"),
@@ -117,7 +117,7 @@ fn cases() -> Vec<Case> {
             // condition number grows like 1/e (Abels & Benner 1999, Example 2.5).
             tol64: 1e-14 / e,
             tol_refined: 1e-14 / e,
-            tol32: Some(1e-2),
+            tol32: if e >= 1e-1 { Some(1e-4) } else { None },
         });
         v.push(Case {
             name: format!("DAREX 2.3 e={e:.0e}"),
@@ -157,7 +157,7 @@ fn cases() -> Vec<Case> {
             // Conditioning grows with r (Abels & Benner 1999, Example 2.1).
             tol64: 1e-12,
             tol_refined: 1e-11,
-            tol32: Some(if r >= 1e6 { 5e-3 } else { 1e-3 }),
+            tol32: if r >= 1e6 { None } else { Some(1e-3) },
         });
     }
     v
@@ -382,12 +382,14 @@ fn no_stabilizing_solution_is_an_error_with_the_reason() {
     };
     let e = dare(&[[-1.0]], &[[1.0]], &[[-4.0]], &[[1.0]], &lax).unwrap_err();
     assert!(
-        matches!(
-            e,
-            RiccatiError::UnitCircleEigenvalue { .. }
-                | RiccatiError::NotConverged { .. }
-                | RiccatiError::VerificationFailed { .. }
-        ),
+        matches!(e, RiccatiError::UnitCircleEigenvalue { spectral_radius } if (spectral_radius - 1.0).abs() < 1e-3),
+        "{e}"
+    );
+    // Continuous: a = 1, b = r = 1, q = -1: x^2 - 2x + 1 = 0, the double root x = 1, closed
+    // loop a - x = 0, on the imaginary axis.
+    let e = care(&[[1.0]], &[[1.0]], &[[-1.0]], &[[1.0]], &lax).unwrap_err();
+    assert!(
+        matches!(e, RiccatiError::ImaginaryAxisEigenvalue { .. }),
         "{e}"
     );
 }

@@ -22,6 +22,7 @@ use super::diagnose::diagnose;
 use super::verify::{discrete_parts, finish, validate, Kind};
 use super::{Options, RiccatiError, Solution};
 use crate::Real;
+use num_traits::Float;
 
 /// Solves the DARE `X = A'XA - A'XB (R + B'XB)^-1 B'XA + Q` for its stabilizing solution,
 /// verified (see [`super::verify_dare`]).
@@ -110,6 +111,32 @@ pub(crate) fn explain<T: Real, const N: usize, const M: usize>(
     }
     if let Some(reason) = diagnose(kind, a, b, q) {
         return reason;
+    }
+    // A closed loop left on the boundary (within the square root of the margin) with every
+    // mode stabilizable and detectable: the pencil has an eigenvalue there (indefinite Q).
+    if let RiccatiError::VerificationFailed {
+        which: super::Check::ClosedLoop,
+        value,
+        tolerance,
+    } = e
+    {
+        let margin = super::default_margin::<T>();
+        let near = Float::sqrt(margin);
+        // Continuous: tolerance = -margin (||A||_F + ||BK||_F), the scale of the loop.
+        let scale = tolerance.abs() / margin;
+        match kind {
+            Kind::Discrete if (value - 1.0).abs() <= near => {
+                return RiccatiError::UnitCircleEigenvalue {
+                    spectral_radius: value,
+                };
+            }
+            Kind::Continuous if value.abs() <= near * scale => {
+                return RiccatiError::ImaginaryAxisEigenvalue {
+                    max_real_part: value,
+                };
+            }
+            _ => {}
+        }
     }
     e
 }

@@ -89,7 +89,7 @@ pub enum Check {
     /// X has a negative eigenvalue beyond the tolerance (checked when Q >= 0).
     PositiveSemidefinite,
     /// The closed loop is not stable by the margin (spectral radius >= 1 - margin, or largest
-    /// real part >= -margin ||A - BK||).
+    /// real part >= -margin (||A|| + ||BK||)).
     ClosedLoop,
 }
 
@@ -139,16 +139,16 @@ pub enum RiccatiError {
         eigenvalue: (f64, f64),
     },
     /// The symplectic pencil has an eigenvalue on the unit circle (discrete): no stabilizing
-    /// solution. The eigenvalue is the closed-loop one nearest the circle.
+    /// solution (the best candidate's closed loop stays on the circle).
     UnitCircleEigenvalue {
-        /// The closed-loop eigenvalue nearest the unit circle.
-        eigenvalue: (f64, f64),
+        /// The spectral radius of the best candidate's closed loop.
+        spectral_radius: f64,
     },
     /// The Hamiltonian has an eigenvalue on the imaginary axis (continuous): no stabilizing
-    /// solution. The eigenvalue is the closed-loop one nearest the axis.
+    /// solution (the best candidate's closed loop stays on the axis).
     ImaginaryAxisEigenvalue {
-        /// The closed-loop eigenvalue nearest the imaginary axis.
-        eigenvalue: (f64, f64),
+        /// The largest real part of the best candidate's closed loop.
+        max_real_part: f64,
     },
     /// The doubling iteration did not converge (or broke down) within the iteration limit.
     NotConverged {
@@ -198,19 +198,17 @@ impl core::fmt::Display for RiccatiError {
                 "(Q, A) is not detectable: the mode {re:.6} {im:+.6}i of A on the stability \
                  boundary is unobservable from Q"
             ),
-            RiccatiError::UnitCircleEigenvalue {
-                eigenvalue: (re, im),
-            } => write!(
+            RiccatiError::UnitCircleEigenvalue { spectral_radius } => write!(
                 f,
-                "no stabilizing solution: the symplectic pencil has an eigenvalue on the unit \
-                 circle (near {re:.6} {im:+.6}i)"
+                "no stabilizing solution to working precision: the symplectic pencil has an \
+                 eigenvalue on (or within the stability margin of) the unit circle (closed-loop \
+                 spectral radius {spectral_radius:.9})"
             ),
-            RiccatiError::ImaginaryAxisEigenvalue {
-                eigenvalue: (re, im),
-            } => write!(
+            RiccatiError::ImaginaryAxisEigenvalue { max_real_part } => write!(
                 f,
-                "no stabilizing solution: the Hamiltonian has an eigenvalue on the imaginary \
-                 axis (near {re:.6} {im:+.6}i)"
+                "no stabilizing solution to working precision: the Hamiltonian has an eigenvalue \
+                 on (or within the stability margin of) the imaginary axis (closed-loop largest \
+                 real part {max_real_part:.3e})"
             ),
             RiccatiError::NotConverged { iterations } => write!(
                 f,
@@ -245,7 +243,8 @@ pub struct Options {
     /// word (1.5e-8 in f64, 3.5e-4 in f32).
     pub residual_tol: Option<f64>,
     /// Stability margin of the closed loop: spectral radius <= 1 - margin (discrete), largest
-    /// real part <= -margin ||A - BK||_F (continuous); `None`: `sqrt(eps)` of the word.
+    /// real part <= -margin (||A||_F + ||BK||_F) (continuous); `None`: `3 sqrt(eps)` of the
+    /// word (4.5e-8 in f64, 1.0e-3 in f32).
     pub stability_margin: Option<f64>,
 }
 
@@ -267,9 +266,17 @@ impl Options {
             .unwrap_or_else(|| Float::sqrt(T::epsilon().wide()))
     }
     pub(crate) fn margin<T: Real>(&self) -> f64 {
-        self.stability_margin
-            .unwrap_or_else(|| Float::sqrt(T::epsilon().wide()))
+        self.stability_margin.unwrap_or_else(default_margin::<T>)
     }
+}
+
+/// The default stability margin, `3 sqrt(eps)` (4.5e-8 in f64, 1.0e-3 in f32). A critical
+/// problem (pencil eigenvalue on the boundary, where the doubling converges only linearly)
+/// leaves a closed-loop eigenvalue about `sqrt(eps)` inside the boundary (3.2e-8 and, relative
+/// to the loop's scale, 8e-9 in the tests), which no margin below that can tell from a stable
+/// one; the closest genuinely stable benchmark loop (CAREX 2.5, e = 1e-6) is at 8e-8.
+pub(crate) fn default_margin<T: Real>() -> f64 {
+    3.0 * Float::sqrt(T::epsilon().wide())
 }
 
 /// The checks a solution passed, in f64.

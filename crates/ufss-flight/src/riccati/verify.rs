@@ -129,7 +129,8 @@ pub(crate) fn finish<T: Real, const N: usize, const M: usize>(
         }
         Kind::Continuous => {
             let re = max_real_part(&ev);
-            let lim = -margin * fro(&ac).max(f64::MIN_POSITIVE);
+            let scale = fro(a) + fro(&mul(b, &k));
+            let lim = -margin * scale.max(f64::MIN_POSITIVE);
             (re, re <= lim, lim)
         }
     };
@@ -293,7 +294,7 @@ pub fn verify_dare<T: Real, const N: usize, const M: usize>(
 
 /// Verifies a candidate stabilizing solution `x` of the CARE `A'X + XA - XBR^-1B'X + Q = 0`,
 /// as [`verify_dare`] does, with the closed loop's largest real part below
-/// `-margin ||A - BK||_F`.
+/// `-margin (||A||_F + ||BK||_F)`.
 pub fn verify_care<T: Real, const N: usize, const M: usize>(
     a: &Rect<T, N, N>,
     b: &Rect<T, N, M>,
