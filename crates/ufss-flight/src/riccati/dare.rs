@@ -17,7 +17,9 @@
 //! and the residual `Res(X)`, the Newton iterate is `X + E` where `E - A_c' E A_c = Res(X)`
 //! (a Stein equation, solved here by Smith's squared iteration: `E <- E + P' E P`, `P <- P^2`).
 
-use super::dense::{axpy, finite, fro, mul, mul_nt, right_solve_lt, symmetrize, zeros, Lu, Rect};
+use super::dense::{
+    axpy, finite, fro, mul, mul_nt, right_solve_lt, sum_abs, symmetrize, zeros, Lu, Rect,
+};
 use super::diagnose::diagnose;
 use super::verify::{discrete_parts, finish, validate, Kind};
 use super::{Options, RiccatiError, Solution};
@@ -149,7 +151,7 @@ pub(crate) fn sda<T: Real, const N: usize>(
     max_iterations: u32,
 ) -> Result<(Rect<T, N, N>, u32), RiccatiError> {
     let (mut a, mut g, mut h) = (*a0, *g0, *h0);
-    let tol = T::epsilon().wide() * (N as f64).max(1.0);
+    let tol = T::epsilon() * T::lit((N as f64).max(1.0));
     for it in 1..=max_iterations {
         let mut wk = mul(&g, &h);
         for i in 0..N {
@@ -178,15 +180,15 @@ pub(crate) fn sda<T: Real, const N: usize>(
         axpy(&mut g, T::one(), &dg);
         symmetrize(&mut h);
         symmetrize(&mut g);
-        if !finite(&h) || !finite(&g) || !finite(&a) {
+        // Entrywise 1-norms: cheap, and non-finite exactly when an entry is.
+        let (step, hn, an) = (sum_abs(&dh), sum_abs(&h), sum_abs(&a));
+        if !(hn + an + sum_abs(&g)).is_finite() {
             return Err(RiccatiError::NotConverged { iterations: it });
         }
         // Converged when the step is at round-off, or when A_k has vanished (the next step is
         // O(||A_k||^2) relative: on an ill-conditioned problem round-off noise in H can keep
         // the step above the first test while nothing more is gained).
-        let step = fro(&dh);
-        let ak = fro(&a);
-        if step <= tol * fro(&h) || ak * ak <= T::epsilon().wide() {
+        if step <= tol * hn || an * an <= T::epsilon() {
             return Ok((h, it));
         }
     }

@@ -112,6 +112,11 @@ pub(crate) fn fro<T: Real, const R: usize, const C: usize>(a: &Rect<T, R, C>) ->
     if big == 0.0 || !big.is_finite() {
         return big;
     }
+    if (1e-100..=1e100).contains(&big) {
+        // No overflow or underflow possible: the plain sum of squares.
+        let s: f64 = a.iter().flatten().map(|v| v.wide() * v.wide()).sum();
+        return Float::sqrt(s);
+    }
     let s: f64 = a
         .iter()
         .flatten()
@@ -121,6 +126,12 @@ pub(crate) fn fro<T: Real, const R: usize, const C: usize>(a: &Rect<T, R, C>) ->
         })
         .sum();
     big * Float::sqrt(s)
+}
+
+/// The sum of the absolute values of the entries (an upper bound of the Frobenius norm; NaN
+/// or infinite exactly when an entry is): the iterations' cheap norm.
+pub(crate) fn sum_abs<T: Real, const R: usize, const C: usize>(a: &Rect<T, R, C>) -> T {
+    a.iter().flatten().fold(T::zero(), |s, v| s + v.abs())
 }
 
 /// Whether every entry is finite.
