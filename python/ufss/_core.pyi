@@ -208,10 +208,10 @@ def riccati(problem: str, a: NDArray[np.float64], b: NDArray[np.float64],
             allow_indefinite_q: bool = False, residual_tol: float | None = None,
             stability_margin: float | None = None, max_iterations: int = 64,
             ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.complex128],
-                       dict[str, Any]]:
+                       tuple[float, float, float, float, float, int, int]]:
     """Solve (or with ``x``, verify) one problem ("dare", "care", "dlqr", "lqr") on 2-D
     float64 arrays (n x n, n x m, n x n, m x m). Returns X (n x n), K (m x n), the closed-loop
-    eigenvalues (n,) and the verification dict (relative_residual, asymmetry, min_eigenvalue,
-    max_eigenvalue, closed_loop, iterations, refinement_steps). Raises RiccatiError (no
+    eigenvalues (n,) and the verification values (relative_residual, asymmetry,
+    min_eigenvalue, max_eigenvalue, closed_loop, iterations, refinement_steps). Raises RiccatiError (no
     verified stabilizing solution) or ValueError (bad input)."""
     ...

@@ -94,12 +94,19 @@ class RiccatiResult(tuple):  # type: ignore[type-arg]
 
     def __new__(cls, items: tuple[NDArray[Any], NDArray[Any], NDArray[Any]],
                 verification: Verification) -> "RiccatiResult":
-        self = super().__new__(cls, items)
+        self = tuple.__new__(cls, items)
         self.verification = verification
         return self
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _matrix(name: str, value: ArrayLike, rows: int | None, cols: int | None) -> NDArray[np.float64]:
+    if (type(value) is np.ndarray and value.dtype is _F64 and value.ndim == 2
+            and (rows is None or value.shape[0] == rows)
+            and (cols is None or value.shape[1] == cols)):
+        return value  # the common case, passed as it is (the binding reads strided arrays too)
     try:
         m = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as e:
@@ -112,17 +119,17 @@ def _matrix(name: str, value: ArrayLike, rows: int | None, cols: int | None) -> 
             cols is not None and m.shape[1] != cols):
         want = f"({rows if rows is not None else 'n'}, {cols if cols is not None else 'm'})"
         raise ValueError(f"{name}: expected shape {want}, got {m.shape}")
-    return np.ascontiguousarray(m)
+    return m
 
 
 def _call(problem: str, A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike,
-          X: ArrayLike | None, opts: dict[str, Any]) -> tuple[NDArray[np.float64],
-                                                             NDArray[np.float64],
-                                                             NDArray[np.complex128],
-                                                             Verification]:
+          X: ArrayLike | None, dtype: str, refine_steps: int, allow_indefinite_q: bool,
+          residual_tol: float | None, stability_margin: float | None,
+          max_iterations: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                        NDArray[np.complex128], Verification]:
     a = _matrix("A", A, None, None)
     n = a.shape[0]
-    if a.shape != (n, n):
+    if a.shape[1] != n:
         raise ValueError(f"A: expected a square matrix, got shape {a.shape}")
     if not 1 <= n <= MAX_STATES:
         raise ValueError(f"A: {n} states given, allowed 1 to {MAX_STATES}")
@@ -133,17 +140,12 @@ def _call(problem: str, A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike,
     q = _matrix("Q", Q, n, n)
     r = _matrix("R", R, m, m)
     x = None if X is None else _matrix("X", X, n, n)
-    xs, k, ev, info = _core.riccati(problem, a, b, q, r, x, **opts)
-    return xs, k, ev, Verification(**info)
-
-
-def _opts(dtype: str, refine_steps: int, allow_indefinite_q: bool, residual_tol: float | None,
-          stability_margin: float | None, max_iterations: int) -> dict[str, Any]:
     if refine_steps < 0 or max_iterations < 1:
         raise ValueError("refine_steps must be >= 0 and max_iterations >= 1")
-    return dict(dtype=dtype, refine_steps=refine_steps, allow_indefinite_q=allow_indefinite_q,
-                residual_tol=residual_tol, stability_margin=stability_margin,
-                max_iterations=max_iterations)
+    xs, k, ev, info = _core.riccati(problem, a, b, q, r, x, dtype, refine_steps,
+                                    allow_indefinite_q, residual_tol, stability_margin,
+                                    max_iterations)
+    return xs, k, ev, Verification._make(info)
 
 
 def dare(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str = "f64",
@@ -188,9 +190,8 @@ def dare(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str =
     ValueError
         Bad input (shape, NaN, R not positive definite, Q not semidefinite, not symmetric).
     """
-    x, k, ev, v = _call("dare", A, B, Q, R, None, _opts(
-        dtype, refine_steps, allow_indefinite_q, residual_tol, stability_margin,
-        max_iterations))
+    x, k, ev, v = _call("dare", A, B, Q, R, None, dtype, refine_steps, allow_indefinite_q,
+                        residual_tol, stability_margin, max_iterations)
     return RiccatiResult((x, ev, k), v)
 
 
@@ -208,9 +209,8 @@ def care(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str =
     RiccatiResult
         ``(X, L, G)``: the solution, the closed-loop eigenvalues, the gain ``G = R^-1 B'X``.
     """
-    x, k, ev, v = _call("care", A, B, Q, R, None, _opts(
-        dtype, refine_steps, allow_indefinite_q, residual_tol, stability_margin,
-        max_iterations))
+    x, k, ev, v = _call("care", A, B, Q, R, None, dtype, refine_steps, allow_indefinite_q,
+                        residual_tol, stability_margin, max_iterations)
     return RiccatiResult((x, ev, k), v)
 
 
@@ -226,8 +226,8 @@ def dlqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str =
     RiccatiResult
         ``(K, S, E)``: the gain (m, n), the DARE solution (n, n), the closed-loop eigenvalues.
     """
-    x, k, ev, v = _call("dlqr", A, B, Q, R, None, _opts(
-        dtype, refine_steps, False, residual_tol, stability_margin, max_iterations))
+    x, k, ev, v = _call("dlqr", A, B, Q, R, None, dtype, refine_steps, False, residual_tol,
+                        stability_margin, max_iterations)
     return RiccatiResult((k, x, ev), v)
 
 
@@ -244,8 +244,8 @@ def lqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str = 
     RiccatiResult
         ``(K, S, E)``: the gain (m, n), the CARE solution (n, n), the closed-loop eigenvalues.
     """
-    x, k, ev, v = _call("lqr", A, B, Q, R, None, _opts(
-        dtype, refine_steps, False, residual_tol, stability_margin, max_iterations))
+    x, k, ev, v = _call("lqr", A, B, Q, R, None, dtype, refine_steps, False, residual_tol,
+                        stability_margin, max_iterations)
     return RiccatiResult((k, x, ev), v)
 
 
@@ -265,8 +265,8 @@ def verify_dare(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, X: Array
     RiccatiError
         A check failed (e.g. an X with a tiny residual that is not the stabilizing one).
     """
-    return _call("dare", A, B, Q, R, X, _opts(
-        dtype, 0, allow_indefinite_q, residual_tol, stability_margin, 1))[3]
+    return _call("dare", A, B, Q, R, X, dtype, 0, allow_indefinite_q, residual_tol,
+                 stability_margin, 1)[3]
 
 
 def verify_care(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, X: ArrayLike, *,
@@ -274,5 +274,5 @@ def verify_care(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, X: Array
                 residual_tol: float | None = None,
                 stability_margin: float | None = None) -> Verification:
     """Verify a candidate stabilizing CARE solution X; as :func:`verify_dare`."""
-    return _call("care", A, B, Q, R, X, _opts(
-        dtype, 0, allow_indefinite_q, residual_tol, stability_margin, 1))[3]
+    return _call("care", A, B, Q, R, X, dtype, 0, allow_indefinite_q, residual_tol,
+                 stability_margin, 1)[3]

@@ -8,7 +8,6 @@ use numpy::{Complex64, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUnty
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use ufss_sim::control::{
     solve, Args, ControlError, Options, Problem, RiccatiError as R, MAX_INPUTS, MAX_STATES,
 };
@@ -30,15 +29,18 @@ fn flat(a: &PyReadonlyArray2<'_, f64>) -> Vec<f64> {
     }
 }
 
+/// The verification values, in the order of `ufss.control.Verification`.
+type Info = (f64, f64, f64, f64, f64, u32, u32);
+
 type Out<'py> = (
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray1<Complex64>>,
-    Bound<'py, PyDict>,
+    Info,
 );
 
 /// Solves (or with `x`, verifies) one Riccati problem: `problem` is "dare", "care", "dlqr"
-/// or "lqr". Returns (X, K, closed-loop eigenvalues, verification dict).
+/// or "lqr". Returns (X, K, closed-loop eigenvalues, verification tuple).
 #[pyfunction]
 #[pyo3(signature = (problem, a, b, q, r, x=None, dtype="f64", refine_steps=0,
     allow_indefinite_q=false, residual_tol=None, stability_margin=None, max_iterations=64))]
@@ -112,14 +114,15 @@ fn riccati<'py>(
         .map(|&(re, im)| Complex64::new(re, im))
         .collect();
     let v = d.verification;
-    let info = PyDict::new(py);
-    info.set_item("relative_residual", v.relative_residual)?;
-    info.set_item("asymmetry", v.asymmetry)?;
-    info.set_item("min_eigenvalue", v.min_eigenvalue)?;
-    info.set_item("max_eigenvalue", v.max_eigenvalue)?;
-    info.set_item("closed_loop", v.closed_loop)?;
-    info.set_item("iterations", v.iterations)?;
-    info.set_item("refinement_steps", v.refinement_steps)?;
+    let info = (
+        v.relative_residual,
+        v.asymmetry,
+        v.min_eigenvalue,
+        v.max_eigenvalue,
+        v.closed_loop,
+        v.iterations,
+        v.refinement_steps,
+    );
     Ok((
         xs.into_pyarray(py),
         ks.into_pyarray(py),

@@ -5,7 +5,8 @@
 //! runtime sizes (n = 1 to [`MAX_STATES`], m = 1 to [`MAX_INPUTS`]), picks the instantiation
 //! for n and the word, and pads the input side to [`MAX_INPUTS`] columns (zero columns of B,
 //! an identity block of R), which leaves X, the first m rows of K and the closed loop exactly
-//! those of the unpadded problem (R + B'XB and R stay block diagonal), so only n is dispatched.
+//! those of the unpadded problem (R + B'XB and R stay block diagonal); the single-input case,
+//! the commonest, has its own unpadded instantiation.
 
 use std::fmt;
 use ufss_flight::riccati::{care, dare, dlqr, lqr, verify_care, verify_dare, Solution};
@@ -147,10 +148,12 @@ pub fn solve(
     }
     macro_rules! go {
         ($($k:literal)*) => {
-            match (n, word) {
+            match (n, word, m == 1) {
                 $(
-                    ($k, Word::F64) => typed::<f64, $k>(problem, args, opts),
-                    ($k, Word::F32) => typed::<f32, $k>(problem, args, opts),
+                    ($k, Word::F64, true) => typed::<f64, $k, 1>(problem, args, opts),
+                    ($k, Word::F32, true) => typed::<f32, $k, 1>(problem, args, opts),
+                    ($k, Word::F64, false) => typed::<f64, $k, MAX_INPUTS>(problem, args, opts),
+                    ($k, Word::F32, false) => typed::<f32, $k, MAX_INPUTS>(problem, args, opts),
                 )*
                 _ => unreachable!("size checked above"),
             }
@@ -169,12 +172,12 @@ fn square<T: Real, const N: usize>(v: &[f64]) -> [[T; N]; N] {
     out
 }
 
-fn typed<T: Real, const N: usize>(
+/// The problem at N states with the inputs padded to P >= m columns.
+fn typed<T: Real, const N: usize, const P: usize>(
     problem: Problem,
     args: &Args<'_>,
     opts: &Options,
 ) -> Result<Design, ControlError> {
-    const P: usize = MAX_INPUTS;
     let m = args.m;
     let a = square::<T, N>(args.a);
     let q = square::<T, N>(args.q);
@@ -245,6 +248,23 @@ mod tests {
             assert!((u - v).abs() < 1e-13 * v.abs().max(1.0));
         }
         for (u, v) in d.k.iter().zip(s.k[0].iter()) {
+            assert!((u - v).abs() < 1e-13 * v.abs().max(1.0));
+        }
+        // Two inputs: padded to MAX_INPUTS.
+        let b2 = [[0.0, 1.0], [1.0, 0.5]];
+        let r2 = [[0.5, 0.1], [0.1, 2.0]];
+        let s2 = dare(&a, &b2, &q, &r2, &Options::default()).unwrap();
+        let args2 = Args {
+            b: &[0.0, 1.0, 1.0, 0.5],
+            r: &[0.5, 0.1, 0.1, 2.0],
+            m: 2,
+            ..args
+        };
+        let d2 = solve(Problem::Dare, Word::F64, &args2, &Options::default()).unwrap();
+        for (u, v) in d2.x.iter().zip(s2.x.iter().flatten()) {
+            assert!((u - v).abs() < 1e-13 * v.abs().max(1.0));
+        }
+        for (u, v) in d2.k.iter().zip(s2.k.iter().flatten()) {
             assert!((u - v).abs() < 1e-13 * v.abs().max(1.0));
         }
         let bad = Args { b: &[0.0], ..args };
