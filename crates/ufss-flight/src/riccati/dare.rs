@@ -151,6 +151,8 @@ pub(crate) fn sda<T: Real, const N: usize>(
     max_iterations: u32,
 ) -> Result<(Rect<T, N, N>, u32), RiccatiError> {
     let (mut a, mut g, mut h) = (*a0, *g0, *h0);
+    symmetrize(&mut g);
+    symmetrize(&mut h);
     let tol = T::epsilon() * T::lit((N as f64).max(1.0));
     for it in 1..=max_iterations {
         let mut wk = mul(&g, &h);
@@ -162,24 +164,28 @@ pub(crate) fn sda<T: Real, const N: usize>(
         };
         let y1 = lu.solve(&a); // W^-1 A
         let y2 = lu.solve(&g); // W^-1 G
-                               // H += A' H W^-1 A
+        // The increments A' H W^-1 A and A W^-1 G A' are symmetric: the upper triangles are
+        // formed and mirrored, so H and G stay exactly symmetric.
         let hy = mul(&h, &y1);
+        let ay = mul(&a, &y2);
         let mut dh = zeros::<T, N, N>();
-        for k in 0..N {
-            for i in 0..N {
-                let aki = a[k][i];
-                for j in 0..N {
-                    dh[i][j] = dh[i][j] + aki * hy[k][j];
+        let mut dg = zeros::<T, N, N>();
+        for i in 0..N {
+            for j in i..N {
+                let (mut sh, mut sg) = (T::zero(), T::zero());
+                for k in 0..N {
+                    sh = sh + a[k][i] * hy[k][j];
+                    sg = sg + ay[i][k] * a[j][k];
                 }
+                dh[i][j] = sh;
+                dh[j][i] = sh;
+                dg[i][j] = sg;
+                dg[j][i] = sg;
             }
         }
-        // G += A W^-1 G A'
-        let dg = mul_nt(&mul(&a, &y2), &a);
         a = mul(&a, &y1);
         axpy(&mut h, T::one(), &dh);
         axpy(&mut g, T::one(), &dg);
-        symmetrize(&mut h);
-        symmetrize(&mut g);
         // Entrywise 1-norms: cheap, and non-finite exactly when an entry is.
         let (step, hn, an) = (sum_abs(&dh), sum_abs(&h), sum_abs(&a));
         if !(hn + an + sum_abs(&g)).is_finite() {
