@@ -3,7 +3,8 @@
 The paper's depth/pitch model (``models/ufss_depth.toml``, eq. (1)) sampled at 1 s (Phi =
 exp(A h) and Gamma by the matrix exponential, here ``scipy.linalg.expm`` of the augmented
 matrix), Q = I, R = 1: ``ufss.control.dare`` (doubling + verification, f64 and f32) and
-``ufss.control.dlqr`` against ``scipy.linalg.solve_discrete_are``.
+``ufss.control.dlqr`` against ``scipy.linalg.solve_discrete_are`` (with OpenBLAS's threads
+and with one thread; the ratio is taken against the faster).
 
 Run: ``.venv/bin/python benches/control_python.py [--calls N] [--repeat K]``. Prints a table
 and writes nothing. Timings are wall-clock medians over K repeats of N calls on this machine.
@@ -20,6 +21,7 @@ from typing import Callable
 
 import numpy as np
 import scipy.linalg as sl
+from threadpoolctl import threadpool_limits
 
 from ufss.control import dare, dlqr
 
@@ -60,18 +62,25 @@ def main() -> None:
     xs = sl.solve_discrete_are(phi, gam, q, r)
     x = dare(phi, gam, q, r)[0]
     print(f"agreement with SciPy: {np.linalg.norm(x - xs) / np.linalg.norm(xs):.1e}")
-    t_sp = median_time(lambda: sl.solve_discrete_are(phi, gam, q, r), max(args.calls // 10, 50),
-                       args.repeat)
-    rows = [("scipy.linalg.solve_discrete_are", t_sp)]
+    sp_calls = max(args.calls // 10, 50)
+    t_sp_threads = median_time(lambda: sl.solve_discrete_are(phi, gam, q, r), sp_calls,
+                               args.repeat)
+    # OpenBLAS threads slow SciPy's small LAPACK calls down on a loaded machine: the faster of
+    # the two is the reference.
+    with threadpool_limits(1):
+        t_sp = median_time(lambda: sl.solve_discrete_are(phi, gam, q, r), sp_calls, args.repeat)
+    rows = [("scipy.linalg.solve_discrete_are (BLAS threads)", t_sp_threads),
+            ("scipy.linalg.solve_discrete_are (1 thread)", t_sp)]
+    t_sp = min(t_sp, t_sp_threads)
     for dtype in ("f64", "f32"):
         rows.append((f"ufss.control.dare ({dtype})",
                      median_time(lambda: dare(phi, gam, q, r, dtype=dtype), args.calls, args.repeat)))
     rows.append(("ufss.control.dlqr (f64)",
                  median_time(lambda: dlqr(phi, gam, q, r), args.calls, args.repeat)))
     print(f"5-state 1-input DARE; median of {args.repeat} x {args.calls} calls")
-    print(f"{'solver':40s} {'us/call':>10s} {'vs SciPy':>10s}")
+    print(f"{'solver':48s} {'us/call':>10s} {'vs SciPy':>10s}")
     for name, t in rows:
-        print(f"{name:40s} {t * 1e6:10.2f} {t_sp / t:9.1f}x")
+        print(f"{name:48s} {t * 1e6:10.2f} {t_sp / t:9.1f}x")
 
 
 if __name__ == "__main__":

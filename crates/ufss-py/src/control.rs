@@ -3,6 +3,8 @@
 //! taken as 2-D float64 (shapes are checked by `ufss.control`, lengths again by
 //! [`ufss_sim::control::solve`]); no numerics here.
 
+use std::borrow::Cow;
+
 use numpy::ndarray::Array2;
 use numpy::{Complex64, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
@@ -21,11 +23,11 @@ create_exception!(
      eigenvalue on the stability boundary, no convergence, a failed check) is in the message."
 );
 
-fn flat(a: &PyReadonlyArray2<'_, f64>) -> Vec<f64> {
-    let v = a.as_array();
-    match v.as_slice() {
-        Some(s) => s.to_vec(),
-        None => v.iter().copied().collect(),
+/// The entries in row-major order: borrowed when the array is C-contiguous, else copied.
+fn flat<'a>(a: &'a PyReadonlyArray2<'_, f64>) -> Cow<'a, [f64]> {
+    match a.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
     }
 }
 
@@ -76,7 +78,7 @@ fn riccati<'py>(
     })?;
     let (n, m) = (a.shape()[0], b.shape()[1]);
     let (av, bv, qv, rv) = (flat(&a), flat(&b), flat(&q), flat(&r));
-    let xv = x.as_ref().map(flat);
+    let xv = x.as_ref().map(|x| flat(x));
     let opts = Options {
         max_iterations,
         refine_steps,

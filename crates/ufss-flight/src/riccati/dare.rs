@@ -164,8 +164,8 @@ pub(crate) fn sda<T: Real, const N: usize>(
         };
         let y1 = lu.solve(&a); // W^-1 A
         let y2 = lu.solve(&g); // W^-1 G
-        // The increments A' H W^-1 A and A W^-1 G A' are symmetric: the upper triangles are
-        // formed and mirrored, so H and G stay exactly symmetric.
+                               // The increments A' H W^-1 A and A W^-1 G A' are symmetric: the upper triangles are
+                               // formed and mirrored, so H and G stay exactly symmetric.
         let hy = mul(&h, &y1);
         let ay = mul(&a, &y2);
         let mut dh = zeros::<T, N, N>();
