@@ -90,23 +90,21 @@ class Verification(NamedTuple):
 class RiccatiResult(tuple):  # type: ignore[type-arg]
     """A tuple of three arrays (as python-control returns them) with ``.verification``."""
 
-    verification: Verification
+    _info: tuple[float, float, float, float, float, int, int]
 
-    def __new__(cls, items: tuple[NDArray[Any], NDArray[Any], NDArray[Any]],
-                verification: Verification) -> "RiccatiResult":
-        self = tuple.__new__(cls, items)
-        self.verification = verification
-        return self
+    @property
+    def verification(self) -> Verification:
+        """The checks the solution passed."""
+        return Verification._make(self._info)
 
 
-_F64 = np.dtype(np.float64)
+def _result(items: tuple[Any, Any, Any], info: Any) -> RiccatiResult:
+    res = tuple.__new__(RiccatiResult, items)
+    res._info = info
+    return res
 
 
 def _matrix(name: str, value: ArrayLike, rows: int | None, cols: int | None) -> NDArray[np.float64]:
-    if (type(value) is np.ndarray and value.dtype is _F64 and value.ndim == 2
-            and (rows is None or value.shape[0] == rows)
-            and (cols is None or value.shape[1] == cols)):
-        return value  # the common case, passed as it is (the binding reads strided arrays too)
     try:
         m = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as e:
@@ -125,27 +123,24 @@ def _matrix(name: str, value: ArrayLike, rows: int | None, cols: int | None) -> 
 def _call(problem: str, A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike,
           X: ArrayLike | None, dtype: str, refine_steps: int, allow_indefinite_q: bool,
           residual_tol: float | None, stability_margin: float | None,
-          max_iterations: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
-                                        NDArray[np.complex128], Verification]:
+          max_iterations: int) -> tuple[Any, ...]:
+    if refine_steps < 0 or max_iterations < 1:
+        raise ValueError("refine_steps must be >= 0 and max_iterations >= 1")
+    try:
+        # float64 2-D arrays go straight to the binding, which checks their shapes.
+        return _core.riccati(problem, A, B, Q, R, X, dtype, refine_steps,  # type: ignore[arg-type]
+                             allow_indefinite_q, residual_tol, stability_margin, max_iterations)
+    except TypeError:
+        pass
     a = _matrix("A", A, None, None)
     n = a.shape[0]
-    if a.shape[1] != n:
-        raise ValueError(f"A: expected a square matrix, got shape {a.shape}")
-    if not 1 <= n <= MAX_STATES:
-        raise ValueError(f"A: {n} states given, allowed 1 to {MAX_STATES}")
     b = _matrix("B", B, n, None)
     m = b.shape[1]
-    if not 1 <= m <= MAX_INPUTS:
-        raise ValueError(f"B: {m} inputs given, allowed 1 to {MAX_INPUTS}")
     q = _matrix("Q", Q, n, n)
     r = _matrix("R", R, m, m)
     x = None if X is None else _matrix("X", X, n, n)
-    if refine_steps < 0 or max_iterations < 1:
-        raise ValueError("refine_steps must be >= 0 and max_iterations >= 1")
-    xs, k, ev, info = _core.riccati(problem, a, b, q, r, x, dtype, refine_steps,
-                                    allow_indefinite_q, residual_tol, stability_margin,
-                                    max_iterations)
-    return xs, k, ev, Verification._make(info)
+    return _core.riccati(problem, a, b, q, r, x, dtype, refine_steps, allow_indefinite_q,
+                         residual_tol, stability_margin, max_iterations)
 
 
 def dare(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str = "f64",
@@ -190,9 +185,9 @@ def dare(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str =
     ValueError
         Bad input (shape, NaN, R not positive definite, Q not semidefinite, not symmetric).
     """
-    x, k, ev, v = _call("dare", A, B, Q, R, None, dtype, refine_steps, allow_indefinite_q,
-                        residual_tol, stability_margin, max_iterations)
-    return RiccatiResult((x, ev, k), v)
+    x, k, ev, info = _call("dare", A, B, Q, R, None, dtype, refine_steps,
+                           allow_indefinite_q, residual_tol, stability_margin, max_iterations)
+    return _result((x, ev, k), info)
 
 
 def care(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str = "f64",
@@ -209,9 +204,9 @@ def care(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str =
     RiccatiResult
         ``(X, L, G)``: the solution, the closed-loop eigenvalues, the gain ``G = R^-1 B'X``.
     """
-    x, k, ev, v = _call("care", A, B, Q, R, None, dtype, refine_steps, allow_indefinite_q,
-                        residual_tol, stability_margin, max_iterations)
-    return RiccatiResult((x, ev, k), v)
+    x, k, ev, info = _call("care", A, B, Q, R, None, dtype, refine_steps,
+                           allow_indefinite_q, residual_tol, stability_margin, max_iterations)
+    return _result((x, ev, k), info)
 
 
 def dlqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str = "f64",
@@ -226,9 +221,9 @@ def dlqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str =
     RiccatiResult
         ``(K, S, E)``: the gain (m, n), the DARE solution (n, n), the closed-loop eigenvalues.
     """
-    x, k, ev, v = _call("dlqr", A, B, Q, R, None, dtype, refine_steps, False, residual_tol,
-                        stability_margin, max_iterations)
-    return RiccatiResult((k, x, ev), v)
+    x, k, ev, info = _call("dlqr", A, B, Q, R, None, dtype, refine_steps, False,
+                           residual_tol, stability_margin, max_iterations)
+    return _result((k, x, ev), info)
 
 
 def lqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str = "f64",
@@ -244,9 +239,9 @@ def lqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *, dtype: str = 
     RiccatiResult
         ``(K, S, E)``: the gain (m, n), the CARE solution (n, n), the closed-loop eigenvalues.
     """
-    x, k, ev, v = _call("lqr", A, B, Q, R, None, dtype, refine_steps, False, residual_tol,
-                        stability_margin, max_iterations)
-    return RiccatiResult((k, x, ev), v)
+    x, k, ev, info = _call("lqr", A, B, Q, R, None, dtype, refine_steps, False,
+                           residual_tol, stability_margin, max_iterations)
+    return _result((k, x, ev), info)
 
 
 def verify_dare(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, X: ArrayLike, *,
@@ -265,8 +260,8 @@ def verify_dare(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, X: Array
     RiccatiError
         A check failed (e.g. an X with a tiny residual that is not the stabilizing one).
     """
-    return _call("dare", A, B, Q, R, X, dtype, 0, allow_indefinite_q, residual_tol,
-                 stability_margin, 1)[3]
+    return Verification._make(_call("dare", A, B, Q, R, X, dtype, 0, allow_indefinite_q,
+                                    residual_tol, stability_margin, 1)[3])
 
 
 def verify_care(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, X: ArrayLike, *,
@@ -274,5 +269,5 @@ def verify_care(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, X: Array
                 residual_tol: float | None = None,
                 stability_margin: float | None = None) -> Verification:
     """Verify a candidate stabilizing CARE solution X; as :func:`verify_dare`."""
-    return _call("care", A, B, Q, R, X, dtype, 0, allow_indefinite_q, residual_tol,
-                 stability_margin, 1)[3]
+    return Verification._make(_call("care", A, B, Q, R, X, dtype, 0, allow_indefinite_q,
+                                    residual_tol, stability_margin, 1)[3])

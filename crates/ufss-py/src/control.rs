@@ -31,6 +31,56 @@ fn flat<'a>(a: &'a PyReadonlyArray2<'_, f64>) -> Cow<'a, [f64]> {
     }
 }
 
+fn shape_err(name: &str, want: String, got: &[usize]) -> PyErr {
+    PyValueError::new_err(format!(
+        "{name}: expected shape {want}, got ({}, {})",
+        got[0], got[1]
+    ))
+}
+
+/// The sizes (n, m), or the error naming the argument (the same messages as `ufss.control`'s
+/// conversion path).
+fn check_shapes(
+    a: &PyReadonlyArray2<'_, f64>,
+    b: &PyReadonlyArray2<'_, f64>,
+    q: &PyReadonlyArray2<'_, f64>,
+    r: &PyReadonlyArray2<'_, f64>,
+    x: Option<&PyReadonlyArray2<'_, f64>>,
+) -> PyResult<(usize, usize)> {
+    let sa = a.shape();
+    let n = sa[0];
+    if sa[1] != n {
+        return Err(PyValueError::new_err(format!(
+            "A: expected a square matrix, got shape ({}, {})",
+            sa[0], sa[1]
+        )));
+    }
+    if !(1..=MAX_STATES).contains(&n) {
+        return Err(PyValueError::new_err(format!(
+            "A: {n} states given, allowed 1 to {MAX_STATES}"
+        )));
+    }
+    let sb = b.shape();
+    if sb[0] != n {
+        return Err(shape_err("B", format!("({n}, m)"), sb));
+    }
+    let m = sb[1];
+    if !(1..=MAX_INPUTS).contains(&m) {
+        return Err(PyValueError::new_err(format!(
+            "B: {m} inputs given, allowed 1 to {MAX_INPUTS}"
+        )));
+    }
+    for (name, arr, rows) in [("Q", Some(q), n), ("R", Some(r), m), ("X", x, n)] {
+        if let Some(arr) = arr {
+            let sh = arr.shape();
+            if sh != [rows, rows] {
+                return Err(shape_err(name, format!("({rows}, {rows})"), sh));
+            }
+        }
+    }
+    Ok((n, m))
+}
+
 /// The verification values, in the order of `ufss.control.Verification`.
 type Info = (f64, f64, f64, f64, f64, u32, u32);
 
@@ -76,7 +126,7 @@ fn riccati<'py>(
     let word = Word::parse(dtype).ok_or_else(|| {
         PyValueError::new_err(format!("dtype: '{dtype}' is not one of 'f64', 'f32'"))
     })?;
-    let (n, m) = (a.shape()[0], b.shape()[1]);
+    let (n, m) = check_shapes(&a, &b, &q, &r, x.as_ref())?;
     let (av, bv, qv, rv) = (flat(&a), flat(&b), flat(&q), flat(&r));
     let xv = x.as_ref().map(|x| flat(x));
     let opts = Options {
