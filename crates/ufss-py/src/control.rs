@@ -158,8 +158,11 @@ fn riccati<'py>(
         | ControlError::Length { .. } => PyValueError::new_err(e.to_string()),
         ControlError::Riccati(_) => RiccatiError::new_err(e.to_string()),
     })?;
-    let xs = Array2::from_shape_vec((n, n), d.x).expect("n x n from the solver");
-    let ks = Array2::from_shape_vec((m, n), d.k).expect("m x n from the solver");
+    let internal = |e: numpy::ndarray::ShapeError| {
+        PyValueError::new_err(format!("internal: solver result of the wrong size ({e})"))
+    };
+    let xs = Array2::from_shape_vec((n, n), d.x).map_err(internal)?;
+    let ks = Array2::from_shape_vec((m, n), d.k).map_err(internal)?;
     let ev: Vec<Complex64> = d
         .eigenvalues
         .iter()
