@@ -4,6 +4,7 @@ use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::marker::Ungil;
 use pyo3::prelude::*;
 
+mod control;
 mod ident;
 mod mission;
 mod sil;
@@ -39,6 +40,7 @@ where
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ufss_sim::cancel::set_hook(python_interrupted);
     ud::register(m)?;
+    control::register(m)?;
     studies::register(m)?;
     ident::register(m)?;
     vehicle::register(m)?;
