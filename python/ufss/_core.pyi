@@ -13,7 +13,8 @@ __all__ = [
     "KalmanFilter", "CovarianceError", "MAX_STATES", "wordlength_ill_conditioned",
     "wordlength_long_run", "ident_identify", "ident_fig10", "ident_simulate", "ident_study",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
-    "MissionFileError", "run_mission", "mix_fins",
+    "MissionFileError", "run_mission", "mix_fins", "RICCATI_MAX_STATES", "RICCATI_MAX_INPUTS",
+    "RiccatiError", "riccati",
 ]
 
 #: An array in the filter's word: float64 for an ``f64`` filter, float32 for an ``f32`` one.

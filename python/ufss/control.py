@@ -87,7 +87,7 @@ class Verification(NamedTuple):
     refinement_steps: int
 
 
-class RiccatiResult(tuple):  # type: ignore[type-arg]
+class RiccatiResult(tuple[Any, ...]):
     """A tuple of three arrays (as python-control returns them) with ``.verification``."""
 
     _info: tuple[float, float, float, float, float, int, int]
