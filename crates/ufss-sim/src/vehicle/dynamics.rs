@@ -7,7 +7,7 @@
 //! `tau` collects hull lift and drag, strip-theory cross-flow drag, four tail fins, the
 //! propeller, and restoring forces with a free surface (strip buoyancy).
 use super::math::{cross, dot, mat3_vec, mat3t_vec, mat6_inv, mat6_vec, rzyx, M6, V3, V6};
-use super::ocean::Ocean;
+use super::ocean::{Ocean, WaterProperties};
 use super::params::{FinFlow, Planes, VehicleParams, G};
 use ufss_flight::autopilot::FinMixer;
 
@@ -358,12 +358,59 @@ impl Dynamics {
         inp: &Inputs,
         out: Option<&mut Wrenches>,
     ) -> State {
-        let p = &self.params;
-        let (phi, theta, psi) = (x[ROLL], x[PITCH], x[YAW]);
-        let rot = rzyx(phi, theta, psi);
+        let flow = self.relative_flow(t, x);
+        let rho = flow.rho;
+        let (vr, w) = (flow.vr, flow.w);
+        let nu_r = [vr[0], vr[1], vr[2], w[0], w[1], w[2]];
+
+        let (tau_g, b_full, frac) = self.restoring(mass, x, &flow);
+        let crb = rigid_body_coriolis(mass, vr, w);
+        let ca = self.added_mass_coriolis(&nu_r);
+        let mut tau_h = [0.0; 6];
+        self.hull_damping(&mut tau_h, &nu_r, flow.ur);
+        self.crossflow_drag(&mut tau_h, vr, w, rho);
+        self.hull_lift(&mut tau_h, vr, w, rho);
+        let tau_f = self.fin_forces(inp, vr, w, rho);
+        let tau_p = self.propeller(inp, flow.ur, rho);
+
+        // tau = g + (-(C_RB + C_A) nu_r) + hull + fins + propeller, summed in this order.
+        let mut tau = [0.0; 6];
+        for k in 0..6 {
+            tau[k] += tau_g[k];
+        }
+        for k in 0..6 {
+            tau[k] -= crb[k] + ca[k];
+        }
+        for k in 0..6 {
+            tau[k] += tau_h[k];
+        }
+        for k in 0..6 {
+            tau[k] += tau_f[k];
+        }
+        for k in 0..6 {
+            tau[k] += tau_p[k];
+        }
+
+        if let Some(o) = out {
+            *o = Wrenches {
+                restoring: tau_g,
+                propeller: tau_p,
+                fins: tau_f,
+                hull: tau_h,
+                buoyancy: (b_full * frac, frac),
+            };
+        }
+        kinematics(mass, x, &flow, &tau)
+    }
+
+    /// Phase 1: the water relative to the vehicle. The current `v_c` in the body frame, its
+    /// body-frame rate `nu_c_dot = R^T dv_c/dt - omega x v_c` (Fossen 2021, eqs. (2.40),
+    /// (6.3); the module docs), the relative velocity `v_r = v - v_c` and the water at the
+    /// vehicle's depth.
+    fn relative_flow(&self, t: f64, x: &State) -> Flow {
+        let rot = rzyx(x[ROLL], x[PITCH], x[YAW]);
         let v_abs = linear_velocity(x);
         let w = angular_velocity(x);
-        // Current and relative velocity.
         let (v_c, vc_dot) = if self.still {
             ([0.0; 3], [0.0; 3])
         } else {
@@ -380,33 +427,44 @@ impl Dynamics {
         let rho = water.density;
         let ur2 = dot(vr, vr);
         let ur = ur2.sqrt();
+        Flow {
+            rot,
+            v_abs,
+            w,
+            vc_dot,
+            vr,
+            water,
+            rho,
+            ur,
+        }
+    }
 
-        let mut tau = [0.0; 6];
-        let add = |tau: &mut V6, f: V3, r: V3| {
-            let m = cross(r, f);
-            for k in 0..3 {
-                tau[k] += f[k];
-                tau[3 + k] += m[k];
-            }
-        };
-
-        // --- Restoring forces with free surface (strip buoyancy). ---
+    /// Phase 2: restoring forces `g(eta)` (weight at the CG, buoyancy `rho(z) V(z) g` at the
+    /// CB; Fossen 2021, Chapter 4, restoring forces of a submerged vehicle) with a free
+    /// surface: near the surface each strip of the hull carries the submerged fraction of its
+    /// circular section ([`submerged_fraction`]; docs/vehicle-ufss.md section 1). The ballast
+    /// and trim mass enter through `mass` (weight and CG). Returns the wrench (sign of `tau`),
+    /// the fully submerged buoyancy (N) and the submerged volume fraction.
+    fn restoring(&self, mass: &MassProps, x: &State, flow: &Flow) -> (V6, f64, f64) {
+        let p = &self.params;
+        let rot = &flow.rot;
+        let theta = x[PITCH];
         let mut tau_g = [0.0; 6];
         let b_full = {
             let h = &p.file.hull;
             let vol = Ocean::hull_volume_in(
-                &water,
+                &flow.water,
                 h.volume_m3,
                 h.compressibility_per_pa,
                 h.thermal_expansion_per_k,
                 h.reference_temperature_c,
             );
-            rho * vol * G
+            flow.rho * vol * G
         };
         let weight = mass.m * G;
         let down_b = [rot[2][0], rot[2][1], rot[2][2]]; // NED down axis in body coordinates
         let fw = [weight * down_b[0], weight * down_b[1], weight * down_b[2]];
-        add(&mut tau_g, fw, mass.r_g);
+        add_wrench(&mut tau_g, fw, mass.r_g);
         let reach = self.max_x * theta.sin().abs() + self.max_radius * 1.01 + p.r_b[2].abs();
         let mut frac = 1.0;
         if x[DEPTH] - reach > 0.0 {
@@ -415,7 +473,7 @@ impl Dynamics {
                 -b_full * down_b[1],
                 -b_full * down_b[2],
             ];
-            add(&mut tau_g, fb, p.r_b);
+            add_wrench(&mut tau_g, fb, p.r_b);
         } else {
             let mut sub = 0.0;
             for s in &self.strips {
@@ -425,7 +483,7 @@ impl Dynamics {
                 if a > 0.0 {
                     let bi = b_full * s.1 / self.strip_total * a;
                     sub += s.1 * a;
-                    add(
+                    add_wrench(
                         &mut tau_g,
                         [-bi * down_b[0], -bi * down_b[1], -bi * down_b[2]],
                         pt,
@@ -434,39 +492,21 @@ impl Dynamics {
             }
             frac = sub / self.strip_total;
         }
-        for k in 0..6 {
-            tau[k] += tau_g[k];
-        }
+        (tau_g, b_full, frac)
+    }
 
-        // --- Coriolis-centripetal: rigid body (linear-velocity independent, Fossen 2021,
-        // eq. (3.60)) and added mass (eq. (6.43)), both on the relative velocity. ---
-        let m = mass.m;
-        let rg = mass.r_g;
-        let wv = cross(w, vr);
-        let wrw = cross(w, cross(rg, w));
-        let io = &mass.i_o;
-        let iw = [dot(io[0], w), dot(io[1], w), dot(io[2], w)];
-        let top = [
-            m * (wv[0] - wrw[0]),
-            m * (wv[1] - wrw[1]),
-            m * (wv[2] - wrw[2]),
-        ];
-        let rgwv = cross(rg, wv);
-        let wiw = cross(w, iw);
-        let crb = [
-            top[0],
-            top[1],
-            top[2],
-            m * rgwv[0] + wiw[0],
-            m * rgwv[1] + wiw[1],
-            m * rgwv[2] + wiw[2],
-        ];
-        let nu_r = [vr[0], vr[1], vr[2], w[0], w[1], w[2]];
+    /// Phase 3b: added-mass Coriolis-centripetal term `C_A(nu_r) nu_r` (Fossen 2021,
+    /// eq. (6.43), Munk moment included), or, with `ca_pruned`, the matrix with the REMUS
+    /// entries removed as in Fossen's REMUS 100 model (eqs. (10.138)-(10.141)).
+    fn added_mass_coriolis(&self, nu_r: &V6) -> V6 {
+        let p = &self.params;
+        let vr = [nu_r[0], nu_r[1], nu_r[2]];
+        let w = [nu_r[3], nu_r[4], nu_r[5]];
         let ma = &p.m_a;
-        let man = mat6_vec(ma, &nu_r);
+        let man = mat6_vec(ma, nu_r);
         let a3 = [man[0], man[1], man[2]];
         let b3 = [man[3], man[4], man[5]];
-        let ca = if p.ca_pruned {
+        if p.ca_pruned {
             let sa = skew_mul(a3);
             let sb = skew_mul(b3);
             let mut c = [[0.0; 6]; 6];
@@ -489,7 +529,7 @@ impl Dynamics {
             ] {
                 c[i][j] = 0.0;
             }
-            mat6_vec(&c, &nu_r)
+            mat6_vec(&c, nu_r)
         } else {
             let t1 = cross(w, a3);
             let t2 = cross(vr, a3);
@@ -502,14 +542,14 @@ impl Dynamics {
                 t2[1] + t3[1],
                 t2[2] + t3[2],
             ]
-        };
-        for k in 0..6 {
-            tau[k] -= crb[k] + ca[k];
         }
+    }
 
-        // --- Hull: linear damping, cross-flow drag, lift and drag. ---
-        let mut tau_h = [0.0; 6];
-        let d = &p.file.damping;
+    /// Phase 4a: linear hull damping `-D_L nu_r` (sway and heave faded out with speed by
+    /// `linear_fade_per_m_s`, the low-speed limit) and quadratic roll damping (Fossen 2021,
+    /// eqs. (10.138)-(10.141); docs/vehicle-ufss.md section 4), added into `tau_h`.
+    fn hull_damping(&self, tau_h: &mut V6, nu_r: &V6, ur: f64) {
+        let d = &self.params.file.damping;
         let fade = if d.linear_fade_per_m_s > 0.0 {
             (-d.linear_fade_per_m_s * ur).exp()
         } else {
@@ -523,8 +563,14 @@ impl Dynamics {
             };
             tau_h[k] -= dk * nu_r[k];
         }
-        tau_h[3] -= d.roll_quadratic * w[0] * w[0].abs();
-        let both = p.crossflow_planes == Planes::Both;
+        tau_h[3] -= d.roll_quadratic * nu_r[3] * nu_r[3].abs();
+    }
+
+    /// Phase 4b: strip-theory cross-flow drag (Fossen 2021, the cross-flow drag principle of
+    /// the REMUS 100 model, eqs. (10.138)-(10.141)): each strip's drag on its local
+    /// transverse flow `v + x r` (and `w - x q` with both planes), added into `tau_h`.
+    fn crossflow_drag(&self, tau_h: &mut V6, vr: V3, w: V3, rho: f64) {
+        let both = self.params.crossflow_planes == Planes::Both;
         for s in &self.strips {
             let xs = s.0;
             let vi = vr[1] + xs * w[2];
@@ -538,65 +584,78 @@ impl Dynamics {
             tau_h[4] -= xs * fz;
             tau_h[5] += xs * fy;
         }
-        let l = &p.file.lift;
-        if l.area_m2 > 0.0 {
-            let rl = [l.x_m, 0.0, 0.0];
-            let vl = {
-                let c = cross(w, rl);
-                [vr[0] + c[0], vr[1] + c[1], vr[2] + c[2]]
-            };
-            let q = 0.5 * rho * dot(vl, vl) * l.area_m2;
-            let k_ind = 1.0 / (std::f64::consts::PI * l.oswald * l.aspect_ratio);
-            if p.lift_planes == Planes::Vertical {
-                let alpha = vl[2].atan2(vl[0]);
-                let cl = l.cl_alpha_per_rad * alpha;
-                let cd = l.cd0 + cl * cl * k_ind;
-                let (sa, ca) = alpha.sin_cos();
-                let f = [q * (-cd * ca + cl * sa), 0.0, q * (-cd * sa - cl * ca)];
-                add(&mut tau_h, f, rl);
-            } else if let Some(clv) = l.cl_alpha_vertical_per_rad {
-                // Non-axisymmetric hull: lift in each plane normal to the flow in that plane
-                // (no work), one drag along the flow.
-                let u2 = dot(vl, vl);
-                let un = u2.sqrt();
-                let mut f = [0.0; 3];
-                let mut cl2 = 0.0;
-                for (k, cla) in [(1usize, l.cl_alpha_per_rad), (2usize, clv)] {
-                    let a = vl[k].atan2(vl[0]);
-                    let (sa, ca) = a.sin_cos();
-                    let cl = cla * sa * ca;
-                    cl2 += cl * cl;
-                    f[0] += q * cl * sa;
-                    f[k] -= q * cl * ca;
-                }
-                if un > 0.0 {
-                    let cd = l.cd0 + cl2 * k_ind;
-                    for k in 0..3 {
-                        f[k] -= q * cd * vl[k] / un;
-                    }
-                }
-                add(&mut tau_h, f, rl);
-            } else {
-                let c = (vl[1] * vl[1] + vl[2] * vl[2]).sqrt();
-                let alpha = c.atan2(vl[0]);
-                let (sa, ca) = alpha.sin_cos();
-                let cl = l.cl_alpha_per_rad * sa * ca;
-                let cd = l.cd0 + cl * cl * k_ind;
-                let fx = q * (-cd * ca + cl * sa);
-                let fc = q * (-cd * sa - cl * ca);
-                let (ey, ez) = if c > 0.0 {
-                    (vl[1] / c, vl[2] / c)
-                } else {
-                    (0.0, 0.0)
-                };
-                add(&mut tau_h, [fx, fc * ey, fc * ez], rl);
-            }
-        }
-        for k in 0..6 {
-            tau[k] += tau_h[k];
-        }
+    }
 
-        // --- Fins. ---
+    /// Phase 4c: hull lift and drag as a low-aspect-ratio wing at `lift.x_m` (Fossen 2021,
+    /// the REMUS 100 hull lift, eqs. (10.138)-(10.141); docs/vehicle-ufss.md section 4):
+    /// lift normal to the local flow (no work), induced drag `CL^2 / (pi e AR)`, added into
+    /// `tau_h`. Vertical plane only, per plane for a non-axisymmetric hull, or in the plane
+    /// of the cross-flow for a body of revolution.
+    fn hull_lift(&self, tau_h: &mut V6, vr: V3, w: V3, rho: f64) {
+        let p = &self.params;
+        let l = &p.file.lift;
+        if l.area_m2 <= 0.0 || l.area_m2.is_nan() {
+            return;
+        }
+        let rl = [l.x_m, 0.0, 0.0];
+        let vl = {
+            let c = cross(w, rl);
+            [vr[0] + c[0], vr[1] + c[1], vr[2] + c[2]]
+        };
+        let q = 0.5 * rho * dot(vl, vl) * l.area_m2;
+        let k_ind = 1.0 / (std::f64::consts::PI * l.oswald * l.aspect_ratio);
+        if p.lift_planes == Planes::Vertical {
+            let alpha = vl[2].atan2(vl[0]);
+            let cl = l.cl_alpha_per_rad * alpha;
+            let cd = l.cd0 + cl * cl * k_ind;
+            let (sa, ca) = alpha.sin_cos();
+            let f = [q * (-cd * ca + cl * sa), 0.0, q * (-cd * sa - cl * ca)];
+            add_wrench(tau_h, f, rl);
+        } else if let Some(clv) = l.cl_alpha_vertical_per_rad {
+            // Non-axisymmetric hull: lift in each plane normal to the flow in that plane
+            // (no work), one drag along the flow.
+            let u2 = dot(vl, vl);
+            let un = u2.sqrt();
+            let mut f = [0.0; 3];
+            let mut cl2 = 0.0;
+            for (k, cla) in [(1usize, l.cl_alpha_per_rad), (2usize, clv)] {
+                let a = vl[k].atan2(vl[0]);
+                let (sa, ca) = a.sin_cos();
+                let cl = cla * sa * ca;
+                cl2 += cl * cl;
+                f[0] += q * cl * sa;
+                f[k] -= q * cl * ca;
+            }
+            if un > 0.0 {
+                let cd = l.cd0 + cl2 * k_ind;
+                for k in 0..3 {
+                    f[k] -= q * cd * vl[k] / un;
+                }
+            }
+            add_wrench(tau_h, f, rl);
+        } else {
+            let c = (vl[1] * vl[1] + vl[2] * vl[2]).sqrt();
+            let alpha = c.atan2(vl[0]);
+            let (sa, ca) = alpha.sin_cos();
+            let cl = l.cl_alpha_per_rad * sa * ca;
+            let cd = l.cd0 + cl * cl * k_ind;
+            let fx = q * (-cd * ca + cl * sa);
+            let fc = q * (-cd * sa - cl * ca);
+            let (ey, ez) = if c > 0.0 {
+                (vl[1] / c, vl[2] / c)
+            } else {
+                (0.0, 0.0)
+            };
+            add_wrench(tau_h, [fx, fc * ey, fc * ez], rl);
+        }
+    }
+
+    /// Phase 5: the four tail fins, each at its own deflection (docs/vehicle-ufss.md
+    /// sections 1 and 4). `Fossen` flow: Fossen's REMUS 100 fin model (lift on `u^2 + v_n^2`
+    /// with the deflection, quadratic induced drag; eqs. (10.138)-(10.141)); otherwise the
+    /// local flow at the fin including `omega x r`, lift normal to it ([`fin_cl`], stall)
+    /// and profile drag along it.
+    fn fin_forces(&self, inp: &Inputs, vr: V3, w: V3, rho: f64) -> V6 {
         let mut tau_f = [0.0; 6];
         for (f, &delta) in self.fins.iter().zip(inp.fins.iter()) {
             let alpha_d = f.sign * delta;
@@ -605,7 +664,7 @@ impl Dynamics {
                 let q = f.half_a * rho * (vr[0] * vr[0] + vn * vn);
                 let fnrm = q * f.cla * alpha_d;
                 let fx = -q * f.cla * f.eff * delta * delta;
-                add(
+                add_wrench(
                     &mut tau_f,
                     [fx + fnrm * f.n[0], fnrm * f.n[1], fnrm * f.n[2]],
                     f.r,
@@ -634,20 +693,22 @@ impl Dynamics {
                 // Lift normal to the local flow in the (x, n) plane; drag along it.
                 let fx = q * (cl * (-vn) - f.cd0 * ul) / uf;
                 let fnrm = q * (cl * ul - f.cd0 * vn) / uf;
-                add(
+                add_wrench(
                     &mut tau_f,
                     [fx + fnrm * f.n[0], fnrm * f.n[1], fnrm * f.n[2]],
                     f.r,
                 );
             }
         }
-        for k in 0..6 {
-            tau[k] += tau_f[k];
-        }
+        tau_f
+    }
 
-        // --- Propeller (open-water KT, KQ linear in J; Fossen 2021, Section 9.1). ---
+    /// Phase 6: propeller thrust and roll reaction torque, open-water `KT`, `KQ` linear in
+    /// the advance ratio `J` (Fossen 2021, Section 9.1): `T = rho D^4 (KT0 n|n| + KT' (Va/D)
+    /// |n|)`, `Va = (1 - w) U_r`, `X = (1 - t) T`; astern, the bollard coefficients only.
+    fn propeller(&self, inp: &Inputs, ur: f64, rho: f64) -> V6 {
         let mut tau_p = [0.0; 6];
-        let pr = &p.file.propeller;
+        let pr = &self.params.file.propeller;
         let n = inp.rpm / 60.0;
         if n != 0.0 {
             let dp = pr.diameter_m;
@@ -666,46 +727,7 @@ impl Dynamics {
             tau_p[0] = (1.0 - pr.thrust_deduction) * thrust;
             tau_p[3] = pr.roll_torque_factor * torque;
         }
-        for k in 0..6 {
-            tau[k] += tau_p[k];
-        }
-
-        if let Some(o) = out {
-            *o = Wrenches {
-                restoring: tau_g,
-                propeller: tau_p,
-                fins: tau_f,
-                hull: tau_h,
-                buoyancy: (b_full * frac, frac),
-            };
-        }
-
-        // --- Accelerations and kinematics. ---
-        let nr_dot = mat6_vec(&mass.m_inv, &tau);
-        let pdot = mat3_vec(&rot, v_abs);
-        let (sf, cf) = phi.sin_cos();
-        let (st, ct) = theta.sin_cos();
-        let ct = if ct.abs() < 1e-9 {
-            1e-9_f64.copysign(ct)
-        } else {
-            ct
-        };
-        let tt = st / ct;
-        let mut xd = [0.0; NX];
-        xd[NORTH] = pdot[0];
-        xd[EAST] = pdot[1];
-        xd[DEPTH] = pdot[2];
-        // Euler-angle rates, eta_2_dot = T(eta_2) nu_2 (Fossen 2021, eq. (2.41)).
-        xd[ROLL] = w[0] + (sf * w[1] + cf * w[2]) * tt;
-        xd[PITCH] = cf * w[1] - sf * w[2];
-        xd[YAW] = (sf * w[1] + cf * w[2]) / ct;
-        xd[U] = nr_dot[0] + vc_dot[0];
-        xd[V] = nr_dot[1] + vc_dot[1];
-        xd[W] = nr_dot[2] + vc_dot[2];
-        xd[P] = nr_dot[3];
-        xd[Q] = nr_dot[4];
-        xd[R] = nr_dot[5];
-        xd
+        tau_p
     }
 
     /// One classical 4th-order Runge-Kutta step of length `h` with inputs held
@@ -883,6 +905,95 @@ fn positive_semidefinite(m: &M6) -> bool {
         }
     }
     true
+}
+
+/// The water relative to the vehicle at one state (phase 1 of [`Dynamics::derivative_in`]).
+struct Flow {
+    /// Body-to-NED rotation `R(Theta)` (Fossen 2021, eq. (2.18)).
+    rot: [[f64; 3]; 3],
+    /// Body linear velocity over ground `v` (m/s).
+    v_abs: V3,
+    /// Body angular velocity `omega` (rad/s).
+    w: V3,
+    /// Body-frame rate of the current `nu_c_dot` (m/s^2).
+    vc_dot: V3,
+    /// Velocity relative to the water `v_r = v - v_c` (m/s).
+    vr: V3,
+    /// The water at the vehicle's depth.
+    water: WaterProperties,
+    /// Its density (kg/m^3).
+    rho: f64,
+    /// Relative speed `|v_r|` (m/s).
+    ur: f64,
+}
+
+/// Add force `f` acting at body point `r` to the wrench `tau`: `(f, r x f)`.
+fn add_wrench(tau: &mut V6, f: V3, r: V3) {
+    let m = cross(r, f);
+    for k in 0..3 {
+        tau[k] += f[k];
+        tau[3 + k] += m[k];
+    }
+}
+
+/// Phase 3a: rigid-body Coriolis-centripetal term `C_RB(omega) nu_r` in the
+/// linear-velocity-independent form (Fossen 2021, eq. (3.60)) about CO with the CG at `r_g`
+/// (ballast and trim included in `mass`), on the relative velocity.
+fn rigid_body_coriolis(mass: &MassProps, vr: V3, w: V3) -> V6 {
+    let m = mass.m;
+    let rg = mass.r_g;
+    let wv = cross(w, vr);
+    let wrw = cross(w, cross(rg, w));
+    let io = &mass.i_o;
+    let iw = [dot(io[0], w), dot(io[1], w), dot(io[2], w)];
+    let top = [
+        m * (wv[0] - wrw[0]),
+        m * (wv[1] - wrw[1]),
+        m * (wv[2] - wrw[2]),
+    ];
+    let rgwv = cross(rg, wv);
+    let wiw = cross(w, iw);
+    [
+        top[0],
+        top[1],
+        top[2],
+        m * rgwv[0] + wiw[0],
+        m * rgwv[1] + wiw[1],
+        m * rgwv[2] + wiw[2],
+    ]
+}
+
+/// Phase 7: accelerations and kinematics. `nu_r_dot = M^-1 tau`, `nu_dot = nu_r_dot +
+/// nu_c_dot`, position rate `R(Theta) v` and Euler-angle rates `T(Theta) omega` (Fossen 2021,
+/// eqs. (2.40), (2.41); `cos theta` kept off zero).
+fn kinematics(mass: &MassProps, x: &State, flow: &Flow, tau: &V6) -> State {
+    let (phi, theta) = (x[ROLL], x[PITCH]);
+    let (w, vc_dot) = (flow.w, flow.vc_dot);
+    let nr_dot = mat6_vec(&mass.m_inv, tau);
+    let pdot = mat3_vec(&flow.rot, flow.v_abs);
+    let (sf, cf) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let ct = if ct.abs() < 1e-9 {
+        1e-9_f64.copysign(ct)
+    } else {
+        ct
+    };
+    let tt = st / ct;
+    let mut xd = [0.0; NX];
+    xd[NORTH] = pdot[0];
+    xd[EAST] = pdot[1];
+    xd[DEPTH] = pdot[2];
+    // Euler-angle rates, eta_2_dot = T(eta_2) nu_2 (Fossen 2021, eq. (2.41)).
+    xd[ROLL] = w[0] + (sf * w[1] + cf * w[2]) * tt;
+    xd[PITCH] = cf * w[1] - sf * w[2];
+    xd[YAW] = (sf * w[1] + cf * w[2]) / ct;
+    xd[U] = nr_dot[0] + vc_dot[0];
+    xd[V] = nr_dot[1] + vc_dot[1];
+    xd[W] = nr_dot[2] + vc_dot[2];
+    xd[P] = nr_dot[3];
+    xd[Q] = nr_dot[4];
+    xd[R] = nr_dot[5];
+    xd
 }
 
 #[inline]
