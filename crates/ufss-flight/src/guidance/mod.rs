@@ -300,6 +300,37 @@ pub struct GuidanceOutput {
 /// the mission is complete: depth 0, and the propeller stopped once at the pop-up depth.
 pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -> GuidanceOutput {
     let t = inp.t_s;
+    initialize(st, inp);
+    apply_due_setpoints(table, st, t);
+    let dive = start_dive(table, st, t);
+    let heading_overridden = heading_overridden(table, st, t);
+    let leg = leg_guidance(table, st, inp, dive, heading_overridden);
+    st.skip_pending = false;
+    let mut cmd = timed_segment(table, st, t, &leg);
+    apply_acoustic_overrides(st, dive, &mut cmd);
+    let (popup_active, floating) = popup(table, st, inp, dive, &mut cmd);
+    end_of_mission_and_surface(table, st, inp, dive, &mut cmd);
+    hold_and_output(st, dive, cmd, &leg, popup_active, floating)
+}
+
+/// The leg phase's result: the event, the geometry of the leg now steered, and the leg's
+/// heading and depth commands (none when there is no leg).
+struct LegResult {
+    event: LegEvent,
+    geometry: LegGeometry,
+    heading: Option<f64>,
+    depth: Option<f64>,
+}
+
+/// Heading and depth commands being composed this cycle, and their source.
+struct Commands {
+    heading: Option<f64>,
+    depth: Option<f64>,
+    source: CommandSource,
+}
+
+/// First cycle: the held heading starts as the measured one (0 if not finite).
+fn initialize(st: &mut GuidanceState, inp: &GuidanceInput) {
     if !st.initialized {
         st.heading_rad = wrap_2pi(if inp.heading_rad.is_finite() {
             inp.heading_rad
@@ -308,7 +339,11 @@ pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -
         });
         st.initialized = true;
     }
-    // Timed open-loop commands.
+}
+
+/// Timed open-loop commands: every speed/trim/ballast command of the table due by `t` is
+/// applied in order.
+fn apply_due_setpoints(table: &MissionTable, st: &mut GuidanceState, t: f64) {
     let cmds = table.setpoints.as_slice();
     while st.next_setpoint < cmds.len() && cmds[st.next_setpoint].t_s <= t {
         let c = &cmds[st.next_setpoint];
@@ -323,117 +358,202 @@ pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -
         }
         st.next_setpoint += 1;
     }
+}
+
+/// Whether the initial dive (at `launch.dive_at_s`) has been commanded; its first cycle
+/// starts the pop-up interval clock.
+fn start_dive(table: &MissionTable, st: &mut GuidanceState, t: f64) -> bool {
     let dive = t >= table.launch.dive_at_s;
     if dive && !st.dived {
         st.dived = true;
         st.last_popup_end_s = t;
     }
-    let wps = table.waypoints.as_slice();
-    let mut event = LegEvent::None;
-    let mut geometry = LegGeometry::default();
-    let mut leg_heading = None;
-    let mut leg_depth = None;
-    // A timed segment commanding the heading overrides the leg: the integral-LOS state is
-    // frozen meanwhile (it would wind up on a cross-track error it cannot act on).
-    let heading_overridden = st.heading_override_rad.is_some()
+    dive
+}
+
+/// An acoustic heading, or a timed segment commanding the heading, overrides the leg: the
+/// integral-LOS state is frozen meanwhile (it would wind up on a cross-track error it cannot
+/// act on).
+fn heading_overridden(table: &MissionTable, st: &GuidanceState, t: f64) -> bool {
+    st.heading_override_rad.is_some()
         || table
             .segments
             .as_slice()
             .iter()
-            .any(|g| g.start_s <= t && t < g.end_s && g.heading_rad.is_some());
+            .any(|g| g.start_s <= t && t < g.end_s && g.heading_rad.is_some())
+}
+
+/// Waypoint guidance: the leg is advanced ([`advance_leg`]), then the course to the
+/// waypoint now steered to ([`leg_course`]) and its depth are commanded.
+fn leg_guidance(
+    table: &MissionTable,
+    st: &mut GuidanceState,
+    inp: &GuidanceInput,
+    dive: bool,
+    heading_overridden: bool,
+) -> LegResult {
+    let wps = table.waypoints.as_slice();
+    let mut leg = LegResult {
+        event: LegEvent::None,
+        geometry: LegGeometry::default(),
+        heading: None,
+        depth: None,
+    };
     if !st.complete && st.leg < wps.len() {
-        let from = if st.leg == 0 {
-            table.launch.position
-        } else {
-            wps[st.leg - 1].position
-        };
-        let w = &wps[st.leg];
-        geometry = leg_geometry(&from, &w.position, &inp.position);
-        if st.skip_pending {
-            event = LegEvent::Skipped(st.leg);
-        } else if geometry.distance_m <= w.capture_radius_m {
-            event = LegEvent::Captured(st.leg);
-        } else if geometry.length_m >= 1e-3 && geometry.along_m >= geometry.length_m {
-            event = LegEvent::Passed(st.leg);
-        }
-        if event != LegEvent::None {
-            if w.popup && !st.skip_pending {
-                st.popup_pending = true;
-            }
-            st.leg += 1;
-            st.ilos_integral = 0.0;
-            st.depth_override_m = None;
-            st.heading_override_rad = None;
-            if let Some(next) = wps.get(st.leg) {
-                if let Some(v) = next.speed {
-                    st.speed = v;
-                }
-                let from = w.position;
-                geometry = leg_geometry(&from, &next.position, &inp.position);
-            } else {
-                st.complete = true;
-            }
-        }
+        (leg.event, leg.geometry) = advance_leg(table, st, inp);
         if !st.complete {
-            let course = match table.track {
-                TrackMode::SteerToWaypoint => geometry.bearing_rad,
-                TrackMode::Los { lookahead_m } => {
-                    geometry.track_rad - libm_atan2(geometry.cross_m, lookahead_m)
-                }
-                TrackMode::IntegralLos { lookahead_m, sigma } => {
-                    let e = geometry.cross_m + sigma * st.ilos_integral;
-                    let chi = geometry.track_rad - libm_atan2(e, lookahead_m);
-                    if dive && !heading_overridden && inp.dt_s.is_finite() && inp.dt_s > 0.0 {
-                        st.ilos_integral += inp.dt_s * lookahead_m * geometry.cross_m
-                            / (lookahead_m * lookahead_m + e * e);
-                    }
-                    chi
-                }
-            };
-            leg_heading = Some(if table.current_feedforward {
+            let course = leg_course(table, st, inp, &leg.geometry, dive, heading_overridden);
+            leg.heading = Some(if table.current_feedforward {
                 crab_heading(course, inp.speed_mps, inp.current)
             } else {
                 wrap_2pi(course)
             });
-            leg_depth = Some(wps[st.leg].depth_m);
+            leg.depth = Some(wps[st.leg].depth_m);
         }
     }
-    st.skip_pending = false;
-    // Timed segments.
+    leg
+}
+
+/// Leg advance: an acoustic skip, a capture (within the waypoint's radius) or a pass
+/// (along-track distance beyond the leg length) ends the leg `st.leg` (a valid index): the
+/// waypoint's pop-up request is noted (not on a skip), the integral-LOS state and the
+/// acoustic overrides are cleared, and the next waypoint's speed is taken; after the last
+/// waypoint the mission is complete. Returns the event and the geometry of the leg now
+/// steered.
+fn advance_leg(
+    table: &MissionTable,
+    st: &mut GuidanceState,
+    inp: &GuidanceInput,
+) -> (LegEvent, LegGeometry) {
+    let wps = table.waypoints.as_slice();
+    let from = if st.leg == 0 {
+        table.launch.position
+    } else {
+        wps[st.leg - 1].position
+    };
+    let w = &wps[st.leg];
+    let mut geometry = leg_geometry(&from, &w.position, &inp.position);
+    let mut event = LegEvent::None;
+    if st.skip_pending {
+        event = LegEvent::Skipped(st.leg);
+    } else if geometry.distance_m <= w.capture_radius_m {
+        event = LegEvent::Captured(st.leg);
+    } else if geometry.length_m >= 1e-3 && geometry.along_m >= geometry.length_m {
+        event = LegEvent::Passed(st.leg);
+    }
+    if event != LegEvent::None {
+        if w.popup && !st.skip_pending {
+            st.popup_pending = true;
+        }
+        st.leg += 1;
+        st.ilos_integral = 0.0;
+        st.depth_override_m = None;
+        st.heading_override_rad = None;
+        if let Some(next) = wps.get(st.leg) {
+            if let Some(v) = next.speed {
+                st.speed = v;
+            }
+            let from = w.position;
+            geometry = leg_geometry(&from, &next.position, &inp.position);
+        } else {
+            st.complete = true;
+        }
+    }
+    (event, geometry)
+}
+
+/// The course along the leg per [`TrackMode`]: the bearing to the waypoint, LOS
+/// `chi = chi_p - atan(y_e / Delta)`, or integral LOS `chi = chi_p - atan((y_e + sigma
+/// y_int) / Delta)` with `y_int_dot = Delta y_e / (Delta^2 + (y_e + sigma y_int)^2)` (Fossen
+/// 2021, ch. 12), integrated only after the dive and while no heading override holds.
+fn leg_course(
+    table: &MissionTable,
+    st: &mut GuidanceState,
+    inp: &GuidanceInput,
+    geometry: &LegGeometry,
+    dive: bool,
+    heading_overridden: bool,
+) -> f64 {
+    match table.track {
+        TrackMode::SteerToWaypoint => geometry.bearing_rad,
+        TrackMode::Los { lookahead_m } => {
+            geometry.track_rad - libm_atan2(geometry.cross_m, lookahead_m)
+        }
+        TrackMode::IntegralLos { lookahead_m, sigma } => {
+            let e = geometry.cross_m + sigma * st.ilos_integral;
+            let chi = geometry.track_rad - libm_atan2(e, lookahead_m);
+            if dive && !heading_overridden && inp.dt_s.is_finite() && inp.dt_s > 0.0 {
+                st.ilos_integral +=
+                    inp.dt_s * lookahead_m * geometry.cross_m / (lookahead_m * lookahead_m + e * e);
+            }
+            chi
+        }
+    }
+}
+
+/// Timed segments: the segment active at `t` (if the mission is not complete) replaces the
+/// leg's heading and/or depth; without waypoints the mission is complete after the last
+/// segment.
+fn timed_segment(
+    table: &MissionTable,
+    st: &mut GuidanceState,
+    t: f64,
+    leg: &LegResult,
+) -> Commands {
     let segs = table.segments.as_slice();
     let seg = segs.iter().find(|g| g.start_s <= t && t < g.end_s);
-    if wps.is_empty() && !segs.is_empty() && t >= segs[segs.len() - 1].end_s {
+    if table.waypoints.as_slice().is_empty() && !segs.is_empty() && t >= segs[segs.len() - 1].end_s
+    {
         st.complete = true;
     }
-    let mut source = CommandSource::Waypoint;
-    let mut heading = leg_heading;
-    let mut depth = leg_depth;
+    let mut cmd = Commands {
+        heading: leg.heading,
+        depth: leg.depth,
+        source: CommandSource::Waypoint,
+    };
     if let Some(g) = seg {
         if !st.complete {
             if g.heading_rad.is_some() {
-                heading = g.heading_rad.map(wrap_2pi);
+                cmd.heading = g.heading_rad.map(wrap_2pi);
             }
             if g.depth_m.is_some() {
-                depth = g.depth_m;
+                cmd.depth = g.depth_m;
             }
-            source = CommandSource::Timed;
+            cmd.source = CommandSource::Timed;
         }
     }
-    // Acoustic overrides.
+    cmd
+}
+
+/// Acoustic overrides: after the dive an acoustic heading and/or depth replaces the
+/// command; a complete mission clears them.
+fn apply_acoustic_overrides(st: &mut GuidanceState, dive: bool, cmd: &mut Commands) {
     if st.complete {
         st.depth_override_m = None;
         st.heading_override_rad = None;
     } else if dive {
         if let Some(h) = st.heading_override_rad {
-            heading = Some(h);
-            source = CommandSource::Acoustic;
+            cmd.heading = Some(h);
+            cmd.source = CommandSource::Acoustic;
         }
         if let Some(d) = st.depth_override_m {
-            depth = Some(d);
-            source = CommandSource::Acoustic;
+            cmd.depth = Some(d);
+            cmd.source = CommandSource::Acoustic;
         }
     }
-    // Pop-ups.
+}
+
+/// Pop-ups: an active pop-up ends on an accepted fix or its timeout; otherwise one begins
+/// when a waypoint asked for it or the interval since the last has elapsed. While active
+/// the depth command is the pop-up depth. Returns (pop-up active, floating for the fix with
+/// the propeller stopped).
+fn popup(
+    table: &MissionTable,
+    st: &mut GuidanceState,
+    inp: &GuidanceInput,
+    dive: bool,
+    cmd: &mut Commands,
+) -> (bool, bool) {
     let mut popup_active = false;
     let mut floating = false;
     if st.complete || !dive {
@@ -442,35 +562,47 @@ pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -
         if let PopupPhase::Active { since_s } = st.popup {
             if inp.fix_accepted {
                 st.popup = PopupPhase::Idle;
-                st.last_popup_end_s = t;
-            } else if t - since_s >= table.popup.timeout_s {
+                st.last_popup_end_s = inp.t_s;
+            } else if inp.t_s - since_s >= table.popup.timeout_s {
                 st.popup = PopupPhase::Idle;
-                st.last_popup_end_s = t;
+                st.last_popup_end_s = inp.t_s;
                 st.popup_timeouts = st.popup_timeouts.saturating_add(1);
             }
         } else {
             let scheduled = table
                 .popup
                 .interval_s
-                .is_some_and(|iv| t - st.last_popup_end_s >= iv);
+                .is_some_and(|iv| inp.t_s - st.last_popup_end_s >= iv);
             if st.popup_pending || scheduled {
-                st.popup = PopupPhase::Active { since_s: t };
+                st.popup = PopupPhase::Active { since_s: inp.t_s };
                 st.popup_pending = false;
                 st.popups = st.popups.saturating_add(1);
             }
         }
         if matches!(st.popup, PopupPhase::Active { .. }) {
             popup_active = true;
-            depth = Some(table.popup.depth_m);
-            source = CommandSource::Popup;
+            cmd.depth = Some(table.popup.depth_m);
+            cmd.source = CommandSource::Popup;
             floating = table.popup.float
                 && inp.depth_m.is_finite()
                 && inp.depth_m <= table.popup.depth_m.max(COMPLETE_STOP_M);
         }
     }
+    (popup_active, floating)
+}
+
+/// Mission complete: depth 0, and the propeller stopped once inside the surface band.
+/// Before the dive: depth 0 at the surface.
+fn end_of_mission_and_surface(
+    table: &MissionTable,
+    st: &mut GuidanceState,
+    inp: &GuidanceInput,
+    dive: bool,
+    cmd: &mut Commands,
+) {
     if st.complete {
-        source = CommandSource::Complete;
-        depth = Some(0.0);
+        cmd.source = CommandSource::Complete;
+        cmd.depth = Some(0.0);
         // Propeller stopped inside the paper's 10 ft surface band ("UFSS Guidance and
         // Control": the depth integrator is held there, so the loop is type 0 and a vehicle
         // at speed settles a metre or so below a 0 ft command); the positive buoyancy
@@ -479,13 +611,25 @@ pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -
             st.speed = SpeedCommand::Rpm(0.0);
         }
     } else if !dive {
-        source = CommandSource::Surface;
-        depth = Some(0.0);
+        cmd.source = CommandSource::Surface;
+        cmd.depth = Some(0.0);
     }
-    if let Some(h) = heading {
+}
+
+/// The last heading and depth commands are held when nothing commands one; the output with
+/// the speed, trim and ballast in effect.
+fn hold_and_output(
+    st: &mut GuidanceState,
+    dive: bool,
+    cmd: Commands,
+    leg: &LegResult,
+    popup_active: bool,
+    floating: bool,
+) -> GuidanceOutput {
+    if let Some(h) = cmd.heading {
         st.heading_rad = h;
     }
-    if let Some(d) = depth {
+    if let Some(d) = cmd.depth {
         st.depth_m = d;
     }
     GuidanceOutput {
@@ -500,10 +644,10 @@ pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -
         },
         trim_m: st.trim_m,
         ballast_kg: st.ballast_kg,
-        source,
+        source: cmd.source,
         leg: st.leg,
-        geometry,
-        event,
+        geometry: leg.geometry,
+        event: leg.event,
         popup_active,
         complete: st.complete,
     }
