@@ -1,0 +1,116 @@
+"""What one run of a campaign is: the protocol between the campaign engine and the run kinds.
+
+A campaign (``ufss campaign SPEC``) expands its factors into a list of runs; each run is one
+*kind* (a mission flown software-in-the-loop, an identification from the 6-DOF vehicle, ...)
+given a configuration (one level of every factor the kind takes) and a seed. The engine
+(expansion, seeds, execution, storage, resumption) knows nothing of what a run does; a kind
+knows nothing of campaigns. This module is the contract between them.
+
+A kind declares its factors (name, type, unit, bounds or choices) so that a campaign file is
+checked before anything runs, and the figures its runs return (name and unit) so that the
+results table has the same columns whatever happened. ``execute`` must be deterministic in
+``(config, seed)`` (the same figures, bit for bit, in any process, any order) and must release
+the GIL around long native work (every ``ufss._core`` run does). ``replay`` is the exact
+``ufss ...`` command line that reproduces the run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping, Protocol, Sequence
+
+__all__ = ["Factor", "Figure", "RunKind", "KINDS", "register"]
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One factor a run kind takes.
+
+    Parameters
+    ----------
+    name
+        The key in the campaign file and the column in ``runs.parquet``.
+    type
+        ``"number"`` (a float, SI in the configuration; ``dimension`` says which),
+        ``"integer"``, ``"choice"`` (one of ``choices``), ``"bool"`` or ``"text"`` (a name,
+        e.g. a shipped mission or a file path).
+    help
+        One line for ``ufss check --campaign`` and the docs.
+    dimension
+        For numbers with a unit: a dimension of :data:`ufss.units.UNITS` (``"speed"``,
+        ``"angle"``, ``"length"``, ...). Levels in the file then carry their unit
+        (``"0.5kn"``), parsed by :func:`ufss.units.parse_quantity`; the configuration holds SI.
+        ``None``: a dimensionless number (a scale factor, a probability).
+    low, high
+        Inclusive bounds of a number or integer (SI), ``None``: unbounded.
+    choices
+        The allowed levels of a ``"choice"`` factor.
+    default
+        The level used when the campaign does not set the factor (``None``: the factor is
+        required).
+    """
+
+    name: str
+    type: str
+    help: str
+    dimension: str | None = None
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] = ()
+    default: Any = None
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One summary figure a run returns (a column of ``runs.parquet``).
+
+    Parameters
+    ----------
+    name
+        Column name, with its unit as the suffix where it has one (``nav_error_final_m``).
+    help
+        One line: what it measures.
+    kind
+        ``"float"``, ``"int"``, ``"bool"`` or ``"text"``; a failed run stores a null.
+    """
+
+    name: str
+    help: str
+    kind: str = "float"
+
+
+class RunKind(Protocol):
+    """A kind of run: what the engine needs of it."""
+
+    #: The name used in campaign files (``kind = "mission"``).
+    name: str
+    #: The factors this kind takes, by name.
+    factors: Mapping[str, Factor]
+    #: The figures every run of this kind returns, in column order.
+    figures: Sequence[Figure]
+
+    def execute(self, config: Mapping[str, Any], seed: int) -> dict[str, Any]:
+        """Run once; return one value per :attr:`figures` name.
+
+        ``config`` holds one validated level per factor (SI numbers). Raises
+        :class:`ufss.errors.UfssError` for a configuration that cannot run; any other
+        exception is a failure of the run, recorded by the engine with its message.
+        """
+        ...
+
+    def replay(self, config: Mapping[str, Any], seed: int) -> list[str]:
+        """The ``ufss ...`` argument vector that reproduces this run bit for bit."""
+        ...
+
+
+#: Every run kind, by name. Kinds add themselves with :func:`register` when their module is
+#: imported by :mod:`ufss.campaign`.
+KINDS: dict[str, RunKind] = {}
+
+
+def register(kind: RunKind) -> RunKind:
+    """Add a run kind to :data:`KINDS` (one name, one kind)."""
+    if kind.name in KINDS and KINDS[kind.name] is not kind:
+        raise ValueError(f"run kind {kind.name!r} registered twice")
+    KINDS[kind.name] = kind
+    return kind
