@@ -25,6 +25,9 @@
 //! - [`ccs`]: one command-and-control cycle: sensor frame in, actuator frame and telemetry out.
 //! - [`riccati`]: verified discrete and continuous algebraic Riccati solvers (structure-preserving
 //!   doubling, Newton refinement) and LQ regulator design, for the Phase II self-tuning regulator.
+//! - [`lqg`]: the Phase II LQG design at the CCS period (zero-order hold, integral state,
+//!   Bryson weights, steady-state Kalman gain) and the gain-schedule table with its clamped
+//!   multilinear lookup.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -40,6 +43,7 @@ pub mod ccs;
 pub mod guidance;
 pub mod ident;
 pub mod linalg;
+pub mod lqg;
 pub mod mission;
 pub mod nav;
 pub mod real;
