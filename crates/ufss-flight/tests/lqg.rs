@@ -2,6 +2,7 @@
 //! integral state's type-1 property against a constant (buoyancy-like) disturbance,
 //! interpolation exactness, clamping flags and table errors.
 
+#![allow(clippy::needless_range_loop)]
 use ufss_flight::lqg::{
     augment_integral, bryson, design, zoh, Clamp, DesignError, GainSchedule, Gains, Plant,
     ScheduleError, Spec,
