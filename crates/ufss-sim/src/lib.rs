@@ -7,6 +7,7 @@ pub mod files;
 pub mod filters;
 pub mod ident;
 pub mod mission;
+pub mod schedule;
 pub mod sil;
 pub mod studies;
 pub mod vehicle;
