@@ -14,7 +14,7 @@ __all__ = [
     "wordlength_long_run", "ident_identify", "ident_fig10", "ident_simulate", "ident_study",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
     "MissionFileError", "run_mission", "mix_fins", "RICCATI_MAX_STATES", "RICCATI_MAX_INPUTS",
-    "RiccatiError", "riccati",
+    "RiccatiError", "riccati", "ScheduleError", "controller_design", "GainSchedule",
 ]
 
 #: An array in the filter's word: float64 for an ``f64`` filter, float32 for an ``f32`` one.
@@ -258,3 +258,59 @@ def riccati(problem: str, a: NDArray[np.float64], b: NDArray[np.float64],
     min_eigenvalue, max_eigenvalue, closed_loop, iterations, refinement_steps). Raises RiccatiError (no
     verified stabilizing solution) or ValueError (bad input)."""
     ...
+
+# --- Phase II design and gain schedule (crates/ufss-py/src/control.rs) ------------------------
+
+class ScheduleError(ValueError):
+    """A controller, model or schedule file (or a design on it) was refused."""
+
+def controller_design(model: str, controller: str) -> tuple[
+        int, int, tuple[int, int] | None, list[NDArray[np.float64]],
+        list[NDArray[np.complex128]]]:
+    """The nominal design: (n, z, integral, [Phi_a, Gamma_a, H, K, L, A_c, B_c, K_c],
+    [LQ poles, estimator poles, continuous LQ poles]). Raises ScheduleError."""
+    ...
+
+class GainSchedule:
+    """A gain schedule (wrapped by :class:`ufss.control.Schedule`)."""
+
+    @staticmethod
+    def compute(model: str, controller: str) -> GainSchedule:
+        """Design on the controller's grid. Raises ScheduleError."""
+        ...
+    @staticmethod
+    def decode(data: bytes, file: str) -> GainSchedule:
+        """Read a schedule file's bytes. Raises ScheduleError."""
+        ...
+    def encode(self) -> bytes:
+        """The versioned file's bytes."""
+        ...
+    @property
+    def model(self) -> str: ...
+    @property
+    def controller(self) -> str: ...
+    @property
+    def loop_kind(self) -> str: ...
+    @property
+    def period_s(self) -> float: ...
+    @property
+    def n(self) -> int: ...
+    @property
+    def z(self) -> int: ...
+    @property
+    def integral(self) -> tuple[int, int] | None: ...
+    @property
+    def axes(self) -> list[tuple[str, list[float]]]: ...
+    @property
+    def k(self) -> NDArray[np.float64]: ...
+    @property
+    def l(self) -> NDArray[np.float64]: ...
+    def lookup(self, params: list[float]) -> tuple[list[float], list[float], list[str],
+                                                     list[int]]:
+        """The flight lookup: (K, L row-major, clamps, cells)."""
+        ...
+    def certify(self, model: str, radius_max: float = 0.995, random_points: int = 8,
+                seed: int = 1) -> tuple[float, int, int, int, tuple[float, float],
+                                        list[tuple[list[int], float, float, list[float]]], int]:
+        """Certify against a model file. Raises ScheduleError."""
+        ...

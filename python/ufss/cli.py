@@ -22,6 +22,7 @@ COMMANDS: tuple[str, ...] = (
     "trim", "linearize", "maneuver",                  # the vehicle
     "fig10", "identify", "identify_study",            # Phase II: the identifier
     "wordlength",                                     # the U-D library's word-length study
+    "design", "schedule",                             # Phase II: LQG design and gain schedule
 )
 
 

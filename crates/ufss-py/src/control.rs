@@ -1,7 +1,9 @@
 //! Bindings of the Riccati solvers and LQ design: `ufss._core.riccati`, wrapped by
 //! `ufss.control` (`dare`, `care`, `dlqr`, `lqr`, `verify_dare`, `verify_care`). Arrays are
 //! taken as 2-D float64 (shapes are checked by `ufss.control`, lengths again by
-//! [`ufss_sim::control::solve`]); no numerics here.
+//! [`ufss_sim::control::solve`]); no numerics here. Also the Phase II design and gain
+//! schedule (`controller_design`, `GainSchedule`: `ufss_sim::schedule`), wrapped by
+//! `ufss.control.design` and `ufss.control.Schedule`.
 
 use std::borrow::Cow;
 
@@ -10,10 +12,18 @@ use numpy::{Complex64, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUnty
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use std::path::Path;
+use ufss_flight::lqg::Clamp;
 use ufss_sim::control::{
     solve, Args, ControlError, Options, Problem, RiccatiError as R, MAX_INPUTS, MAX_STATES,
 };
 use ufss_sim::filters::Word;
+use ufss_sim::ident::model_file::ModelSpec;
+use ufss_sim::schedule::controller::Controller;
+use ufss_sim::schedule::{
+    certify, compute, format, lookup, nominal, CertifyOptions, Schedule, RADIUS_MAX,
+};
 
 create_exception!(
     _core,
@@ -186,8 +196,230 @@ fn riccati<'py>(
     ))
 }
 
+create_exception!(
+    _core,
+    ScheduleError,
+    PyValueError,
+    "A controller, model or schedule file (or a design on it) was refused: the message names \
+     the file, the key and what is allowed."
+);
+
+fn sched_err(e: impl std::fmt::Display) -> PyErr {
+    ScheduleError::new_err(e.to_string())
+}
+
+fn controller_and_model(model: &str, controller: &str) -> PyResult<(ModelSpec, Controller)> {
+    let m = ModelSpec::from_file(Path::new(model)).map_err(sched_err)?;
+    let c = Controller::from_file(Path::new(controller)).map_err(sched_err)?;
+    Ok((m, c))
+}
+
+fn matrix<'py>(
+    py: Python<'py>,
+    v: Vec<f64>,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    Array2::from_shape_vec((rows, cols), v)
+        .map(|a| a.into_pyarray(py))
+        .map_err(|e| PyValueError::new_err(format!("internal: result of the wrong size ({e})")))
+}
+
+fn complex<'py>(py: Python<'py>, v: &[(f64, f64)]) -> Bound<'py, PyArray1<Complex64>> {
+    v.iter()
+        .map(|&(re, im)| Complex64::new(re, im))
+        .collect::<Vec<_>>()
+        .into_pyarray(py)
+}
+
+/// A gain schedule (wrapped by `ufss.control.Schedule`): computed from a model and a
+/// controller file, or decoded from a schedule file; read through the flight lookup.
+#[pyclass(module = "ufss._core", name = "GainSchedule", frozen)]
+pub struct PySchedule {
+    inner: Schedule,
+}
+
+#[pymethods]
+impl PySchedule {
+    /// Designs the gains at every grid point of the controller's schedule (GIL released).
+    #[staticmethod]
+    fn compute(py: Python<'_>, model: &str, controller: &str) -> PyResult<Self> {
+        let (m, c) = controller_and_model(model, controller)?;
+        let inner = py.detach(|| compute(&m, &c)).map_err(sched_err)?;
+        Ok(Self { inner })
+    }
+
+    /// Decodes a schedule file's bytes; `file` names it in messages.
+    #[staticmethod]
+    fn decode(data: &[u8], file: &str) -> PyResult<Self> {
+        Ok(Self {
+            inner: format::decode(data, file).map_err(sched_err)?,
+        })
+    }
+
+    /// The versioned file's bytes.
+    fn encode<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &format::encode(&self.inner))
+    }
+
+    #[getter]
+    fn model(&self) -> String {
+        self.inner.model.clone()
+    }
+    #[getter]
+    fn controller(&self) -> String {
+        self.inner.controller.clone()
+    }
+    #[getter]
+    fn loop_kind(&self) -> &'static str {
+        self.inner.loop_kind.name()
+    }
+    #[getter]
+    fn period_s(&self) -> f64 {
+        self.inner.period_s
+    }
+    #[getter]
+    fn n(&self) -> usize {
+        self.inner.n
+    }
+    #[getter]
+    fn z(&self) -> usize {
+        self.inner.z
+    }
+    #[getter]
+    fn integral(&self) -> Option<(usize, usize)> {
+        self.inner.integral
+    }
+    #[getter]
+    fn axes(&self) -> Vec<(String, Vec<f64>)> {
+        self.inner.axes.clone()
+    }
+    /// K at every grid point, shape (points, n + 1).
+    #[getter]
+    fn k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let s = &self.inner;
+        matrix(py, s.k.clone(), s.points(), s.n + 1)
+    }
+    /// L at every grid point, shape (points, n * z) (each row an n x z matrix, row-major).
+    #[getter]
+    fn l<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let s = &self.inner;
+        matrix(py, s.l.clone(), s.points(), s.n * s.z)
+    }
+
+    /// The flight lookup at `params` (one value per axis): (K, L row-major, clamps, cells).
+    fn lookup(
+        &self,
+        params: Vec<f64>,
+    ) -> PyResult<(Vec<f64>, Vec<f64>, Vec<&'static str>, Vec<usize>)> {
+        let r = lookup(&self.inner, &params).map_err(sched_err)?;
+        let clamps = r
+            .clamped
+            .iter()
+            .map(|c| match c {
+                Clamp::Inside => "inside",
+                Clamp::Below => "below",
+                Clamp::Above => "above",
+                Clamp::NotFinite => "nan",
+            })
+            .collect();
+        Ok((r.k, r.l, clamps, r.cell))
+    }
+
+    /// Certifies against the model file `model` (GIL released). Returns (radius_max,
+    /// random_points, seed, checks, grid worst (lq, estimator), cells as (index, lq, estimator,
+    /// at), worst cell).
+    #[pyo3(signature = (model, radius_max=RADIUS_MAX, random_points=8, seed=1))]
+    #[allow(clippy::type_complexity)]
+    fn certify(
+        &self,
+        py: Python<'_>,
+        model: &str,
+        radius_max: f64,
+        random_points: usize,
+        seed: u64,
+    ) -> PyResult<(
+        f64,
+        usize,
+        u64,
+        usize,
+        (f64, f64),
+        Vec<(Vec<usize>, f64, f64, Vec<f64>)>,
+        usize,
+    )> {
+        let m = ModelSpec::from_file(Path::new(model)).map_err(sched_err)?;
+        let opts = CertifyOptions {
+            radius_max,
+            random_points,
+            seed,
+        };
+        let c = py
+            .detach(|| certify(&self.inner, &m, &opts))
+            .map_err(sched_err)?;
+        let cells = c
+            .cells
+            .into_iter()
+            .map(|r| (r.cell, r.lq, r.estimator, r.at))
+            .collect();
+        Ok((
+            c.radius_max,
+            c.random_points,
+            c.seed,
+            c.checks,
+            c.grid_worst,
+            cells,
+            c.worst_cell,
+        ))
+    }
+}
+
+type NominalOut<'py> = (
+    usize,
+    usize,
+    Option<(usize, usize)>,
+    [Bound<'py, PyArray2<f64>>; 8],
+    [Bound<'py, PyArray1<Complex64>>; 3],
+);
+
+/// The nominal design of `model` with `controller`: (n, z, integral, [Phi_a, Gamma_a, H, K, L,
+/// A_c, B_c, K_c], [LQ poles, estimator poles, continuous LQ poles]).
+#[pyfunction]
+fn controller_design<'py>(
+    py: Python<'py>,
+    model: &str,
+    controller: &str,
+) -> PyResult<NominalOut<'py>> {
+    let (m, c) = controller_and_model(model, controller)?;
+    let d = nominal(&m, &c).map_err(sched_err)?;
+    let (n, z) = (d.n, d.z);
+    let na = n + 1;
+    Ok((
+        n,
+        z,
+        d.integral,
+        [
+            matrix(py, d.phi_a, na, na)?,
+            matrix(py, d.gamma_a, na, 1)?,
+            matrix(py, d.h, z, n)?,
+            matrix(py, d.k, 1, na)?,
+            matrix(py, d.l, n, z)?,
+            matrix(py, d.a_c, na, na)?,
+            matrix(py, d.b_c, na, 1)?,
+            matrix(py, d.k_c, 1, na)?,
+        ],
+        [
+            complex(py, &d.regulator_poles),
+            complex(py, &d.estimator_poles),
+            complex(py, &d.poles_c),
+        ],
+    ))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(riccati, m)?)?;
+    m.add_function(wrap_pyfunction!(controller_design, m)?)?;
+    m.add_class::<PySchedule>()?;
+    m.add("ScheduleError", m.py().get_type::<ScheduleError>())?;
     m.add("RiccatiError", m.py().get_type::<RiccatiError>())?;
     m.add("RICCATI_MAX_STATES", MAX_STATES)?;
     m.add("RICCATI_MAX_INPUTS", MAX_INPUTS)?;

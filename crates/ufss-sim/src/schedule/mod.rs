@@ -492,20 +492,7 @@ fn certify_n<const N: usize, const NA: usize>(
     }
     let points = sch.points();
     let z = sch.z;
-    let gains: Vec<Gains<f64, 1, NA, N, MAX_OUTPUTS>> = (0..points)
-        .map(|p| {
-            let mut g = Gains {
-                k: [[0.0; NA]],
-                l: [[0.0; MAX_OUTPUTS]; N],
-            };
-            g.k[0].copy_from_slice(&sch.k[p * NA..(p + 1) * NA]);
-            for i in 0..N {
-                let at = p * N * z + i * z;
-                g.l[i][..z].copy_from_slice(&sch.l[at..at + z]);
-            }
-            g
-        })
-        .collect();
+    let gains = unpack::<N, NA>(sch);
     let levels: Vec<&[f64]> = sch.axes.iter().map(|a| a.1.as_slice()).collect();
     let grid = GridRef::new(&levels, &gains)
         .map_err(|e| file_error(&sch.controller, "schedule", e.to_string()))?;
@@ -580,4 +567,74 @@ fn certify_n<const N: usize, const NA: usize>(
         cells,
         worst_cell,
     })
+}
+
+/// One read of `schedule` through the flight lookup: K (n + 1), L (n x z row-major), and per
+/// axis the clamp and the cell. `params` has one value per axis (missing ones read as NaN:
+/// clamped and flagged).
+pub fn lookup(schedule: &Schedule, params: &[f64]) -> Result<Lookup, String> {
+    dispatch!(schedule.n, lookup_n, schedule, params)
+}
+
+/// What [`lookup`] returns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lookup {
+    /// K, n + 1 entries.
+    pub k: Vec<f64>,
+    /// L, n x z row-major.
+    pub l: Vec<f64>,
+    /// Per axis.
+    pub clamped: Vec<lqg::Clamp>,
+    /// Per axis, the cell's lower index.
+    pub cell: Vec<usize>,
+}
+
+fn lookup_n<const N: usize, const NA: usize>(
+    sch: &Schedule,
+    params: &[f64],
+) -> Result<Lookup, String> {
+    let z = sch.z;
+    if sch.k.len() != sch.points() * NA || sch.l.len() != sch.points() * N * z || z > MAX_OUTPUTS {
+        return Err("the schedule's gain arrays do not match its grid".into());
+    }
+    let gains = unpack::<N, NA>(sch);
+    let levels: Vec<&[f64]> = sch.axes.iter().map(|a| a.1.as_slice()).collect();
+    let grid = GridRef::new(&levels, &gains).map_err(|e| e.to_string())?;
+    let mut p3 = [f64::NAN; 3];
+    for (d, s) in p3.iter_mut().zip(params) {
+        *d = *s;
+    }
+    let (g, flags) = grid.lookup(&p3);
+    let axes = sch.axes.len();
+    Ok(Lookup {
+        k: g.k[0].to_vec(),
+        l: g.l.iter().flat_map(|r| r[..z].to_vec()).collect(),
+        clamped: flags.clamped[..axes].to_vec(),
+        cell: flags.cell[..axes].to_vec(),
+    })
+}
+
+/// The schedule's gains as the flight code's [`Gains`] (L padded to [`MAX_OUTPUTS`] columns).
+fn unpack<const N: usize, const NA: usize>(
+    sch: &Schedule,
+) -> Vec<Gains<f64, 1, NA, N, MAX_OUTPUTS>> {
+    let z = sch.z;
+    (0..sch.points())
+        .map(|p| {
+            let mut g = Gains {
+                k: [[0.0; NA]],
+                l: [[0.0; MAX_OUTPUTS]; N],
+            };
+            if let Some(k) = sch.k.get(p * NA..(p + 1) * NA) {
+                g.k[0].copy_from_slice(k);
+            }
+            for i in 0..N {
+                let at = p * N * z + i * z;
+                if let Some(l) = sch.l.get(at..at + z) {
+                    g.l[i][..z].copy_from_slice(l);
+                }
+            }
+            g
+        })
+        .collect()
 }
