@@ -102,12 +102,16 @@ def base_args(command: str, out: Path, log: str) -> list[str]:
         "identify-study": [*o, "--seeds", "1", "--wild-seeds", "1", "--fig10-seeds", "1",
                            "--hours", "0.02"],
         "wordlength": [*o, "--steps", "20", "--check-every", "10"],
+        "design": ["ufss_heading", "--controller", "ufss_heading"],
+        "schedule": ["ufss_heading", "--controller", "ufss_heading", *o],
     }[command]
 
 
 #: (command, option, value) that are valid and run (exit 0), with why.
 VALID: dict[tuple[str, str, str], str] = {
-    **{(c, "--seed", "0"): "seed 0 is a seed" for c in ("run", "fig10", "wordlength")},
+    **{(c, "--seed", "0"): "seed 0 is a seed" for c in ("run", "fig10", "wordlength",
+                                                          "schedule")},
+    ("schedule", "--random-points", "0"): "the cell centres alone are a certification",
     ("identify", "--holdout", "0"): "no held-out tail is allowed",
     ("maneuver", "--rpm", "0"): "0 rpm (coasting) is in the motor's range; rpm has one unit",
     ("maneuver", "--rpm", "0rpm"): "the same with its unit",

@@ -23,6 +23,7 @@
 use super::super::linalg::{phi_psi, LinalgError};
 use crate::riccati::dense::Rect;
 use crate::riccati::{dare, dlqr, eigenvalues, Complex, Options, RiccatiError};
+
 use crate::Real;
 use num_traits::Float;
 
@@ -58,8 +59,7 @@ pub enum DesignError {
     Regulator(RiccatiError),
     /// The estimator's DARE refused (e.g. `(H, Phi)` not detectable).
     Estimator(RiccatiError),
-    /// The innovation covariance `H P H' + R` is singular, or the estimator's eigenvalues did
-    /// not converge.
+    /// The innovation covariance `H P H' + R` is singular.
     Estimate,
 }
 
@@ -249,9 +249,10 @@ pub fn kalman<T: Real, const N: usize, const Z: usize>(
     }
     let sinv = inverse(&s).ok_or(DesignError::Estimate)?;
     let l = mul(&pht, &sinv);
-    let err = estimator_error(phi, h, &l);
-    let poles = eigenvalues(&err).ok_or(DesignError::Estimate)?;
-    Ok((l, poles))
+    // The filter DARE's closed loop is `Phi' - H' K'` with `K' = Phi P H' S^-1 = Phi L`: its
+    // transpose is `Phi (I - L H)`, the estimator error, so its verified eigenvalues are the
+    // estimator's poles.
+    Ok((l, sol.closed_loop))
 }
 
 /// The estimator error dynamics `Phi (I - L H)`.

@@ -206,18 +206,7 @@ fn setup<const N: usize, const NA: usize>(
     period_s: f64,
     r: &Resolved,
 ) -> Result<Setup<N, NA>, FileError> {
-    let mut plant = Plant {
-        a: [[0.0; N]; N],
-        b: [[0.0; 1]; N],
-        h: [[0.0; N]; MAX_OUTPUTS],
-    };
-    for i in 0..N {
-        plant.a[i].copy_from_slice(&model.a[i]);
-        plant.b[i][0] = model.b[i][0];
-    }
-    for (o, row) in model.h.iter().enumerate() {
-        plant.h[o].copy_from_slice(row);
-    }
+    let plant = base_plant::<N>(model);
     let mut max = [f64::INFINITY; NA];
     max[..N].copy_from_slice(&r.state_max);
     max[N] = r.integral_max;
@@ -239,6 +228,24 @@ fn setup<const N: usize, const NA: usize>(
         spec,
         entries: r.axes.iter().map(|a| a.1).collect(),
     })
+}
+
+/// The model file's nominal plant at size N (its outputs padded to [`MAX_OUTPUTS`] rows of
+/// zeros; the sizes were checked by [`check_sizes`]).
+fn base_plant<const N: usize>(model: &ModelSpec) -> Plant<f64, N, 1, MAX_OUTPUTS> {
+    let mut plant = Plant {
+        a: [[0.0; N]; N],
+        b: [[0.0; 1]; N],
+        h: [[0.0; N]; MAX_OUTPUTS],
+    };
+    for i in 0..N {
+        plant.a[i].copy_from_slice(&model.a[i]);
+        plant.b[i][0] = model.b[i][0];
+    }
+    for (o, row) in model.h.iter().enumerate() {
+        plant.h[o].copy_from_slice(row);
+    }
+    plant
 }
 
 fn substitute<const N: usize>(
@@ -478,20 +485,8 @@ fn certify_n<const N: usize, const NA: usize>(
     entries: &[Entry],
     opts: &CertifyOptions,
 ) -> Result<Certification, FileError> {
-    let mut base = Plant {
-        a: [[0.0; N]; N],
-        b: [[0.0; 1]; N],
-        h: [[0.0; N]; MAX_OUTPUTS],
-    };
-    for i in 0..N {
-        base.a[i].copy_from_slice(&model.a[i]);
-        base.b[i][0] = model.b[i][0];
-    }
-    for (o, row) in model.h.iter().enumerate() {
-        base.h[o].copy_from_slice(row);
-    }
+    let base = base_plant::<N>(model);
     let points = sch.points();
-    let z = sch.z;
     let gains = unpack::<N, NA>(sch);
     let levels: Vec<&[f64]> = sch.axes.iter().map(|a| a.1.as_slice()).collect();
     let grid = GridRef::new(&levels, &gains)
