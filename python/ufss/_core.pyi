@@ -265,12 +265,13 @@ class ScheduleError(ValueError):
     """A controller, model or schedule file (or a design on it) was refused."""
 
 def controller_design(model: str, controller: str) -> tuple[
-        int, int, tuple[int, int] | None, list[NDArray[np.float64]],
+        float, int, int, tuple[int, int] | None, list[NDArray[np.float64]],
         list[NDArray[np.complex128]]]:
-    """The nominal design: (n, z, integral, [Phi_a, Gamma_a, H, K, L, A_c, B_c, K_c],
+    """The nominal design: (period_s, n, z, integral, [Phi_a, Gamma_a, H, K, L, A_c, B_c, K_c],
     [LQ poles, estimator poles, continuous LQ poles]). Raises ScheduleError."""
     ...
 
+@final
 class GainSchedule:
     """A gain schedule (wrapped by :class:`ufss.control.Schedule`)."""
 
@@ -309,8 +310,8 @@ class GainSchedule:
                                                      list[int]]:
         """The flight lookup: (K, L row-major, clamps, cells)."""
         ...
-    def certify(self, model: str, radius_max: float = 0.995, random_points: int = 8,
-                seed: int = 1) -> tuple[float, int, int, int, tuple[float, float],
+    def certify(self, model: str, radius_max: float, random_points: int,
+                seed: int) -> tuple[float, int, int, int, tuple[float, float],
                                         list[tuple[list[int], float, float, list[float]]], int]:
         """Certify against a model file. Raises ScheduleError."""
         ...

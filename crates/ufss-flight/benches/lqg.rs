@@ -1,7 +1,8 @@
 //! Phase II design and lookup costs on the paper's depth/pitch model (models/ufss_depth.toml,
 //! eq. (1)) with the integral of depth (6 augmented states), 3 measurements, 1 Hz: the ZOH,
 //! the LQ gain, the Kalman gain, the whole design, and the schedule lookup on a 10 x 10 x 10
-//! grid (3-axis multilinear interpolation of K (1 x 6) and L (5 x 3)).
+//! grid (3-axis multilinear interpolation of K (1 x 6) and L (5 x 3)), and the 1000 designs of
+//! that grid.
 //!
 //! Run: `cargo bench -p ufss-flight --bench lqg`.
 
@@ -58,6 +59,32 @@ fn benches(c: &mut Criterion) {
     c.bench_function("design_depth_lqg", |b| {
         b.iter(|| design(black_box(&plant), &s, &opts))
     });
+    // The 10 x 10 x 10 grid of the shipped depth controller: A12 -12..-4, A13 -0.8..0.2,
+    // B11 1.5..3.5 (what `ufss schedule` designs, without the file parsing).
+    let lv = |a: f64, b: f64| -> Vec<f64> {
+        (0..10).map(|i| a + (b - a) * f64::from(i) / 9.0).collect()
+    };
+    let (a12, a13, b11) = (lv(-12.0, -4.0), lv(-0.8, 0.2), lv(1.5, 3.5));
+    let mut group = c.benchmark_group("grid");
+    group.sample_size(10);
+    group.bench_function("grid_1000_designs", |bn| {
+        bn.iter(|| {
+            let mut sum = 0.0;
+            for &x in &a12 {
+                for &y in &a13 {
+                    for &z in &b11 {
+                        let mut p = plant;
+                        p.a[0][1] = x;
+                        p.a[0][2] = y;
+                        p.b[0][0] = z;
+                        sum += design(&p, &s, &opts).unwrap().gains.k[0][5];
+                    }
+                }
+            }
+            sum
+        })
+    });
+    group.finish();
     let g = design(&plant, &s, &opts).unwrap().gains;
     let levels: Vec<f64> = (0..10).map(f64::from).collect();
     let gains: Vec<Gains<f64, 1, 6, 5, 3>> = (0..1000)

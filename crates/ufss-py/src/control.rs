@@ -21,9 +21,7 @@ use ufss_sim::control::{
 use ufss_sim::filters::Word;
 use ufss_sim::ident::model_file::ModelSpec;
 use ufss_sim::schedule::controller::Controller;
-use ufss_sim::schedule::{
-    certify, compute, format, lookup, nominal, CertifyOptions, Schedule, RADIUS_MAX,
-};
+use ufss_sim::schedule::{certify, compute, format, lookup, nominal, CertifyOptions, Schedule};
 
 create_exception!(
     _core,
@@ -232,6 +230,9 @@ fn complex<'py>(py: Python<'py>, v: &[(f64, f64)]) -> Bound<'py, PyArray1<Comple
         .into_pyarray(py)
 }
 
+/// One lookup: K, L (row-major), the clamp per axis, the cell per axis.
+type LookupOut = (Vec<f64>, Vec<f64>, Vec<&'static str>, Vec<usize>);
+
 /// A gain schedule (wrapped by `ufss.control.Schedule`): computed from a model and a
 /// controller file, or decoded from a schedule file; read through the flight lookup.
 #[pyclass(module = "ufss._core", name = "GainSchedule", frozen)]
@@ -308,10 +309,7 @@ impl PySchedule {
     }
 
     /// The flight lookup at `params` (one value per axis): (K, L row-major, clamps, cells).
-    fn lookup(
-        &self,
-        params: Vec<f64>,
-    ) -> PyResult<(Vec<f64>, Vec<f64>, Vec<&'static str>, Vec<usize>)> {
+    fn lookup(&self, params: Vec<f64>) -> PyResult<LookupOut> {
         let r = lookup(&self.inner, &params).map_err(sched_err)?;
         let clamps = r
             .clamped
@@ -329,7 +327,6 @@ impl PySchedule {
     /// Certifies against the model file `model` (GIL released). Returns (radius_max,
     /// random_points, seed, checks, grid worst (lq, estimator), cells as (index, lq, estimator,
     /// at), worst cell).
-    #[pyo3(signature = (model, radius_max=RADIUS_MAX, random_points=8, seed=1))]
     #[allow(clippy::type_complexity)]
     fn certify(
         &self,
@@ -374,6 +371,7 @@ impl PySchedule {
 }
 
 type NominalOut<'py> = (
+    f64,
     usize,
     usize,
     Option<(usize, usize)>,
@@ -381,7 +379,7 @@ type NominalOut<'py> = (
     [Bound<'py, PyArray1<Complex64>>; 3],
 );
 
-/// The nominal design of `model` with `controller`: (n, z, integral, [Phi_a, Gamma_a, H, K, L,
+/// The nominal design of `model` with `controller`: (period_s, n, z, integral, [Phi_a, Gamma_a, H, K, L,
 /// A_c, B_c, K_c], [LQ poles, estimator poles, continuous LQ poles]).
 #[pyfunction]
 fn controller_design<'py>(
@@ -394,6 +392,7 @@ fn controller_design<'py>(
     let (n, z) = (d.n, d.z);
     let na = n + 1;
     Ok((
+        d.period_s,
         n,
         z,
         d.integral,

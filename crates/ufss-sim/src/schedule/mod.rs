@@ -74,6 +74,8 @@ impl Schedule {
 /// The nominal design of `ufss design`: the gains and the matrices the margins need.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Nominal {
+    /// The CCS period (s).
+    pub period_s: f64,
     /// Plant states n.
     pub n: usize,
     /// Measurements z.
@@ -385,6 +387,7 @@ fn nominal_n<const N: usize, const NA: usize>(
     let flat = |m: &[[f64; NA]]| m.iter().flatten().copied().collect::<Vec<f64>>();
     let poles = |p: &[(f64, f64)]| p.to_vec();
     Ok(Nominal {
+        period_s: controller.period_s(),
         n: N,
         z,
         integral: r.integral,
