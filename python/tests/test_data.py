@@ -22,7 +22,8 @@ def test_names_are_the_shipped_files() -> None:
     assert data.names("missions") == ["survey", "timed"]
     assert data.names("scenarios") == ["demo", "faults"]
     assert data.names("vehicles") == ["npsauv", "remus100", "ufss"]
-    assert data.names("models") == ["ufss_depth", "ufss_depth_vehicle"]
+    assert data.names("models") == ["ufss_depth", "ufss_depth_vehicle", "ufss_heading"]
+    assert data.names("controllers") == ["ufss_depth", "ufss_heading"]
     assert data.names("logs") == ["example"]
     with pytest.raises(UfssError, match="not a kind of shipped file; allowed: vehicles"):
         data.names("campaign")
@@ -30,7 +31,7 @@ def test_names_are_the_shipped_files() -> None:
 
 def test_checkout_folders_are_the_package_folders() -> None:
     # One copy of each file: the top-level folders of the checkout lead into the package.
-    for kind in ("vehicles", "models", "missions", "scenarios"):
+    for kind in ("vehicles", "models", "missions", "scenarios", "controllers"):
         assert (ROOT / kind).resolve() == data.shipped(kind, data.names(kind)[0]).parent.resolve()
 
 
