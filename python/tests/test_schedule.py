@@ -188,3 +188,16 @@ def test_design_command_prints_margins(capsys: pytest.CaptureFixture[str]) -> No
     assert len(out["K"][0]) == 6 and out["margins"]["continuous_lq"]["gain_margin_db"] is None
     assert main(["design", "ufss_heading", "--controller", "ufss_heading"]) == 0
     assert "discrete LQG" in capsys.readouterr().out
+
+
+def test_plot_draws_one_line_per_level_of_the_second_axis(depth: Schedule) -> None:
+    fig = depth.plot("K", (0, 5))
+    ax = fig.axes[0]
+    assert len(ax.lines) == 10 and ax.get_xlabel() == "A12"
+    assert np.array_equal(ax.lines[3].get_ydata(), depth.K[:, 3, 5, 5])
+    fig = depth.plot("L", (4, 0))
+    assert np.array_equal(fig.axes[0].lines[0].get_ydata(), depth.L[:, 0, 5, 4, 0])
+    with pytest.raises(UfssError, match="index"):
+        depth.plot("L", (7, 0))
+    with pytest.raises(UfssError, match="gain"):
+        depth.plot("X")
