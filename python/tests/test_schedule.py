@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +63,30 @@ def test_margins_of_a_closed_form_loop() -> None:
     wc = math.sqrt(2 ** (2 / 3) - 1)
     assert m.crossover == pytest.approx(wc, rel=1e-3)
     assert m.phase_margin_deg == pytest.approx(180 - 3 * math.degrees(math.atan(wc)), abs=0.05)
+
+
+@pytest.mark.parametrize("name", ["ufss_depth", "ufss_heading"])
+def test_margins_agree_with_python_control(name: str) -> None:
+    # python-control (test extra) finds the phase margin, its crossover and min |1 + L| by its
+    # own method; its gain margin is the smallest over the crossings (upward or downward in one
+    # number), so it is not compared.
+    ct = pytest.importorskip("control")
+    d = design(name, name)
+    a, b, c = lqg_loop(d.Phi_a, d.Gamma_a, d.H, d.K, d.L, d.integral, d.period_s)
+    # (Its stability margin min |1 + L| comes out infinite for these continuous loops: only
+    # the discrete loops' are compared.)
+    for ours, sys, discrete in [
+            (d.margins.lq, ct.ss(d.Phi_a, d.Gamma_a, d.K, 0, d.period_s), True),
+            (d.margins.lqg, ct.ss(a, b, c, 0, d.period_s), True),
+            (d.margins.continuous_lq, ct.ss(d.A_c, d.B_c, d.K_c, 0), False)]:
+        with warnings.catch_warnings():
+            # python-control says when it falls back to its frequency-response method.
+            warnings.simplefilter("ignore")
+            _, pm, sm, _, wgc, _ = ct.stability_margins(sys)
+        assert ours.phase_margin_deg == pytest.approx(pm, rel=1e-6)
+        assert ours.crossover == pytest.approx(wgc, rel=1e-5)
+        if discrete:
+            assert ours.min_return_difference == pytest.approx(sm, rel=1e-6)
 
 
 @pytest.mark.parametrize("name", ["ufss_depth", "ufss_heading"])
