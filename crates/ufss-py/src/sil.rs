@@ -1,6 +1,6 @@
 //! Binding of the software-in-the-loop run (seed paper, Fig. 2; `ufss_sim::sil`):
 //! `ufss._core.run_mission(mission, vehicle, seed, fix, current_ne, duration_limit_s, step_s,
-//! ccs_dt_s, scenario, progress) -> dict`. Converts and delegates; the run itself is released
+//! ccs_dt_s, scenario, progress, overrides) -> dict`. Converts and delegates; the run itself is released
 //! from the GIL, which is taken back only to call the progress callback.
 
 use crate::mission::MissionFileError;
@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::Path;
 use ufss_sim::mission::load_mission;
-use ufss_sim::mission::scenario::{load_scenario, Receiver};
+use ufss_sim::mission::scenario::{load_scenario_with, Receiver};
 use ufss_sim::sil::{run_mission_observed, SilError, SilOptions, COLUMNS, NCOL};
 use ufss_sim::vehicle::load_vehicle;
 
@@ -21,12 +21,14 @@ use ufss_sim::vehicle::load_vehicle;
 /// acoustic commands; none: calm water, OMEGA). `fix` ("omega", the paper's receiver, or
 /// "gps") and `current_ne` (m/s) override the scenario's when given. `progress(t_s, limit_s)`
 /// is called every 600 cycles; an exception it raises (KeyboardInterrupt) stops the run and
-/// is raised again. Returns a dict with
+/// is raised again. `overrides` (`[(key, value)]`, TOML values) set dotted scenario keys on top
+/// of the scenario file (`ufss run --set`). Returns a dict with
 /// "names", "units", "data" (rows by CCS cycle), "events" (list of dicts), "summary" (dict),
 /// "mission" (name) and "waypoints" (list of dicts: name, lat_deg, lon_deg, depth_m).
 #[pyfunction]
 #[pyo3(signature = (mission, vehicle, seed=0, fix=None, current_ne=None,
-    duration_limit_s=None, step_s=0.1, ccs_dt_s=1.0, scenario=None, progress=None))]
+    duration_limit_s=None, step_s=0.1, ccs_dt_s=1.0, scenario=None, progress=None,
+    overrides=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_mission<'py>(
     py: Python<'py>,
@@ -40,6 +42,7 @@ fn run_mission<'py>(
     ccs_dt_s: f64,
     scenario: Option<&str>,
     progress: Option<Py<PyAny>>,
+    overrides: Option<Vec<(String, String)>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m =
         load_mission(Path::new(mission)).map_err(|e| MissionFileError::new_err(e.to_string()))?;
@@ -51,11 +54,12 @@ fn run_mission<'py>(
         ccs_dt_s,
         ..SilOptions::default()
     };
-    let sc = match scenario {
-        Some(p) => load_scenario(Path::new(p), Some(&m))
-            .map_err(|e| MissionFileError::new_err(e.to_string()))?,
-        None => Default::default(),
-    };
+    let sc = load_scenario_with(
+        scenario.map(Path::new),
+        &overrides.unwrap_or_default(),
+        Some(&m),
+    )
+    .map_err(|e| MissionFileError::new_err(e.to_string()))?;
     sc.apply(&mut o);
     if let Some(f) = fix {
         let r = match f {
@@ -144,12 +148,8 @@ fn run_mission<'py>(
     out.set_item("summary", d)?;
     out.set_item("mission", &m.name)?;
     out.set_item("scenario", &sc.name)?;
-    let fix_name = match o.sensors.fixes.first() {
-        Some(f) if *f == Receiver::Gps.spec() => "gps",
-        Some(f) if *f == Receiver::Omega.spec() => "omega",
-        Some(_) => "custom",
-        None => "none",
-    };
+    // The receiver's kind (a scenario may change its CEP, not what it is).
+    let fix_name = o.sensors.fixes.first().map_or("none", |f| f.name);
     out.set_item("fix", fix_name)?;
     out.set_item("current_ne_m_s", o.current_ne.to_vec())?;
     let wps = PyList::empty(py);

@@ -9,7 +9,9 @@
 use super::{toml_problem, Checker, MissionFileError, S};
 use crate::sil::acoustic::{AcousticConfig, ScheduledCommand, SOUND_SPEED_M_S};
 use crate::sil::SilOptions;
-use crate::vehicle::sensors::{FaultKind, FaultTarget, FaultWindow, FixSpec, Sensor};
+use crate::vehicle::sensors::{
+    AnalogSpec, FaultKind, FaultTarget, FaultWindow, FixSpec, Sensor, CEP_PER_SIGMA,
+};
 use serde::Deserialize;
 use std::path::Path;
 use ufss_flight::acoustic::{AcousticCommand, MAX_COMMAND_DEPTH_FT};
@@ -26,6 +28,41 @@ struct Doc {
     acoustic: Option<AcousticDoc>,
     #[serde(default)]
     fault: Vec<FaultDoc>,
+    sensors: Option<SensorsDoc>,
+}
+
+/// `[sensors]`: the random noise, dropouts and wild points of the analog channels, all at
+/// once (`noise_scale`) or per channel (`[sensors.depth]`, ...; the names of
+/// [`Sensor::name`]).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SensorsDoc {
+    noise_scale: Option<S<f64>>,
+    speed: Option<ChannelDoc>,
+    heading: Option<ChannelDoc>,
+    depth: Option<ChannelDoc>,
+    pitch: Option<ChannelDoc>,
+    roll: Option<ChannelDoc>,
+    roll_rate: Option<ChannelDoc>,
+    pitch_rate: Option<ChannelDoc>,
+    yaw_rate: Option<ChannelDoc>,
+    battery: Option<ChannelDoc>,
+}
+
+/// `[sensors.<channel>]`: one channel's noise scale, dropout and wild-point probabilities per
+/// sample, and the wild-point size in the channel's unit (`wild_ft`, `wild_deg`, `wild_kn`,
+/// `wild_deg_s`, `wild_frac`: the unit of its fault offsets).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChannelDoc {
+    noise_scale: Option<S<f64>>,
+    dropout_probability: Option<S<f64>>,
+    wild_probability: Option<S<f64>>,
+    wild_ft: Option<S<f64>>,
+    wild_deg: Option<S<f64>>,
+    wild_kn: Option<S<f64>>,
+    wild_deg_s: Option<S<f64>>,
+    wild_frac: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -39,6 +76,7 @@ struct OceanDoc {
 #[serde(deny_unknown_fields)]
 struct ReceiverDoc {
     fix: S<String>,
+    cep_m: Option<S<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -108,8 +146,13 @@ pub struct Scenario {
     pub receiver: Option<Receiver>,
     /// The acoustic link.
     pub acoustic: AcousticConfig,
+    /// The receiver's circular error probable (m), replacing the named receiver's
+    /// (`[receiver] cep_m`); `None`: the receiver's own.
+    pub fix_cep_m: Option<f64>,
     /// Deterministic sensor faults.
     pub faults: Vec<FaultWindow>,
+    /// Changes to the analog channels' random noise, dropouts and wild points (`[sensors]`).
+    pub sensors: Vec<ChannelChange>,
     /// What is allowed but likely a mistake, against the mission the scenario was checked
     /// with (`file:line: key: message`), e.g. an acoustic command sent after the mission's
     /// time limit.
@@ -123,8 +166,10 @@ impl Default for Scenario {
             description: String::new(),
             current_ne: [0.0, 0.0],
             receiver: None,
+            fix_cep_m: None,
             acoustic: AcousticConfig::default(),
             faults: Vec::new(),
+            sensors: Vec::new(),
             warnings: Vec::new(),
         }
     }
@@ -133,13 +178,60 @@ impl Default for Scenario {
 impl Scenario {
     /// Puts the scenario into run options: current, receiver (if named), acoustic link and
     /// faults (added to those already there).
+    /// A receiver CEP replaces every receiver's (per axis sigma = CEP / [`CEP_PER_SIGMA`]), and
+    /// the `[sensors]` changes act on every channel of their quantity (the battery monitor's
+    /// too).
     pub fn apply(&self, o: &mut SilOptions) {
         o.current_ne = self.current_ne;
         if let Some(r) = self.receiver {
             o.sensors.fixes = vec![r.spec()];
         }
+        if let Some(cep) = self.fix_cep_m {
+            for f in &mut o.sensors.fixes {
+                f.sigma_m = cep / CEP_PER_SIGMA;
+            }
+        }
         o.acoustic = self.acoustic.clone();
         o.sensors.faults.extend(self.faults.iter().copied());
+        let channels = o
+            .sensors
+            .analog
+            .iter_mut()
+            .chain(o.sensors.battery.as_mut());
+        for a in channels {
+            let q = a.quantity;
+            for ch in self.sensors.iter().filter(|c| c.sensor == q) {
+                ch.apply(a);
+            }
+        }
+    }
+}
+
+/// One channel's random-error changes (`[sensors]`, `[sensors.<channel>]`), SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChannelChange {
+    /// The channel's quantity.
+    pub sensor: Sensor,
+    /// Factor on its white-noise standard deviation.
+    pub noise_scale: f64,
+    /// Probability that a sample is missing, when given.
+    pub dropout_probability: Option<f64>,
+    /// Probability that a sample is a wild point, and the wild point's size (SI), when given.
+    pub wild: Option<(f64, f64)>,
+}
+
+impl ChannelChange {
+    fn apply(&self, a: &mut AnalogSpec) {
+        if self.noise_scale != 1.0 {
+            a.noise_sd *= self.noise_scale;
+        }
+        if let Some(p) = self.dropout_probability {
+            a.dropout_prob = p;
+        }
+        if let Some((p, size)) = self.wild {
+            a.wild_prob = p;
+            a.wild_size = size;
+        }
     }
 }
 
@@ -181,6 +273,11 @@ pub fn parse_scenario(
             .as_ref()
             .map_or([0.0, 0.0], |o| ocean_current(&mut c, o)),
         receiver: doc.receiver.as_ref().and_then(|r| receiver(&mut c, r)),
+        fix_cep_m: doc.receiver.as_ref().and_then(|r| {
+            r.cep_m
+                .as_ref()
+                .map(|v| c.positive(v, "receiver.cep_m", 1e6, "m"))
+        }),
         acoustic: doc
             .acoustic
             .as_ref()
@@ -193,6 +290,10 @@ pub fn parse_scenario(
             .enumerate()
             .filter_map(|(i, f)| fault(&mut c, i, f))
             .collect(),
+        sensors: doc
+            .sensors
+            .as_ref()
+            .map_or_else(Vec::new, |s| sensor_changes(&mut c, s)),
         warnings: Vec::new(),
     };
     if !c.problems.is_empty() {
@@ -525,6 +626,168 @@ fn fault(c: &mut Checker, i: usize, f: &FaultDoc) -> Option<FaultWindow> {
     })
 }
 
+/// `[sensors]`: the global noise scale and every channel's own table, one change per
+/// channel the file names (and one per channel for a global scale alone).
+fn sensor_changes(c: &mut Checker, s: &SensorsDoc) -> Vec<ChannelChange> {
+    let scale = |c: &mut Checker, v: &Option<S<f64>>, key: &str| {
+        v.as_ref().map_or(1.0, |v| {
+            c.range(v, key, 0.0, 1000.0, "", "not a noise scale")
+        })
+    };
+    let global = scale(c, &s.noise_scale, "sensors.noise_scale");
+    let tables = [
+        (Sensor::Speed, &s.speed),
+        (Sensor::Heading, &s.heading),
+        (Sensor::Depth, &s.depth),
+        (Sensor::Pitch, &s.pitch),
+        (Sensor::Roll, &s.roll),
+        (Sensor::RollRate, &s.roll_rate),
+        (Sensor::PitchRate, &s.pitch_rate),
+        (Sensor::YawRate, &s.yaw_rate),
+        (Sensor::Battery, &s.battery),
+    ];
+    let mut out = Vec::new();
+    for (sensor, doc) in tables {
+        let Some(d) = doc else {
+            if global != 1.0 {
+                out.push(ChannelChange {
+                    sensor,
+                    noise_scale: global,
+                    dropout_probability: None,
+                    wild: None,
+                });
+            }
+            continue;
+        };
+        let key = format!("sensors.{}.", sensor.name());
+        let probability = |c: &mut Checker, v: &Option<S<f64>>, k: &str| {
+            v.as_ref()
+                .map(|v| c.range(v, &format!("{key}{k}"), 0.0, 1.0, "", "not a probability"))
+        };
+        let own = scale(c, &d.noise_scale, &format!("{key}noise_scale"));
+        let dropout = probability(c, &d.dropout_probability, "dropout_probability");
+        let wild_p = probability(c, &d.wild_probability, "wild_probability");
+        let wild = wild_size(c, &key, sensor, d, wild_p.is_some());
+        out.push(ChannelChange {
+            sensor,
+            noise_scale: global * own,
+            dropout_probability: dropout,
+            wild: wild_p.map(|p| (p, wild.unwrap_or(0.0))),
+        });
+    }
+    out
+}
+
+/// A channel's wild-point size: the one `wild_<unit>` key of its unit (the unit of its fault
+/// offsets, [`offset_key`]), required with `wild_probability`; SI.
+fn wild_size(
+    c: &mut Checker,
+    key: &str,
+    sensor: Sensor,
+    d: &ChannelDoc,
+    needed: bool,
+) -> Option<f64> {
+    let (offset, factor) = offset_key(FaultTarget::Analog(sensor)).unwrap_or(("offset_frac", 1.0));
+    let own = offset.replacen("offset_", "wild_", 1);
+    let mut size = None;
+    for (k, v) in [
+        ("wild_ft", &d.wild_ft),
+        ("wild_deg", &d.wild_deg),
+        ("wild_kn", &d.wild_kn),
+        ("wild_deg_s", &d.wild_deg_s),
+        ("wild_frac", &d.wild_frac),
+    ] {
+        let Some(v) = v else { continue };
+        if k != own {
+            c.at(
+                v,
+                &format!("{key}{k}"),
+                format!("the {} sensor's wild-point size is {own}", sensor.name()),
+            );
+        } else if !needed {
+            c.at(v, &format!("{key}{k}"), "only given with wild_probability");
+        } else {
+            let x = *v.get_ref();
+            if !x.is_finite() {
+                c.at(v, &format!("{key}{k}"), format!("{x} must be finite"));
+            }
+            size = Some(x * factor);
+        }
+    }
+    if needed && size.is_none() {
+        c.add(
+            None,
+            format!("{key}{own}"),
+            format!("wild_probability needs {own}"),
+        );
+    }
+    size
+}
+
+/// The table at a dotted path, made where missing; `Err(part)` where a part is not a table.
+fn table_at<'a>(mut t: &'a mut toml::Table, path: &[&str]) -> Result<&'a mut toml::Table, String> {
+    for p in path {
+        t = match t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        {
+            toml::Value::Table(x) => x,
+            _ => return Err(p.to_string()),
+        };
+    }
+    Ok(t)
+}
+
+/// Sets `key = value` overrides (`ufss run --set`) in scenario TOML text (`""`: calm water)
+/// and returns the text to parse. `key` is dotted (`ocean.current_kn`,
+/// `sensors.depth.wild_probability`): tables on the way are made; `value` is a TOML value
+/// (`0.5`, `[0.1, 0.2]`, `"gps"`), or else taken as text (`gps`). The result is checked by
+/// [`parse_scenario`] like any file, so an unknown key is refused by name.
+pub fn with_overrides(
+    text: &str,
+    source: &Path,
+    overrides: &[(String, String)],
+) -> Result<String, MissionFileError> {
+    let fail = |problems| MissionFileError {
+        file: source.to_path_buf(),
+        problems,
+    };
+    let mut doc: toml::Table =
+        toml::from_str(text).map_err(|e| fail(vec![toml_problem(text, &e)]))?;
+    let mut c = Checker {
+        text,
+        problems: vec![],
+    };
+    for (key, value) in overrides {
+        let v = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(value.clone()));
+        let parts: Vec<&str> = key.split('.').collect();
+        if parts.iter().any(|p| p.is_empty()) {
+            c.add(None, key.clone(), "--set: not a dotted scenario key");
+            continue;
+        }
+        let (last, path) = parts.split_last().expect("split gives one part at least");
+        match table_at(&mut doc, path) {
+            Ok(t) => {
+                t.insert(last.to_string(), v);
+            }
+            Err(p) => c.add(None, key.clone(), format!("--set: {p} is not a table")),
+        }
+    }
+    if !c.problems.is_empty() {
+        return Err(fail(c.problems));
+    }
+    toml::to_string(&doc).map_err(|e| {
+        fail(vec![crate::files::Problem {
+            line: None,
+            key: "--set".into(),
+            message: e.to_string(),
+        }])
+    })
+}
+
 /// Warnings (`file:line: key: message`) for acoustic commands sent at or after the mission's
 /// time limit: by then the CCS has aborted, and it carries out nothing but a status ping.
 fn commands_after_the_end(
@@ -561,6 +824,38 @@ fn commands_after_the_end(
             .to_string()
         })
         .collect()
+}
+
+/// The scenario of a run: the file at `path` (none: calm water) with `key = value` overrides
+/// set on top ([`with_overrides`]), validated for `mission` like a file. Without overrides this
+/// is [`load_scenario`] (or the default); with them, problems name the file "with --set" and
+/// the line of the merged text, and the scenario keeps the file's name (the file stem, or
+/// "calm").
+pub fn load_scenario_with(
+    path: Option<&Path>,
+    overrides: &[(String, String)],
+    mission: Option<&super::Mission>,
+) -> Result<Scenario, MissionFileError> {
+    if overrides.is_empty() {
+        return path.map_or_else(|| Ok(Scenario::default()), |p| load_scenario(p, mission));
+    }
+    let (text, source) = match path {
+        Some(p) => (super::read_file(p, "scenario")?, p.to_path_buf()),
+        None => (String::new(), Path::new("calm").to_path_buf()),
+    };
+    let name = source
+        .file_stem()
+        .map_or("calm".into(), |s| s.to_string_lossy().into_owned());
+    let has_name = text
+        .parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("name"));
+    let mut all = overrides.to_vec();
+    if !has_name && !overrides.iter().any(|(k, _)| k == "name") {
+        all.insert(0, ("name".into(), format!("{name:?}")));
+    }
+    let merged = with_overrides(&text, &source, &all)?;
+    let label = format!("{} with --set", source.display());
+    parse_scenario(&merged, Path::new(&label), mission)
 }
 
 /// Reads and validates a scenario file (for `mission`, when given: see [`parse_scenario`]).
@@ -720,5 +1015,69 @@ kind = "dropout"
         );
         // Without a mission there is no end to be after.
         assert!(parse(&t).unwrap().warnings.is_empty());
+    }
+
+    #[test]
+    fn sensor_noise_wild_points_and_receiver_quality_apply_to_the_run_options() {
+        let s = parse(
+            "[receiver]\nfix = \"gps\"\ncep_m = 10\n[sensors]\nnoise_scale = 2\n[sensors.depth]\nnoise_scale = 1.5\nwild_probability = 0.01\nwild_ft = 100\n",
+        )
+        .unwrap();
+        let mut o = SilOptions::default();
+        let before = o.sensors.clone();
+        s.apply(&mut o);
+        assert!((o.sensors.fixes[0].sigma_m - 10.0 / CEP_PER_SIGMA).abs() < 1e-12);
+        for (a, b) in o.sensors.analog.iter().zip(&before.analog) {
+            let k = if a.quantity == Sensor::Depth {
+                3.0
+            } else {
+                2.0
+            };
+            assert!((a.noise_sd - k * b.noise_sd).abs() < 1e-15, "{}", a.name);
+        }
+        let d = o
+            .sensors
+            .analog
+            .iter()
+            .find(|a| a.quantity == Sensor::Depth)
+            .unwrap();
+        assert_eq!((d.wild_prob, d.wild_size), (0.01, 100.0 * FT));
+        let e = problems("[sensors.depth]\nwild_probability = 0.1\n");
+        assert!(
+            e.contains("sensors.depth.wild_ft: wild_probability needs wild_ft"),
+            "{e}"
+        );
+        let e = problems("[sensors.heading]\nwild_probability = 0.1\nwild_ft = 3\n");
+        assert!(e.contains("wild-point size is wild_deg"), "{e}");
+        let e = problems("[sensors.sonar]\nnoise_scale = 1\n");
+        assert!(e.contains("unknown field") && e.contains("sonar"), "{e}");
+    }
+
+    #[test]
+    fn overrides_set_dotted_keys_and_are_checked_like_the_file() {
+        let set = |k: &str, v: &str| (k.to_string(), v.to_string());
+        let t = with_overrides(
+            "[ocean]\ncurrent_kn = [0.1, 0.0]\n",
+            Path::new("s.toml"),
+            &[
+                set("ocean.current_kn", "[0.5, 0.25]"),
+                set("receiver.fix", "gps"),
+            ],
+        )
+        .unwrap();
+        let s = parse(&t).unwrap();
+        assert_eq!(s.current_ne, [0.5 * KN, 0.25 * KN]);
+        assert_eq!(s.receiver, Some(Receiver::Gps));
+        let t = with_overrides("", Path::new("s.toml"), &[set("ocean.speed", "1")]).unwrap();
+        assert!(parse(&t).unwrap_err().to_string().contains("speed"));
+        let e = with_overrides("name = \"x\"\n", Path::new("s.toml"), &[set("name.a", "1")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("name.a: --set: name is not a table"), "{e}");
+        let s = load_scenario_with(None, &[set("acoustic.loss_probability", "0.5")], None).unwrap();
+        assert_eq!(
+            (s.name.as_str(), s.acoustic.loss_probability),
+            ("calm", 0.5)
+        );
     }
 }

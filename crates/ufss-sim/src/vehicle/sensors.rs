@@ -42,6 +42,9 @@ pub struct AnalogSpec {
     pub wild_size: f64,
 }
 
+/// Circular error probable per one-sigma error of a circular normal error (CEP = 1.1774 sigma).
+pub const CEP_PER_SIGMA: f64 = 1.1774;
+
 /// A position-fix receiver (OMEGA or GPS).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FixSpec {
@@ -68,7 +71,7 @@ impl FixSpec {
             max_depth_m: 0.9144 + 0.61,
             settle_s: 120.0,
             interval_s: 10.0,
-            sigma_m: 1.5 * NMI / 1.1774,
+            sigma_m: 1.5 * NMI / CEP_PER_SIGMA,
             correlation_s: 6.0 * 3600.0,
         }
     }
@@ -80,7 +83,7 @@ impl FixSpec {
             max_depth_m: 0.61 + 0.3,
             settle_s: 30.0,
             interval_s: 1.0,
-            sigma_m: 3.0 / 1.1774,
+            sigma_m: 3.0 / CEP_PER_SIGMA,
             correlation_s: 60.0,
         }
     }
