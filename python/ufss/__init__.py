@@ -13,6 +13,7 @@ from .identify import IdentificationResult, identify
 from . import vehicle
 from .vehicle import SimulationResult, Vehicle, simulate
 from .run import RunResult, run
+from .campaign import campaign  # the function ufss.campaign(spec, out, ...); modules below it
 
 __all__ = [
     "data",
@@ -28,5 +29,6 @@ __all__ = [
     "SimulationResult",
     "run",
     "RunResult",
+    "campaign",
 ]
 __version__ = "0.1.0"

@@ -226,10 +226,12 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
                 current_ne: tuple[float, float] | None = None,
                 duration_limit_s: float | None = None, step_s: float = 0.1,
                 ccs_dt_s: float = 1.0, scenario: str | None = None,
-                progress: Callable[[float, float], Any] | None = None) -> dict[str, Any]:
+                progress: Callable[[float, float], Any] | None = None,
+                overrides: list[tuple[str, str]] | None = None) -> dict[str, Any]:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle (GIL released), in the
     world of the scenario file (current, receiver, sensor faults, acoustic commands); ``fix``
-    and ``current_ne`` override the scenario's. ``progress(t_s, limit_s)`` is called every 600
+    and ``current_ne`` override the scenario's, ``overrides`` (dotted key, TOML value) set
+    scenario keys on top of it. ``progress(t_s, limit_s)`` is called every 600
     cycles; an exception it raises stops the run and is raised again. Returns names, units
     (SI), data (N x columns, one row per CCS cycle), events (list of dicts: t_s, kind, index,
     detail), summary (dict), mission and scenario (names), fix (receiver name),

@@ -19,6 +19,7 @@ from .errors import UfssError
 #: Sub-command modules, in the order ``ufss --help`` lists them.
 COMMANDS: tuple[str, ...] = (
     "demo", "run", "check",                           # Phase I: the CCS flying the vehicle
+    "campaign",                                       # many runs over factors
     "trim", "linearize", "maneuver",                  # the vehicle
     "fig10", "identify", "identify_study",            # Phase II: the identifier
     "wordlength",                                     # the U-D library's word-length study

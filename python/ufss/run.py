@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 import sys
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -41,7 +41,8 @@ FIXES: tuple[str, ...] = ("omega", "gps")
 def run(mission: str | Path, vehicle: str | None = None, controller: str = "classical",
         seed: int = 0, fix: str | None = None, current: tuple[float, float] | None = None,
         duration: float | None = None, scenario: str | Path | None = None,
-        progress: bool | Callable[[float, float], Any] | None = None) -> RunResult:
+        progress: bool | Callable[[float, float], Any] | None = None,
+        overrides: Mapping[str, str] | None = None) -> RunResult:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle.
 
     Parameters
@@ -71,6 +72,13 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         none; ``None``: a bar when standard error is a terminal; a callable:
         ``progress(t_s, limit_s)`` every 600 CCS cycles (an exception it raises, e.g.
         KeyboardInterrupt, stops the run and is raised again).
+    overrides
+        Dotted scenario keys set on top of the scenario file (or of calm water), each value
+        TOML text (``{"ocean.current_kn": "[0.5, 0.0]", "receiver.fix": '"gps"',
+        "sensors.depth.wild_probability": "0.01", "sensors.depth.wild_ft": "330"}``; a value
+        that is not TOML is taken as text): ``ufss run --set KEY=VALUE``. The result is
+        checked like a scenario file (an unknown key is refused by name). ``fix`` and
+        ``current``, when given, still win.
 
     Returns
     -------
@@ -113,7 +121,9 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         d = _core.run_mission(str(path), vehicle, int(seed), fix, cur,
                               None if duration is None else float(duration),
                               scenario=None if scenario is None else str(scenario),
-                              progress=callback)
+                              progress=callback,
+                              overrides=None if not overrides else
+                              [(str(k), str(v)) for k, v in overrides.items()])
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
     except _core.VehicleFileError as exc:

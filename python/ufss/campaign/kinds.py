@@ -47,7 +47,11 @@ class Factor:
         The allowed levels of a ``"choice"`` factor.
     default
         The level used when the campaign does not set the factor (``None``: the factor is
-        required).
+        required, unless ``optional``).
+    optional
+        The factor may be left unset: the configuration then holds ``None`` (a null in
+        ``runs.parquet``) and the kind does what it does without it (e.g. keeps the
+        scenario's current).
     """
 
     name: str
@@ -58,6 +62,7 @@ class Factor:
     high: float | None = None
     choices: tuple[str, ...] = ()
     default: Any = None
+    optional: bool = False
 
 
 @dataclass(frozen=True)
@@ -95,12 +100,20 @@ class RunKind(Protocol):
         ``config`` holds one validated level per factor (SI numbers). Raises
         :class:`ufss.errors.UfssError` for a configuration that cannot run; any other
         exception is a failure of the run, recorded by the engine with its message.
+
+        A kind that can save the run's telemetry also takes a keyword ``telemetry`` (a
+        ``pathlib.Path`` to write one Parquet file to); the engine passes it only when the
+        campaign asks for telemetry (``ufss campaign --telemetry``).
         """
         ...
 
     def replay(self, config: Mapping[str, Any], seed: int) -> list[str]:
         """The ``ufss ...`` argument vector that reproduces this run bit for bit."""
         ...
+
+    # Optional: ``check(configs: Sequence[Mapping[str, Any]]) -> None``, called with every
+    # configuration when the campaign file is read (``ufss check --campaign``): raises
+    # UfssError for what would fail every run (a missing file, factors that need each other).
 
 
 #: Every run kind, by name. Kinds add themselves with :func:`register` when their module is

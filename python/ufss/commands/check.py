@@ -1,6 +1,7 @@
-"""``ufss check MISSION [--scenario S] [--json]``: validate a mission control table file
+"""``ufss check MISSION [--scenario S] [--json]`` or ``ufss check --campaign F``: validate a mission control table file
 (``missions/*.toml``, or a shipped mission name) and, with ``--scenario``, a scenario file
-(``scenarios/*.toml``, or a shipped scenario name) against it.
+(``scenarios/*.toml``, or a shipped scenario name) against it; or a campaign file (``campaigns/*.toml``, or a shipped campaign name; see
+docs/campaigns.md).
 
 Every problem is reported, one per line, as ``file:line: key: what is wrong; what is allowed``
 and the command exits with status 2; a valid file prints its headline numbers, and what is
@@ -76,6 +77,27 @@ def check_scenario(path: str, mission: str | None = None) -> dict[str, Any]:
         raise UfssError(str(exc)) from None
 
 
+def check_campaign(path: str, as_json: bool) -> int:
+    """Validate a campaign file and print what it expands to (exit status 0 when valid)."""
+    from ..campaign.spec import load_campaign
+
+    c = load_campaign(path)
+    summary = {"name": c.name, "kind": c.kind.name, "design": c.design, "seed": c.seed,
+               "configurations": len(c.configs), "seeds": c.seeds, "runs": c.runs,
+               "factors": list(c.set_factors), "spec_sha256": c.spec_sha256}
+    if as_json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f"{path}: valid campaign \"{c.name}\" ({c.kind.name} runs)")
+    if c.description:
+        print(f"  {c.description}")
+    print(f"  design           {c.design}: {len(c.configs)} configurations x {c.seeds} "
+          f"seeds = {c.runs} runs")
+    print(f"  factors set      {', '.join(c.set_factors) or 'none (the defaults)'}")
+    print(f"  campaign seed    {c.seed}")
+    return 0
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``check`` sub-command.
 
@@ -85,9 +107,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         The top-level parser's sub-parsers.
     """
     p = subparsers.add_parser("check", help="validate a mission control table file")
-    p.add_argument("mission", type=name("a mission file or name"),
+    p.add_argument("mission", type=name("a mission file or name"), nargs="?", default=None,
                    help="mission TOML file, or a shipped mission name: "
                    f"{data.help_names('missions')}")
+    p.add_argument("--campaign", type=name("a campaign file or name"), default=None,
+                   help="validate a campaign file instead (or shipped campaign name: "
+                        f"{data.help_names('campaigns')}): its factors, levels, "
+                        "distributions and the missions, scenarios and vehicles it names")
     p.add_argument("--scenario", type=name("a scenario file or name"), default=None,
                    help="also validate this scenario file (or shipped scenario name: "
                         f"{data.help_names('scenarios')}) against the mission")
@@ -108,6 +134,13 @@ def run(args: argparse.Namespace) -> int:
     int
         Exit status (0: valid).
     """
+    if args.campaign is not None:
+        if args.mission is not None or args.scenario is not None:
+            raise UfssError("--campaign: give a campaign alone (its missions and scenarios "
+                            "are checked with it)")
+        return check_campaign(args.campaign, args.json)
+    if args.mission is None:
+        raise UfssError("give a mission file or name, or --campaign FILE")
     s = check_mission(args.mission)
     sc = None if args.scenario is None else check_scenario(args.scenario, args.mission)
     if args.json:

@@ -1,5 +1,5 @@
 """``ufss run MISSION [--scenario S] [--vehicle V] [--controller classical] [--seed N]
-[--fix omega|gps] [--current N,E] [--out DIR]``: fly a mission file with the flight CCS on the
+[--fix omega|gps] [--current N,E] [--set KEY=VALUE ...] [--out DIR]``: fly a mission file with the flight CCS on the
 6-DOF vehicle (software in the loop), in the world of a scenario file (current, receiver,
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
 an MCAP file and an HTML report. A progress bar on standard error (a terminal) for runs over
@@ -102,12 +102,12 @@ def check_current(vehicle: str, current: tuple[float, float] | None,
 
 def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
             current: tuple[float, float] | None, out: Path, scenario: str | None = None,
-            controller: str = "classical") -> int:
+            controller: str = "classical", overrides: dict[str, str] | None = None) -> int:
     """Fly, write and print (shared by ``run`` and ``demo``); a progress bar on standard
     error when it is a terminal and the run takes over 2 s."""
     t0 = time.perf_counter()
     res = fly(mission, vehicle=vehicle, seed=seed, fix=fix, current=current, scenario=scenario,
-              controller=controller)
+              controller=controller, overrides=overrides)
     wall = time.perf_counter() - t0
     files = write_outputs(res, out, wall)
     for label, value in summary_rows(res, wall):
@@ -146,9 +146,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="uniform current NORTH,EAST, each with its unit (kn, m/s, ft/s; e.g. "
                         "0.1kn,0.2kn), slower than the vehicle's cruise speed; default the "
                         "scenario's, else 0kn,0kn")
+    p.add_argument("--set", type=set_key, action="append", default=None, metavar="KEY=VALUE",
+                   dest="overrides",
+                   help="set a dotted scenario key on top of the scenario (repeatable), e.g. "
+                        "--set ocean.current_kn=[0.5,0] --set sensors.depth.wild_probability=0.01; "
+                        "the value is TOML (text without quotes is taken as text); keys as in "
+                        "scenario files (docs/ccs.md)")
     p.add_argument("--out", type=path("an output directory"), default=None,
                    help="output directory; default out/run-<mission>-seed<N>")
     p.set_defaults(func=main)
+
+
+def set_key(text: str) -> tuple[str, str]:
+    """``KEY=VALUE`` for ``--set``: a dotted scenario key and a TOML value (an argparse
+    ``type=``)."""
+    key, eq, value = text.partition("=")
+    if not eq or not key.strip() or not value.strip():
+        raise argparse.ArgumentTypeError(f'"{text}" is not KEY=VALUE; give a dotted scenario key '
+                                         "and a value, e.g. ocean.current_kn=[0.5,0]")
+    return key.strip(), value.strip()
 
 
 def main(args: argparse.Namespace) -> int:
@@ -167,5 +183,6 @@ def main(args: argparse.Namespace) -> int:
     current = args.current
     check_current(args.vehicle, current, args.scenario)
     out = args.out or Path("out") / f"run-{Path(args.mission).stem}-seed{args.seed}"
+    overrides = dict(args.overrides) if args.overrides else None
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
-                   args.controller)
+                   args.controller, overrides)
