@@ -126,8 +126,8 @@ def test_factorial_expansion_counts_and_order(tmp_path: Path) -> None:
 def test_latin_hypercube_puts_one_point_in_every_stratum(tmp_path: Path) -> None:
     n = 50
     c = load_campaign(spec(f'kind = "mission"\ndesign = "lhs"\nsize = {n}\nseed = 5\n'
-                           '[factors]\ncurrent_speed = {{ uniform = ["0kn", "1kn"] }}\n'
-                           'noise_scale = {{ normal = [1.0, 0.3], low = 0.5, high = 1.5 }}\n'
+                           '[factors]\ncurrent_speed = { uniform = ["0kn", "1kn"] }\n'
+                           'noise_scale = { normal = [1.0, 0.3], low = 0.5, high = 1.5 }\n'
                            'fix = ["omega", "gps"]\n', tmp_path))
     speed = np.array([cfg["current_speed"] for cfg in c.configs]) / (1.0 * ufss.units.KN)
     assert sorted(np.floor(speed * n).astype(int)) == list(range(n))
@@ -229,8 +229,10 @@ def test_replay_commands_reproduce_the_runs_bit_for_bit(tmp_path: Path) -> None:
         out = tmp_path / f"replay{i}"
         assert cli.main(argv[1:] + ["--out", str(out)]) == 0
         s = json.loads((out / "summary.json").read_text())
-        for k in ("final_position_error_m", "max_depth_m", "dr_error_percent_max",
-                  "mission_time_s", "distance_run_m", "waypoints_captured"):
+        assert s["final_position_error_m"] == row["nav_error_final_m"]
+        for k in ("max_depth_m", "dr_error_percent_max", "dr_error_percent_mean",
+                  "mission_time_s", "distance_run_m", "waypoints_captured",
+                  "final_distance_to_recovery_m", "fixes_accepted"):
             assert s[k] == row[k], k
         assert s["seed"] == row["seed"] and s["fix"] == row["fix"]
 

@@ -409,7 +409,7 @@ def _sampler(f: Factor, v: Any, key: str, base: Path, fail: Any) -> Any:
     if f.type == "integer":
         raise fail(key, "an integer factor takes uniform or choice")
     mean = level(f, args[0], f"{key}.normal[1]", base, fail)
-    sd_f = Factor(f.name, f.type, f.help, f.dimension, 0.0, None)
+    sd_f = Factor(f.name, f.type, f.help, f.dimension)
     sd = level(sd_f, args[1], f"{key}.normal[2]", base, fail)
     if not sd > 0:
         raise fail(f"{key}.normal[2]", f"the standard deviation {sd:g} is not positive")
