@@ -94,6 +94,7 @@ def base_args(command: str, out: Path, log: str) -> list[str]:
         "demo": o,
         "run": [SURVEY, *o],
         "check": [SURVEY],
+        "campaign": ["qualification", "--limit", "1", *o],
         "trim": ["ufss"],
         "linearize": ["ufss"],
         "maneuver": ["ufss", "pitch-step", "--duration", "20s"],

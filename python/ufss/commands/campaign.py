@@ -26,13 +26,20 @@ from .options import name, number, path
 MAX_WORKERS = 1024
 
 
-def dask_address(text: str) -> str:
-    """``--dask``: ``local`` or a scheduler address (``tcp://host:8786``, ``host:8786``)."""
+def dask_address(text: str | None) -> str | None:
+    """``--dask``: ``local`` or a scheduler address (``tcp://host:8786``, ``host:8786``).
+
+    Raises
+    ------
+    UfssError
+        Naming ``--dask``.
+    """
+    if text is None:
+        return None
     t = text.strip()
     if t == "local" or (":" in t and not any(c.isspace() for c in t) and len(t) > 2):
         return t
-    raise argparse.ArgumentTypeError(f'"{text}" is not local or a scheduler address '
-                                     "(tcp://host:8786)")
+    raise UfssError(f'--dask: "{text}" is not local or a scheduler address (tcp://host:8786)')
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -55,7 +62,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    default=None,
                    help=f"local threads, or LocalCluster workers with --dask local (1 to "
                         f"{MAX_WORKERS}); default the number of cores ({os.cpu_count()})")
-    p.add_argument("--dask", type=dask_address, default=None, metavar="local|ADDRESS",
+    p.add_argument("--dask", type=name("local or a scheduler address"), default=None,
+                   metavar="local|ADDRESS",
                    help="run on dask.distributed: local (a LocalCluster) or a scheduler "
                         "address; default the local threads (no Dask needed)")
     p.add_argument("--limit", type=number(int, "a run count", 1, 2**32 - 1), default=None,
@@ -88,15 +96,16 @@ def main(args: argparse.Namespace) -> int:
     from ..campaign.engine import progress_bar, run_campaign
     from ..campaign.spec import load_campaign
 
+    dask = dask_address(args.dask)
     c = load_campaign(args.spec)
     out = args.out or Path("out") / f"campaign-{c.name}"
-    if args.dask is not None and args.dask != "local" and args.workers is not None:
+    if dask is not None and dask != "local" and args.workers is not None:
         raise UfssError("--workers: a remote Dask cluster has its own workers; give "
                         "--workers only with --dask local or without --dask")
     observer, close = progress_bar(args.progress)
     t0 = time.perf_counter()
     try:
-        runs = run_campaign(c, out, workers=args.workers, dask=args.dask, limit=args.limit,
+        runs = run_campaign(c, out, workers=args.workers, dask=dask, limit=args.limit,
                             telemetry=args.telemetry, progress=observer)
     finally:
         close()

@@ -30,7 +30,7 @@ from ..io import staged_output
 from ..run import CONTROLLERS, FIXES, RunResult, run as fly
 from ..telemetry import file_frame, summary_document, summary_rows
 from ..units import format_quantity, parse_quantity
-from .options import SEED_MAX, name, number, path
+from .options import SEED_MAX, assignment, name, number, path
 
 
 def write_outputs(res: RunResult, out: Path, wall_s: float) -> list[Path]:
@@ -146,7 +146,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="uniform current NORTH,EAST, each with its unit (kn, m/s, ft/s; e.g. "
                         "0.1kn,0.2kn), slower than the vehicle's cruise speed; default the "
                         "scenario's, else 0kn,0kn")
-    p.add_argument("--set", type=set_key, action="append", default=None, metavar="KEY=VALUE",
+    p.add_argument("--set", type=assignment("a scenario key", "ocean.current_kn=[0.5,0]"),
+                   action="append", default=None, metavar="KEY=VALUE",
                    dest="overrides",
                    help="set a dotted scenario key on top of the scenario (repeatable), e.g. "
                         "--set ocean.current_kn=[0.5,0] --set sensors.depth.wild_probability=0.01; "
@@ -156,15 +157,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="output directory; default out/run-<mission>-seed<N>")
     p.set_defaults(func=main)
 
-
-def set_key(text: str) -> tuple[str, str]:
-    """``KEY=VALUE`` for ``--set``: a dotted scenario key and a TOML value (an argparse
-    ``type=``)."""
-    key, eq, value = text.partition("=")
-    if not eq or not key.strip() or not value.strip():
-        raise argparse.ArgumentTypeError(f'"{text}" is not KEY=VALUE; give a dotted scenario key '
-                                         "and a value, e.g. ocean.current_kn=[0.5,0]")
-    return key.strip(), value.strip()
 
 
 def main(args: argparse.Namespace) -> int:
@@ -183,6 +175,11 @@ def main(args: argparse.Namespace) -> int:
     current = args.current
     check_current(args.vehicle, current, args.scenario)
     out = args.out or Path("out") / f"run-{Path(args.mission).stem}-seed{args.seed}"
-    overrides = dict(args.overrides) if args.overrides else None
+    overrides = None
+    if args.overrides:
+        empty = [k for k, v in args.overrides if v is None]
+        if empty:
+            raise UfssError(f"--set {empty[0]}=: give a value (TOML: 0.5, [0.1,0.2], \"gps\")")
+        overrides = dict(args.overrides)
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
                    args.controller, overrides)
