@@ -24,23 +24,24 @@ import numpy as np
 
 from ..errors import UfssError
 from ..run import CONTROLLERS, FIXES
-from ..units import FT, KN
+from ..units import DEG, FT, KN
 from .kinds import Factor, Figure, register
 
 __all__ = ["MissionKind", "MISSION", "CHANNELS", "success"]
 
 #: The analog channels a campaign can make noisier or wild (the scenario's ``[sensors.*]``
 #: tables): name -> (dimension of its wild-point size, the scenario key's unit suffix, the
-#: factor from SI to that unit).
+#: SI value of that unit: the size is written as SI / unit, which gives back the level as
+#: written, ``30deg`` -> ``wild_deg=30.0``).
 CHANNELS: dict[str, tuple[str | None, str, float]] = {
-    "speed": ("speed", "kn", 1.0 / KN),
-    "heading": ("angle", "deg", 180.0 / math.pi),
-    "depth": ("length", "ft", 1.0 / FT),
-    "pitch": ("angle", "deg", 180.0 / math.pi),
-    "roll": ("angle", "deg", 180.0 / math.pi),
-    "roll_rate": ("rate", "deg_s", 180.0 / math.pi),
-    "pitch_rate": ("rate", "deg_s", 180.0 / math.pi),
-    "yaw_rate": ("rate", "deg_s", 180.0 / math.pi),
+    "speed": ("speed", "kn", KN),
+    "heading": ("angle", "deg", DEG),
+    "depth": ("length", "ft", FT),
+    "pitch": ("angle", "deg", DEG),
+    "roll": ("angle", "deg", DEG),
+    "roll_rate": ("rate", "deg_s", DEG),
+    "pitch_rate": ("rate", "deg_s", DEG),
+    "yaw_rate": ("rate", "deg_s", DEG),
     "battery": (None, "frac", 1.0),
 }
 
@@ -102,6 +103,7 @@ _FIGURES = (
     Figure("dr_error_percent_max", "largest dead-reckoning drift, % of distance run"),
     Figure("dr_error_percent_mean", "mean dead-reckoning drift, % of distance run"),
     Figure("fixes_accepted", "position fixes accepted", "int"),
+    Figure("popup_timeouts", "pop-ups that timed out without an accepted fix", "int"),
     Figure("fixes_rejected", "position fixes rejected", "int"),
     Figure("acoustic_sent", "acoustic commands sent", "int"),
     Figure("acoustic_acted", "acoustic commands acted on", "int"),
@@ -118,6 +120,17 @@ def success(summary: Mapping[str, Any]) -> bool:
 def _num(x: float) -> str:
     """A double as TOML text that reads back to the same double."""
     return repr(float(x))
+
+
+def _in_unit(si: float, unit: float) -> str:
+    """``si`` in a unit (``unit`` its SI value) as the shortest decimal that gives ``si``
+    back when multiplied by ``unit`` (as the scenario parser does): ``30deg`` stays 30."""
+    v = si / unit
+    for digits in (15, 16, 17):
+        r = float(f"{v:.{digits}g}")
+        if r * unit == si:
+            return repr(r)
+    return repr(v)
 
 
 class MissionKind:
@@ -173,7 +186,7 @@ class MissionKind:
                     out[f"sensors.{ch}.{what}"] = _num(v)
             size = config.get(f"{ch}_wild_size")
             if size is not None:
-                out[f"sensors.{ch}.wild_{unit}"] = _num(size * k)
+                out[f"sensors.{ch}.wild_{unit}"] = _in_unit(size, k)
         return out
 
     def current(self, config: Mapping[str, Any]) -> tuple[float, float] | None:
@@ -203,6 +216,7 @@ class MissionKind:
         out["depth_overshoot_m"] = float(np.nanmax(depth) - np.nanmax(depth_cmd))
         out["nav_error_final_m"] = s["final_position_error_m"]
         out["nav_error_max_m"] = float(np.nanmax(pos_err))
+        out["popup_timeouts"] = sum(e["kind"] == "popup_timeout" for e in res.events)
         if telemetry is not None:
             tmp = telemetry.with_name(telemetry.name + ".tmp")
             file_frame(res).to_parquet(tmp, engine="pyarrow", index=False)
