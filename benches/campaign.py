@@ -24,10 +24,20 @@ from ufss.campaign import engine, load_kinds
 from ufss.campaign.spec import load_campaign
 
 
+CPU: dict[str, float] = {}
+
+
+def cpu_s() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
 def timed(c, out: Path, **kw) -> tuple[float, object]:
+    """Wall time of a campaign run into a fresh folder; its process CPU time in CPU[out]."""
     shutil.rmtree(out, ignore_errors=True)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), cpu_s()
     runs = engine.run_campaign(c, out, **kw)
+    CPU[out.name] = cpu_s() - c0
     return time.perf_counter() - t0, runs
 
 
@@ -117,6 +127,8 @@ def main() -> None:
         ("1 local thread", f"{rate1:.2f} runs/s"),
         ("2 local threads", f"{rate2:.2f} runs/s"),
         ("scaling efficiency 1 -> 2 threads", f"{100 * eff:.0f} %"),
+        ("CPU time per run, 1 / 2 threads (no contention: equal)",
+         f"{1e3 * CPU['w1'] / a.runs:.0f} / {1e3 * CPU['w2'] / a.runs:.0f} ms"),
         ("2-worker Dask LocalCluster (start excluded)", f"{rated:.2f} runs/s"),
         ("LocalCluster start-up", f"{start:.1f} s"),
         ("mean run cost (1 thread, sum of wall_s / runs)", f"{1e3 * run_cost:.1f} ms"),
