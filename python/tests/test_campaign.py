@@ -243,13 +243,15 @@ def test_campaign_command_writes_the_dataset_and_resumes(tmp_path: Path,
     p = spec(MISSION, tmp_path)
     out = tmp_path / "cli"
     assert cli.main(["campaign", str(p), "--out", str(out), "--limit", "2", "--workers",
-                     "2", "--no-report"]) == 0
+                     "2", "--no-report", "--telemetry"]) == 0
     assert "2 of 8 runs finished, 0 failed" in capsys.readouterr().out
     assert cli.main(["check", "--campaign", str(p)]) == 0
     assert "4 configurations x 2 seeds = 8 runs" in capsys.readouterr().out
     df = pd.read_parquet(out / "runs.parquet")
     assert list(df.columns[:4]) == ["run", "kind", "seed", "mission"]
     assert list(df["run"]) == [0, 1]
+    tel = pd.read_parquet(out / "telemetry" / "run-000001.parquet")
+    assert len(tel) == df["mission_time_s"][1] + 1 and "depth_ft" in tel
 
 
 def test_the_shipped_qualification_campaign_reads() -> None:

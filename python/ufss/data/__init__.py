@@ -1,9 +1,9 @@
 """The files shipped with the package, and the one rule for naming them.
 
-Vehicles, identifier models, missions, scenarios and example logs live inside the package
+Vehicles, identifier models, missions, scenarios, example logs and campaigns live inside the package
 (``ufss/data/<kind>/<name>.<ext>``, read through :mod:`importlib.resources`), so an installed
-wheel has them wherever it runs; the top-level ``vehicles/``, ``models/``, ``missions/`` and
-``scenarios/`` of a source checkout are links to these folders. Wherever a command or a Python
+wheel has them wherever it runs; the top-level ``vehicles/``, ``models/``, ``missions/``,
+``scenarios/`` and ``campaigns/`` of a source checkout are links to these folders. Wherever a command or a Python
 function asks for one of these files it takes either a path or a shipped name:
 
 - an existing file at the path given is used as it is;
