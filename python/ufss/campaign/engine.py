@@ -346,6 +346,7 @@ def _run_dask(kind: str, todo: list[tuple[int, dict[str, Any], int]], address: s
                 data = fut.result()
                 with pa.ipc.open_stream(data) as r:
                     stored(r.read_all())
+                fut.release()  # stored: a worker lost later need not recompute it
         except KeyboardInterrupt:
             client.cancel(futures)
             raise
