@@ -56,6 +56,8 @@ def kind(action: argparse.Action) -> str:
         return "path"
     if name.startswith("assignment."):
         return "assignment"
+    if name.startswith("perturbation."):
+        return "perturbation"
     if t is not None and getattr(t, "__name__", "") == "parse_current":
         return "quantity_pair"
     return f"unknown ({t!r})"
@@ -77,6 +79,12 @@ def values(action: argparse.Action) -> list[str]:
         return ["", " ", "x", "=x", " =x"]
     if k == "path":
         return ["", " ", SURVEY]  # an existing file is no output directory
+    if k == "perturbation":
+        return [*HOSTILE, " ", ",", "Mq=1.1", "damping.linear[4]", "damping.linear[4]=0",
+                "damping.linear[4]=-1", "damping.linear[4]=nan", "damping.linear[4]=1kg",
+                "mass=5", "mass=5furlong", "mass=infkg", "buoyancy=1e300lbf",
+                "damping.linear[4]=1.1,damping.linear[4]=1.2",
+                "elevators.deflection_effectiveness=9", "mass=-4000kg"]
     return list(HOSTILE)
 
 

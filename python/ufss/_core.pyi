@@ -13,7 +13,8 @@ __all__ = [
     "KalmanFilter", "CovarianceError", "MAX_STATES", "wordlength_ill_conditioned",
     "wordlength_long_run", "ident_identify", "ident_fig10", "ident_simulate", "ident_study",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
-    "MissionFileError", "run_mission", "mix_fins", "RICCATI_MAX_STATES", "RICCATI_MAX_INPUTS",
+    "MissionFileError", "run_mission", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
+    "RICCATI_MAX_INPUTS",
     "RiccatiError", "riccati",
 ]
 
@@ -174,6 +175,9 @@ class VehicleModel:
 
     @staticmethod
     def load(name_or_path: str) -> "VehicleModel": ...
+    def perturbed(self, pairs: list[tuple[str, float]]) -> "VehicleModel":
+        """This vehicle with the perturbation (term, value SI) pairs applied and checked again;
+        raises VehicleFileError naming the term or the perturbed key."""
     @property
     def name(self) -> str: ...
     @property
@@ -195,6 +199,10 @@ class VehicleModel:
                     ocean: dict[str, Any] | None = None) -> dict[str, Any]:
         """The seed paper's 5-state depth/pitch model fitted to the 6-DOF response to a
         square-wave elevator: A, B, names, state_units, inputs, fit_percent, outputs, trim."""
+
+def perturbation_terms() -> list[tuple[str, str | None, str]]:
+    """The perturbable vehicle terms: (name, ``ufss.units`` dimension of an offset or None for
+    a scale factor, help), the one table of ``ufss_sim::vehicle::perturb``."""
 
 def mix_fins(rudder: ArrayLike, elevator: ArrayLike, roll: ArrayLike) -> NDArray[np.float64]:
     """Fin deflections (n, 4) (rad: upper, lower rudder, port, starboard elevator) from rudder,
@@ -226,11 +234,13 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
                 current_ne: tuple[float, float] | None = None,
                 duration_limit_s: float | None = None, step_s: float = 0.1,
                 ccs_dt_s: float = 1.0, scenario: str | None = None,
-                progress: Callable[[float, float], Any] | None = None) -> dict[str, Any]:
+                progress: Callable[[float, float], Any] | None = None,
+                perturb: list[tuple[str, float]] | None = None) -> dict[str, Any]:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle (GIL released), in the
     world of the scenario file (current, receiver, sensor faults, acoustic commands); ``fix``
     and ``current_ne`` override the scenario's. ``progress(t_s, limit_s)`` is called every 600
-    cycles; an exception it raises stops the run and is raised again. Returns names, units
+    cycles; an exception it raises stops the run and is raised again. ``perturb``: (term, value
+    SI) pairs perturbing the vehicle (:func:`perturbation_terms`). Returns names, units
     (SI), data (N x columns, one row per CCS cycle), events (list of dicts: t_s, kind, index,
     detail), summary (dict), mission and scenario (names), fix (receiver name),
     current_ne_m_s, waypoints (list of dicts). Raises MissionFileError (mission or scenario

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 import sys
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -41,7 +41,8 @@ FIXES: tuple[str, ...] = ("omega", "gps")
 def run(mission: str | Path, vehicle: str | None = None, controller: str = "classical",
         seed: int = 0, fix: str | None = None, current: tuple[float, float] | None = None,
         duration: float | None = None, scenario: str | Path | None = None,
-        progress: bool | Callable[[float, float], Any] | None = None) -> RunResult:
+        progress: bool | Callable[[float, float], Any] | None = None,
+        perturb: str | Mapping[str, float | str] | None = None) -> RunResult:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle.
 
     Parameters
@@ -71,6 +72,10 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         none; ``None``: a bar when standard error is a terminal; a callable:
         ``progress(t_s, limit_s)`` every 600 CCS cycles (an exception it raises, e.g.
         KeyboardInterrupt, stops the run and is raised again).
+    perturb
+        Vehicle perturbation (:func:`ufss.vehicle.perturbation`): scale factors on named
+        hydrodynamic terms and mass/buoyancy offsets, e.g. ``{"damping.linear[4]": 1.1,
+        "mass": "5kg"}`` or ``"damping.linear[4]=1.1,mass=5kg"``; ``None``: none.
 
     Returns
     -------
@@ -80,8 +85,11 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     ------
     UfssError
         Bad mission or scenario file (file:line: key) or name, vehicle, seed, controller,
-        fix or current.
+        fix, current or perturbation.
     """
+    from .vehicle import perturbation
+
+    perturb_si = perturbation(perturb)
     vehicle = "ufss" if vehicle is None else str(vehicle)
     if controller not in CONTROLLERS:
         raise UfssError(f"controller {controller!r}: allowed: {', '.join(CONTROLLERS)}")
@@ -113,7 +121,8 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         d = _core.run_mission(str(path), vehicle, int(seed), fix, cur,
                               None if duration is None else float(duration),
                               scenario=None if scenario is None else str(scenario),
-                              progress=callback)
+                              progress=callback,
+                              perturb=list(perturb_si.items()) or None)
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
     except _core.VehicleFileError as exc:
@@ -141,6 +150,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         controller=controller,
         scenario=str(d["scenario"]),
         current=(float(cne[0]), float(cne[1])),
+        perturbation=perturb_si,
     )
 
 

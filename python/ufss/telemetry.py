@@ -308,6 +308,9 @@ class RunResult:
         Scenario name (``"calm"`` without a scenario file).
     current : tuple of float
         Uniform current flown in, north and east (m/s).
+    perturbation : dict of str to float
+        The vehicle perturbation flown (term -> SI value, :func:`ufss.vehicle.perturbation`);
+        empty: the vehicle as its file says.
     """
 
     time: NDArray[np.float64]
@@ -323,6 +326,7 @@ class RunResult:
     controller: str = "classical"
     scenario: str = "calm"
     current: tuple[float, float] = (0.0, 0.0)
+    perturbation: dict[str, float] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> NDArray[np.float64]:
         return self.signals[name]
@@ -453,7 +457,8 @@ def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
 
 def summary_document(res: RunResult, wall_s: float) -> dict[str, Any]:
     """The contents of ``summary.json``: what was flown (mission, scenario, vehicle, seed,
-    fix receiver, controller), the wall time, then the run's summary.
+    fix receiver, controller, the vehicle perturbation when there is one), the wall time,
+    then the run's summary.
 
     Parameters
     ----------
@@ -466,8 +471,9 @@ def summary_document(res: RunResult, wall_s: float) -> dict[str, Any]:
     -------
     dict
     """
+    perturbed = {"perturbation": dict(res.perturbation)} if res.perturbation else {}
     return {"mission": res.mission, "scenario": res.scenario, "vehicle": res.vehicle,
-            "seed": res.seed, "fix": res.fix, "controller": res.controller,
+            **perturbed, "seed": res.seed, "fix": res.fix, "controller": res.controller,
             "wall_time_s": wall_s, **res.summary}
 
 

@@ -35,6 +35,9 @@ __all__ = [
     "parse_quantity",
     "STATE_NAMES",
     "INPUT_NAMES",
+    "PERTURBATION_TERMS",
+    "perturbation",
+    "perturbation_text",
 ]
 
 #: State names of the 12-state model, in order.
@@ -48,6 +51,97 @@ INPUT_NAMES: tuple[str, ...] = (
 STATE_UNITS: tuple[str, ...] = (
     "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s",
 )
+
+#: The perturbable vehicle terms, name -> (dimension of an offset, ``None`` for a scale
+#: factor; help): the Rust table ``ufss_sim::vehicle::perturb::TERMS``, read once.
+PERTURBATION_TERMS: dict[str, tuple[str | None, str]] = {
+    n: (dim, text) for n, dim, text in _core.perturbation_terms()
+}
+_PERTURBATION_UNIT = {"mass": "kg", "force": "N"}
+
+
+def perturbation(spec: str | Mapping[str, float | str] | None) -> dict[str, float]:
+    """Read a vehicle perturbation: scale factors on named hydrodynamic terms, mass and
+    buoyancy offsets (``docs/vehicle-models.md``, "Perturbations").
+
+    Parameters
+    ----------
+    spec
+        ``"damping.linear[4]=1.1,elevators.deflection_effectiveness=0.9,mass=5kg,buoyancy=-2lbf"``
+        or the same as a mapping (``{"damping.linear[4]": 1.1, "mass": "5kg"}``). A scale is a
+        bare number > 0 (1: unchanged); an offset carries its unit (``kg``, ``lb`` for
+        ``mass``; ``N``, ``lbf`` for ``buoyancy``), or is a number in SI in a mapping. Names:
+        :data:`PERTURBATION_TERMS`. ``None`` or empty: no perturbation.
+
+    Returns
+    -------
+    dict
+        Term -> value (SI), in the table's order.
+
+    Raises
+    ------
+    UfssError
+        One line naming the term and what is allowed.
+    """
+    if spec is None:
+        return {}
+    items: list[tuple[str, float | str]]
+    if isinstance(spec, str):
+        items = []
+        for part in (p.strip() for p in spec.split(",")):
+            if not part:
+                continue
+            key, eq, text = part.partition("=")
+            if not eq or not key.strip() or not text.strip():
+                raise UfssError(f'perturbation: "{part}" is not TERM=VALUE; e.g. '
+                                "damping.linear[4]=1.1,mass=5kg")
+            items.append((key.strip(), text.strip()))
+    elif isinstance(spec, Mapping):
+        items = [(str(k), v) for k, v in spec.items()]
+    else:
+        raise UfssError(f"perturbation {spec!r}: give a mapping term -> value or "
+                        '"TERM=VALUE,..." text')
+    out: dict[str, float] = {}
+    for key, value in items:
+        if key not in PERTURBATION_TERMS:
+            raise UfssError(f"perturbation: unknown term {key!r}; allowed: "
+                            f"{', '.join(PERTURBATION_TERMS)}")
+        if key in out:
+            raise UfssError(f"perturbation: {key!r} is given twice; give each term once")
+        out[key] = _perturbation_value(key, value)
+    return {k: out[k] for k in PERTURBATION_TERMS if k in out}
+
+
+def _perturbation_value(key: str, value: float | str) -> float:
+    """One term's value in SI: a scale factor > 0, or an offset with its unit."""
+    dim = PERTURBATION_TERMS[key][0]
+    if dim is not None:
+        try:
+            return parse_quantity(value, dim, _PERTURBATION_UNIT.get(dim))
+        except UfssError as exc:
+            raise UfssError(f"perturbation: {key}: {exc}") from None
+    if isinstance(value, bool):
+        raise UfssError(f"perturbation: {key}: {value!r} is not a scale factor")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise UfssError(f"perturbation: {key}: {value!r} is not a scale factor; a scale is a "
+                        "bare number > 0, e.g. 1.1") from None
+    if not (np.isfinite(v) and v > 0):
+        raise UfssError(f"perturbation: {key}: scale {value!r} is not allowed; a scale factor "
+                        "is finite and > 0 (1: unchanged)")
+    return v
+
+
+def perturbation_text(p: Mapping[str, float]) -> str:
+    """``TERM=VALUE,...`` that :func:`perturbation` reads back to exactly ``p`` (SI values,
+    shortest round-trip digits, offsets with their SI unit); empty for no perturbation."""
+    parts = []
+    for k, v in p.items():
+        dim = PERTURBATION_TERMS[k][0]
+        parts.append(f"{k}={float(v)!r}{_PERTURBATION_UNIT[dim] if dim else ''}")
+    return ",".join(parts)
+
 
 @dataclass(frozen=True)
 class Trim:
@@ -234,30 +328,52 @@ class Vehicle:
     ``docs/vehicle-ufss.md`` and ``docs/vehicle-models.md``.
     """
 
-    def __init__(self, model: "_core.VehicleModel", spec: str | None = None) -> None:
+    def __init__(self, model: "_core.VehicleModel", spec: str | None = None,
+                 perturb: Mapping[str, float] | None = None) -> None:
         self._m = model
         self._spec = spec
+        self._perturb = dict(perturb or {})
 
-    def __reduce__(self) -> tuple[Any, tuple[str]]:
-        # Pickled by the name or path it was loaded from (for process pools and Dask).
+    def __reduce__(self) -> tuple[Any, tuple[str, dict[str, float]]]:
+        # Pickled by the name or path it was loaded from and its perturbation (for process
+        # pools and Dask).
         if self._spec is None:
             raise TypeError("a Vehicle not made by Vehicle.load cannot be pickled")
-        return (Vehicle.load, (self._spec,))
+        return (Vehicle.load, (self._spec, self._perturb))
 
     @classmethod
-    def load(cls, name_or_path: str) -> "Vehicle":
+    def load(cls, name_or_path: str,
+             perturb: str | Mapping[str, float | str] | None = None) -> "Vehicle":
         """Load a vehicle from a TOML file, or by shipped name (``"ufss"``, ``"remus100"``,
         ``"npsauv"``: :func:`ufss.data.names` ``("vehicles")``) when no such file exists.
+
+        Parameters
+        ----------
+        name_or_path
+            File or shipped name.
+        perturb
+            A perturbation (:func:`perturbation`): scale factors on named terms, mass and
+            buoyancy offsets; ``None``: the vehicle as its file says.
 
         Raises
         ------
         UfssError
-            Naming the file, the key and the allowed range when the file is refused.
+            Naming the file, the key and the allowed range when the file is refused, or the
+            term when the perturbation is (the perturbed vehicle is checked again as a file).
         """
+        p = perturbation(perturb)
         try:
-            return cls(_core.VehicleModel.load(str(name_or_path)), str(name_or_path))
+            m = _core.VehicleModel.load(str(name_or_path))
+            if p:
+                m = m.perturbed(list(p.items()))
+            return cls(m, str(name_or_path), p)
         except _core.VehicleFileError as exc:
             raise UfssError(str(exc)) from None
+
+    @property
+    def perturbation(self) -> dict[str, float]:
+        """The perturbation applied (term -> SI value; empty: none)."""
+        return dict(self._perturb)
 
     @property
     def name(self) -> str:

@@ -1,6 +1,6 @@
 //! Binding of the software-in-the-loop run (seed paper, Fig. 2; `ufss_sim::sil`):
 //! `ufss._core.run_mission(mission, vehicle, seed, fix, current_ne, duration_limit_s, step_s,
-//! ccs_dt_s, scenario, progress) -> dict`. Converts and delegates; the run itself is released
+//! ccs_dt_s, scenario, progress, perturb) -> dict`. Converts and delegates; the run itself is released
 //! from the GIL, which is taken back only to call the progress callback.
 
 use crate::mission::MissionFileError;
@@ -21,12 +21,14 @@ use ufss_sim::vehicle::load_vehicle;
 /// acoustic commands; none: calm water, OMEGA). `fix` ("omega", the paper's receiver, or
 /// "gps") and `current_ne` (m/s) override the scenario's when given. `progress(t_s, limit_s)`
 /// is called every 600 cycles; an exception it raises (KeyboardInterrupt) stops the run and
-/// is raised again. Returns a dict with
+/// is raised again. `perturb` ((term, value) pairs in SI, `ufss_sim::vehicle::perturb`)
+/// perturbs the vehicle; none: the vehicle as its file says. Returns a dict with
 /// "names", "units", "data" (rows by CCS cycle), "events" (list of dicts), "summary" (dict),
 /// "mission" (name) and "waypoints" (list of dicts: name, lat_deg, lon_deg, depth_m).
 #[pyfunction]
 #[pyo3(signature = (mission, vehicle, seed=0, fix=None, current_ne=None,
-    duration_limit_s=None, step_s=0.1, ccs_dt_s=1.0, scenario=None, progress=None))]
+    duration_limit_s=None, step_s=0.1, ccs_dt_s=1.0, scenario=None, progress=None,
+    perturb=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_mission<'py>(
     py: Python<'py>,
@@ -40,10 +42,12 @@ fn run_mission<'py>(
     ccs_dt_s: f64,
     scenario: Option<&str>,
     progress: Option<Py<PyAny>>,
+    perturb: Option<Vec<(String, f64)>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m =
         load_mission(Path::new(mission)).map_err(|e| MissionFileError::new_err(e.to_string()))?;
     let v = load_vehicle(vehicle).map_err(|e| VehicleFileError::new_err(e.to_string()))?;
+    let v = crate::vehicle::perturbed(v, perturb)?;
     let mut o = SilOptions {
         seed,
         duration_limit_s,

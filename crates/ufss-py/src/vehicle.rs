@@ -9,12 +9,13 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use ufss_flight::autopilot::FinMixer;
+use ufss_sim::vehicle::perturb::{TermKind, TERMS};
 use ufss_sim::vehicle::sensors::{FixSpec, SensorConfig};
 use ufss_sim::vehicle::sim::NSIG;
 use ufss_sim::vehicle::trim::{INPUT_NAMES, NU};
 use ufss_sim::vehicle::{
     linearize, load_vehicle, maneuvers, reduced, simulate_open_loop_sensed, trim_level, Dynamics,
-    Initial, Ocean, Trim, VehicleParams, NX, SIGNALS, STATE_NAMES,
+    Initial, Ocean, Perturbation, Trim, VehicleParams, NX, SIGNALS, STATE_NAMES,
 };
 
 create_exception!(
@@ -205,6 +206,37 @@ fn trim_dict<'py>(py: Python<'py>, t: &Trim) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// `vehicle` with the perturbation `pairs` ((term, value) in SI; see
+/// `ufss_sim::vehicle::perturb`) applied; `None` or empty: unchanged. A refusal is a
+/// `VehicleFileError` naming the term or the perturbed key.
+pub(crate) fn perturbed(
+    vehicle: VehicleParams,
+    pairs: Option<Vec<(String, f64)>>,
+) -> PyResult<VehicleParams> {
+    let Some(pairs) = pairs else {
+        return Ok(vehicle);
+    };
+    Perturbation::new(&pairs)
+        .and_then(|p| p.apply(&vehicle))
+        .map_err(|e| VehicleFileError::new_err(e.to_string()))
+}
+
+/// The perturbable terms of a vehicle, one tuple each: (name, dimension or None for a
+/// scale factor, help).
+#[pyfunction]
+fn perturbation_terms() -> Vec<(&'static str, Option<&'static str>, &'static str)> {
+    TERMS
+        .iter()
+        .map(|t| {
+            let dim = match t.kind {
+                TermKind::Scale => None,
+                TermKind::Offset(d) => Some(d),
+            };
+            (t.name, dim, t.help)
+        })
+        .collect()
+}
+
 fn grid(rows: &[Vec<f64>]) -> Array2<f64> {
     let n = rows.len();
     let m = rows.first().map_or(0, |r| r.len());
@@ -235,6 +267,12 @@ impl PyVehicle {
         load_vehicle(name_or_path)
             .map(|p| Self { p })
             .map_err(|e| VehicleFileError::new_err(e.to_string()))
+    }
+
+    /// This vehicle with the perturbation `pairs` ((term, value), SI) applied and checked
+    /// again; see `ufss_sim::vehicle::perturb`.
+    fn perturbed(&self, pairs: Vec<(String, f64)>) -> PyResult<Self> {
+        perturbed(self.p.clone(), Some(pairs)).map(|p| Self { p })
     }
 
     /// Vehicle name.
@@ -564,6 +602,7 @@ fn mix_fins<'py>(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyVehicle>()?;
     m.add_function(wrap_pyfunction!(mix_fins, m)?)?;
+    m.add_function(wrap_pyfunction!(perturbation_terms, m)?)?;
     m.add("VehicleFileError", m.py().get_type::<VehicleFileError>())?;
     Ok(())
 }

@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 from typing import Any, Callable
 
-__all__ = ["number", "name", "path", "assignment", "SEED_MAX"]
+__all__ = ["number", "name", "path", "assignment", "perturbation", "SEED_MAX"]
 
 #: Largest seed (the native generators take a 64-bit unsigned seed).
 SEED_MAX = 2**64 - 1
@@ -105,6 +105,31 @@ def assignment(what: str, example: str) -> Callable[[str], tuple[str, str | None
             raise argparse.ArgumentTypeError(f'"{text}" is not NAME=VALUE; {what} is NAME=VALUE, '
                                              f"e.g. {example}")
         return key.strip(), value.strip() or None
+
+    parse.__name__ = what
+    return parse
+
+
+def perturbation(what: str = "a vehicle perturbation") -> Callable[[str], dict[str, float]]:
+    """An argparse ``type=`` for a vehicle perturbation ``TERM=VALUE,...``
+    (``damping.linear[4]=1.1,mass=5kg,buoyancy=-2lbf``; :func:`ufss.vehicle.perturbation`).
+
+    Returns term -> SI value; refuses an unknown term, a scale that is not a number > 0, an
+    offset without its unit, in one line.
+    """
+
+    def parse(text: str) -> dict[str, float]:
+        from ..errors import UfssError
+        from ..vehicle import perturbation as read
+
+        try:
+            p = read(text)
+        except UfssError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        if not p:
+            raise argparse.ArgumentTypeError(f"empty; give {what} TERM=VALUE,..., e.g. "
+                                             "damping.linear[4]=1.1,mass=5kg")
+        return p
 
     parse.__name__ = what
     return parse

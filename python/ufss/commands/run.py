@@ -1,5 +1,5 @@
-"""``ufss run MISSION [--scenario S] [--vehicle V] [--controller classical] [--seed N]
-[--fix omega|gps] [--current N,E] [--out DIR]``: fly a mission file with the flight CCS on the
+"""``ufss run MISSION [--scenario S] [--vehicle V] [--perturb TERM=VALUE,...]
+[--controller classical] [--seed N] [--fix omega|gps] [--current N,E] [--out DIR]``: fly a mission file with the flight CCS on the
 6-DOF vehicle (software in the loop), in the world of a scenario file (current, receiver,
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
 an MCAP file and an HTML report. A progress bar on standard error (a terminal) for runs over
@@ -30,7 +30,8 @@ from ..io import staged_output
 from ..run import CONTROLLERS, FIXES, RunResult, run as fly
 from ..telemetry import file_frame, summary_document, summary_rows
 from ..units import format_quantity, parse_quantity
-from .options import SEED_MAX, name, number, path
+from ..vehicle import PERTURBATION_TERMS
+from .options import SEED_MAX, name, number, path, perturbation
 
 
 def write_outputs(res: RunResult, out: Path, wall_s: float) -> list[Path]:
@@ -100,14 +101,32 @@ def check_current(vehicle: str, current: tuple[float, float] | None,
                         "faster: the vehicle could not make way against it")
 
 
+def check_perturbation(vehicle: str, perturb: dict[str, float] | None) -> None:
+    """Refuse, naming ``--perturb``, a perturbation the vehicle cannot take (the perturbed
+    vehicle fails the vehicle file's checks).
+
+    Raises
+    ------
+    UfssError
+        ``--perturb: FILE: perturbed by ...: key: what; allowed``.
+    """
+    from ..vehicle import Vehicle
+
+    if perturb:
+        try:
+            Vehicle.load(vehicle, perturb=perturb)
+        except UfssError as exc:
+            raise UfssError(f"--perturb: {exc}") from None
+
+
 def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
             current: tuple[float, float] | None, out: Path, scenario: str | None = None,
-            controller: str = "classical") -> int:
+            controller: str = "classical", perturb: dict[str, float] | None = None) -> int:
     """Fly, write and print (shared by ``run`` and ``demo``); a progress bar on standard
     error when it is a terminal and the run takes over 2 s."""
     t0 = time.perf_counter()
     res = fly(mission, vehicle=vehicle, seed=seed, fix=fix, current=current, scenario=scenario,
-              controller=controller)
+              controller=controller, perturb=perturb)
     wall = time.perf_counter() - t0
     files = write_outputs(res, out, wall)
     for label, value in summary_rows(res, wall):
@@ -132,6 +151,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--vehicle", type=name("a vehicle name or file"), default="ufss",
                    help="vehicle TOML file, or a shipped vehicle name: "
                         f"{data.help_names('vehicles')}; default ufss")
+    p.add_argument("--perturb", type=perturbation(), default=None,
+                   help="vehicle perturbation TERM=VALUE,...: scale factors (bare numbers > 0) "
+                        "on the vehicle file's hydrodynamic terms and offsets with units, e.g. "
+                        "damping.linear[4]=1.1,elevators.deflection_effectiveness=0.9,mass=5kg,"
+                        "buoyancy=-2lbf; terms: " + ", ".join(PERTURBATION_TERMS)
+                   + " (docs/vehicle-models.md, 'Perturbations'); default none")
     p.add_argument("--controller", choices=CONTROLLERS, default="classical",
                    help="flight controller: the paper's Phase I classical autopilots; default classical")
     p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=0,
@@ -166,6 +191,7 @@ def main(args: argparse.Namespace) -> int:
     """
     current = args.current
     check_current(args.vehicle, current, args.scenario)
+    check_perturbation(args.vehicle, args.perturb)
     out = args.out or Path("out") / f"run-{Path(args.mission).stem}-seed{args.seed}"
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
-                   args.controller)
+                   args.controller, args.perturb)

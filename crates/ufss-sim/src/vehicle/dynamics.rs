@@ -856,7 +856,7 @@ fn reachable(p: &VehicleParams, ballast_kg: f64, trim_m: f64) -> (f64, f64) {
 /// it is enough that the mass stays positive with the tank empty and that `M_A` is positive
 /// semi-definite (the fluid's kinetic energy is never negative; Fossen 2021, Section 6.3).
 /// The corners of the range are inverted as well, to catch ill-conditioning.
-fn check_mass_range(p: &VehicleParams) -> Result<(), ModelError> {
+pub(crate) fn check_mass_range(p: &VehicleParams) -> Result<(), ModelError> {
     let src = p.source.display();
     let nominal = p.file.ballast.as_ref().map_or(0.0, |b| b.nominal_kg);
     if p.mass - nominal <= 0.0 {

@@ -11,6 +11,7 @@ pub mod maneuvers;
 pub mod math;
 pub mod ocean;
 pub mod params;
+pub mod perturb;
 pub mod reduced;
 pub mod sensors;
 pub mod sim;
@@ -20,6 +21,7 @@ pub use actuators::{ActuatorState, Command, Saturation};
 pub use dynamics::{Dynamics, Inputs, State, NX, STATE_NAMES};
 pub use ocean::Ocean;
 pub use params::{VehicleFileError, VehicleParams};
+pub use perturb::{PerturbError, Perturbation};
 pub use sim::{
     simulate_open_loop, simulate_open_loop_sensed, Initial, Record, Schedule, Simulator, SIGNALS,
 };
