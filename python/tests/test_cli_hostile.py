@@ -110,12 +110,14 @@ def base_args(command: str, out: Path, log: str) -> list[str]:
         "identify-study": [*o, "--seeds", "1", "--wild-seeds", "1", "--fig10-seeds", "1",
                            "--hours", "0.02"],
         "wordlength": [*o, "--steps", "20", "--check-every", "10"],
+        "identify-vehicle": ["--duration", "1min"],
     }[command]
 
 
 #: (command, option, value) that are valid and run (exit 0), with why.
 VALID: dict[tuple[str, str, str], str] = {
-    **{(c, "--seed", "0"): "seed 0 is a seed" for c in ("run", "fig10", "wordlength")},
+    **{(c, "--seed", "0"): "seed 0 is a seed"
+       for c in ("run", "fig10", "wordlength", "identify-vehicle")},
     ("identify", "--holdout", "0"): "no held-out tail is allowed",
     ("maneuver", "--rpm", "0"): "0 rpm (coasting) is in the motor's range; rpm has one unit",
     ("maneuver", "--rpm", "0rpm"): "the same with its unit",

@@ -12,6 +12,7 @@ from typing_extensions import Self, disjoint_base
 __all__ = [
     "KalmanFilter", "CovarianceError", "MAX_STATES", "wordlength_ill_conditioned",
     "wordlength_long_run", "ident_identify", "ident_fig10", "ident_simulate", "ident_study",
+    "ident_vehicle",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
     "MissionFileError", "run_mission", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
     "RICCATI_MAX_INPUTS",
@@ -163,6 +164,30 @@ def ident_study(
     output: str = "depth",
     fine_steps: int | None = None,
 ) -> dict[str, Any]: ...
+
+def ident_vehicle(
+    model_path: str,
+    vehicle: str,
+    speed_m_s: float,
+    depth_m: float,
+    parameters: list[str],
+    perturb: list[tuple[str, float]] | None = None,
+    start: str = "zero",
+    prior: str = "truth",
+    duration_s: float = 1200.0,
+    amplitude_deg: float = 2.0,
+    period_s: float = 60.0,
+    seed: int = 0,
+    scheme: str = "batch",
+    gate: bool = True,
+    gate_sigma: float | None = None,
+    step_s: float = 0.05,
+) -> dict[str, Any]:
+    """One identification from the (perturbed) 6-DOF vehicle against the reduced linearization
+    of the vehicle flown (GIL released): parameters, estimate, sigma, truth, nominal,
+    relative_error, error_sigmas, nees, converged_10pct, truth_inside_3sigma, convergence_s,
+    rejected_fraction, outputs, fit_percent, failure. Raises IdentInputError or
+    VehicleFileError."""
 
 # --- Vehicle simulation (crates/ufss-py/src/vehicle.rs) -------------------------------------
 

@@ -480,8 +480,130 @@ fn ident_study<'py>(
     Ok(d)
 }
 
+/// ident_vehicle(model_path, vehicle, speed_m_s, depth_m, parameters, perturb=None,
+/// start="zero", prior="truth", duration_s=1200, amplitude_deg=2, period_s=60, seed=0,
+/// scheme="batch", gate=True, gate_sigma=None, step_s=0.05) -> dict
+///
+/// One identification from the 6-DOF vehicle `vehicle` perturbed by `perturb` ((term, SI
+/// value) pairs), against the reduced linearization of the vehicle flown
+/// (`ufss_sim::ident::vehicle_id`); `gate_sigma` None: the model file's gate; `gate` False:
+/// no gate. GIL released.
+#[pyfunction]
+#[pyo3(signature = (model_path, vehicle, speed_m_s, depth_m, parameters, perturb=None,
+    start="zero", prior="truth", duration_s=1200.0, amplitude_deg=2.0, period_s=60.0, seed=0,
+    scheme="batch", gate=true, gate_sigma=None, step_s=0.05))]
+#[allow(clippy::too_many_arguments)]
+fn ident_vehicle<'py>(
+    py: Python<'py>,
+    model_path: &str,
+    vehicle: &str,
+    speed_m_s: f64,
+    depth_m: f64,
+    parameters: Vec<String>,
+    perturb: Option<Vec<(String, f64)>>,
+    start: &str,
+    prior: &str,
+    duration_s: f64,
+    amplitude_deg: f64,
+    period_s: f64,
+    seed: u64,
+    scheme: &str,
+    gate: bool,
+    gate_sigma: Option<f64>,
+    step_s: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    use ufss_sim::ident::vehicle_id::{identify_vehicle, Prior, Start, VehicleIdOptions};
+    let spec = load_model(model_path)?;
+    let nominal = ufss_sim::vehicle::load_vehicle(vehicle)
+        .map_err(|e| crate::vehicle::VehicleFileError::new_err(e.to_string()))?;
+    let flown = crate::vehicle::perturbed(nominal.clone(), perturb)?;
+    let choice = |what: &str, v: &str, allowed: &[&str]| {
+        if allowed.contains(&v) {
+            Ok(())
+        } else {
+            Err(input_err(format!(
+                "{what} `{v}`: allowed {}",
+                allowed.join(", ")
+            )))
+        }
+    };
+    choice("start", start, &["zero", "nominal"])?;
+    choice("prior", prior, &["truth", "nominal"])?;
+    choice("scheme", scheme, &["batch", "per_measurement"])?;
+    if let Some(g) = gate_sigma {
+        if !(g.is_finite() && g > 0.0) {
+            return Err(input_err("gate_sigma must be finite and > 0, or None"));
+        }
+    }
+    let positive = [
+        ("speed_m_s", speed_m_s),
+        ("duration_s", duration_s),
+        ("amplitude_deg", amplitude_deg),
+        ("period_s", period_s),
+        ("step_s", step_s),
+    ];
+    if let Some((k, v)) = positive.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        return Err(input_err(format!("{k} {v}: must be finite and > 0")));
+    }
+    if !(depth_m.is_finite() && depth_m >= 0.0) {
+        return Err(input_err(format!(
+            "depth_m {depth_m}: must be finite and >= 0"
+        )));
+    }
+    let opt = VehicleIdOptions {
+        speed_m_s,
+        depth_m,
+        parameters,
+        start: if start == "zero" {
+            Start::Zero
+        } else {
+            Start::Nominal
+        },
+        prior: if prior == "truth" {
+            Prior::Truth
+        } else {
+            Prior::Nominal
+        },
+        duration_s,
+        amplitude_deg,
+        period_s,
+        seed,
+        scheme: if scheme == "batch" {
+            Scheme::BatchSequential
+        } else {
+            Scheme::PerMeasurement
+        },
+        gate_sigma: if gate {
+            gate_sigma.or(spec.gate_sigma)
+        } else {
+            None
+        },
+        step_s,
+    };
+    let r = crate::interruptible(py, || identify_vehicle(&spec, &nominal, &flown, &opt))?
+        .map_err(input_err)?;
+    let d = PyDict::new(py);
+    d.set_item("parameters", &r.parameters)?;
+    d.set_item("estimate", r.estimate)?;
+    d.set_item("sigma", r.sigma)?;
+    d.set_item("truth", r.truth)?;
+    d.set_item("nominal", r.nominal)?;
+    d.set_item("relative_error", r.relative_error)?;
+    d.set_item("error_sigmas", r.error_sigmas)?;
+    d.set_item("nees", r.nees)?;
+    d.set_item("converged_10pct", r.converged_10pct)?;
+    d.set_item("truth_inside_3sigma", r.truth_inside_3sigma)?;
+    d.set_item("convergence_s", r.convergence_s)?;
+    d.set_item("rejected_fraction", r.rejected_fraction)?;
+    d.set_item("outputs", &r.outputs)?;
+    d.set_item("fit_percent", r.fit_percent)?;
+    d.set_item("failure", r.failure)?;
+    Ok(d)
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ident_identify, m)?)?;
+    m.add_function(wrap_pyfunction!(ident_vehicle, m)?)?;
     m.add_function(wrap_pyfunction!(ident_fig10, m)?)?;
     m.add_function(wrap_pyfunction!(ident_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(ident_study, m)?)?;

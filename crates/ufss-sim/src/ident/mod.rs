@@ -15,6 +15,7 @@ pub mod reduce;
 pub mod runner;
 pub mod scenarios;
 pub mod simulate;
+pub mod vehicle_id;
 
 pub use csvlog::{from_columns, parse_csv, read_csv, write_csv, Log, LogError};
 pub use dynid::{Covariance, IdConfig, Scalar};
