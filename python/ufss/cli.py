@@ -22,6 +22,7 @@ COMMANDS: tuple[str, ...] = (
     "campaign",                                       # many runs over factors
     "trim", "linearize", "maneuver",                  # the vehicle
     "fig10", "identify", "identify_study",            # Phase II: the identifier
+    "identify_vehicle",                               # one campaign identification
     "wordlength",                                     # the U-D library's word-length study
 )
 

@@ -42,6 +42,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         seed: int = 0, fix: str | None = None, current: tuple[float, float] | None = None,
         duration: float | None = None, scenario: str | Path | None = None,
         progress: bool | Callable[[float, float], Any] | None = None,
+        perturb: str | Mapping[str, float | str] | None = None,
         overrides: Mapping[str, str] | None = None) -> RunResult:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle.
 
@@ -72,6 +73,10 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         none; ``None``: a bar when standard error is a terminal; a callable:
         ``progress(t_s, limit_s)`` every 600 CCS cycles (an exception it raises, e.g.
         KeyboardInterrupt, stops the run and is raised again).
+    perturb
+        Vehicle perturbation (:func:`ufss.vehicle.perturbation`): scale factors on named
+        hydrodynamic terms and mass/buoyancy offsets, e.g. ``{"damping.linear[4]": 1.1,
+        "mass": "5kg"}`` or ``"damping.linear[4]=1.1,mass=5kg"``; ``None``: none.
     overrides
         Dotted scenario keys set on top of the scenario file (or of calm water), each value
         TOML text (``{"ocean.current_kn": "[0.5, 0.0]", "receiver.fix": '"gps"',
@@ -88,8 +93,11 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     ------
     UfssError
         Bad mission or scenario file (file:line: key) or name, vehicle, seed, controller,
-        fix or current.
+        fix, current or perturbation.
     """
+    from .vehicle import perturbation
+
+    perturb_si = perturbation(perturb)
     vehicle = "ufss" if vehicle is None else str(vehicle)
     if controller not in CONTROLLERS:
         raise UfssError(f"controller {controller!r}: allowed: {', '.join(CONTROLLERS)}")
@@ -122,6 +130,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
                               None if duration is None else float(duration),
                               scenario=None if scenario is None else str(scenario),
                               progress=callback,
+                              perturb=list(perturb_si.items()) or None,
                               overrides=None if not overrides else
                               [(str(k), str(v)) for k, v in overrides.items()])
     except _core.MissionFileError as exc:
@@ -151,6 +160,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         controller=controller,
         scenario=str(d["scenario"]),
         current=(float(cne[0]), float(cne[1])),
+        perturbation=perturb_si,
     )
 
 
