@@ -35,6 +35,8 @@ current_direction = "135deg"
 noise_scale = 1.5
 depth_wild_probability = 0.01
 depth_wild_size = "100ft"
+"damping.linear[4]" = 1.05
+mass = "2kg"
 """
 
 
@@ -225,7 +227,7 @@ def test_replay_commands_reproduce_the_runs_bit_for_bit(tmp_path: Path) -> None:
     for i in (1, 2):
         row = runs.iloc[i]
         argv = shlex.split(row["replay"])
-        assert argv[:2] == ["ufss", "run"] and "--set" in argv
+        assert argv[:2] == ["ufss", "run"] and "--set" in argv and "--perturb" in argv
         out = tmp_path / f"replay{i}"
         assert cli.main(argv[1:] + ["--out", str(out)]) == 0
         s = json.loads((out / "summary.json").read_text())
@@ -261,3 +263,5 @@ def test_the_shipped_qualification_campaign_reads() -> None:
     assert speeds.min() >= 0 and speeds.max() <= 1.0 * ufss.units.KN
     assert {cfg["fix"] for cfg in c.configs} == {"omega", "gps"}
     assert "qualification" in ufss.data.names("campaigns")
+    scale = np.array([cfg["elevators.deflection_effectiveness"] for cfg in c.configs])
+    assert scale.min() >= 0.9 and scale.max() <= 1.1 and np.ptp(scale) > 0.19

@@ -32,8 +32,8 @@ from typing import Any, Mapping, Sequence
 from .. import _core
 from ..errors import UfssError
 from ..units import DEG, FT, KN, UNITS
-from ..vehicle import PERTURBATION_TERMS, perturbation_text
-from .kinds import Factor, Figure, register
+from ..vehicle import perturbation_text
+from .kinds import Factor, Figure, perturbation_factors, perturbation_of, register
 
 __all__ = ["IdentifyKind", "KIND", "FACTORS", "FIGURES", "PARAMETER_SETS", "identify",
            "replay_args", "replay_text"]
@@ -45,21 +45,11 @@ PARAMETERS: tuple[str, ...] = tuple(dict.fromkeys(
     p for s in PARAMETER_SETS for p in s.split(",")))
 #: The held-out fits reported, by model output.
 FIT_OUTPUTS: tuple[str, ...] = ("depth", "pitch", "pitch_rate")
-#: Smallest scale factor a campaign may set (a scale is > 0; Factor bounds are inclusive).
-SCALE_MIN = 1e-3
 
 
 def _perturbation_factors() -> dict[str, Factor]:
-    """One factor per perturbable vehicle term: scales default 1, offsets 0 (SI)."""
-    out: dict[str, Factor] = {}
-    for name, (dim, text) in PERTURBATION_TERMS.items():
-        if dim is None:
-            out[name] = Factor(name, "number", f"scale factor on the true vehicle's {text}",
-                               low=SCALE_MIN, high=100.0, default=1.0)
-        else:
-            out[name] = Factor(name, "number", f"offset of the true vehicle: {text}",
-                               dimension=dim, default=0.0)
-    return out
+    """One factor per perturbable vehicle term (:func:`ufss.campaign.kinds.perturbation_factors`)."""
+    return perturbation_factors("true vehicle's")
 
 
 FACTORS: dict[str, Factor] = {
@@ -117,13 +107,8 @@ FIGURES: tuple[Figure, ...] = (
 
 
 def _perturbation(config: Mapping[str, Any]) -> dict[str, float]:
-    """The perturbation a configuration sets (terms away from identity), table order."""
-    out: dict[str, float] = {}
-    for name, (dim, _) in PERTURBATION_TERMS.items():
-        v = float(config.get(name, 0.0 if dim else 1.0))
-        if v != (0.0 if dim else 1.0):
-            out[name] = v
-    return out
+    """The perturbation a configuration sets (:func:`ufss.campaign.kinds.perturbation_of`)."""
+    return perturbation_of(config)
 
 
 def identify(config: Mapping[str, Any], seed: int) -> dict[str, Any]:

@@ -19,7 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Mapping, Protocol, Sequence
 
-__all__ = ["Factor", "Figure", "RunKind", "KINDS", "register"]
+__all__ = ["Factor", "Figure", "RunKind", "KINDS", "register", "perturbation_factors",
+           "perturbation_of", "SCALE_MIN"]
 
 
 @dataclass(frozen=True)
@@ -127,3 +128,37 @@ def register(kind: RunKind) -> RunKind:
         raise ValueError(f"run kind {kind.name!r} registered twice")
     KINDS[kind.name] = kind
     return kind
+
+
+#: Smallest scale factor a campaign may give a perturbable vehicle term.
+SCALE_MIN = 1e-3
+
+
+def perturbation_factors(whose: str = "vehicle's") -> dict[str, Factor]:
+    """One factor per perturbable vehicle term (:data:`ufss.vehicle.PERTURBATION_TERMS`, the
+    Rust table): scale factors default 1, offsets (mass, buoyancy) 0 (SI): shared by the
+    kinds that fly or identify a perturbed vehicle."""
+    from ..vehicle import PERTURBATION_TERMS
+
+    out: dict[str, Factor] = {}
+    for name, (dim, text) in PERTURBATION_TERMS.items():
+        if dim is None:
+            out[name] = Factor(name, "number", f"scale factor on the {whose} {text}",
+                               low=SCALE_MIN, high=100.0, default=1.0)
+        else:
+            out[name] = Factor(name, "number", f"offset of the {whose} {text}",
+                               dimension=dim, default=0.0)
+    return out
+
+
+def perturbation_of(config: Mapping[str, Any]) -> dict[str, float]:
+    """The perturbation a configuration sets: the terms away from identity, in table order
+    (``ufss run --perturb``, ``ufss.run(perturb=...)``)."""
+    from ..vehicle import PERTURBATION_TERMS
+
+    out: dict[str, float] = {}
+    for name, (dim, _) in PERTURBATION_TERMS.items():
+        v = float(config.get(name, 0.0 if dim else 1.0))
+        if v != (0.0 if dim else 1.0):
+            out[name] = v
+    return out

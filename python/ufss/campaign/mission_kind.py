@@ -8,7 +8,9 @@ points and the acoustic loss are dotted scenario keys set with ``--set`` on top 
 scenario file (``receiver.fix``, ``receiver.cep_m``, ``sensors.noise_scale``,
 ``sensors.<channel>.noise_scale | dropout_probability | wild_probability | wild_<unit>``,
 ``acoustic.loss_probability``; see docs/ccs.md); fault schedules and acoustic commands are
-scenario files (``scenario = "faults"``). Numbers are written with Python's shortest
+scenario files (``scenario = "faults"``). The vehicle's perturbation (scale factors on named
+hydrodynamic terms, mass and buoyancy offsets; one factor per term of
+:data:`ufss.vehicle.PERTURBATION_TERMS`) is ``--perturb TERM=VALUE,...``. Numbers are written with Python's shortest
 round-trip ``repr``, which the Rust parser reads back to the same double, so the replay flies
 the same run bit for bit.
 """
@@ -25,7 +27,8 @@ import numpy as np
 from ..errors import UfssError
 from ..run import CONTROLLERS, FIXES
 from ..units import DEG, FT, KN
-from .kinds import Factor, Figure, register
+from ..vehicle import perturbation_text
+from .kinds import Factor, Figure, perturbation_factors, perturbation_of, register
 
 __all__ = ["MissionKind", "MISSION", "CHANNELS", "success"]
 
@@ -79,7 +82,7 @@ def _factors() -> dict[str, Factor]:
             Factor(f"{ch}_wild_size", "number", f"size of a {ch} wild point (sign random)",
                    dimension=dim, optional=True),
         ]
-    return {x.name: x for x in f}
+    return {**{x.name: x for x in f}, **perturbation_factors()}
 
 
 _FIGURES = (
@@ -157,8 +160,8 @@ class MissionKind:
             check_mission(key[0])
             if key[1] is not None:
                 check_scenario(key[1], key[0])
-        for v in {c["vehicle"] for c in configs}:
-            Vehicle.load(v)
+        for v, p in {(c["vehicle"], tuple(perturbation_of(c).items())) for c in configs}:
+            Vehicle.load(v, perturb=dict(p))
         for c in configs:
             if c.get("fix_cep") is not None and c.get("fix") is None:
                 raise UfssError("fix_cep: needs fix (the receiver whose CEP it sets)")
@@ -206,7 +209,7 @@ class MissionKind:
         res = run(config["mission"], vehicle=config["vehicle"],
                   controller=config["controller"], seed=seed, current=self.current(config),
                   scenario=config.get("scenario"), progress=False,
-                  overrides=self.overrides(config))
+                  overrides=self.overrides(config), perturb=perturbation_of(config) or None)
         s = res.summary
         depth = res.signals["depth"]
         depth_cmd = res.signals["depth_cmd"]
@@ -224,10 +227,13 @@ class MissionKind:
         return out
 
     def replay(self, config: Mapping[str, Any], seed: int) -> list[str]:
-        """``ufss run MISSION --vehicle V --controller C --seed N [--scenario S]
+        """``ufss run MISSION --vehicle V --controller C --seed N [--perturb ...] [--scenario S]
         [--current=N,E] [--set KEY=VALUE ...]``."""
         argv = ["ufss", "run", str(config["mission"]), "--vehicle", str(config["vehicle"]),
                 "--controller", str(config["controller"]), "--seed", str(seed)]
+        p = perturbation_of(config)
+        if p:
+            argv += ["--perturb", perturbation_text(p)]
         if config.get("scenario") is not None:
             argv += ["--scenario", str(config["scenario"])]
         cur = self.current(config)
