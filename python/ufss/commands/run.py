@@ -1,5 +1,6 @@
 """``ufss run MISSION [--scenario S] [--vehicle V] [--perturb TERM=VALUE,...]
-[--controller classical] [--seed N] [--fix omega|gps] [--current N,E] [--out DIR]``: fly a mission file with the flight CCS on the
+[--controller classical] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
+[--out DIR]``: fly a mission file with the flight CCS on the
 6-DOF vehicle (software in the loop), in the world of a scenario file (current, receiver,
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
 an MCAP file and an HTML report. A progress bar on standard error (a terminal) for runs over
@@ -31,7 +32,7 @@ from ..run import CONTROLLERS, FIXES, RunResult, run as fly
 from ..telemetry import file_frame, summary_document, summary_rows
 from ..units import format_quantity, parse_quantity
 from ..vehicle import PERTURBATION_TERMS
-from .options import SEED_MAX, name, number, path, perturbation
+from .options import SEED_MAX, assignment, name, number, path, perturbation
 
 
 def write_outputs(res: RunResult, out: Path, wall_s: float) -> list[Path]:
@@ -121,12 +122,13 @@ def check_perturbation(vehicle: str, perturb: dict[str, float] | None) -> None:
 
 def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
             current: tuple[float, float] | None, out: Path, scenario: str | None = None,
-            controller: str = "classical", perturb: dict[str, float] | None = None) -> int:
+            controller: str = "classical", overrides: dict[str, str] | None = None,
+            perturb: dict[str, float] | None = None) -> int:
     """Fly, write and print (shared by ``run`` and ``demo``); a progress bar on standard
     error when it is a terminal and the run takes over 2 s."""
     t0 = time.perf_counter()
     res = fly(mission, vehicle=vehicle, seed=seed, fix=fix, current=current, scenario=scenario,
-              controller=controller, perturb=perturb)
+              controller=controller, overrides=overrides, perturb=perturb)
     wall = time.perf_counter() - t0
     files = write_outputs(res, out, wall)
     for label, value in summary_rows(res, wall):
@@ -171,9 +173,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="uniform current NORTH,EAST, each with its unit (kn, m/s, ft/s; e.g. "
                         "0.1kn,0.2kn), slower than the vehicle's cruise speed; default the "
                         "scenario's, else 0kn,0kn")
+    p.add_argument("--set", type=assignment("a scenario key", "ocean.current_kn=[0.5,0]"),
+                   action="append", default=None, metavar="KEY=VALUE",
+                   dest="overrides",
+                   help="set a dotted scenario key on top of the scenario (repeatable), e.g. "
+                        "--set ocean.current_kn=[0.5,0] --set sensors.depth.wild_probability=0.01; "
+                        "the value is TOML (text without quotes is taken as text); keys as in "
+                        "scenario files (docs/ccs.md)")
     p.add_argument("--out", type=path("an output directory"), default=None,
                    help="output directory; default out/run-<mission>-seed<N>")
     p.set_defaults(func=main)
+
 
 
 def main(args: argparse.Namespace) -> int:
@@ -193,5 +203,11 @@ def main(args: argparse.Namespace) -> int:
     check_current(args.vehicle, current, args.scenario)
     check_perturbation(args.vehicle, args.perturb)
     out = args.out or Path("out") / f"run-{Path(args.mission).stem}-seed{args.seed}"
+    overrides = None
+    if args.overrides:
+        empty = [k for k, v in args.overrides if v is None]
+        if empty:
+            raise UfssError(f"--set {empty[0]}=: give a value (TOML: 0.5, [0.1,0.2], \"gps\")")
+        overrides = dict(args.overrides)
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
-                   args.controller, args.perturb)
+                   args.controller, overrides, args.perturb)
