@@ -260,8 +260,8 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
                 duration_limit_s: float | None = None, step_s: float = 0.1,
                 ccs_dt_s: float = 1.0, scenario: str | None = None,
                 progress: Callable[[float, float], Any] | None = None,
-                perturb: list[tuple[str, float]] | None = None,
-                overrides: list[tuple[str, str]] | None = None) -> dict[str, Any]:
+                overrides: list[tuple[str, str]] | None = None,
+                perturb: list[tuple[str, float]] | None = None) -> dict[str, Any]:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle (GIL released), in the
     world of the scenario file (current, receiver, sensor faults, acoustic commands); ``fix``
     and ``current_ne`` override the scenario's, ``overrides`` (dotted key, TOML value) set

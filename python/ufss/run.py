@@ -42,8 +42,8 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         seed: int = 0, fix: str | None = None, current: tuple[float, float] | None = None,
         duration: float | None = None, scenario: str | Path | None = None,
         progress: bool | Callable[[float, float], Any] | None = None,
-        perturb: str | Mapping[str, float | str] | None = None,
-        overrides: Mapping[str, str] | None = None) -> RunResult:
+        overrides: Mapping[str, str] | None = None,
+        perturb: str | Mapping[str, float | str] | None = None) -> RunResult:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle.
 
     Parameters
@@ -73,10 +73,6 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         none; ``None``: a bar when standard error is a terminal; a callable:
         ``progress(t_s, limit_s)`` every 600 CCS cycles (an exception it raises, e.g.
         KeyboardInterrupt, stops the run and is raised again).
-    perturb
-        Vehicle perturbation (:func:`ufss.vehicle.perturbation`): scale factors on named
-        hydrodynamic terms and mass/buoyancy offsets, e.g. ``{"damping.linear[4]": 1.1,
-        "mass": "5kg"}`` or ``"damping.linear[4]=1.1,mass=5kg"``; ``None``: none.
     overrides
         Dotted scenario keys set on top of the scenario file (or of calm water), each value
         TOML text (``{"ocean.current_kn": "[0.5, 0.0]", "receiver.fix": '"gps"',
@@ -84,6 +80,10 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         that is not TOML is taken as text): ``ufss run --set KEY=VALUE``. The result is
         checked like a scenario file (an unknown key is refused by name). ``fix`` and
         ``current``, when given, still win.
+    perturb
+        Vehicle perturbation (:func:`ufss.vehicle.perturbation`): scale factors on named
+        hydrodynamic terms and mass/buoyancy offsets, e.g. ``{"damping.linear[4]": 1.1,
+        "mass": "5kg"}`` or ``"damping.linear[4]=1.1,mass=5kg"``; ``None``: none.
 
     Returns
     -------
@@ -130,9 +130,9 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
                               None if duration is None else float(duration),
                               scenario=None if scenario is None else str(scenario),
                               progress=callback,
-                              perturb=list(perturb_si.items()) or None,
                               overrides=None if not overrides else
-                              [(str(k), str(v)) for k, v in overrides.items()])
+                              [(str(k), str(v)) for k, v in overrides.items()],
+                              perturb=list(perturb_si.items()) or None)
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
     except _core.VehicleFileError as exc:

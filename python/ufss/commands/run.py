@@ -122,13 +122,13 @@ def check_perturbation(vehicle: str, perturb: dict[str, float] | None) -> None:
 
 def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
             current: tuple[float, float] | None, out: Path, scenario: str | None = None,
-            controller: str = "classical", perturb: dict[str, float] | None = None,
-            overrides: dict[str, str] | None = None) -> int:
+            controller: str = "classical", overrides: dict[str, str] | None = None,
+            perturb: dict[str, float] | None = None) -> int:
     """Fly, write and print (shared by ``run`` and ``demo``); a progress bar on standard
     error when it is a terminal and the run takes over 2 s."""
     t0 = time.perf_counter()
     res = fly(mission, vehicle=vehicle, seed=seed, fix=fix, current=current, scenario=scenario,
-              controller=controller, perturb=perturb, overrides=overrides)
+              controller=controller, overrides=overrides, perturb=perturb)
     wall = time.perf_counter() - t0
     files = write_outputs(res, out, wall)
     for label, value in summary_rows(res, wall):
@@ -210,4 +210,4 @@ def main(args: argparse.Namespace) -> int:
             raise UfssError(f"--set {empty[0]}=: give a value (TOML: 0.5, [0.1,0.2], \"gps\")")
         overrides = dict(args.overrides)
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
-                   args.controller, args.perturb, overrides)
+                   args.controller, overrides, args.perturb)
