@@ -56,6 +56,8 @@ def kind(action: argparse.Action) -> str:
         return "path"
     if name.startswith("assignment."):
         return "assignment"
+    if name.startswith("perturbation."):
+        return "perturbation"
     if t is not None and getattr(t, "__name__", "") == "parse_current":
         return "quantity_pair"
     return f"unknown ({t!r})"
@@ -77,6 +79,12 @@ def values(action: argparse.Action) -> list[str]:
         return ["", " ", "x", "=x", " =x"]
     if k == "path":
         return ["", " ", SURVEY]  # an existing file is no output directory
+    if k == "perturbation":
+        return [*HOSTILE, " ", ",", "Mq=1.1", "damping.linear[4]", "damping.linear[4]=0",
+                "damping.linear[4]=-1", "damping.linear[4]=nan", "damping.linear[4]=1kg",
+                "mass=5", "mass=5furlong", "mass=infkg", "buoyancy=1e300lbf",
+                "damping.linear[4]=1.1,damping.linear[4]=1.2",
+                "elevators.deflection_effectiveness=9", "mass=-4000kg"]
     return list(HOSTILE)
 
 
@@ -94,6 +102,7 @@ def base_args(command: str, out: Path, log: str) -> list[str]:
         "demo": o,
         "run": [SURVEY, *o],
         "check": [SURVEY],
+        "campaign": ["qualification", "--limit", "1", *o],
         "trim": ["ufss"],
         "linearize": ["ufss"],
         "maneuver": ["ufss", "pitch-step", "--duration", "20s"],
@@ -104,13 +113,14 @@ def base_args(command: str, out: Path, log: str) -> list[str]:
         "wordlength": [*o, "--steps", "20", "--check-every", "10"],
         "design": ["ufss_heading", "--controller", "ufss_heading"],
         "schedule": ["ufss_heading", "--controller", "ufss_heading", *o],
+        "identify-vehicle": ["--duration", "1min"],
     }[command]
 
 
 #: (command, option, value) that are valid and run (exit 0), with why.
 VALID: dict[tuple[str, str, str], str] = {
-    **{(c, "--seed", "0"): "seed 0 is a seed" for c in ("run", "fig10", "wordlength",
-                                                          "schedule")},
+    **{(c, "--seed", "0"): "seed 0 is a seed"
+       for c in ("run", "fig10", "wordlength", "schedule", "identify-vehicle")},
     ("schedule", "--random-points", "0"): "the cell centres alone are a certification",
     ("identify", "--holdout", "0"): "no held-out tail is allowed",
     ("maneuver", "--rpm", "0"): "0 rpm (coasting) is in the motor's range; rpm has one unit",

@@ -12,9 +12,11 @@ from typing_extensions import Self, disjoint_base
 __all__ = [
     "KalmanFilter", "CovarianceError", "MAX_STATES", "wordlength_ill_conditioned",
     "wordlength_long_run", "ident_identify", "ident_fig10", "ident_simulate", "ident_study",
+    "ident_vehicle",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
-    "MissionFileError", "run_mission", "mix_fins", "RICCATI_MAX_STATES", "RICCATI_MAX_INPUTS",
-    "RiccatiError", "riccati", "ScheduleError", "controller_design", "GainSchedule",
+    "MissionFileError", "run_mission", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
+    "RICCATI_MAX_INPUTS", "RiccatiError", "riccati", "ScheduleError", "controller_design",
+    "GainSchedule",
 ]
 
 #: An array in the filter's word: float64 for an ``f64`` filter, float32 for an ``f32`` one.
@@ -163,6 +165,30 @@ def ident_study(
     fine_steps: int | None = None,
 ) -> dict[str, Any]: ...
 
+def ident_vehicle(
+    model_path: str,
+    vehicle: str,
+    speed_m_s: float,
+    depth_m: float,
+    parameters: list[str],
+    perturb: list[tuple[str, float]] | None = None,
+    start: str = "zero",
+    prior: str = "truth",
+    duration_s: float = 1200.0,
+    amplitude_deg: float = 2.0,
+    period_s: float = 60.0,
+    seed: int = 0,
+    scheme: str = "batch",
+    gate: bool = True,
+    gate_sigma: float | None = None,
+    step_s: float = 0.05,
+) -> dict[str, Any]:
+    """One identification from the (perturbed) 6-DOF vehicle against the reduced linearization
+    of the vehicle flown (GIL released): parameters, estimate, sigma, truth, nominal,
+    relative_error, error_sigmas, nees, converged_10pct, truth_inside_3sigma, convergence_s,
+    rejected_fraction, outputs, fit_percent, failure. Raises IdentInputError or
+    VehicleFileError."""
+
 # --- Vehicle simulation (crates/ufss-py/src/vehicle.rs) -------------------------------------
 
 class VehicleFileError(ValueError):
@@ -174,6 +200,9 @@ class VehicleModel:
 
     @staticmethod
     def load(name_or_path: str) -> "VehicleModel": ...
+    def perturbed(self, pairs: list[tuple[str, float]]) -> "VehicleModel":
+        """This vehicle with the perturbation (term, value SI) pairs applied and checked again;
+        raises VehicleFileError naming the term or the perturbed key."""
     @property
     def name(self) -> str: ...
     @property
@@ -195,6 +224,10 @@ class VehicleModel:
                     ocean: dict[str, Any] | None = None) -> dict[str, Any]:
         """The seed paper's 5-state depth/pitch model fitted to the 6-DOF response to a
         square-wave elevator: A, B, names, state_units, inputs, fit_percent, outputs, trim."""
+
+def perturbation_terms() -> list[tuple[str, str | None, str]]:
+    """The perturbable vehicle terms: (name, ``ufss.units`` dimension of an offset or None for
+    a scale factor, help), the one table of ``ufss_sim::vehicle::perturb``."""
 
 def mix_fins(rudder: ArrayLike, elevator: ArrayLike, roll: ArrayLike) -> NDArray[np.float64]:
     """Fin deflections (n, 4) (rad: upper, lower rudder, port, starboard elevator) from rudder,
@@ -226,11 +259,15 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
                 current_ne: tuple[float, float] | None = None,
                 duration_limit_s: float | None = None, step_s: float = 0.1,
                 ccs_dt_s: float = 1.0, scenario: str | None = None,
-                progress: Callable[[float, float], Any] | None = None) -> dict[str, Any]:
+                progress: Callable[[float, float], Any] | None = None,
+                overrides: list[tuple[str, str]] | None = None,
+                perturb: list[tuple[str, float]] | None = None) -> dict[str, Any]:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle (GIL released), in the
     world of the scenario file (current, receiver, sensor faults, acoustic commands); ``fix``
-    and ``current_ne`` override the scenario's. ``progress(t_s, limit_s)`` is called every 600
-    cycles; an exception it raises stops the run and is raised again. Returns names, units
+    and ``current_ne`` override the scenario's, ``overrides`` (dotted key, TOML value) set
+    scenario keys on top of it. ``progress(t_s, limit_s)`` is called every 600
+    cycles; an exception it raises stops the run and is raised again. ``perturb``: (term, value
+    SI) pairs perturbing the vehicle (:func:`perturbation_terms`). Returns names, units
     (SI), data (N x columns, one row per CCS cycle), events (list of dicts: t_s, kind, index,
     detail), summary (dict), mission and scenario (names), fix (receiver name),
     current_ne_m_s, waypoints (list of dicts). Raises MissionFileError (mission or scenario

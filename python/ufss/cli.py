@@ -19,8 +19,10 @@ from .errors import UfssError
 #: Sub-command modules, in the order ``ufss --help`` lists them.
 COMMANDS: tuple[str, ...] = (
     "demo", "run", "check",                           # Phase I: the CCS flying the vehicle
+    "campaign",                                       # many runs over factors
     "trim", "linearize", "maneuver",                  # the vehicle
     "fig10", "identify", "identify_study",            # Phase II: the identifier
+    "identify_vehicle",                               # one campaign identification
     "wordlength",                                     # the U-D library's word-length study
     "design", "schedule",                             # Phase II: LQG design and gain schedule
 )
