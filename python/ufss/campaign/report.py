@@ -307,7 +307,7 @@ def _sensitivity(runs: pd.DataFrame, varied: list[str], figs: list[dict[str, Any
             ax.set_xticks(range(len(means)))
             ax.set_xticklabels([str(i)[:14] for i in means.index], rotation=30, ha="right",
                                fontsize=6)
-            ax.set_title(f"{fname} by {c} (spread {s:.2g} sd)", fontsize=8)
+            ax.set_title(f"{fname}\nby {c} (spread {s:.2g} sd)", fontsize=8)
             ax.tick_params(labelsize=7)
         fig.tight_layout()
         parts.append(f'<figure><img alt="main effects" src="{_png(fig)}"><figcaption>'
