@@ -23,6 +23,7 @@ fn six_dof_log(duration_s: f64, amp_deg: f64) -> Log {
         u: vec![Vec::new()],
         z: vec![Vec::new(), Vec::new(), Vec::new()],
         lines: Vec::new(),
+        segment_starts: vec![0],
     };
     let n = duration_s as usize;
     for k in 0..n {

@@ -6,8 +6,13 @@
 //!   the model file (`inputs`, `outputs`) and a unit suffix from [`SUFFIXES`] of the same
 //!   dimension as the model's unit (converted on reading: `depth_m` is accepted for a model in
 //!   ft). A dimensionless signal (unit `1`) is named without suffix.
+//! - Optional `segment`: a whole number per row; where it changes a new segment starts (the
+//!   runner re-initializes the state there and carries the parameters; time restarts are
+//!   allowed at a segment start, times increase within one). Without it the log is one segment.
 //! - Extra columns are ignored. An empty output cell is a missing measurement (not processed);
-//!   an empty time or input cell, a non-numeric cell, NaN or an infinity is an error.
+//!   an empty time or input cell, a non-numeric cell, NaN or an infinity is an error. An output
+//!   whose every cell is empty is simply not measured; every output empty everywhere is an
+//!   error (the runner says so).
 //!
 //! Errors name the file, the line (1-based, the header is line 1), the column (1-based and by
 //! name) and what is allowed.
@@ -78,11 +83,46 @@ pub struct Log {
     pub z: Vec<Vec<f64>>,
     /// Source line of each row (1-based; for data frames the row index + 2).
     pub lines: Vec<usize>,
+    /// First row of each segment, increasing, starting with 0 (empty: one segment).
+    pub segment_starts: Vec<usize>,
+}
+
+impl Log {
+    /// Row ranges of the segments (one covering every row when `segment_starts` is empty).
+    pub fn segments(&self) -> Vec<std::ops::Range<usize>> {
+        let n = self.t.len();
+        let mut starts: Vec<usize> = self.segment_starts.clone();
+        if starts.first() != Some(&0) {
+            starts.insert(0, 0);
+        }
+        starts.retain(|&s| s < n);
+        starts.dedup();
+        let mut out = Vec::with_capacity(starts.len());
+        for (k, &s) in starts.iter().enumerate() {
+            let e = starts.get(k + 1).copied().unwrap_or(n);
+            if s < e {
+                out.push(s..e);
+            }
+        }
+        out
+    }
+}
+
+/// Name of the optional segment-number column.
+pub const SEGMENT_COLUMN: &str = "segment";
+
+fn check_segment_id(v: f64) -> Result<(), String> {
+    if v.is_finite() && v.fract() == 0.0 {
+        Ok(())
+    } else {
+        Err(format!("segment `{v}`: a whole number is required"))
+    }
 }
 
 /// Where each needed signal is found: (column index, factor to model units).
 struct Layout {
     time: usize,
+    segment: Option<usize>,
     inputs: Vec<(usize, f64)>,
     outputs: Vec<(usize, f64)>,
 }
@@ -172,8 +212,10 @@ fn layout(header: &[&str], spec: &ModelSpec, file: &str) -> Result<Layout, LogEr
             }
         }
     }
+    let segment = header.iter().position(|h| *h == SEGMENT_COLUMN);
     Ok(Layout {
         time,
+        segment,
         inputs,
         outputs,
     })
@@ -217,10 +259,15 @@ pub fn parse_csv(text: &str, file: &str, spec: &ModelSpec) -> Result<Log, LogErr
         u: vec![Vec::new(); spec.nu()],
         z: vec![Vec::new(); spec.nz()],
         lines: Vec::new(),
+        segment_starts: vec![0],
     };
-    // Which role each column plays: 0 ignored, 1 time, 2 input k, 3 output k.
+    // Which role each column plays: 0 ignored, 1 time, 2 input k, 3 output k, 4 segment.
     let mut role = vec![(0u8, 0usize, 1.0f64); ncol];
     role[lay.time] = (1, 0, 1.0);
+    if let Some(c) = lay.segment {
+        role[c] = (4, 0, 1.0);
+    }
+    let mut prev_seg: Option<f64> = None;
     for (k, &(c, f)) in lay.inputs.iter().enumerate() {
         role[c] = (2, k, f);
     }
@@ -242,6 +289,7 @@ pub fn parse_csv(text: &str, file: &str, spec: &ModelSpec) -> Result<Log, LogErr
         };
         let mut n = 0usize;
         let mut t = f64::NAN;
+        let mut seg = 0.0;
         for (c, cell) in line.split(',').enumerate() {
             n += 1;
             if c >= ncol {
@@ -280,7 +328,11 @@ pub fn parse_csv(text: &str, file: &str, spec: &ModelSpec) -> Result<Log, LogErr
             match r {
                 1 => t = v,
                 2 => log.u[k].push(v * f),
-                _ => log.z[k].push(v * f),
+                3 => log.z[k].push(v * f),
+                _ => {
+                    check_segment_id(v).map_err(|m| err(c, m))?;
+                    seg = v;
+                }
             }
         }
         if n != ncol {
@@ -291,7 +343,12 @@ pub fn parse_csv(text: &str, file: &str, spec: &ModelSpec) -> Result<Log, LogErr
                 message: format!("{n} cells, the header has {ncol}"),
             });
         }
-        if t <= prev_t {
+        let new_segment = prev_seg.is_some_and(|p| p != seg);
+        if new_segment {
+            log.segment_starts.push(log.t.len());
+        }
+        prev_seg = Some(seg);
+        if t <= prev_t && !new_segment {
             return Err(err(
                 lay.time,
                 format!("time {t} s does not increase (previous row {prev_t} s)"),
@@ -338,11 +395,20 @@ pub fn from_columns(
         message,
     };
     let tcol = &columns[lay.time];
+    let mut segment_starts = vec![0];
     for i in 0..n {
         if !tcol[i].is_finite() {
             return Err(err(i, lay.time, "time must be finite".into()));
         }
-        if i > 0 && tcol[i] <= tcol[i - 1] {
+        let mut new_segment = false;
+        if let Some(c) = lay.segment {
+            check_segment_id(columns[c][i]).map_err(|m| err(i, c, m))?;
+            new_segment = i > 0 && columns[c][i] != columns[c][i - 1];
+            if new_segment {
+                segment_starts.push(i);
+            }
+        }
+        if i > 0 && !new_segment && tcol[i] <= tcol[i - 1] {
             return Err(err(
                 i,
                 lay.time,
@@ -386,6 +452,7 @@ pub fn from_columns(
             .map(|&(c, f)| columns[c].iter().map(|v| v * f).collect())
             .collect(),
         lines: (0..n).map(|i| i + 2).collect(),
+        segment_starts,
     })
 }
 

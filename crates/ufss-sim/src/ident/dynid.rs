@@ -175,7 +175,8 @@ fn build_typed<T, F, const NX: usize, const NP: usize, const N: usize>(
     spec: &ModelSpec,
     cfg: &IdConfig,
     x0: &[f64],
-    make: impl FnOnce([T; N], [T; N]) -> Result<F, ufss_flight::ud::FilterError>,
+    prior: Option<&Prior<'_>>,
+    make: impl FnOnce([T; N], [[T; N]; N]) -> Result<F, ufss_flight::ud::FilterError>,
 ) -> Result<Box<dyn DynIdentifier>, IdentError>
 where
     T: Real,
@@ -193,7 +194,7 @@ where
         if let Some(q) = spec.parameters.get(k) {
             *p = ParameterSpec {
                 entry: q.entry,
-                initial: T::lit(q.initial),
+                initial: T::lit(prior.map_or(q.initial, |pr| pr.estimate[k])),
                 sigma: T::lit(q.sigma),
                 tau_s: T::lit(q.tau_s),
             };
@@ -214,7 +215,22 @@ where
         xv[i] = T::lit(spec.initial_state_sigma[i] * spec.initial_state_sigma[i]);
     }
     let id = Identifier::new(model, params, settings)?;
-    let st = id.init(xs, xv, make)?;
+    let np = spec.np();
+    let st = id.init(xs, xv, |x, var| {
+        // Initial covariance: diagonal (eq. (7)), the parameter block replaced by a carried one.
+        let mut p = [[T::zero(); N]; N];
+        for i in 0..N {
+            p[i][i] = var[i];
+        }
+        if let Some(pr) = prior {
+            for i in 0..np {
+                for j in 0..np {
+                    p[NX + i][NX + j] = T::lit(pr.covariance[i * np + j]);
+                }
+            }
+        }
+        make(x, p)
+    })?;
     Ok(Box::new(Wrap {
         id,
         st,
@@ -229,22 +245,21 @@ fn build_scalar<T: Real, const NX: usize, const NP: usize, const N: usize>(
     spec: &ModelSpec,
     cfg: &IdConfig,
     x0: &[f64],
+    prior: Option<&Prior<'_>>,
 ) -> Result<Box<dyn DynIdentifier>, IdentError> {
     match cfg.covariance {
-        Covariance::Ud => build_typed::<T, UdFilter<T, N>, NX, NP, N>(spec, cfg, x0, |x, v| {
-            UdFilter::from_factors(x, UdFactors::diagonal(v))
-        }),
+        Covariance::Ud => {
+            build_typed::<T, UdFilter<T, N>, NX, NP, N>(spec, cfg, x0, prior, |x, p| {
+                UdFilter::from_factors(x, UdFactors::factorize(&p)?)
+            })
+        }
         Covariance::Conventional | Covariance::Joseph => {
             let form = if cfg.covariance == Covariance::Joseph {
                 CovarianceForm::Joseph
             } else {
                 CovarianceForm::Conventional
             };
-            build_typed::<T, DenseFilter<T, N>, NX, NP, N>(spec, cfg, x0, |x, v| {
-                let mut p = [[T::zero(); N]; N];
-                for i in 0..N {
-                    p[i][i] = v[i];
-                }
+            build_typed::<T, DenseFilter<T, N>, NX, NP, N>(spec, cfg, x0, prior, |x, p| {
                 DenseFilter::new(x, &p, form)
             })
         }
@@ -255,11 +270,23 @@ fn build_sized<const NX: usize, const NP: usize, const N: usize>(
     spec: &ModelSpec,
     cfg: &IdConfig,
     x0: &[f64],
+    prior: Option<&Prior<'_>>,
 ) -> Result<Box<dyn DynIdentifier>, IdentError> {
     match cfg.scalar {
-        Scalar::F64 => build_scalar::<f64, NX, NP, N>(spec, cfg, x0),
-        Scalar::F32 => build_scalar::<f32, NX, NP, N>(spec, cfg, x0),
+        Scalar::F64 => build_scalar::<f64, NX, NP, N>(spec, cfg, x0, prior),
+        Scalar::F32 => build_scalar::<f32, NX, NP, N>(spec, cfg, x0, prior),
     }
+}
+
+/// Parameters carried into a fresh identifier (a new log segment): the estimate becomes
+/// p-bar(t0) and the covariance the initial parameter block of eq. (7), cross terms with the
+/// (re-initialized) state zero.
+#[derive(Clone, Copy, Debug)]
+pub struct Prior<'a> {
+    /// Parameter estimates (np).
+    pub estimate: &'a [f64],
+    /// Parameter covariance (np x np, row-major).
+    pub covariance: &'a [f64],
 }
 
 /// Builds the identifier for a model file at initial state `x0` (length nx). Sizes are
@@ -269,10 +296,30 @@ pub fn build(
     cfg: &IdConfig,
     x0: &[f64],
 ) -> Result<Box<dyn DynIdentifier>, IdentError> {
+    build_with_prior(spec, cfg, x0, None)
+}
+
+/// [`build`] with the parameters' initial values and covariance taken from `prior` instead of
+/// the model file (a new segment of a log carrying what the previous ones taught).
+pub fn build_with_prior(
+    spec: &ModelSpec,
+    cfg: &IdConfig,
+    x0: &[f64],
+    prior: Option<&Prior<'_>>,
+) -> Result<Box<dyn DynIdentifier>, IdentError> {
     let (nx, np) = (spec.nx(), spec.np());
+    if let Some(pr) = prior {
+        if pr.estimate.len() != np || pr.covariance.len() != np * np {
+            return Err(IdentError::Model(
+                "carried prior does not match the parameter count",
+            ));
+        }
+    }
     macro_rules! pick {
         ($(($a:literal, $b:literal, $c:literal)),*) => {
-            $( if nx <= $a && np <= $b { return build_sized::<$a, $b, $c>(spec, cfg, x0); } )*
+            $( if nx <= $a && np <= $b {
+                return build_sized::<$a, $b, $c>(spec, cfg, x0, prior);
+            } )*
         };
     }
     pick!(

@@ -17,7 +17,7 @@ pub mod scenarios;
 pub mod simulate;
 
 pub use csvlog::{from_columns, parse_csv, read_csv, write_csv, Log, LogError};
-pub use dynid::{Covariance, IdConfig, Scalar};
+pub use dynid::{build_with_prior, Covariance, IdConfig, Prior, Scalar};
 pub use excitation::Excitation;
 pub use model_file::{ModelError, ModelSpec};
 pub use runner::{identify, write_history_csv, Fit, History, IdentifyResult, RunOptions, Trim};

@@ -1,12 +1,19 @@
 //! Identification from logged data: a [`Log`] and a [`ModelSpec`] in, estimates, history and
 //! fit metrics out.
 //!
-//! Rows must lie on the fine grid t0 + k Dt (Dt = `batch_s / fine_steps`); gaps (missing grid
-//! points) are propagated without measurements with the last input held; rows off the grid are
-//! refused naming the line. The input of a row is held over the step after it (eq. (3b)).
+//! Rows must lie on the fine grid t0 + k Dt (Dt = `batch_s / fine_steps`, t0 the first time of
+//! their segment); gaps (missing grid points) are propagated without measurements with the last
+//! input held; rows off the grid are refused naming the line. The input of a row is held over
+//! the step after it (eq. (3b)).
+//!
+//! A log made of segments ([`Log::segments`], several logs or pieces of one): at each segment
+//! start the state is re-initialized exactly as at the first row (directly measured states from
+//! that row's measurements, the others zero, variances from `initial_state_sigma`) while the
+//! parameter estimate and its full covariance are carried over ([`build_with_prior`]); the
+//! fit's predictions and simulations never cross a segment boundary.
 
 use super::csvlog::{Log, LogError};
-use super::dynid::{build, Covariance, IdConfig, Scalar};
+use super::dynid::{build, build_with_prior, Covariance, DynIdentifier, IdConfig, Prior, Scalar};
 use super::model_file::ModelSpec;
 use ufss_flight::ident::{Matrix, Scheme};
 
@@ -107,10 +114,27 @@ pub struct IdentifyResult {
     pub failure: Option<(f64, String)>,
 }
 
-fn grid(log: &Log, dt: f64) -> Result<Vec<i64>, LogError> {
-    let t0 = log.t[0];
+/// Fine-step index of each row from the start of its segment, and each row's segment number.
+fn grid(log: &Log, dt: f64) -> Result<(Vec<i64>, Vec<usize>), LogError> {
     let mut g = Vec::with_capacity(log.t.len());
-    for (i, &t) in log.t.iter().enumerate() {
+    let mut seg = vec![0usize; log.t.len()];
+    for (s, range) in log.segments().into_iter().enumerate() {
+        seg[range.clone()].iter_mut().for_each(|v| *v = s);
+        segment_grid(log, range, dt, &mut g)?;
+    }
+    Ok((g, seg))
+}
+
+fn segment_grid(
+    log: &Log,
+    range: std::ops::Range<usize>,
+    dt: f64,
+    g: &mut Vec<i64>,
+) -> Result<(), LogError> {
+    let t0 = log.t[range.start];
+    let first = g.len();
+    for i in range {
+        let t = log.t[i];
         let k = ((t - t0) / dt).round();
         let tol = 1e-6 * dt + 1e-9 * t.abs();
         if (t - t0 - k * dt).abs() > tol {
@@ -125,7 +149,7 @@ fn grid(log: &Log, dt: f64) -> Result<Vec<i64>, LogError> {
             });
         }
         let k = k as i64;
-        if let Some(&prev) = g.last() {
+        if let Some(&prev) = g[first..].last() {
             if k <= prev {
                 return Err(LogError {
                     file: log.file.clone(),
@@ -137,7 +161,40 @@ fn grid(log: &Log, dt: f64) -> Result<Vec<i64>, LogError> {
         }
         g.push(k);
     }
-    Ok(g)
+    Ok(())
+}
+
+/// Initial state at row `i`: directly measured states from that row's measurements.
+fn initial_state(spec: &ModelSpec, z: &[Vec<f64>], i: usize) -> Vec<f64> {
+    let mut x0 = vec![0.0; spec.nx()];
+    for k in 0..spec.nz() {
+        let nonzero: Vec<usize> = (0..spec.nx()).filter(|&j| spec.h[k][j] != 0.0).collect();
+        if nonzero.len() == 1 && !z[k][i].is_nan() {
+            let j = nonzero[0];
+            x0[j] = z[k][i] / spec.h[k][j];
+        }
+    }
+    x0
+}
+
+/// A fresh identifier at row `i` of a new segment, carrying `id`'s parameters.
+fn restart(
+    spec: &ModelSpec,
+    cfg: &IdConfig,
+    id: &dyn DynIdentifier,
+    z: &[Vec<f64>],
+    i: usize,
+) -> Result<Box<dyn DynIdentifier>, ufss_flight::ident::IdentError> {
+    let np = spec.np();
+    let mut est = vec![0.0; np];
+    let mut cov = vec![0.0; np * np];
+    id.estimate(&mut est);
+    id.parameter_covariance(&mut cov);
+    let prior = Prior {
+        estimate: &est,
+        covariance: &cov,
+    };
+    build_with_prior(spec, cfg, &initial_state(spec, z, i), Some(&prior))
 }
 
 fn fit_percent(y: &[f64], yhat: &[f64]) -> Option<f64> {
@@ -178,10 +235,17 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
         return Err(bad("the log has no rows".into()));
     }
     let dt = spec.dt();
-    let g = grid(log, dt)?;
+    let (g, seg) = grid(log, dt)?;
     let n = log.t.len();
     let n_used = ((n as f64) * (1.0 - opt.holdout_fraction)).round().max(1.0) as usize;
-    let (nx, nu, nz, np) = (spec.nx(), spec.nu(), spec.nz(), spec.np());
+    if log.z.iter().all(|c| c[..n_used].iter().all(|v| v.is_nan())) {
+        return Err(bad(format!(
+            "no measurement in the identification part (rows 1 to {n_used}): every output ({}) \
+             is missing there; map at least one output to a column",
+            spec.outputs.join(", ")
+        )));
+    }
+    let (nu, nz, np) = (spec.nu(), spec.nz(), spec.np());
     // Trim removal.
     let mean = |v: &[f64]| {
         let (s, c) = v[..n_used]
@@ -214,14 +278,7 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
         ),
     };
     // Initial state: directly measured states from the first row.
-    let mut x0 = vec![0.0; nx];
-    for i in 0..nz {
-        let nonzero: Vec<usize> = (0..nx).filter(|&j| spec.h[i][j] != 0.0).collect();
-        if nonzero.len() == 1 && !z[i][0].is_nan() {
-            let j = nonzero[0];
-            x0[j] = z[i][0] / spec.h[i][j];
-        }
-    }
+    let x0 = initial_state(spec, &z, 0);
     let ferr = |e: ufss_flight::ident::IdentError| bad(format!("identifier: {e}"));
     let mut id = build(spec, &opt.id, &x0).map_err(ferr)?;
     let mut res = IdentifyResult {
@@ -243,11 +300,21 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
     let mut acc = vec![None; nz];
     let mut est = vec![0.0; np];
     let mut sig = vec![0.0; np];
+    let mut rejected_before = 0u64;
     'rows: for i in 0..n_used {
         if crate::cancel::requested() {
             return Err(bad("interrupted".into()));
         }
-        if i > 0 {
+        if i > 0 && seg[i] != seg[i - 1] {
+            rejected_before += id.rejected();
+            id = match restart(spec, &opt.id, id.as_ref(), &z, i) {
+                Ok(fresh) => fresh,
+                Err(e) => {
+                    res.failure = Some((log.t[i], format!("segment restart: {e}")));
+                    break 'rows;
+                }
+            };
+        } else if i > 0 {
             for (j, c) in u.iter().enumerate() {
                 urow[j] = c[i - 1];
             }
@@ -286,11 +353,18 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
     id.sigma(&mut res.sigma);
     res.covariance = vec![0.0; np * np];
     id.parameter_covariance(&mut res.covariance);
-    res.rejected = id.rejected();
+    res.rejected = rejected_before + id.rejected();
     if res.failure.is_none() {
-        res.fit = fit(spec, log, &g, &u, &z, &x0, &res.estimate, n_used, opt)?;
+        let grid = Grid { g: &g, seg: &seg };
+        res.fit = fit(spec, log, &grid, &u, &z, &res.estimate, n_used, opt)?;
     }
     Ok(res)
+}
+
+/// Fine-step index of each row within its segment, and its segment number.
+struct Grid<'a> {
+    g: &'a [i64],
+    seg: &'a [usize],
 }
 
 /// Fit metrics of the identified model (nominal A, B with the estimates inserted).
@@ -298,10 +372,9 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
 fn fit(
     spec: &ModelSpec,
     log: &Log,
-    g: &[i64],
+    grid: &Grid<'_>,
     u: &[Vec<f64>],
     z: &[Vec<f64>],
-    x0: &[f64],
     estimate: &[f64],
     n_used: usize,
     opt: &RunOptions,
@@ -327,7 +400,9 @@ fn fit(
         covariance: Covariance::Ud,
         ..opt.id
     };
-    let mut kf = build(&hat, &cfg, x0).map_err(|e| bad(format!("fit filter: {e}")))?;
+    let (g, seg) = (grid.g, grid.seg);
+    let mut kf = build(&hat, &cfg, &initial_state(spec, z, 0))
+        .map_err(|e| bad(format!("fit filter: {e}")))?;
     let mut phi = vec![0.0; nx * nx];
     let mut psi = vec![0.0; nx * nx];
     kf.transition(&mut phi, &mut psi);
@@ -358,7 +433,10 @@ fn fit(
     let mut urow = vec![0.0; nu];
     let mut acc = vec![None; nz];
     for i in 0..n {
-        if i > 0 {
+        if i > 0 && seg[i] != seg[i - 1] {
+            kf = build(&hat, &cfg, &initial_state(spec, z, i))
+                .map_err(|e| bad(format!("fit filter: {e}")))?;
+        } else if i > 0 {
             for (j, c) in u.iter().enumerate() {
                 urow[j] = c[i - 1];
             }
@@ -381,13 +459,14 @@ fn fit(
     let mut j = 0usize;
     for i in 0..n {
         let target = g[i] + h_steps;
-        while j < n && g[j] < target {
+        j = j.max(i);
+        while j < n && seg[j] == seg[i] && g[j] < target {
             j += 1;
         }
         if j >= n {
             break;
         }
-        if g[j] != target {
+        if seg[j] != seg[i] || g[j] != target {
             continue;
         }
         let mut x = xs[i * nx..(i + 1) * nx].to_vec();
@@ -411,7 +490,10 @@ fn fit(
         }
         let mut x = xs[start * nx..(start + 1) * nx].to_vec();
         for r in start..end {
-            if r > start {
+            if r > start && seg[r] != seg[r - 1] {
+                // A new segment: the simulation restarts from the filtered state there.
+                x = xs[r * nx..(r + 1) * nx].to_vec();
+            } else if r > start {
                 for (q, c) in u.iter().enumerate() {
                     urow[q] = c[r - 1];
                 }
@@ -424,8 +506,9 @@ fn fit(
             }
         }
     }
+    let h0 = n_used.min(n - 1);
     let first_holdout_pred = (0..n)
-        .find(|&r| r >= n_used && g[r] >= g[n_used.min(n - 1)] + h_steps)
+        .find(|&r| r >= n_used && (seg[r] != seg[h0] || g[r] >= g[h0] + h_steps))
         .unwrap_or(n);
     let mut f = Fit {
         horizon_s: h_steps as f64 * spec.dt(),

@@ -119,6 +119,7 @@ pub fn sim_log(data: &SimData, source: &str) -> Log {
         u: data.u.clone(),
         z: data.z.clone(),
         lines: (0..data.t.len()).map(|i| i + 2).collect(),
+        segment_starts: vec![0],
     }
 }
 
