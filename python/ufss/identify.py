@@ -33,7 +33,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = [
-    "TELEMETRY_COLUMNS", "IdentificationResult", "identify", "model_path", "simulate_log",
+    "IMPORT_OPTIONS", "TELEMETRY_COLUMNS", "IdentificationResult", "identify", "model_path", "simulate_log",
 ]
 
 #: Options :func:`identify` passes to the Rust runner, with their allowed values.
@@ -109,6 +109,9 @@ class IdentificationResult:
         (k-step-ahead, ``fit["horizon_s"]``) and ``fit["simulation"][...]`` (open loop).
     raw
         The dict returned by the native module (history arrays and all).
+    log
+        The :class:`ufss.logs.Log` identified from, when the data went through
+        :func:`ufss.logs.load` (``None`` for data read as given).
     """
 
     names: list[str]
@@ -119,6 +122,7 @@ class IdentificationResult:
     rejected_by_output: dict[str, int]
     fit: dict[str, Any]
     raw: dict[str, Any] = field(repr=False)
+    log: Any = field(default=None, repr=False)
 
     @classmethod
     def _from_raw(cls, raw: dict[str, Any]) -> "IdentificationResult":
@@ -338,12 +342,28 @@ def _data_arg(data: Any) -> tuple[Any, list[str]]:
 
 
 
+#: Keyword arguments of :func:`identify` that bring a log in its own shape onto the model's
+#: grid through :func:`ufss.logs.load` (any of them, or several logs, selects that path).
+IMPORT_OPTIONS: tuple[str, ...] = (
+    "map", "format", "delimiter", "time_unit", "segments", "where", "gap", "tolerance",
+)
+
+
 def identify(
     data: Any,
     model: str | os.PathLike[str],
     *,
     columns: Mapping[str, str | None] | None = None,
     history_csv: str | os.PathLike[str] | None = None,
+    resample: bool = False,
+    map: str | Sequence[str] | None = None,
+    format: Any = None,
+    delimiter: str | None = None,
+    time_unit: str | None = None,
+    segments: Sequence[Any] = (),
+    where: Sequence[str] = (),
+    gap: float | None = None,
+    tolerance: float | None = None,
     **options: Any,
 ) -> IdentificationResult:
     """Identify the model's parameters from logged data.
@@ -364,6 +384,14 @@ def identify(
         sample missing). :data:`TELEMETRY_COLUMNS` maps the telemetry of ``ufss run``.
     history_csv
         Also write the parameter history to this CSV (fast, from Rust).
+    resample, map, format, delimiter, time_unit, segments, where, gap, tolerance
+        Read ``data`` (a path, a shipped name, or a list of them identified together) through
+        :func:`ufss.logs.load`: a column map ``signal=EXPR:unit``, a log-format file, time
+        ranges and conditions, resampling onto the model's grid (inputs held, outputs
+        interpolated), gaps and several logs as segments (state re-initialized at each,
+        parameters carried). Any of them, or a list of logs, selects this path; without them
+        a path is read strictly by the native reader (rows on the fine grid). The
+        :class:`ufss.logs.Log` used is ``result.log``.
     **options
         See :data:`OPTIONS`: ``scheme``, ``covariance``, ``dtype``, ``gate_sigma``,
         ``holdout``, ``horizon_s``, ``trim``.
@@ -384,7 +412,23 @@ def identify(
         allowed = ", ".join(sorted(OPTIONS))
         raise UfssError(f"option(s) {', '.join(sorted(unknown))} not known; allowed: {allowed}")
     mp = model_path(model)
-    if columns:
+    log = None
+    given = {k: v for k, v in dict(map=map, format=format, delimiter=delimiter,
+                                   time_unit=time_unit, gap=gap, tolerance=tolerance).items()
+             if v is not None}
+    if segments:
+        given["segments"] = segments
+    if where:
+        given["where"] = where
+    if resample or given or isinstance(data, (list, tuple)):
+        from . import logs as logs_mod
+
+        if columns:
+            raise UfssError("columns: not with a column map; write it as map=... "
+                            "(e.g. map='elevator=elevator_cmd_deg')")
+        log = logs_mod.load(data, mp, **given)
+        data = log.columns()
+    elif columns:
         data = _with_columns(data, columns)
     arg, skipped = _data_arg(data)
     try:
@@ -402,7 +446,9 @@ def identify(
     if raw["failure"] is not None:
         t, msg = raw["failure"]
         raise UfssError(f"identification failed at t = {t} s: {msg}")
-    return IdentificationResult._from_raw(raw)
+    res = IdentificationResult._from_raw(raw)
+    res.log = log
+    return res
 
 
 def simulate_log(

@@ -1,8 +1,16 @@
-"""``ufss identify LOG.csv --model MODEL.toml [--column NAME=SOURCE ...] [--out DIR]``:
+"""``ufss identify LOG [LOG ...] --model MODEL.toml [--map ...] [--format FILE] [--out DIR]``:
 identification from logged data. LOG and MODEL are files or shipped names (``ufss identify
-example --model ufss_depth`` works out of the box); ``--column`` adds columns the identifier
-recognizes from the log's own (the telemetry of ``ufss run`` / ``ufss demo``:
-``--column elevator_deg=elevator_cmd_deg --column pitch_rate_dps=``).
+example --model ufss_depth`` works out of the box).
+
+Two ways in. Without import options a single CSV log is read strictly by the native reader
+(columns ``t_s`` and ``<signal>_<unit>``, rows on the model's fine grid; ``--column`` copies a
+column under a name it recognizes, kept for old scripts). With any of ``--map``, ``--format``,
+``--delimiter``, ``--time-unit``, ``--segment``, ``--where``, ``--gap``, ``--tolerance``,
+``--resample``, or several logs, the logs go through :func:`ufss.logs.load`: read in their own
+shape (CSV with any delimiter, Parquet, ufss telemetry), mapped with units, split at gaps,
+chosen by time range or condition, resampled onto the grid (inputs held, outputs interpolated),
+and identified together as segments (state re-initialized at each, parameters carried); what
+was done is printed.
 
 Writes ``DIR/estimate.json``, ``DIR/history.csv`` and ``DIR/identify.png`` and prints a short
 table. Outputs are written to a temporary directory and moved into place only when the whole
@@ -16,7 +24,8 @@ from pathlib import Path
 
 from .. import data
 from ..io import staged_output
-from ..units import quantity
+from ..errors import UfssError
+from ..units import UNITS, quantity
 from .options import assignment, name, number, path
 
 
@@ -46,8 +55,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "--column pitch_rate_dps= --trim mean."
         ),
     )
-    p.add_argument("log", type=path("a CSV log or name"),
-                   help=f"CSV log, or a shipped log name: {data.help_names('logs')}")
+    p.add_argument("log", type=path("a log file or name"), nargs="+",
+                   help="log file(s) (CSV, Parquet, ufss telemetry), or shipped log names: "
+                        f"{data.help_names('logs')}; several are identified together")
     p.add_argument("--model", type=name("a model file or name"), required=True,
                    help=f"model TOML file, or a shipped model name: {data.help_names('models')}")
     p.add_argument("--column", action="append", default=[], metavar="NAME=SOURCE",
@@ -55,6 +65,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="add column NAME (e.g. elevator_deg) as a copy of the log's column "
                         "SOURCE; NAME= (empty) adds an output that was not logged (all samples "
                         "missing); repeatable")
+    g = p.add_argument_group("import (through ufss.logs; any of these selects it)")
+    g.add_argument("--map", action="append", default=[], metavar="SIGNAL=EXPR:UNIT,...",
+                   type=name("a column map"),
+                   help="model signal from a column or arithmetic over columns with its unit, "
+                        "e.g. depth=depth_m:m,pitch=pitch_deg:deg,"
+                        "elevator=0.5*(port+stbd):deg; time=COLUMN:UNIT names the time; "
+                        "SIGNAL= marks an output not logged; repeatable")
+    g.add_argument("--format", type=name("a log-format file or name"), default=None,
+                   help="log-format TOML file (time, map, delimiter, segments, where, gap, "
+                        "tolerance), or a shipped name: " + data.help_names("logformats"))
+    g.add_argument("--delimiter", type=name("a delimiter"), default=None,
+                   help="CSV delimiter (one character) or 'whitespace'; default sniffed")
+    g.add_argument("--time-unit", choices=list(UNITS["time"]), default=None,
+                   help="unit of the time column when its name does not say")
+    g.add_argument("--segment", action="append", default=[], metavar="START:END",
+                   type=name("a time range START:END"),
+                   help="identify from this time range only (from each log's first row, "
+                        "with units: 100s:900s, 2min:, :15min); repeatable")
+    g.add_argument("--where", action="append", default=[], metavar="CONDITION",
+                   type=name("a condition"),
+                   help="keep rows where CONDITION holds, e.g. 'rpm > 100', 'depth > 2m' "
+                        "(columns or mapped signals); runs become segments; repeatable")
+    g.add_argument("--gap", type=quantity("time", "a gap", "s", 0.0, 86400.0, low_open=True),
+                   default=None, help="a longer sample interval ends a segment; default 5 "
+                                      "median intervals, at least 2 fine steps")
+    g.add_argument("--tolerance", type=quantity("time", "a tolerance", "s", 0.0, 3600.0,
+                                                low_open=True), default=None,
+                   help="outputs are interpolated at grid times within this of a sample; "
+                        "default half a fine step")
+    g.add_argument("--resample", action="store_true",
+                   help="read through ufss.logs with no other import option")
     p.add_argument("--out", type=path("an output directory"), default=Path("identify_out"),
                    help="output directory; default identify_out")
     p.add_argument("--scheme", choices=["batch", "per_measurement"], default="batch")
@@ -104,18 +145,41 @@ def run(args: argparse.Namespace) -> int:
     elif args.gate is not None:
         opts["gate_sigma"] = args.gate
     columns: dict[str, str | None] = dict(args.column)
+    imp: dict[str, object] = {
+        k: v for k, v in [("map", args.map), ("format", args.format),
+                          ("delimiter", args.delimiter), ("time_unit", args.time_unit),
+                          ("segments", args.segment), ("where", args.where),
+                          ("gap", args.gap), ("tolerance", args.tolerance)] if v
+    }
+    through_logs = bool(imp) or args.resample or len(args.log) > 1
+    if through_logs and columns:
+        raise UfssError("--column is for the strict reader; with import options write it "
+                        "in --map (e.g. --map elevator=elevator_cmd_deg:deg)")
+    data = list(args.log) if through_logs else args.log[0]
     with staged_output(args.out) as tmp:
-        res = identify(args.log, args.model, columns=columns, history_csv=tmp / "history.csv",
-                       **opts)
+        res = identify(data, args.model, columns=columns, history_csv=tmp / "history.csv",
+                       resample=through_logs, **imp, **opts)  # type: ignore[arg-type]
         doc = res.to_json()
-        doc["log"] = str(args.log)
+        doc["log"] = [str(x) for x in args.log] if len(args.log) > 1 else str(args.log[0])
+        if res.log is not None:
+            doc["import"] = {
+                "summary": res.log.summary.splitlines(),
+                "segments": res.log.n_segments,
+                "channels": {c.name: {"unit": c.unit, "role": c.role, "source": c.source}
+                             for c in res.log.channels.values()},
+                "options": {k: (v if isinstance(v, (str, float, int)) else list(v))  # type: ignore[call-overload]
+                            for k, v in imp.items()},
+            }
         doc["model"] = str(args.model)
         doc["options"] = opts
         if columns:
             doc["columns"] = columns
         write_json(tmp / "estimate.json", doc)
         if not args.no_plot:
-            res.plot(path=tmp / "identify.png", title=f"{args.log.name}: parameter estimates")
+            names = ", ".join(Path(x).name for x in args.log)
+            res.plot(path=tmp / "identify.png", title=f"{names}: parameter estimates")
+    if res.log is not None:
+        print(res.log.summary)
     print(f"{'parameter':>10} {'estimate':>12} {'sigma':>12}")
     for n in res.names:
         print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:12.3g}")

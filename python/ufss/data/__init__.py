@@ -41,6 +41,7 @@ KINDS: dict[str, tuple[str, str]] = {
     "missions": (".toml", "mission"),
     "scenarios": (".toml", "scenario"),
     "logs": (".csv", "log"),
+    "logformats": (".toml", "log format"),
 }
 
 
