@@ -5,7 +5,12 @@ then times the whole command in a fresh process (interpreter start, imports, CSV
 identification, fit metrics, history CSV, figure, estimate.json), best and median of N runs.
 Target: <= 1 s. Results go to benches/RESULTS.md, section "Identifier".
 
-Usage: ``.venv/bin/python benches/identify_24h.py [--runs 5] [--no-plot]``
+``--import-rate HZ`` also times the real-log path (issue #12): the same 24 h written as a log in
+its own shape at HZ (10: 864,000 rows) with 0.8-1.2 x jittered times, depth in metres, pitch
+in radians, no pitch-rate channel, read by ``ufss identify --map ...`` (CSV parse, column map,
+resampling onto the 1 s grid, identification, outputs), end to end in a fresh process.
+
+Usage: ``.venv/bin/python benches/identify_24h.py [--runs 5] [--no-plot] [--import-rate 10]``
 """
 
 from __future__ import annotations
@@ -30,6 +35,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--no-plot", action="store_true", help="also time without the figure")
+    ap.add_argument("--import-rate", type=float, default=None,
+                    help="also time a raw log at this rate (Hz) through the import path")
     args = ap.parse_args()
     from ufss.identify import model_path, simulate_log
 
@@ -55,7 +62,42 @@ def main() -> int:
                 f"ufss identify, 86,400 rows, {label}: best {min(times):.3f} s, "
                 f"median {statistics.median(times):.3f} s over {args.runs} runs"
             )
+        if args.import_rate:
+            time_import(model, log, Path(d), args.import_rate, args.runs)
     return 0
+
+
+def time_import(model: Path, log: Path, d: Path, rate: float, runs: int) -> None:
+    """Write the 1 Hz log as a jittered raw log at ``rate`` and time ``ufss identify --map``."""
+    import numpy as np
+    import pandas as pd
+
+    src = pd.read_csv(log)
+    rng = np.random.default_rng(2)
+    dt = (1.0 / rate) * rng.uniform(0.8, 1.2, size=int(len(src) * rate * 1.1))
+    t = np.cumsum(dt)
+    t = t[t <= src["t_s"].iloc[-1]]
+    i = np.searchsorted(src["t_s"].to_numpy(), t, side="right") - 1
+    raw = pd.DataFrame({
+        "time": np.round(t, 3),
+        "elev": src["elevator_deg"].to_numpy()[i],
+        "depth_m": np.interp(t, src["t_s"], src["depth_ft"].fillna(0.0)) * 0.3048,
+        "pitch_rad": np.radians(np.interp(t, src["t_s"], src["pitch_deg"].fillna(0.0))),
+    })
+    path = d / "raw.csv"
+    raw.to_csv(path, index=False, float_format="%.8g")
+    print(f"raw log: {len(raw):,} rows at {rate:g} Hz (jittered), {path.stat().st_size / 1e6:.1f} MB")
+    times = []
+    for k in range(runs):
+        out = d / f"imp{k}"
+        cmd = [sys.executable, "-m", "ufss.cli", "identify", str(path), "--model", str(model),
+               "--map", "time=time:s,elevator=elev:deg,depth=depth_m:m,pitch=pitch_rad:rad",
+               "--no-plot", "--out", str(out)]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        times.append(time.perf_counter() - t0)
+    print(f"ufss identify --map, {len(raw):,} raw rows imported, resampled and identified: "
+          f"best {min(times):.3f} s, median {statistics.median(times):.3f} s over {runs} runs")
 
 
 if __name__ == "__main__":
