@@ -92,7 +92,7 @@ def main() -> int:
     ap.add_argument("--json", type=Path, default=None, help="also write the rows here")
     args = ap.parse_args()
     if not EXAMPLE.exists():
-        print(f"build it first: cargo build --release -p ufss-sim --example depth_control_log")
+        print("build it first: cargo build --release -p ufss-sim --example depth_control_log")
         return 2
     from ufss.identify import identify
 

@@ -22,8 +22,9 @@ def test_names_are_the_shipped_files() -> None:
     assert data.names("missions") == ["survey", "timed"]
     assert data.names("scenarios") == ["demo", "faults"]
     assert data.names("vehicles") == ["npsauv", "remus100", "ufss"]
-    assert data.names("models") == ["ufss_depth", "ufss_depth_vehicle"]
-    assert data.names("logs") == ["example"]
+    assert data.names("models") == ["glider_heading", "ufss_depth", "ufss_depth_vehicle"]
+    assert data.names("logformats") == ["glider_comet", "telemetry"]
+    assert data.names("logs") == ["example", "glider_comet"]
     with pytest.raises(UfssError, match="not a kind of shipped file; allowed: vehicles"):
         data.names("campaign")
 

@@ -289,3 +289,16 @@ def test_cli_identify_with_map_writes_outputs_and_bad_map_writes_nothing(
     assert cli.main(args[:5] + ["time=time/1000:s,elevator=nope:deg", "--out", str(bad)]) == 2
     assert "no column 'nope'" in capsys.readouterr().err
     assert not bad.exists()
+
+
+def test_the_shipped_glider_example() -> None:
+    """The tutorial on real data (docs/identifier.md): the Slocum glider's heading."""
+    res = identify("glider_comet", "glider_heading", format="glider_comet", trim="mean",
+                   gate_sigma=None)
+    assert res.log.n_segments >= 10  # one per dive/climb between surfacings
+    assert np.isnan(res.log.channels["yaw_rate"].values).all()  # not logged by the glider
+    # A stable yaw mode and a fin and a bank that both turn the glider the same way.
+    assert res.estimate["A11"] < 0 and res.estimate["B11"] > 0 and res.estimate["B12"] > 0
+    assert res.fit["prediction"]["holdout"]["heading"] > 0.0
+    assert "provenance" in (Path(logs.__file__).parent / "data" / "logs" /
+                            "glider_comet.LICENSE").read_text()

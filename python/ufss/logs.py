@@ -40,7 +40,7 @@ import csv
 import math
 import os
 import re
-import tomllib
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
@@ -51,6 +51,11 @@ from numpy.typing import NDArray
 from . import data as data_files
 from .errors import UfssError
 from .units import UNITS
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover (the tomli dependency on 3.10)
+    import tomli as tomllib
 
 __all__ = [
     "Channel", "Expression", "Log", "LogFormat", "MapEntry", "ModelSignals", "TIME_COLUMNS",
@@ -79,7 +84,7 @@ def _dimension(unit: str) -> str | None:
 def _factor(unit: str) -> float:
     """SI factor of ``unit`` (1 for dimensionless)."""
     dim = _dimension(unit)
-    return 1.0 if dim in (None, "dimensionless") else UNITS[dim][unit]  # type: ignore[index]
+    return 1.0 if dim is None or dim == "dimensionless" else UNITS[dim][unit]
 
 
 def _suffix_unit(column: str) -> str | None:
@@ -248,7 +253,7 @@ class Expression:
 
         def ev(node: ast.AST) -> Any:
             if isinstance(node, ast.Constant):
-                return float(node.value)
+                return float(node.value)  # type: ignore[arg-type]  # numbers only (checked)
             if isinstance(node, ast.Name):
                 if node.id in self._quantities:
                     raise fail(node, "a quantity with a unit is only compared with a column")
@@ -271,16 +276,16 @@ class Expression:
                     out = f(out, v)
                 return out
             if isinstance(node, ast.Compare):
-                out: Any = True
+                res: Any = True
                 left = node.left
                 for op, right in zip(node.ops, node.comparators):
                     lq = isinstance(left, ast.Name) and left.id in self._quantities
                     rq = isinstance(right, ast.Name) and right.id in self._quantities
                     a = quantity(left, right) if lq else ev(left)
                     b = quantity(right, left) if rq else ev(right)
-                    out = np.logical_and(out, _CMPOPS[type(op)](a, b))
+                    res = np.logical_and(res, _CMPOPS[type(op)](a, b))
                     left = right
-                return out
+                return res
             raise fail(node, "not allowed")  # pragma: no cover (refused at parse)
 
         n = len(next(iter(columns.values()))) if columns else 0
@@ -414,7 +419,9 @@ class MapEntry:
 
 def _split_top(text: str) -> list[str]:
     """Split at commas outside parentheses and backticks."""
-    parts, depth, quoted, cur = [], 0, False, []
+    parts: list[str] = []
+    cur: list[str] = []
+    depth, quoted = 0, False
     for ch in text:
         if ch == "`":
             quoted = not quoted
@@ -855,7 +862,7 @@ def _signal_values(entry: MapEntry, frame: Any, model: ModelSignals, where: str)
         units = {_suffix_unit(n) for n in entry.expression.names}
         unit = units.pop() if len(units) == 1 else None
     want = model.unit(entry.signal)
-    dim = _dimension(want)
+    dim = _dimension(want) or "dimensionless"  # model units were checked by model_signals
     if unit is None:
         if dim != "dimensionless":
             raise UfssError(f"{where}: {entry.text}: no unit; write {entry.text}:UNIT with a "
