@@ -107,8 +107,9 @@ def main() -> int:
             log = tmp / f"log{seed}.csv"
             n_raw = raw_log(tc, seed, log)
             r = identify(log, model, map=MAP, holdout=0.2, **opts)
-            n_meas = sum(int(np.sum(~np.isnan(c.values))) for c in r.log.channels.values()
-                         if c.role == "output")
+            used = int(r.raw["rows_used"])  # rejections are counted on the identification part
+            n_meas = sum(int(np.sum(~np.isnan(c.values[:used])))
+                         for c in r.log.channels.values() if c.role == "output")
             rej = r.rejected / max(n_meas, 1)
             inside = {n: abs(r.estimate[n] - truth[n]) <= 3 * r.sigma[n] for n in truth}
             sim = r.fit["simulation"]["holdout"]

@@ -52,7 +52,7 @@ UNITS: dict[str, dict[str, float]] = {
     "length": {"m": 1.0, "ft": FT, "nmi": NMI},
     "speed": {"m/s": 1.0, "kn": KN, "kt": KN, "ft/s": FT},
     "angle": {"rad": 1.0, "deg": DEG},
-    "time": {"s": 1.0, "min": 60.0, "h": 3600.0},
+    "time": {"ms": 1e-3, "s": 1.0, "min": 60.0, "h": 3600.0},
     "rate": {"rad/s": 1.0, "deg/s": DEG},
     "mass": {"kg": 1.0, "lb": LB},
     "force": {"N": 1.0, "lbf": LBF},
