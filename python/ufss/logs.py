@@ -1142,8 +1142,9 @@ def load(
         for name, src in raw.sources.items():
             found.setdefault(name, src) if src == "not logged" else found.__setitem__(name, src)
         rows = sum(len(x) for x in parts["t"][-len(ranges):])
-        spread = (f"{np.min(iv):.3g}-{np.max(iv):.3g} s (median {med:.3g} s)" if len(iv)
-                  else "one row")
+        lo, hi = (float(np.min(iv)), float(np.max(iv))) if len(iv) else (0.0, 0.0)
+        spread = ("one row" if not len(iv) else f"{lo:.3g} s" if f"{lo:.3g}" == f"{hi:.3g}"
+                  else f"{lo:.3g}-{hi:.3g} s (median {med:.3g} s)")
         lines.append(
             f"{Path(raw.where).name}: {len(raw.t):,} rows at {spread} onto Dt = {spec.dt_s:g} s "
             f"({rows:,} grid rows): inputs held (zero-order), outputs interpolated within "
