@@ -10,6 +10,7 @@ from __future__ import annotations
 from . import data, ud
 from .ud import ConventionalFilter, JosephFilter, UDFilter
 from .identify import IdentificationResult, identify
+from . import logs
 from . import vehicle
 from .vehicle import SimulationResult, Vehicle, simulate
 from .run import RunResult, run
@@ -22,6 +23,7 @@ __all__ = [
     "JosephFilter",
     "identify",
     "IdentificationResult",
+    "logs",
     "vehicle",
     "Vehicle",
     "simulate",
