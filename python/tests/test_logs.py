@@ -170,6 +170,11 @@ def test_minutes_and_datetime_times_and_delimiters(tmp_path: Path) -> None:
     c = logs.load(d3, MODEL, map=MAP.replace("stamp:s", "stamp"))
     np.testing.assert_allclose(c.channels["depth"].values, b.channels["depth"].values,
                                rtol=1e-5, equal_nan=True)
+    iso = tmp_path / "iso.csv"
+    d3.assign(stamp=d3["stamp"].dt.strftime("%Y-%m-%dT%H:%M:%S.%f")).to_csv(iso, index=False)
+    e = logs.load(iso, MODEL, map=MAP.replace("stamp:s", "stamp"))
+    np.testing.assert_allclose(e.channels["depth"].values, c.channels["depth"].values,
+                               rtol=1e-9, equal_nan=True)
 
 
 def test_parquet_round_trip(tmp_path: Path) -> None:

@@ -804,9 +804,20 @@ def _raw_time(frame: Any, entry: MapEntry | None, where: str, time_unit: str | N
         entry = MapEntry("time", parse_expression(f"`{name}`"), None)
     assert entry.expression is not None
     cols = entry.expression.names
+    if len(cols) == 1 and cols[0] in frame.columns and not (
+            pd.api.types.is_numeric_dtype(frame[cols[0]])
+            or pd.api.types.is_datetime64_any_dtype(frame[cols[0]])):
+        try:  # date-time text (ISO 8601 and the like)
+            frame = frame.assign(**{cols[0]: pd.to_datetime(frame[cols[0]], utc=True)})
+        except (ValueError, TypeError):
+            raise UfssError(f"{where}: time column {cols[0]!r} is neither numbers nor date-times"
+                            ) from None
     if len(cols) == 1 and cols[0] in frame.columns and (
             pd.api.types.is_datetime64_any_dtype(frame[cols[0]])):
         t = frame[cols[0]]
+        if t.isna().any():
+            raise UfssError(f"{where}: line {int(np.argmax(t.isna().to_numpy())) + 2}: time is "
+                            "missing")
         return ((t - t.iloc[0]).dt.total_seconds()).to_numpy(dtype=float)
     unit = time_unit or entry.unit or (_suffix_unit(cols[0]) if len(cols) == 1 else None)
     if unit is None and len(cols) == 1 and cols[0] in ("t", "time", "timestamp"):
