@@ -43,7 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """
     p = subparsers.add_parser(
         "identify",
-        help="identify model parameters from a CSV log (batch-sequential U-D EKF)",
+        help="identify model parameters from logs (batch-sequential U-D EKF)",
         description=(
             "Identify the parameters named in MODEL.toml from LOG.csv. Columns: t_s (or "
             "time_s) and <signal>_<unit> for each model input and output, e.g. "
@@ -51,8 +51,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "pitch_rad, pitch_rate_rad_s, ...); a row's inputs are the command at its time, held "
             "until the next row (zero-order hold); extra columns are ignored; an empty output "
             "cell is a missing sample. Rows must lie on the model's fine grid (gaps allowed). "
-            "The telemetry.csv of ufss run / ufss demo: --column elevator_deg=elevator_cmd_deg "
-            "--column pitch_rate_dps= --trim mean."
+            "A log in its own shape (other names, units, delimiter, Parquet, jittered times, "
+            "gaps, several logs): give --map and/or --format (or --resample) and it is read "
+            "through ufss.logs and resampled onto the grid: inputs held (zero-order), outputs "
+            "interpolated near their samples, gaps and conditions splitting it into segments "
+            "(state re-initialized, parameters carried). The telemetry of ufss run / ufss "
+            "demo: --format telemetry --trim mean."
         ),
     )
     p.add_argument("log", type=path("a log file or name"), nargs="+",
