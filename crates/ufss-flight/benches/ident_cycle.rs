@@ -69,6 +69,7 @@ fn identifier() -> (Id, State) {
             fine_steps: 5,
             gate_sigma: Some(4.0),
             scheme: Scheme::BatchSequential,
+            reinit_after: 5,
         },
     )
     .unwrap();

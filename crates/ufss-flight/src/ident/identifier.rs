@@ -43,6 +43,19 @@ pub struct Settings<T> {
     pub gate_sigma: Option<T>,
     /// Batch-sequential (paper) or per-measurement (baseline).
     pub scheme: Scheme,
+    /// Lock-out recovery: after this many consecutive gate rejections of one output, the
+    /// filter re-initializes the measured states from that output (see
+    /// [`Identifier::measure`]); 0 never does. Only acts with a gate. Default in model files:
+    /// [`Settings::DEFAULT_REINIT_AFTER`].
+    pub reinit_after: u32,
+}
+
+impl Settings<f64> {
+    /// The model files' default `reinit_after`: 5 consecutive rejections of one output. With
+    /// the default 4-sigma gate on residuals that match their variance, five in a row happen
+    /// with probability (6.3e-5)^5, so a log the model fits is processed exactly as without
+    /// the monitor.
+    pub const DEFAULT_REINIT_AFTER: u32 = 5;
 }
 
 impl<T: Real> Settings<T> {
@@ -180,8 +193,11 @@ pub struct MeasurementReport<T, const NZ: usize> {
     pub accepted: [Option<bool>; NZ],
     /// Innovations y = z - H x (prior to each scalar update).
     pub y: [T; NZ],
-    /// Innovation variances S.
+    /// Innovation variances S (before any re-initialization).
     pub s: [T; NZ],
+    /// Per output: true when this measurement ended a run of `reinit_after` consecutive
+    /// rejections and re-initialized the measured states (it is then also accepted).
+    pub reinitialized: [bool; NZ],
 }
 
 /// The seed paper's batch-sequential extended Kalman filter for state and parameter
@@ -248,6 +264,8 @@ pub struct IdentifierState<
     folds: u64,
     accepted: u64,
     rejected: u64,
+    run: [u32; NZ],
+    reinits: u64,
 }
 
 /// The state of the paper's identifier on U-D factors (made by [`Identifier::init_ud`]).
@@ -376,6 +394,8 @@ where
             folds: 0,
             accepted: 0,
             rejected: 0,
+            run: [0; NZ],
+            reinits: 0,
         })
     }
 
@@ -560,9 +580,20 @@ where
 
     /// Measurement update of `st` at the current time (Fig. 8): each present output `z[i]` is
     /// processed as a scalar (Bierman's update on U-D factors for the paper's design), after the
-    /// residual test y^2 <= gate^2 S; a rejected scalar changes nothing. delta-x is folded into
-    /// the nominal afterwards; delta-p is held until the batch time. All-or-nothing: `st` is
-    /// unchanged when an error is returned.
+    /// residual test y^2 <= gate^2 S with the full innovation variance S = h P h' + r (P of
+    /// (delta-x, delta-p), so parameter uncertainty propagated into the states widens the
+    /// gate); a rejected scalar changes nothing. delta-x is folded into the nominal afterwards;
+    /// delta-p is held until the batch time. All-or-nothing: `st` is unchanged when an error
+    /// is returned.
+    ///
+    /// Lock-out recovery (not in the paper): when output `i` has been rejected
+    /// `reinit_after` times in a row, the nominal state has drifted away from the data and the
+    /// gate would reject it forever. The measurement that makes the run that long is then
+    /// used to re-initialize the states it measures: the variance of each state j with
+    /// h_ij != 0 is increased by y^2 / (m h_ij^2) (m such states), so S grows by y^2, and the
+    /// scalar is processed without the gate. The parameters, their covariance and the other
+    /// states' variances are kept; the parameters move only through their correlation with
+    /// the re-initialized states, by a gain reduced by S / (S + y^2).
     pub fn measure<F: FoldableFilter<T, N>>(
         &self,
         st: &mut IdentifierState<T, F, NX, NU, NZ, NP, N>,
@@ -580,8 +611,10 @@ where
             accepted: [None; NZ],
             y: [T::zero(); NZ],
             s: [T::zero(); NZ],
+            reinitialized: [false; NZ],
         };
-        let (mut acc, mut rej) = (0u64, 0u64);
+        let mut run = st.run;
+        let (mut acc, mut rej, mut reinits) = (0u64, 0u64, 0u64);
         for i in 0..NZ {
             let Some(zi) = z[i] else { continue };
             let mut hx = T::zero();
@@ -590,10 +623,22 @@ where
                 hx = hx + self.model.h[i][j] * st.x_nom[j];
                 h[j] = self.model.h[i][j];
             }
-            let u = filter.update(zi - hx, &h, self.model.r[i], self.settings.gate_sigma)?;
-            report.accepted[i] = Some(u.accepted);
+            let mut u = filter.update(zi - hx, &h, self.model.r[i], self.settings.gate_sigma)?;
             report.y[i] = u.y;
             report.s[i] = u.s;
+            if !u.accepted {
+                run[i] = run[i].saturating_add(1);
+                if self.settings.reinit_after > 0 && run[i] >= self.settings.reinit_after {
+                    self.inflate_measured(&mut filter, &h, u.y)?;
+                    u = filter.update(zi - hx, &h, self.model.r[i], None)?;
+                    report.reinitialized[i] = true;
+                    reinits += 1;
+                }
+            }
+            if u.accepted {
+                run[i] = 0;
+            }
+            report.accepted[i] = Some(u.accepted);
             if u.accepted {
                 acc += 1;
             } else {
@@ -611,7 +656,37 @@ where
         st.x_nom = x_nom;
         st.accepted += acc;
         st.rejected += rej;
+        st.run = run;
+        st.reinits += reinits;
         Ok(report)
+    }
+
+    /// Adds y^2 / (m h_j^2) to the variance of each of the m states j with h_j != 0 (an
+    /// identity time update with one noise column per such state, which keeps the U-D
+    /// factors and the parameter block intact).
+    fn inflate_measured<F: FoldableFilter<T, N>>(
+        &self,
+        filter: &mut F,
+        h: &[T; N],
+        y: T,
+    ) -> Result<(), IdentError> {
+        let mut cols = [[T::zero(); N]; NX];
+        let mut q = [T::zero(); NX];
+        let m = h[..NX].iter().filter(|v| **v != T::zero()).count();
+        let mut k = 0;
+        for j in 0..NX {
+            if h[j] != T::zero() {
+                cols[k][j] = T::one();
+                q[k] = y * y / (T::lit(m as f64) * h[j] * h[j]);
+                k += 1;
+            }
+        }
+        let mut eye = [[T::zero(); N]; N];
+        for (i, row) in eye.iter_mut().enumerate() {
+            row[i] = T::one();
+        }
+        filter.predict(&eye, &cols[..k], &q[..k])?;
+        Ok(())
     }
 
     /// The model with the parameters' entries of A, B at their `initial` values (the state's
@@ -731,9 +806,20 @@ where
         self.accepted
     }
 
-    /// Scalar measurements rejected by the residual test.
+    /// Scalar measurements rejected by the residual test (a re-initializing one is counted
+    /// as accepted).
     pub fn rejected(&self) -> u64 {
         self.rejected
+    }
+
+    /// Lock-out re-initializations done (see [`Identifier::measure`]).
+    pub fn reinits(&self) -> u64 {
+        self.reinits
+    }
+
+    /// Per output, the current run of consecutive rejections.
+    pub fn rejection_run(&self) -> &[u32; NZ] {
+        &self.run
     }
 }
 

@@ -91,6 +91,7 @@ fn settings(scheme: Scheme) -> Settings<f64> {
         fine_steps: 5,
         gate_sigma: Some(4.0),
         scheme,
+        reinit_after: 5,
     }
 }
 
@@ -277,6 +278,7 @@ fn f32_identifies_close_to_f64() {
         fine_steps: 5,
         gate_sigma: Some(4.0f32),
         scheme: Scheme::BatchSequential,
+        reinit_after: 5,
     };
     let sp = |n: &str, s: f32| ParameterSpec {
         entry: Entry::parse(n).unwrap(),
@@ -497,4 +499,77 @@ fn one_configuration_drives_independent_states() {
         before,
         (*shared.model(), *shared.parameters(), *shared.settings())
     );
+}
+
+fn settings_reinit(reinit_after: u32) -> Settings<f64> {
+    Settings {
+        reinit_after,
+        ..settings(Scheme::BatchSequential)
+    }
+}
+
+/// Runs A12, A13 from zero on `data` (depth offset by `depth_offset_ft`, i.e. a true initial
+/// depth the filter's x0 = 0, sigma 1 ft does not admit) and returns (estimate, sigma,
+/// rejected, reinits).
+fn run_offset(
+    data: &[Data],
+    depth_offset_ft: f64,
+    reinit_after: u32,
+) -> ([f64; 2], [f64; 2], u64, u64) {
+    let truth = truth_model();
+    let id = Identifier::<f64, 5, 1, 3, 2, 7>::new(
+        filter_model(&truth),
+        [spec("A12", 1.0), spec("A13", 0.3)],
+        settings_reinit(reinit_after),
+    )
+    .unwrap();
+    let mut st = id.init_ud([0.0; 5], X0_VAR).unwrap();
+    for d in data {
+        id.step(&mut st, &d.u).unwrap();
+        let mut z = d.z.map(Some);
+        z[0] = Some(d.z[0] + depth_offset_ft);
+        id.measure(&mut st, &z).unwrap();
+    }
+    (st.estimate(), st.sigma(), st.rejected(), st.reinits())
+}
+
+/// Issue #12, item 4: a nominal state far outside its variance (the true depth 30 ft off
+/// x0, sigma 1 ft) locks the gated filter out: without recovery the depth measurement is
+/// rejected almost always; with the re-initialization after 5 consecutive rejections it is
+/// re-initialized once and the estimates converge as on clean data.
+#[test]
+fn lockout_is_detected_and_recovered() {
+    let data = simulate(&truth_model(), 600, 1);
+    let (p0, _, rej0, re0) = run_offset(&data, 30.0, 0);
+    assert_eq!(re0, 0);
+    assert!(rej0 > 500, "without recovery: {rej0} of 1800 rejected");
+    let (p, s, rej, re) = run_offset(&data, 30.0, 5);
+    std::println!(
+        "locked out: {rej0} of 1800 rejected, estimate {p0:?}; recovered: {rej} rejected, \
+         {re} re-initializations, estimate {p:?} sigma {s:?}"
+    );
+    assert!(re >= 1 && re <= 3, "reinits {re}");
+    assert!(rej < 30, "with recovery: {rej} rejected");
+    for (i, t) in [-0.5, -0.08].iter().enumerate() {
+        assert!(
+            (p[i] - t).abs() < 0.1 * t.abs(),
+            "p{i} = {} truth {t}",
+            p[i]
+        );
+        assert!((p[i] - t).abs() < 3.0 * s[i], "p{i} outside 3 sigma");
+    }
+    // the locked-out run did not get there
+    assert!((p0[0] + 0.5).abs() > (p[0] + 0.5).abs() || rej0 > 10 * rej);
+}
+
+/// The monitor does not change a run it does not trigger in, bit for bit.
+#[test]
+fn lockout_monitor_leaves_clean_runs_unchanged() {
+    let data = simulate(&truth_model(), 600, 3);
+    let off = run_offset(&data, 0.0, 0);
+    let on = run_offset(&data, 0.0, 5);
+    assert_eq!(on.3, 0);
+    assert_eq!(off.0, on.0);
+    assert_eq!(off.1, on.1);
+    assert_eq!(off.2, on.2);
 }
