@@ -548,7 +548,7 @@ fn lockout_is_detected_and_recovered() {
         "locked out: {rej0} of 1800 rejected, estimate {p0:?}; recovered: {rej} rejected, \
          {re} re-initializations, estimate {p:?} sigma {s:?}"
     );
-    assert!(re >= 1 && re <= 3, "reinits {re}");
+    assert!((1..=3).contains(&re), "reinits {re}");
     assert!(rej < 30, "with recovery: {rej} rejected");
     for (i, t) in [-0.5, -0.08].iter().enumerate() {
         assert!(
