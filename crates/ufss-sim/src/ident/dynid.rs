@@ -207,6 +207,8 @@ where
         fine_steps: spec.fine_steps,
         gate_sigma: cfg.gate_sigma.map(T::lit),
         scheme: cfg.scheme,
+        // Lock-out recovery at the model files' default (r2 owns its configuration).
+        reinit_after: Settings::<f64>::DEFAULT_REINIT_AFTER,
     };
     let mut xs = [T::zero(); NX];
     let mut xv = [T::one(); NX];
