@@ -43,6 +43,7 @@ KINDS: dict[str, tuple[str, str]] = {
     "logs": (".csv", "log"),
     "controllers": (".toml", "controller"),
     "campaigns": (".toml", "campaign"),
+    "logformats": (".toml", "log format"),
 }
 
 
