@@ -167,6 +167,7 @@ fn fly(spec: &ModelSpec, d: Dynamics, opt: &VehicleIdOptions) -> Result<Log, Str
         u: vec![Vec::with_capacity(n)],
         z: vec![Vec::with_capacity(n); outputs.len()],
         lines: Vec::with_capacity(n),
+        segment_starts: vec![0],
     };
     for (k, &uk) in u.iter().enumerate() {
         if crate::cancel::requested() {
