@@ -21,6 +21,7 @@ COMMANDS: tuple[str, ...] = (
     "demo", "run", "check",                           # Phase I: the CCS flying the vehicle
     "trim", "linearize", "maneuver",                  # the vehicle
     "fig10", "identify", "identify_study",            # Phase II: the identifier
+    "validate",                                       # a fixed model against a log
     "wordlength",                                     # the U-D library's word-length study
 )
 

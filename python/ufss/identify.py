@@ -27,6 +27,7 @@ import numpy as np
 from . import _core
 from . import data as data_files
 from .errors import UfssError
+from .ident_diagnostics import analyse
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -45,6 +46,8 @@ OPTIONS: dict[str, str] = {
     "holdout": "fraction of rows at the end held out for the fit test, in [0, 0.95); 0.2",
     "horizon_s": "prediction horizon of the k-step-ahead fit, s; 10",
     "trim": "'none' or 'mean' (subtract each signal's mean over the identification part)",
+    "fixed": "True: identify nothing, evaluate the model with its parameters at their initial "
+             "values (ufss validate)",
 }
 
 
@@ -107,6 +110,9 @@ class IdentificationResult:
     fit
         Fit % = 100 (1 - NRMSE) per output: ``fit["prediction"]["used"|"holdout"][output]``
         (k-step-ahead, ``fit["horizon_s"]``) and ``fit["simulation"][...]`` (open loop).
+    diagnostics
+        :func:`ufss.ident_diagnostics.analyse`: residual whiteness and cross-correlation per
+        output, poles, ``sigma_inflated``, ``warnings`` and ``status``.
     raw
         The dict returned by the native module (history arrays and all).
     """
@@ -119,6 +125,7 @@ class IdentificationResult:
     rejected_by_output: dict[str, int]
     fit: dict[str, Any]
     raw: dict[str, Any] = field(repr=False)
+    diagnostics: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
     def _from_raw(cls, raw: dict[str, Any]) -> "IdentificationResult":
@@ -176,7 +183,33 @@ class IdentificationResult:
             "rows_used": int(self.raw["rows_used"]),
             "rows_holdout": int(self.raw["rows_holdout"]),
             "failure": self.raw["failure"],
+            "reinit_times": {o: [float(t) for t in ts] for o, ts in
+                             zip(self.raw["outputs"], self.raw["reinit_times"])},
+            **_diagnostics_json(self.diagnostics),
         }
+
+    @property
+    def warnings(self) -> list[dict[str, Any]]:
+        """The run's warnings (``{code, message, numbers}``; see :mod:`ufss.ident_diagnostics`)."""
+        return list(self.diagnostics.get("warnings", []))
+
+    def plot_fit(self, path: str | os.PathLike[str] | None = None,
+                 title: str | None = None) -> "Figure":
+        """Measured against model and residual correlations (see :func:`plot_fit`).
+
+        Parameters
+        ----------
+        path
+            PNG to save to.
+        title
+            Figure title.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
+        """
+        return plot_fit(self.raw, self.diagnostics, path=path, title=title)
 
     def plot(
         self,
@@ -208,7 +241,116 @@ class IdentificationResult:
             truth=truth,
             path=path,
             title=title,
+            warnings=self.warnings,
         )
+
+
+def _diagnostics_json(d: Mapping[str, Any]) -> dict[str, Any]:
+    """The diagnostics part of ``estimate.json`` (NaN-free)."""
+    if not d:
+        return {}
+
+    def fin(v: Any) -> Any:
+        if isinstance(v, float) and not np.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: fin(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [fin(x) for x in v]
+        return v
+
+    return fin({k: d[k] for k in ("status", "warnings", "whiteness", "cross_correlation",
+                                  "poles", "inflation", "sigma_inflated")})
+
+
+def plot_fit(raw: Mapping[str, Any], diagnostics: Mapping[str, Any],
+             path: str | os.PathLike[str] | None = None, title: str | None = None) -> "Figure":
+    """Measured against model, per output: open-loop simulation and k-step prediction on the
+    identification and hold-out parts, rejected samples (x) and re-initializations (|)
+    marked; beside it the residual autocorrelation and the input-residual cross-correlation
+    with their 99 % bands (as MATLAB ``resid``); the warnings in red underneath.
+
+    Parameters
+    ----------
+    raw
+        The native result (``IdentificationResult.raw``).
+    diagnostics
+        :func:`ufss.ident_diagnostics.analyse` of it.
+    path
+        PNG to save to.
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    outputs = list(raw["outputs"])
+    t = np.asarray(raw["t"], float)
+    n_used = int(raw["rows_used"])
+    warn = [w["message"] for w in diagnostics.get("warnings", [])]
+    nz = len(outputs)
+    fig = Figure(figsize=(12.0, 2.6 * nz + 0.8 + 0.22 * len(warn)))
+    gs = fig.add_gridspec(nz, 3, width_ratios=[3.2, 1, 1])
+    h = raw["fit"]["horizon_s"]
+    for k, o in enumerate(outputs):
+        ax = fig.add_subplot(gs[k, 0])
+        z = np.asarray(raw["measured"][k], float)
+        ax.plot(t, z, color="k", lw=0.8, label="measured")
+        ax.plot(t, np.asarray(raw["fit"]["simulation"][k], float), color="C1", lw=1.0,
+                label="simulation")
+        ax.plot(t, np.asarray(raw["fit"]["prediction"][k], float), color="C0", lw=0.8,
+                ls="--", label=f"{h:g} s prediction")
+        rt = np.asarray(raw["rejected_times"][k], float)
+        if len(rt):
+            zi = np.interp(rt, t, np.nan_to_num(z))
+            ax.plot(rt, zi, "x", color="C3", ms=4, label=f"rejected ({len(rt)})")
+        for tr in raw["reinit_times"][k]:
+            ax.axvline(float(tr), color="C3", lw=0.8, alpha=0.6)
+        if n_used < len(t):
+            ax.axvspan(t[n_used], t[-1], color="0.85", alpha=0.5, lw=0)
+            ax.text(t[n_used], 1.0, " hold-out", transform=ax.get_xaxis_transform(),
+                    va="top", fontsize=8)
+        ax.set_ylabel(o)
+        ax.grid(True, alpha=0.3)
+        if k == 0:
+            ax.legend(loc="upper right", fontsize=7, ncol=4)
+        if k == nz - 1:
+            ax.set_xlabel("time (s)")
+        w = diagnostics.get("whiteness", {}).get(o, {})
+        ax2 = fig.add_subplot(gs[k, 1])
+        if w.get("acf"):
+            lags = np.arange(len(w["acf"]))
+            ax2.bar(lags, w["acf"], color="C0", width=0.6)
+            ax2.axhspan(-w["band"], w["band"], color="C2", alpha=0.2, lw=0)
+            ax2.set_title(f"{o} residual ACF (99 %: {'white' if w['white'] else 'coloured'})",
+                          fontsize=8)
+        ax2.set_xlabel("lag (samples)", fontsize=8)
+        xc = diagnostics.get("cross_correlation", {}).get(o)
+        ax3 = fig.add_subplot(gs[k, 2])
+        if xc and xc["r"]:
+            ax3.bar(xc["lags"], xc["r"], color="C1", width=0.6)
+            if xc["band"]:
+                ax3.axhspan(-xc["band"], xc["band"], color="C2", alpha=0.2, lw=0)
+            ax3.set_title(f"input x {o} residual (99 % band)", fontsize=8)
+        ax3.set_xlabel("lag (samples)", fontsize=8)
+    for i, m in enumerate(warn):
+        fig.text(0.01, 0.005 + 0.22 * i / fig.get_figheight(), "warning: " + m, color="C3",
+                 fontsize=7, va="bottom")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    bottom = (0.5 + 0.22 * len(warn)) / fig.get_figheight()
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=min(0.5, bottom + 0.04),
+                        top=0.93 if title else 0.97, hspace=0.45, wspace=0.25)
+    if path is not None:
+        fig.savefig(path, dpi=100)
+    return fig
 
 
 def plot_history(
@@ -219,6 +361,7 @@ def plot_history(
     truth: Mapping[str, float] | Sequence[float] | None = None,
     path: str | os.PathLike[str] | None = None,
     title: str | None = None,
+    warnings: Sequence[Mapping[str, Any]] = (),
 ) -> "Figure":
     """Draw parameter histories (see :meth:`IdentificationResult.plot`).
 
@@ -236,6 +379,8 @@ def plot_history(
         PNG path to save to.
     title
         Figure title.
+    warnings
+        Run warnings (``{code, message, ...}``), written in red under the axes.
 
     Returns
     -------
@@ -279,7 +424,13 @@ def plot_history(
     axes[-1].set_xlabel("time (s)")
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.09, top=0.9 if title else 0.96)
+    wl = [w["message"] for w in warnings]
+    for i, m in enumerate(wl):
+        fig.text(0.01, 0.005 + 0.2 * i / fig.get_figheight(), "warning: " + m[:150],
+                 color="C3", fontsize=6.5, va="bottom")
+    bottom = 0.09 + 0.2 * len(wl) / fig.get_figheight()
+    fig.subplots_adjust(left=0.11, right=0.97, bottom=min(0.5, bottom),
+                        top=0.9 if title else 0.96)
     if path is not None:
         fig.savefig(path, dpi=110)
     return fig
@@ -313,6 +464,26 @@ def _with_columns(data: Any, columns: Mapping[str, str | None]) -> Any:
             raise UfssError(f"columns: {name}={src}: {source} has no column {src!r}; it has "
                             f"{', '.join(map(str, frame.columns))}")
     return frame
+
+
+def log_duration(log: str | os.PathLike[str]) -> float:
+    """Time span (s) of a CSV log's ``t_s`` / ``time_s`` column, 0 when it cannot be read
+    (the identifier then reports what is wrong with the log).
+
+    Parameters
+    ----------
+    log
+        CSV path or shipped log name.
+    """
+    import pandas as pd
+
+    try:
+        path = data_files.resolve("logs", log)
+        t = pd.read_csv(path, usecols=lambda c: c in ("t_s", "time_s"))
+        v = pd.to_numeric(t.iloc[:, 0], errors="coerce").dropna().to_numpy()
+        return float(v.max() - v.min()) if len(v) > 1 else 0.0
+    except (OSError, ValueError, IndexError, UfssError, pd.errors.ParserError):
+        return 0.0
 
 
 def _data_arg(data: Any) -> tuple[Any, list[str]]:
@@ -402,7 +573,17 @@ def identify(
     if raw["failure"] is not None:
         t, msg = raw["failure"]
         raise UfssError(f"identification failed at t = {t} s: {msg}")
-    return IdentificationResult._from_raw(raw)
+    res = IdentificationResult._from_raw(raw)
+    res.diagnostics = analyse(raw, _read_model(mp))
+    return res
+
+
+def _read_model(mp: Path) -> dict[str, Any]:
+    """The model TOML as a dict (already validated by the native reader)."""
+    import tomllib
+
+    with open(mp, "rb") as f:
+        return tomllib.load(f)
 
 
 def simulate_log(

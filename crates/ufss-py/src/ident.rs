@@ -57,6 +57,7 @@ fn run_options(spec: &ModelSpec, o: Option<&Bound<'_, PyDict>>) -> PyResult<RunO
                 "holdout",
                 "horizon_s",
                 "trim",
+                "fixed",
             ];
             if !allowed.contains(&k.as_str()) {
                 return Err(input_err(format!(
@@ -163,6 +164,18 @@ fn result_dict<'py>(py: Python<'py>, r: IdentifyResult) -> PyResult<Bound<'py, P
         rt.append(v.into_pyarray(py))?;
     }
     d.set_item("rejected_times", rt)?;
+    let lists = |v: Vec<Vec<f64>>| -> PyResult<Bound<'py, PyList>> {
+        let l = PyList::empty(py);
+        for c in v {
+            l.append(c.into_pyarray(py))?;
+        }
+        Ok(l)
+    };
+    d.set_item("reinit_times", lists(r.reinit_times)?)?;
+    d.set_item("innovations", lists(r.innovations)?)?;
+    d.set_item("t", r.t.into_pyarray(py))?;
+    d.set_item("measured", lists(r.measured)?)?;
+    d.set_item("inputs", lists(r.inputs)?)?;
     d.set_item("rows_used", r.rows_used)?;
     d.set_item("rows_holdout", r.rows_holdout)?;
     let fit = PyDict::new(py);
@@ -177,6 +190,8 @@ fn result_dict<'py>(py: Python<'py>, r: IdentifyResult) -> PyResult<Bound<'py, P
         "simulation_holdout",
         opt_list(py, &r.fit.simulation_holdout)?,
     )?;
+    fit.set_item("prediction", lists(r.fit.prediction)?)?;
+    fit.set_item("simulation", lists(r.fit.simulation)?)?;
     d.set_item("fit", fit)?;
     d.set_item("failure", r.failure)?;
     Ok(d)
@@ -195,7 +210,12 @@ fn ident_identify<'py>(
     options: Option<&Bound<'py, PyDict>>,
     history_csv: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let spec = load_model(model_path)?;
+    let mut spec = load_model(model_path)?;
+    if let Some(v) = opt_get(options, "fixed")? {
+        if v.extract::<bool>()? {
+            spec = spec.fixed();
+        }
+    }
     let ro = run_options(&spec, options)?;
     let log = if let Ok(path) = data.extract::<PathBuf>() {
         crate::interruptible(py, || read_csv(&path, &spec))?.map_err(input_err)?

@@ -45,3 +45,30 @@ fn depth_model_has_the_papers_structure_and_fits_the_6dof_response() {
         assert!(m.fit_percent[k] > 85.0, "{name} fit {}", m.fit_percent[k]);
     }
 }
+
+/// Issue #12: on REMUS 100 the equation-error start is unstable at most speeds and the
+/// output-error fit used to return NaN; across speeds 1-2 m/s and depths 2-20 m the fit is now
+/// finite (from the linearized start when needed) and matches the 6-DOF response.
+#[test]
+fn remus_depth_model_is_finite_across_speeds_and_depths() {
+    let d = Dynamics::new(load_vehicle("remus100").unwrap(), Ocean::default()).unwrap();
+    for speed in [1.0, 1.45, 2.0] {
+        for depth in [2.0, 4.0, 20.0] {
+            let m = depth_model(&d, speed, depth, 2.0, 60.0, 600.0, 0.1).unwrap();
+            assert!(
+                m.a.iter()
+                    .flatten()
+                    .chain(m.b.iter())
+                    .all(|v| v.is_finite()),
+                "{speed} m/s {depth} m: A {:?} B {:?}",
+                m.a,
+                m.b
+            );
+            assert!(
+                m.fit_percent.iter().all(|f| *f > 40.0),
+                "{speed} m/s {depth} m: fit {:?}",
+                m.fit_percent
+            );
+        }
+    }
+}

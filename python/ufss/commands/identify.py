@@ -12,7 +12,9 @@ run succeeded: on an error nothing is written.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
+from typing import Any
 
 from .. import data
 from ..io import staged_output
@@ -69,8 +71,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                             high_open=True), default=0.2,
                    help="held-out tail fraction, 0 to under 0.95; default 0.2")
     p.add_argument("--horizon", type=quantity("time", "a prediction horizon", "s", 0.0, 3600.0,
-                                              low_open=True), default=10.0,
-                   help="fit prediction horizon with unit (s, min), up to 1 h; default 10s")
+                                              low_open=True), default=None,
+                   help="fit prediction horizon with unit (s, min), up to 1 h; default 10s, "
+                        "at most a quarter of the hold-out (of the log for --fixed)")
+    p.add_argument("--fixed", action="store_true",
+                   help="identify nothing: evaluate the model with its parameters at their "
+                        "initial values (as ufss validate)")
     p.add_argument("--trim", choices=["none", "mean"], default="none")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.set_defaults(func=run)
@@ -96,9 +102,11 @@ def run(args: argparse.Namespace) -> int:
         "covariance": args.covariance,
         "dtype": args.dtype,
         "holdout": args.holdout,
-        "horizon_s": args.horizon,
+        "horizon_s": default_horizon(args.log, args.horizon, args.holdout),
         "trim": args.trim,
     }
+    if args.fixed:
+        opts["fixed"] = True
     if args.no_gate:
         opts["gate_sigma"] = None
     elif args.gate is not None:
@@ -115,11 +123,56 @@ def run(args: argparse.Namespace) -> int:
             doc["columns"] = columns
         write_json(tmp / "estimate.json", doc)
         if not args.no_plot:
-            res.plot(path=tmp / "identify.png", title=f"{args.log.name}: parameter estimates")
-    print(f"{'parameter':>10} {'estimate':>12} {'sigma':>12}")
+            if res.names:
+                res.plot(path=tmp / "identify.png", title=f"{args.log.name}: parameter estimates")
+            res.plot_fit(path=tmp / "fit.png", title=f"{args.log.name}: measured and model")
+    print(f"{'parameter':>10} {'estimate':>12} {'sigma':>12} {'sigma infl.':>12}")
     for n in res.names:
-        print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:12.3g}")
+        print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:12.3g} "
+              f"{res.diagnostics['sigma_inflated'][n]:12.3g}")
     print(f"rejected measurements: {res.rejected} {res.rejected_by_output}")
+    print_fit(res)
+    print(f"wrote {args.out}/estimate.json, history.csv"
+          + ("" if args.no_plot else (", identify.png" if res.names else "") + ", fit.png"))
+    print_warnings(res)
+    return 0
+
+
+def default_horizon(log: Path, horizon: float | None, holdout: float) -> float:
+    """The prediction horizon: the one given, else 10 s capped at a quarter of the hold-out
+    (of the whole log when nothing is held out) so that enough windows are scored.
+
+    Parameters
+    ----------
+    log
+        The log (file or shipped name) whose duration is read.
+    horizon
+        The ``--horizon`` given (s) or None.
+    holdout
+        The held-out fraction.
+
+    Returns
+    -------
+    float
+        Horizon (s), at least one sample of 0.1 s.
+    """
+    if horizon is not None:
+        return horizon
+    from ..identify import log_duration
+
+    span = log_duration(log)
+    part = span * (holdout if holdout > 0 else 1.0)
+    return float(max(0.1, min(10.0, part / 4.0))) if part > 0 else 10.0
+
+
+def print_fit(res: Any) -> None:
+    """Print the fit table of a result.
+
+    Parameters
+    ----------
+    res
+        An :class:`ufss.identify.IdentificationResult`.
+    """
     h = res.fit["horizon_s"]
     print(f"fit % (100 (1 - NRMSE)), {h:g} s-ahead prediction / open-loop simulation:")
     print(f"{'output':>12} {'used':>6} {'holdout':>7} {'sim used':>8} {'sim hold':>8}")
@@ -130,5 +183,21 @@ def run(args: argparse.Namespace) -> int:
             f"{_fmt(res.fit['simulation']['used'][o]):>8} "
             f"{_fmt(res.fit['simulation']['holdout'][o]):>8}"
         )
-    print(f"wrote {args.out}/estimate.json, history.csv" + ("" if args.no_plot else ", identify.png"))
-    return 0
+
+
+def print_warnings(res: Any) -> None:
+    """Print the run's status and ``warning: ...`` lines on stderr (impossible to miss).
+
+    Parameters
+    ----------
+    res
+        An :class:`ufss.identify.IdentificationResult`.
+    """
+    for w in res.warnings:
+        print(f"warning: {w['message']}", file=sys.stderr)
+    status = res.diagnostics.get("status", "ok")
+    if status == "locked_out":
+        print("warning: the filter locked out (most measurements rejected): the estimates are "
+              "NOT converged", file=sys.stderr)
+    print(f"status: {status}" + (f" ({len(res.warnings)} warning(s))" if res.warnings else ""),
+          file=sys.stderr)

@@ -1,16 +1,23 @@
 """``ufss linearize VEHICLE --speed 5kn --depth 100ft [--plane full|depth|heading] [--json]``:
-the central-difference linearization about the level-flight trim."""
+the central-difference linearization about the level-flight trim; ``--depth-model [--out
+M.toml]`` fits the seed paper's 5-state depth/pitch model and writes it as a model file that
+``ufss identify`` / ``ufss validate`` read. A result that is not finite is an error (exit 1),
+never printed."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
 from ..errors import UfssError
 from ..units import DEG, quantity
 from ..vehicle import Vehicle
+from .options import path
 from .trim import add_flight_arguments, fin_limit, flight_point, trim_error
 
 #: Square-wave period of the depth-model fit: 2 s (two samples of the 1 Hz model) to 10 min.
@@ -39,7 +46,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--period", type=PERIOD, default=60.0,
                    help="square-wave period with unit (s, min) for --depth-model, 2 s to 10 min; "
                         "default 60s")
+    p.add_argument("--out", type=path("a model file"), default=None,
+                   help="with --depth-model: write the model as an identifier model file (TOML; "
+                        "parameters A12, A13 at the fitted values, sigma half their size)")
     p.set_defaults(func=run)
+
+
+def _finite(what: str, v: Vehicle, speed: float, depth: float, **arrays: np.ndarray) -> None:
+    """Refuse a result with a NaN or infinite entry (never print one with exit 0)."""
+    for name, a in arrays.items():
+        if not np.all(np.isfinite(a)):
+            raise UfssError(
+                f"{v.name}: the {what} at {speed:.3g} m/s, {depth:.3g} m has non-finite entries "
+                f"in {name}; no usable linear model here (try another --speed/--depth"
+                f"{', --amplitude or --period' if what == 'depth/pitch model' else ''})")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -60,6 +80,9 @@ def run(args: argparse.Namespace) -> int:
     fin_limit(v, "--amplitude", args.amplitude)
     if args.depth_model:
         return run_depth_model(v, args, speed, depth)
+    if args.out is not None:
+        raise UfssError("--out writes a model file of the 5-state depth/pitch model: use it with "
+                        "--depth-model")
     try:
         lin = v.linearize(speed, depth, heading)
     except UfssError as exc:
@@ -74,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
         B = B[:, None]
     else:
         A, B, states, inputs = lin.A, lin.B, lin.states, lin.inputs
+    _finite("linearization", v, speed, depth, A=A, B=B)
     eig = np.linalg.eigvals(A)
     d = {
         "vehicle": v.name,
@@ -125,6 +149,8 @@ def run_depth_model(v: Vehicle, args: argparse.Namespace, speed: float, depth: f
     except UfssError as exc:
         raise trim_error(v, speed, exc) from None
     A, B = np.asarray(m["A"]), np.asarray(m["B"])
+    _finite("depth/pitch model", v, speed, depth, A=A, B=B,
+            fit=np.asarray(m["fit_percent"], dtype=float))
     d = {
         "vehicle": v.name,
         "model": "seed paper eq. (1), depth/pitch",
@@ -138,6 +164,8 @@ def run_depth_model(v: Vehicle, args: argparse.Namespace, speed: float, depth: f
         "fit_percent": dict(zip(m["outputs"], m["fit_percent"])),
         "excitation": {"amplitude_deg": amplitude_deg, "period_s": args.period},
     }
+    if args.out is not None:
+        _write(args.out, model_toml(d))
     if args.json:
         print(json.dumps(d, indent=2))
         return 0
@@ -150,4 +178,79 @@ def run_depth_model(v: Vehicle, args: argparse.Namespace, speed: float, depth: f
     print(B.ravel())
     print("fit % to the 6-DOF square-wave response:",
           ", ".join(f"{k} {val:.1f}" for k, val in d["fit_percent"].items()))
+    if args.out is not None:
+        print(f"wrote {args.out}")
     return 0
+
+
+#: Sensor noise (1 sigma) and process noise of the written model file, as the shipped
+#: ``ufss_depth_vehicle`` model (docs/identifier.md).
+_MEASUREMENT_NOISE = {"depth": 0.32, "pitch": 0.1, "pitch_rate": 0.05}
+_PROCESS_NOISE = {"x1": 0.02, "depth_rate": 0.02}
+
+
+def _write(out: Path, text: str) -> None:
+    """Write ``text`` to ``out`` atomically (a temporary file beside it, then renamed)."""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".ufss-", suffix=".toml", dir=out.parent)
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, out)
+    except OSError as exc:
+        raise UfssError(f"--out {out}: cannot write the model file: {exc.strerror}") from None
+
+
+def _row(r: np.ndarray) -> str:
+    return "[" + ", ".join(f"{float(x):.9g}" for x in r) + "]"
+
+
+def model_toml(d: dict) -> str:
+    """The identifier model file (TOML) of a ``--depth-model`` result.
+
+    Parameters
+    ----------
+    d
+        The result document of :func:`run_depth_model` (A, B, states, units, trim).
+
+    Returns
+    -------
+    str
+        A model file with outputs depth, pitch, pitch rate, parameters A12 and A13 at the fitted
+        values (sigma half their magnitude, at least 0.01), 1 Hz measurements (batch 5 s of 5
+        fine steps) and the 4-sigma gate.
+    """
+    A, B = np.asarray(d["A"]), np.asarray(d["B"]).reshape(-1)
+    tr = d["trim"]
+    lines = [
+        "# Seed paper eq. (1) depth/pitch model written by `ufss linearize --depth-model --out`.",
+        f"name = \"{d['vehicle'].lower().replace(' ', '_')}_depth\"",
+        f"description = \"{d['vehicle']} 5-state depth/pitch model about {tr['speed_kn']:.3f} kn, "
+        f"{tr['depth_ft']:.2f} ft level trim (fit %: "
+        + ", ".join(f"{k} {val:.1f}" for k, val in d["fit_percent"].items()) + ")\"",
+        "",
+        "states = " + json.dumps(d["states"]),
+        "state_units = " + json.dumps(d["state_units"]),
+        "inputs = [\"elevator\"]",
+        "input_units = [\"deg\"]",
+        "outputs = [\"depth\", \"pitch\", \"pitch_rate\"]",
+        "output_units = [\"ft\", \"deg\", \"deg/s\"]",
+        "A = [",
+        *(f"  {_row(r)}," for r in A),
+        "]",
+        "B = [" + ", ".join(f"[{float(x):.9g}]" for x in B) + "]",
+        "H = [",
+        "  [0.0, 0.0, 0.0, 0.0, 1.0],",
+        "  [0.0, 0.0, 1.0, 0.0, 0.0],",
+        "  [0.0, 1.0, 0.0, 0.0, 0.0],",
+        "]",
+        "process_noise = { " + ", ".join(f"{k} = {v}" for k, v in _PROCESS_NOISE.items()) + " }",
+        "measurement_noise = { "
+        + ", ".join(f"{k} = {v}" for k, v in _MEASUREMENT_NOISE.items()) + " }",
+        "",
+    ]
+    for name, (i, j) in (("A12", (0, 1)), ("A13", (0, 2))):
+        val = float(A[i, j])
+        lines += [f"[parameters.{name}]", f"initial = {val:.9g}",
+                  f"sigma = {max(0.5 * abs(val), 0.01):.6g}", "tau_s = 1.0e6", ""]
+    lines += ["[identifier]", "batch_s = 5.0", "fine_steps = 5", "gate_sigma = 4.0", ""]
+    return "\n".join(lines)

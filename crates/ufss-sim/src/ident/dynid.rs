@@ -52,6 +52,8 @@ pub struct IdConfig {
     pub scalar: Scalar,
     /// Residual gate (None: accept everything).
     pub gate_sigma: Option<f64>,
+    /// Lock-out recovery after this many consecutive rejections of one output (0: never).
+    pub reinit_after: u32,
 }
 
 /// The identifier seen through f64 slices of the model's own sizes.
@@ -72,6 +74,13 @@ pub trait DynIdentifier: Send {
     fn transition(&self, phi: &mut [f64], psi: &mut [f64]);
     /// Rejected scalar measurements.
     fn rejected(&self) -> u64;
+    /// Lock-out re-initializations (see [`Identifier::measure`]).
+    fn reinits(&self) -> u64;
+    /// Per output (nz): whether the last measurement re-initialized the measured states.
+    fn last_reinitialized(&self, out: &mut [bool]);
+    /// Per output (nz): the last measurement's innovation y and its variance S (NaN when the
+    /// output was missing).
+    fn last_innovation(&self, y: &mut [f64], s: &mut [f64]);
 }
 
 /// The ground-side owner of one flight configuration and the one state it drives.
@@ -82,6 +91,8 @@ struct Wrap<T: Real, F, const NX: usize, const NP: usize, const N: usize> {
     nu: usize,
     nz: usize,
     np: usize,
+    last_reinit: [bool; NZ_PAD],
+    last_innovation: [(f64, f64); NZ_PAD],
 }
 
 impl<T, F, const NX: usize, const NP: usize, const N: usize> DynIdentifier for Wrap<T, F, NX, NP, N>
@@ -104,6 +115,13 @@ where
             }
         }
         let r = self.id.measure(&mut self.st, &zp)?;
+        self.last_reinit = r.reinitialized;
+        for i in 0..NZ_PAD {
+            self.last_innovation[i] = match (zp[i], r.accepted[i]) {
+                (Some(_), Some(_)) => (r.y[i].wide(), r.s[i].wide()),
+                _ => (f64::NAN, f64::NAN),
+            };
+        }
         for (a, b) in accepted.iter_mut().zip(r.accepted.iter()) {
             *a = *b;
         }
@@ -143,6 +161,19 @@ where
     }
     fn rejected(&self) -> u64 {
         self.st.rejected()
+    }
+    fn reinits(&self) -> u64 {
+        self.st.reinits()
+    }
+    fn last_reinitialized(&self, out: &mut [bool]) {
+        for (o, v) in out.iter_mut().zip(self.last_reinit.iter()) {
+            *o = *v;
+        }
+    }
+    fn last_innovation(&self, y: &mut [f64], s: &mut [f64]) {
+        for i in 0..self.nz.min(y.len()).min(s.len()) {
+            (y[i], s[i]) = self.last_innovation[i];
+        }
     }
 }
 
@@ -206,6 +237,7 @@ where
         fine_steps: spec.fine_steps,
         gate_sigma: cfg.gate_sigma.map(T::lit),
         scheme: cfg.scheme,
+        reinit_after: cfg.reinit_after,
     };
     let mut xs = [T::zero(); NX];
     let mut xv = [T::one(); NX];
@@ -222,6 +254,8 @@ where
         nu,
         nz: spec.nz(),
         np: spec.np(),
+        last_reinit: [false; NZ_PAD],
+        last_innovation: [(f64::NAN, f64::NAN); NZ_PAD],
     }))
 }
 

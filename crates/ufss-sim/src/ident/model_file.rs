@@ -101,6 +101,7 @@ struct RawIdentifier {
     batch_s: f64,
     fine_steps: i64,
     gate_sigma: Option<f64>,
+    reinit_after: Option<i64>,
     initial_state_sigma: Option<BTreeMap<String, f64>>,
 }
 
@@ -159,6 +160,10 @@ pub struct ModelSpec {
     pub fine_steps: usize,
     /// Residual gate (standard deviations).
     pub gate_sigma: Option<f64>,
+    /// Lock-out recovery: consecutive rejections of one output before the measured states are
+    /// re-initialized from it (0: never; default
+    /// [`ufss_flight::ident::Settings::DEFAULT_REINIT_AFTER`]).
+    pub reinit_after: u32,
     /// Initial state standard deviations.
     pub initial_state_sigma: Vec<f64>,
 }
@@ -242,6 +247,17 @@ impl ModelSpec {
             Matrix::A => m.a[e.row][e.col] = v,
             Matrix::B => m.b[e.row][e.col] = v,
         }
+        m
+    }
+
+    /// The model with every parameter fixed at its initial value (written into A or B) and
+    /// none left to identify: what `ufss validate` / `identify --fixed` evaluate.
+    pub fn fixed(&self) -> Self {
+        let mut m = self.clone();
+        for p in &self.parameters {
+            m = m.with_entry(&p.entry, p.initial);
+        }
+        m.parameters.clear();
         m
     }
 
@@ -497,6 +513,15 @@ fn validate(raw: RawModel, file: &str) -> Result<ModelSpec, ModelError> {
             c.add("identifier.gate_sigma", "must be finite and > 0".into());
         }
     }
+    let reinit_after = id
+        .reinit_after
+        .unwrap_or(ufss_flight::ident::Settings::DEFAULT_REINIT_AFTER as i64);
+    if !(0..=1_000_000).contains(&reinit_after) {
+        c.add(
+            "identifier.reinit_after",
+            "must be an integer in 0..=1000000 (0: never re-initialize)".into(),
+        );
+    }
     let mut initial_state_sigma = vec![1.0; nx];
     for (k, &v) in id.initial_state_sigma.iter().flatten() {
         let key = format!("identifier.initial_state_sigma.{k}");
@@ -531,25 +556,34 @@ fn validate(raw: RawModel, file: &str) -> Result<ModelSpec, ModelError> {
         batch_s: id.batch_s,
         fine_steps: id.fine_steps as usize,
         gate_sigma: id.gate_sigma,
+        reinit_after: reinit_after.clamp(0, 1_000_000) as u32,
         initial_state_sigma,
     };
     // Parameters to identify.
-    if raw.parameters.is_empty() || raw.parameters.len() > MAX_PARAMETERS {
+    // A parameter with sigma = 0 is fixed: its initial value is written into A or B and it is
+    // not identified; a model with no free parameter is evaluated as given (`ufss validate`).
+    let free = raw.parameters.values().filter(|p| p.sigma != 0.0).count();
+    if free > MAX_PARAMETERS {
         c.add(
             "parameters",
             format!(
-                "between 1 and {MAX_PARAMETERS} [parameters.<name>] tables required, {} given",
-                raw.parameters.len()
+                "at most {MAX_PARAMETERS} [parameters.<name>] tables with sigma > 0 allowed, \
+                 {free} given"
             ),
         );
     }
     for (name, p) in &raw.parameters {
         let key = format!("parameters.{name}");
+        let sigma = if p.sigma == 0.0 { 1.0 } else { p.sigma };
         let Some(pe) = c.take(check_parameter(
-            &spec, &key, name, p.initial, p.sigma, p.tau_s,
+            &spec, &key, name, p.initial, sigma, p.tau_s,
         )) else {
             continue;
         };
+        if p.sigma == 0.0 {
+            spec = spec.with_entry(&pe.entry, pe.initial);
+            continue;
+        }
         if spec.parameters.iter().any(|q| q.entry == pe.entry) {
             c.add(&key, "names an entry already named".into());
         }

@@ -41,6 +41,7 @@ impl RunOptions {
                 covariance: Covariance::Ud,
                 scalar: Scalar::F64,
                 gate_sigma: spec.gate_sigma,
+                reinit_after: spec.reinit_after,
             },
             holdout_fraction: 0.2,
             fit_horizon_s: 10.0,
@@ -73,6 +74,12 @@ pub struct Fit {
     pub simulation_used: Vec<Option<f64>>,
     /// Open-loop simulation fit on the held-out tail (from the filtered state at its start).
     pub simulation_holdout: Vec<Option<f64>>,
+    /// The k-step-ahead predicted outputs, per output, one value per log row (NaN where no
+    /// prediction lands on the row: the first `horizon` of the log, or gaps).
+    pub prediction: Vec<Vec<f64>>,
+    /// The open-loop simulated outputs, per output, one value per log row (restarted from the
+    /// filtered state at the start of the hold-out).
+    pub simulation: Vec<Vec<f64>>,
 }
 
 /// What a run produced.
@@ -96,6 +103,18 @@ pub struct IdentifyResult {
     pub rejected_by_output: Vec<u64>,
     /// Times of rejected measurements, per output.
     pub rejected_times: Vec<Vec<f64>>,
+    /// Times of every log row (s).
+    pub t: Vec<f64>,
+    /// The outputs as identified (trim removed), per output, one value per log row.
+    pub measured: Vec<Vec<f64>>,
+    /// The inputs as identified (trim removed), per input, one value per log row.
+    pub inputs: Vec<Vec<f64>>,
+    /// Normalized innovations y / sqrt(S) of the identification run, per output, one value
+    /// per used row (NaN when the output was missing); a rejected measurement keeps its value.
+    pub innovations: Vec<Vec<f64>>,
+    /// Times of lock-out re-initializations, per output (the flight identifier's
+    /// `reinit_after`; such a measurement is accepted, not rejected).
+    pub reinit_times: Vec<Vec<f64>>,
     /// Rows used for identification.
     pub rows_used: usize,
     /// Rows held out.
@@ -229,6 +248,8 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
         outputs: spec.outputs.clone(),
         rejected_by_output: vec![0; nz],
         rejected_times: vec![Vec::new(); nz],
+        reinit_times: vec![Vec::new(); nz],
+        innovations: vec![Vec::with_capacity(n_used); nz],
         rows_used: n_used,
         rows_holdout: n - n_used,
         history: History {
@@ -241,6 +262,8 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
     let mut zrow = vec![0.0; nz];
     let mut urow = vec![0.0; nu];
     let mut acc = vec![None; nz];
+    let mut reinit = vec![false; nz];
+    let (mut iy, mut is) = (vec![0.0; nz], vec![0.0; nz]);
     let mut est = vec![0.0; np];
     let mut sig = vec![0.0; np];
     'rows: for i in 0..n_used {
@@ -271,6 +294,16 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
                 res.rejected_times[k].push(log.t[i]);
             }
         }
+        id.last_innovation(&mut iy, &mut is);
+        for k in 0..nz {
+            res.innovations[k].push(iy[k] / is[k].sqrt());
+        }
+        id.last_reinitialized(&mut reinit);
+        for (k, r) in reinit.iter().enumerate() {
+            if *r {
+                res.reinit_times[k].push(log.t[i]);
+            }
+        }
         id.estimate(&mut est);
         id.sigma(&mut sig);
         res.history.t.push(log.t[i]);
@@ -290,6 +323,9 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
     if res.failure.is_none() {
         res.fit = fit(spec, log, &g, &u, &z, &x0, &res.estimate, n_used, opt)?;
     }
+    res.t = log.t.clone();
+    res.measured = z;
+    res.inputs = u;
     Ok(res)
 }
 
@@ -424,9 +460,12 @@ fn fit(
             }
         }
     }
-    let first_holdout_pred = (0..n)
-        .find(|&r| r >= n_used && g[r] >= g[n_used.min(n - 1)] + h_steps)
-        .unwrap_or(n);
+    // The prediction of a held-out row starts from the filtered state `horizon` earlier, which
+    // may lie in the identification part: it is still a prediction from past data only (as
+    // MATLAB `compare`), so every held-out row is scored (scoring only rows whose window
+    // starts in the hold-out left a few samples of a short tail, whose small spread about their
+    // own mean made the fit meaningless: -356 % in issue #12).
+    let first_holdout_pred = n_used;
     let mut f = Fit {
         horizon_s: h_steps as f64 * spec.dt(),
         ..Default::default()
@@ -443,6 +482,8 @@ fn fit(
         f.simulation_holdout
             .push(fit_percent(&z[k][n_used..], &sim[k][n_used..]));
     }
+    f.prediction = pred;
+    f.simulation = sim;
     Ok(f)
 }
 

@@ -156,10 +156,8 @@ pub fn depth_model(
             }
         }
     }
-    let mut p: [f64; 8] = match solve_dense(ata, atb) {
-        Some(v) => std::array::from_fn(|i| v[i]),
-        None => return Err("equation-error fit is singular (no excitation?)".into()),
-    };
+    let equation_error: Option<[f64; 8]> =
+        solve_dense(ata, atb).map(|v| std::array::from_fn(|i| v[i]));
     // Output error, Levenberg-Marquardt.
     let scale: [f64; 3] = std::array::from_fn(|k| {
         let m = y.iter().map(|r| r[k]).sum::<f64>() / n as f64;
@@ -179,6 +177,60 @@ pub fn depth_model(
         }
         r
     };
+    let finite_fit = |p: &[f64; 8]| {
+        let (a, b) = build(p);
+        let yh = simulate_depth_model(&a, &b, &u, h);
+        let f = fit_percent(&y, &yh);
+        f.iter().all(|v| v.is_finite()).then_some(f)
+    };
+    // Starts: the equation-error fit, and when its output-error refinement is not finite
+    // (an unstable start whose simulation overflows has a zero Jacobian, so Levenberg-Marquardt
+    // cannot leave it: REMUS 100 at most speeds), the exact reduction of the central-difference
+    // depth plane (`ident::reduce::depth_plane_to_paper`, the paper's pattern entries).
+    let mut best = None;
+    if let Some(p0) = equation_error {
+        let p = levenberg_marquardt(p0, &resid);
+        if let Some(f) = finite_fit(&p) {
+            best = Some((p, f));
+        }
+    }
+    if best.is_none() {
+        let p0 = linear_start(d, &tr);
+        let p = levenberg_marquardt(p0, &resid);
+        if let Some(f) = finite_fit(&p) {
+            best = Some((p, f));
+        }
+    }
+    let Some((p, fit)) = best else {
+        return Err(format!(
+            "no finite 5-state depth/pitch fit at {speed} m/s, {depth} m: the model simulated \
+             from both the equation-error and the linearized start overflows (try another \
+             --amplitude or --period)"
+        ));
+    };
+    let (a, b) = build(&p);
+    Ok(DepthModel {
+        a,
+        b,
+        fit_percent: fit,
+        trim: tr,
+        excitation: (amplitude_deg, period_s, duration_s, h),
+    })
+}
+
+/// The paper's pattern entries of the exact reduction of the linearized depth plane
+/// (`ident::reduce::depth_plane_to_paper`): A11 A12 A13 B11 A41 (0) A42 A43 A44.
+fn linear_start(d: &Dynamics, tr: &Trim) -> [f64; 8] {
+    let p = super::trim::linearize(d, &tr.x, &tr.inputs).depth_plane();
+    let (a, b) = crate::ident::reduce::depth_plane_to_paper(&p.a, &p.b);
+    [
+        a[0][0], a[0][1], a[0][2], b[0], a[3][0], a[3][1], a[3][2], a[3][3],
+    ]
+}
+
+/// Levenberg-Marquardt on the residuals `resid` from `p` (central-difference Jacobian, at most
+/// 60 iterations, stops when the relative cost decrease is below 1e-10).
+fn levenberg_marquardt(mut p: [f64; 8], resid: &dyn Fn(&[f64; 8]) -> Vec<f64>) -> [f64; 8] {
     let cost = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>();
     let mut r = resid(&p);
     let mut c = cost(&r);
@@ -236,13 +288,5 @@ pub fn depth_model(
             break;
         }
     }
-    let (a, b) = build(&p);
-    let yh = simulate_depth_model(&a, &b, &u, h);
-    Ok(DepthModel {
-        a,
-        b,
-        fit_percent: fit_percent(&y, &yh),
-        trim: tr,
-        excitation: (amplitude_deg, period_s, duration_s, h),
-    })
+    p
 }

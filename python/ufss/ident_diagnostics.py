@@ -1,0 +1,393 @@
+"""Diagnostics of an identification run (issue #12): residual whiteness and input
+cross-correlation as MATLAB's ``resid``, covariance inflation for coloured residuals, the
+consistency of estimates across logs or segments, and the warnings a user must not miss.
+
+All statistics use the normalized innovations e_k = y_k / sqrt(S_k) of the filter
+(``IdentificationResult.raw["innovations"]``): white, zero-mean and of unit variance when the
+model and its noise statistics are right (seed paper eqs. (2)-(3)).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+#: Two-sided 99 % point of the standard normal: the confidence band of an autocorrelation of
+#: white noise is +-Z99 / sqrt(N) (Ljung 1999, sec. 16.6; MATLAB ``resid``).
+Z99 = 2.5758293035489
+#: Default number of lags of the whiteness and cross-correlation tests.
+MAX_LAG = 20
+#: Rejected fraction of an output's samples above which a warning is raised.
+REJECTED_WARN = 0.2
+#: |correlation| between the input's increments and an output's increments (same sample or
+#: one earlier) above which the data are called closed-loop.
+CLOSED_LOOP_WARN = 0.8
+#: Final sigma / prior sigma above which a parameter is called poorly excited.
+EXCITATION_WARN = 0.5
+#: Relative distance of an identified pole to the nearest nominal pole above which it "moved
+#: far".
+POLE_MOVE_WARN = 1.0
+
+
+def _clean(e: np.ndarray) -> np.ndarray:
+    e = np.asarray(e, dtype=float)
+    return e[np.isfinite(e)]
+
+
+def autocorrelation(e: np.ndarray, max_lag: int = MAX_LAG) -> np.ndarray:
+    """Sample autocorrelation r_k = c_k / c_0, k = 0..max_lag (biased c_k, mean removed).
+
+    Parameters
+    ----------
+    e
+        Residual series (NaN samples dropped).
+    max_lag
+        Largest lag.
+
+    Returns
+    -------
+    numpy.ndarray
+        r_0 (= 1) .. r_max_lag; empty when fewer than max_lag + 2 samples.
+    """
+    x = _clean(e)
+    n = len(x)
+    if n < max_lag + 2:
+        return np.array([])
+    x = x - x.mean()
+    c0 = float(x @ x) / n
+    if c0 <= 0.0:
+        return np.array([])
+    return np.array([float(x[: n - k] @ x[k:]) / n / c0 for k in range(max_lag + 1)])
+
+
+def cross_correlation(u: np.ndarray, e: np.ndarray, max_lag: int = MAX_LAG) -> np.ndarray:
+    """Sample cross-correlation r_ue(k) = sum u_t e_{t+k} / (N s_u s_e), k = -max_lag..max_lag.
+
+    Rows where either is NaN are dropped (pairs kept aligned).
+
+    Returns
+    -------
+    numpy.ndarray
+        2 max_lag + 1 values (lag -max_lag first); empty when too short or constant.
+    """
+    u = np.asarray(u, dtype=float)
+    e = np.asarray(e, dtype=float)
+    ok = np.isfinite(u) & np.isfinite(e)
+    u, e = u[ok], e[ok]
+    n = len(u)
+    if n < max_lag + 2:
+        return np.array([])
+    u = u - u.mean()
+    e = e - e.mean()
+    su, se = math.sqrt(float(u @ u) / n), math.sqrt(float(e @ e) / n)
+    if su <= 0.0 or se <= 0.0:
+        return np.array([])
+    out = []
+    for k in range(-max_lag, max_lag + 1):
+        if k >= 0:
+            out.append(float(u[: n - k] @ e[k:]))
+        else:
+            out.append(float(u[-k:] @ e[: n + k]))
+    return np.array(out) / (n * su * se)
+
+
+def chi2_quantile(p: float, dof: int) -> float:
+    """Quantile of the chi-square distribution (Wilson & Hilferty 1931 cube-root
+    approximation, relative error below 1 % for dof >= 3 at p = 0.99).
+
+    Parameters
+    ----------
+    p
+        Probability (only 0.99 and 0.95 are tabulated for the normal point).
+    dof
+        Degrees of freedom (>= 1).
+    """
+    z = {0.99: 2.3263478740408408, 0.95: 1.6448536269514722}[p]
+    k = float(dof)
+    return k * (1.0 - 2.0 / (9.0 * k) + z * math.sqrt(2.0 / (9.0 * k))) ** 3
+
+
+def whiteness(e: np.ndarray, max_lag: int = MAX_LAG) -> dict[str, Any]:
+    """The whiteness test of one output's normalized innovations.
+
+    Ljung-Box Q = N (N + 2) sum_{k=1..L} r_k^2 / (N - k) (Ljung & Box 1978) against the 99 %
+    chi-square point with L degrees of freedom, and the count of lags outside the 99 % band
+    +-Z99/sqrt(N) (as ``resid``). When coloured, the variance of a parameter estimated from
+    the data is understated by about ``inflation = 1 + 2 sum_{k>=1} r_k`` (the long-run variance
+    of a correlated series over its variance, i.e. N / N_eff; Box, Jenkins & Reinsel 2008,
+    eq. (2.1.13)), summed over the lags while the band is exceeded.
+
+    Returns
+    -------
+    dict
+        ``n``, ``lags``, ``acf`` (r_0..r_L), ``band`` (99 %), ``outside`` (lags 1..L outside),
+        ``ljung_box``, ``ljung_box_99``, ``white`` (Q below its 99 % point), ``inflation``
+        (>= 1), ``mean`` and ``rms`` of e. ``white`` is None when too short.
+    """
+    x = _clean(e)
+    n = len(x)
+    r = autocorrelation(x, max_lag)
+    if len(r) == 0:
+        return {"n": n, "lags": max_lag, "acf": [], "band": None, "outside": None,
+                "ljung_box": None, "ljung_box_99": None, "white": None, "inflation": 1.0,
+                "mean": float(x.mean()) if n else None,
+                "rms": float(np.sqrt(np.mean(x * x))) if n else None}
+    band = Z99 / math.sqrt(n)
+    k = np.arange(1, max_lag + 1)
+    q = float(n * (n + 2) * np.sum(r[1:] ** 2 / (n - k)))
+    q99 = chi2_quantile(0.99, max_lag)
+    s = 0.0
+    for rk in r[1:]:
+        if abs(rk) <= band:
+            break
+        s += rk
+    return {
+        "n": n,
+        "lags": max_lag,
+        "acf": [float(v) for v in r],
+        "band": band,
+        "outside": int(np.sum(np.abs(r[1:]) > band)),
+        "ljung_box": q,
+        "ljung_box_99": q99,
+        "white": bool(q <= q99),
+        "inflation": max(1.0, 1.0 + 2.0 * s),
+        "mean": float(x.mean()),
+        "rms": float(np.sqrt(np.mean(x * x))),
+    }
+
+
+def consistency(estimates: Sequence[Sequence[float]],
+                covariances: Sequence[np.ndarray]) -> dict[str, Any]:
+    """Are estimates of the same parameters from several logs or segments consistent?
+
+    The weighted mean p = (sum C_i^-1)^-1 sum C_i^-1 p_i and chi2 = sum (p_i - p)' C_i^-1
+    (p_i - p), chi-square with (m - 1) np degrees of freedom when the runs are independent
+    and their covariances right (Bar-Shalom, Li & Kirubarajan 2001, sec. 5.4).
+
+    Parameters
+    ----------
+    estimates
+        m estimate vectors (each np).
+    covariances
+        m covariance matrices (np x np).
+
+    Returns
+    -------
+    dict
+        ``mean``, ``chi2``, ``dof``, ``chi2_99``, ``consistent`` and ``sigma_scale`` =
+        sqrt(chi2 / dof) (the factor by which the sigmas would have to grow to make the runs
+        agree; 1 when they do).
+    """
+    p = [np.asarray(v, float) for v in estimates]
+    c = [np.atleast_2d(np.asarray(v, float)) for v in covariances]
+    m = len(p)
+    if m < 2:
+        raise ValueError("consistency needs at least two runs")
+    w = [np.linalg.pinv(ci) for ci in c]
+    wsum = sum(w)
+    mean = np.linalg.pinv(wsum) @ sum(wi @ pi for wi, pi in zip(w, p))
+    chi2 = float(sum((pi - mean) @ wi @ (pi - mean) for wi, pi in zip(w, p)))
+    dof = (m - 1) * len(mean)
+    q99 = chi2_quantile(0.99, dof)
+    return {"mean": mean.tolist(), "chi2": chi2, "dof": dof, "chi2_99": q99,
+            "consistent": bool(chi2 <= q99), "sigma_scale": max(1.0, math.sqrt(chi2 / dof))}
+
+
+def _warn(code: str, message: str, **numbers: Any) -> dict[str, Any]:
+    return {"code": code, "message": message, "numbers": numbers}
+
+
+def _poles(a: np.ndarray) -> np.ndarray:
+    return np.linalg.eigvals(a) if a.size else np.array([])
+
+
+def model_poles(model: Mapping[str, Any], names: Sequence[str],
+                values: Sequence[float]) -> np.ndarray:
+    """Eigenvalues of the continuous A of a model file with the named entries set.
+
+    Parameters
+    ----------
+    model
+        The parsed model TOML (``A``, ``B``).
+    names, values
+        Entries (``A12``, ...) and their values.
+    """
+    a = np.array(model["A"], dtype=float)
+    for n, v in zip(names, values):
+        if n[0] == "A":
+            i, j = n[1:].split(",") if "," in n else (n[1], n[2:])
+            a[int(i) - 1, int(j) - 1] = v
+    return _poles(a)
+
+
+def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX_LAG,
+            ) -> dict[str, Any]:
+    """Whiteness, cross-correlation, pole and excitation checks and the warnings of a run.
+
+    Parameters
+    ----------
+    raw
+        The native result (``IdentificationResult.raw``).
+    model
+        The parsed model TOML.
+    max_lag
+        Lags of the correlation tests.
+
+    Returns
+    -------
+    dict
+        ``whiteness`` and ``cross_correlation`` per output, ``poles`` (nominal / identified,
+        ``[re, im]`` pairs), ``sigma_inflated`` per parameter, ``warnings`` (list of
+        ``{code, message, numbers}``) and ``status`` (``"ok"``, ``"warnings"`` or
+        ``"locked_out"``).
+    """
+    outputs = list(raw["outputs"])
+    names = list(raw["names"])
+    inputs = [np.asarray(v) for v in raw["inputs"]]
+    n_used = int(raw["rows_used"])
+    warnings: list[dict[str, Any]] = []
+    white: dict[str, Any] = {}
+    xcorr: dict[str, Any] = {}
+    inflation = 1.0
+    for k, o in enumerate(outputs):
+        e = np.asarray(raw["innovations"][k], float)
+        w = whiteness(e, max_lag)
+        white[o] = w
+        if inputs:
+            xc = cross_correlation(inputs[0][:n_used], e, max_lag)
+            xcorr[o] = {"lags": list(range(-max_lag, max_lag + 1)),
+                        "r": xc.tolist(), "band": w["band"]}
+        present = int(np.sum(np.isfinite(e)))
+        rej = len(raw["rejected_times"][k])
+        if present and rej / present > REJECTED_WARN:
+            warnings.append(_warn(
+                "rejected",
+                f"{rej} of {present} {o} measurements ({100 * rej / present:.0f} %) rejected "
+                f"by the residual gate: the model does not predict {o}, and the estimates use "
+                f"little of it (check units, trim, the gate, or the model)",
+                output=o, rejected=rej, present=present))
+        nre = len(raw["reinit_times"][k])
+        if nre:
+            times = ", ".join(f"{t:.1f}" for t in list(raw["reinit_times"][k])[:5])
+            warnings.append(_warn(
+                "reinitialized",
+                f"the filter locked out on {o} and re-initialized its measured states {nre} "
+                f"time(s) (t = {times}{' ...' if nre > 5 else ''} s): the nominal state had "
+                f"drifted outside the gate",
+                output=o, reinits=nre))
+        if w["white"] is False:
+            inflation = max(inflation, w["inflation"])
+            warnings.append(_warn(
+                "coloured",
+                f"{o} residuals are not white (Ljung-Box Q = {w['ljung_box']:.0f} > "
+                f"{w['ljung_box_99']:.0f}, {w['outside']} of {max_lag} lags outside the 99 % "
+                f"band): model error; the sigmas are understated, sigma_inflated multiplies "
+                f"them by sqrt({w['inflation']:.2g})",
+                output=o, ljung_box=w["ljung_box"], inflation=w["inflation"]))
+    sig = np.asarray(raw["sigma"], float)
+    inflated = {n: float(s * math.sqrt(inflation)) for n, s in zip(names, sig)}
+    # Poles.
+    est = np.asarray(raw["estimate"], float)
+    prior = model.get("parameters", {})
+    every = list(prior)
+    nominal_values = [float(prior[n]["initial"]) for n in every]
+    p_nom = model_poles(model, every, nominal_values)
+    p_hat = model_poles(model, every + names, nominal_values + list(est))
+    def near_nominal(p: complex) -> bool:
+        return bool(np.min(np.abs(p_nom - p)) <= 1e-6 * max(1.0, abs(p)))
+
+    unstable = [complex(p) for p in p_hat if p.real > 1e-9 and not near_nominal(p)]
+    nominal_unstable = [complex(p) for p in p_nom if p.real > 1e-9]
+    if nominal_unstable:
+        warnings.append(_warn(
+            "nominal_unstable",
+            "the nominal model itself is unstable: pole(s) "
+            + ", ".join(f"{p.real:.3g}{p.imag:+.3g}j" for p in nominal_unstable)
+            + "; open-loop simulation fits of the affected outputs drift",
+            poles=[[p.real, p.imag] for p in nominal_unstable]))
+    if unstable:
+        warnings.append(_warn(
+            "unstable",
+            "the identified model is unstable: pole(s) "
+            + ", ".join(f"{p.real:.3g}{p.imag:+.3g}j" for p in unstable)
+            + " in the right half plane (nominal max real part "
+            f"{max(p.real for p in p_nom):.3g}); do not use it without checking",
+            poles=[[p.real, p.imag] for p in unstable]))
+    moved = []
+    for p in p_hat:
+        d = np.abs(p_nom - p)
+        j = int(np.argmin(d))
+        rel = float(d[j] / max(abs(p_nom[j]), 0.01))
+        if rel > POLE_MOVE_WARN:
+            moved.append((p, p_nom[j], rel))
+    if moved:
+        warnings.append(_warn(
+            "poles_moved",
+            "identified pole(s) far from the nominal's: "
+            + ", ".join(f"{a.real:.3g}{a.imag:+.3g}j (nominal {b.real:.3g}{b.imag:+.3g}j)"
+                        for a, b, _ in moved),
+            moved=[[a.real, a.imag, b.real, b.imag] for a, b, _ in moved]))
+    # Closed loop: the input's increments follow the outputs' increments (a feedback law
+    # u = -K z makes du_k = -K dz_k or -K dz_(k-1)); an open-loop input (steps, PRBS,
+    # multisine) changes independently of the output's changes at those lags.
+    if inputs:
+        du = np.diff(inputs[0][:n_used])
+        best = (0.0, "", 0)
+        for o, zo in zip(outputs, (np.asarray(v, float)[:n_used] for v in raw["measured"])):
+            dz = np.diff(zo)
+            for lag in (0, 1):
+                a, b = du[lag:], dz[: len(dz) - lag]
+                ok = np.isfinite(a) & np.isfinite(b)
+                if ok.sum() < 10 or np.std(a[ok]) == 0 or np.std(b[ok]) == 0:
+                    continue
+                r = float(np.corrcoef(a[ok], b[ok])[0, 1])
+                if abs(r) > abs(best[0]):
+                    best = (r, o, lag)
+        if abs(best[0]) > CLOSED_LOOP_WARN:
+            warnings.append(_warn(
+                "closed_loop",
+                f"the input follows the outputs (input increments {best[0]:+.2f} correlated "
+                f"with {best[1]} increments {best[2]} sample(s) earlier): closed-loop data. "
+                f"Noise fed back through the controller correlates input and disturbance, so "
+                f"the open-loop parameters are biased and some combinations are not "
+                f"identifiable; add an external excitation (a dither on the command) or fly "
+                f"open-loop segments",
+                correlation=best[0], output=best[1], lag=best[2]))
+    # Excitation: sigma barely reduced from the prior.
+    for n, s in zip(names, sig):
+        s0 = float(prior[n]["sigma"])
+        if s0 > 0 and s / s0 > EXCITATION_WARN:
+            warnings.append(_warn(
+                "excitation",
+                f"{n}: sigma {s:.3g} is still {100 * s / s0:.0f} % of its prior {s0:.3g}: the "
+                f"data hardly inform it (too little excitation, or a parameter the outputs do "
+                f"not see)", parameter=n, sigma=float(s), prior=s0))
+    cov = np.asarray(raw["covariance"], float)
+    if cov.ndim == 2 and cov.shape[0] > 1:
+        d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
+        corr = cov / np.outer(d, d)
+        iu = np.triu_indices(len(d), 1)
+        worst = int(np.argmax(np.abs(corr[iu])))
+        rc = float(corr[iu][worst])
+        if abs(rc) > 0.99:
+            i, j = iu[0][worst], iu[1][worst]
+            warnings.append(_warn(
+                "correlated",
+                f"{names[i]} and {names[j]} are {rc:+.3f} correlated: only their combination "
+                f"is identified from these data", correlation=rc))
+    locked = any(
+        len(raw["rejected_times"][k]) > 0.5 * max(1, int(np.sum(np.isfinite(
+            np.asarray(raw["innovations"][k], float))))) for k in range(len(outputs)))
+    status = "locked_out" if locked else ("warnings" if warnings else "ok")
+    return {
+        "whiteness": white,
+        "cross_correlation": xcorr,
+        "poles": {"nominal": [[float(p.real), float(p.imag)] for p in p_nom],
+                  "identified": [[float(p.real), float(p.imag)] for p in p_hat]},
+        "sigma_inflated": inflated,
+        "inflation": inflation,
+        "warnings": warnings,
+        "status": status,
+    }
