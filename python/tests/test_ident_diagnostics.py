@@ -1,0 +1,121 @@
+"""Issue #12 items 4-10: lock-out recovery, whiteness, validate, linearize --out."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ufss import ident_diagnostics as dg
+from ufss.identify import identify, simulate_log
+
+
+def _ufss(*args: str) -> subprocess.CompletedProcess[str]:
+    code = "import sys; from ufss import cli; sys.exit(cli.main(sys.argv[1:]))"
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True)
+
+
+def test_whiteness_matches_a_numpy_reference() -> None:
+    rng = np.random.default_rng(1)
+    e = rng.standard_normal(500)
+    w = dg.whiteness(e, 10)
+    x = e - e.mean()
+    full = np.correlate(x, x, "full")[len(x) - 1:] / (x @ x)
+    assert np.allclose(w["acf"], full[:11], atol=1e-12)
+    n = len(e)
+    q = n * (n + 2) * sum(full[k] ** 2 / (n - k) for k in range(1, 11))
+    assert w["ljung_box"] == pytest.approx(q, rel=1e-12)
+    assert w["white"] is True
+    # An AR(1) with coefficient 0.8 is coloured; its inflation is near (1 + a) / (1 - a) = 9.
+    ar = np.zeros(5000)
+    for k in range(1, 5000):
+        ar[k] = 0.8 * ar[k - 1] + rng.standard_normal()
+    wa = dg.whiteness(ar, 20)
+    assert wa["white"] is False and 6.0 < wa["inflation"] < 10.0
+
+
+def test_chi2_quantile_against_scipy() -> None:
+    stats = pytest.importorskip("scipy.stats")
+    for dof in (3, 10, 20, 40):
+        assert dg.chi2_quantile(0.99, dof) == pytest.approx(stats.chi2.ppf(0.99, dof), rel=0.01)
+
+
+def test_consistency_of_runs() -> None:
+    c = np.diag([0.01, 0.04])
+    ok = dg.consistency([[1.0, 2.0], [1.05, 2.1]], [c, c])
+    assert ok["consistent"] and ok["dof"] == 2
+    bad = dg.consistency([[1.0, 2.0], [2.0, 2.0]], [c, c])
+    assert not bad["consistent"] and bad["sigma_scale"] > 3
+
+
+@pytest.fixture(scope="module")
+def remus(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    d = tmp_path_factory.mktemp("remus")
+    model = d / "remus.toml"
+    r = _ufss("linearize", "remus100", "--speed", "1.45m/s", "--depth", "4m", "--depth-model",
+              "--out", str(model))
+    assert r.returncode == 0, r.stderr
+    assert "nan" not in r.stdout.lower()
+    log = d / "log.csv"
+    simulate_log(model, log, duration_s=600, seed=3)
+    return model, log
+
+
+def test_linearize_model_file_round_trip(remus: tuple[Path, Path]) -> None:
+    model, log = remus
+    import tomllib
+
+    truth = tomllib.loads(model.read_text())["parameters"]
+    res = identify(log, model)
+    for n in ("A12", "A13"):
+        err = res.estimate[n] - truth[n]["initial"]
+        assert abs(err) < 3 * res.sigma[n], (n, res.estimate[n], truth[n]["initial"])
+    assert res.diagnostics["whiteness"]["pitch"]["white"]
+
+
+def test_validate_fit_matches_a_hand_computation(remus: tuple[Path, Path],
+                                                 tmp_path: Path) -> None:
+    model, log = remus
+    res = identify(log, model, fixed=True, holdout=0.0, horizon_s=5.0)
+    assert res.names == []
+    for k, o in enumerate(res.raw["outputs"]):
+        z = np.asarray(res.raw["measured"][k])
+        for kind in ("simulation", "prediction"):
+            yh = np.asarray(res.raw["fit"][kind][k])
+            ok = np.isfinite(z) & np.isfinite(yh)
+            hand = 100 * (1 - np.linalg.norm(z[ok] - yh[ok]) / np.linalg.norm(z[ok] - z[ok].mean()))
+            assert res.fit[kind]["used"][o] == pytest.approx(hand, rel=1e-9)
+    out = tmp_path / "v"
+    r = _ufss("validate", str(log), "--model", str(model), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((out / "estimate.json").read_text())
+    assert doc["parameters"] == {} and (out / "fit.png").exists()
+    assert doc["fit"]["horizon_s"] <= 10.0
+
+
+def test_lockout_is_reported_and_recovered(remus: tuple[Path, Path], tmp_path: Path) -> None:
+    """REMUS data, the UFSS model as nominal: without re-initialization the depth output is
+    locked out (80 % rejected); with the default it recovers and says so."""
+    _, log = remus
+    from ufss import data
+
+    text = data.resolve("models", "ufss_depth_vehicle").read_text()
+    off = tmp_path / "off.toml"
+    off.write_text(text.replace("gate_sigma = 4.0", "gate_sigma = 4.0\nreinit_after = 0", 1))
+    locked = identify(log, off)
+    assert locked.diagnostics["status"] == "locked_out"
+    assert locked.rejected_by_output["depth"] > 0.5 * 480
+    r = _ufss("identify", str(log), "--model", "ufss_depth_vehicle", "--out",
+              str(tmp_path / "on"), "--no-plot")
+    assert r.returncode == 0, r.stderr
+    assert "warning: the filter locked out on depth and re-initialized" in r.stderr
+    doc = json.loads((tmp_path / "on" / "estimate.json").read_text())
+    assert doc["status"] == "warnings"
+    assert doc["reinit_times"]["depth"]
+    assert doc["rejected_by_output"]["depth"] < 0.3 * 480
+    codes = {w["code"] for w in doc["warnings"]}
+    assert {"reinitialized", "coloured"} <= codes
