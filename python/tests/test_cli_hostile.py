@@ -99,6 +99,7 @@ def base_args(command: str, out: Path, log: str) -> list[str]:
         "maneuver": ["ufss", "pitch-step", "--duration", "20s"],
         "fig10": [*o, "--duration", "60s"],
         "identify": [log, "--model", "ufss_depth", "--no-plot", *o],
+        "validate": [log, "--model", "ufss_depth", "--no-plot", *o],
         "identify-study": [*o, "--seeds", "1", "--wild-seeds", "1", "--fig10-seeds", "1",
                            "--hours", "0.02"],
         "wordlength": [*o, "--steps", "20", "--check-every", "10"],

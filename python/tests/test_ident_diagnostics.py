@@ -119,3 +119,20 @@ def test_lockout_is_reported_and_recovered(remus: tuple[Path, Path], tmp_path: P
     assert doc["rejected_by_output"]["depth"] < 0.3 * 480
     codes = {w["code"] for w in doc["warnings"]}
     assert {"reinitialized", "coloured"} <= codes
+
+
+def test_delay_is_recovered(tmp_path: Path) -> None:
+    """A log whose commands lead the response by 3 s (3 fine steps of ufss_depth): the
+    prediction-error grid picks 3 steps."""
+    import pandas as pd
+
+    from ufss.ident_delay import estimate_delay
+
+    log = tmp_path / "log.csv"
+    simulate_log("ufss_depth", log, duration_s=400, seed=5, excitation="prbs")
+    df = pd.read_csv(log)
+    u = df["elevator_deg"].to_numpy()
+    df["elevator_deg"] = np.concatenate([u[3:], np.full(3, u[-1])])
+    est = estimate_delay(df, "ufss_depth", max_steps=6)
+    assert est["steps"] == 3, est
+    assert est["criterion"][3] < min(c for k, c in enumerate(est["criterion"]) if k != 3)

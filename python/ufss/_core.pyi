@@ -11,7 +11,7 @@ from typing_extensions import Self, disjoint_base
 
 __all__ = [
     "KalmanFilter", "CovarianceError", "MAX_STATES", "wordlength_ill_conditioned",
-    "wordlength_long_run", "ident_identify", "ident_fig10", "ident_simulate", "ident_study",
+    "wordlength_long_run", "ident_identify", "ident_model_info", "ident_fig10", "ident_simulate", "ident_study",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
     "MissionFileError", "run_mission", "mix_fins", "RICCATI_MAX_STATES", "RICCATI_MAX_INPUTS",
     "RiccatiError", "riccati",
@@ -124,6 +124,7 @@ def ident_identify(
     options: dict[str, Any] | None = None,
     history_csv: str | None = None,
 ) -> dict[str, Any]: ...
+def ident_model_info(model_path: str) -> dict[str, Any]: ...
 def ident_fig10(
     model_path: str,
     parameters: list[str],

@@ -205,16 +205,17 @@ def _poles(a: np.ndarray) -> np.ndarray:
 
 def model_poles(model: Mapping[str, Any], names: Sequence[str],
                 values: Sequence[float]) -> np.ndarray:
-    """Eigenvalues of the continuous A of a model file with the named entries set.
+    """Eigenvalues of the continuous A of a model with the named entries set.
 
     Parameters
     ----------
     model
-        The parsed model TOML (``A``, ``B``).
+        ``_core.ident_model_info`` of the model file (``a``: A with the parameters at their
+        initial values).
     names, values
-        Entries (``A12``, ...) and their values.
+        Entries (``A12``, ``A10,3``, ...) and their values.
     """
-    a = np.array(model["A"], dtype=float)
+    a = np.array(model["a"], dtype=float)
     for n, v in zip(names, values):
         if n[0] == "A":
             i, j = n[1:].split(",") if "," in n else (n[1], n[2:])
@@ -231,7 +232,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
     raw
         The native result (``IdentificationResult.raw``).
     model
-        The parsed model TOML.
+        ``_core.ident_model_info`` of the model file.
     max_lag
         Lags of the correlation tests.
 
@@ -290,11 +291,9 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
     inflated = {n: float(s * math.sqrt(inflation)) for n, s in zip(names, sig)}
     # Poles.
     est = np.asarray(raw["estimate"], float)
-    prior = model.get("parameters", {})
-    every = list(prior)
-    nominal_values = [float(prior[n]["initial"]) for n in every]
-    p_nom = model_poles(model, every, nominal_values)
-    p_hat = model_poles(model, every + names, nominal_values + list(est))
+    prior = {n: float(s0) for n, s0 in zip(model["names"], model["sigma"])}
+    p_nom = model_poles(model, [], [])
+    p_hat = model_poles(model, names, list(est))
     def near_nominal(p: complex) -> bool:
         return bool(np.min(np.abs(p_nom - p)) <= 1e-6 * max(1.0, abs(p)))
 
@@ -357,7 +356,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
                 correlation=best[0], output=best[1], lag=best[2]))
     # Excitation: sigma barely reduced from the prior.
     for n, s in zip(names, sig):
-        s0 = float(prior[n]["sigma"])
+        s0 = prior[n]
         if s0 > 0 and s / s0 > EXCITATION_WARN:
             warnings.append(_warn(
                 "excitation",

@@ -579,11 +579,8 @@ def identify(
 
 
 def _read_model(mp: Path) -> dict[str, Any]:
-    """The model TOML as a dict (already validated by the native reader)."""
-    import tomllib
-
-    with open(mp, "rb") as f:
-        return tomllib.load(f)
+    """What the diagnostics need of a model file (``_core.ident_model_info``)."""
+    return dict(_call(_core.ident_model_info, str(mp)))
 
 
 def simulate_log(

@@ -245,6 +245,27 @@ fn ident_identify<'py>(
     result_dict(py, r)
 }
 
+/// ident_model_info(model_path) -> dict: what the diagnostics need of a model file: `states`,
+/// `inputs`, `outputs`, `dt_s` (the fine step), `a` (A with every parameter at its initial
+/// value), and per free parameter `names`, `initial`, `sigma` (the prior).
+#[pyfunction]
+fn ident_model_info<'py>(py: Python<'py>, model_path: &str) -> PyResult<Bound<'py, PyDict>> {
+    let spec = load_model(model_path)?;
+    let d = PyDict::new(py);
+    d.set_item("states", &spec.states)?;
+    d.set_item("inputs", &spec.inputs)?;
+    d.set_item("outputs", &spec.outputs)?;
+    d.set_item("dt_s", spec.dt())?;
+    d.set_item("a", spec.fixed().a)?;
+    let names: Vec<&str> = spec.parameters.iter().map(|p| p.name.as_str()).collect();
+    d.set_item("names", names)?;
+    let initial: Vec<f64> = spec.parameters.iter().map(|p| p.initial).collect();
+    d.set_item("initial", initial)?;
+    let sigma: Vec<f64> = spec.parameters.iter().map(|p| p.sigma).collect();
+    d.set_item("sigma", sigma)?;
+    Ok(d)
+}
+
 /// fig10(model_path, parameters, duration_s, seed, amplitude, period_s, quantize) -> dict
 #[pyfunction]
 #[pyo3(signature = (model_path, parameters, duration_s=600.0, seed=10, amplitude=2.0, period_s=60.0, quantize=true))]
@@ -502,6 +523,7 @@ fn ident_study<'py>(
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ident_identify, m)?)?;
+    m.add_function(wrap_pyfunction!(ident_model_info, m)?)?;
     m.add_function(wrap_pyfunction!(ident_fig10, m)?)?;
     m.add_function(wrap_pyfunction!(ident_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(ident_study, m)?)?;

@@ -74,12 +74,35 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                               low_open=True), default=None,
                    help="fit prediction horizon with unit (s, min), up to 1 h; default 10s, "
                         "at most a quarter of the hold-out (of the log for --fixed)")
+    p.add_argument("--delay", type=delay_arg, default=None,
+                   help="input delay: a time with unit (rounded to whole fine steps Dt) or "
+                        "'auto' (chosen over 0..10 steps by the one-step prediction error); "
+                        "default none")
     p.add_argument("--fixed", action="store_true",
                    help="identify nothing: evaluate the model with its parameters at their "
                         "initial values (as ufss validate)")
     p.add_argument("--trim", choices=["none", "mean"], default="none")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.set_defaults(func=run)
+
+
+_DELAY = quantity("time", "an input delay", "s", 0.0, 600.0)
+
+
+def delay_arg(text: str) -> str | float:
+    """``--delay``: ``auto`` or a time with unit (0 to 10 min).
+
+    Parameters
+    ----------
+    text
+        The option's value.
+
+    Returns
+    -------
+    str or float
+        ``"auto"`` or the delay in s.
+    """
+    return "auto" if text == "auto" else float(_DELAY(text))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -112,15 +135,24 @@ def run(args: argparse.Namespace) -> int:
     elif args.gate is not None:
         opts["gate_sigma"] = args.gate
     columns: dict[str, str | None] = dict(args.column)
+    log: Any = args.log
+    delay: dict[str, Any] | None = None
+    if args.delay is not None:
+        log, delay = _delayed_log(args, columns, opts)
+        columns_used: dict[str, str | None] = {}
+    else:
+        columns_used = columns
     with staged_output(args.out) as tmp:
-        res = identify(args.log, args.model, columns=columns, history_csv=tmp / "history.csv",
-                       **opts)
+        res = identify(log, args.model, columns=columns_used,
+                       history_csv=tmp / "history.csv", **opts)
         doc = res.to_json()
         doc["log"] = str(args.log)
         doc["model"] = str(args.model)
         doc["options"] = opts
         if columns:
             doc["columns"] = columns
+        if delay is not None:
+            doc["delay"] = delay
         write_json(tmp / "estimate.json", doc)
         if not args.no_plot:
             if res.names:
@@ -131,11 +163,32 @@ def run(args: argparse.Namespace) -> int:
         print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:12.3g} "
               f"{res.diagnostics['sigma_inflated'][n]:12.3g}")
     print(f"rejected measurements: {res.rejected} {res.rejected_by_output}")
+    if delay is not None:
+        print(f"input delay: {delay['steps']} step(s) = {delay['delay_s']:g} s"
+              + (" (auto: one-step prediction error)" if args.delay == "auto" else ""))
     print_fit(res)
     print(f"wrote {args.out}/estimate.json, history.csv"
           + ("" if args.no_plot else (", identify.png" if res.names else "") + ", fit.png"))
     print_warnings(res)
     return 0
+
+
+def _delayed_log(args: argparse.Namespace, columns: dict[str, str | None],
+                 opts: dict[str, object]) -> tuple[Any, dict[str, Any]]:
+    """The log with the column maps applied and the inputs delayed (``--delay``)."""
+    from ..ident_delay import _frame, delayed, estimate_delay
+    from ..identify import _read_model, _with_columns, model_path
+
+    df = _frame(args.log)
+    if columns:
+        df = _with_columns(df, columns)
+    m = _read_model(model_path(args.model))
+    dt = float(m["dt_s"])
+    if args.delay == "auto":
+        est = estimate_delay(df, args.model, options=opts)
+        return delayed(df, args.model, est["steps"]), est
+    steps = int(round(float(args.delay) / dt))
+    return delayed(df, args.model, steps), {"steps": steps, "delay_s": steps * dt, "dt_s": dt}
 
 
 def default_horizon(log: Path, horizon: float | None, holdout: float) -> float:

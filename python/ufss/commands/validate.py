@@ -65,11 +65,13 @@ def run(args: argparse.Namespace) -> int:
     """
     from ..identify import identify, write_json
 
+    horizon = default_horizon(args.log, args.horizon, 0.0)
     opts: dict[str, object] = {"fixed": True, "holdout": 0.0, "trim": args.trim,
-                               "horizon_s": default_horizon(args.log, args.horizon, 0.0)}
+                               "horizon_s": horizon}
     columns: dict[str, str | None] = dict(args.column)
     with staged_output(args.out) as tmp:
-        res = identify(args.log, args.model, columns=columns, **opts)
+        res = identify(args.log, args.model, columns=columns, fixed=True, holdout=0.0,
+                       trim=args.trim, horizon_s=horizon)
         doc = res.to_json()
         doc.update(log=str(args.log), model=str(args.model), options=opts)
         write_json(tmp / "estimate.json", doc)

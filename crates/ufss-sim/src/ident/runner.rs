@@ -159,6 +159,30 @@ fn grid(log: &Log, dt: f64) -> Result<Vec<i64>, LogError> {
     Ok(g)
 }
 
+/// Refuses a log in which every output sample is missing (nothing to identify or validate
+/// from), naming the file and the output columns.
+fn check_measured(spec: &ModelSpec, log: &Log) -> Result<(), LogError> {
+    if log.z.iter().all(|c| c.iter().all(|v| v.is_nan())) {
+        let cols: Vec<String> = spec
+            .outputs
+            .iter()
+            .zip(&spec.output_units)
+            .map(|(o, u)| format!("{o} ({u})"))
+            .collect();
+        return Err(LogError {
+            file: log.file.clone(),
+            line: None,
+            column: None,
+            message: format!(
+                "every measurement is missing: the output columns {} are empty in all {} rows",
+                cols.join(", "),
+                log.t.len()
+            ),
+        });
+    }
+    Ok(())
+}
+
 fn fit_percent(y: &[f64], yhat: &[f64]) -> Option<f64> {
     let pairs: Vec<(f64, f64)> = y
         .iter()
@@ -196,6 +220,7 @@ pub fn identify(spec: &ModelSpec, log: &Log, opt: &RunOptions) -> Result<Identif
     if log.t.is_empty() {
         return Err(bad("the log has no rows".into()));
     }
+    check_measured(spec, log)?;
     let dt = spec.dt();
     let g = grid(log, dt)?;
     let n = log.t.len();
