@@ -11,8 +11,8 @@ from typing_extensions import Self, disjoint_base
 
 __all__ = [
     "KalmanFilter", "CovarianceError", "MAX_STATES", "wordlength_ill_conditioned",
-    "wordlength_long_run", "ident_identify", "ident_fig10", "ident_simulate", "ident_study",
-    "ident_vehicle",
+    "wordlength_long_run", "ident_identify", "ident_model_info", "ident_fig10", "ident_simulate",
+    "ident_study", "ident_vehicle",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
     "MissionFileError", "run_mission", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
     "RICCATI_MAX_INPUTS", "RiccatiError", "riccati", "ScheduleError", "controller_design",
@@ -126,6 +126,7 @@ def ident_identify(
     options: dict[str, Any] | None = None,
     history_csv: str | None = None,
 ) -> dict[str, Any]: ...
+def ident_model_info(model_path: str) -> dict[str, Any]: ...
 def ident_fig10(
     model_path: str,
     parameters: list[str],

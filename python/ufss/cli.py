@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "trim", "linearize", "maneuver",                  # the vehicle
     "fig10", "identify", "identify_study",            # Phase II: the identifier
     "identify_vehicle",                               # one campaign identification
+    "validate",                                       # a fixed model against a log
     "wordlength",                                     # the U-D library's word-length study
     "design", "schedule",                             # Phase II: LQG design and gain schedule
 )

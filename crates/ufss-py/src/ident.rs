@@ -57,6 +57,7 @@ fn run_options(spec: &ModelSpec, o: Option<&Bound<'_, PyDict>>) -> PyResult<RunO
                 "holdout",
                 "horizon_s",
                 "trim",
+                "fixed",
             ];
             if !allowed.contains(&k.as_str()) {
                 return Err(input_err(format!(
@@ -163,6 +164,18 @@ fn result_dict<'py>(py: Python<'py>, r: IdentifyResult) -> PyResult<Bound<'py, P
         rt.append(v.into_pyarray(py))?;
     }
     d.set_item("rejected_times", rt)?;
+    let lists = |v: Vec<Vec<f64>>| -> PyResult<Bound<'py, PyList>> {
+        let l = PyList::empty(py);
+        for c in v {
+            l.append(c.into_pyarray(py))?;
+        }
+        Ok(l)
+    };
+    d.set_item("reinit_times", lists(r.reinit_times)?)?;
+    d.set_item("innovations", lists(r.innovations)?)?;
+    d.set_item("t", r.t.into_pyarray(py))?;
+    d.set_item("measured", lists(r.measured)?)?;
+    d.set_item("inputs", lists(r.inputs)?)?;
     d.set_item("rows_used", r.rows_used)?;
     d.set_item("rows_holdout", r.rows_holdout)?;
     let fit = PyDict::new(py);
@@ -177,6 +190,8 @@ fn result_dict<'py>(py: Python<'py>, r: IdentifyResult) -> PyResult<Bound<'py, P
         "simulation_holdout",
         opt_list(py, &r.fit.simulation_holdout)?,
     )?;
+    fit.set_item("prediction", lists(r.fit.prediction)?)?;
+    fit.set_item("simulation", lists(r.fit.simulation)?)?;
     d.set_item("fit", fit)?;
     d.set_item("failure", r.failure)?;
     Ok(d)
@@ -195,7 +210,12 @@ fn ident_identify<'py>(
     options: Option<&Bound<'py, PyDict>>,
     history_csv: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let spec = load_model(model_path)?;
+    let mut spec = load_model(model_path)?;
+    if let Some(v) = opt_get(options, "fixed")? {
+        if v.extract::<bool>()? {
+            spec = spec.fixed();
+        }
+    }
     let ro = run_options(&spec, options)?;
     let log = if let Ok(path) = data.extract::<PathBuf>() {
         crate::interruptible(py, || read_csv(&path, &spec))?.map_err(input_err)?
@@ -223,6 +243,27 @@ fn ident_identify<'py>(
             .map_err(|e| input_err(format!("{}: {e}", p.display())))?;
     }
     result_dict(py, r)
+}
+
+/// ident_model_info(model_path) -> dict: what the diagnostics need of a model file: `states`,
+/// `inputs`, `outputs`, `dt_s` (the fine step), `a` (A with every parameter at its initial
+/// value), and per free parameter `names`, `initial`, `sigma` (the prior).
+#[pyfunction]
+fn ident_model_info<'py>(py: Python<'py>, model_path: &str) -> PyResult<Bound<'py, PyDict>> {
+    let spec = load_model(model_path)?;
+    let d = PyDict::new(py);
+    d.set_item("states", &spec.states)?;
+    d.set_item("inputs", &spec.inputs)?;
+    d.set_item("outputs", &spec.outputs)?;
+    d.set_item("dt_s", spec.dt())?;
+    d.set_item("a", spec.fixed().a)?;
+    let names: Vec<&str> = spec.parameters.iter().map(|p| p.name.as_str()).collect();
+    d.set_item("names", names)?;
+    let initial: Vec<f64> = spec.parameters.iter().map(|p| p.initial).collect();
+    d.set_item("initial", initial)?;
+    let sigma: Vec<f64> = spec.parameters.iter().map(|p| p.sigma).collect();
+    d.set_item("sigma", sigma)?;
+    Ok(d)
 }
 
 /// fig10(model_path, parameters, duration_s, seed, amplitude, period_s, quantize) -> dict
@@ -604,6 +645,7 @@ fn ident_vehicle<'py>(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ident_identify, m)?)?;
     m.add_function(wrap_pyfunction!(ident_vehicle, m)?)?;
+    m.add_function(wrap_pyfunction!(ident_model_info, m)?)?;
     m.add_function(wrap_pyfunction!(ident_fig10, m)?)?;
     m.add_function(wrap_pyfunction!(ident_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(ident_study, m)?)?;

@@ -20,7 +20,9 @@ run succeeded: on an error nothing is written.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
+from typing import Any
 
 from .. import data
 from ..io import staged_output
@@ -114,11 +116,38 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                             high_open=True), default=0.2,
                    help="held-out tail fraction, 0 to under 0.95; default 0.2")
     p.add_argument("--horizon", type=quantity("time", "a prediction horizon", "s", 0.0, 3600.0,
-                                              low_open=True), default=10.0,
-                   help="fit prediction horizon with unit (s, min), up to 1 h; default 10s")
+                                              low_open=True), default=None,
+                   help="fit prediction horizon with unit (s, min), up to 1 h; default 10s, "
+                        "at most a quarter of the hold-out (of the log for --fixed)")
+    p.add_argument("--delay", type=delay_arg, default=None,
+                   help="input delay: a time with unit (rounded to whole fine steps Dt) or "
+                        "'auto' (chosen over 0..10 steps by the one-step prediction error); "
+                        "default none")
+    p.add_argument("--fixed", action="store_true",
+                   help="identify nothing: evaluate the model with its parameters at their "
+                        "initial values (as ufss validate)")
     p.add_argument("--trim", choices=["none", "mean"], default="none")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.set_defaults(func=run)
+
+
+_DELAY = quantity("time", "an input delay", "s", 0.0, 600.0)
+
+
+def delay_arg(text: str) -> str | float:
+    """``--delay``: ``auto`` or a time with unit (0 to 10 min).
+
+    Parameters
+    ----------
+    text
+        The option's value.
+
+    Returns
+    -------
+    str or float
+        ``"auto"`` or the delay in s.
+    """
+    return "auto" if text == "auto" else float(_DELAY(text))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -141,9 +170,11 @@ def run(args: argparse.Namespace) -> int:
         "covariance": args.covariance,
         "dtype": args.dtype,
         "holdout": args.holdout,
-        "horizon_s": args.horizon,
+        "horizon_s": default_horizon(args.log[0], args.horizon, args.holdout),
         "trim": args.trim,
     }
+    if args.fixed:
+        opts["fixed"] = True
     if args.no_gate:
         opts["gate_sigma"] = None
     elif args.gate is not None:
@@ -159,7 +190,14 @@ def run(args: argparse.Namespace) -> int:
     if through_logs and columns:
         raise UfssError("--column is for the strict reader; with import options write it "
                         "in --map (e.g. --map elevator=elevator_cmd_deg:deg)")
-    data = list(args.log) if through_logs else args.log[0]
+    if through_logs and args.delay is not None:
+        raise UfssError("--delay: works on one log read by the strict reader (no --map, "
+                        "--format, --segment, --where or several logs) for now")
+    data: Any = list(args.log) if through_logs else args.log[0]
+    delay: dict[str, Any] | None = None
+    if args.delay is not None:
+        data, delay = _delayed_log(args, columns, opts)
+        columns = {}
     with staged_output(args.out) as tmp:
         res = identify(data, args.model, columns=columns, history_csv=tmp / "history.csv",
                        resample=through_logs, **imp, **opts)  # type: ignore[arg-type]
@@ -178,16 +216,84 @@ def run(args: argparse.Namespace) -> int:
         doc["options"] = opts
         if columns:
             doc["columns"] = columns
+        if delay is not None:
+            doc["delay"] = delay
         write_json(tmp / "estimate.json", doc)
         if not args.no_plot:
             names = ", ".join(Path(x).name for x in args.log)
-            res.plot(path=tmp / "identify.png", title=f"{names}: parameter estimates")
+            if res.names:
+                res.plot(path=tmp / "identify.png", title=f"{names}: parameter estimates")
+            res.plot_fit(path=tmp / "fit.png", title=f"{names}: measured and model")
     if res.log is not None:
         print(res.log.summary)
-    print(f"{'parameter':>10} {'estimate':>12} {'sigma':>12}")
+    print(f"{'parameter':>10} {'estimate':>12} {'sigma':>12} {'sigma infl.':>12}")
     for n in res.names:
-        print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:12.3g}")
+        print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:12.3g} "
+              f"{res.diagnostics['sigma_inflated'][n]:12.3g}")
     print(f"rejected measurements: {res.rejected} {res.rejected_by_output}")
+    if delay is not None:
+        print(f"input delay: {delay['steps']} step(s) = {delay['delay_s']:g} s"
+              + (" (auto: one-step prediction error)" if args.delay == "auto" else ""))
+    print_fit(res)
+    print(f"wrote {args.out}/estimate.json, history.csv"
+          + ("" if args.no_plot else (", identify.png" if res.names else "") + ", fit.png"))
+    print_warnings(res)
+    return 0
+
+
+def _delayed_log(args: argparse.Namespace, columns: dict[str, str | None],
+                 opts: dict[str, object]) -> tuple[Any, dict[str, Any]]:
+    """The log with the column maps applied and the inputs delayed (``--delay``)."""
+    from ..ident_delay import _frame, delayed, estimate_delay
+    from ..identify import _read_model, _with_columns, model_path
+
+    df = _frame(args.log[0])
+    if columns:
+        df = _with_columns(df, columns)
+    m = _read_model(model_path(args.model))
+    dt = float(m["dt_s"])
+    if args.delay == "auto":
+        est = estimate_delay(df, args.model, options=opts)
+        return delayed(df, args.model, est["steps"]), est
+    steps = int(round(float(args.delay) / dt))
+    return delayed(df, args.model, steps), {"steps": steps, "delay_s": steps * dt, "dt_s": dt}
+
+
+def default_horizon(log: Path, horizon: float | None, holdout: float) -> float:
+    """The prediction horizon: the one given, else 10 s capped at a quarter of the hold-out
+    (of the whole log when nothing is held out) so that enough windows are scored.
+
+    Parameters
+    ----------
+    log
+        The log (file or shipped name) whose duration is read.
+    horizon
+        The ``--horizon`` given (s) or None.
+    holdout
+        The held-out fraction.
+
+    Returns
+    -------
+    float
+        Horizon (s), at least one sample of 0.1 s.
+    """
+    if horizon is not None:
+        return horizon
+    from ..identify import log_duration
+
+    span = log_duration(log)
+    part = span * (holdout if holdout > 0 else 1.0)
+    return float(max(0.1, min(10.0, part / 4.0))) if part > 0 else 10.0
+
+
+def print_fit(res: Any) -> None:
+    """Print the fit table of a result.
+
+    Parameters
+    ----------
+    res
+        An :class:`ufss.identify.IdentificationResult`.
+    """
     h = res.fit["horizon_s"]
     print(f"fit % (100 (1 - NRMSE)), {h:g} s-ahead prediction / open-loop simulation:")
     print(f"{'output':>12} {'used':>6} {'holdout':>7} {'sim used':>8} {'sim hold':>8}")
@@ -198,5 +304,21 @@ def run(args: argparse.Namespace) -> int:
             f"{_fmt(res.fit['simulation']['used'][o]):>8} "
             f"{_fmt(res.fit['simulation']['holdout'][o]):>8}"
         )
-    print(f"wrote {args.out}/estimate.json, history.csv" + ("" if args.no_plot else ", identify.png"))
-    return 0
+
+
+def print_warnings(res: Any) -> None:
+    """Print the run's status and ``warning: ...`` lines on stderr (impossible to miss).
+
+    Parameters
+    ----------
+    res
+        An :class:`ufss.identify.IdentificationResult`.
+    """
+    for w in res.warnings:
+        print(f"warning: {w['message']}", file=sys.stderr)
+    status = res.diagnostics.get("status", "ok")
+    if status == "locked_out":
+        print("warning: the filter locked out (most measurements rejected): the estimates are "
+              "NOT converged", file=sys.stderr)
+    print(f"status: {status}" + (f" ({len(res.warnings)} warning(s))" if res.warnings else ""),
+          file=sys.stderr)
