@@ -258,3 +258,64 @@ mod properties {
         }
     }
 }
+
+/// The qualification campaign's "GPS fixes locked out": 30 s of 2 m GPS fixes at the surface
+/// pin the current down, then 1400 s of dead reckoning at 5 m/s end 200 m off (the campaign's
+/// replay was 206 m, chi2 16-17 against the 13.8 gate). With the drift noise (1 % of distance
+/// run) the position sigma covers that error and the fix is accepted.
+#[test]
+fn an_honest_dead_reckoning_error_after_a_long_run_is_inside_the_gate() {
+    let g = Geodesic::wgs84();
+    let nav = nav64();
+    let mut st = nav.init(LatLon::from_deg(36.7, -122.05)).unwrap();
+    for _ in 0..30 {
+        nav.predict(&mut st, 1.0, 0.0, 0.0).unwrap();
+        let p = st.position;
+        nav.fix(&mut st, &p, 2.0, 0.0).unwrap();
+    }
+    for _ in 0..1400 {
+        nav.predict(&mut st, 5.0, 1.0, 60.0).unwrap();
+    }
+    let sd = st.position_sd();
+    assert!(sd[0] >= 70.0 && sd[1] >= 70.0, "sd {sd:?} after 7 km");
+    let (lat, lon): (f64, f64) =
+        g.direct(st.position.lat_deg(), st.position.lon_deg(), 135.0, 206.0);
+    let rep = nav
+        .fix(&mut st, &LatLon::from_deg(lat, lon), 2.0, 0.0)
+        .unwrap();
+    assert!(rep.accepted && !rep.reset, "chi2 {}", rep.chi2);
+}
+
+/// A run of rejected fixes that agree with each other resets the navigator to them; fixes that
+/// scatter (wild points) never do.
+#[test]
+fn consistent_rejections_reset_the_navigator() {
+    let g = Geodesic::wgs84();
+    let nav = nav64();
+    let n = nav.config.reset_after;
+    let mut st = nav.init(LatLon::from_deg(36.8, -122.0)).unwrap();
+    let off = |st: &ufss_flight::nav::NavState<f64>, az: f64, s: f64| {
+        let (lat, lon): (f64, f64) = g.direct(st.position.lat_deg(), st.position.lon_deg(), az, s);
+        LatLon::from_deg(lat, lon)
+    };
+    // Scattered wild fixes, 5 km off in changing directions: rejected, no reset.
+    for k in 0..2 * n {
+        let f = off(&st, 37.0 * k as f64, 5_000.0);
+        let rep = nav.fix(&mut st, &f, 5.0, 0.0).unwrap();
+        assert!(!rep.accepted && !rep.reset);
+    }
+    // The same point n times (within its sigma): the n-th resets to it.
+    let f = off(&st, 45.0, 5_000.0);
+    for k in 1..=n {
+        let rep = nav.fix(&mut st, &f, 5.0, 0.0).unwrap();
+        assert_eq!(rep.reset, k == n, "fix {k}");
+        assert_eq!(rep.accepted, k == n, "fix {k}");
+    }
+    assert!(dist(&st.position, &f) < 1e-3);
+    let sd = st.position_sd();
+    assert!((sd[0] - 5.0).abs() < 1e-9 && (sd[1] - 5.0).abs() < 1e-9);
+    // The next fix near the reset position is accepted normally.
+    let f2 = off(&st, 0.0, 3.0);
+    let rep = nav.fix(&mut st, &f2, 5.0, 0.0).unwrap();
+    assert!(rep.accepted && !rep.reset);
+}

@@ -17,6 +17,23 @@
 //! anchor the same way and applied as two scalar updates after a joint chi-square residual
 //! gate; because the current is correlated with the position error it accumulates, each fix
 //! also estimates the current, and dead reckoning improves between fixes.
+//!
+//! Two guards keep the covariance honest (they answer the qualification campaign's "GPS fixes
+//! locked out", docs/campaigns.md):
+//!
+//! * **Dead-reckoning drift.** The speed-log and compass errors above are white per step, so
+//!   they grow the position sigma only as the square root of the distance run; a real
+//!   navigator's error, and the current mis-estimated from a short run of fixes, grows in
+//!   proportion to it. The position therefore also gets process noise so that its sigma per axis
+//!   grows by at least [`NavConfig::drift_fraction`] of the distance run since the last accepted
+//!   fix `d`: each step adds `f^2 ((d + U dt)^2 - d^2)` to the position variances. The default
+//!   1 % is the compass sigma (1 deg = 1.7 % cross-track) and speed-log sigma (0.05 m/s at
+//!   5 m/s = 1 % along-track) read as errors that persist over a leg.
+//! * **Consistent rejections.** After [`NavConfig::reset_after`] rejected fixes in a row that
+//!   all lie within `3 sigma_fix` of the first of them (they agree with each other, so the
+//!   estimate, not the fixes, is wrong) the navigator resets to the last fix: position sigma the
+//!   fix's, current kept but its sigma back to the initial one, reported as accepted with
+//!   [`FixReport::reset`].
 
 mod geodesy;
 
@@ -46,11 +63,18 @@ pub struct NavConfig<T> {
     /// Fix residual gate: reject when y' S^-1 y exceeds this (chi-square, 2 degrees of
     /// freedom; 13.8 is the 99.9 % point).
     pub fix_gate_chi2: T,
+    /// Dead-reckoning drift, one sigma per axis as a fraction of the distance run since the
+    /// last accepted fix (see the module notes).
+    pub drift_fraction: T,
+    /// Rejected fixes in a row, agreeing within 3 fix sigmas, after which the navigator resets
+    /// to the fix (0: never).
+    pub reset_after: u32,
 }
 
 impl<T: Real> NavConfig<T> {
     /// Defaults for the UFSS at 1 Hz: speed log 0.05 m/s, compass 1 deg, current walk
-    /// 2e-4 m/s/sqrt(s), launch position 10 m, current 0.3 m/s, gate 13.8.
+    /// 2e-4 m/s/sqrt(s), launch position 10 m, current 0.3 m/s, gate 13.8, drift 1 % of
+    /// distance run, reset after 10 consistent rejections.
     pub fn nominal(dt_s: f64) -> Self {
         Self {
             dt: T::lit(dt_s),
@@ -60,6 +84,8 @@ impl<T: Real> NavConfig<T> {
             initial_position_sd: T::lit(10.0),
             initial_current_sd: T::lit(0.3),
             fix_gate_chi2: T::lit(13.8),
+            drift_fraction: T::lit(0.01),
+            reset_after: 10,
         }
     }
 
@@ -70,7 +96,12 @@ impl<T: Real> NavConfig<T> {
             self.initial_current_sd,
             self.fix_gate_chi2,
         ];
-        let nonneg = [self.speed_sd, self.heading_sd, self.current_walk];
+        let nonneg = [
+            self.speed_sd,
+            self.heading_sd,
+            self.current_walk,
+            self.drift_fraction,
+        ];
         if pos.iter().all(|v| v.is_finite() && *v > T::zero())
             && nonneg.iter().all(|v| v.is_finite() && *v >= T::zero())
         {
@@ -109,6 +140,9 @@ pub struct FixReport<T> {
     pub y: [T; 2],
     /// Normalized squared innovation y' S^-1 y.
     pub chi2: T,
+    /// True when this fix reset the navigator after a run of consistent rejections
+    /// ([`NavConfig::reset_after`]); `accepted` is then true too.
+    pub reset: bool,
 }
 
 /// The navigation state: geodetic anchor (f64; the estimate) and the U-D filter.
@@ -124,6 +158,10 @@ pub struct NavState<T: Real> {
     pub fixes_rejected: u32,
     /// The last fix's report.
     pub last_fix: Option<FixReport<T>>,
+    /// Distance run through the water since the last accepted fix (m), for the drift noise.
+    pub distance_since_fix: T,
+    /// Rejected fixes in a row that agree with the first of them, and that first fix.
+    pub rejected_run: (u32, LatLon),
 }
 
 /// Dead reckoning with fixes: configured once, stepping a [`NavState`].
@@ -153,6 +191,8 @@ impl<T: Real> Navigator<T> {
             fixes_accepted: 0,
             fixes_rejected: 0,
             last_fix: None,
+            distance_since_fix: T::zero(),
+            rejected_run: (0, start),
         })
     }
 
@@ -174,7 +214,12 @@ impl<T: Real> Navigator<T> {
         let along = self.config.speed_sd * dt;
         let across = self.config.heading_sd * speed.abs() * dt;
         let walk = self.config.current_walk * self.config.current_walk * dt;
-        let q = [along * along, across * across, walk, walk];
+        let d0 = st.distance_since_fix;
+        let d1 = d0 + speed.abs() * dt;
+        let f2 = self.config.drift_fraction * self.config.drift_fraction;
+        let drift = f2 * (d1 * d1 - d0 * d0);
+        // The drift is isotropic, so it adds to both rotated (along, across) axes alike.
+        let q = [along * along + drift, across * across + drift, walk, walk];
         let bu = [speed * c * dt, speed * s * dt, z, z];
         if !(bu.iter().all(|v| v.is_finite()) && depth.is_finite()) {
             return Err(NavError::Filter(FilterError::NonFinite {
@@ -191,6 +236,7 @@ impl<T: Real> Navigator<T> {
             st.filter = saved;
             return Err(e.into());
         }
+        st.distance_since_fix = d1;
         self.fold(st, depth)
     }
 
@@ -228,12 +274,28 @@ impl<T: Real> Navigator<T> {
         let det = a * d - b * b;
         let chi2 = (d * y[0] * y[0] - (b + b) * y[0] * y[1] + a * y[1] * y[1]) / det;
         let accepted = det > T::zero() && chi2.is_finite() && chi2 <= self.config.fix_gate_chi2;
-        let report = FixReport { accepted, y, chi2 };
-        st.last_fix = Some(report);
+        let mut report = FixReport {
+            accepted,
+            y,
+            chi2,
+            reset: false,
+        };
         if !accepted {
+            if self.consistent_rejections(st, fix, sigma_m, depth) {
+                self.reset_to(st, sigma_m)?;
+                report.accepted = true;
+                report.reset = true;
+                st.last_fix = Some(report);
+                st.fixes_accepted = st.fixes_accepted.saturating_add(1);
+                self.fold_fix(st, zn, ze, depth)?;
+                return Ok(report);
+            }
+            st.last_fix = Some(report);
             st.fixes_rejected = st.fixes_rejected.saturating_add(1);
             return Ok(report);
         }
+        st.last_fix = Some(report);
+        st.rejected_run.0 = 0;
         let saved = st.filter;
         let z = T::zero();
         let o = T::one();
@@ -246,8 +308,49 @@ impl<T: Real> Navigator<T> {
             return Err(e.into());
         }
         st.fixes_accepted = st.fixes_accepted.saturating_add(1);
+        st.distance_since_fix = T::zero();
         self.fold(st, depth)?;
         Ok(report)
+    }
+
+    /// Counts a rejected fix into the run of rejections that agree (within 3 fix sigmas of the
+    /// run's first fix); true when the run has reached [`NavConfig::reset_after`].
+    fn consistent_rejections(
+        &self,
+        st: &mut NavState<T>,
+        fix: &LatLon,
+        sigma_m: T,
+        depth: T,
+    ) -> bool {
+        let (count, first) = st.rejected_run;
+        let (dn, de) = ned_offset(&first, fix, -depth.wide());
+        let agrees = count > 0 && dn.hypot(de) <= 3.0 * sigma_m.wide();
+        st.rejected_run = if agrees {
+            (count.saturating_add(1), first)
+        } else {
+            (1, *fix)
+        };
+        self.config.reset_after > 0 && st.rejected_run.0 >= self.config.reset_after
+    }
+
+    /// Resets the filter for a position at the fix: position variance the fix's, no
+    /// correlations, current kept with its initial variance.
+    fn reset_to(&self, st: &mut NavState<T>, sigma_m: T) -> Result<(), NavError> {
+        let x = *st.filter.x();
+        let r = sigma_m * sigma_m;
+        let c = self.config.initial_current_sd * self.config.initial_current_sd;
+        st.filter = UdFilter::from_diagonal([x[0], x[1], x[2], x[3]], [r, r, c, c])?;
+        st.rejected_run.0 = 0;
+        st.distance_since_fix = T::zero();
+        Ok(())
+    }
+
+    /// Puts the estimate at the fix offset (zn, ze) from the anchor, then folds it.
+    fn fold_fix(&self, st: &mut NavState<T>, zn: T, ze: T, depth: T) -> Result<(), NavError> {
+        let x = *st.filter.x();
+        let z = T::zero();
+        st.filter.add_known_input(&[zn - x[0], ze - x[1], z, z])?;
+        self.fold(st, depth)
     }
 }
 

@@ -102,7 +102,15 @@ impl EventLog {
                 t,
                 kind,
                 -1,
-                format!("innovation {mag:.0} m, chi2 {:.2}", r.chi2),
+                format!(
+                    "innovation {mag:.0} m, chi2 {:.2}{}",
+                    r.chi2,
+                    if r.reset {
+                        ", navigator reset after consistent rejections"
+                    } else {
+                        ""
+                    }
+                ),
             );
         }
     }
