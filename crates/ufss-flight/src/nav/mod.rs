@@ -324,7 +324,9 @@ impl<T: Real> Navigator<T> {
     ) -> bool {
         let (count, first) = st.rejected_run;
         let (dn, de) = ned_offset(&first, fix, -depth.wide());
-        let agrees = count > 0 && dn.hypot(de) <= 3.0 * sigma_m.wide();
+        // Compared squared: no square root (`hypot` is not in `core` for a no_std build).
+        let limit = 3.0 * sigma_m.wide();
+        let agrees = count > 0 && dn * dn + de * de <= limit * limit;
         st.rejected_run = if agrees {
             (count.saturating_add(1), first)
         } else {
