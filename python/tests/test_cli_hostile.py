@@ -45,8 +45,8 @@ def kind(action: argparse.Action) -> str:
     if action.choices is not None:
         return "choice"
     t = action.type
-    if isinstance(t, Quantity):
-        return "quantity"
+    if isinstance(t, Quantity) or isinstance(getattr(t, "quantity", None), Quantity):
+        return "quantity"  # a quantity, or one word besides (options.quantity_or)
     name = getattr(t, "__qualname__", "")
     if name.startswith("number."):
         return "number"
@@ -69,7 +69,8 @@ def values(action: argparse.Action) -> list[str]:
     if k == "flag":
         return ["=1"]  # a value given to a flag
     if k == "quantity":
-        u = action.type.unit  # type: ignore[union-attr]
+        q = getattr(action.type, "quantity", action.type)
+        u = q.unit
         return [*HOSTILE, "5", "5furlong", f"0{u}", f"-1{u}", f"1e300{u}", f"nan{u}", f"inf{u}"]
     if k == "quantity_pair":
         return [*HOSTILE, "1,2", "nankn,0kn", "1e300kn,0kn", "0kn", "1kn,2kn,3kn", "50kn,0kn"]
@@ -124,6 +125,7 @@ VALID: dict[tuple[str, str, str], str] = {
        for c in ("run", "fig10", "wordlength", "schedule", "identify-vehicle")},
     ("schedule", "--random-points", "0"): "the cell centres alone are a certification",
     ("identify", "--holdout", "0"): "no held-out tail is allowed",
+    ("identify", "--delay", "0s"): "no input delay is a delay",
     ("maneuver", "--rpm", "0"): "0 rpm (coasting) is in the motor's range; rpm has one unit",
     ("maneuver", "--rpm", "0rpm"): "the same with its unit",
     ("maneuver", "--rpm", "5"): "5 rpm is in the motor's range",

@@ -27,7 +27,7 @@ from .errors import UfssError
 
 __all__ = [
     "FT", "NMI", "KN", "LB", "LBF", "INCH", "G0", "DEG",
-    "UNITS", "parse_quantity", "format_quantity", "Quantity", "quantity",
+    "UNITS", "si_unit", "parse_quantity", "format_quantity", "Quantity", "quantity",
 ]
 
 #: International foot (m).
@@ -69,6 +69,23 @@ def _units(dimension: str) -> dict[str, float]:
         return UNITS[dimension]
     except KeyError:
         raise ValueError(f"unknown dimension {dimension!r}; known: {', '.join(UNITS)}") from None
+
+
+def si_unit(dimension: str) -> str:
+    """The SI unit of a dimension of :data:`UNITS`: the one whose factor is 1 (``"s"``,
+    ``"m"``, ``"rad"``...), whatever its place in the table.
+
+    Parameters
+    ----------
+    dimension
+        A key of :data:`UNITS`.
+
+    Returns
+    -------
+    str
+        The unit's name.
+    """
+    return next(u for u, k in _units(dimension).items() if k == 1.0)
 
 
 def parse_quantity(text: str | float, dimension: str, example_unit: str | None = None) -> float:

@@ -116,7 +116,7 @@ fn an_output_never_measured_is_accepted_and_all_missing_refused() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("no measurement") && e.contains("depth, pitch, pitch_rate"),
+        e.contains("every measurement is missing") && e.contains("depth (ft), pitch (deg)"),
         "{e}"
     );
 }

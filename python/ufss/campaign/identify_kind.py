@@ -31,7 +31,7 @@ from typing import Any, Mapping, Sequence
 
 from .. import _core
 from ..errors import UfssError
-from ..units import DEG, FT, KN, UNITS
+from ..units import DEG, FT, KN, si_unit
 from ..vehicle import perturbation_text
 from .kinds import Factor, Figure, perturbation_factors, perturbation_of, register
 
@@ -178,8 +178,7 @@ def replay_args(config: Mapping[str, Any], seed: int) -> list[str]:
     c = {k: config.get(k, f.default) for k, f in FACTORS.items()}
 
     def si(v: Any, dim: str) -> str:
-        unit = next(iter(UNITS[dim]))
-        return f"{float(v)!r}{unit}"
+        return f"{float(v)!r}{si_unit(dim)}"
 
     args = ["ufss", "identify-vehicle", "--vehicle", str(c["vehicle"]), "--model",
             str(c["model"]), "--speed", si(c["speed"], "speed"), "--depth",

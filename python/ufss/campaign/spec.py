@@ -290,9 +290,9 @@ def _bounds(f: Factor, x: float, key: str, fail: Any) -> None:
 
 
 def _si(f: Factor) -> str:
-    from ..units import UNITS
+    from ..units import si_unit
 
-    return next(u for u, k in UNITS[f.dimension or ""].items() if k == 1.0)
+    return si_unit(f.dimension or "")
 
 
 def _defaults(kind: RunKind, fail: Any, given: set[str]) -> dict[str, Any]:

@@ -28,7 +28,7 @@ from .. import data
 from ..io import staged_output
 from ..errors import UfssError
 from ..units import UNITS, quantity
-from .options import assignment, name, number, path
+from .options import assignment, name, number, path, quantity_or
 
 
 def _fmt(v: float | None) -> str:
@@ -131,23 +131,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-_DELAY = quantity("time", "an input delay", "s", 0.0, 600.0)
-
-
-def delay_arg(text: str) -> str | float:
-    """``--delay``: ``auto`` or a time with unit (0 to 10 min).
-
-    Parameters
-    ----------
-    text
-        The option's value.
-
-    Returns
-    -------
-    str or float
-        ``"auto"`` or the delay in s.
-    """
-    return "auto" if text == "auto" else float(_DELAY(text))
+#: ``--delay``: ``auto`` or a time with unit (0 to 10 min).
+delay_arg = quantity_or("auto", quantity("time", "an input delay", "s", 0.0, 600.0))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 from typing import Any, Callable
 
-__all__ = ["number", "name", "path", "assignment", "perturbation", "SEED_MAX"]
+__all__ = ["number", "name", "path", "assignment", "perturbation", "quantity_or", "SEED_MAX"]
 
 #: Largest seed (the native generators take a 64-bit unsigned seed).
 SEED_MAX = 2**64 - 1
@@ -132,4 +132,29 @@ def perturbation(what: str = "a vehicle perturbation") -> Callable[[str], dict[s
         return p
 
     parse.__name__ = what
+    return parse
+
+
+def quantity_or(word: str, quantity: Callable[[str], Any]) -> Callable[[str], Any]:
+    """An argparse ``type=`` taking either the literal ``word`` (e.g. ``"auto"``) or what
+    ``quantity`` (a :func:`ufss.units.quantity`) takes, returned in SI as a float.
+
+    Parameters
+    ----------
+    word
+        The one word accepted besides a quantity; returned as it is.
+    quantity
+        The quantity type for every other value (its messages are the option's).
+
+    Returns
+    -------
+    callable
+        ``parse(text) -> str | float``; its ``quantity`` attribute is the quantity type (the
+        hostile-input test attacks it like any quantity).
+    """
+
+    def parse(text: str) -> str | float:
+        return word if text == word else float(quantity(text))
+
+    parse.quantity = quantity  # type: ignore[attr-defined]
     return parse
