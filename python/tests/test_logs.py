@@ -307,3 +307,25 @@ def test_the_shipped_glider_example() -> None:
     assert res.fit["prediction"]["holdout"]["heading"] > 0.0
     assert "provenance" in (Path(logs.__file__).parent / "data" / "logs" /
                             "glider_comet.LICENSE").read_text()
+
+
+def test_validate_takes_the_import_options(tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    """``ufss validate`` reads a log in its own shape like ``identify`` (shared options), and
+    the same fixed model scores the same through the strict reader and through ufss.logs."""
+    log = tmp_path / "log.csv"
+    simulate_log(model_path("ufss_depth"), log, duration_s=300.0, seed=3)
+    strict, imported = tmp_path / "strict", tmp_path / "imported"
+    assert cli.main(["validate", str(log), "--model", "ufss_depth", "--no-plot",
+                     "--out", str(strict)]) == 0
+    assert cli.main(["validate", str(log), "--model", "ufss_depth", "--no-plot", "--resample",
+                     "--out", str(imported)]) == 0
+    out = capsys.readouterr().out
+    assert "inputs held (zero-order)" in out  # the import says what it did
+    a = json.loads((strict / "estimate.json").read_text())["fit"]
+    b = json.loads((imported / "estimate.json").read_text())["fit"]
+    assert a["simulation"]["used"] == pytest.approx(b["simulation"]["used"], rel=1e-9)
+    bad = tmp_path / "bad"
+    assert cli.main(["validate", str(log), "--model", "ufss_depth", "--resample",
+                     "--column", "elevator_deg=elevator_deg", "--out", str(bad)]) == 2
+    assert not bad.exists()

@@ -71,37 +71,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="add column NAME (e.g. elevator_deg) as a copy of the log's column "
                         "SOURCE; NAME= (empty) adds an output that was not logged (all samples "
                         "missing); repeatable")
-    g = p.add_argument_group("import (through ufss.logs; any of these selects it)")
-    g.add_argument("--map", action="append", default=[], metavar="SIGNAL=EXPR:UNIT,...",
-                   type=name("a column map"),
-                   help="model signal from a column or arithmetic over columns with its unit, "
-                        "e.g. depth=depth_m:m,pitch=pitch_deg:deg,"
-                        "elevator=0.5*(port+stbd):deg; time=COLUMN:UNIT names the time; "
-                        "SIGNAL= marks an output not logged; repeatable")
-    g.add_argument("--format", type=name("a log-format file or name"), default=None,
-                   help="log-format TOML file (time, map, delimiter, segments, where, gap, "
-                        "tolerance), or a shipped name: " + data.help_names("logformats"))
-    g.add_argument("--delimiter", type=name("a delimiter"), default=None,
-                   help="CSV delimiter (one character) or 'whitespace'; default sniffed")
-    g.add_argument("--time-unit", choices=list(UNITS["time"]), default=None,
-                   help="unit of the time column when its name does not say")
-    g.add_argument("--segment", action="append", default=[], metavar="START:END",
-                   type=name("a time range START:END"),
-                   help="identify from this time range only (from each log's first row, "
-                        "with units: 100s:900s, 2min:, :15min); repeatable")
-    g.add_argument("--where", action="append", default=[], metavar="CONDITION",
-                   type=name("a condition"),
-                   help="keep rows where CONDITION holds, e.g. 'rpm > 100', 'depth > 2m' "
-                        "(columns or mapped signals); runs become segments; repeatable")
-    g.add_argument("--gap", type=quantity("time", "a gap", "s", 0.0, 86400.0, low_open=True),
-                   default=None, help="a longer sample interval ends a segment; default 5 "
-                                      "median intervals, at least 2 fine steps")
-    g.add_argument("--tolerance", type=quantity("time", "a tolerance", "s", 0.0, 3600.0,
-                                                low_open=True), default=None,
-                   help="outputs are interpolated at grid times within this of a sample; "
-                        "default half a fine step")
-    g.add_argument("--resample", action="store_true",
-                   help="read through ufss.logs with no other import option")
+    add_import_options(p)
     p.add_argument("--out", type=path("an output directory"), default=Path("identify_out"),
                    help="output directory; default identify_out")
     p.add_argument("--scheme", choices=["batch", "per_measurement"], default="batch")
@@ -135,6 +105,71 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 delay_arg = quantity_or("auto", quantity("time", "an input delay", "s", 0.0, 600.0))
 
 
+def add_import_options(p: argparse.ArgumentParser) -> None:
+    """Add the options that read a log in its own shape through :mod:`ufss.logs` (shared by
+    ``identify`` and ``validate``).
+
+    Parameters
+    ----------
+    p
+        The sub-command's parser.
+    """
+    g = p.add_argument_group("import (through ufss.logs; any of these selects it)")
+    g.add_argument("--map", action="append", default=[], metavar="SIGNAL=EXPR:UNIT,...",
+                   type=name("a column map"),
+                   help="model signal from a column or arithmetic over columns with its unit, "
+                        "e.g. depth=depth_m:m,pitch=pitch_deg:deg,"
+                        "elevator=0.5*(port+stbd):deg; time=COLUMN:UNIT names the time; "
+                        "SIGNAL= marks an output not logged; repeatable")
+    g.add_argument("--format", type=name("a log-format file or name"), default=None,
+                   help="log-format TOML file (time, map, delimiter, segments, where, gap, "
+                        "tolerance), or a shipped name: " + data.help_names("logformats"))
+    g.add_argument("--delimiter", type=name("a delimiter"), default=None,
+                   help="CSV delimiter (one character) or 'whitespace'; default sniffed")
+    g.add_argument("--time-unit", choices=list(UNITS["time"]), default=None,
+                   help="unit of the time column when its name does not say")
+    g.add_argument("--segment", action="append", default=[], metavar="START:END",
+                   type=name("a time range START:END"),
+                   help="identify from this time range only (from each log's first row, "
+                        "with units: 100s:900s, 2min:, :15min); repeatable")
+    g.add_argument("--where", action="append", default=[], metavar="CONDITION",
+                   type=name("a condition"),
+                   help="keep rows where CONDITION holds, e.g. 'rpm > 100', 'depth > 2m' "
+                        "(columns or mapped signals); runs become segments; repeatable")
+    g.add_argument("--gap", type=quantity("time", "a gap", "s", 0.0, 86400.0, low_open=True),
+                   default=None, help="a longer sample interval ends a segment; default 5 "
+                                      "median intervals, at least 2 fine steps")
+    g.add_argument("--tolerance", type=quantity("time", "a tolerance", "s", 0.0, 3600.0,
+                                                low_open=True), default=None,
+                   help="outputs are interpolated at grid times within this of a sample; "
+                        "default half a fine step")
+    g.add_argument("--resample", action="store_true",
+                   help="read through ufss.logs with no other import option")
+
+
+def import_options(args: argparse.Namespace) -> tuple[dict[str, object], bool]:
+    """The :mod:`ufss.logs` options given, and whether the logs go through it (any import
+    option, ``--resample`` or several logs).
+
+    Parameters
+    ----------
+    args
+        Parsed arguments of a command with :func:`add_import_options` and a ``log`` list.
+
+    Returns
+    -------
+    (dict, bool)
+        Keyword options of :func:`ufss.identify` and whether to resample.
+    """
+    imp: dict[str, object] = {
+        k: v for k, v in [("map", args.map), ("format", args.format),
+                          ("delimiter", args.delimiter), ("time_unit", args.time_unit),
+                          ("segments", args.segment), ("where", args.where),
+                          ("gap", args.gap), ("tolerance", args.tolerance)] if v
+    }
+    return imp, bool(imp) or args.resample or len(args.log) > 1
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``ufss identify``.
 
@@ -165,13 +200,7 @@ def run(args: argparse.Namespace) -> int:
     elif args.gate is not None:
         opts["gate_sigma"] = args.gate
     columns: dict[str, str | None] = dict(args.column)
-    imp: dict[str, object] = {
-        k: v for k, v in [("map", args.map), ("format", args.format),
-                          ("delimiter", args.delimiter), ("time_unit", args.time_unit),
-                          ("segments", args.segment), ("where", args.where),
-                          ("gap", args.gap), ("tolerance", args.tolerance)] if v
-    }
-    through_logs = bool(imp) or args.resample or len(args.log) > 1
+    imp, through_logs = import_options(args)
     if through_logs and columns:
         raise UfssError("--column is for the strict reader; with import options write it "
                         "in --map (e.g. --map elevator=elevator_cmd_deg:deg)")
