@@ -20,6 +20,21 @@ from ..control import Margins, design
 from .options import name
 
 
+
+def add_design_inputs(p: argparse.ArgumentParser) -> None:
+    """Add the positional MODEL and ``--controller`` (shared by ``design`` and ``schedule``).
+
+    Parameters
+    ----------
+    p
+        The sub-command's parser.
+    """
+    p.add_argument("model", type=name("a model file or name"),
+                   help=f"model TOML file, or a shipped model name: {data.help_names('models')}")
+    p.add_argument("--controller", type=name("a controller file or name"), required=True,
+                   help="controller TOML file, or a shipped controller name: "
+                        f"{data.help_names('controllers')}")
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``design`` sub-command.
 
@@ -29,11 +44,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         The top-level parser's sub-parsers.
     """
     p = subparsers.add_parser("design", help="nominal Phase II LQG design: gains, poles, margins")
-    p.add_argument("model", type=name("a model file or name"),
-                   help=f"model TOML file, or a shipped model name: {data.help_names('models')}")
-    p.add_argument("--controller", type=name("a controller file or name"), required=True,
-                   help="controller TOML file, or a shipped controller name: "
-                        f"{data.help_names('controllers')}")
+    add_design_inputs(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=run)
 

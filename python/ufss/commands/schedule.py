@@ -16,10 +16,10 @@ import json
 import time
 from pathlib import Path
 
-from .. import data
 from ..control import RADIUS_MAX, Schedule
 from ..io import staged_output
-from .options import SEED_MAX, name, number, path
+from .design import add_design_inputs
+from .options import SEED_MAX, number, path
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -31,11 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         The top-level parser's sub-parsers.
     """
     p = subparsers.add_parser("schedule", help="compute and certify a Phase II gain schedule")
-    p.add_argument("model", type=name("a model file or name"),
-                   help=f"model TOML file, or a shipped model name: {data.help_names('models')}")
-    p.add_argument("--controller", type=name("a controller file or name"), required=True,
-                   help="controller TOML file, or a shipped controller name: "
-                        f"{data.help_names('controllers')}")
+    add_design_inputs(p)
     p.add_argument("--out", type=path("an output directory"), default=Path("schedule_out"),
                    help="output directory (default schedule_out)")
     p.add_argument("--random-points", type=number(int, "random points per cell", 0, 1000),
