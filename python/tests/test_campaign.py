@@ -265,3 +265,16 @@ def test_the_shipped_qualification_campaign_reads() -> None:
     assert "qualification" in ufss.data.names("campaigns")
     scale = np.array([cfg["elevators.deflection_effectiveness"] for cfg in c.configs])
     assert scale.min() >= 0.9 and scale.max() <= 1.1 and np.ptp(scale) > 0.19
+
+
+def test_dask_missing_is_refused_before_anything_is_written(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "distributed" else real(name, *a))
+    c = load_campaign(spec(MISSION, tmp_path))
+    with pytest.raises(UfssError, match=r"--dask needs dask.distributed"):
+        engine.run_campaign(c, tmp_path / "out", dask="local")
+    assert not (tmp_path / "out").exists()

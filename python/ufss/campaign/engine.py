@@ -245,6 +245,8 @@ def run_campaign(c: Campaign, out: str | Path, *, workers: int | None = None,
     KeyboardInterrupt
         After the runs in flight have finished and been stored.
     """
+    if dask is not None:
+        _distributed()  # refused before the output folder is touched
     store = _Store(Path(out), c)
     store.check()
     store.open()
@@ -317,16 +319,23 @@ def _run_local(kind: str, todo: list[tuple[int, dict[str, Any], int]], workers: 
             raise
 
 
+
+def _distributed() -> None:
+    """Refuse ``--dask`` when ``dask.distributed`` is not installed (an optional extra)."""
+    import importlib.util
+
+    if importlib.util.find_spec("distributed") is None:
+        raise UfssError("--dask needs dask.distributed: pip install 'ufss[campaign]' "
+                        "(or dask[distributed])")
+
 def _run_dask(kind: str, todo: list[tuple[int, dict[str, Any], int]], address: str,
               workers: int | None, batch: int, tdir: str | None,
               stored: Callable[[pa.Table], None]) -> None:
     """Batches as Dask tasks (JSON bytes in, Arrow IPC bytes out). A lost worker's tasks are
     rerun by the scheduler; finished batches are stored as they come."""
-    try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise UfssError("--dask needs dask.distributed: pip install 'ufss[campaign]' "
-                        "(or dask[distributed])") from None
+    _distributed()
+    from distributed import Client, LocalCluster, as_completed
+
     cluster = None
     if address == "local":
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
