@@ -112,17 +112,23 @@ def main() -> int:
                          for c in r.log.channels.values() if c.role == "output")
             rej = r.rejected / max(n_meas, 1)
             inside = {n: abs(r.estimate[n] - truth[n]) <= 3 * r.sigma[n] for n in truth}
+            inside_f = {n: abs(r.estimate[n] - truth[n]) <= 3 * r.sigma_filter[n]
+                        for n in truth}
             sim = r.fit["simulation"]["holdout"]
             rows.append({
                 "seed": seed, "raw_rows": n_raw,
                 **{f"{n}": r.estimate[n] for n in truth},
                 **{f"{n}_sigma": r.sigma[n] for n in truth},
+                **{f"{n}_sigma_filter": r.sigma_filter[n] for n in truth},
                 **{f"{n}_in_3sigma": inside[n] for n in truth},
+                **{f"{n}_in_3sigma_filter": inside_f[n] for n in truth},
+                "warnings": sorted({w["code"] for w in r.warnings}),
                 "sim_holdout_depth": sim["depth"], "sim_holdout_pitch": sim["pitch"],
                 "rejected_fraction": rej, "lockout": rej > 0.5,
             })
             print(f"seed {seed:2d}: " + "  ".join(
-                f"{n} {r.estimate[n]:+.4f}±{r.sigma[n]:.4f} ({'in' if inside[n] else 'OUT'})"
+                f"{n} {r.estimate[n]:+.4f}±{r.sigma[n]:.4f} (filter {r.sigma_filter[n]:.4f}; "
+                f"{'in' if inside[n] else 'OUT'})"
                 for n in truth)
                 + f"  sim fit hold depth {sim['depth'] or math.nan:6.1f} pitch "
                   f"{sim['pitch'] or math.nan:6.1f}  rejected {100 * rej:4.1f} %", flush=True)
@@ -136,6 +142,20 @@ def main() -> int:
           + ", ".join(f"{n} {int(f[f'{n}_in_3sigma'].sum())}/{len(f)}" for n in truth)
           + f"; lock-outs {int(f['lockout'].sum())}/{len(f)}; rejected median "
             f"{100 * med('rejected_fraction'):.1f} %")
+    for n in truth:
+        est, sig = f[n].to_numpy(), f[f"{n}_sigma"].to_numpy()
+        mean = float(est.mean())
+        print(f"{n}: estimates {mean:+.4f} (mean) +- {est.std(ddof=1):.4f} (sd over seeds), "
+              f"bias against the truth {mean - truth[n]:+.4f} ({100 * (mean / truth[n] - 1):+.0f} "
+              f"%); sigma median {statistics.median(sig):.4f} ({100 * statistics.median(sig) / abs(mean):.1f} "
+              f"% of the estimate; filter {statistics.median(f[f'{n}_sigma_filter']):.4f}); "
+              f"sd / median sigma {est.std(ddof=1) / statistics.median(sig):.2f}; inside +-3 "
+              f"sigma of the truth {int(f[f'{n}_in_3sigma'].sum())}/{len(f)} (filter sigma "
+              f"{int(f[f'{n}_in_3sigma_filter'].sum())}/{len(f)}), of the seeds' mean "
+              f"{int(np.sum(np.abs(est - mean) <= 3 * sig))}/{len(f)}")
+    codes = sorted({c for w in f["warnings"] for c in w})
+    print("warnings (seeds): " + ", ".join(
+        f"{c} {sum(c in w for w in f['warnings'])}" for c in codes))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1, default=float) + "\n")
     return 0

@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -36,6 +37,49 @@ def test_whiteness_matches_a_numpy_reference() -> None:
         ar[k] = 0.8 * ar[k - 1] + rng.standard_normal()
     wa = dg.whiteness(ar, 20)
     assert wa["white"] is False and 6.0 < wa["inflation"] < 10.0
+
+
+def test_sandwich_reduces_to_the_model_covariance_and_grows_with_colour() -> None:
+    """Linear least squares eps = y - X p (psi = -X): with white unit-variance residuals the
+    sandwich equals (X'X)^-1 up to sampling error; with AR(1) residuals (a = 0.8) and an
+    AR(1) regressor (0.8) the variance of the estimate is about (1 + a b) / (1 - a b) = 4.6
+    times larger (the long-run variance of the score), and the sandwich finds it."""
+    rng = np.random.default_rng(3)
+    n = 20000
+
+    def ar(a: float) -> np.ndarray:
+        x = np.zeros(n)
+        w = rng.standard_normal(n) * np.sqrt(1 - a * a)
+        for k in range(1, n):
+            x[k] = a * x[k - 1] + w[k]
+        return x
+
+    x = ar(0.8)
+    psi = -x[:, None, None]
+    white = dg.sandwich(rng.standard_normal(n)[:, None], psi)
+    assert white["factor"][0] == pytest.approx(1.0, abs=0.1)
+    assert white["model_covariance"][0, 0] == pytest.approx(1.0 / (x @ x), rel=1e-9)
+    col = dg.sandwich(ar(0.8)[:, None], psi)
+    assert col["factor"][0] ** 2 == pytest.approx((1 + 0.64) / (1 - 0.64), rel=0.25)
+    assert col["lag"] > 5
+    # The prior bounds a parameter the data do not inform.
+    none = dg.sandwich(rng.standard_normal(n)[:, None], np.zeros((n, 1, 1)),
+                       prior_sigma=np.array([2.0]))
+    assert np.sqrt(none["covariance"][0, 0]) == pytest.approx(2.0)
+
+
+def test_robust_sigma_is_the_filters_on_an_exact_model_and_larger_under_model_error(
+        tmp_path: Path) -> None:
+    log = tmp_path / "exact.csv"
+    simulate_log("ufss_depth_vehicle", log, duration_s=600.0, seed=2)
+    r = identify(log, "ufss_depth_vehicle")
+    assert r.uncertainty == "robust"
+    for n in r.names:
+        assert r.sigma[n] == pytest.approx(r.sigma_filter[n], rel=0.6)
+    f = identify(log, "ufss_depth_vehicle", uncertainty="filter")
+    assert f.sigma == f.sigma_filter == r.sigma_filter and f.estimate == r.estimate
+    with pytest.raises(Exception, match="uncertainty 'x': allowed robust, filter"):
+        identify(log, "ufss_depth_vehicle", uncertainty="x")
 
 
 def test_chi2_quantile_against_scipy() -> None:
@@ -126,13 +170,60 @@ def test_delay_is_recovered(tmp_path: Path) -> None:
     prediction-error grid picks 3 steps."""
     import pandas as pd
 
-    from ufss.ident_delay import estimate_delay
+    from ufss.ident_delay import estimate_delay, on_grid_columns
 
     log = tmp_path / "log.csv"
     simulate_log("ufss_depth", log, duration_s=400, seed=5, excitation="prbs")
     df = pd.read_csv(log)
     u = df["elevator_deg"].to_numpy()
     df["elevator_deg"] = np.concatenate([u[3:], np.full(3, u[-1])])
-    est = estimate_delay(df, "ufss_depth", max_steps=6)
+    est = estimate_delay(on_grid_columns(df, 1.0), "ufss_depth", max_steps=6)
     assert est["steps"] == 3, est
     assert est["criterion"][3] < min(c for k, c in enumerate(est["criterion"]) if k != 3)
+
+
+def _fractional_delay_log(tmp_path: Path, delay_s: float = 2.5) -> "Any":
+    """A 1 s log of ufss_depth_vehicle whose logged command leads the response by 2.5 s:
+    simulated on a 0.1 s grid (square wave switching every 30 s), the response sampled at
+    t + 0.5 s and the command at t + 0.5 s + delay, so that the logged command switches on
+    the 1 s grid while the vehicle sees it 2.5 steps later (mid-step)."""
+    import pandas as pd
+
+    from ufss.identify import model_path
+
+    fine = tmp_path / "fine.toml"
+    fine.write_text(model_path("ufss_depth_vehicle").read_text()
+                    .replace("fine_steps = 5 ", "fine_steps = 50 "))
+    sim = simulate_log(fine, None, duration_s=900.0, seed=3, excitation="square",
+                       amplitude=0.5, period_s=60.0)
+    u = np.asarray(sim["u"]["elevator"])
+    z = {k: np.asarray(v) for k, v in sim["z"].items()}
+    lead = int(round((0.5 + delay_s) / 0.1))
+    j = np.arange((len(u) - lead - 10) // 10)
+    return pd.DataFrame({"t_s": j.astype(float), "elevator_deg": u[10 * j + lead],
+                         "depth_ft": z["depth"][10 * j + 5], "pitch_deg": z["pitch"][10 * j + 5],
+                         "pitch_rate_dps": z["pitch_rate"][10 * j + 5]})
+
+
+def test_fractional_delay_is_recovered_and_used(tmp_path: Path) -> None:
+    """A known 2.5-step delay on a 1 s grid: the whole-step grid brackets it (2 and 3 are the
+    best whole delays), the fractional refinement finds 2.5, and identifying with it beats
+    both whole delays (through the strict reader and through the import options)."""
+    from ufss.ident_delay import estimate_delay, on_grid_columns
+    from ufss.identify import identify
+
+    df = _fractional_delay_log(tmp_path)
+    est = estimate_delay(on_grid_columns(df, 1.0), "ufss_depth_vehicle", max_steps=6)
+    crit = est["criterion"]
+    assert sorted(range(len(crit)), key=crit.__getitem__)[:2] in ([2, 3], [3, 2]), crit
+    assert abs(est["steps"] - 2.5) < 0.15, est
+    assert min(c for _, c in est["fractional"]) < min(crit)
+    res = {d: identify(df, "ufss_depth_vehicle", delay=d) for d in (2.0, 2.5, 3.0)}
+    mse = {d: float(np.nanmean(np.concatenate(r.raw["innovations"]) ** 2))
+           for d, r in res.items()}
+    assert mse[2.5] < min(mse[2.0], mse[3.0]), mse
+    raw = df.rename(columns={"t_s": "stamp", "elevator_deg": "fin", "depth_ft": "z_ft"})
+    auto = identify(raw, "ufss_depth_vehicle", delay="auto",
+                    map="time=stamp:s,elevator=fin:deg,depth=z_ft:ft")
+    assert auto.delay is not None and abs(auto.delay["steps"] - 2.5) < 0.15, auto.delay
+    assert auto.log is not None

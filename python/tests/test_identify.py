@@ -107,7 +107,12 @@ def test_cli_identify_writes_outputs(run_cli, log_csv: Path, tmp_path: Path, cap
     assert run_cli(["identify", str(log_csv), "--model", str(MODEL), "--out", str(out)]) == 0
     doc = json.loads((out / "estimate.json").read_text())
     assert set(doc["parameters"]) == {"A12", "A13"}
-    assert set(doc["parameters"]["A12"]) == {"estimate", "sigma"}
+    assert set(doc["parameters"]["A12"]) == {"estimate", "sigma", "sigma_filter"}
+    # The reported sigma is the robust one: never below the filter's.
+    assert doc["uncertainty"] == "robust"
+    for p in doc["parameters"].values():
+        assert p["sigma"] >= p["sigma_filter"] > 0
+    assert doc["robust"]["method"] == "max(filter, sandwich)"
     assert doc["rejected"] >= 0 and "fit" in doc
     hist = pd.read_csv(out / "history.csv")
     assert list(hist.columns) == ["t_s", "A12", "A12_sigma", "A13", "A13_sigma"]

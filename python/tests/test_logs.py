@@ -232,6 +232,30 @@ def test_several_logs_are_segments_with_parameters_carried(tmp_path: Path, sim_c
         assert ab.sigma[n] < min(a.sigma[n], b.sigma[n])
     h = ab.history
     assert h[a.names[0]].iloc[899] == a.estimate[a.names[0]]  # first segment = first log
+    # Each segment is also identified alone, and the two agree (same vehicle).
+    cons = ab.diagnostics["consistency"]
+    assert [s["rows"] for s in cons["segments"]] == [900, 150]
+    assert cons["consistent"] and cons["dof"] == 2
+    assert "inconsistent" not in {w["code"] for w in ab.warnings}
+
+
+def test_segments_of_different_vehicles_are_flagged(tmp_path: Path, sim_csv: Path) -> None:
+    """A second log from a vehicle with A12 25 % smaller: identified together, the segments
+    alone disagree far beyond their sigmas and the run says so."""
+    other_model = tmp_path / "other.toml"
+    text = MODEL.read_text()
+    assert "-8.043377" in text
+    other_model.write_text(text.replace("-8.043377", "-6.0"))
+    other = tmp_path / "other.csv"
+    simulate_log(other_model, other, duration_s=600.0, seed=6)
+    ab = identify([sim_csv, other], MODEL, holdout=0.0)
+    cons = ab.diagnostics["consistency"]
+    assert not cons["consistent"] and cons["sigma_scale"] > 3, cons
+    alone = [s["estimate"]["A12"] for s in cons["segments"]]
+    assert alone[0] == pytest.approx(-8.04, rel=0.03) and alone[1] == pytest.approx(-6.0, rel=0.05)
+    msg = next(w["message"] for w in ab.warnings if w["code"] == "inconsistent")
+    assert "2 segments identified alone disagree" in msg
+    assert ab.diagnostics["status"] == "warnings"
 
 
 # --- bad input -------------------------------------------------------------------------------
@@ -265,6 +289,16 @@ def test_bad_rows_name_the_line(tmp_path: Path) -> None:
     df.loc[5, "stamp"] = df.loc[3, "stamp"]
     df.to_csv(p, index=False)
     with pytest.raises(UfssError, match=r"raw.csv: line 7: time .* does not increase"):
+        logs.load(p, MODEL, map=MAP)
+    # Comment and blank lines count: the line named is the file's line.
+    body = p.read_text().splitlines()
+    text = "# logged by the vehicle\n# units: ms, m, rad\n" + body[0] + "\n" + "\n".join(
+        body[1:4]) + "\n\n# a note in the middle\n" + "\n".join(body[4:]) + "\n"
+    p.write_text(text)
+    lines = text.splitlines()
+    bad = 11  # two comments, the header, three rows, a blank line, a comment, two rows
+    assert lines[bad - 1] == body[6]
+    with pytest.raises(UfssError, match=rf"raw.csv: line {bad}: time .* does not increase"):
         logs.load(p, MODEL, map=MAP)
     df = raw_log(jitter=False).assign(depth_m=np.nan)
     df["pitch_rad"] = np.nan

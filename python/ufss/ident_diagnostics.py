@@ -195,7 +195,18 @@ def consistency(estimates: Sequence[Sequence[float]],
             "consistent": bool(chi2 <= q99), "sigma_scale": max(1.0, math.sqrt(chi2 / dof))}
 
 
-def _warn(code: str, message: str, **numbers: Any) -> dict[str, Any]:
+def warn(code: str, message: str, **numbers: Any) -> dict[str, Any]:
+    """One warning of a run: ``{code, message, numbers}``.
+
+    Parameters
+    ----------
+    code
+        Short name (``rejected``, ``coloured``, ...).
+    message
+        What a user reads.
+    **numbers
+        The values behind it.
+    """
     return {"code": code, "message": message, "numbers": numbers}
 
 
@@ -240,7 +251,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
     -------
     dict
         ``whiteness`` and ``cross_correlation`` per output, ``poles`` (nominal / identified,
-        ``[re, im]`` pairs), ``sigma_inflated`` per parameter, ``warnings`` (list of
+        ``[re, im]`` pairs), ``warnings`` (list of
         ``{code, message, numbers}``) and ``status`` (``"ok"``, ``"warnings"`` or
         ``"locked_out"``).
     """
@@ -251,7 +262,6 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
     warnings: list[dict[str, Any]] = []
     white: dict[str, Any] = {}
     xcorr: dict[str, Any] = {}
-    inflation = 1.0
     for k, o in enumerate(outputs):
         e = np.asarray(raw["innovations"][k], float)
         w = whiteness(e, max_lag)
@@ -263,7 +273,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
         present = int(np.sum(np.isfinite(e)))
         rej = len(raw["rejected_times"][k])
         if present and rej / present > REJECTED_WARN:
-            warnings.append(_warn(
+            warnings.append(warn(
                 "rejected",
                 f"{rej} of {present} {o} measurements ({100 * rej / present:.0f} %) rejected "
                 f"by the residual gate: the model does not predict {o}, and the estimates use "
@@ -272,23 +282,21 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
         nre = len(raw["reinit_times"][k])
         if nre:
             times = ", ".join(f"{t:.1f}" for t in list(raw["reinit_times"][k])[:5])
-            warnings.append(_warn(
+            warnings.append(warn(
                 "reinitialized",
                 f"the filter locked out on {o} and re-initialized its measured states {nre} "
                 f"time(s) (t = {times}{' ...' if nre > 5 else ''} s): the nominal state had "
                 f"drifted outside the gate",
                 output=o, reinits=nre))
         if w["white"] is False:
-            inflation = max(inflation, w["inflation"])
-            warnings.append(_warn(
+            warnings.append(warn(
                 "coloured",
                 f"{o} residuals are not white (Ljung-Box Q = {w['ljung_box']:.0f} > "
                 f"{w['ljung_box_99']:.0f}, {w['outside']} of {max_lag} lags outside the 99 % "
-                f"band): model error; the sigmas are understated, sigma_inflated multiplies "
-                f"them by sqrt({w['inflation']:.2g})",
+                f"band): model error; the filter's sigmas understate the uncertainty (the "
+                f"robust sigma accounts for it: uncertainty='robust', the default)",
                 output=o, ljung_box=w["ljung_box"], inflation=w["inflation"]))
     sig = np.asarray(raw["sigma"], float)
-    inflated = {n: float(s * math.sqrt(inflation)) for n, s in zip(names, sig)}
     # Poles.
     est = np.asarray(raw["estimate"], float)
     prior = {n: float(s0) for n, s0 in zip(model["names"], model["sigma"])}
@@ -300,14 +308,14 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
     unstable = [complex(p) for p in p_hat if p.real > 1e-9 and not near_nominal(p)]
     nominal_unstable = [complex(p) for p in p_nom if p.real > 1e-9]
     if nominal_unstable:
-        warnings.append(_warn(
+        warnings.append(warn(
             "nominal_unstable",
             "the nominal model itself is unstable: pole(s) "
             + ", ".join(f"{p.real:.3g}{p.imag:+.3g}j" for p in nominal_unstable)
             + "; open-loop simulation fits of the affected outputs drift",
             poles=[[p.real, p.imag] for p in nominal_unstable]))
     if unstable:
-        warnings.append(_warn(
+        warnings.append(warn(
             "unstable",
             "the identified model is unstable: pole(s) "
             + ", ".join(f"{p.real:.3g}{p.imag:+.3g}j" for p in unstable)
@@ -322,7 +330,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
         if rel > POLE_MOVE_WARN:
             moved.append((p, p_nom[j], rel))
     if moved:
-        warnings.append(_warn(
+        warnings.append(warn(
             "poles_moved",
             "identified pole(s) far from the nominal's: "
             + ", ".join(f"{a.real:.3g}{a.imag:+.3g}j (nominal {b.real:.3g}{b.imag:+.3g}j)"
@@ -345,7 +353,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
                 if abs(r) > abs(best[0]):
                     best = (r, o, lag)
         if abs(best[0]) > CLOSED_LOOP_WARN:
-            warnings.append(_warn(
+            warnings.append(warn(
                 "closed_loop",
                 f"the input follows the outputs (input increments {best[0]:+.2f} correlated "
                 f"with {best[1]} increments {best[2]} sample(s) earlier): closed-loop data. "
@@ -358,7 +366,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
     for n, s in zip(names, sig):
         s0 = prior[n]
         if s0 > 0 and s / s0 > EXCITATION_WARN:
-            warnings.append(_warn(
+            warnings.append(warn(
                 "excitation",
                 f"{n}: sigma {s:.3g} is still {100 * s / s0:.0f} % of its prior {s0:.3g}: the "
                 f"data hardly inform it (too little excitation, or a parameter the outputs do "
@@ -372,7 +380,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
         rc = float(corr[iu][worst])
         if abs(rc) > 0.99:
             i, j = iu[0][worst], iu[1][worst]
-            warnings.append(_warn(
+            warnings.append(warn(
                 "correlated",
                 f"{names[i]} and {names[j]} are {rc:+.3f} correlated: only their combination "
                 f"is identified from these data", correlation=rc))
@@ -385,8 +393,106 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
         "cross_correlation": xcorr,
         "poles": {"nominal": [[float(p.real), float(p.imag)] for p in p_nom],
                   "identified": [[float(p.real), float(p.imag)] for p in p_hat]},
-        "sigma_inflated": inflated,
-        "inflation": inflation,
         "warnings": warnings,
         "status": status,
     }
+
+
+def bartlett_lag(scores: np.ndarray) -> int:
+    """Truncation lag of the Bartlett long-run covariance chosen from the data (Andrews 1991,
+    eq. (6.4) with AR(1) approximations of each score component): L = 1.1447 (alpha n)^(1/3),
+    alpha = sum 4 rho_i^2 s_i^4 / ((1 - rho_i)^6 (1 + rho_i)^2) / sum s_i^4 / (1 - rho_i)^4.
+    It grows with the scores' correlation time in rows, so it adapts to the sampling rate.
+
+    Parameters
+    ----------
+    scores
+        g, shape (n, np).
+
+    Returns
+    -------
+    int
+        L in rows, 1 .. n / 4.
+    """
+    g = np.asarray(scores, float)
+    n = g.shape[0]
+    num = den = 0.0
+    for x in g.T:
+        x = x - x.mean()
+        d = float(x[:-1] @ x[:-1])
+        if d <= 0.0:
+            continue
+        rho = float(np.clip((x[1:] @ x[:-1]) / d, -0.99, 0.99))
+        s2 = float(np.mean((x[1:] - rho * x[:-1]) ** 2))
+        num += 4.0 * rho ** 2 * s2 ** 2 / ((1.0 - rho) ** 6 * (1.0 + rho) ** 2)
+        den += s2 ** 2 / (1.0 - rho) ** 4
+    alpha = num / den if den > 0 else 0.0
+    return int(max(1, min(n // 4, math.ceil(1.1447 * (alpha * n) ** (1.0 / 3.0)))))
+
+
+def sandwich(residuals: np.ndarray, sensitivities: np.ndarray,
+             max_lag: int | None = None,
+             prior_sigma: np.ndarray | None = None) -> dict[str, Any]:
+    """Model-error-robust covariance of prediction-error estimates (the sandwich).
+
+    The filter's estimate is, to first order, the prediction-error estimate minimizing
+    V(p) = sum_k eps_k(p)' eps_k(p) over the normalized innovations eps_k (Ljung 1999,
+    sec. 7.3 and 9.2). With psi_k = d eps_k / dp and the scores g_k = psi_k' eps_k, its
+    covariance is J^-1 G J^-1 with J = sum_k psi_k' psi_k and G the long-run covariance of
+    the scores, G = Gamma_0 + sum_{l=1..L} (1 - l/(L+1)) (Gamma_l + Gamma_l'),
+    Gamma_l = sum_k g_k g_(k+l)' (Bartlett weights: positive semi-definite; Newey & West
+    1987). It needs neither white residuals nor the right noise statistics (Ljung 1999,
+    sec. 9.3, the "general case"); when the model and its noise are right, G ~ J and the
+    sandwich reduces to J^-1, the filter's own covariance.
+
+    Parameters
+    ----------
+    residuals
+        eps, shape (n, nz): normalized innovations per row and output at the estimate
+        (NaN = not measured or rejected: left out).
+    sensitivities
+        psi, shape (n, nz, np): d eps / dp per row, output and parameter.
+    max_lag
+        Truncation lag L; default :func:`bartlett_lag` of the scores.
+    prior_sigma
+        The parameters' prior sigmas: P0^-1 = diag(prior_sigma^-2) is added to J in the
+        bread (the information of the prior, which the filter starts from), so that a
+        parameter the data do not inform keeps about its prior sigma instead of an unbounded
+        one (the prior enters as one more independent pseudo-measurement: P0^-1 in the
+        bread and in the meat).
+
+    Returns
+    -------
+    dict
+        ``covariance`` (np x np, the sandwich), ``model_covariance`` (J^-1), ``factor`` per
+        parameter (sqrt of the ratio of their diagonals: how far the filter's sigmas
+        understate), ``lag`` (L) and ``rows`` (rows with at least one residual).
+    """
+    eps = np.asarray(residuals, float)
+    psi = np.asarray(sensitivities, float)
+    ok = np.isfinite(eps) & np.all(np.isfinite(psi), axis=2)
+    eps = np.where(ok, eps, 0.0)
+    psi = np.where(ok[:, :, None], psi, 0.0)
+    n = eps.shape[0]
+    g = np.einsum("kop,ko->kp", psi, eps)
+    lag = bartlett_lag(g) if max_lag is None else int(max(0, min(max_lag, n - 1)))
+    j = np.einsum("kop,koq->pq", psi, psi)
+    big = g.T @ g
+    for lg in range(1, lag + 1):
+        gam = g[: n - lg].T @ g[lg:]
+        big += (1.0 - lg / (lag + 1.0)) * (gam + gam.T)
+    if prior_sigma is not None:
+        # The prior as one more independent pseudo-measurement of p: information P0^-1 in
+        # the bread and a score of covariance P0^-1 in the meat.
+        p0inv = np.diag(1.0 / np.asarray(prior_sigma, float) ** 2)
+        j = j + p0inv
+        big = big + p0inv
+    try:
+        jinv = np.linalg.inv(j)
+    except np.linalg.LinAlgError:
+        jinv = np.linalg.pinv(j)
+    cov = jinv @ big @ jinv
+    d_model = np.clip(np.diag(jinv), 1e-300, None)
+    factor = np.sqrt(np.clip(np.diag(cov), 0.0, None) / d_model)
+    return {"covariance": cov, "model_covariance": jinv, "factor": factor, "lag": lag,
+            "rows": int(np.sum(ok.any(axis=1)))}

@@ -27,7 +27,7 @@ import numpy as np
 from . import _core
 from . import data as data_files
 from .errors import UfssError
-from .ident_diagnostics import analyse
+from .ident_diagnostics import analyse, sandwich
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -49,6 +49,9 @@ OPTIONS: dict[str, str] = {
     "fixed": "True: identify nothing, evaluate the model with its parameters at their initial "
              "values (ufss validate)",
 }
+
+#: ``uncertainty=`` of :func:`identify`: which parameter sigma is reported first.
+UNCERTAINTY = ("robust", "filter")
 
 
 #: The column map (:func:`identify`, ``columns``) for the telemetry of ``ufss run`` and
@@ -100,9 +103,18 @@ class IdentificationResult:
     estimate
         Final estimate per parameter.
     sigma
-        Final standard deviation per parameter.
+        Standard deviation per parameter as reported: the model-error-robust (sandwich)
+        sigma when ``uncertainty="robust"`` (the default; see
+        :func:`ufss.ident_diagnostics.sandwich`), else the filter's.
+    sigma_filter
+        The filter's own final sigma (sqrt of the diagonal of its covariance, eq. (7)),
+        which assumes the model and its noise statistics are right.
     covariance
-        Final parameter covariance (np x np).
+        Parameter covariance (np x np) as reported (robust or the filter's).
+    covariance_filter
+        The filter's own final parameter covariance.
+    uncertainty
+        ``"robust"`` or ``"filter"``: which one ``sigma`` and ``covariance`` are.
     rejected
         Scalar measurements rejected by the residual test (seed paper Fig. 8).
     rejected_by_output
@@ -112,12 +124,16 @@ class IdentificationResult:
         (k-step-ahead, ``fit["horizon_s"]``) and ``fit["simulation"][...]`` (open loop).
     diagnostics
         :func:`ufss.ident_diagnostics.analyse`: residual whiteness and cross-correlation per
-        output, poles, ``sigma_inflated``, ``warnings`` and ``status``.
+        output, poles, ``warnings``, ``status``, ``robust`` (the robust sigma's
+        details) and ``consistency`` (segments identified alone).
     raw
         The dict returned by the native module (history arrays and all).
     log
         The :class:`ufss.logs.Log` identified from, when the data went through
         :func:`ufss.logs.load` (``None`` for data read as given).
+    delay
+        The input delay used (``steps``, ``delay_s``, ``dt_s``; for ``"auto"`` also the
+        criteria), or None.
     """
 
     names: list[str]
@@ -128,11 +144,16 @@ class IdentificationResult:
     rejected_by_output: dict[str, int]
     fit: dict[str, Any]
     raw: dict[str, Any] = field(repr=False)
+    sigma_filter: dict[str, float] = field(default_factory=dict)
+    covariance_filter: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
+    uncertainty: str = "filter"
     log: Any = field(default=None, repr=False)
+    delay: dict[str, Any] | None = field(default=None, repr=False)
     diagnostics: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
-    def _from_raw(cls, raw: dict[str, Any]) -> "IdentificationResult":
+    def _from_raw(cls, raw: dict[str, Any],
+                  robust: Mapping[str, Any] | None = None) -> "IdentificationResult":
         names = list(raw["names"])
         outputs = list(raw["outputs"])
         fr = raw["fit"]
@@ -147,11 +168,16 @@ class IdentificationResult:
                 "holdout": dict(zip(outputs, fr["simulation_holdout"])),
             },
         }
+        sigma_filter = {n: float(v) for n, v in zip(names, raw["sigma"])}
+        cov_filter = np.asarray(raw["covariance"])
         return cls(
             names=names,
             estimate={n: float(v) for n, v in zip(names, raw["estimate"])},
-            sigma={n: float(v) for n, v in zip(names, raw["sigma"])},
-            covariance=np.asarray(raw["covariance"]),
+            sigma=dict(robust["sigma"]) if robust else dict(sigma_filter),
+            covariance=np.asarray(robust["covariance"]) if robust else cov_filter,
+            sigma_filter=sigma_filter,
+            covariance_filter=cov_filter,
+            uncertainty="robust" if robust else "filter",
             rejected=int(raw["rejected"]),
             rejected_by_output=dict(zip(outputs, (int(v) for v in raw["rejected_by_output"]))),
             fit=fit,
@@ -179,8 +205,12 @@ class IdentificationResult:
         """
         return {
             "parameters": {
-                n: {"estimate": self.estimate[n], "sigma": self.sigma[n]} for n in self.names
+                n: {"estimate": self.estimate[n], "sigma": self.sigma[n],
+                    "sigma_filter": self.sigma_filter[n]} for n in self.names
             },
+            "uncertainty": self.uncertainty,
+            "covariance": np.asarray(self.covariance).tolist(),
+            "covariance_filter": np.asarray(self.covariance_filter).tolist(),
             "rejected": self.rejected,
             "rejected_by_output": self.rejected_by_output,
             "fit": self.fit,
@@ -189,6 +219,7 @@ class IdentificationResult:
             "failure": self.raw["failure"],
             "reinit_times": {o: [float(t) for t in ts] for o, ts in
                              zip(self.raw["outputs"], self.raw["reinit_times"])},
+            **({"delay": self.delay} if self.delay is not None else {}),
             **_diagnostics_json(self.diagnostics),
         }
 
@@ -246,6 +277,7 @@ class IdentificationResult:
             path=path,
             title=title,
             warnings=self.warnings,
+            final_sigma=self.sigma if self.uncertainty == "robust" else None,
         )
 
 
@@ -263,8 +295,9 @@ def _diagnostics_json(d: Mapping[str, Any]) -> dict[str, Any]:
             return [fin(x) for x in v]
         return v
 
-    return fin({k: d[k] for k in ("status", "warnings", "whiteness", "cross_correlation",
-                                  "poles", "inflation", "sigma_inflated")})
+    keys = ("status", "warnings", "whiteness", "cross_correlation", "poles", "robust",
+            "consistency")
+    return fin({k: d[k] for k in keys if k in d})
 
 
 def plot_fit(raw: Mapping[str, Any], diagnostics: Mapping[str, Any],
@@ -366,6 +399,7 @@ def plot_history(
     path: str | os.PathLike[str] | None = None,
     title: str | None = None,
     warnings: Sequence[Mapping[str, Any]] = (),
+    final_sigma: Mapping[str, float] | None = None,
 ) -> "Figure":
     """Draw parameter histories (see :meth:`IdentificationResult.plot`).
 
@@ -385,6 +419,9 @@ def plot_history(
         Figure title.
     warnings
         Run warnings (``{code, message, ...}``), written in red under the axes.
+    final_sigma
+        The reported (robust) sigma per parameter: drawn as a +-3 sigma bar at the end, and
+        the bands are then labelled as the filter's.
 
     Returns
     -------
@@ -404,9 +441,14 @@ def plot_history(
     for i, (ax, n) in enumerate(zip(axes, names)):
         e = np.asarray(est[i])[::step]
         s = np.asarray(sig[i])[::step]
-        ax.fill_between(t, e - 3 * s, e + 3 * s, color="C0", alpha=0.15, lw=0, label="±3σ")
-        ax.fill_between(t, e - s, e + s, color="C0", alpha=0.35, lw=0, label="±1σ")
+        lab = "filter " if final_sigma is not None else ""
+        ax.fill_between(t, e - 3 * s, e + 3 * s, color="C0", alpha=0.15, lw=0,
+                        label=f"{lab}±3σ")
+        ax.fill_between(t, e - s, e + s, color="C0", alpha=0.35, lw=0, label=f"{lab}±1σ")
         ax.plot(t, e, color="C0", lw=1.2, label="estimate")
+        if final_sigma is not None and len(e):
+            ax.errorbar([t[-1]], [e[-1]], yerr=[3 * final_sigma[n]], color="C3", capsize=4,
+                        lw=1.5, label="final ±3σ (robust)")
         tv = None
         if truth is not None:
             tv = truth[n] if isinstance(truth, Mapping) else truth[i]
@@ -419,6 +461,9 @@ def plot_history(
             k0 = len(e) // 50
             lo = float(np.nanmin(e[k0:] - 3 * s[k0:]))
             hi = float(np.nanmax(e[k0:] + 3 * s[k0:]))
+            if final_sigma is not None:
+                lo = min(lo, float(e[-1] - 3 * final_sigma[n]))
+                hi = max(hi, float(e[-1] + 3 * final_sigma[n]))
             pad = 0.2 * max(hi - lo, 1e-12)
             ax.set_ylim(lo - pad, hi + pad)
         ax.set_ylabel(n)
@@ -535,6 +580,8 @@ def identify(
     where: Sequence[str] = (),
     gap: float | None = None,
     tolerance: float | None = None,
+    uncertainty: str = "robust",
+    delay: float | str | None = None,
     **options: Any,
 ) -> IdentificationResult:
     """Identify the model's parameters from logged data.
@@ -563,6 +610,17 @@ def identify(
         parameters carried). Any of them, or a list of logs, selects this path; without them
         a path is read strictly by the native reader (rows on the fine grid). The
         :class:`ufss.logs.Log` used is ``result.log``.
+    uncertainty
+        ``"robust"`` (default): ``sigma`` is the model-error-robust sandwich sigma
+        (:func:`ufss.ident_diagnostics.sandwich`; np + 1 extra filter runs with the
+        parameters frozen), ``sigma_filter`` the filter's; ``"filter"``: both are the
+        filter's (no extra runs).
+    delay
+        Input delay: seconds (whole or fractional fine steps; :func:`ufss.ident_delay.
+        delay_columns`), ``"auto"`` (chosen by the one-step prediction error,
+        :func:`ufss.ident_delay.estimate_delay`) or None. Needs the log on the model's grid:
+        any log read through the import options, or a strict log with one row every Dt.
+        What was used is ``result.delay``.
     **options
         See :data:`OPTIONS`: ``scheme``, ``covariance``, ``dtype``, ``gate_sigma``,
         ``holdout``, ``horizon_s``, ``trim``.
@@ -578,6 +636,8 @@ def identify(
         Bad model, data or option (the message names the file, line, column or key), or the
         filter failing (e.g. a conventional covariance losing positive definiteness).
     """
+    if uncertainty not in UNCERTAINTY:
+        raise UfssError(f"uncertainty {uncertainty!r}: allowed {', '.join(UNCERTAINTY)}")
     unknown = set(options) - set(OPTIONS)
     if unknown:
         allowed = ", ".join(sorted(OPTIONS))
@@ -601,6 +661,9 @@ def identify(
         data = log.columns()
     elif columns:
         data = _with_columns(data, columns)
+    delay_info = None
+    if delay is not None:
+        data, delay_info = _with_delay(log, data, mp, delay, options)
     arg, skipped = _data_arg(data)
     try:
         raw = _call(
@@ -617,10 +680,152 @@ def identify(
     if raw["failure"] is not None:
         t, msg = raw["failure"]
         raise UfssError(f"identification failed at t = {t} s: {msg}")
-    res = IdentificationResult._from_raw(raw)
+    info = _read_model(mp)
+    robust = None
+    if uncertainty == "robust" and raw["names"]:
+        robust = _robust_uncertainty(mp, arg, options, raw, info)
+    res = IdentificationResult._from_raw(raw, robust)
     res.log = log
-    res.diagnostics = analyse(raw, _read_model(mp))
+    res.delay = delay_info
+    res.diagnostics = analyse(raw, info)
+    if robust is not None:
+        res.diagnostics["robust"] = robust
+    if log is not None and res.names and log.n_segments > 1:
+        _add_consistency(res, log, mp, options, uncertainty)
     return res
+
+
+#: A segment is identified alone for the consistency check only when it has at least this
+#: many rows in the identification part (shorter ones inform the parameters too little to be
+#: compared; they are listed as skipped).
+CONSISTENCY_MIN_ROWS = 100
+
+
+def _add_consistency(res: IdentificationResult, log: Any, mp: Path, options: Mapping[str, Any],
+                     uncertainty: str) -> None:
+    """Identify each segment of the identification part alone and test whether the
+    estimates agree (:func:`ufss.ident_diagnostics.consistency`, with each segment's reported
+    covariance); the result goes to ``diagnostics["consistency"]``, a disagreement to the
+    warnings."""
+    from .ident_diagnostics import consistency, warn
+
+    cols = log.columns()
+    n_used = int(res.raw["rows_used"])
+    seg = np.asarray(log.segment)[:n_used]
+    opts = {k: v for k, v in options.items() if k != "holdout"}
+    opts["holdout"] = 0.0
+    runs: list[dict[str, Any]] = []
+    skipped: list[int] = []
+    est: list[list[float]] = []
+    covs: list[np.ndarray] = []
+    for sid in np.unique(seg):
+        rows = np.nonzero(seg == sid)[0]
+        if len(rows) < CONSISTENCY_MIN_ROWS:
+            skipped.append(int(sid))
+            continue
+        part = {k: np.asarray(v)[rows] for k, v in cols.items()}
+        r = identify(part, mp, uncertainty=uncertainty, **opts)
+        est.append([r.estimate[n] for n in res.names])
+        covs.append(np.asarray(r.covariance))
+        runs.append({"segment": int(sid), "t0_s": float(part["t_s"][0]),
+                     "t1_s": float(part["t_s"][-1]), "rows": int(len(rows)),
+                     "estimate": dict(r.estimate), "sigma": dict(r.sigma)})
+    doc: dict[str, Any] = {"segments": runs, "skipped": skipped,
+                           "min_rows": CONSISTENCY_MIN_ROWS}
+    if len(runs) >= 2:
+        doc.update(consistency(est, covs))
+        if not doc["consistent"]:
+            res.diagnostics["warnings"].append(warn(
+                "inconsistent",
+                f"the {len(runs)} segments identified alone disagree beyond their sigmas "
+                f"(chi2 = {doc['chi2']:.1f} > {doc['chi2_99']:.1f}, {doc['dof']} dof; the "
+                f"sigmas would have to grow {doc['sigma_scale']:.2g} times): the parameters "
+                f"are not the same in every segment (model error, a changed vehicle or "
+                f"operating point); see consistency in estimate.json",
+                chi2=doc["chi2"], dof=doc["dof"], sigma_scale=doc["sigma_scale"]))
+            if res.diagnostics.get("status") == "ok":
+                res.diagnostics["status"] = "warnings"
+    res.diagnostics["consistency"] = doc
+
+
+def _with_delay(log: Any, data: Any, mp: Path, delay: float | str,
+                options: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The grid columns with the inputs delayed, and what delay was used."""
+    from .ident_delay import delay_columns, estimate_delay, on_grid_columns
+
+    info = _read_model(mp)
+    dt = float(info["dt_s"])
+    cols = log.columns() if log is not None else on_grid_columns(data, dt)
+    if isinstance(delay, str):
+        if delay != "auto":
+            raise UfssError(f"delay {delay!r}: a time in seconds or 'auto' is required")
+        est = estimate_delay(cols, mp, options=options)
+    else:
+        d = float(delay)
+        if not (np.isfinite(d) and d >= 0):
+            raise UfssError(f"delay {delay!r}: must be finite and >= 0 s")
+        est = {"steps": d / dt, "delay_s": d, "dt_s": dt}
+    return delay_columns(cols, list(info["inputs"]), float(est["steps"])), est
+
+
+def _robust_uncertainty(mp: Path, arg: Any, options: Mapping[str, Any], raw: Mapping[str, Any],
+                        info: Mapping[str, Any]) -> dict[str, Any]:
+    """The model-error-robust parameter covariance of a run (``uncertainty="robust"``).
+
+    The model is evaluated with its parameters fixed at the estimate and at the estimate with
+    each parameter moved by its filter sigma (np + 1 runs of the filter with the parameters
+    frozen, no gate, same trim and identification part); the finite differences of the
+    normalized innovations are the sensitivities psi of
+    :func:`ufss.ident_diagnostics.sandwich`, whose bread also carries the prior
+    (J + P0^-1, P0 = diag(prior sigma^2), so that a parameter the data do not inform keeps
+    the prior's sigma). Rejected samples of the identification run are left out.
+
+    Returns
+    -------
+    dict
+        ``sigma`` and ``covariance`` (robust), ``factor`` (robust sigma / filter sigma),
+        ``lag``, ``method``.
+    """
+    names = list(raw["names"])
+    p_hat = np.asarray(raw["estimate"], float)
+    s_raw = np.asarray(raw["sigma"], float)
+    keep = ("scheme", "covariance", "dtype", "holdout", "trim")
+    base = {k: v for k, v in options.items() if k in keep}
+    base.update(fixed=True, gate_sigma=None, horizon_s=float(info["dt_s"]))
+
+    def eps(values: np.ndarray) -> np.ndarray:
+        r = _call(_core.ident_identify, str(mp), arg,
+                  {**base, "parameter_values": dict(zip(names, map(float, values)))}, None)
+        return np.asarray(r["innovations"], float).T  # (rows_used, nz)
+
+    e0 = eps(p_hat)
+    n = e0.shape[0]
+    t = np.asarray(raw["t"], float)[:n]
+    for k, rt in enumerate(raw["rejected_times"]):
+        if len(rt):
+            e0[np.isin(t, np.asarray(rt, float)), k] = np.nan
+    psi = np.empty(e0.shape + (len(names),))
+    for i in range(len(names)):
+        d = float(max(s_raw[i], 1e-9 * max(1.0, abs(p_hat[i]))))
+        p = p_hat.copy()
+        p[i] += d
+        psi[:, :, i] = (eps(p) - e0) / d
+    prior = {nm: float(s0) for nm, s0 in zip(info["names"], info["sigma"])}
+    s0 = np.array([prior[nm] for nm in names])
+    out = sandwich(e0, psi, prior_sigma=s0)
+    s_sand = np.sqrt(np.clip(np.diag(out["covariance"]), 0.0, None))
+    # The larger of the two, per parameter: the filter's sigma carries the model file's
+    # parameter noise (a fading memory: the estimate is a recent average), the sandwich the
+    # model error and coloured residuals of a constant parameter over the whole run; each
+    # understates what the other describes. The filter's covariance is scaled, so its
+    # correlations are kept.
+    factor = np.maximum(1.0, s_sand / s_raw)
+    cov = np.asarray(raw["covariance"], float) * np.outer(factor, factor)
+    return {"method": "max(filter, sandwich)", "sigma": dict(zip(names, (s_raw * factor).tolist())),
+            "covariance": cov.tolist(), "factor": dict(zip(names, factor.tolist())),
+            "sigma_sandwich": dict(zip(names, s_sand.tolist())),
+            "sigma_model": dict(zip(names, np.sqrt(np.diag(out["model_covariance"])).tolist())),
+            "lag": out["lag"], "rows": out["rows"]}
 
 
 def _read_model(mp: Path) -> dict[str, Any]:

@@ -697,12 +697,45 @@ def read_table(path: str | os.PathLike[str], delimiter: str | None = None) -> An
         if delimiter is None:
             delimiter = _sniff(p)
         if delimiter == "whitespace":
-            return pd.read_csv(p, sep=r"\s+", comment="#")
-        return pd.read_csv(p, sep=delimiter, skipinitialspace=True, comment="#")
+            frame = pd.read_csv(p, sep=r"\s+", comment="#")
+        else:
+            frame = pd.read_csv(p, sep=delimiter, skipinitialspace=True, comment="#")
+        lines = _data_lines(p, len(frame))
+        if lines is not None:
+            frame.attrs[LINES_ATTR] = lines
+        return frame
     except UfssError:
         raise
     except Exception as exc:  # pandas/pyarrow raise many kinds; all mean "cannot read"
         raise UfssError(f"{p}: cannot read as a table: {str(exc).splitlines()[0]}") from None
+
+
+#: ``DataFrame.attrs`` key of the file line number (1-based) of each data row of a CSV read by
+#: :func:`read_table` (comment and blank lines skipped by the reader are counted).
+LINES_ATTR = "ufss_lines"
+
+
+def _data_lines(p: Path, rows: int) -> NDArray[np.int64] | None:
+    """The 1-based file line of each of the ``rows`` data rows of a CSV: lines that are
+    blank once a ``#`` comment is removed are skipped, the first other line is the header.
+    None when the count does not match (e.g. quoted fields spanning lines)."""
+    try:
+        with p.open(newline="") as f:
+            kept = [i for i, ln in enumerate(f, start=1) if ln.split("#", 1)[0].strip()]
+    except (OSError, UnicodeDecodeError):
+        return None
+    if len(kept) - 1 != rows:
+        return None
+    return np.asarray(kept[1:], dtype=np.int64)
+
+
+def _row_lines(frame: Any) -> NDArray[np.int64]:
+    """File line of each row of a frame (:data:`LINES_ATTR`), else row number + 2 (header =
+    line 1)."""
+    lines = frame.attrs.get(LINES_ATTR)
+    if lines is not None and len(lines) == len(frame):
+        return np.asarray(lines, dtype=np.int64)
+    return np.arange(len(frame), dtype=np.int64) + 2
 
 
 def _sniff(p: Path) -> str:
@@ -816,8 +849,8 @@ def _raw_time(frame: Any, entry: MapEntry | None, where: str, time_unit: str | N
             pd.api.types.is_datetime64_any_dtype(frame[cols[0]])):
         t = frame[cols[0]]
         if t.isna().any():
-            raise UfssError(f"{where}: line {int(np.argmax(t.isna().to_numpy())) + 2}: time is "
-                            "missing")
+            line = _row_lines(frame)[int(np.argmax(t.isna().to_numpy()))]
+            raise UfssError(f"{where}: line {line}: time is missing")
         return ((t - t.iloc[0]).dt.total_seconds()).to_numpy(dtype=float)
     unit = time_unit or entry.unit or (_suffix_unit(cols[0]) if len(cols) == 1 else None)
     if unit is None and len(cols) == 1 and cols[0] in ("t", "time", "timestamp"):
@@ -928,7 +961,7 @@ def _read_raw(log: Any, model: ModelSignals, fmt: LogFormat, time_unit: str | No
             raise UfssError(f"{where}: map: {s!r} is not a signal of {model.file}; allowed: "
                             f"{', '.join(allowed)}")
     t = _raw_time(frame, entries.get("time"), where, time_unit)
-    lines = np.arange(len(frame), dtype=np.int64) + 2
+    lines = _row_lines(frame)
     values: dict[str, Array] = {}
     sources: dict[str, str] = {}
     for name, unit in model.inputs + model.outputs:

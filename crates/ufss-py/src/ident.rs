@@ -58,6 +58,7 @@ fn run_options(spec: &ModelSpec, o: Option<&Bound<'_, PyDict>>) -> PyResult<RunO
                 "horizon_s",
                 "trim",
                 "fixed",
+                "parameter_values",
             ];
             if !allowed.contains(&k.as_str()) {
                 return Err(input_err(format!(
@@ -197,6 +198,36 @@ fn result_dict<'py>(py: Python<'py>, r: IdentifyResult) -> PyResult<Bound<'py, P
     Ok(d)
 }
 
+/// The model with the named free parameters' initial values replaced (option
+/// `parameter_values = {name: value}`; with `fixed` the model is evaluated at these values).
+fn with_parameter_values(mut spec: ModelSpec, v: &Bound<'_, PyAny>) -> PyResult<ModelSpec> {
+    let d = v
+        .cast::<PyDict>()
+        .map_err(|_| input_err("parameter_values: a dict {parameter name: value} is required"))?;
+    for (k, val) in d.iter() {
+        let name: String = k.extract()?;
+        let x: f64 = val
+            .extract()
+            .map_err(|_| input_err(format!("parameter_values: {name}: a number is required")))?;
+        if !x.is_finite() {
+            return Err(input_err(format!(
+                "parameter_values: {name}: {x} is not finite"
+            )));
+        }
+        let names: Vec<&str> = spec.parameters.iter().map(|p| p.name.as_str()).collect();
+        let allowed = names.join(", ");
+        match spec.parameters.iter_mut().find(|p| p.name == name) {
+            Some(p) => p.initial = x,
+            None => {
+                return Err(input_err(format!(
+                    "parameter_values: `{name}` is not a free parameter of the model; allowed: {allowed}"
+                )))
+            }
+        }
+    }
+    Ok(spec)
+}
+
 /// identify(model_path, data, options=None, history_csv=None) -> dict
 ///
 /// `data` is a CSV path or a dict of named 1-D columns. When `history_csv` is given, the
@@ -211,6 +242,9 @@ fn ident_identify<'py>(
     history_csv: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut spec = load_model(model_path)?;
+    if let Some(v) = opt_get(options, "parameter_values")? {
+        spec = with_parameter_values(spec, &v)?;
+    }
     if let Some(v) = opt_get(options, "fixed")? {
         if v.extract::<bool>()? {
             spec = spec.fixed();

@@ -90,9 +90,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="fit prediction horizon with unit (s, min), up to 1 h; default 10s, "
                         "at most a quarter of the hold-out (of the log for --fixed)")
     p.add_argument("--delay", type=delay_arg, default=None,
-                   help="input delay: a time with unit (rounded to whole fine steps Dt) or "
-                        "'auto' (chosen over 0..10 steps by the one-step prediction error); "
-                        "default none")
+                   help="input delay: a time with unit (whole or fractional fine steps Dt: "
+                        "the held input is split over two steps) or 'auto' (chosen over 0..10 "
+                        "steps, then refined to 0.1 step, by the one-step prediction error); "
+                        "needs rows on the grid (any import option resamples); default none")
+    p.add_argument("--uncertainty", choices=["robust", "filter"], default="robust",
+                   help="which sigma is reported first: 'robust' (default: the larger of the "
+                        "filter's and the model-error-robust sandwich sigma) or 'filter' (the "
+                        "filter's own; no extra runs); both are in estimate.json")
     p.add_argument("--fixed", action="store_true",
                    help="identify nothing: evaluate the model with its parameters at their "
                         "initial values (as ufss validate)")
@@ -204,17 +209,11 @@ def run(args: argparse.Namespace) -> int:
     if through_logs and columns:
         raise UfssError("--column is for the strict reader; with import options write it "
                         "in --map (e.g. --map elevator=elevator_cmd_deg:deg)")
-    if through_logs and args.delay is not None:
-        raise UfssError("--delay: works on one log read by the strict reader (no --map, "
-                        "--format, --segment, --where or several logs) for now")
     data: Any = list(args.log) if through_logs else args.log[0]
-    delay: dict[str, Any] | None = None
-    if args.delay is not None:
-        data, delay = _delayed_log(args, columns, opts)
-        columns = {}
     with staged_output(args.out) as tmp:
         res = identify(data, args.model, columns=columns, history_csv=tmp / "history.csv",
-                       resample=through_logs, **imp, **opts)  # type: ignore[arg-type]
+                       resample=through_logs, delay=args.delay, uncertainty=args.uncertainty,
+                       **imp, **opts)  # type: ignore[arg-type]
         doc = res.to_json()
         doc["log"] = [str(x) for x in args.log] if len(args.log) > 1 else str(args.log[0])
         if res.log is not None:
@@ -230,8 +229,6 @@ def run(args: argparse.Namespace) -> int:
         doc["options"] = opts
         if columns:
             doc["columns"] = columns
-        if delay is not None:
-            doc["delay"] = delay
         write_json(tmp / "estimate.json", doc)
         if not args.no_plot:
             names = ", ".join(Path(x).name for x in args.log)
@@ -240,37 +237,17 @@ def run(args: argparse.Namespace) -> int:
             res.plot_fit(path=tmp / "fit.png", title=f"{names}: measured and model")
     if res.log is not None:
         print(res.log.summary)
-    print(f"{'parameter':>10} {'estimate':>12} {'sigma':>12} {'sigma infl.':>12}")
-    for n in res.names:
-        print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:12.3g} "
-              f"{res.diagnostics['sigma_inflated'][n]:12.3g}")
+    print_estimates(res)
     print(f"rejected measurements: {res.rejected} {res.rejected_by_output}")
-    if delay is not None:
-        print(f"input delay: {delay['steps']} step(s) = {delay['delay_s']:g} s"
+    if res.delay is not None:
+        print(f"input delay: {res.delay['delay_s']:.4g} s = {res.delay['steps']:.3g} fine "
+              f"step(s) of {res.delay['dt_s']:g} s"
               + (" (auto: one-step prediction error)" if args.delay == "auto" else ""))
     print_fit(res)
     print(f"wrote {args.out}/estimate.json, history.csv"
           + ("" if args.no_plot else (", identify.png" if res.names else "") + ", fit.png"))
     print_warnings(res)
     return 0
-
-
-def _delayed_log(args: argparse.Namespace, columns: dict[str, str | None],
-                 opts: dict[str, object]) -> tuple[Any, dict[str, Any]]:
-    """The log with the column maps applied and the inputs delayed (``--delay``)."""
-    from ..ident_delay import _frame, delayed, estimate_delay
-    from ..identify import _read_model, _with_columns, model_path
-
-    df = _frame(args.log[0])
-    if columns:
-        df = _with_columns(df, columns)
-    m = _read_model(model_path(args.model))
-    dt = float(m["dt_s"])
-    if args.delay == "auto":
-        est = estimate_delay(df, args.model, options=opts)
-        return delayed(df, args.model, est["steps"]), est
-    steps = int(round(float(args.delay) / dt))
-    return delayed(df, args.model, steps), {"steps": steps, "delay_s": steps * dt, "dt_s": dt}
 
 
 def default_horizon(log: Path, horizon: float | None, holdout: float) -> float:
@@ -298,6 +275,30 @@ def default_horizon(log: Path, horizon: float | None, holdout: float) -> float:
     span = log_duration(log)
     part = span * (holdout if holdout > 0 else 1.0)
     return float(max(0.1, min(10.0, part / 4.0))) if part > 0 else 10.0
+
+
+def print_estimates(res: Any) -> None:
+    """Print the parameter table: estimate, the reported sigma first (robust unless
+    ``--uncertainty filter``), then the filter's own.
+
+    Parameters
+    ----------
+    res
+        An :class:`ufss.identify.IdentificationResult`.
+    """
+    if not res.names:
+        return
+    label = "sigma" if res.uncertainty == "filter" else "sigma (robust)"
+    print(f"{'parameter':>10} {'estimate':>12} {label:>15} {'filter sigma':>13}")
+    for n in res.names:
+        print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:15.3g} "
+              f"{res.sigma_filter[n]:13.3g}")
+    cons = res.diagnostics.get("consistency")
+    if cons and "chi2" in cons:
+        print(f"segments identified alone: {len(cons['segments'])}, chi2 = {cons['chi2']:.1f} "
+              f"({cons['dof']} dof, 99 % point {cons['chi2_99']:.1f}): "
+              + ("consistent" if cons["consistent"] else
+                 f"NOT consistent (sigmas x {cons['sigma_scale']:.2g} to agree)"))
 
 
 def print_fit(res: Any) -> None:
