@@ -227,3 +227,58 @@ def test_fractional_delay_is_recovered_and_used(tmp_path: Path) -> None:
                     map="time=stamp:s,elevator=fin:deg,depth=z_ft:ft")
     assert auto.delay is not None and abs(auto.delay["steps"] - 2.5) < 0.15, auto.delay
     assert auto.log is not None
+
+
+def _pitch_loop_log(seed: int, closed: bool, n: int = 900) -> "Any":
+    """ufss_depth_vehicle simulated (Euler, 0.01 s; the model's process noise held over each
+    1 s row) under either a pitch feedback u = -0.1 pitch (driven by the disturbances
+    alone) or an open-loop +-0.5 deg, 60 s square wave; sensors as the model file says."""
+    import tomllib
+
+    import pandas as pd
+
+    from ufss.identify import model_path
+
+    m = tomllib.loads(model_path("ufss_depth_vehicle").read_text())
+    a, b = np.array(m["A"]), np.array(m["B"])[:, 0]
+    rng = np.random.default_rng(seed)
+    x, rows = np.zeros(5), []
+    for k in range(n):
+        z = x[[4, 2, 1]] + rng.standard_normal(3) * [0.1, 0.05, 0.02]
+        u = -0.1 * z[1] if closed else 0.5 * np.sign(np.sin(2 * np.pi * (k + 0.5) / 60))
+        rows.append([float(k), u, *z])
+        w = np.zeros(5)
+        w[0], w[3] = 0.02 * rng.standard_normal(2)
+        for _ in range(100):
+            x = x + 0.01 * (a @ x + b * u + w)
+    return pd.DataFrame(rows, columns=["t_s", "elevator_deg", "depth_ft", "pitch_deg",
+                                       "pitch_rate_dps"])
+
+
+def test_closed_loop_warning_separates_feedback_from_open_loop() -> None:
+    """The input-residual cross-correlation at lags <= 0 (MATLAB resid's feedback sign)
+    flags a pitch loop driven by disturbances (whose estimates are biased) and not an
+    open-loop square wave on the same vehicle."""
+    for seed in (0, 1):
+        closed = identify(_pitch_loop_log(seed, True), "ufss_depth_vehicle")
+        assert closed.diagnostics["measures"]["feedback_z"] > dg.CLOSED_LOOP_WARN
+        assert "closed_loop" in {w["code"] for w in closed.warnings}
+        open_ = identify(_pitch_loop_log(seed, False), "ufss_depth_vehicle")
+        assert open_.diagnostics["measures"]["feedback_z"] < dg.CLOSED_LOOP_WARN
+        assert "closed_loop" not in {w["code"] for w in open_.warnings}
+        assert abs(open_.estimate["A12"] / -0.822072 - 1) < 0.05
+        assert abs(closed.estimate["A12"] / -0.822072 - 1) > 0.3  # what feedback does
+
+
+def test_clean_logs_raise_no_warning(tmp_path: Path) -> None:
+    """The calibrated thresholds: a log of the model itself warns nothing, a 1 %-amplitude
+    excitation warns about excitation."""
+    for exc in ("square", "prbs", "multisine"):
+        log = tmp_path / f"{exc}.csv"
+        simulate_log("ufss_depth_vehicle", log, duration_s=600.0, seed=4, excitation=exc)
+        r = identify(log, "ufss_depth_vehicle")
+        assert r.warnings == [] and r.diagnostics["status"] == "ok", r.warnings
+    weak = tmp_path / "weak.csv"
+    simulate_log("ufss_depth_vehicle", weak, duration_s=600.0, seed=1, amplitude=0.005)
+    codes = {w["code"] for w in identify(weak, "ufss_depth_vehicle").warnings}
+    assert "excitation" in codes

@@ -19,16 +19,35 @@ import numpy as np
 Z99 = 2.5758293035489
 #: Default number of lags of the whiteness and cross-correlation tests.
 MAX_LAG = 20
-#: Rejected fraction of an output's samples above which a warning is raised.
-REJECTED_WARN = 0.2
-#: |correlation| between the input's increments and an output's increments (same sample or
-#: one earlier) above which the data are called closed-loop.
-CLOSED_LOOP_WARN = 0.8
-#: Final sigma / prior sigma above which a parameter is called poorly excited.
-EXCITATION_WARN = 0.5
-#: Relative distance of an identified pole to the nearest nominal pole above which it "moved
-#: far".
+# Warning thresholds, calibrated (docs/identifier.md, "Warnings and their thresholds") on
+# 30 clean 600 s logs of the models themselves (square, PRBS, multisine), the shipped example
+# log, the glider log, 20 closed-loop 6-DOF logs of benches/identify_real.py and logs with
+# known problems: clean logs stay below every one with a margin, known problems exceed it.
+
+#: Rejected fraction of an output's samples above which a warning is raised (clean logs at
+#: most 0.002, the closed-loop 6-DOF logs 0.02; the glider with the 4-sigma gate 0.18).
+REJECTED_WARN = 0.05
+#: Largest |input-residual cross-correlation| sqrt(N) at lags <= 0 above which the data are
+#: called closed-loop (open-loop logs at most 4.3, the example log with its model error;
+#: the closed-loop 6-DOF logs 5.9 - 25.7, the glider's heading autopilot 14 - 20).
+CLOSED_LOOP_WARN = 5.0
+#: Final sigma / prior sigma above which a parameter is called poorly excited (clean logs at
+#: most 0.014, the glider 0.14, a 1 %-amplitude excitation 0.26 - 0.32).
+EXCITATION_WARN = 0.2
+#: Ljung-Box Q over its 99 % point above which the residuals are reported coloured in a
+#: warning (clean logs at most 1.94, the example 1.32; model error 40 - 340). The 99 % test
+#: itself (``whiteness(...)["white"]``) is in the diagnostics either way.
+COLOURED_WARN = 2.5
+#: Relative distance of an identified pole to the nearest pole of the model file's A above
+#: which it "moved far" (clean logs at most 0.05, closed-loop 6-DOF 0.33, the glider 0.84 /
+#: 1.84 with the gate, a 1 %-amplitude excitation 2.2).
 POLE_MOVE_WARN = 1.0
+#: Smallest pole magnitude (1/s) a pole move is measured against (a pole at the origin, an
+#: integrator, has no scale of its own).
+POLE_FLOOR = 0.01
+#: |correlation| of two parameters' estimates above which only their combination is
+#: identified.
+CORRELATED_WARN = 0.99
 
 
 def _clean(e: np.ndarray) -> np.ndarray:
@@ -215,7 +234,7 @@ def _poles(a: np.ndarray) -> np.ndarray:
 
 
 def model_poles(model: Mapping[str, Any], names: Sequence[str],
-                values: Sequence[float]) -> np.ndarray:
+                values: Sequence[float], key: str = "a") -> np.ndarray:
     """Eigenvalues of the continuous A of a model with the named entries set.
 
     Parameters
@@ -225,8 +244,11 @@ def model_poles(model: Mapping[str, Any], names: Sequence[str],
         initial values).
     names, values
         Entries (``A12``, ``A10,3``, ...) and their values.
+    key
+        ``"a"`` (A with the parameters at their initial values) or ``"a_file"`` (A as the
+        file writes it: the nominal model).
     """
-    a = np.array(model["a"], dtype=float)
+    a = np.array(model[key], dtype=float)
     for n, v in zip(names, values):
         if n[0] == "A":
             i, j = n[1:].split(",") if "," in n else (n[1], n[2:])
@@ -260,6 +282,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
     inputs = [np.asarray(v) for v in raw["inputs"]]
     n_used = int(raw["rows_used"])
     warnings: list[dict[str, Any]] = []
+    measures: dict[str, Any] = {"rejected_fraction": {}}
     white: dict[str, Any] = {}
     xcorr: dict[str, Any] = {}
     for k, o in enumerate(outputs):
@@ -272,6 +295,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
                         "r": xc.tolist(), "band": w["band"]}
         present = int(np.sum(np.isfinite(e)))
         rej = len(raw["rejected_times"][k])
+        measures["rejected_fraction"][o] = rej / present if present else None
         if present and rej / present > REJECTED_WARN:
             warnings.append(warn(
                 "rejected",
@@ -288,11 +312,14 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
                 f"time(s) (t = {times}{' ...' if nre > 5 else ''} s): the nominal state had "
                 f"drifted outside the gate",
                 output=o, reinits=nre))
-        if w["white"] is False:
+        q_ratio = (w["ljung_box"] / w["ljung_box_99"]) if w["ljung_box"] is not None else None
+        measures.setdefault("ljung_box_ratio", {})[o] = q_ratio
+        if q_ratio is not None and q_ratio > COLOURED_WARN:
             warnings.append(warn(
                 "coloured",
-                f"{o} residuals are not white (Ljung-Box Q = {w['ljung_box']:.0f} > "
-                f"{w['ljung_box_99']:.0f}, {w['outside']} of {max_lag} lags outside the 99 % "
+                f"{o} residuals are not white (Ljung-Box Q = {w['ljung_box']:.0f}, "
+                f"{q_ratio:.1f} times its 99 % point, {w['outside']} of {max_lag} lags outside "
+                f"the 99 % "
                 f"band): model error; the filter's sigmas understate the uncertainty (the "
                 f"robust sigma accounts for it: uncertainty='robust', the default)",
                 output=o, ljung_box=w["ljung_box"], inflation=w["inflation"]))
@@ -300,7 +327,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
     # Poles.
     est = np.asarray(raw["estimate"], float)
     prior = {n: float(s0) for n, s0 in zip(model["names"], model["sigma"])}
-    p_nom = model_poles(model, [], [])
+    p_nom = model_poles(model, [], [], key="a_file" if "a_file" in model else "a")
     p_hat = model_poles(model, names, list(est))
     def near_nominal(p: complex) -> bool:
         return bool(np.min(np.abs(p_nom - p)) <= 1e-6 * max(1.0, abs(p)))
@@ -323,10 +350,12 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
             f"{max(p.real for p in p_nom):.3g}); do not use it without checking",
             poles=[[p.real, p.imag] for p in unstable]))
     moved = []
+    measures["pole_move"] = 0.0
     for p in p_hat:
         d = np.abs(p_nom - p)
         j = int(np.argmin(d))
-        rel = float(d[j] / max(abs(p_nom[j]), 0.01))
+        rel = float(d[j] / max(abs(p_nom[j]), POLE_FLOOR))
+        measures["pole_move"] = max(measures["pole_move"], rel)
         if rel > POLE_MOVE_WARN:
             moved.append((p, p_nom[j], rel))
     if moved:
@@ -336,33 +365,26 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
             + ", ".join(f"{a.real:.3g}{a.imag:+.3g}j (nominal {b.real:.3g}{b.imag:+.3g}j)"
                         for a, b, _ in moved),
             moved=[[a.real, a.imag, b.real, b.imag] for a, b, _ in moved]))
-    # Closed loop: the input's increments follow the outputs' increments (a feedback law
-    # u = -K z makes du_k = -K dz_k or -K dz_(k-1)); an open-loop input (steps, PRBS,
-    # multisine) changes independently of the output's changes at those lags.
-    if inputs:
-        du = np.diff(inputs[0][:n_used])
-        best = (0.0, "", 0)
-        for o, zo in zip(outputs, (np.asarray(v, float)[:n_used] for v in raw["measured"])):
-            dz = np.diff(zo)
-            for lag in (0, 1):
-                a, b = du[lag:], dz[: len(dz) - lag]
-                ok = np.isfinite(a) & np.isfinite(b)
-                if ok.sum() < 10 or np.std(a[ok]) == 0 or np.std(b[ok]) == 0:
-                    continue
-                r = float(np.corrcoef(a[ok], b[ok])[0, 1])
-                if abs(r) > abs(best[0]):
-                    best = (r, o, lag)
-        if abs(best[0]) > CLOSED_LOOP_WARN:
-            warnings.append(warn(
-                "closed_loop",
-                f"the input follows the outputs (input increments {best[0]:+.2f} correlated "
-                f"with {best[1]} increments {best[2]} sample(s) earlier): closed-loop data. "
-                f"Noise fed back through the controller correlates input and disturbance, so "
-                f"the open-loop parameters are biased and some combinations are not "
-                f"identifiable; add an external excitation (a dither on the command) or fly "
-                f"open-loop segments",
-                correlation=best[0], output=best[1], lag=best[2]))
+    # Closed loop (Ljung 1999, sec. 16.6; MATLAB resid): in open loop the input is
+    # independent of the innovations before it; a feedback law u = -K z makes it follow them,
+    # which shows as input-residual cross-correlation at lags <= 0 (residual first).
+    fb = [(float(np.max(np.abs(np.asarray(xc["r"][: max_lag + 1])))
+                 * math.sqrt(white[o]["n"])), o)
+          for o, xc in xcorr.items() if xc["r"]]
+    z_fb, o_fb = max(fb) if fb else (None, "")
+    measures["feedback_z"] = z_fb
+    if z_fb is not None and z_fb > CLOSED_LOOP_WARN:
+        warnings.append(warn(
+            "closed_loop",
+            f"the input follows the {o_fb} residuals (cross-correlation at lags <= 0 up to "
+            f"{z_fb:.1f} / sqrt(N), the 99 % band being 2.6): closed-loop data. Noise fed "
+            f"back through the controller correlates input and disturbance, so the open-loop "
+            f"parameters are biased and some combinations are not identifiable; add an "
+            f"external excitation (a dither on the command) or fly open-loop segments",
+            z=z_fb, output=o_fb))
     # Excitation: sigma barely reduced from the prior.
+    measures["sigma_over_prior"] = {n: float(s / prior[n]) if prior[n] > 0 else None
+                                    for n, s in zip(names, sig)}
     for n, s in zip(names, sig):
         s0 = prior[n]
         if s0 > 0 and s / s0 > EXCITATION_WARN:
@@ -378,7 +400,8 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
         iu = np.triu_indices(len(d), 1)
         worst = int(np.argmax(np.abs(corr[iu])))
         rc = float(corr[iu][worst])
-        if abs(rc) > 0.99:
+        measures["parameter_correlation"] = rc
+        if abs(rc) > CORRELATED_WARN:
             i, j = iu[0][worst], iu[1][worst]
             warnings.append(warn(
                 "correlated",
@@ -393,6 +416,7 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
         "cross_correlation": xcorr,
         "poles": {"nominal": [[float(p.real), float(p.imag)] for p in p_nom],
                   "identified": [[float(p.real), float(p.imag)] for p in p_hat]},
+        "measures": measures,
         "warnings": warnings,
         "status": status,
     }

@@ -281,7 +281,7 @@ fn ident_identify<'py>(
 
 /// ident_model_info(model_path) -> dict: what the diagnostics need of a model file: `states`,
 /// `inputs`, `outputs`, `dt_s` (the fine step), `a` (A with every parameter at its initial
-/// value), and per free parameter `names`, `initial`, `sigma` (the prior).
+/// value), `a_file` (A as the file writes it: the nominal model), and per free parameter `names`, `initial`, `sigma` (the prior).
 #[pyfunction]
 fn ident_model_info<'py>(py: Python<'py>, model_path: &str) -> PyResult<Bound<'py, PyDict>> {
     let spec = load_model(model_path)?;
@@ -291,6 +291,7 @@ fn ident_model_info<'py>(py: Python<'py>, model_path: &str) -> PyResult<Bound<'p
     d.set_item("outputs", &spec.outputs)?;
     d.set_item("dt_s", spec.dt())?;
     d.set_item("a", spec.fixed().a)?;
+    d.set_item("a_file", spec.a.clone())?;
     let names: Vec<&str> = spec.parameters.iter().map(|p| p.name.as_str()).collect();
     d.set_item("names", names)?;
     let initial: Vec<f64> = spec.parameters.iter().map(|p| p.initial).collect();
