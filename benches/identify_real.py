@@ -53,6 +53,8 @@ def model_2x(tmp: Path) -> tuple[Path, dict[str, float]]:
     text = text.replace("fine_steps = 5 ", "fine_steps = 10")
     p = tmp / "ufss_depth_vehicle_2x.toml"
     p.write_text(text)
+    (tmp / "ufss_depth_vehicle_2x_20hz.toml").write_text(
+        text.replace("fine_steps = 10", "fine_steps = 100"))
     return p, truth
 
 
@@ -107,6 +109,12 @@ def main() -> int:
             log = tmp / f"log{seed}.csv"
             n_raw = raw_log(tc, seed, log)
             r = identify(log, model, map=MAP, holdout=0.2, **opts)
+            # The same manoeuvre with perfect data: the 20 Hz truth (exact 10 Hz commands, no
+            # noise, no pitch rate) on a 0.05 s grid: what the reduced model converges to on
+            # this flight, i.e. its model error without the 2 Hz log's.
+            perfect = identify(tc, tmp / "ufss_depth_vehicle_2x_20hz.toml",
+                               columns={"pitch_rate_dps": None}, holdout=0.2,
+                               uncertainty="filter", **opts)
             used = int(r.raw["rows_used"])  # rejections are counted on the identification part
             n_meas = sum(int(np.sum(~np.isnan(c.values[:used])))
                          for c in r.log.channels.values() if c.role == "output")
@@ -118,6 +126,7 @@ def main() -> int:
             rows.append({
                 "seed": seed, "raw_rows": n_raw,
                 **{f"{n}": r.estimate[n] for n in truth},
+                **{f"{n}_perfect": perfect.estimate[n] for n in truth},
                 **{f"{n}_sigma": r.sigma[n] for n in truth},
                 **{f"{n}_sigma_filter": r.sigma_filter[n] for n in truth},
                 **{f"{n}_in_3sigma": inside[n] for n in truth},
@@ -145,6 +154,11 @@ def main() -> int:
     for n in truth:
         est, sig = f[n].to_numpy(), f[f"{n}_sigma"].to_numpy()
         mean = float(est.mean())
+        perf = f[f"{n}_perfect"].to_numpy()
+        print(f"{n} from perfect 20 Hz data of the same flights: mean {perf.mean():+.4f} "
+              f"({100 * (perf.mean() / truth[n] - 1):+.0f} % against the linearization), "
+              f"range {perf.min():+.4f} .. {perf.max():+.4f}; the 2 Hz estimate inside +-3 "
+              f"sigma of it {int(np.sum(np.abs(est - perf) <= 3 * sig))}/{len(f)}")
         print(f"{n}: estimates {mean:+.4f} (mean) +- {est.std(ddof=1):.4f} (sd over seeds), "
               f"bias against the truth {mean - truth[n]:+.4f} ({100 * (mean / truth[n] - 1):+.0f} "
               f"%); sigma median {statistics.median(sig):.4f} ({100 * statistics.median(sig) / abs(mean):.1f} "

@@ -34,10 +34,16 @@ CLOSED_LOOP_WARN = 5.0
 #: Final sigma / prior sigma above which a parameter is called poorly excited (clean logs at
 #: most 0.014, the glider 0.14, a 1 %-amplitude excitation 0.26 - 0.32).
 EXCITATION_WARN = 0.2
-#: Ljung-Box Q over its 99 % point above which the residuals are reported coloured in a
-#: warning (clean logs at most 1.94, the example 1.32; model error 40 - 340). The 99 % test
-#: itself (``whiteness(...)["white"]``) is in the diagnostics either way.
-COLOURED_WARN = 2.5
+#: Largest |autocorrelation| of an output's normalized residuals (lags 1 .. MAX_LAG) above
+#: which residuals that fail the 99 % Ljung-Box test are called coloured in a warning: an
+#: effect size, since on long logs the test alone flags harmless colour (the 24 h log of the
+#: model itself: Q 27 times its 99 % point, |r| at most 0.05). Clean 600 s logs at most 0.17,
+#: the example 0.12; the closed-loop 6-DOF logs at least 0.53, the glider 0.79. An AR(1)
+#: colour of 0.3 understates a sigma by sqrt(1.3 / 0.7) = 1.36. On short logs the bar is
+#: twice the 99 % band (5 sigma of white-noise sampling) when that is higher (a 60 s log of
+#: the model itself reaches 0.3 by chance). The test itself
+#: (``whiteness(...)["white"]``) is in the diagnostics either way.
+COLOURED_WARN = 0.3
 #: Relative distance of an identified pole to the nearest pole of the model file's A above
 #: which it "moved far" (clean logs at most 0.05, closed-loop 6-DOF 0.33, the glider 0.84 /
 #: 1.84 with the gate, a 1 %-amplitude excitation 2.2).
@@ -78,7 +84,7 @@ def autocorrelation(e: np.ndarray, max_lag: int = MAX_LAG) -> np.ndarray:
     c0 = float(x @ x) / n
     if c0 <= 0.0:
         return np.array([])
-    return np.array([float(x[: n - k] @ x[k:]) / n / c0 for k in range(max_lag + 1)])
+    return _lagged_products(x, x, max_lag)[max_lag:] / n / c0
 
 
 def cross_correlation(u: np.ndarray, e: np.ndarray, max_lag: int = MAX_LAG) -> np.ndarray:
@@ -103,13 +109,16 @@ def cross_correlation(u: np.ndarray, e: np.ndarray, max_lag: int = MAX_LAG) -> n
     su, se = math.sqrt(float(u @ u) / n), math.sqrt(float(e @ e) / n)
     if su <= 0.0 or se <= 0.0:
         return np.array([])
-    out = []
-    for k in range(-max_lag, max_lag + 1):
-        if k >= 0:
-            out.append(float(u[: n - k] @ e[k:]))
-        else:
-            out.append(float(u[-k:] @ e[: n + k]))
-    return np.array(out) / (n * su * se)
+    return _lagged_products(u, e, max_lag) / (n * su * se)
+
+
+def _lagged_products(u: np.ndarray, e: np.ndarray, max_lag: int) -> np.ndarray:
+    """sum_t u_t e_(t+k) for k = -max_lag..max_lag (by FFT: a day of 10 Hz rows in
+    milliseconds)."""
+    n = len(u)
+    m = 1 << int(math.ceil(math.log2(2 * n)))
+    c = np.fft.irfft(np.conj(np.fft.rfft(u, m)) * np.fft.rfft(e, m), m)
+    return np.concatenate([c[m - max_lag:], c[: max_lag + 1]])
 
 
 def chi2_quantile(p: float, dof: int) -> float:
@@ -313,13 +322,16 @@ def analyse(raw: Mapping[str, Any], model: Mapping[str, Any], max_lag: int = MAX
                 f"drifted outside the gate",
                 output=o, reinits=nre))
         q_ratio = (w["ljung_box"] / w["ljung_box_99"]) if w["ljung_box"] is not None else None
+        r_max = float(np.max(np.abs(w["acf"][1:]))) if w["acf"] else None
         measures.setdefault("ljung_box_ratio", {})[o] = q_ratio
-        if q_ratio is not None and q_ratio > COLOURED_WARN:
+        measures.setdefault("residual_acf_max", {})[o] = r_max
+        if (w["white"] is False and r_max is not None
+                and r_max > max(COLOURED_WARN, 2.0 * w["band"])):
             warnings.append(warn(
                 "coloured",
                 f"{o} residuals are not white (Ljung-Box Q = {w['ljung_box']:.0f}, "
-                f"{q_ratio:.1f} times its 99 % point, {w['outside']} of {max_lag} lags outside "
-                f"the 99 % "
+                f"{q_ratio:.1f} times its 99 % point; autocorrelation up to {r_max:.2f}, "
+                f"{w['outside']} of {max_lag} lags outside the 99 % "
                 f"band): model error; the filter's sigmas understate the uncertainty (the "
                 f"robust sigma accounts for it: uncertainty='robust', the default)",
                 output=o, ljung_box=w["ljung_box"], inflation=w["inflation"]))
