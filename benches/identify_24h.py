@@ -49,6 +49,8 @@ def main() -> int:
         variants = [("with figure", [])]
         if args.no_plot:
             variants.append(("without figure", ["--no-plot"]))
+            variants.append(("without figure, --uncertainty filter",
+                             ["--no-plot", "--uncertainty", "filter"]))
         for label, extra in variants:
             times = []
             for i in range(args.runs):
@@ -56,7 +58,8 @@ def main() -> int:
                 cmd = [sys.executable, "-m", "ufss.cli", "identify", str(log), "--model",
                        str(model), "--out", str(out), *extra]
                 t0 = time.perf_counter()
-                subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+                subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
                 times.append(time.perf_counter() - t0)
             print(
                 f"ufss identify, 86,400 rows, {label}: best {min(times):.3f} s, "

@@ -74,8 +74,15 @@ def test_robust_sigma_is_the_filters_on_an_exact_model_and_larger_under_model_er
     simulate_log("ufss_depth_vehicle", log, duration_s=600.0, seed=2)
     r = identify(log, "ufss_depth_vehicle")
     assert r.uncertainty == "robust"
-    for n in r.names:
-        assert r.sigma[n] == pytest.approx(r.sigma_filter[n], rel=0.6)
+    for n in r.names:  # the filter's sigma (with the parameter noise) is the larger here
+        assert r.diagnostics["robust"]["sigma_sandwich"][n] < r.sigma_filter[n]
+        assert r.sigma[n] == r.sigma_filter[n]
+    # The glider's coloured, closed-loop compass residuals: the sandwich widens A11 and B12.
+    g = identify("glider_comet", "glider_heading", format="glider_comet", trim="mean",
+                 gate_sigma=None)
+    assert g.sigma["A11"] > 1.5 * g.sigma_filter["A11"]
+    assert g.sigma["B12"] > 1.5 * g.sigma_filter["B12"]
+    assert all(g.sigma[n] >= g.sigma_filter[n] for n in g.names)
     f = identify(log, "ufss_depth_vehicle", uncertainty="filter")
     assert f.sigma == f.sigma_filter == r.sigma_filter and f.estimate == r.estimate
     with pytest.raises(Exception, match="uncertainty 'x': allowed robust, filter"):
