@@ -328,6 +328,25 @@ def test_cli_identify_with_map_writes_outputs_and_bad_map_writes_nothing(
     assert cli.main(args[:5] + ["time=time/1000:s,elevator=nope:deg", "--out", str(bad)]) == 2
     assert "no column 'nope'" in capsys.readouterr().err
     assert not bad.exists()
+    # --delay with the import options, and the reported sigmas.
+    delayed = tmp_path / "o3"
+    assert cli.main(args[:-1] + [str(delayed), "--delay", "1.5s"]) == 0
+    text = capsys.readouterr().out
+    assert "input delay: 1.5 s = 1.5 fine step(s) of 1 s" in text
+    assert "sigma (robust)" in text and "filter sigma" in text
+    doc = json.loads((delayed / "estimate.json").read_text())
+    assert doc["delay"]["steps"] == 1.5 and doc["uncertainty"] == "robust"
+    # A strict log with a gap cannot be delayed by rows: one line, nothing written.
+    gap = tmp_path / "gap.csv"
+    pd.read_csv(p, sep="\t").assign(t_s=lambda f: f["time"] / 1000.0).rename(columns={
+        "elev": "elevator_deg", "pitch": "pitch_deg"}).drop(index=range(100, 110)).assign(
+        depth_ft=lambda f: f["depth_m"] / FT).to_csv(gap, index=False)
+    nope = tmp_path / "o4"
+    assert cli.main(["identify", str(gap), "--model", str(MODEL), "--delay", "auto",
+                     "--out", str(nope)]) == 2
+    err = capsys.readouterr().err
+    assert "delay: needs one row every Dt = 1 s" in err and "resample" in err
+    assert not nope.exists()
 
 
 def test_the_shipped_glider_example() -> None:
