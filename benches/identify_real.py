@@ -7,8 +7,13 @@ column map; identified with ``models/ufss_depth_vehicle.toml`` (the vehicle's li
 5 kn, 100 ft: the truth) from a start 2x away from the truth, Dt = 0.5 s.
 
 Per seed: hold-out open-loop simulation fit % (depth, pitch), whether the truth is inside +-3
-sigma of each estimate, the rejected fraction and lock-out (over half the measurements
-rejected). Results go to docs/identifier.md and benches/RESULTS.md.
+sigma of each estimate (the reported, robust sigma and the filter's), the rejected fraction,
+lock-out (over half the measurements rejected) and the warnings; and the same flight
+identified from perfect data (the 20 Hz truth with the exact 10 Hz commands, no noise, no
+pitch rate, on a 0.05 s grid), which separates the reduced model's own error from the 2 Hz
+log's. The summary: the estimates' mean and sd over the seeds against the median sigma, the
+bias against the truth, coverage of the truth, of the seeds' mean and of the perfect-data
+estimate, and the warnings per code. Results go to docs/identifier.md and benches/RESULTS.md.
 
 Needs the example binary: ``cargo build --release -p ufss-sim --example depth_control_log``.
 
