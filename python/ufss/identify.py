@@ -691,7 +691,7 @@ def identify(
     if robust is not None:
         res.diagnostics["robust"] = robust
     if log is not None and res.names and log.n_segments > 1:
-        _add_consistency(res, log, mp, options, uncertainty)
+        _add_consistency(res, data, mp, options, uncertainty)
     return res
 
 
@@ -701,21 +701,23 @@ def identify(
 CONSISTENCY_MIN_ROWS = 100
 
 
-def _add_consistency(res: IdentificationResult, log: Any, mp: Path, options: Mapping[str, Any],
-                     uncertainty: str) -> None:
+def _add_consistency(res: IdentificationResult, cols: Mapping[str, Any], mp: Path,
+                     options: Mapping[str, Any], uncertainty: str) -> None:
     """Identify each segment of the identification part alone and test whether the
     estimates agree (:func:`ufss.ident_diagnostics.consistency`, with each segment's reported
     covariance); the result goes to ``diagnostics["consistency"]``, a disagreement to the
-    warnings."""
+    warnings. ``cols`` are the grid columns identified (with a ``segment`` column; inputs
+    delayed if a delay was given). A segment whose identification fails alone is listed with
+    the reason and left out."""
     from .ident_diagnostics import consistency, warn
 
-    cols = log.columns()
     n_used = int(res.raw["rows_used"])
-    seg = np.asarray(log.segment)[:n_used]
+    seg = np.asarray(cols["segment"])[:n_used]
     opts = {k: v for k, v in options.items() if k != "holdout"}
     opts["holdout"] = 0.0
     runs: list[dict[str, Any]] = []
     skipped: list[int] = []
+    failed: list[dict[str, Any]] = []
     est: list[list[float]] = []
     covs: list[np.ndarray] = []
     for sid in np.unique(seg):
@@ -724,13 +726,17 @@ def _add_consistency(res: IdentificationResult, log: Any, mp: Path, options: Map
             skipped.append(int(sid))
             continue
         part = {k: np.asarray(v)[rows] for k, v in cols.items()}
-        r = identify(part, mp, uncertainty=uncertainty, **opts)
+        try:
+            r = identify(part, mp, uncertainty=uncertainty, **opts)
+        except UfssError as exc:
+            failed.append({"segment": int(sid), "error": str(exc)})
+            continue
         est.append([r.estimate[n] for n in res.names])
         covs.append(np.asarray(r.covariance))
         runs.append({"segment": int(sid), "t0_s": float(part["t_s"][0]),
                      "t1_s": float(part["t_s"][-1]), "rows": int(len(rows)),
                      "estimate": dict(r.estimate), "sigma": dict(r.sigma)})
-    doc: dict[str, Any] = {"segments": runs, "skipped": skipped,
+    doc: dict[str, Any] = {"segments": runs, "skipped": skipped, "failed": failed,
                            "min_rows": CONSISTENCY_MIN_ROWS}
     if len(runs) >= 2:
         doc.update(consistency(est, covs))
