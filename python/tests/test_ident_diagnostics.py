@@ -289,3 +289,20 @@ def test_clean_logs_raise_no_warning(tmp_path: Path) -> None:
     simulate_log("ufss_depth_vehicle", weak, duration_s=600.0, seed=1, amplitude=0.005)
     codes = {w["code"] for w in identify(weak, "ufss_depth_vehicle").warnings}
     assert "excitation" in codes
+
+
+def test_delay_columns_split_the_held_input_per_segment() -> None:
+    """u'_k = (1 - f) u_(k-m) + f u_(k-m-1), restarting at each segment with its first
+    command; whole delays are plain shifts."""
+    from ufss.ident_delay import delay_columns
+
+    cols = {"t_s": np.arange(6.0), "segment": np.array([0, 0, 0, 1, 1, 1.0]),
+            "elevator_deg": np.array([1.0, 2, 3, 10, 20, 30]), "depth_ft": np.zeros(6)}
+    whole = delay_columns(cols, ["elevator"], 1.0)
+    assert whole["elevator_deg"].tolist() == [1, 1, 2, 10, 10, 20]
+    frac = delay_columns(cols, ["elevator"], 1.25)
+    assert np.allclose(frac["elevator_deg"], [1, 1, 1.75, 10, 10, 17.5])
+    assert cols["elevator_deg"].tolist() == [1, 2, 3, 10, 20, 30]  # the input is not changed
+    assert frac["t_s"].tolist() == list(range(6))
+    with pytest.raises(Exception, match="must be finite and >= 0"):
+        delay_columns(cols, ["elevator"], -1.0)
