@@ -19,7 +19,8 @@ import numpy as np
 Z99 = 2.5758293035489
 #: Default number of lags of the whiteness and cross-correlation tests.
 MAX_LAG = 20
-# Warning thresholds, calibrated (docs/identifier.md, "Warnings and their thresholds") on
+# Warning thresholds, calibrated (docs/identifier.md, "How the thresholds were set";
+# reproduce with benches/identify_warnings.py) on
 # 30 clean 600 s logs of the models themselves (square, PRBS, multisine), the shipped example
 # log, the glider log, 20 closed-loop 6-DOF logs of benches/identify_real.py and logs with
 # known problems: clean logs stay below every one with a margin, known problems exceed it.
@@ -41,7 +42,7 @@ EXCITATION_WARN = 0.2
 #: the example 0.12; the closed-loop 6-DOF logs at least 0.53, the glider 0.79. An AR(1)
 #: colour of 0.3 understates a sigma by sqrt(1.3 / 0.7) = 1.36. On short logs the bar is
 #: twice the 99 % band (5 sigma of white-noise sampling) when that is higher (a 60 s log of
-#: the model itself reaches 0.3 by chance). The test itself
+#: the model itself reaches 0.37 by chance). The test itself
 #: (``whiteness(...)["white"]``) is in the diagnostics either way.
 COLOURED_WARN = 0.3
 #: Relative distance of an identified pole to the nearest pole of the model file's A above
