@@ -4,7 +4,8 @@ docs/identifier.md, "How the thresholds were set"): the diagnostics' measures
 problem and on logs with a known one.
 
 Clean: 600 s of ``ufss_depth`` and ``ufss_depth_vehicle`` simulated from the model itself
-(seeds 0-4; square wave, PRBS, multisine), 60 s of each, the shipped example log. Problems:
+(seeds 0-4; square wave, PRBS, multisine), 60 s of each, 24 h of ``ufss_depth`` (the log
+of ``benches/identify_24h.py``), the shipped example log. Problems:
 the closed-loop 6-DOF logs of ``benches/identify_real.py`` (needs its example binary), the
 glider log (closed heading loop) with and without the gate, a 1 %-amplitude excitation.
 
@@ -67,6 +68,9 @@ def main() -> int:
             p = tmp / f"{m}_weak.csv"
             simulate_log(m, p, duration_s=600.0, seed=1, amplitude=0.005)
             print(row(f"weak excitation {m}", identify(p, m)))
+        p = tmp / "day.csv"
+        simulate_log("ufss_depth", p, duration_s=86400.0, seed=1)
+        print(row("clean ufss_depth 24 h", identify(p, "ufss_depth")))
         print(row("example / ufss_depth", identify("example", "ufss_depth")))
         print(row("example / ufss_depth_vehicle", identify("example", "ufss_depth_vehicle")))
         glider = dict(format="glider_comet", trim="mean")
