@@ -774,6 +774,19 @@ def _with_delay(log: Any, data: Any, mp: Path, delay: float | str,
     return delay_columns(cols, list(info["inputs"]), float(est["steps"])), est
 
 
+def _rows_at(t: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Row indices of ``times``, which are a subsequence of ``t`` in row order (the native
+    run appends a rejected sample's time as it goes; times may repeat when they restart at a
+    new log)."""
+    rows = []
+    j = 0
+    for i, ti in enumerate(t):
+        if j < len(times) and ti == times[j]:
+            rows.append(i)
+            j += 1
+    return np.asarray(rows, dtype=np.int64)
+
+
 def _robust_uncertainty(mp: Path, arg: Any, options: Mapping[str, Any], raw: Mapping[str, Any],
                         info: Mapping[str, Any]) -> dict[str, Any]:
     """The model-error-robust parameter covariance of a run (``uncertainty="robust"``).
@@ -808,8 +821,7 @@ def _robust_uncertainty(mp: Path, arg: Any, options: Mapping[str, Any], raw: Map
     n = e0.shape[0]
     t = np.asarray(raw["t"], float)[:n]
     for k, rt in enumerate(raw["rejected_times"]):
-        if len(rt):
-            e0[np.isin(t, np.asarray(rt, float)), k] = np.nan
+        e0[_rows_at(t, np.asarray(rt, float)), k] = np.nan
     psi = np.empty(e0.shape + (len(names),))
     for i in range(len(names)):
         d = float(max(s_raw[i], 1e-9 * max(1.0, abs(p_hat[i]))))
