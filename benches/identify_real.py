@@ -9,15 +9,26 @@ column map; identified with ``models/ufss_depth_vehicle.toml`` (the vehicle's li
 Per seed: hold-out open-loop simulation fit % (depth, pitch), whether the truth is inside +-3
 sigma of each estimate (the reported, robust sigma and the filter's), the rejected fraction,
 lock-out (over half the measurements rejected) and the warnings; and the same flight
-identified from perfect data (the 20 Hz truth with the exact 10 Hz commands, no noise, no
+identified from the same 2 Hz rows without sensor noise and from perfect data (the 20 Hz truth with the exact 10 Hz commands, no noise, no
 pitch rate, on a 0.05 s grid), which separates the reduced model's own error from the 2 Hz
 log's. The summary: the estimates' mean and sd over the seeds against the median sigma, the
 bias against the truth, coverage of the truth, of the seeds' mean and of the perfect-data
 estimate, and the warnings per code. Results go to docs/identifier.md and benches/RESULTS.md.
 
+``--amplitudes 1.5,3.5,7,12`` sweeps the manoeuvre: the setpoint steps are uniform in +-A ft
+(default 8; 1.5, 3.5, 7 and 12 ft give pitch excursions of about 2, 5, 10 and 15 deg), and
+one summary row per amplitude separates statistics from model error: the measured pitch
+excursion, the bias of the 2 Hz estimates and of the perfect-data ones against the truth
+linearization, the robust sigma (and its size relative to the estimate), the scatter over the
+seeds against it, and the coverage of the truth by +-3 sigma; also what the two ways of
+showing model error do there: the ``large_excursion`` warning (the log's pitch beyond the
+model file's ``[validity]``) and the Birge-ratio scaling of the sigma by the consistency of
+``--split`` time segments (sqrt(chi2/dof) when > 1).
+
 Needs the example binary: ``cargo build --release -p ufss-sim --example depth_control_log``.
 
-Usage: ``.venv/bin/python benches/identify_real.py [--seeds 20] [--duration 1800] [--gate G]``
+Usage: ``.venv/bin/python benches/identify_real.py [--seeds 20] [--duration 1800] [--gate G]
+[--amplitudes A1,A2,...] [--split K]``
 """
 
 from __future__ import annotations
@@ -63,8 +74,9 @@ def model_2x(tmp: Path) -> tuple[Path, dict[str, float]]:
     return p, truth
 
 
-def raw_log(truth_csv: Path, seed: int, out: Path) -> int:
-    """The 2 Hz jittered, noisy log without pitch rate, in m and rad; returns its rows."""
+def raw_log(truth_csv: Path, seed: int, out: Path, noise: float = 1.0) -> int:
+    """The 2 Hz jittered, noisy log without pitch rate, in m and rad; returns its rows.
+    ``noise`` scales :data:`NOISE` (0: the same rows without sensor noise)."""
     d = pd.read_csv(truth_csv)
     rng = np.random.default_rng(seed)
     t_end = float(d["t_s"].iloc[-1])
@@ -76,84 +88,114 @@ def raw_log(truth_csv: Path, seed: int, out: Path) -> int:
     pd.DataFrame({
         "time": np.round(t, 3),
         "elev_cmd": s["elevator_deg"].to_numpy(),
-        "depth_m": (s["depth_ft"].to_numpy() + NOISE["depth_ft"] * rng.standard_normal(len(t)))
+        "depth_m": (s["depth_ft"].to_numpy() + noise * NOISE["depth_ft"] * rng.standard_normal(len(t)))
         * FT,
         "pitch_rad": np.radians(s["pitch_deg"].to_numpy()
-                                + NOISE["pitch_deg"] * rng.standard_normal(len(t))),
+                                + noise * NOISE["pitch_deg"] * rng.standard_normal(len(t))),
     }).to_csv(out, index=False, float_format="%.6g")
     return len(t)
 
 
-def main() -> int:
-    """Run the study and print the table and the summary.
-
-    Returns
-    -------
-    int
-        Exit status.
-    """
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--duration", type=float, default=1800.0, help="seconds per log")
-    ap.add_argument("--gate", type=float, default=None, help="gate (sigmas); default the model's")
-    ap.add_argument("--json", type=Path, default=None, help="also write the rows here")
-    args = ap.parse_args()
-    if not EXAMPLE.exists():
-        print("build it first: cargo build --release -p ufss-sim --example depth_control_log")
-        return 2
+def one_seed(tmp: Path, model: Path, truth: dict[str, float], seed: int, step_ft: float,
+             duration: float, split: int, opts: dict[str, float]) -> dict[str, object]:
+    """Simulate, log and identify one flight; the row of the table."""
     from ufss.identify import identify
 
-    opts = {} if args.gate is None else {"gate_sigma": args.gate}
-    rows = []
-    with tempfile.TemporaryDirectory() as d:
-        tmp = Path(d)
-        model, truth = model_2x(tmp)
-        for seed in range(args.seeds):
-            tc = tmp / f"truth{seed}.csv"
-            subprocess.run([str(EXAMPLE), str(args.duration), str(seed), str(tc)], check=True)
-            log = tmp / f"log{seed}.csv"
-            n_raw = raw_log(tc, seed, log)
-            r = identify(log, model, map=MAP, holdout=0.2, **opts)
-            # The same manoeuvre with perfect data: the 20 Hz truth (exact 10 Hz commands, no
-            # noise, no pitch rate) on a 0.05 s grid: what the reduced model converges to on
-            # this flight, i.e. its model error without the 2 Hz log's.
-            perfect = identify(tc, tmp / "ufss_depth_vehicle_2x_20hz.toml",
-                               columns={"pitch_rate_dps": None}, holdout=0.2,
-                               uncertainty="filter", **opts)
-            used = int(r.raw["rows_used"])  # rejections are counted on the identification part
-            n_meas = sum(int(np.sum(~np.isnan(c.values[:used])))
-                         for c in r.log.channels.values() if c.role == "output")
-            rej = r.rejected / max(n_meas, 1)
-            inside = {n: abs(r.estimate[n] - truth[n]) <= 3 * r.sigma[n] for n in truth}
-            inside_f = {n: abs(r.estimate[n] - truth[n]) <= 3 * r.sigma_filter[n]
-                        for n in truth}
-            sim = r.fit["simulation"]["holdout"]
-            rows.append({
-                "seed": seed, "raw_rows": n_raw,
-                **{f"{n}": r.estimate[n] for n in truth},
-                **{f"{n}_perfect": perfect.estimate[n] for n in truth},
-                **{f"{n}_sigma": r.sigma[n] for n in truth},
-                **{f"{n}_sigma_filter": r.sigma_filter[n] for n in truth},
-                **{f"{n}_in_3sigma": inside[n] for n in truth},
-                **{f"{n}_in_3sigma_filter": inside_f[n] for n in truth},
-                "warnings": sorted({w["code"] for w in r.warnings}),
-                "sim_holdout_depth": sim["depth"], "sim_holdout_pitch": sim["pitch"],
-                "rejected_fraction": rej, "lockout": rej > 0.5,
+    tc = tmp / f"truth{seed}_{step_ft:g}.csv"
+    subprocess.run([str(EXAMPLE), str(duration), str(seed), str(tc), str(step_ft)], check=True)
+    log = tmp / f"log{seed}_{step_ft:g}.csv"
+    n_raw = raw_log(tc, seed, log)
+    r = identify(log, model, map=MAP, holdout=0.2, **opts)
+    # The same manoeuvre with perfect data: the 20 Hz truth (exact 10 Hz commands, no
+    # noise, no pitch rate) on a 0.05 s grid: what the reduced model converges to on
+    # this flight, i.e. its model error without the 2 Hz log's.
+    perfect = identify(tc, tmp / "ufss_depth_vehicle_2x_20hz.toml",
+                       columns={"pitch_rate_dps": None}, holdout=0.2,
+                       uncertainty="filter", **opts)
+    # The same 2 Hz rows without sensor noise: the log's sampling and held command alone.
+    clean = tmp / f"clean{seed}_{step_ft:g}.csv"
+    raw_log(tc, seed, clean, noise=0.0)
+    r0 = identify(clean, model, map=MAP, holdout=0.2, uncertainty="filter", **opts)
+    used = int(r.raw["rows_used"])  # rejections are counted on the identification part
+    n_meas = sum(int(np.sum(~np.isnan(c.values[:used])))
+                 for c in r.log.channels.values() if c.role == "output")
+    rej = r.rejected / max(n_meas, 1)
+    sim = r.fit["simulation"]["holdout"]
+    pitch = pd.read_csv(tc)["pitch_deg"].abs()
+    row: dict[str, object] = {
+        "seed": seed, "step_ft": step_ft, "raw_rows": n_raw,
+        "pitch_max_deg": float(pitch.max()), "pitch_p99_deg": float(pitch.quantile(0.99)),
+        **{f"{n}": r.estimate[n] for n in truth},
+        **{f"{n}_perfect": perfect.estimate[n] for n in truth},
+        **{f"{n}_noisefree": r0.estimate[n] for n in truth},
+        **{f"{n}_sigma": r.sigma[n] for n in truth},
+        **{f"{n}_sigma_filter": r.sigma_filter[n] for n in truth},
+        "warnings": sorted({w["code"] for w in r.warnings}),
+        "sim_holdout_depth": sim["depth"], "sim_holdout_pitch": sim["pitch"],
+        "rejected_fraction": rej, "lockout": rej > 0.5,
+    }
+    if split > 1:
+        # The same log cut into `split` equal time segments (state re-initialized at each):
+        # the consistency check's Birge ratio sqrt(chi2/dof), the factor by which the
+        # segments' disagreement says the sigmas are too small.
+        t_end = float(r.log.columns()["t_s"][-1])
+        cuts = [t_end * i / split for i in range(split + 1)]
+        # 5 s gaps between the ranges make them separate segments.
+        rs = identify(log, model, map=MAP, holdout=0.2, **opts,
+                      segments=[f"{a:.3f}s:{b - 5:.3f}s" for a, b in zip(cuts[:-1], cuts[1:])])
+        c = rs.diagnostics.get("consistency", {})
+        row["birge"] = float(c.get("sigma_scale", math.nan))
+        row.update({f"{n}_split": rs.estimate[n] for n in truth})
+        row.update({f"{n}_sigma_split": rs.sigma[n] for n in truth})
+    return row
+
+
+def summary(f: pd.DataFrame, truth: dict[str, float]) -> dict[str, object]:
+    """One amplitude's numbers: bias, perfect-data bias, sigma, scatter and coverage."""
+    out: dict[str, object] = {
+        "step_ft": float(f["step_ft"].iloc[0]), "seeds": len(f),
+        "pitch_max_deg": float(f["pitch_max_deg"].median()),
+        "pitch_p99_deg": float(f["pitch_p99_deg"].median()),
+        "lockouts": int(f["lockout"].sum()),
+        "large_excursion": int(sum("large_excursion" in w for w in f["warnings"])),
+    }
+    for n in truth:
+        est, sig, perf = (f[n].to_numpy(), f[f"{n}_sigma"].to_numpy(),
+                          f[f"{n}_perfect"].to_numpy())
+        err = np.abs(est - truth[n])
+        out[n] = {
+            "bias_pct": 100 * (est.mean() / truth[n] - 1),
+            "perfect_bias_pct": 100 * (perf.mean() / truth[n] - 1),
+            "noisefree_bias_pct": 100 * (f[f"{n}_noisefree"].mean() / truth[n] - 1),
+            "sigma_pct": 100 * float(np.median(sig)) / abs(est.mean()),
+            "sd_over_sigma": float(est.std(ddof=1) / np.median(sig)),
+            "coverage": int(np.sum(err <= 3 * sig)),
+            "coverage_filter": int(np.sum(err <= 3 * f[f"{n}_sigma_filter"].to_numpy())),
+            "coverage_of_perfect": int(np.sum(np.abs(est - perf) <= 3 * sig)),
+        }
+        if "birge" in f:
+            b = f["birge"].to_numpy()
+            es, ss = f[f"{n}_split"].to_numpy(), f[f"{n}_sigma_split"].to_numpy()
+            out[n].update({  # type: ignore[union-attr]
+                "birge_median": float(np.median(b)),
+                "birge_sigma_pct": 100 * float(np.median(ss * b)) / abs(es.mean()),
+                "coverage_split": int(np.sum(np.abs(es - truth[n]) <= 3 * ss)),
+                "coverage_birge": int(np.sum(np.abs(es - truth[n]) <= 3 * ss * b)),
             })
-            print(f"seed {seed:2d}: " + "  ".join(
-                f"{n} {r.estimate[n]:+.4f}±{r.sigma[n]:.4f} (filter {r.sigma_filter[n]:.4f}; "
-                f"{'in' if inside[n] else 'OUT'})"
-                for n in truth)
-                + f"  sim fit hold depth {sim['depth'] or math.nan:6.1f} pitch "
-                  f"{sim['pitch'] or math.nan:6.1f}  rejected {100 * rej:4.1f} %", flush=True)
-        print(f"truth (linearization): {truth}; start {({n: 2 * v for n, v in truth.items()})}")
-        print(r.log.summary.splitlines()[0])
-    f = pd.DataFrame(rows)
+    return out
+
+
+def print_seeds(f: pd.DataFrame, truth: dict[str, float]) -> None:
+    """The one-amplitude report of before (per-seed lines were printed as they ran)."""
     med = lambda c: statistics.median([v for v in f[c] if v is not None and v == v])  # noqa: E731
+    inside = {n: np.abs(f[n].to_numpy() - truth[n]) <= 3 * f[f"{n}_sigma"].to_numpy()
+              for n in truth}
+    inside_f = {n: np.abs(f[n].to_numpy() - truth[n]) <= 3 * f[f"{n}_sigma_filter"].to_numpy()
+                for n in truth}
     print(f"{len(f)} seeds: hold-out simulation fit median depth {med('sim_holdout_depth'):.1f} %,"
           f" pitch {med('sim_holdout_pitch'):.1f} % (min {f['sim_holdout_depth'].min():.1f} / "
           f"{f['sim_holdout_pitch'].min():.1f}); truth inside +-3 sigma: "
-          + ", ".join(f"{n} {int(f[f'{n}_in_3sigma'].sum())}/{len(f)}" for n in truth)
+          + ", ".join(f"{n} {int(inside[n].sum())}/{len(f)}" for n in truth)
           + f"; lock-outs {int(f['lockout'].sum())}/{len(f)}; rejected median "
             f"{100 * med('rejected_fraction'):.1f} %")
     for n in truth:
@@ -169,14 +211,82 @@ def main() -> int:
               f"%); sigma median {statistics.median(sig):.4f} ({100 * statistics.median(sig) / abs(mean):.1f} "
               f"% of the estimate; filter {statistics.median(f[f'{n}_sigma_filter']):.4f}); "
               f"sd / median sigma {est.std(ddof=1) / statistics.median(sig):.2f}; inside +-3 "
-              f"sigma of the truth {int(f[f'{n}_in_3sigma'].sum())}/{len(f)} (filter sigma "
-              f"{int(f[f'{n}_in_3sigma_filter'].sum())}/{len(f)}), of the seeds' mean "
+              f"sigma of the truth {int(inside[n].sum())}/{len(f)} (filter sigma "
+              f"{int(inside_f[n].sum())}/{len(f)}), of the seeds' mean "
               f"{int(np.sum(np.abs(est - mean) <= 3 * sig))}/{len(f)}")
     codes = sorted({c for w in f["warnings"] for c in w})
     print("warnings (seeds): " + ", ".join(
         f"{c} {sum(c in w for w in f['warnings'])}" for c in codes))
+
+
+def print_sweep(rows: list[dict[str, object]], truth: dict[str, float]) -> None:
+    """The amplitude sweep's table (one line per amplitude and parameter)."""
+    print("step ft | pitch max (p99) deg | large_excursion | param | bias % | perfect-data "
+          "bias % | noise-free 2 Hz bias % | sigma % of est. | sd/sigma | truth in 3 sigma (filter) | split: Birge, "
+          "in 3 sigma, Birge-scaled in 3 sigma, its sigma %")
+    for s in rows:
+        for n in truth:
+            d = s[n]
+            assert isinstance(d, dict)
+            split = (f" | {d['birge_median']:.2f}, {d['coverage_split']}/{s['seeds']}, "
+                     f"{d['coverage_birge']}/{s['seeds']}, {d['birge_sigma_pct']:.1f}"
+                     if "birge_median" in d else "")
+            print(f"{s['step_ft']:g} | {s['pitch_max_deg']:.1f} ({s['pitch_p99_deg']:.1f}) | "
+                  f"{s['large_excursion']}/{s['seeds']} | {n} | {d['bias_pct']:+.1f} | "
+                  f"{d['perfect_bias_pct']:+.1f} | {d['noisefree_bias_pct']:+.1f} | "
+                  f"{d['sigma_pct']:.1f} | "
+                  f"{d['sd_over_sigma']:.2f} | {d['coverage']}/{s['seeds']} "
+                  f"({d['coverage_filter']}/{s['seeds']}){split}", flush=True)
+
+
+def main() -> int:
+    """Run the study and print the table and the summary.
+
+    Returns
+    -------
+    int
+        Exit status.
+    """
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--duration", type=float, default=1800.0, help="seconds per log")
+    ap.add_argument("--gate", type=float, default=None, help="gate (sigmas); default the model's")
+    ap.add_argument("--amplitudes", type=str, default=None,
+                    help="comma-separated setpoint step amplitudes (ft); default 8")
+    ap.add_argument("--split", type=int, default=0,
+                    help="also identify each log cut into K time segments (consistency, Birge)")
+    ap.add_argument("--json", type=Path, default=None, help="also write the rows here")
+    args = ap.parse_args()
+    if not EXAMPLE.exists():
+        print("build it first: cargo build --release -p ufss-sim --example depth_control_log")
+        return 2
+    amps = [8.0] if args.amplitudes is None else [float(a) for a in args.amplitudes.split(",")]
+    opts = {} if args.gate is None else {"gate_sigma": args.gate}
+    rows: list[dict[str, object]] = []
+    sums: list[dict[str, object]] = []
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        model, truth = model_2x(tmp)
+        print(f"truth (linearization): {truth}; start {({n: 2 * v for n, v in truth.items()})}")
+        for amp in amps:
+            part = []
+            for seed in range(args.seeds):
+                row = one_seed(tmp, model, truth, seed, amp, args.duration, args.split, opts)
+                part.append(row)
+                print(f"A {amp:g} ft seed {seed:2d}: pitch max {row['pitch_max_deg']:5.1f} deg  "
+                      + "  ".join(f"{n} {row[n]:+.4f}±{row[f'{n}_sigma']:.4f} "
+                                  f"(perfect {row[f'{n}_perfect']:+.4f})" for n in truth)
+                      + f"  warnings {','.join(row['warnings'])}"  # type: ignore[arg-type]
+                      + (f"  Birge {row['birge']:.2f}" if "birge" in row else ""), flush=True)
+            rows += part
+            f = pd.DataFrame(part)
+            if len(amps) == 1:
+                print_seeds(f, truth)
+            sums.append(summary(f, truth))
+    print_sweep(sums, truth)
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=1, default=float) + "\n")
+        args.json.write_text(json.dumps({"rows": rows, "summary": sums}, indent=1,
+                                        default=float) + "\n")
     return 0
 
 

@@ -4,7 +4,11 @@
 //! truth at 20 Hz: time, elevator command (deg, about trim, held between autopilot updates),
 //! depth (ft, about trim), pitch (deg, about trim), pitch rate (deg/s).
 //!
-//! `cargo run --release -p ufss-sim --example depth_control_log -- SECONDS SEED OUT.csv`
+//! The setpoint steps are uniform in +-STEP_FT (default 8 ft: pitch excursions to about +-15
+//! deg, the elevator saturating); smaller steps give smaller, near-linear manoeuvres (the
+//! amplitude sweep of `benches/identify_real.py --amplitudes`).
+//!
+//! `cargo run --release -p ufss-sim --example depth_control_log -- SECONDS SEED OUT.csv [STEP_FT]`
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -20,11 +24,18 @@ const ELEVATOR_MAX: f64 = 0.26;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
-    if args.len() != 4 {
-        return Err("usage: depth_control_log SECONDS SEED OUT.csv".into());
+    if args.len() != 4 && args.len() != 5 {
+        return Err("usage: depth_control_log SECONDS SEED OUT.csv [STEP_FT]".into());
     }
     let duration: f64 = args[1].parse()?;
     let seed: u64 = args[2].parse()?;
+    let step_ft: f64 = match args.get(4) {
+        Some(a) => a.parse()?,
+        None => 8.0,
+    };
+    if !(step_ft.is_finite() && step_ft > 0.0) {
+        return Err(format!("STEP_FT must be a positive number of feet, got {step_ft}").into());
+    }
     let d = Dynamics::new(load_vehicle("ufss")?, Ocean::default())?;
     let tr = trim_level(&d, 5.0 * KN, 100.0 * FT, 0.0)?;
     let (z0, th0, e0, rpm) = (tr.x[2], tr.x[4], tr.elevator, tr.inputs.rpm);
@@ -38,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for k in 0..=n {
         let t = k as f64 * h;
         if t >= next_step {
-            z_cmd = rng.random_range(-8.0..8.0) * FT;
+            z_cmd = rng.random_range(-step_ft..step_ft) * FT;
             next_step = t + rng.random_range(40.0..120.0);
         }
         let x = *sim.state();
