@@ -20,10 +20,11 @@ estimate, and the warnings per code. Results go to docs/identifier.md and benche
 one summary row per amplitude separates statistics from model error: the measured pitch
 excursion, the bias of the 2 Hz estimates and of the perfect-data ones against the truth
 linearization, the robust sigma (and its size relative to the estimate), the scatter over the
-seeds against it, and the coverage of the truth by +-3 sigma; also what the two ways of
-showing model error do there: the ``large_excursion`` warning (the log's pitch beyond the
-model file's ``[validity]``) and the Birge-ratio scaling of the sigma by the consistency of
-``--split`` time segments (sqrt(chi2/dof) when > 1).
+seeds against it, and the coverage of the truth by +-3 sigma; also what the ways of
+showing model error do there: the rate check (``identify(..., rate_check=True)``: the same log
+at half its rate; the ``rate_sensitive`` warning, sigma_total = sqrt(sigma^2 + shift^2) and
+the extrapolated estimate 2 p - p_half) and the Birge-ratio scaling of the sigma by the
+consistency of ``--split`` time segments (sqrt(chi2/dof) when > 1).
 
 Needs the example binary: ``cargo build --release -p ufss-sim --example depth_control_log``.
 
@@ -105,7 +106,8 @@ def one_seed(tmp: Path, model: Path, truth: dict[str, float], seed: int, step_ft
     subprocess.run([str(EXAMPLE), str(duration), str(seed), str(tc), str(step_ft)], check=True)
     log = tmp / f"log{seed}_{step_ft:g}.csv"
     n_raw = raw_log(tc, seed, log)
-    r = identify(log, model, map=MAP, holdout=0.2, **opts)
+    r = identify(log, model, map=MAP, holdout=0.2, rate_check=True, **opts)
+    rc = r.diagnostics["rate_check"]["parameters"]
     # The same manoeuvre with perfect data: the 20 Hz truth (exact 10 Hz commands, no
     # noise, no pitch rate) on a 0.05 s grid: what the reduced model converges to on
     # this flight, i.e. its model error without the 2 Hz log's.
@@ -130,6 +132,10 @@ def one_seed(tmp: Path, model: Path, truth: dict[str, float], seed: int, step_ft
         **{f"{n}_noisefree": r0.estimate[n] for n in truth},
         **{f"{n}_sigma": r.sigma[n] for n in truth},
         **{f"{n}_sigma_filter": r.sigma_filter[n] for n in truth},
+        **{f"{n}_half": rc[n]["half_rate"] for n in truth},
+        **{f"{n}_shift_z": rc[n]["z"] for n in truth},
+        **{f"{n}_sigma_total": rc[n]["sigma_total"] for n in truth},
+        **{f"{n}_extrapolated": rc[n]["extrapolated"] for n in truth},
         "warnings": sorted({w["code"] for w in r.warnings}),
         "sim_holdout_depth": sim["depth"], "sim_holdout_pitch": sim["pitch"],
         "rejected_fraction": rej, "lockout": rej > 0.5,
@@ -157,7 +163,7 @@ def summary(f: pd.DataFrame, truth: dict[str, float]) -> dict[str, object]:
         "pitch_max_deg": float(f["pitch_max_deg"].median()),
         "pitch_p99_deg": float(f["pitch_p99_deg"].median()),
         "lockouts": int(f["lockout"].sum()),
-        "large_excursion": int(sum("large_excursion" in w for w in f["warnings"])),
+        "rate_sensitive": int(sum("rate_sensitive" in w for w in f["warnings"])),
     }
     for n in truth:
         est, sig, perf = (f[n].to_numpy(), f[f"{n}_sigma"].to_numpy(),
@@ -172,6 +178,11 @@ def summary(f: pd.DataFrame, truth: dict[str, float]) -> dict[str, object]:
             "coverage": int(np.sum(err <= 3 * sig)),
             "coverage_filter": int(np.sum(err <= 3 * f[f"{n}_sigma_filter"].to_numpy())),
             "coverage_of_perfect": int(np.sum(np.abs(est - perf) <= 3 * sig)),
+            # The rate check's model-error term: sqrt(sigma^2 + shift^2).
+            "sigma_total_pct": 100 * float(np.median(f[f"{n}_sigma_total"])) / abs(est.mean()),
+            "coverage_total": int(np.sum(err <= 3 * f[f"{n}_sigma_total"].to_numpy())),
+            "extrapolated_bias_pct": 100 * (f[f"{n}_extrapolated"].mean() / truth[n] - 1),
+            "extrapolated_sd_pct": 100 * float(f[f"{n}_extrapolated"].std(ddof=1)) / abs(truth[n]),
         }
         if "birge" in f:
             b = f["birge"].to_numpy()
@@ -221,8 +232,8 @@ def print_seeds(f: pd.DataFrame, truth: dict[str, float]) -> None:
 
 def print_sweep(rows: list[dict[str, object]], truth: dict[str, float]) -> None:
     """The amplitude sweep's table (one line per amplitude and parameter)."""
-    print("step ft | pitch max (p99) deg | large_excursion | param | bias % | perfect-data "
-          "bias % | noise-free 2 Hz bias % | sigma % of est. | sd/sigma | truth in 3 sigma (filter) | split: Birge, "
+    print("step ft | pitch max (p99) deg | rate_sensitive | param | bias % | perfect-data "
+          "bias % | noise-free 2 Hz bias % | sigma % of est. | sd/sigma | truth in 3 sigma (filter) | rate check: sigma_total %, truth in 3 sigma_total, extrapolated bias % (sd %) | split: Birge, "
           "in 3 sigma, Birge-scaled in 3 sigma, its sigma %")
     for s in rows:
         for n in truth:
@@ -232,11 +243,13 @@ def print_sweep(rows: list[dict[str, object]], truth: dict[str, float]) -> None:
                      f"{d['coverage_birge']}/{s['seeds']}, {d['birge_sigma_pct']:.1f}"
                      if "birge_median" in d else "")
             print(f"{s['step_ft']:g} | {s['pitch_max_deg']:.1f} ({s['pitch_p99_deg']:.1f}) | "
-                  f"{s['large_excursion']}/{s['seeds']} | {n} | {d['bias_pct']:+.1f} | "
+                  f"{s['rate_sensitive']}/{s['seeds']} | {n} | {d['bias_pct']:+.1f} | "
                   f"{d['perfect_bias_pct']:+.1f} | {d['noisefree_bias_pct']:+.1f} | "
                   f"{d['sigma_pct']:.1f} | "
                   f"{d['sd_over_sigma']:.2f} | {d['coverage']}/{s['seeds']} "
-                  f"({d['coverage_filter']}/{s['seeds']}){split}", flush=True)
+                  f"({d['coverage_filter']}/{s['seeds']}) | {d['sigma_total_pct']:.1f}, "
+                  f"{d['coverage_total']}/{s['seeds']}, {d['extrapolated_bias_pct']:+.1f} "
+                  f"({d['extrapolated_sd_pct']:.1f}){split}", flush=True)
 
 
 def main() -> int:

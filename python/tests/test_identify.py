@@ -241,3 +241,44 @@ def test_trim_mean_removes_offsets(log_csv: Path) -> None:
     assert abs(raw.estimate["A13"] - TRUTH["A13"]) > 0.5 * abs(TRUTH["A13"])
     with pytest.raises(UfssError, match="trim `median`"):
         identify(off, MODEL, trim="median")
+
+
+def test_half_rate_columns_hold_inputs_and_drop_outputs_per_segment() -> None:
+    from types import SimpleNamespace
+
+    from ufss.identify import half_rate_columns
+
+    log = SimpleNamespace(channels={
+        "elevator": SimpleNamespace(name="elevator", unit="deg", role="input"),
+        "depth": SimpleNamespace(name="depth", unit="ft", role="output"),
+    })
+    cols = {"t_s": np.arange(7.0), "segment": np.array([0, 0, 0, 1, 1, 1, 1], float),
+            "elevator_deg": np.arange(10.0, 17.0), "depth_ft": np.arange(20.0, 27.0)}
+    h = half_rate_columns(cols, log)
+    # Segment 1 starts at row 3: its own rows 0, 2 are kept (global 3, 5).
+    assert h["elevator_deg"].tolist() == [10, 10, 12, 13, 13, 15, 15]
+    assert np.isnan(h["depth_ft"]).tolist() == [False, True, False, False, True, False, True]
+    assert h["t_s"].tolist() == cols["t_s"].tolist() and cols["depth_ft"][1] == 21  # a copy
+
+
+def test_rate_check_quiet_on_a_slow_input_warns_on_a_fast_one(tmp_path: Path) -> None:
+    log = tmp_path / "log.csv"
+    simulate_log("ufss_depth", log, duration_s=900.0, seed=5)  # 60 s square wave
+    r = identify(log, "ufss_depth", resample=True, rate_check=True)
+    rc = r.diagnostics["rate_check"]
+    assert not rc["sensitive"] and "rate_sensitive" not in [w["code"] for w in r.warnings]
+    for n, d in rc["parameters"].items():
+        assert d["z"] < 3 and d["sigma_total"] >= r.sigma[n]
+        assert d["extrapolated"] == pytest.approx(2 * r.estimate[n] - d["half_rate"])
+    # A PRBS switching every row: held over two rows at half rate it is a different input.
+    simulate_log("ufss_depth", log, duration_s=900.0, seed=5, excitation="prbs")
+    r = identify(log, "ufss_depth", resample=True, rate_check=True)
+    assert r.diagnostics["rate_check"]["sensitive"]
+    w = [w for w in r.warnings if w["code"] == "rate_sensitive"]
+    assert len(w) == 1 and w[0]["numbers"]["z"] > 3
+    assert r.to_json()["rate_check"]["sensitive"] is True
+
+
+def test_rate_check_needs_the_import_path() -> None:
+    with pytest.raises(UfssError, match="rate_check: needs the log read through"):
+        identify("example", "ufss_depth", rate_check=True)

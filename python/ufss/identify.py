@@ -17,6 +17,7 @@ Examples
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -296,7 +297,7 @@ def _diagnostics_json(d: Mapping[str, Any]) -> dict[str, Any]:
         return v
 
     keys = ("status", "warnings", "whiteness", "cross_correlation", "poles", "robust",
-            "consistency")
+            "consistency", "rate_check")
     return fin({k: d[k] for k in keys if k in d})
 
 
@@ -582,6 +583,7 @@ def identify(
     tolerance: float | None = None,
     uncertainty: str = "robust",
     delay: float | str | None = None,
+    rate_check: bool = False,
     **options: Any,
 ) -> IdentificationResult:
     """Identify the model's parameters from logged data.
@@ -621,6 +623,13 @@ def identify(
         :func:`ufss.ident_delay.estimate_delay`) or None. Needs the log on the model's grid:
         any log read through the import options, or a strict log with one row every Dt.
         What was used is ``result.delay``.
+    rate_check
+        Also identify the same log at half its grid rate (inputs held over two rows, every
+        other output sample dropped; :func:`half_rate_columns`) and compare: the estimates'
+        shift is the sensitivity to the held input between rows and to the sampling, a model
+        error no sigma covers; a shift beyond its statistical size (Hausman's test) warns
+        ``rate_sensitive``. Results in ``diagnostics["rate_check"]``. Needs the log read
+        through the import options (one more identification).
     **options
         See :data:`OPTIONS`: ``scheme``, ``covariance``, ``dtype``, ``gate_sigma``,
         ``holdout``, ``horizon_s``, ``trim``.
@@ -692,7 +701,98 @@ def identify(
         res.diagnostics["robust"] = robust
     if log is not None and res.names and log.n_segments > 1:
         _add_consistency(res, data, mp, options, uncertainty)
+    if rate_check:
+        if log is None:
+            raise UfssError("rate_check: needs the log read through the import options "
+                            "(map=..., format=..., resample=True or a list of logs)")
+        _add_rate_check(res, data, log, mp, options, uncertainty)
     return res
+
+
+def half_rate_columns(cols: Mapping[str, Any], log: Any) -> dict[str, np.ndarray]:
+    """The grid columns at half their rate: in each segment, every input held over two rows
+    (the odd rows take the value of the row before) and every other output sample missing.
+
+    Parameters
+    ----------
+    cols
+        The grid columns identified (``t_s``, ``segment``, ``<signal>_<unit>``).
+    log
+        The :class:`ufss.logs.Log` they come from (which channel is an input or an output).
+
+    Returns
+    -------
+    dict
+        The same columns, thinned.
+    """
+    from .logs import _model_suffix
+
+    out = {k: np.array(v, dtype=float, copy=True) for k, v in cols.items()}
+    seg = out["segment"]
+    start = np.r_[True, seg[1:] != seg[:-1]]
+    first = np.maximum.accumulate(np.where(start, np.arange(len(seg)), 0))
+    odd = (np.arange(len(seg)) - first) % 2 == 1
+    for c in log.channels.values():
+        key = c.name + _model_suffix(c.unit)
+        if key not in out:
+            continue
+        if c.role == "input":
+            out[key][odd] = out[key][np.nonzero(odd)[0] - 1]
+        else:
+            out[key][odd] = np.nan
+    return out
+
+
+#: ``rate_sensitive`` warns when a parameter moves, at half the rate, by more than this many
+#: sigmas of the shift (its statistical size if the model were right).
+RATE_SHIFT_WARN = 3.0
+
+
+def _add_rate_check(res: IdentificationResult, cols: Mapping[str, Any], log: Any, mp: Path,
+                    options: Mapping[str, Any], uncertainty: str) -> None:
+    """Identify the log at half its rate and compare (``rate_check=True``).
+
+    Under a right model both estimates are consistent and the full-rate one the more
+    efficient, so their difference has the variance sigma_half^2 - sigma^2 (Hausman 1978);
+    a larger shift is the estimate's sensitivity to the input held between rows (a log's
+    row carries the command at that time, held until the next: zero-order hold) and to the
+    sampling. To first order that bias grows with the hold interval, so the shift is also the
+    size of the full-rate estimate's own bias from it: ``sigma_total`` = sqrt(sigma^2 +
+    shift^2) is the sigma with that model-error term, and ``extrapolated`` = 2 p - p_half the
+    estimate with the bias removed to first order (noisier)."""
+    from .ident_diagnostics import warn
+
+    half = identify(half_rate_columns(cols, log), mp, uncertainty=uncertainty, **options)
+    per: dict[str, Any] = {}
+    worst: tuple[float, str] = (0.0, "")
+    for n in res.names:
+        p, ph = res.estimate[n], half.estimate[n]
+        s, sh = res.sigma[n], half.sigma[n]
+        shift = ph - p
+        s_shift = math.sqrt(max(sh * sh - s * s, 0.0)) or s
+        z = abs(shift) / s_shift if s_shift > 0 else math.inf
+        total = math.hypot(s, shift)
+        per[n] = {"half_rate": ph, "half_rate_sigma": sh, "shift": shift,
+                  "shift_sigma": s_shift, "z": z, "sigma_total": total,
+                  "sigma_total_rel": total / abs(p) if p else None,
+                  "extrapolated": 2 * p - ph}
+        worst = max(worst, (z, n))
+    doc = {"parameters": per, "warn_z": RATE_SHIFT_WARN,
+           "sensitive": bool(worst[0] > RATE_SHIFT_WARN)}
+    res.diagnostics["rate_check"] = doc
+    if doc["sensitive"]:
+        d = per[worst[1]]
+        res.diagnostics["warnings"].append(warn(
+            "rate_sensitive",
+            f"at half the log's rate {worst[1]} moves by {d['shift']:+.3g} ({d['z']:.1f} "
+            f"sigmas of the shift; Hausman's test): the input held between rows or the "
+            f"sampling is a model error of about that size, which the sigma does not cover; "
+            f"with it the sigma would be {d['sigma_total']:.3g} "
+            f"({100 * (d['sigma_total_rel'] or 0):.0f} % of the estimate); log the command "
+            f"faster or where it changes, see rate_check in estimate.json",
+            parameter=worst[1], shift=d["shift"], z=d["z"], sigma_total=d["sigma_total"]))
+        if res.diagnostics.get("status") == "ok":
+            res.diagnostics["status"] = "warnings"
 
 
 #: A segment is identified alone for the consistency check only when it has at least this

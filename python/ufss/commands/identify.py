@@ -98,6 +98,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="which sigma is reported first: 'robust' (default: the larger of the "
                         "filter's and the model-error-robust sandwich sigma) or 'filter' (the "
                         "filter's own; no extra runs); both are in estimate.json")
+    p.add_argument("--rate-check", action="store_true",
+                   help="also identify the log at half its rate (inputs held over two rows) "
+                        "and warn 'rate_sensitive' when the estimates move beyond their "
+                        "statistics: the held input between rows is a model error of that "
+                        "size (one more identification; reads the log through the import "
+                        "path); results in estimate.json, rate_check")
     p.add_argument("--fixed", action="store_true",
                    help="identify nothing: evaluate the model with its parameters at their "
                         "initial values (as ufss validate)")
@@ -206,6 +212,10 @@ def run(args: argparse.Namespace) -> int:
         opts["gate_sigma"] = args.gate
     columns: dict[str, str | None] = dict(args.column)
     imp, through_logs = import_options(args)
+    if args.rate_check and columns:
+        raise UfssError("--rate-check reads the log through the import path, where --column "
+                        "is written in --map (e.g. --map elevator=elevator_cmd_deg:deg)")
+    through_logs = through_logs or args.rate_check
     if through_logs and columns:
         raise UfssError("--column is for the strict reader; with import options write it "
                         "in --map (e.g. --map elevator=elevator_cmd_deg:deg)")
@@ -213,7 +223,7 @@ def run(args: argparse.Namespace) -> int:
     with staged_output(args.out) as tmp:
         res = identify(data, args.model, columns=columns, history_csv=tmp / "history.csv",
                        resample=through_logs, delay=args.delay, uncertainty=args.uncertainty,
-                       **imp, **opts)  # type: ignore[arg-type]
+                       rate_check=args.rate_check, **imp, **opts)  # type: ignore[arg-type]
         doc = res.to_json()
         doc["log"] = [str(x) for x in args.log] if len(args.log) > 1 else str(args.log[0])
         if res.log is not None:
@@ -299,6 +309,12 @@ def print_estimates(res: Any) -> None:
               f"({cons['dof']} dof, 99 % point {cons['chi2_99']:.1f}): "
               + ("consistent" if cons["consistent"] else
                  f"NOT consistent (sigmas x {cons['sigma_scale']:.2g} to agree)"))
+    rc = res.diagnostics.get("rate_check")
+    if rc:
+        print("at half the rate (--rate-check): " + ", ".join(
+            f"{n} {d['half_rate']:.6g} (shift {d['shift']:+.3g}, {d['z']:.1f} sigma; with it "
+            f"sigma {d['sigma_total']:.3g})" for n, d in rc["parameters"].items())
+            + (": SENSITIVE to the rate" if rc["sensitive"] else ": not sensitive"))
 
 
 def print_fit(res: Any) -> None:
