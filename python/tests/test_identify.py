@@ -282,3 +282,17 @@ def test_rate_check_quiet_on_a_slow_input_warns_on_a_fast_one(tmp_path: Path) ->
 def test_rate_check_needs_the_import_path() -> None:
     with pytest.raises(UfssError, match="rate_check: needs the log read through"):
         identify("example", "ufss_depth", rate_check=True)
+
+
+def test_cli_rate_check(run_cli, log_csv: Path, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "o"
+    args = ["identify", str(log_csv), "--model", str(MODEL), "--no-plot", "--rate-check"]
+    assert run_cli(args + ["--out", str(out)]) == 0
+    doc = json.loads((out / "estimate.json").read_text())
+    assert set(doc["rate_check"]["parameters"]) == {"A12", "A13"}
+    assert doc["rate_check"]["sensitive"] is False  # the 60 s square wave
+    assert "at half the rate (--rate-check)" in capsys.readouterr().out
+    bad = tmp_path / "bad"
+    assert run_cli(args + ["--column", "elevator_deg=elevator_deg", "--out", str(bad)]) == 2
+    assert "--rate-check reads the log through the import path" in capsys.readouterr().err
+    assert not bad.exists()
