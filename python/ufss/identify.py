@@ -628,8 +628,9 @@ def identify(
         other output sample dropped; :func:`half_rate_columns`) and compare: the estimates'
         shift is the sensitivity to the held input between rows and to the sampling, a model
         error no sigma covers; a shift beyond its statistical size (Hausman's test) warns
-        ``rate_sensitive``. Results in ``diagnostics["rate_check"]``. Needs the log read
-        through the import options (one more identification).
+        ``rate_sensitive``. Results in ``diagnostics["rate_check"]`` (``{"error": ...}``
+        if the half-rate identification fails). Needs the log read through the import
+        options (one more identification).
     **options
         See :data:`OPTIONS`: ``scheme``, ``covariance``, ``dtype``, ``gate_sigma``,
         ``holdout``, ``horizon_s``, ``trim``.
@@ -762,7 +763,11 @@ def _add_rate_check(res: IdentificationResult, cols: Mapping[str, Any], log: Any
     estimate with the bias removed to first order (noisier)."""
     from .ident_diagnostics import warn
 
-    half = identify(half_rate_columns(cols, log), mp, uncertainty=uncertainty, **options)
+    try:
+        half = identify(half_rate_columns(cols, log), mp, uncertainty=uncertainty, **options)
+    except UfssError as exc:  # e.g. too few rows at half the rate: reported, not fatal
+        res.diagnostics["rate_check"] = {"error": str(exc)}
+        return
     per: dict[str, Any] = {}
     worst: tuple[float, str] = (0.0, "")
     for n in res.names:
@@ -770,7 +775,7 @@ def _add_rate_check(res: IdentificationResult, cols: Mapping[str, Any], log: Any
         s, sh = res.sigma[n], half.sigma[n]
         shift = ph - p
         s_shift = math.sqrt(max(sh * sh - s * s, 0.0)) or s
-        z = abs(shift) / s_shift if s_shift > 0 else math.inf
+        z = abs(shift) / s_shift if s_shift > 0 else (0.0 if shift == 0 else math.inf)
         total = math.hypot(s, shift)
         per[n] = {"half_rate": ph, "half_rate_sigma": sh, "shift": shift,
                   "shift_sigma": s_shift, "z": z, "sigma_total": total,

@@ -310,7 +310,9 @@ def print_estimates(res: Any) -> None:
               + ("consistent" if cons["consistent"] else
                  f"NOT consistent (sigmas x {cons['sigma_scale']:.2g} to agree)"))
     rc = res.diagnostics.get("rate_check")
-    if rc:
+    if rc and "error" in rc:
+        print(f"at half the rate (--rate-check): not identified ({rc['error']})")
+    elif rc:
         print("at half the rate (--rate-check): " + ", ".join(
             f"{n} {d['half_rate']:.6g} (shift {d['shift']:+.3g}, {d['z']:.1f} sigma; with it "
             f"sigma {d['sigma_total']:.3g})" for n, d in rc["parameters"].items())
