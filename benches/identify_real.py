@@ -29,7 +29,7 @@ consistency of ``--split`` time segments (sqrt(chi2/dof) when > 1).
 Needs the example binary: ``cargo build --release -p ufss-sim --example depth_control_log``.
 
 Usage: ``.venv/bin/python benches/identify_real.py [--seeds 20] [--duration 1800] [--gate G]
-[--amplitudes A1,A2,...] [--split K]``
+[--amplitudes A1,A2,...] [--split K] [--input-hold linear]``
 """
 
 from __future__ import annotations
@@ -43,6 +43,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -98,7 +99,7 @@ def raw_log(truth_csv: Path, seed: int, out: Path, noise: float = 1.0) -> int:
 
 
 def one_seed(tmp: Path, model: Path, truth: dict[str, float], seed: int, step_ft: float,
-             duration: float, split: int, opts: dict[str, float]) -> dict[str, object]:
+             duration: float, split: int, opts: dict[str, Any]) -> dict[str, object]:
     """Simulate, log and identify one flight; the row of the table."""
     from ufss.identify import identify
 
@@ -111,9 +112,10 @@ def one_seed(tmp: Path, model: Path, truth: dict[str, float], seed: int, step_ft
     # The same manoeuvre with perfect data: the 20 Hz truth (exact 10 Hz commands, no
     # noise, no pitch rate) on a 0.05 s grid: what the reduced model converges to on
     # this flight, i.e. its model error without the 2 Hz log's.
+    gate = {k: v for k, v in opts.items() if k != "input_hold"}
     perfect = identify(tc, tmp / "ufss_depth_vehicle_2x_20hz.toml",
                        columns={"pitch_rate_dps": None}, holdout=0.2,
-                       uncertainty="filter", **opts)
+                       uncertainty="filter", **gate)
     # The same 2 Hz rows without sensor noise: the log's sampling and held command alone.
     clean = tmp / f"clean{seed}_{step_ft:g}.csv"
     raw_log(tc, seed, clean, noise=0.0)
@@ -268,13 +270,16 @@ def main() -> int:
                     help="comma-separated setpoint step amplitudes (ft); default 8")
     ap.add_argument("--split", type=int, default=0,
                     help="also identify each log cut into K time segments (consistency, Birge)")
+    ap.add_argument("--input-hold", choices=["zero", "linear"], default=None,
+                    help="how the 2 Hz log's command is taken between rows (ufss.logs)")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows here")
     args = ap.parse_args()
     if not EXAMPLE.exists():
         print("build it first: cargo build --release -p ufss-sim --example depth_control_log")
         return 2
     amps = [8.0] if args.amplitudes is None else [float(a) for a in args.amplitudes.split(",")]
-    opts = {} if args.gate is None else {"gate_sigma": args.gate}
+    opts: dict[str, Any] = {} if args.gate is None else {"gate_sigma": args.gate}
+    hold = {} if args.input_hold is None else {"input_hold": args.input_hold}
     rows: list[dict[str, object]] = []
     sums: list[dict[str, object]] = []
     with tempfile.TemporaryDirectory() as d:
@@ -284,7 +289,8 @@ def main() -> int:
         for amp in amps:
             part = []
             for seed in range(args.seeds):
-                row = one_seed(tmp, model, truth, seed, amp, args.duration, args.split, opts)
+                row = one_seed(tmp, model, truth, seed, amp, args.duration, args.split,
+                               {**opts, **hold})
                 part.append(row)
                 print(f"A {amp:g} ft seed {seed:2d}: pitch max {row['pitch_max_deg']:5.1f} deg  "
                       + "  ".join(f"{n} {row[n]:+.4f}±{row[f'{n}_sigma']:.4f} "

@@ -259,6 +259,11 @@ def test_half_rate_columns_hold_inputs_and_drop_outputs_per_segment() -> None:
     assert h["elevator_deg"].tolist() == [10, 10, 12, 13, 13, 15, 15]
     assert np.isnan(h["depth_ft"]).tolist() == [False, True, False, False, True, False, True]
     assert h["t_s"].tolist() == cols["t_s"].tolist() and cols["depth_ft"][1] == 21  # a copy
+    # Read with input_hold="linear": the odd rows interpolate between the rows kept; a
+    # segment's last row (global 6) is held.
+    log_lin = SimpleNamespace(channels=log.channels, input_hold="linear")
+    h = half_rate_columns(cols, log_lin)
+    assert h["elevator_deg"].tolist() == [10, 11, 12, 13, 14, 15, 15]
 
 
 def test_rate_check_quiet_on_a_slow_input_warns_on_a_fast_one(tmp_path: Path) -> None:

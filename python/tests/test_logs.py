@@ -382,3 +382,32 @@ def test_validate_takes_the_import_options(tmp_path: Path,
     assert cli.main(["validate", str(log), "--model", "ufss_depth", "--resample",
                      "--column", "elevator_deg=elevator_deg", "--out", str(bad)]) == 2
     assert not bad.exists()
+
+
+def test_linear_input_hold_averages_the_interpolated_command(tmp_path: Path) -> None:
+    # A ramp u = t (deg) logged every 0.7 s, onto ufss_depth's 1 s grid: held, the grid row
+    # at g takes the last logged value; linear, the mean of the ramp over [g, g + 1) = g + 0.5.
+    t = np.round(np.arange(0.0, 60.0, 0.7), 6)
+    f = tmp_path / "ramp.csv"
+    pd.DataFrame({"t_s": t, "elevator_deg": t, "depth_ft": 0.0, "pitch_deg": 0.0,
+                  "pitch_rate_dps": 0.0}).to_csv(f, index=False)
+    zero = logs.load(f, "ufss_depth")
+    lin = logs.load(f, "ufss_depth", input_hold="linear")
+    g = lin.time_s
+    held = t[np.searchsorted(t, g + 1e-9, side="right") - 1]
+    assert zero.channels["elevator"].values == pytest.approx(held)
+    inside = g + 1.0 <= t[-1]
+    assert lin.channels["elevator"].values[inside] == pytest.approx(g[inside] + 0.5)
+    assert "first-order hold" in lin.summary and "held (zero-order)" in zero.summary
+    assert lin.channels["depth"].values == pytest.approx(zero.channels["depth"].values,
+                                                         nan_ok=True)
+    fmt = tmp_path / "f.toml"
+    fmt.write_text('input_hold = "linear"\n')
+    assert logs.read_format(fmt).input_hold == "linear"
+    assert logs.load(f, "ufss_depth", format=fmt).channels["elevator"].values == pytest.approx(
+        lin.channels["elevator"].values)
+    fmt.write_text('input_hold = "cubic"\n')
+    with pytest.raises(UfssError, match=r"f.toml: input_hold: 'cubic': allowed zero, linear"):
+        logs.read_format(fmt)
+    with pytest.raises(UfssError, match="input_hold: 'cubic': allowed zero, linear"):
+        logs.load(f, "ufss_depth", input_hold="cubic")

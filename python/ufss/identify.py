@@ -563,6 +563,7 @@ def _data_arg(data: Any) -> tuple[Any, list[str]]:
 #: grid through :func:`ufss.logs.load` (any of them, or several logs, selects that path).
 IMPORT_OPTIONS: tuple[str, ...] = (
     "map", "format", "delimiter", "time_unit", "segments", "where", "gap", "tolerance",
+    "input_hold",
 )
 
 
@@ -581,6 +582,7 @@ def identify(
     where: Sequence[str] = (),
     gap: float | None = None,
     tolerance: float | None = None,
+    input_hold: str | None = None,
     uncertainty: str = "robust",
     delay: float | str | None = None,
     rate_check: bool = False,
@@ -604,7 +606,7 @@ def identify(
         sample missing). :data:`TELEMETRY_COLUMNS` maps the telemetry of ``ufss run``.
     history_csv
         Also write the parameter history to this CSV (fast, from Rust).
-    resample, map, format, delimiter, time_unit, segments, where, gap, tolerance
+    resample, map, format, delimiter, time_unit, segments, where, gap, tolerance, input_hold
         Read ``data`` (a path, a shipped name, or a list of them identified together) through
         :func:`ufss.logs.load`: a column map ``signal=EXPR:unit``, a log-format file, time
         ranges and conditions, resampling onto the model's grid (inputs held, outputs
@@ -655,7 +657,8 @@ def identify(
     mp = model_path(model)
     log = None
     given = {k: v for k, v in dict(map=map, format=format, delimiter=delimiter,
-                                   time_unit=time_unit, gap=gap, tolerance=tolerance).items()
+                                   time_unit=time_unit, gap=gap, tolerance=tolerance,
+                                   input_hold=input_hold).items()
              if v is not None}
     if segments:
         given["segments"] = segments
@@ -711,8 +714,10 @@ def identify(
 
 
 def half_rate_columns(cols: Mapping[str, Any], log: Any) -> dict[str, np.ndarray]:
-    """The grid columns at half their rate: in each segment, every input held over two rows
-    (the odd rows take the value of the row before) and every other output sample missing.
+    """The grid columns at half their rate: in each segment every other output sample
+    missing and every input held over two rows (the odd rows take the value of the row
+    before), or, for a log read with ``input_hold="linear"``, interpolated between the rows
+    kept (the odd rows take the mean of their neighbours).
 
     Parameters
     ----------
@@ -733,12 +738,19 @@ def half_rate_columns(cols: Mapping[str, Any], log: Any) -> dict[str, np.ndarray
     start = np.r_[True, seg[1:] != seg[:-1]]
     first = np.maximum.accumulate(np.where(start, np.arange(len(seg)), 0))
     odd = (np.arange(len(seg)) - first) % 2 == 1
+    rows = np.nonzero(odd)[0]
+    prev = rows - 1
+    nxt = np.minimum(rows + 1, len(seg) - 1)
+    ok = (rows + 1 < len(seg)) & (seg[nxt] == seg[rows])
+    nxt = np.where(ok, nxt, prev)  # a segment's last row: held
+    linear = getattr(log, "input_hold", "zero") == "linear"
     for c in log.channels.values():
         key = c.name + _model_suffix(c.unit)
         if key not in out:
             continue
         if c.role == "input":
-            out[key][odd] = out[key][np.nonzero(odd)[0] - 1]
+            v = out[key]
+            v[rows] = 0.5 * (v[prev] + v[nxt]) if linear else v[prev]
         else:
             out[key][odd] = np.nan
     return out

@@ -8,6 +8,10 @@ segments at gaps, chosen by time range or condition, and resampled onto the mode
 - inputs are held (zero-order): the command at a grid time is the last logged command at or
   before it, held until the next sample, as the identifier assumes (eq. (3b)); an empty input
   cell holds the previous command;
+  ``input_hold="linear"`` instead interpolates the command linearly between rows and gives
+  each grid step its mean over the step (first-order hold), for a log whose command was
+  sampled from a faster one (a 10 Hz autopilot logged at 2 Hz: see ``docs/identifier.md``,
+  "Realistic logs");
 - outputs are interpolated linearly between samples, at a grid time within ``tolerance``
   (default ``Dt / 2``) of the nearest sample, and missing (NaN, not measured) elsewhere, so a
   sample feeds at most about one grid point and a slow log is not turned into many
@@ -526,7 +530,15 @@ FORMAT_KEYS: dict[str, str] = {
     "where": "a list of conditions, e.g. [\"depth > 2m\"]",
     "gap": "a time with unit, e.g. \"30s\" (a longer interval ends a segment)",
     "tolerance": "a time with unit (outputs interpolated within it of a sample)",
+    "input_hold": "\"zero\" (the command held until the next row) or \"linear\" (interpolated "
+                  "between rows, averaged over each fine step)",
 }
+
+#: How an input is taken between log rows: ``zero``, the command held until the next row
+#: (zero-order hold, the default); ``linear``, the command interpolated linearly between rows
+#: and averaged over each fine step (first-order hold, for a command sampled from a faster
+#: one; MATLAB ``iddata`` ``InterSample = 'foh'``).
+INPUT_HOLDS: tuple[str, ...] = ("zero", "linear")
 
 
 @dataclass(frozen=True)
@@ -547,6 +559,8 @@ class LogFormat:
         Interval that ends a segment (s); ``None``: 5 median intervals, at least 2 Dt.
     tolerance_s
         Output interpolation tolerance (s); ``None``: Dt / 2.
+    input_hold
+        One of :data:`INPUT_HOLDS`; ``None``: ``"zero"``.
     source
         The file (for messages), or ``"command line"``.
     """
@@ -557,6 +571,7 @@ class LogFormat:
     where: tuple[Expression, ...] = ()
     gap_s: float | None = None
     tolerance_s: float | None = None
+    input_hold: str | None = None
     source: str = "command line"
 
     def merged(self, other: "LogFormat") -> "LogFormat":
@@ -569,6 +584,7 @@ class LogFormat:
             where=self.where + other.where,
             gap_s=other.gap_s if other.gap_s is not None else self.gap_s,
             tolerance_s=other.tolerance_s if other.tolerance_s is not None else self.tolerance_s,
+            input_hold=other.input_hold or self.input_hold,
             source=self.source if other.source == "command line" and not other.map
             else other.source,
         )
@@ -636,7 +652,9 @@ def read_format(path_or_name: str | os.PathLike[str]) -> LogFormat:
             raise UfssError(f"{where}: {key}: must be > 0")
         return s
 
+    hold = typed("input_hold", str, "") or None
     return LogFormat(
+        input_hold=_input_hold(hold, f"{where}: input_hold"),
         map=tuple(parse_map(entries, where)),
         delimiter=delim,
         segments=tuple(parse_segment(s, f"{where}: segments") for s in segs),
@@ -645,6 +663,13 @@ def read_format(path_or_name: str | os.PathLike[str]) -> LogFormat:
         tolerance_s=duration("tolerance"),
         source=where,
     )
+
+
+def _input_hold(v: str | None, where: str) -> str | None:
+    """A checked :data:`INPUT_HOLDS` value (None stays None)."""
+    if v is not None and v not in INPUT_HOLDS:
+        raise UfssError(f"{where}: {v!r}: allowed {', '.join(INPUT_HOLDS)}")
+    return v
 
 
 _DELIMITER_NAMES = {"tab": "\t", "\\t": "\t", "space": " ", "whitespace": "whitespace"}
@@ -797,6 +822,8 @@ class Log:
         Model signal name -> :class:`Channel`, inputs then outputs in model order.
     summary
         What was done, one line per file, for printing.
+    input_hold
+        How the inputs were taken between rows (:data:`INPUT_HOLDS`).
     """
 
     sources: tuple[str, ...]
@@ -804,6 +831,7 @@ class Log:
     segment: NDArray[np.int64] = field(repr=False)
     channels: Mapping[str, Channel] = field(repr=False)
     summary: str = ""
+    input_hold: str = "zero"
 
     @property
     def n_segments(self) -> int:
@@ -1010,8 +1038,27 @@ def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return list(zip(np.nonzero(d == 1)[0].tolist(), np.nonzero(d == -1)[0].tolist()))
 
 
-def _resample(raw: _Raw, a: int, b: int, model: ModelSignals, tol: float) -> dict[str, Array]:
-    """Rows a..b of one segment onto t_a + k Dt: inputs held, outputs interpolated."""
+def _step_means(t: Array, u: Array, grid: Array, dt: float) -> Array:
+    """The mean over [g, g + Dt) of u interpolated linearly between its rows (held beyond
+    the last row): exact integrals of the piecewise-linear command."""
+    if len(t) < 2:
+        return np.full(len(grid), u[0])
+    area = np.r_[0.0, np.cumsum(0.5 * (u[1:] + u[:-1]) * np.diff(t))]
+
+    def integral(x: Array) -> Array:  # of u from t[0] to x
+        xc = np.minimum(x, t[-1])
+        j = np.clip(np.searchsorted(t, xc, side="right") - 1, 0, len(t) - 2)
+        h = xc - t[j]
+        slope = (u[j + 1] - u[j]) / (t[j + 1] - t[j])
+        return area[j] + u[j] * h + 0.5 * slope * h * h + u[-1] * (x - xc)
+
+    return (integral(grid + dt) - integral(grid)) / dt
+
+
+def _resample(raw: _Raw, a: int, b: int, model: ModelSignals, tol: float,
+              hold: str = "zero") -> dict[str, Array]:
+    """Rows a..b of one segment onto t_a + k Dt: inputs held (or, ``hold="linear"``,
+    interpolated and averaged over each step), outputs interpolated."""
     dt = model.dt_s
     t = raw.t[a:b]
     n = int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
@@ -1019,7 +1066,8 @@ def _resample(raw: _Raw, a: int, b: int, model: ModelSignals, tol: float) -> dic
     out: dict[str, Array] = {"t": grid}
     held = np.searchsorted(t, grid + 1e-9 * dt, side="right") - 1
     for name, _ in model.inputs:
-        out[name] = raw.values[name][a:b][held]
+        u = raw.values[name][a:b]
+        out[name] = _step_means(t, u, grid, dt) if hold == "linear" else u[held]
     for name, _ in model.outputs:
         y = raw.values[name][a:b]
         ok = ~np.isnan(y)
@@ -1108,6 +1156,7 @@ def load(
     where: Iterable[str] = (),
     gap: float | None = None,
     tolerance: float | None = None,
+    input_hold: str | None = None,
 ) -> Log:
     """Read one or several logs and bring them onto the model's grid.
 
@@ -1136,6 +1185,9 @@ def load(
         Sample interval (s) that ends a segment; default 5 median intervals, at least 2 Dt.
     tolerance
         Outputs are interpolated at grid times within this (s) of a sample; default Dt / 2.
+    input_hold
+        :data:`INPUT_HOLDS`: ``"zero"`` (default: a row's command held until the next row)
+        or ``"linear"`` (interpolated between rows and averaged over each fine step).
 
     Returns
     -------
@@ -1158,8 +1210,10 @@ def load(
         where=tuple(_condition(w, "--where") for w in where),
         gap_s=gap,
         tolerance_s=tolerance,
+        input_hold=_input_hold(input_hold, "input_hold"),
     )
     fmt = fmt.merged(over)
+    hold = fmt.input_hold or "zero"
     paths = list(logs) if isinstance(logs, (list, tuple)) else [logs]
     if not paths:
         raise UfssError("no log given")
@@ -1177,7 +1231,7 @@ def load(
         ranges, notes = _segments_of(raw, fmt, spec, gap_s)
         n_meas = 0
         for a, b in ranges:
-            r = _resample(raw, a, b, spec, tol)
+            r = _resample(raw, a, b, spec, tol, hold)
             for k in spec.names + ["t"]:
                 parts[k].append(r[k])
             parts["segment"].append(np.full(len(r["t"]), seg_no, dtype=float))
@@ -1191,7 +1245,10 @@ def load(
                   else f"{lo:.3g}-{hi:.3g} s (median {med:.3g} s)")
         lines.append(
             f"{Path(raw.where).name}: {len(raw.t):,} rows at {spread} onto Dt = {spec.dt_s:g} s "
-            f"({rows:,} grid rows): inputs held (zero-order), outputs interpolated within "
+            f"({rows:,} grid rows): inputs "
+            + ("held (zero-order)" if hold == "zero" else
+               "interpolated between rows and averaged over each step (first-order hold)")
+            + ", outputs interpolated within "
             f"{tol:g} s of a sample; {_plural(len(ranges), 'segment')}"
             + (f" ({'; '.join(notes)})" if notes else ""))
         sources.append(raw.where)
@@ -1211,4 +1268,4 @@ def load(
         role = "input" if (name, unit) in spec.inputs else "output"
         channels[name] = Channel(name, unit, role, found.get(name, "not logged"), cat[name])
     return Log(tuple(sources), cat["t"], cat["segment"].astype(np.int64), channels,
-               "\n".join(lines))
+               "\n".join(lines), hold)

@@ -26,6 +26,7 @@ from typing import Any
 
 from .. import data
 from ..io import staged_output
+from ..logs import INPUT_HOLDS
 from ..errors import UfssError
 from ..units import UNITS, quantity
 from .options import assignment, name, number, path, quantity_or
@@ -134,7 +135,7 @@ def add_import_options(p: argparse.ArgumentParser) -> None:
                         "SIGNAL= marks an output not logged; repeatable")
     g.add_argument("--format", type=name("a log-format file or name"), default=None,
                    help="log-format TOML file (time, map, delimiter, segments, where, gap, "
-                        "tolerance), or a shipped name: " + data.help_names("logformats"))
+                        "tolerance, input_hold), or a shipped name: " + data.help_names("logformats"))
     g.add_argument("--delimiter", type=name("a delimiter"), default=None,
                    help="CSV delimiter (one character) or 'whitespace'; default sniffed")
     g.add_argument("--time-unit", choices=list(UNITS["time"]), default=None,
@@ -154,6 +155,10 @@ def add_import_options(p: argparse.ArgumentParser) -> None:
                                                 low_open=True), default=None,
                    help="outputs are interpolated at grid times within this of a sample; "
                         "default half a fine step")
+    g.add_argument("--input-hold", choices=list(INPUT_HOLDS), default=None,
+                   help="how an input is taken between rows: 'zero' (default: the command "
+                        "held until the next row) or 'linear' (interpolated between rows, "
+                        "averaged over each fine step: for a command sampled from a faster one)")
     g.add_argument("--resample", action="store_true",
                    help="read through ufss.logs with no other import option")
 
@@ -176,7 +181,8 @@ def import_options(args: argparse.Namespace) -> tuple[dict[str, object], bool]:
         k: v for k, v in [("map", args.map), ("format", args.format),
                           ("delimiter", args.delimiter), ("time_unit", args.time_unit),
                           ("segments", args.segment), ("where", args.where),
-                          ("gap", args.gap), ("tolerance", args.tolerance)] if v
+                          ("gap", args.gap), ("tolerance", args.tolerance),
+                          ("input_hold", args.input_hold)] if v
     }
     return imp, bool(imp) or args.resample or len(args.log) > 1
 
