@@ -301,3 +301,12 @@ def test_cli_rate_check(run_cli, log_csv: Path, tmp_path: Path, capsys) -> None:
     assert run_cli(args + ["--column", "elevator_deg=elevator_deg", "--out", str(bad)]) == 2
     assert "--rate-check reads the log through the import path" in capsys.readouterr().err
     assert not bad.exists()
+
+
+def test_cli_input_hold_linear(run_cli, log_csv: Path, tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    args = ["identify", str(log_csv), "--model", str(MODEL), "--no-plot", "--out", str(out)]
+    assert run_cli(args + ["--input-hold", "linear"]) == 0
+    doc = json.loads((out / "estimate.json").read_text())
+    assert "first-order hold" in " ".join(doc["import"]["summary"])
+    assert doc["import"]["options"]["input_hold"] == "linear"
