@@ -805,8 +805,9 @@ def _add_rate_check(res: IdentificationResult, cols: Mapping[str, Any], log: Any
             f"sigmas of the shift; Hausman's test): the input held between rows or the "
             f"sampling is a model error of about that size, which the sigma does not cover; "
             f"with it the sigma would be {d['sigma_total']:.3g} "
-            f"({100 * (d['sigma_total_rel'] or 0):.0f} % of the estimate); log the command "
-            f"faster or where it changes, see rate_check in estimate.json",
+            f"({100 * (d['sigma_total_rel'] or 0):.0f} % of the estimate); if the logged "
+            f"command was sampled from a faster one read it with input_hold linear, or log it "
+            f"faster; see rate_check in estimate.json",
             parameter=worst[1], shift=d["shift"], z=d["z"], sigma_total=d["sigma_total"]))
         if res.diagnostics.get("status") == "ok":
             res.diagnostics["status"] = "warnings"
