@@ -262,6 +262,8 @@ def main() -> int:
     int
         Exit status.
     """
+    from ufss.logs import INPUT_HOLDS
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--duration", type=float, default=1800.0, help="seconds per log")
@@ -270,7 +272,7 @@ def main() -> int:
                     help="comma-separated setpoint step amplitudes (ft); default 8")
     ap.add_argument("--split", type=int, default=0,
                     help="also identify each log cut into K time segments (consistency, Birge)")
-    ap.add_argument("--input-hold", choices=["zero", "linear"], default=None,
+    ap.add_argument("--input-hold", choices=list(INPUT_HOLDS), default=None,
                     help="how the 2 Hz log's command is taken between rows (ufss.logs)")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows here")
     args = ap.parse_args()
