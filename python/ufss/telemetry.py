@@ -95,6 +95,9 @@ EVENT_SEVERITY: dict[str, str] = {
     "acoustic_received": "info",
     "acoustic_rejected": "warning",
     "acoustic_reply": "info",
+    "fault_started": "warning",
+    "fault_ended": "info",
+    "vehicle_changed": "warning",
 }
 #: Event kinds of severity ``"warning"``.
 WARNING_KINDS: frozenset[str] = frozenset(k for k, v in EVENT_SEVERITY.items() if v == "warning")

@@ -1,22 +1,29 @@
 //! Scenario files (`scenarios/*.toml`): the world a mission is flown in, kept apart from the
 //! mission table (what the vehicle knows): the ocean current, the position-fix receiver,
-//! deterministic sensor faults, and the acoustic link with the commands the support ship
-//! sends and when.
+//! sensor faults (dropouts, offsets, non-finite readings, wild-point bursts) and jammed fins
+//! (`[[fault]]`), changes of the vehicle in mid-mission (`[[change]]`: buoyancy, scaled
+//! hydrodynamic terms), and the acoustic link with the commands the support ship sends and
+//! when.
 //!
 //! Units are in the keys as in mission files (kn or m_s, ft, deg, s). Problems are reported
 //! like a mission file's: file, line, key, what is wrong and what is allowed.
 
 use super::{toml_problem, Checker, MissionFileError, S};
 use crate::sil::acoustic::{AcousticConfig, ScheduledCommand, SOUND_SPEED_M_S};
+use crate::sil::world::VehicleChange;
 use crate::sil::SilOptions;
+use crate::vehicle::actuators::{FinFault, StuckAt};
+use crate::vehicle::params::FIN_NAMES;
+use crate::vehicle::perturb::{self, Perturbation, TermKind};
 use crate::vehicle::sensors::{
     AnalogSpec, FaultKind, FaultTarget, FaultWindow, FixSpec, Sensor, CEP_PER_SIGMA,
 };
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use std::path::Path;
 use ufss_flight::acoustic::{AcousticCommand, MAX_COMMAND_DEPTH_FT};
 
-use ufss_flight::units::{FT, KN};
+use ufss_flight::units::{FT, KN, LBF};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -28,6 +35,8 @@ struct Doc {
     acoustic: Option<AcousticDoc>,
     #[serde(default)]
     fault: Vec<FaultDoc>,
+    #[serde(default)]
+    change: Vec<ChangeDoc>,
     sensors: Option<SensorsDoc>,
 }
 
@@ -100,18 +109,64 @@ struct CommandDoc {
     heading_deg: Option<S<f64>>,
 }
 
+/// `[[fault]]`: a sensor's (`sensor`) or fins' (`actuator`) fault over a window.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FaultDoc {
-    sensor: S<String>,
+    sensor: Option<S<String>>,
+    actuator: Option<S<String>>,
     start_s: S<f64>,
-    end_s: S<f64>,
+    end_s: Option<S<f64>>,
     kind: S<String>,
     offset_ft: Option<S<f64>>,
     offset_deg: Option<S<f64>>,
     offset_kn: Option<S<f64>>,
     offset_deg_s: Option<S<f64>>,
     offset_frac: Option<S<f64>>,
+    wild_probability: Option<S<f64>>,
+    wild_ft: Option<S<f64>>,
+    wild_deg: Option<S<f64>>,
+    wild_kn: Option<S<f64>>,
+    wild_deg_s: Option<S<f64>>,
+    wild_frac: Option<S<f64>>,
+    at_deg: Option<S<f64>>,
+    at: Option<S<toml::Value>>,
+}
+
+impl FaultDoc {
+    /// The offset keys, in the units a sensor may have.
+    fn offsets(&self) -> [(&'static str, &Option<S<f64>>); 5] {
+        [
+            ("offset_ft", &self.offset_ft),
+            ("offset_deg", &self.offset_deg),
+            ("offset_kn", &self.offset_kn),
+            ("offset_deg_s", &self.offset_deg_s),
+            ("offset_frac", &self.offset_frac),
+        ]
+    }
+
+    /// The wild-point size keys, in the units a sensor may have.
+    fn wild_sizes(&self) -> [(&'static str, &Option<S<f64>>); 5] {
+        [
+            ("wild_ft", &self.wild_ft),
+            ("wild_deg", &self.wild_deg),
+            ("wild_kn", &self.wild_kn),
+            ("wild_deg_s", &self.wild_deg_s),
+            ("wild_frac", &self.wild_frac),
+        ]
+    }
+}
+
+/// `[[change]]`: the vehicle changed at `t_s`: its net buoyancy (`buoyancy_lbf` or
+/// `buoyancy_n`, added to the starting vehicle's) and scale factors on named terms
+/// (`perturb`, the names of [`perturb::TERMS`]).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChangeDoc {
+    t_s: S<f64>,
+    buoyancy_lbf: Option<S<f64>>,
+    buoyancy_n: Option<S<f64>>,
+    perturb: Option<S<BTreeMap<String, S<f64>>>>,
 }
 
 /// The position-fix receiver a scenario asks for.
@@ -149,8 +204,12 @@ pub struct Scenario {
     /// The receiver's circular error probable (m), replacing the named receiver's
     /// (`[receiver] cep_m`); `None`: the receiver's own.
     pub fix_cep_m: Option<f64>,
-    /// Deterministic sensor faults.
+    /// Sensor faults.
     pub faults: Vec<FaultWindow>,
+    /// Jammed fins.
+    pub fin_faults: Vec<FinFault>,
+    /// Changes of the vehicle in mid-mission, in time order.
+    pub changes: Vec<VehicleChange>,
     /// Changes to the analog channels' random noise, dropouts and wild points (`[sensors]`).
     pub sensors: Vec<ChannelChange>,
     /// What is allowed but likely a mistake, against the mission the scenario was checked
@@ -169,6 +228,8 @@ impl Default for Scenario {
             fix_cep_m: None,
             acoustic: AcousticConfig::default(),
             faults: Vec::new(),
+            fin_faults: Vec::new(),
+            changes: Vec::new(),
             sensors: Vec::new(),
             warnings: Vec::new(),
         }
@@ -176,8 +237,8 @@ impl Default for Scenario {
 }
 
 impl Scenario {
-    /// Puts the scenario into run options: current, receiver (if named), acoustic link and
-    /// faults (added to those already there).
+    /// Puts the scenario into run options: current, receiver (if named), acoustic link,
+    /// faults and changes (added to those already there; the changes kept in time order).
     /// A receiver CEP replaces every receiver's (per axis sigma = CEP / [`CEP_PER_SIGMA`]), and
     /// the `[sensors]` changes act on every channel of their quantity (the battery monitor's
     /// too).
@@ -193,6 +254,9 @@ impl Scenario {
         }
         o.acoustic = self.acoustic.clone();
         o.sensors.faults.extend(self.faults.iter().copied());
+        o.fin_faults.extend(self.fin_faults.iter().cloned());
+        o.changes.extend(self.changes.iter().cloned());
+        o.changes.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
         let channels = o
             .sensors
             .analog
@@ -244,8 +308,9 @@ const COMMANDS: &str = "abort, new_depth, new_heading, skip_waypoint, status_pin
 /// is refused too (the CCS would refuse it in flight), and a command sent after the mission's
 /// time limit is a warning ([`Scenario::warnings`]).
 ///
-/// Phases: the TOML, the name, the ocean, the receiver, the acoustic link and its commands,
-/// the faults, the checks against the mission; every problem is collected before refusing.
+/// Phases: the TOML, the faults, the changes, the name, the ocean, the receiver, the acoustic
+/// link and its commands, the sensors' noise, the checks against the mission; every problem
+/// is collected before refusing.
 pub fn parse_scenario(
     text: &str,
     source: &Path,
@@ -265,6 +330,17 @@ pub fn parse_scenario(
             .file_stem()
             .map_or("scenario".into(), |s| s.to_string_lossy().into_owned())
     });
+    let origin = source.display().to_string();
+    let mut faults = Vec::new();
+    let mut fin_faults = Vec::new();
+    for (i, f) in doc.fault.iter().enumerate() {
+        match fault(&mut c, &origin, i, f) {
+            Some(Fault::Sensor(w)) => faults.push(w),
+            Some(Fault::Fins(j)) => fin_faults.push(j),
+            None => {}
+        }
+    }
+    let changes = changes(&mut c, &origin, &doc.change);
     let mut sc = Scenario {
         name,
         description: doc.description.clone().unwrap_or_default(),
@@ -284,12 +360,9 @@ pub fn parse_scenario(
             .map_or_else(AcousticConfig::default, |a| {
                 acoustic_link(&mut c, a, mission)
             }),
-        faults: doc
-            .fault
-            .iter()
-            .enumerate()
-            .filter_map(|(i, f)| fault(&mut c, i, f))
-            .collect(),
+        faults,
+        fin_faults,
+        changes,
         sensors: doc
             .sensors
             .as_ref()
@@ -504,8 +577,8 @@ fn command(
 }
 
 /// What a fault's sensor name names: an A/D channel ([`Sensor::name`]) or the receivers.
-fn fault_target(c: &mut Checker, key: &str, f: &FaultDoc) -> Option<FaultTarget> {
-    let name = f.sensor.get_ref().as_str();
+fn fault_target(c: &mut Checker, key: &str, sensor: &S<String>) -> Option<FaultTarget> {
+    let name = sensor.get_ref().as_str();
     if name == FIXES {
         return Some(FaultTarget::Fixes);
     }
@@ -518,7 +591,7 @@ fn fault_target(c: &mut Checker, key: &str, f: &FaultDoc) -> Option<FaultTarget>
         .chain([FIXES])
         .collect();
     c.at(
-        &f.sensor,
+        sensor,
         &format!("{key}sensor"),
         format!("{name:?} is not a sensor; allowed {}", allowed.join(", ")),
     );
@@ -542,88 +615,462 @@ fn offset_key(target: FaultTarget) -> Option<(&'static str, f64)> {
     }
 }
 
-/// One `[[fault]]`: the window, the sensor and the kind (a dropout, or an offset in the
-/// sensor's unit).
-fn fault(c: &mut Checker, i: usize, f: &FaultDoc) -> Option<FaultWindow> {
+/// One parsed `[[fault]]`.
+enum Fault {
+    Sensor(FaultWindow),
+    Fins(FinFault),
+}
+
+/// The sensor fault kinds, and the actuator's.
+const SENSOR_KINDS: &str = "\"dropout\", \"offset\", \"nan\", \"wild\"";
+const FIN_KINDS: &str = "\"stuck\"";
+/// The fin names a fault may give besides [`FIN_NAMES`], and their fins.
+const FIN_PAIRS: [(&str, [bool; 4]); 2] = [
+    ("rudders", [true, true, false, false]),
+    ("elevators", [false, false, true, true]),
+];
+
+/// One `[[fault]]`: the window (`end_s` left out: to the end of the run) and either a
+/// sensor's fault or a jammed fin's.
+fn fault(c: &mut Checker, origin: &str, i: usize, f: &FaultDoc) -> Option<Fault> {
     let key = format!("fault[{}].", i + 1);
     let time = |c: &mut Checker, v: &S<f64>, k: &str| {
         c.range(v, &format!("{key}{k}"), 0.0, 1e7, "s", "not a mission time")
     };
     let start = time(c, &f.start_s, "start_s");
-    let end = time(c, &f.end_s, "end_s");
-    if end <= start {
-        c.at(
-            &f.end_s,
-            &format!("{key}end_s"),
-            format!("{end} s is not after start_s {start} s"),
-        );
-    }
-    let name = f.sensor.get_ref().as_str();
-    let target = fault_target(c, &key, f);
-    let unit = target.and_then(offset_key);
-    let (unit_key, factor) = unit.unwrap_or(("", 1.0));
-    let kind = f.kind.get_ref().as_str();
-    let mut offset = None;
-    for (k_name, v) in [
-        ("offset_ft", &f.offset_ft),
-        ("offset_deg", &f.offset_deg),
-        ("offset_kn", &f.offset_kn),
-        ("offset_deg_s", &f.offset_deg_s),
-        ("offset_frac", &f.offset_frac),
-    ] {
-        let Some(v) = v else { continue };
-        let at = format!("{key}{k_name}");
-        if kind != "offset" {
+    let end = f.end_s.as_ref().map_or(f64::INFINITY, |e| {
+        let end = time(c, e, "end_s");
+        if end <= start {
             c.at(
-                v,
-                &at,
-                format!("only kind = \"offset\" takes an offset, not {kind:?}"),
+                e,
+                &format!("{key}end_s"),
+                format!("{end} s is not after start_s {start} s"),
             );
-        } else if k_name != unit_key {
-            c.at(
-                v,
-                &at,
-                if unit_key.is_empty() {
-                    "a receiver fault can only be a dropout".to_string()
-                } else {
-                    format!("the {name} sensor's offset is {unit_key}")
-                },
-            );
-        } else {
-            let x = *v.get_ref();
-            if !x.is_finite() {
-                c.at(v, &at, format!("{x} must be finite"));
-            }
-            offset = Some(x * factor);
         }
-    }
-    let fk = match (kind, offset) {
-        ("dropout", _) => Some(FaultKind::Dropout),
-        ("offset", Some(o)) => Some(FaultKind::Offset(o)),
-        ("offset", None) => {
-            let (at, message) = if unit_key.is_empty() {
-                ("kind", "a receiver fault can only be a dropout".to_string())
-            } else {
-                (unit_key, format!("kind = \"offset\" needs {unit_key}"))
+        end
+    });
+    match (&f.sensor, &f.actuator) {
+        (Some(s), None) => {
+            let target = fault_target(c, &key, s)?;
+            let kind = sensor_fault_kind(c, &key, target, s, f)?;
+            Some(Fault::Sensor(FaultWindow {
+                target,
+                start_s: start,
+                end_s: end,
+                kind,
+            }))
+        }
+        (None, Some(a)) => {
+            let (fins, at) = fin_fault(c, &key, a, f)?;
+            // Messages about the jam angle (beyond the vehicle's fin limit) name its key.
+            let (span, k) = match &f.at_deg {
+                Some(d) => (d.span(), "at_deg"),
+                None => (a.span(), "actuator"),
             };
-            c.at(&f.kind, &format!("{key}{at}"), message);
+            let line = c.line_of(span.start);
+            Some(Fault::Fins(FinFault {
+                fins,
+                start_s: start,
+                end_s: end,
+                at,
+                origin: format!("{origin}:{line}: {key}{k}"),
+            }))
+        }
+        (Some(_), Some(a)) => {
+            c.at(
+                a,
+                &format!("{key}actuator"),
+                "give sensor or actuator, not both",
+            );
             None
         }
-        (other, _) => {
+        (None, None) => {
+            c.at(
+                &f.kind,
+                &format!("{key}sensor"),
+                "give sensor = <channel> or actuator = <fin>",
+            );
+            None
+        }
+    }
+}
+
+/// A value given in a unit-carrying key of a sensor fault (`offset_*`, `wild_*`): only kind
+/// `takes` gives one, and only in the sensor's own key `own` (`""`: a receiver, which takes
+/// none), with `factor` to SI; `what` names the value in messages.
+struct UnitKeys<'a> {
+    key: &'a str,
+    kind: &'a str,
+    name: &'a str,
+    own: &'a str,
+}
+
+impl UnitKeys<'_> {
+    fn value(
+        &self,
+        c: &mut Checker,
+        takes: &str,
+        what: &str,
+        factor: f64,
+        given: [(&'static str, &Option<S<f64>>); 5],
+    ) -> Option<f64> {
+        let own = if self.own.is_empty() {
+            String::new()
+        } else {
+            self.own
+                .replacen("offset_", &format!("{}_", takes_prefix(takes)), 1)
+        };
+        let mut out = None;
+        for (k, v) in given {
+            let Some(v) = v else { continue };
+            let at = format!("{}{k}", self.key);
+            if self.kind != takes {
+                c.at(
+                    v,
+                    &at,
+                    format!("only kind = \"{takes}\" takes {k}, not {:?}", self.kind),
+                );
+            } else if k != own {
+                c.at(
+                    v,
+                    &at,
+                    if own.is_empty() {
+                        "a receiver fault can only be a dropout".to_string()
+                    } else {
+                        format!("the {} sensor's {what} is {own}", self.name)
+                    },
+                );
+            } else {
+                let x = *v.get_ref();
+                if !x.is_finite() {
+                    c.at(v, &at, format!("{x} must be finite"));
+                }
+                out = Some(x * factor);
+            }
+        }
+        out
+    }
+}
+
+/// The key prefix of kind `takes`'s unit-carrying value.
+fn takes_prefix(takes: &str) -> &'static str {
+    if takes == "wild" {
+        "wild"
+    } else {
+        "offset"
+    }
+}
+
+/// A sensor fault's kind: a dropout, an offset or a wild-point burst in the sensor's unit, or
+/// non-finite readings; `at`/`at_deg` (a fin's) refused.
+fn sensor_fault_kind(
+    c: &mut Checker,
+    key: &str,
+    target: FaultTarget,
+    sensor: &S<String>,
+    f: &FaultDoc,
+) -> Option<FaultKind> {
+    let name = sensor.get_ref().as_str();
+    let (own, factor) = offset_key(target).unwrap_or(("", 1.0));
+    let kind = f.kind.get_ref().as_str();
+    let keys = UnitKeys {
+        key,
+        kind,
+        name,
+        own,
+    };
+    let offset = keys.value(c, "offset", "offset", factor, f.offsets());
+    let size = keys.value(c, "wild", "wild-point size", factor, f.wild_sizes());
+    if let (Some(v), false) = (&f.wild_probability, kind == "wild") {
+        c.at(
+            v,
+            &format!("{key}wild_probability"),
+            format!("only kind = \"wild\" takes wild_probability, not {kind:?}"),
+        );
+    }
+    if let Some(v) = &f.at_deg {
+        c.at(
+            v,
+            &format!("{key}at_deg"),
+            "only an actuator fault takes at_deg",
+        );
+    }
+    if let Some(v) = &f.at {
+        c.at(v, &format!("{key}at"), "only an actuator fault takes at");
+    }
+    if target == FaultTarget::Fixes && kind != "dropout" {
+        c.at(
+            &f.kind,
+            &format!("{key}kind"),
+            "a receiver fault can only be a dropout",
+        );
+        return None;
+    }
+    let needs = |c: &mut Checker, what: &str| {
+        c.at(
+            &f.kind,
+            &format!("{key}{what}"),
+            format!("kind = \"{kind}\" needs {what}"),
+        );
+    };
+    match kind {
+        "dropout" => Some(FaultKind::Dropout),
+        "nan" => Some(FaultKind::Nan),
+        "offset" => match offset {
+            Some(o) => Some(FaultKind::Offset(o)),
+            None => {
+                needs(c, own);
+                None
+            }
+        },
+        "wild" => {
+            let probability = f.wild_probability.as_ref().map(|v| {
+                c.range(
+                    v,
+                    &format!("{key}wild_probability"),
+                    0.0,
+                    1.0,
+                    "",
+                    "not a probability",
+                )
+            });
+            let wild_key = own.replacen("offset_", "wild_", 1);
+            if probability.is_none() {
+                needs(c, "wild_probability");
+            }
+            if size.is_none() {
+                needs(c, &wild_key);
+            }
+            Some(FaultKind::Wild {
+                probability: probability?,
+                size: size?,
+            })
+        }
+        other => {
             c.at(
                 &f.kind,
                 &format!("{key}kind"),
-                format!("{other:?} is not a fault; allowed \"dropout\", \"offset\""),
+                format!("{other:?} is not a sensor fault; allowed {SENSOR_KINDS}"),
+            );
+            None
+        }
+    }
+}
+
+/// A fin fault: which fins (a name of [`FIN_NAMES`], or a pair of [`FIN_PAIRS`]) and where
+/// they stick (`at_deg`, within any fin's limit of 90 deg; the vehicle's own limit is
+/// checked when the run starts; or `at = "current"`); a sensor's keys refused.
+fn fin_fault(
+    c: &mut Checker,
+    key: &str,
+    actuator: &S<String>,
+    f: &FaultDoc,
+) -> Option<([bool; 4], StuckAt)> {
+    let name = actuator.get_ref().as_str();
+    let fins = FIN_NAMES
+        .iter()
+        .enumerate()
+        .find(|(_, n)| **n == name)
+        .map(|(i, _)| {
+            let mut on = [false; 4];
+            on[i] = true;
+            on
+        })
+        .or_else(|| FIN_PAIRS.iter().find(|(n, _)| *n == name).map(|(_, f)| *f));
+    if fins.is_none() {
+        let allowed: Vec<&str> = FIN_NAMES
+            .iter()
+            .copied()
+            .chain(FIN_PAIRS.iter().map(|(n, _)| *n))
+            .collect();
+        c.at(
+            actuator,
+            &format!("{key}actuator"),
+            format!("{name:?} is not a fin; allowed {}", allowed.join(", ")),
+        );
+    }
+    let sensor_keys = f
+        .offsets()
+        .into_iter()
+        .chain(f.wild_sizes())
+        .chain([("wild_probability", &f.wild_probability)]);
+    for (k, v) in sensor_keys {
+        if let Some(v) = v {
+            c.at(
+                v,
+                &format!("{key}{k}"),
+                format!("an actuator fault takes at_deg or at, not {k}"),
+            );
+        }
+    }
+    let kind = f.kind.get_ref().as_str();
+    if kind != "stuck" {
+        c.at(
+            &f.kind,
+            &format!("{key}kind"),
+            format!("{kind:?} is not an actuator fault; allowed {FIN_KINDS}"),
+        );
+        return None;
+    }
+    let at = match (&f.at_deg, &f.at) {
+        (Some(d), None) => Some(StuckAt::Angle(
+            c.range(
+                d,
+                &format!("{key}at_deg"),
+                -90.0,
+                90.0,
+                "deg",
+                "beyond any fin's deflection",
+            )
+            .to_radians(),
+        )),
+        (None, Some(v)) if v.get_ref().as_str() == Some("current") => Some(StuckAt::Current),
+        (None, Some(v)) => {
+            c.at(
+                v,
+                &format!("{key}at"),
+                format!(
+                    "{} is not allowed; give at = \"current\" (where the fin is), or an angle \
+                     with its unit, at_deg = ...",
+                    v.get_ref()
+                ),
+            );
+            None
+        }
+        (Some(d), Some(_)) => {
+            c.at(d, &format!("{key}at_deg"), "give at_deg or at, not both");
+            None
+        }
+        (None, None) => {
+            c.at(
+                &f.kind,
+                &format!("{key}at_deg"),
+                "kind = \"stuck\" needs at_deg = <angle> or at = \"current\"",
             );
             None
         }
     };
-    Some(FaultWindow {
-        target: target?,
-        start_s: start,
-        end_s: end,
-        kind: fk?,
-    })
+    Some((fins?, at?))
+}
+
+/// `[[change]]` tables, in time order: each a time, a buoyancy change (lbf or N) and scale
+/// factors on named terms (scales only; an offset term goes by its own key with a unit).
+fn changes(c: &mut Checker, origin: &str, docs: &[ChangeDoc]) -> Vec<VehicleChange> {
+    let mut out = Vec::new();
+    let mut last: Option<f64> = None;
+    for (i, d) in docs.iter().enumerate() {
+        let key = format!("change[{}].", i + 1);
+        let t = c.range(
+            &d.t_s,
+            &format!("{key}t_s"),
+            0.0,
+            1e7,
+            "s",
+            "not a mission time",
+        );
+        if let Some(l) = last.filter(|l| t < *l) {
+            c.at(
+                &d.t_s,
+                &format!("{key}t_s"),
+                format!(
+                    "{t} s is before the previous change's {l} s; give the changes in time order"
+                ),
+            );
+        }
+        last = Some(t);
+        let mut pairs: Vec<(String, f64)> = Vec::new();
+        match (&d.buoyancy_lbf, &d.buoyancy_n) {
+            (Some(v), None) => pairs.push(("buoyancy".into(), buoyancy(c, &key, v, "lbf") * LBF)),
+            (None, Some(v)) => pairs.push(("buoyancy".into(), buoyancy(c, &key, v, "n"))),
+            (Some(v), Some(_)) => c.at(
+                v,
+                &format!("{key}buoyancy_lbf"),
+                "both buoyancy_lbf and buoyancy_n given; give one",
+            ),
+            (None, None) => {}
+        }
+        if let Some(table) = &d.perturb {
+            for (name, v) in table.get_ref() {
+                if let Some(value) = scale_term(c, &key, name, v) {
+                    pairs.push((name.clone(), value));
+                }
+            }
+        }
+        if pairs.is_empty() {
+            c.at(
+                &d.t_s,
+                &format!("{key}t_s"),
+                "a change needs buoyancy_lbf, buoyancy_n or perturb = { <term> = <scale> }",
+            );
+            continue;
+        }
+        match Perturbation::new(&pairs) {
+            Ok(perturbation) => {
+                let line = c.line_of(d.t_s.span().start);
+                out.push(VehicleChange {
+                    t_s: t,
+                    perturbation,
+                    origin: format!("{origin}:{line}: {key}t_s"),
+                });
+            }
+            Err(e) => c.at(&d.t_s, &format!("{key}perturb"), e.0),
+        }
+    }
+    out
+}
+
+/// A change's buoyancy (in `unit`, lbf or N): finite and within 1000 lbf.
+fn buoyancy(c: &mut Checker, key: &str, v: &S<f64>, unit: &str) -> f64 {
+    let (hi, shown) = if unit == "lbf" {
+        (1000.0, "lbf")
+    } else {
+        (1000.0 * LBF, "N")
+    };
+    c.range(
+        v,
+        &format!("{key}buoyancy_{unit}"),
+        -hi,
+        hi,
+        shown,
+        "not a buoyancy change",
+    )
+}
+
+/// One `perturb` entry: a scale term of [`perturb::TERMS`] and its factor (finite, > 0).
+fn scale_term(c: &mut Checker, key: &str, name: &str, v: &S<f64>) -> Option<f64> {
+    let at = format!("{key}perturb.\"{name}\"");
+    let scales = || {
+        perturb::TERMS
+            .iter()
+            .filter(|t| t.kind == TermKind::Scale)
+            .map(|t| t.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match perturb::term(name).map(|t| t.kind) {
+        None => c.at(v, &at, format!("not a term; allowed {}", scales())),
+        Some(TermKind::Offset(_)) => c.at(
+            v,
+            &at,
+            format!(
+                "{name} is an offset, not a scale; perturb takes scale factors ({}); a \
+                 buoyancy change is buoyancy_lbf or buoyancy_n",
+                scales()
+            ),
+        ),
+        Some(TermKind::Scale) => {
+            let x = *v.get_ref();
+            if x.is_finite() && x > 0.0 && x <= 100.0 {
+                return Some(x);
+            }
+            c.at(
+                v,
+                &at,
+                format!("{x} is not a scale factor; allowed > 0 and <= 100 (1: unchanged)"),
+            );
+        }
+    }
+    None
 }
 
 /// `[sensors]`: the global noise scale and every channel's own table, one change per
@@ -724,15 +1171,48 @@ fn wild_size(
     size
 }
 
-/// The table at a dotted path, made where missing; `Err(part)` where a part is not a table.
+/// A `--set` key part: a table's name, or `name[N]`, the N-th (from 1) table of an array of
+/// tables (`fault[2]`, `change[1]`).
+fn indexed(part: &str) -> Option<(&str, usize)> {
+    let (name, rest) = part.split_once('[')?;
+    let n = rest.strip_suffix(']')?.parse().ok()?;
+    Some((name, n))
+}
+
+/// The table at a dotted path, made where missing (`name[N]` one past an array's end adds a
+/// table to it); `Err(why)` where a part is not a table or an index is out of range.
 fn table_at<'a>(mut t: &'a mut toml::Table, path: &[&str]) -> Result<&'a mut toml::Table, String> {
     for p in path {
-        t = match t
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-        {
-            toml::Value::Table(x) => x,
-            _ => return Err(p.to_string()),
+        let (name, index) = indexed(p).map_or((*p, None), |(n, i)| (n, Some(i)));
+        let slot = t.entry(name.to_string()).or_insert_with(|| match index {
+            Some(_) => toml::Value::Array(Vec::new()),
+            None => toml::Value::Table(toml::Table::new()),
+        });
+        t = match (slot, index) {
+            (toml::Value::Table(x), None) => x,
+            (toml::Value::Array(a), Some(i)) => {
+                let n = a.len();
+                if i == 0 || i > n + 1 {
+                    return Err(format!(
+                        "{p}: the file has {n} [[{name}]] table(s); give {name}[1] to {name}[{}] \
+                         (the last adds one)",
+                        n + 1
+                    ));
+                }
+                if i == n + 1 {
+                    a.push(toml::Value::Table(toml::Table::new()));
+                }
+                match &mut a[i - 1] {
+                    toml::Value::Table(x) => x,
+                    _ => return Err(format!("{p} is not a table")),
+                }
+            }
+            (toml::Value::Array(_), None) => {
+                return Err(format!(
+                    "{name} is a list of [[{name}]] tables; give one by number, {name}[1]"
+                ))
+            }
+            _ => return Err(format!("{p} is not a table")),
         };
     }
     Ok(t)
@@ -740,7 +1220,9 @@ fn table_at<'a>(mut t: &'a mut toml::Table, path: &[&str]) -> Result<&'a mut tom
 
 /// Sets `key = value` overrides (`ufss run --set`) in scenario TOML text (`""`: calm water)
 /// and returns the text to parse. `key` is dotted (`ocean.current_kn`,
-/// `sensors.depth.wild_probability`): tables on the way are made; `value` is a TOML value
+/// `sensors.depth.wild_probability`, `fault[2].start_s`, `change[1].perturb`): tables on the
+/// way are made, and `name[N]` is the N-th table (from 1) of an array of tables such as
+/// `[[fault]]` (one past the last adds one); `value` is a TOML value
 /// (`0.5`, `[0.1, 0.2]`, `"gps"`), or else taken as text (`gps`). The result is checked by
 /// [`parse_scenario`] like any file, so an unknown key is refused by name.
 pub fn with_overrides(
@@ -773,7 +1255,7 @@ pub fn with_overrides(
             Ok(t) => {
                 t.insert(last.to_string(), v);
             }
-            Err(p) => c.add(None, key.clone(), format!("--set: {p} is not a table")),
+            Err(why) => c.add(None, key.clone(), format!("--set: {why}")),
         }
     }
     if !c.problems.is_empty() {
@@ -1078,6 +1560,215 @@ kind = "dropout"
         assert_eq!(
             (s.name.as_str(), s.acoustic.loss_probability),
             ("calm", 0.5)
+        );
+    }
+
+    #[test]
+    fn nan_wild_stuck_and_change_entries_read_with_their_units() {
+        let s = parse(
+            r#"
+[[fault]]
+sensor = "depth"
+start_s = 100
+end_s = 120
+kind = "nan"
+[[fault]]
+sensor = "pitch"
+start_s = 200
+end_s = 230
+kind = "wild"
+wild_probability = 0.25
+wild_deg = 10
+[[fault]]
+actuator = "port_elevator"
+start_s = 300
+end_s = 400
+kind = "stuck"
+at_deg = -5
+[[fault]]
+actuator = "rudders"
+start_s = 500
+kind = "stuck"
+at = "current"
+[[change]]
+t_s = 600
+buoyancy_lbf = -2
+[[change]]
+t_s = 700
+perturb = { "damping.linear[4]" = 0.6, "elevators.deflection_effectiveness" = 1.5 }
+"#,
+        )
+        .unwrap();
+        assert_eq!(s.faults[0].kind, FaultKind::Nan);
+        assert_eq!(
+            s.faults[1].kind,
+            FaultKind::Wild {
+                probability: 0.25,
+                size: 10f64.to_radians()
+            }
+        );
+        assert_eq!(s.fin_faults.len(), 2);
+        assert_eq!(s.fin_faults[0].fins, [false, false, true, false]);
+        assert_eq!(s.fin_faults[0].at, StuckAt::Angle((-5f64).to_radians()));
+        assert_eq!(s.fin_faults[1].fins, [true, true, false, false]);
+        assert_eq!(s.fin_faults[1].at, StuckAt::Current);
+        assert!(s.fin_faults[1].end_s.is_infinite());
+        assert!(
+            s.fin_faults[0].origin.starts_with("s.toml:"),
+            "{}",
+            s.fin_faults[0].origin
+        );
+        let b: Vec<_> = s.changes[0].perturbation.entries().collect();
+        assert_eq!(b, vec![("buoyancy", -2.0 * LBF)]);
+        let p: Vec<_> = s.changes[1].perturbation.entries().collect();
+        assert_eq!(
+            p,
+            vec![
+                ("damping.linear[4]", 0.6),
+                ("elevators.deflection_effectiveness", 1.5)
+            ]
+        );
+        let mut o = SilOptions::default();
+        s.apply(&mut o);
+        assert_eq!(
+            (o.sensors.faults.len(), o.fin_faults.len(), o.changes.len()),
+            (2, 2, 2)
+        );
+    }
+
+    #[test]
+    fn bad_faults_and_changes_name_the_line_and_key() {
+        let fault = |body: &str| problems(&format!("[[fault]]\nstart_s = 1\n{body}"));
+        let e = fault("actuator = \"aft_fin\"\nkind = \"stuck\"\nat_deg = 1\n");
+        assert!(
+            e.contains("s.toml:3: fault[1].actuator: \"aft_fin\" is not a fin; allowed upper_rudder, lower_rudder, port_elevator, starboard_elevator, rudders, elevators"),
+            "{e}"
+        );
+        let e = fault("actuator = \"elevators\"\nkind = \"stuck\"\nat_deg = 120\n");
+        assert!(
+            e.contains("s.toml:5: fault[1].at_deg: 120 is beyond"),
+            "{e}"
+        );
+        let e = fault("actuator = \"elevators\"\nkind = \"stuck\"\nat = 5\n");
+        assert!(
+            e.contains("s.toml:5: fault[1].at: 5 is not allowed") && e.contains("at_deg"),
+            "{e}"
+        );
+        let e = fault("actuator = \"elevators\"\nkind = \"stuck\"\n");
+        assert!(
+            e.contains("fault[1].at_deg: kind = \"stuck\" needs at_deg"),
+            "{e}"
+        );
+        let e = fault("actuator = \"elevators\"\nkind = \"nan\"\n");
+        assert!(
+            e.contains("\"nan\" is not an actuator fault; allowed \"stuck\""),
+            "{e}"
+        );
+        let e = fault("sensor = \"depth\"\nkind = \"stuck\"\n");
+        assert!(
+            e.contains("allowed \"dropout\", \"offset\", \"nan\", \"wild\""),
+            "{e}"
+        );
+        let e = fault("sensor = \"depth\"\nactuator = \"rudders\"\nkind = \"nan\"\n");
+        assert!(
+            e.contains("fault[1].actuator: give sensor or actuator, not both"),
+            "{e}"
+        );
+        let e = fault("kind = \"nan\"\n");
+        assert!(
+            e.contains("give sensor = <channel> or actuator = <fin>"),
+            "{e}"
+        );
+        let e = fault("sensor = \"depth\"\nkind = \"wild\"\nwild_probability = 0.5\n");
+        assert!(
+            e.contains("fault[1].wild_ft: kind = \"wild\" needs wild_ft"),
+            "{e}"
+        );
+        let e = fault("sensor = \"depth\"\nkind = \"wild\"\nwild_probability = 2\nwild_deg = 1\n");
+        assert!(
+            e.contains("s.toml:5: fault[1].wild_probability: 2 is not a probability")
+                && e.contains(
+                    "s.toml:6: fault[1].wild_deg: the depth sensor's wild-point size is wild_ft"
+                ),
+            "{e}"
+        );
+        let e = fault("sensor = \"depth\"\nkind = \"nan\"\noffset_ft = 3\nat_deg = 1\n");
+        assert!(
+            e.contains("fault[1].offset_ft: only kind = \"offset\" takes offset_ft, not \"nan\"")
+                && e.contains("fault[1].at_deg: only an actuator fault takes at_deg"),
+            "{e}"
+        );
+        let e = fault("sensor = \"fixes\"\nkind = \"nan\"\n");
+        assert!(
+            e.contains("fault[1].kind: a receiver fault can only be a dropout"),
+            "{e}"
+        );
+        let e = problems("[[change]]\nt_s = -1\nbuoyancy_n = 3\n");
+        assert!(
+            e.contains("s.toml:2: change[1].t_s: -1 is not a mission time"),
+            "{e}"
+        );
+        let e = problems("[[change]]\nt_s = nan\nbuoyancy_n = 3\n");
+        assert!(
+            e.contains("s.toml:2: change[1].t_s: NaN is not a mission time"),
+            "{e}"
+        );
+        let e = problems("[[change]]\nt_s = 5\nperturb = { \"damping.linear[9]\" = 0.5 }\n");
+        assert!(
+            e.contains("s.toml:3: change[1].perturb.\"damping.linear[9]\": not a term; allowed added_mass.surge_kg"),
+            "{e}"
+        );
+        let e = problems("[[change]]\nt_s = 5\nperturb = { buoyancy = 5 }\n");
+        assert!(e.contains("buoyancy is an offset, not a scale"), "{e}");
+        let e = problems("[[change]]\nt_s = 5\nperturb = { \"lift.cd0\" = 0 }\n");
+        assert!(e.contains("0 is not a scale factor"), "{e}");
+        let e = problems("[[change]]\nt_s = 5\nbuoyancy = 5\n");
+        assert!(e.contains("unknown field") && e.contains("buoyancy"), "{e}");
+        let e = problems("[[change]]\nt_s = 5\n");
+        assert!(
+            e.contains("change[1].t_s: a change needs buoyancy_lbf"),
+            "{e}"
+        );
+        let e =
+            problems("[[change]]\nt_s = 9\nbuoyancy_n = 1\n[[change]]\nt_s = 5\nbuoyancy_n = 1\n");
+        assert!(
+            e.contains("s.toml:5: change[2].t_s") && e.contains("time order"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn set_reaches_fault_and_change_tables_by_number() {
+        let set = |k: &str, v: &str| (k.to_string(), v.to_string());
+        let file = "[[fault]]\nsensor = \"depth\"\nstart_s = 10\nend_s = 20\nkind = \"nan\"\n";
+        let t = with_overrides(
+            file,
+            Path::new("s.toml"),
+            &[
+                set("fault[1].start_s", "15"),
+                set("fault[2].actuator", "port_elevator"),
+                set("fault[2].start_s", "30"),
+                set("fault[2].kind", "stuck"),
+                set("fault[2].at", "current"),
+                set("change[1].t_s", "40"),
+                set("change[1].perturb", "{ \"damping.linear[4]\" = 0.6 }"),
+            ],
+        )
+        .unwrap();
+        let s = parse(&t).unwrap();
+        assert_eq!(s.faults[0].start_s, 15.0);
+        assert_eq!(s.fin_faults[0].at, StuckAt::Current);
+        assert_eq!(s.changes[0].t_s, 40.0);
+        let e = with_overrides(file, Path::new("s.toml"), &[set("fault[3].kind", "nan")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("fault[3].kind: --set: fault[3]: the file has 1 [[fault]] table(s); give fault[1] to fault[2]"), "{e}");
+        let e = with_overrides(file, Path::new("s.toml"), &[set("fault.kind", "nan")])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("fault is a list of [[fault]] tables; give one by number"),
+            "{e}"
         );
     }
 }

@@ -27,6 +27,7 @@ mod observers;
 pub mod telemetry;
 pub mod world;
 
+use crate::vehicle::actuators::FinFault;
 use crate::vehicle::dynamics::idx;
 use crate::vehicle::sensors::{FixSpec, SensorConfig};
 use crate::vehicle::VehicleParams;
@@ -35,7 +36,7 @@ use observers::{EventLog, Metrics};
 use telemetry::Snapshot;
 use ufss_flight::ccs::{Breach, Ccs, CcsConfig, CcsError};
 use ufss_flight::mission::MissionTable;
-use world::World;
+use world::{VehicleChange, World};
 
 /// Options of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,6 +57,11 @@ pub struct SilOptions {
     /// The acoustic command link (ship position, water, commands sent); none sent by
     /// default.
     pub acoustic: AcousticConfig,
+    /// Jammed-fin faults (scenario `[[fault]] actuator = ...`); none by default.
+    pub fin_faults: Vec<FinFault>,
+    /// Changes of the vehicle in mid-mission (scenario `[[change]]`), in time order; none by
+    /// default.
+    pub changes: Vec<VehicleChange>,
 }
 
 impl Default for SilOptions {
@@ -68,6 +74,8 @@ impl Default for SilOptions {
             sensors: SensorConfig::ufss(),
             current_ne: [0.0, 0.0],
             acoustic: AcousticConfig::default(),
+            fin_faults: Vec::new(),
+            changes: Vec::new(),
         }
     }
 }
@@ -150,6 +158,15 @@ pub enum EventKind {
     /// The ship heard the transponder's status reply (depth and position estimate, and its
     /// error against truth at that time).
     AcousticReply,
+    /// A scenario fault began: a sensor's (`index` its `Sensor::bit`, -1 for the receivers)
+    /// or a jammed fin's (`index` the bit set of the fins, `FIN_NAMES` order); the detail
+    /// says what it is.
+    FaultStarted,
+    /// A scenario fault ended (`index` as for [`EventKind::FaultStarted`]).
+    FaultEnded,
+    /// The vehicle changed in mid-mission (scenario `[[change]]`, `index` its number from 1);
+    /// the detail gives the terms in force, relative to the starting vehicle.
+    VehicleChanged,
 }
 
 impl EventKind {
@@ -171,6 +188,9 @@ impl EventKind {
             EventKind::AcousticReceived => "acoustic_received",
             EventKind::AcousticRejected => "acoustic_rejected",
             EventKind::AcousticReply => "acoustic_reply",
+            EventKind::FaultStarted => "fault_started",
+            EventKind::FaultEnded => "fault_ended",
+            EventKind::VehicleChanged => "vehicle_changed",
         }
     }
 }
@@ -307,6 +327,7 @@ pub fn run_mission_observed(
         let truth = world.truth();
         let (act, tel) = ccs.step(&mut st, &frame);
         let link = world.transmit(t_s, &act);
+        log.world(world.take_events());
         let snap = Snapshot {
             t_s,
             truth: &truth,

@@ -34,6 +34,12 @@ impl EventLog {
         });
     }
 
+    /// The world's own events (scenario faults starting and ending, vehicle changes), as the
+    /// world made them.
+    pub fn world(&mut self, events: Vec<SilEvent>) {
+        self.events.extend(events);
+    }
+
     /// The events of one cycle, in the order they happened: the acoustic word the CCS
     /// handled, the link's doings, screened sensors, a pop-up timeout, an abort and a mode
     /// change, a leg event, a fix.

@@ -80,6 +80,58 @@ impl Saturation {
     }
 }
 
+/// Where a jammed fin stays.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StuckAt {
+    /// At this deflection (rad), from the moment it jams.
+    Angle(f64),
+    /// Where it was when it jammed.
+    Current,
+}
+
+/// A jammed-fin fault: the fins named (in [`super::params::FIN_NAMES`] order) stop following
+/// their commands over `start_s <= t < end_s` (mission time; infinite `end_s`: to the end of
+/// the run) and hold their jam angle; the commands are still given (the CCS does not know).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FinFault {
+    /// Which fins jam, in [`super::params::FIN_NAMES`] order.
+    pub fins: [bool; 4],
+    /// Start (s).
+    pub start_s: f64,
+    /// End (s, exclusive; infinite: never freed).
+    pub end_s: f64,
+    /// Where they stay.
+    pub at: StuckAt,
+    /// Where the fault was given (`file:line: key`), for messages about it.
+    pub origin: String,
+}
+
+impl FinFault {
+    /// The names of its fins, joined by `+`.
+    pub fn fin_names(&self) -> String {
+        super::params::FIN_NAMES
+            .iter()
+            .zip(self.fins)
+            .filter(|(_, on)| *on)
+            .map(|(n, _)| *n)
+            .collect::<Vec<_>>()
+            .join("+")
+    }
+}
+
+/// Holds the jammed fins (`stuck[i]`: the angle fin `i` is jammed at, rad) after an actuator
+/// step: their position is the jam angle whatever was commanded, and no limit of theirs is
+/// reported active.
+pub fn hold_stuck(st: &mut ActuatorState, sat: &mut Saturation, stuck: &[Option<f64>; 4]) {
+    for (i, s) in stuck.iter().enumerate() {
+        if let Some(a) = s {
+            st.fins[i] = *a;
+            sat.fin_position[i] = false;
+            sat.fin_rate[i] = false;
+        }
+    }
+}
+
 /// Shaft power (W) at `rpm` and advance speed `va` (m/s) for the vehicle's propeller in
 /// water of density `rho`: `P = 2 pi n Q`, `Q = rho D^5 KQ(J) n^2`.
 pub fn shaft_power(p: &VehicleParams, rpm: f64, va: f64, rho: f64) -> f64 {

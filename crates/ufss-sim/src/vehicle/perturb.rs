@@ -233,6 +233,21 @@ impl Perturbation {
         Ok(Self { entries })
     }
 
+    /// This perturbation followed by `later`: every term of either, `later`'s value where both
+    /// name it (each value stays relative to the unperturbed vehicle; a mid-mission change
+    /// that names a term again replaces its value, it does not compound).
+    pub fn then(&self, later: &Perturbation) -> Perturbation {
+        let mut entries: Vec<(usize, f64)> = self
+            .entries
+            .iter()
+            .filter(|(i, _)| !later.entries.iter().any(|(j, _)| j == i))
+            .chain(&later.entries)
+            .copied()
+            .collect();
+        entries.sort_by_key(|(i, _)| *i);
+        Perturbation { entries }
+    }
+
     /// Whether nothing is perturbed.
     pub fn is_identity(&self) -> bool {
         self.entries.is_empty()

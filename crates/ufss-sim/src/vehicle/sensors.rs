@@ -107,10 +107,35 @@ pub enum FaultKind {
     /// Wild points: this offset (SI) added to every analog sample before the A/D (then
     /// clipped to the A/D range like any other value). No effect on a receiver.
     Offset(f64),
+    /// A broken converter: every analog sample is non-finite (NaN) yet arrives flagged valid
+    /// (the CCS must screen it by value, not by flag; see [`SensorSuite::reads_valid_nan`]).
+    /// A dropout window over the same time wins (the sample is then flagged missing).
+    Nan,
+    /// A burst of wild points: each analog sample is, with `probability`, moved by `size`
+    /// (SI) of random sign before the A/D, drawn from the channel's seeded generator (so a
+    /// run replays bit for bit; the draws are taken only inside the window).
+    Wild {
+        /// Probability per sample (0..1).
+        probability: f64,
+        /// Size (SI, sign random).
+        size: f64,
+    },
 }
 
-/// A deterministic fault injected over `start_s <= t < end_s` (mission time), on top of the
-/// random dropouts and wild points of the specs.
+impl FaultKind {
+    /// The kind's name in scenario files (`kind = "..."`).
+    pub const fn name(&self) -> &'static str {
+        match self {
+            FaultKind::Dropout => "dropout",
+            FaultKind::Offset(_) => "offset",
+            FaultKind::Nan => "nan",
+            FaultKind::Wild { .. } => "wild",
+        }
+    }
+}
+
+/// A fault injected over `start_s <= t < end_s` (mission time; `end_s` infinite: to the end
+/// of the run), on top of the random dropouts and wild points of the specs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FaultWindow {
     /// The sensor.
@@ -124,7 +149,8 @@ pub struct FaultWindow {
 }
 
 impl FaultWindow {
-    fn active(&self, t: f64) -> bool {
+    /// Whether the window holds at mission time `t` (s).
+    pub fn active(&self, t: f64) -> bool {
         self.start_s <= t && t < self.end_s
     }
 }
@@ -316,7 +342,7 @@ fn sample_analog(
             -a.wild_size
         };
     }
-    let mut dropped = false;
+    let (mut dropped, mut broken) = (false, false);
     for w in faults
         .iter()
         .filter(|w| w.target == FaultTarget::Analog(a.quantity) && w.active(t))
@@ -324,6 +350,12 @@ fn sample_analog(
         match w.kind {
             FaultKind::Offset(o) => v += o,
             FaultKind::Dropout => dropped = true,
+            FaultKind::Nan => broken = true,
+            FaultKind::Wild { probability, size } => {
+                if rng.random::<f64>() < probability {
+                    v += if rng.random::<bool>() { size } else { -size };
+                }
+            }
         }
     }
     if a.quantity.is_bearing() {
@@ -333,7 +365,7 @@ fn sample_analog(
     if a.dropout_prob > 0.0 && rng.random::<f64>() < a.dropout_prob {
         out = f64::NAN;
     }
-    if dropped {
+    if dropped || broken {
         out = f64::NAN;
     }
     out
@@ -385,6 +417,19 @@ impl SensorSuite {
             Sensor::YawRate => x[idx::R],
             Sensor::Battery => s.soc(),
         }
+    }
+
+    /// Whether the samples of the channels measuring `q` at mission time `t` arrive flagged
+    /// valid though non-finite: a [`FaultKind::Nan`] window holds and no dropout window does
+    /// (a random dropout inside the window is then reported as the broken converter's NaN).
+    pub fn reads_valid_nan(&self, q: Sensor, t: f64) -> bool {
+        let on = |k: FaultKind| {
+            self.config
+                .faults
+                .iter()
+                .any(|w| w.target == FaultTarget::Analog(q) && w.kind == k && w.active(t))
+        };
+        on(FaultKind::Nan) && !on(FaultKind::Dropout)
     }
 
     /// Take the samples due at the simulator's time.

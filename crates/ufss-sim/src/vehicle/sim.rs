@@ -1,6 +1,8 @@
 //! Fixed-step simulation of the vehicle with its actuators and battery, and a recorder of
 //! named signals with units.
-use super::actuators::{shaft_power, step_actuators, ActuatorState, Command, Saturation};
+use super::actuators::{
+    hold_stuck, shaft_power, step_actuators, ActuatorState, Command, Saturation,
+};
 use super::dynamics::{idx, Dynamics, Inputs, MassProps, ModelError, State, Wrenches, NX};
 use super::trim::Trim;
 
@@ -82,6 +84,8 @@ pub struct Simulator {
     last_power: f64,
     /// Mass properties at the actuators' ballast and trim (recomputed when they move).
     mass: MassProps,
+    /// Jammed fins: the angle each is held at (rad), `None`: free.
+    stuck: [Option<f64>; 4],
 }
 
 impl Simulator {
@@ -119,7 +123,45 @@ impl Simulator {
             last_saturation: Saturation::default(),
             last_power: 0.0,
             mass,
+            stuck: [None; 4],
         }
+    }
+
+    /// Jams fin `fin` ([`super::params::FIN_NAMES`] order) at `angle` (rad), or frees it
+    /// (`None`): a jammed fin holds the angle whatever is commanded
+    /// ([`super::actuators::hold_stuck`]). Refused for a fin index beyond 3 or an angle that is
+    /// not finite or beyond the fin's deflection limit.
+    pub fn set_stuck(&mut self, fin: usize, angle: Option<f64>) -> Result<(), ModelError> {
+        let Some(f) = self.dynamics.params().fins.get(fin) else {
+            return Err(ModelError(format!("fin {fin}: the fins are numbered 0..3")));
+        };
+        if let Some(a) = angle {
+            if !(a.is_finite() && a.abs() <= f.max_deflection + 1e-12) {
+                return Err(ModelError(format!(
+                    "{}: a jam angle of {} deg is beyond its deflection limit {} deg",
+                    f.name,
+                    a.to_degrees(),
+                    f.max_deflection.to_degrees()
+                )));
+            }
+            self.act.fins[fin] = a;
+        }
+        self.stuck[fin] = angle;
+        Ok(())
+    }
+
+    /// The jammed fins' angles (rad; `None`: free), in [`super::params::FIN_NAMES`] order.
+    pub fn stuck(&self) -> &[Option<f64>; 4] {
+        &self.stuck
+    }
+
+    /// Replaces the model with `dynamics` (the same vehicle with changed parameters, e.g.
+    /// [`super::Perturbation::apply`] then [`Dynamics::new`]) mid-run: the state, actuators,
+    /// battery, clock and jammed fins are kept; the mass properties are recomputed at the
+    /// actuators' ballast and trim.
+    pub fn set_dynamics(&mut self, dynamics: Dynamics) {
+        self.mass = dynamics.mass_props(self.act.ballast_kg, self.act.trim_m);
+        self.dynamics = dynamics;
     }
 
     /// The model.
@@ -218,7 +260,8 @@ impl Simulator {
         let rho = self.dynamics.ocean().water(self.x[idx::DEPTH]).density;
         let va = (1.0 - p.file.propeller.wake_fraction) * self.speed();
         let mut act = self.act;
-        let saturation = step_actuators(p, &mut act, cmd, self.h, va, rho);
+        let mut saturation = step_actuators(p, &mut act, cmd, self.h, va, rho);
+        hold_stuck(&mut act, &mut saturation, &self.stuck);
         let power = shaft_power(p, act.rpm, va, rho);
         let mut battery = self.battery;
         if let Some(bt) = &p.file.battery {
