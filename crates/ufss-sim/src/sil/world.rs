@@ -399,6 +399,11 @@ fn changed_dynamics(
     Ok(out)
 }
 
+/// An angle (rad) in degrees, rounded to 1e-9 deg for messages.
+fn degrees(a: f64) -> f64 {
+    (a.to_degrees() * 1e9).round() / 1e9
+}
+
 /// Refuses a jam angle beyond a jammed fin's deflection limit.
 fn check_fin_faults(vehicle: &VehicleParams, faults: &[FinFault]) -> Result<(), SilError> {
     for f in faults {
@@ -408,9 +413,9 @@ fn check_fin_faults(vehicle: &VehicleParams, faults: &[FinFault]) -> Result<(), 
                 return Err(SilError::Option(format!(
                     "{}: {} deg is beyond the {}'s deflection limit, {} deg on vehicle {}",
                     f.origin,
-                    a.to_degrees(),
+                    degrees(a),
                     fin.name,
-                    fin.max_deflection.to_degrees(),
+                    degrees(fin.max_deflection),
                     vehicle.name()
                 )));
             }
