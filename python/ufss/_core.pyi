@@ -248,7 +248,10 @@ def check_mission(path: str) -> dict[str, Any]:
 def check_scenario(path: str, mission: str | None = None) -> dict[str, Any]:
     """Parse and validate a scenario file, against a mission file when given (a new-depth
     command beyond its maximum depth is refused); its summary (name, description,
-    current_ne_m_s, receiver, faults, acoustic_commands, acoustic_vocabulary,
+    current_ne_m_s, receiver, faults: sensor faults, fault_kinds: each sensor fault's kind
+    ("dropout", "offset", "nan", "wild"), fin_faults: jammed-fin faults, changes: mid-mission
+    vehicle changes, change_terms: each change's terms ("name=value,..."), acoustic_commands,
+    acoustic_vocabulary,
     loss_probability, bit_error_probability, sound_speed_m_s, warnings: "file:line: key:
     message" strings, e.g. an acoustic command after the mission's time limit). Raises
     MissionFileError."""

@@ -66,6 +66,19 @@ fn check_scenario<'py>(
         s.receiver.map(|r| format!("{r:?}").to_lowercase()),
     )?;
     d.set_item("faults", s.faults.len())?;
+    d.set_item(
+        "fault_kinds",
+        s.faults.iter().map(|f| f.kind.name()).collect::<Vec<_>>(),
+    )?;
+    d.set_item("fin_faults", s.fin_faults.len())?;
+    d.set_item("changes", s.changes.len())?;
+    d.set_item(
+        "change_terms",
+        s.changes
+            .iter()
+            .map(|c| c.perturbation.describe())
+            .collect::<Vec<_>>(),
+    )?;
     d.set_item("acoustic_commands", s.acoustic.commands.len())?;
     d.set_item(
         "acoustic_vocabulary",

@@ -66,6 +66,7 @@ fn run_mission<'py>(
     )
     .map_err(|e| MissionFileError::new_err(e.to_string()))?;
     sc.apply(&mut o);
+    ufss_sim::sil::world::check_on_vehicle(&v, &o).map_err(MissionFileError::new_err)?;
     if let Some(f) = fix {
         let r = match f {
             "omega" => Receiver::Omega,

@@ -166,7 +166,11 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {sc['description']}")
         print(f"  current          {cn:.3f} m/s N, {ce:.3f} m/s E")
         print(f"  receiver         {sc['receiver'] or 'not named (omega)'}")
-        print(f"  sensor faults    {sc['faults']:6d}")
+        kinds = ", ".join(sorted(set(sc["fault_kinds"]))) or "none"
+        print(f"  sensor faults    {sc['faults']:6d}  ({kinds})")
+        print(f"  jammed fins      {sc['fin_faults']:6d}  (jam angles checked against the "
+              "vehicle when the run starts)")
+        print(f"  vehicle changes  {sc['changes']:6d}  {'; '.join(sc['change_terms'])}")
         cmds = ", ".join(sc["acoustic_vocabulary"]) or "none"
         print(f"  acoustic         {sc['acoustic_commands']:6d}  commands ({cmds}); "
               f"loss {sc['loss_probability']:.2f}, bit error {sc['bit_error_probability']:.2f}")

@@ -102,11 +102,9 @@ impl World {
         o: &SilOptions,
         substeps: usize,
     ) -> Result<Self, SilError> {
-        let mut ocean = Ocean::default_for(vehicle.file.mass.reference_density_kg_m3);
-        ocean.current_uniform[0] += o.current_ne[0];
-        ocean.current_uniform[1] += o.current_ne[1];
-        let changed = changed_dynamics(vehicle, &ocean, &o.changes)?;
-        check_fin_faults(vehicle, &o.fin_faults)?;
+        let ocean = ocean(vehicle, o);
+        let changed = changed_dynamics(vehicle, &ocean, &o.changes).map_err(SilError::Vehicle)?;
+        check_fin_faults(vehicle, &o.fin_faults).map_err(SilError::Option)?;
         let dynamics = Dynamics::new(vehicle.clone(), ocean).map_err(|e| SilError::Vehicle(e.0))?;
         let origin = table.launch.position;
         let psi0 = table.waypoints.as_slice().first().map_or(0.0, |w| {
@@ -381,18 +379,35 @@ fn agenda(sensors: &[FaultWindow], fins: &[FinFault], changes: &[VehicleChange])
     a
 }
 
+/// The ocean of a run: the vehicle's default with the options' uniform current added.
+fn ocean(vehicle: &VehicleParams, o: &SilOptions) -> Ocean {
+    let mut ocean = Ocean::default_for(vehicle.file.mass.reference_density_kg_m3);
+    ocean.current_uniform[0] += o.current_ne[0];
+    ocean.current_uniform[1] += o.current_ne[1];
+    ocean
+}
+
+/// Checks the options' jammed fins and mid-mission changes against `vehicle` as a run would
+/// when it starts (a jam angle within the fin's limit; every changed vehicle accepted by the
+/// model), so a caller can refuse a scenario before anything is flown or written; the message
+/// starts with the fault's or change's `file:line: key`.
+pub fn check_on_vehicle(vehicle: &VehicleParams, o: &SilOptions) -> Result<(), String> {
+    check_fin_faults(vehicle, &o.fin_faults)?;
+    changed_dynamics(vehicle, &ocean(vehicle, o), &o.changes).map(|_| ())
+}
+
 /// The dynamics in force from each change on: the starting vehicle perturbed by the changes
 /// so far, checked as a perturbed vehicle is ([`Perturbation::apply`], [`Dynamics::new`]).
 fn changed_dynamics(
     vehicle: &VehicleParams,
     ocean: &Ocean,
     changes: &[VehicleChange],
-) -> Result<Vec<Dynamics>, SilError> {
+) -> Result<Vec<Dynamics>, String> {
     let mut all = Perturbation::identity();
     let mut out = Vec::with_capacity(changes.len());
     for c in changes {
         all = all.then(&c.perturbation);
-        let refused = |e: String| SilError::Vehicle(format!("{}: {e}", c.origin));
+        let refused = |e: String| format!("{}: {e}", c.origin);
         let p = all.apply(vehicle).map_err(|e| refused(e.0))?;
         out.push(Dynamics::new(p, ocean.clone()).map_err(|e| refused(e.0))?);
     }
@@ -405,19 +420,19 @@ fn degrees(a: f64) -> f64 {
 }
 
 /// Refuses a jam angle beyond a jammed fin's deflection limit.
-fn check_fin_faults(vehicle: &VehicleParams, faults: &[FinFault]) -> Result<(), SilError> {
+fn check_fin_faults(vehicle: &VehicleParams, faults: &[FinFault]) -> Result<(), String> {
     for f in faults {
         let StuckAt::Angle(a) = f.at else { continue };
         for (fin, _) in vehicle.fins().iter().zip(f.fins).filter(|(_, on)| *on) {
             if !(a.is_finite() && a.abs() <= fin.max_deflection + 1e-12) {
-                return Err(SilError::Option(format!(
+                return Err(format!(
                     "{}: {} deg is beyond the {}'s deflection limit, {} deg on vehicle {}",
                     f.origin,
                     degrees(a),
                     fin.name,
                     degrees(fin.max_deflection),
                     vehicle.name()
-                )));
+                ));
             }
         }
     }
