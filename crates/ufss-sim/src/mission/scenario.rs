@@ -996,12 +996,18 @@ fn changes(c: &mut Checker, origin: &str, docs: &[ChangeDoc]) -> Vec<VehicleChan
                 }
             }
         }
-        if pairs.is_empty() {
+        let given = d.buoyancy_lbf.is_some()
+            || d.buoyancy_n.is_some()
+            || d.perturb.as_ref().is_some_and(|t| !t.get_ref().is_empty());
+        if !given {
             c.at(
                 &d.t_s,
                 &format!("{key}t_s"),
                 "a change needs buoyancy_lbf, buoyancy_n or perturb = { <term> = <scale> }",
             );
+            continue;
+        }
+        if pairs.is_empty() {
             continue;
         }
         match Perturbation::new(&pairs) {
