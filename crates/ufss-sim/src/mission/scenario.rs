@@ -600,7 +600,7 @@ fn fault_target(c: &mut Checker, key: &str, sensor: &S<String>) -> Option<FaultT
 
 /// The offset key of a sensor's faults (it carries the sensor's unit) and its factor to SI;
 /// `None` for the receivers (their faults can only be dropouts).
-fn offset_key(target: FaultTarget) -> Option<(&'static str, f64)> {
+pub(crate) fn offset_key(target: FaultTarget) -> Option<(&'static str, f64)> {
     match target {
         FaultTarget::Analog(s) => Some(match s {
             Sensor::Depth => ("offset_ft", FT),

@@ -323,17 +323,29 @@ fn fin_bits(f: &FinFault) -> i64 {
     (0..4).filter(|k| f.fins[*k]).map(|k| 1i64 << k).sum()
 }
 
-/// A sensor fault in words (SI values with their unit), for events.
+/// A sensor value (SI) in the unit of its scenario keys (`offset_ft`: ft), for events.
+fn in_file_unit(target: FaultTarget, si: f64) -> String {
+    match crate::mission::scenario::offset_key(target) {
+        Some((key, factor)) => {
+            let unit = key.trim_start_matches("offset_").replace('_', "/");
+            format!("{} {unit}", ((si / factor) * 1e9).round() / 1e9)
+        }
+        None => format!("{si}"),
+    }
+}
+
+/// A sensor fault in words (values in the unit of the scenario's keys), for events.
 fn describe_sensor_fault(w: &FaultWindow) -> String {
-    let (what, unit) = match w.target {
-        FaultTarget::Analog(s) => (s.name(), s.unit()),
-        FaultTarget::Fixes => ("fixes", ""),
+    let what = match w.target {
+        FaultTarget::Analog(s) => s.name(),
+        FaultTarget::Fixes => "fixes",
     };
     let kind = match w.kind {
-        FaultKind::Offset(o) => format!("offset {o} {unit}"),
-        FaultKind::Wild { probability, size } => {
-            format!("wild points, probability {probability} per sample, size {size} {unit}")
-        }
+        FaultKind::Offset(o) => format!("offset {}", in_file_unit(w.target, o)),
+        FaultKind::Wild { probability, size } => format!(
+            "wild points, probability {probability} per sample, size {}",
+            in_file_unit(w.target, size)
+        ),
         k => k.name().to_string(),
     };
     let end = if w.end_s.is_finite() {

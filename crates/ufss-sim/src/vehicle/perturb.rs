@@ -311,3 +311,25 @@ impl Perturbation {
         Ok(p)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn then_keeps_earlier_terms_and_replaces_those_named_again() {
+        let a = Perturbation::new(&[("buoyancy", -5.0), ("damping.linear[4]", 0.6)]).unwrap();
+        let b = Perturbation::new(&[("damping.linear[4]", 0.8), ("lift.cd0", 1.2)]).unwrap();
+        let c: Vec<_> = a.then(&b).entries().collect();
+        assert_eq!(
+            c,
+            vec![
+                ("damping.linear[4]", 0.8),
+                ("lift.cd0", 1.2),
+                ("buoyancy", -5.0)
+            ]
+        );
+        assert_eq!(Perturbation::identity().then(&a), a);
+        assert_eq!(a.then(&Perturbation::identity()), a);
+    }
+}
