@@ -233,6 +233,21 @@ impl Perturbation {
         Ok(Self { entries })
     }
 
+    /// This perturbation followed by `later`: every term of either, `later`'s value where both
+    /// name it (each value stays relative to the unperturbed vehicle; a mid-mission change
+    /// that names a term again replaces its value, it does not compound).
+    pub fn then(&self, later: &Perturbation) -> Perturbation {
+        let mut entries: Vec<(usize, f64)> = self
+            .entries
+            .iter()
+            .filter(|(i, _)| !later.entries.iter().any(|(j, _)| j == i))
+            .chain(&later.entries)
+            .copied()
+            .collect();
+        entries.sort_by_key(|(i, _)| *i);
+        Perturbation { entries }
+    }
+
     /// Whether nothing is perturbed.
     pub fn is_identity(&self) -> bool {
         self.entries.is_empty()
@@ -294,5 +309,27 @@ impl Perturbation {
             refused(m.strip_prefix(&prefix).unwrap_or(&m).to_string())
         })?;
         Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn then_keeps_earlier_terms_and_replaces_those_named_again() {
+        let a = Perturbation::new(&[("buoyancy", -5.0), ("damping.linear[4]", 0.6)]).unwrap();
+        let b = Perturbation::new(&[("damping.linear[4]", 0.8), ("lift.cd0", 1.2)]).unwrap();
+        let c: Vec<_> = a.then(&b).entries().collect();
+        assert_eq!(
+            c,
+            vec![
+                ("damping.linear[4]", 0.8),
+                ("lift.cd0", 1.2),
+                ("buoyancy", -5.0)
+            ]
+        );
+        assert_eq!(Perturbation::identity().then(&a), a);
+        assert_eq!(a.then(&Perturbation::identity()), a);
     }
 }
