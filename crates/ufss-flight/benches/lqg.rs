@@ -2,15 +2,15 @@
 //! eq. (1)) with the integral of depth (6 augmented states), 3 measurements, 1 Hz: the ZOH,
 //! the LQ gain, the Kalman gain, the whole design, and the schedule lookup on a 10 x 10 x 10
 //! grid (3-axis multilinear interpolation of K (1 x 6) and L (5 x 3)), and the 1000 designs of
-//! that grid.
+//! that grid (each by [`design`], and by one [`Designer`] as `ufss schedule` does).
 //!
 //! Run: `cargo bench -p ufss-flight --bench lqg`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use ufss_flight::lqg::{
-    augment_integral, bryson, design, kalman, process_covariance, zoh, GainSchedule, Gains, Plant,
-    Spec,
+    augment_integral, bryson, design, kalman, process_covariance, zoh, Designer, GainSchedule,
+    Gains, Plant, Spec,
 };
 use ufss_flight::riccati::{dlqr, Options};
 
@@ -78,6 +78,27 @@ fn benches(c: &mut Criterion) {
                         p.a[0][2] = y;
                         p.b[0][0] = z;
                         sum += design(&p, &s, &opts).unwrap().gains.k[0][5];
+                    }
+                }
+            }
+            sum
+        })
+    });
+    // The same grid as `ufss schedule` designs it: one `Designer` (gains verified without
+    // reporting the spectra, which the certification computes; Phi, Psi and L shared along
+    // the B11 axis, which they do not depend on).
+    group.bench_function("grid_1000_designer", |bn| {
+        bn.iter(|| {
+            let mut designer = Designer::new(s, opts);
+            let mut sum = 0.0;
+            for &x in &a12 {
+                for &y in &a13 {
+                    for &z in &b11 {
+                        let mut p = plant;
+                        p.a[0][1] = x;
+                        p.a[0][2] = y;
+                        p.b[0][0] = z;
+                        sum += designer.gains(&p).unwrap().k[0][5];
                     }
                 }
             }

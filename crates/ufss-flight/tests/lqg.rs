@@ -4,8 +4,8 @@
 
 #![allow(clippy::needless_range_loop)]
 use ufss_flight::lqg::{
-    augment_integral, bryson, design, zoh, Clamp, DesignError, GainSchedule, Gains, Plant,
-    ScheduleError, Spec,
+    augment_integral, bryson, design, zoh, Clamp, DesignError, Designer, GainSchedule, Gains,
+    Plant, ScheduleError, Spec,
 };
 use ufss_flight::riccati::{Options, RiccatiError};
 
@@ -223,6 +223,45 @@ fn design_errors_name_the_reason() {
             found: 7
         })
     ));
+}
+
+/// A `Designer` gives exactly the gains of `design` at every point of a grid over entries of
+/// A and B (its shared Phi, Psi and L are renewed whenever A changes), and the same errors.
+#[test]
+fn the_grid_designer_gives_the_designs_gains() {
+    let s = spec(true);
+    let opts = Options::default();
+    let mut designer = Designer::new(s, opts);
+    let mut n = 0;
+    for a12 in [-12.0, -8.0, -4.0] {
+        for a13 in [-0.8, -0.3, 0.2] {
+            for b11 in [1.5, 2.5, 3.5] {
+                let mut p = plant();
+                p.a[0][1] = a12;
+                p.a[0][2] = a13;
+                p.b[0][0] = b11;
+                let want = design(&p, &s, &opts).unwrap().gains;
+                assert_eq!(designer.gains(&p).unwrap(), want, "{a12} {a13} {b11}");
+                n += 1;
+            }
+        }
+    }
+    assert_eq!(n, 27);
+    // Errors as design's, and the designer recovers on the next good plant.
+    let mut p = plant();
+    p.b = [[0.0]; 5];
+    assert_eq!(
+        designer.gains(&p).unwrap_err(),
+        design(&p, &s, &opts).unwrap_err()
+    );
+    let mut p = plant();
+    p.h[0] = [0.0, 0.0, 0.0, 1.0, 0.0];
+    let e = designer.gains(&p).unwrap_err();
+    assert!(matches!(e, DesignError::Estimator(_)), "{e:?}");
+    assert_eq!(
+        designer.gains(&plant()).unwrap(),
+        design(&plant(), &s, &opts).unwrap().gains
+    );
 }
 
 type Table = GainSchedule<f64, 3, 8, 512, 1, 2, 2, 1>;

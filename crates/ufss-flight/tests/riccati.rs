@@ -4,7 +4,8 @@
 //! residual-only check would accept. Run with `--nocapture` for the accuracy table.
 
 use ufss_flight::riccati::{
-    care, dare, dlqr, lqr, verify_care, verify_dare, Argument, Check, Options, RiccatiError,
+    care, dare, dare_gain, dlqr, lqr, verify_care, verify_dare, Argument, Check, Options,
+    RiccatiError,
 };
 use ufss_flight::Real;
 
@@ -548,4 +549,78 @@ proptest::proptest! {
             proptest::prop_assert!(rel_err(&s.x, &t.x) < 1e-9, "{} {}", continuous, rel_err(&s.x, &t.x));
         }
     }
+}
+
+/// `dare_gain` runs the same checks as `dare` (cheap sufficient tests first, the eigenvalues
+/// when those are inconclusive): on every discrete benchmark case, on the crafted and the
+/// unsolvable problems, and on loops chosen to make each cheap test inconclusive, it returns
+/// what `dare` returns or refuses as `dare` does.
+#[test]
+fn dare_gain_agrees_with_dare() {
+    fn same<const N: usize, const M: usize>(
+        a: &[[f64; N]; N],
+        b: &[[f64; M]; N],
+        q: &[[f64; N]; N],
+        r: &[[f64; M]; M],
+        opts: &Options,
+    ) -> bool {
+        match (dare(a, b, q, r, opts), dare_gain(a, b, q, r, opts)) {
+            (Ok(s), Ok(g)) => s.x == g.x && s.k == g.k,
+            (Err(e), Err(f)) => e == f,
+            _ => false,
+        }
+    }
+    let lax = Options {
+        allow_indefinite_q: true,
+        ..Options::default()
+    };
+    let opts = Options::default();
+    let mut n = 0;
+    for c in cases().iter().filter(|c| !c.continuous) {
+        assert!(same(&c.a, &c.b, &c.q, &[[c.r]], &lax), "{}", c.name);
+        n += 1;
+    }
+    assert!(n >= 10, "{n} discrete cases");
+    // Q = 0 with an unstable A (the doubling meets X = 0: the fallback path), the crafted
+    // rotation, and problems without a stabilizing solution.
+    assert!(same(&[[2.0]], &[[1.0]], &[[0.0]], &[[1.0]], &opts));
+    let t = rot(0.7);
+    let a = mm(&mm(&t, &[[2.0, 0.0], [0.0, 0.5]]), &tr(&t));
+    let eye = [[1.0, 0.0], [0.0, 1.0]];
+    assert!(same(&a, &t, &eye, &eye, &opts));
+    assert!(same(
+        &[[2.0, 0.0], [0.0, 0.5]],
+        &[[0.0], [1.0]],
+        &eye,
+        &[[1.0]],
+        &opts
+    ));
+    assert!(same(
+        &[[1.0, 0.0], [0.0, 0.5]],
+        &[[1.0], [1.0]],
+        &[[0.0, 0.0], [0.0, 1.0]],
+        &[[1.0]],
+        &opts
+    ));
+    // A stable, strongly non-normal loop near the unit circle: its powers still grow at A^256
+    // (the power test is inconclusive, the eigenvalues decide). A = 0.999 I + 1e3 N, B small.
+    let a = [[0.999, 1e3], [0.0, 0.999]];
+    let b = [[1e-6], [1e-6]];
+    assert!(same(&a, &b, &eye, &[[1.0]], &opts));
+    // A singular X (Q of rank one on a decoupled stable A: X >= 0 with a zero eigenvalue, the
+    // shifted Cholesky test then decides; and a case it cannot decide at all, X = 0).
+    assert!(same(
+        &[[0.5, 0.0], [0.0, 0.3]],
+        &[[1.0], [0.0]],
+        &[[1.0, 0.0], [0.0, 0.0]],
+        &[[1.0]],
+        &opts
+    ));
+    assert!(same(
+        &[[0.5, 0.0], [0.0, 0.3]],
+        &[[1.0], [0.0]],
+        &[[0.0, 0.0], [0.0, 0.0]],
+        &[[1.0]],
+        &opts
+    ));
 }

@@ -22,7 +22,9 @@
 
 use super::super::linalg::{phi_psi, LinalgError};
 use crate::riccati::dense::Rect;
-use crate::riccati::{dare, dlqr, eigenvalues, Complex, Options, RiccatiError};
+use crate::riccati::{
+    dare, dare_gain, dlqr, dlqr_gain, eigenvalues, Complex, Options, RiccatiError,
+};
 
 use crate::Real;
 use num_traits::Float;
@@ -226,6 +228,36 @@ pub fn kalman<T: Real, const N: usize, const Z: usize>(
     rv: &[T; Z],
     opts: &Options,
 ) -> Result<(Rect<T, N, Z>, [Complex<T>; N]), DesignError> {
+    let (r, phit, ht) = filter_problem(phi, h, rv)?;
+    let sol = dare(&phit, &ht, qd, &r, opts).map_err(DesignError::Estimator)?;
+    let l = filter_gain(h, &ht, &r, &sol.x)?;
+    // The filter DARE's closed loop is `Phi' - H' K'` with `K' = Phi P H' S^-1 = Phi L`: its
+    // transpose is `Phi (I - L H)`, the estimator error, so its verified eigenvalues are the
+    // estimator's poles.
+    Ok((l, sol.closed_loop))
+}
+
+/// [`kalman`] for the gain alone: the filter DARE by [`crate::riccati::dare_gain`] (the same
+/// checks, the estimator's poles not computed).
+pub fn kalman_gain<T: Real, const N: usize, const Z: usize>(
+    phi: &Rect<T, N, N>,
+    h: &Rect<T, Z, N>,
+    qd: &Rect<T, N, N>,
+    rv: &[T; Z],
+    opts: &Options,
+) -> Result<Rect<T, N, Z>, DesignError> {
+    let (r, phit, ht) = filter_problem(phi, h, rv)?;
+    let sol = dare_gain(&phit, &ht, qd, &r, opts).map_err(DesignError::Estimator)?;
+    filter_gain(h, &ht, &r, &sol.x)
+}
+
+/// The filter DARE's data: `R = diag(rv)`, `Phi'`, `H'`.
+#[allow(clippy::type_complexity)]
+fn filter_problem<T: Real, const N: usize, const Z: usize>(
+    phi: &Rect<T, N, N>,
+    h: &Rect<T, Z, N>,
+    rv: &[T; Z],
+) -> Result<(Rect<T, Z, Z>, Rect<T, N, N>, Rect<T, N, Z>), DesignError> {
     for (index, &v) in rv.iter().enumerate() {
         if !(v.is_finite() && v > T::zero()) {
             return Err(DesignError::Weight {
@@ -238,21 +270,23 @@ pub fn kalman<T: Real, const N: usize, const Z: usize>(
     for i in 0..Z {
         r[i][i] = rv[i];
     }
-    let phit = transpose(phi);
-    let ht = transpose(h);
-    let sol = dare(&phit, &ht, qd, &r, opts).map_err(DesignError::Estimator)?;
-    let p = sol.x;
-    let pht = mul(&p, &ht); // N x Z
+    Ok((r, transpose(phi), transpose(h)))
+}
+
+/// `L = P H' (H P H' + R)^-1`.
+fn filter_gain<T: Real, const N: usize, const Z: usize>(
+    h: &Rect<T, Z, N>,
+    ht: &Rect<T, N, Z>,
+    r: &Rect<T, Z, Z>,
+    p: &Rect<T, N, N>,
+) -> Result<Rect<T, N, Z>, DesignError> {
+    let pht = mul(p, ht); // N x Z
     let mut s = mul(h, &pht); // Z x Z
     for i in 0..Z {
         s[i][i] = s[i][i] + r[i][i];
     }
     let sinv = inverse(&s).ok_or(DesignError::Estimate)?;
-    let l = mul(&pht, &sinv);
-    // The filter DARE's closed loop is `Phi' - H' K'` with `K' = Phi P H' S^-1 = Phi L`: its
-    // transpose is `Phi (I - L H)`, the estimator error, so its verified eigenvalues are the
-    // estimator's poles.
-    Ok((l, sol.closed_loop))
+    Ok(mul(&pht, &sinv))
 }
 
 /// The estimator error dynamics `Phi (I - L H)`.
@@ -318,6 +352,81 @@ pub fn design<T: Real, const N: usize, const NA: usize, const M: usize, const Z:
         regulator_poles: reg.closed_loop,
         estimator_poles,
     })
+}
+
+/// The designs of a gain grid: one [`Spec`], many plants. Each call gives the gains that
+/// [`design`] gives at that plant, verified by the same checks ([`crate::riccati::dlqr_gain`],
+/// [`kalman_gain`]: the closed loops' spectra are not reported; the schedule's certification
+/// computes them at every grid point anyway). Consecutive plants with the same `A` and `H`
+/// (a grid's axes over entries of `B`) share the discretization `Phi`, `Psi` and the Kalman
+/// gain, which do not depend on `B`: only `Gamma = Psi B` and the regulator are redone.
+#[derive(Clone, Debug)]
+pub struct Designer<T, const N: usize, const NA: usize, const M: usize, const Z: usize> {
+    spec: Spec<T, N, NA, M, Z>,
+    opts: Options,
+    last: Option<Estimation<T, N, Z>>,
+}
+
+/// What depends on `A` and `H` alone.
+#[derive(Clone, Copy, Debug)]
+struct Estimation<T, const N: usize, const Z: usize> {
+    a: Rect<T, N, N>,
+    h: Rect<T, Z, N>,
+    phi: Rect<T, N, N>,
+    psi: Rect<T, N, N>,
+    /// The Kalman gain, once designed.
+    l: Option<Rect<T, N, Z>>,
+}
+
+impl<T: Real, const N: usize, const NA: usize, const M: usize, const Z: usize>
+    Designer<T, N, NA, M, Z>
+{
+    /// A designer for `spec` with the solvers' `opts`.
+    pub fn new(spec: Spec<T, N, NA, M, Z>, opts: Options) -> Self {
+        Self {
+            spec,
+            opts,
+            last: None,
+        }
+    }
+
+    /// The gains at `plant` (see [`Designer`]); the errors are those of [`design`], in its
+    /// order (discretization, regulator, estimator).
+    pub fn gains(
+        &mut self,
+        plant: &Plant<T, N, M, Z>,
+    ) -> Result<Gains<T, M, NA, N, Z>, DesignError> {
+        let s = self.spec;
+        let mut est = match self.last {
+            Some(e) if e.a == plant.a && e.h == plant.h => e,
+            _ => {
+                self.last = None;
+                let (phi, _, psi) = zoh(&plant.a, &plant.b, s.period)?;
+                Estimation {
+                    a: plant.a,
+                    h: plant.h,
+                    phi,
+                    psi,
+                    l: None,
+                }
+            }
+        };
+        let gamma = mul(&est.psi, &plant.b);
+        let (phi_a, gamma_a) =
+            augment_integral::<T, N, NA, M>(&est.phi, &gamma, s.integral, s.period)?;
+        let reg =
+            dlqr_gain(&phi_a, &gamma_a, &s.q, &s.r, &self.opts).map_err(DesignError::Regulator)?;
+        let l = match est.l {
+            Some(l) => l,
+            None => {
+                let qd = process_covariance(&est.psi, &s.process_var)?;
+                kalman_gain(&est.phi, &plant.h, &qd, &s.measurement_var, &self.opts)?
+            }
+        };
+        est.l = Some(l);
+        self.last = Some(est);
+        Ok(Gains { k: reg.k, l })
+    }
 }
 
 /// `Psi diag(var) Psi'`, symmetrized (the discrete covariance of piecewise-constant noise

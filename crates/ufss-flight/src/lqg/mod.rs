@@ -18,7 +18,7 @@ pub mod design;
 pub mod schedule;
 
 pub use design::{
-    augment_integral, bryson, design, estimator_error, kalman, process_covariance, regulator_loop,
-    spectral_radius, zoh, Design, DesignError, Gains, Plant, Spec,
+    augment_integral, bryson, design, estimator_error, kalman, kalman_gain, process_covariance,
+    regulator_loop, spectral_radius, zoh, Design, DesignError, Designer, Gains, Plant, Spec,
 };
 pub use schedule::{AxisName, Clamp, GainSchedule, GridRef, LookupFlags, ScheduleError, MAX_AXES};

@@ -21,8 +21,8 @@ use super::dense::{
     axpy, finite, fro, mul, mul_nt, right_solve_lt, sum_abs, symmetrize, zeros, Lu, Rect,
 };
 use super::diagnose::diagnose;
-use super::verify::{discrete_parts, finish, validate, Kind};
-use super::{Options, RiccatiError, Solution};
+use super::verify::{check, discrete_parts, validate, Checked, Kind, Report};
+use super::{Gain, Options, RiccatiError, Solution};
 use crate::Real;
 use num_traits::Float;
 
@@ -41,12 +41,55 @@ pub fn dare<T: Real, const N: usize, const M: usize>(
     r: &Rect<T, M, M>,
     opts: &Options,
 ) -> Result<Solution<T, N, M>, RiccatiError> {
+    let c = solve(a, b, q, r, opts, Report::Full)?;
+    let closed_loop = c.ev.ok_or(RiccatiError::VerificationFailed {
+        which: super::Check::ClosedLoop,
+        value: f64::NAN,
+        tolerance: 0.0,
+    })?;
+    Ok(Solution {
+        x: c.x,
+        k: c.k,
+        closed_loop,
+        verification: c.v,
+    })
+}
+
+/// [`dare`] for the gain alone: the same solver, the same checks with the same tolerances
+/// (relative residual, symmetry, X >= 0, spectral radius of `A - BK` at most `1 - margin`),
+/// each first tried by a cheap sufficient test and settled by the eigenvalues only when that
+/// test is inconclusive (see [`super::Gain`]); the eigenvalues are not reported.
+pub fn dare_gain<T: Real, const N: usize, const M: usize>(
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    r: &Rect<T, M, M>,
+    opts: &Options,
+) -> Result<Gain<T, N, M>, RiccatiError> {
+    let c = solve(a, b, q, r, opts, Report::Gain)?;
+    Ok(Gain {
+        x: c.x,
+        k: c.k,
+        relative_residual: c.v.relative_residual,
+        iterations: c.v.iterations,
+        refinement_steps: c.v.refinement_steps,
+    })
+}
+
+fn solve<T: Real, const N: usize, const M: usize>(
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    r: &Rect<T, M, M>,
+    opts: &Options,
+    report: Report,
+) -> Result<Checked<T, N, M>, RiccatiError> {
     let w = validate(a, b, q, r, opts)?;
     // G = B R^-1 B' = Z Z', Z = B L^-T: symmetric and >= 0 by construction.
     let z = right_solve_lt(b, &w.r_chol);
     let g = mul_nt(&z, &z);
     let outcome = sda(a, &g, q, opts.max_iterations)
-        .and_then(|(x, its)| settle(a, b, q, r, &w, x, its, opts));
+        .and_then(|(x, its)| settle(a, b, q, r, &w, x, its, opts, report));
     match outcome {
         Err(RiccatiError::VerificationFailed { .. }) if w.q_psd => {
             // With Q >= 0 the doubling meets a non-stabilizing solution when Q does not see an
@@ -62,7 +105,7 @@ pub fn dare<T: Real, const N: usize, const M: usize>(
                 .and_then(|(x0, its)| {
                     let x = newton_hewer(a, b, q, r, x0, opts.max_iterations)
                         .ok_or(RiccatiError::NotConverged { iterations: its })?;
-                    settle(a, b, q, r, &w, x, its, opts)
+                    settle(a, b, q, r, &w, x, its, opts, report)
                 })
                 .map_err(|e| explain(Kind::Discrete, a, b, q, e))
         }
@@ -308,15 +351,17 @@ fn settle<T: Real, const N: usize, const M: usize>(
     x: Rect<T, N, N>,
     its: u32,
     opts: &Options,
-) -> Result<Solution<T, N, M>, RiccatiError> {
+    report: Report,
+) -> Result<Checked<T, N, M>, RiccatiError> {
     let (x, kept) = refine(a, b, q, r, x, opts.refine_steps);
-    match finish(Kind::Discrete, a, b, q, r, &x, w, opts, (its, kept)) {
+    let d = Kind::Discrete;
+    match check(d, a, b, q, r, &x, w, opts, (its, kept), report) {
         Err(RiccatiError::VerificationFailed {
             which: super::Check::Residual,
             ..
         }) => {
             let (x, more) = refine(a, b, q, r, x, super::AUTO_REFINE_STEPS);
-            finish(Kind::Discrete, a, b, q, r, &x, w, opts, (its, kept + more))
+            check(d, a, b, q, r, &x, w, opts, (its, kept + more), report)
         }
         other => other,
     }

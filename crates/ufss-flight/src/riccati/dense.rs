@@ -103,35 +103,51 @@ pub(crate) fn symmetrize<T: Real, const N: usize>(a: &mut Rect<T, N, N>) {
     }
 }
 
-/// Frobenius norm, in f64 (scaled, so no overflow for any finite f32 input).
+/// Frobenius norm, in f64 (scaled when needed, so no overflow or underflow for any finite
+/// input).
 pub(crate) fn fro<T: Real, const R: usize, const C: usize>(a: &Rect<T, R, C>) -> f64 {
-    let big = a
-        .iter()
-        .flatten()
-        .fold(0.0f64, |m, v| m.max(v.wide().abs()));
+    // One plain pass first: a sum of squares in [1e-200, 1e200] neither overflowed nor lost
+    // its largest term to underflow (that term is at least 1e-200 / (R C)), so its root is the
+    // norm to round-off. Otherwise (and for NaN or an infinity) the scaled passes decide.
+    let mut s = 0.0f64;
+    for row in a {
+        for v in row {
+            let x = v.wide();
+            s += x * x;
+        }
+    }
+    if (1e-200..=1e200).contains(&s) {
+        return Float::sqrt(s);
+    }
+    let mut big = 0.0f64;
+    for row in a {
+        for v in row {
+            big = big.max(v.wide().abs());
+        }
+    }
     if big == 0.0 || !big.is_finite() {
         return big;
     }
-    if (1e-100..=1e100).contains(&big) {
-        // No overflow or underflow possible: the plain sum of squares.
-        let s: f64 = a.iter().flatten().map(|v| v.wide() * v.wide()).sum();
-        return Float::sqrt(s);
-    }
-    let s: f64 = a
-        .iter()
-        .flatten()
-        .map(|v| {
+    let mut s = 0.0f64;
+    for row in a {
+        for v in row {
             let x = v.wide() / big;
-            x * x
-        })
-        .sum();
+            s += x * x;
+        }
+    }
     big * Float::sqrt(s)
 }
 
 /// The sum of the absolute values of the entries (an upper bound of the Frobenius norm; NaN
 /// or infinite exactly when an entry is): the iterations' cheap norm.
 pub(crate) fn sum_abs<T: Real, const R: usize, const C: usize>(a: &Rect<T, R, C>) -> T {
-    a.iter().flatten().fold(T::zero(), |s, v| s + v.abs())
+    let mut s = T::zero();
+    for row in a {
+        for &v in row {
+            s = s + v.abs();
+        }
+    }
+    s
 }
 
 /// Whether every entry is finite.

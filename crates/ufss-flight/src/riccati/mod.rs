@@ -33,9 +33,9 @@ mod lq;
 mod verify;
 
 pub use care::care;
-pub use dare::dare;
+pub use dare::{dare, dare_gain};
 pub use eig::{eigenvalues, Complex};
-pub use lq::{dlqr, lqr};
+pub use lq::{dlqr, dlqr_gain, lqr};
 pub use verify::{verify_care, verify_dare};
 
 use crate::Real;
@@ -309,4 +309,29 @@ pub struct Solution<T, const N: usize, const M: usize> {
     pub closed_loop: [Complex<T>; N],
     /// The checks it passed.
     pub verification: Verification,
+}
+
+/// A verified stabilizing solution without the spectra ([`dare_gain`], [`dlqr_gain`]): it
+/// passed every check [`Solution`] passes, with the same tolerances, but the checks that
+/// need eigenvalues were first tried by cheap sufficient tests, and the eigenvalues were
+/// computed (and the check settled by them) only where those were inconclusive:
+///
+/// - X >= 0 (`lambda_min >= -tol lambda_max`): the Cholesky factorization of
+///   `X + tol max|x_ii| I` exists only if `lambda_min > -tol max|x_ii| >= -tol lambda_max`;
+/// - `rho(A - BK) <= 1 - margin`: `rho(A_c) <= ||A_c^m||_F^(1/m)` for m = 1, 2, 4, ..., 256.
+///
+/// For a grid of designs whose closed loops are certified afterwards (`ufss schedule`), this
+/// halves the cost of each design without weakening any check.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gain<T, const N: usize, const M: usize> {
+    /// The stabilizing solution X (symmetric).
+    pub x: Rect<T, N, N>,
+    /// The gain K (M x N), u = -K x.
+    pub k: Rect<T, M, N>,
+    /// ||Res(X)||_F over the sum of the Frobenius norms of the equation's terms.
+    pub relative_residual: f64,
+    /// Doubling iterations used.
+    pub iterations: u32,
+    /// Newton refinement steps kept.
+    pub refinement_steps: u32,
 }

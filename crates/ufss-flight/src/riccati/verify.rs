@@ -3,9 +3,10 @@
 //! the eigenvalues of A - B K (Hessenberg QR, [`super::eigenvalues`]).
 
 use super::dense::{asymmetry, axpy, cholesky, finite, fro, mul, mul_tn, symmetrize, Lu, Rect};
-use super::eig::{eigenvalues, max_real_part, spectral_radius};
+use super::eig::{eigenvalues, max_real_part, spectral_radius, Complex};
 use super::{Argument, Check, Options, RiccatiError, Solution, Verification};
 use crate::Real;
+use num_traits::Float;
 
 /// What validation learned about the weights.
 pub(crate) struct Weights<T, const M: usize> {
@@ -51,6 +52,13 @@ pub(crate) fn validate<T: Real, const N: usize, const M: usize>(
             q_psd: true,
         });
     }
+    // A semidefinite Q (unweighted states) is mostly settled by a shifted factorization.
+    if semidefinite_within(q, sym_tol) {
+        return Ok(Weights {
+            r_chol,
+            q_psd: true,
+        });
+    }
     let (qmin, qmax) = symmetric_extremes(q).ok_or(RiccatiError::NonFinite {
         argument: Argument::Q,
     })?;
@@ -88,6 +96,27 @@ pub(crate) enum Kind {
     Continuous,
 }
 
+/// How much a verification reports beyond passing its checks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Report {
+    /// Everything: the closed-loop eigenvalues and the extreme eigenvalues of X.
+    Full,
+    /// The gain only: the same checks with the same tolerances, each first tried by a cheap
+    /// sufficient test (a shifted Cholesky factorization for X >= 0, a norm of a power of the
+    /// closed loop for its spectral radius) and settled by the eigenvalues only when that
+    /// test is inconclusive; the eigenvalues are then not reported.
+    Gain,
+}
+
+/// A candidate that passed: X, K, the closed-loop eigenvalues (when computed) and the values
+/// (with `min_eigenvalue`, `max_eigenvalue` and `closed_loop` NaN when not computed).
+pub(crate) struct Checked<T, const N: usize, const M: usize> {
+    pub(crate) x: Rect<T, N, N>,
+    pub(crate) k: Rect<T, M, N>,
+    pub(crate) ev: Option<[Complex<T>; N]>,
+    pub(crate) v: Verification,
+}
+
 /// The gain, closed loop, residual and verification of a candidate X (symmetrized first);
 /// `Err` when a check fails. `iterations` and `refinement_steps` are recorded as given.
 #[allow(clippy::too_many_arguments)] // the four matrices of the equation, X, and the context
@@ -102,6 +131,30 @@ pub(crate) fn finish<T: Real, const N: usize, const M: usize>(
     opts: &Options,
     counts: (u32, u32),
 ) -> Result<Solution<T, N, M>, RiccatiError> {
+    let c = check(kind, a, b, q, r, x, w, opts, counts, Report::Full)?;
+    let closed_loop = c.ev.ok_or(fail(Check::ClosedLoop, f64::NAN, 0.0))?;
+    Ok(Solution {
+        x: c.x,
+        k: c.k,
+        closed_loop,
+        verification: c.v,
+    })
+}
+
+/// [`finish`] with the report asked for.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn check<T: Real, const N: usize, const M: usize>(
+    kind: Kind,
+    a: &Rect<T, N, N>,
+    b: &Rect<T, N, M>,
+    q: &Rect<T, N, N>,
+    r: &Rect<T, M, M>,
+    x: &Rect<T, N, N>,
+    w: &Weights<T, M>,
+    opts: &Options,
+    counts: (u32, u32),
+    report: Report,
+) -> Result<Checked<T, N, M>, RiccatiError> {
     if !finite(x) {
         return Err(RiccatiError::NonFinite {
             argument: Argument::X,
@@ -118,17 +171,30 @@ pub(crate) fn finish<T: Real, const N: usize, const M: usize>(
     let Some((k, ac, rel)) = parts else {
         return Err(fail(Check::Residual, f64::INFINITY, tol));
     };
-    let ev = eigenvalues(&ac).ok_or(fail(Check::ClosedLoop, f64::NAN, 0.0))?;
-    let (xmin, xmax) =
-        symmetric_extremes(&xs).ok_or(fail(Check::PositiveSemidefinite, f64::NAN, 0.0))?;
+    // A discrete loop in the gain-only report is first tried by the power test; the
+    // continuous check and an inconclusive power test take the eigenvalues.
     let margin = opts.margin::<T>();
-    let (closed, cl_ok, cl_tol) = match kind {
-        Kind::Discrete => {
-            let rho = spectral_radius(&ev);
+    let powers_pass =
+        report == Report::Gain && kind == Kind::Discrete && stable_by_powers(&ac, 1.0 - margin);
+    let ev = if powers_pass {
+        None
+    } else {
+        Some(eigenvalues(&ac).ok_or(fail(Check::ClosedLoop, f64::NAN, 0.0))?)
+    };
+    let psd_pass = report == Report::Gain && semidefinite_within(&xs, tol);
+    let (xmin, xmax) = if psd_pass {
+        (f64::NAN, f64::NAN)
+    } else {
+        symmetric_extremes(&xs).ok_or(fail(Check::PositiveSemidefinite, f64::NAN, 0.0))?
+    };
+    let (closed, cl_ok, cl_tol) = match (kind, &ev) {
+        (_, None) => (f64::NAN, true, 1.0 - margin),
+        (Kind::Discrete, Some(ev)) => {
+            let rho = spectral_radius(ev);
             (rho, rho <= 1.0 - margin, 1.0 - margin)
         }
-        Kind::Continuous => {
-            let re = max_real_part(&ev);
+        (Kind::Continuous, Some(ev)) => {
+            let re = max_real_part(ev);
             let scale = fro(a) + fro(&mul(b, &k));
             let lim = -margin * scale.max(f64::MIN_POSITIVE);
             (re, re <= lim, lim)
@@ -149,19 +215,67 @@ pub(crate) fn finish<T: Real, const N: usize, const M: usize>(
     if asym.is_nan() || asym > tol {
         return Err(fail(Check::Symmetry, asym, tol));
     }
-    let rel_min = if xmax > 0.0 { xmin / xmax } else { 0.0 };
-    if w.q_psd && (rel_min.is_nan() || rel_min < -tol) {
-        return Err(fail(Check::PositiveSemidefinite, rel_min, -tol));
+    if w.q_psd && !psd_pass {
+        let rel_min = if xmax > 0.0 { xmin / xmax } else { 0.0 };
+        if rel_min.is_nan() || rel_min < -tol {
+            return Err(fail(Check::PositiveSemidefinite, rel_min, -tol));
+        }
     }
     if !cl_ok {
         return Err(fail(Check::ClosedLoop, closed, cl_tol));
     }
-    Ok(Solution {
-        x: xs,
-        k,
-        closed_loop: ev,
-        verification: v,
-    })
+    Ok(Checked { x: xs, k, ev, v })
+}
+
+/// A sufficient test of `lambda_min(X) >= -tol lambda_max(X)` (the X >= 0 check): the
+/// Cholesky factorization of `X + tol d I`, `d = max |x_ii| <= lambda_max`, exists only if
+/// `lambda_min > -tol d >= -tol lambda_max`. `false` means "not shown", not "fails".
+pub(crate) fn semidefinite_within<T: Real, const N: usize>(x: &Rect<T, N, N>, tol: f64) -> bool {
+    let d = x
+        .iter()
+        .enumerate()
+        .fold(0.0f64, |m, (i, row)| m.max(row[i].wide().abs()));
+    if !(d > 0.0 && d.is_finite()) {
+        return false;
+    }
+    let mut s = *x;
+    let shift = T::lit(tol * d);
+    for (i, row) in s.iter_mut().enumerate() {
+        row[i] = row[i] + shift;
+    }
+    cholesky(&s).is_some()
+}
+
+/// Squarings tried by [`stable_by_powers`] (powers up to `A^256`: the closed loop of the
+/// depth regulator, spectral radius 0.94, is non-normal enough that its powers grow to 23
+/// before they decay, and only `A^128` shows it).
+const POWER_SQUARINGS: u32 = 8;
+
+/// A sufficient test of `rho(A) <= bound`: `rho(A)^m = rho(A^m) <= ||A^m||_F` for every m,
+/// so `||A^m||_F^(1/m) <= bound` for one of m = 1, 2, 4, ..., 256 (repeated squaring, Golub &
+/// Van Loan 2013, section 7.3.1: the power of a stable matrix decays like `rho^m` once its
+/// non-normal transient is over) proves it. `false` means "not shown", not "fails".
+pub(crate) fn stable_by_powers<T: Real, const N: usize>(a: &Rect<T, N, N>, bound: f64) -> bool {
+    if !(bound > 0.0) {
+        return false;
+    }
+    let mut p = *a;
+    let mut m = 1.0f64;
+    for s in 0..=POWER_SQUARINGS {
+        let n = fro(&p);
+        if !n.is_finite() {
+            return false;
+        }
+        // ||A^m||^(1/m) <= bound  <=>  ln ||A^m|| <= m ln bound.
+        if n == 0.0 || Float::ln(n) <= m * Float::ln(bound) {
+            return true;
+        }
+        if s < POWER_SQUARINGS {
+            p = mul(&p, &p);
+            m *= 2.0;
+        }
+    }
+    false
 }
 
 /// Discrete: K = (R + B'XB)^-1 B'XA, A - BK and the relative residual of

@@ -2,7 +2,8 @@
 //! model parameters (the model file's matrices with the axis entries substituted), the
 //! certification of the interpolated gains, and the versioned schedule file ([`format`]).
 //!
-//! The designs are the flight code's ([`ufss_flight::lqg::design`]) and the certification reads
+//! The designs are the flight code's ([`ufss_flight::lqg::Designer`], the gains of
+//! [`ufss_flight::lqg::design`]) and the certification reads
 //! the gains through the flight lookup ([`ufss_flight::lqg::GridRef`]), so what is certified is
 //! what the vehicle would compute. Sizes: plant states 1 to [`MAX_STATES`] (one more with the
 //! integral slot), one input, outputs 1 to [`MAX_OUTPUTS`] (padded to [`MAX_OUTPUTS`] with
@@ -316,14 +317,18 @@ fn compute_n<const N: usize, const NA: usize>(
     let z = model.nz();
     let mut k = Vec::with_capacity(points * NA);
     let mut l = Vec::with_capacity(points * N * z);
-    let opts = Options::default();
+    // One designer for the grid: the same gains as `lqg::design` at each point, verified by the
+    // same checks without reporting the spectra (`certify` computes them at every point and
+    // cell), with Phi, Psi and L shared between consecutive points that differ only in
+    // entries of B.
+    let mut designer = lqg::Designer::new(s.spec, Options::default());
     let mut values = vec![0.0; counts.len()];
     for p in 0..points {
         for (a, &i) in unravel(p, &counts).iter().enumerate() {
             values[a] = r.axes[a].2[i];
         }
         let plant = substitute(&s.plant, &s.entries, &values);
-        let d = lqg::design(&plant, &s.spec, &opts).map_err(|e| {
+        let gains = designer.gains(&plant).map_err(|e| {
             file_error(
                 controller.file(),
                 "schedule.axis",
@@ -335,8 +340,8 @@ fn compute_n<const N: usize, const NA: usize>(
                 ),
             )
         })?;
-        k.extend_from_slice(&d.gains.k[0]);
-        for row in &d.gains.l {
+        k.extend_from_slice(&gains.k[0]);
+        for row in &gains.l {
             l.extend_from_slice(&row[..z]);
         }
     }
