@@ -418,3 +418,41 @@ fn tables_refuse_bad_grids_and_leave_the_old_contents() {
         }
     );
 }
+
+/// `empty` and the in-place `load_with`: a good source fills the table as `load` does; a bad
+/// grid leaves it unchanged, a bad or missing point leaves it empty.
+#[test]
+fn empty_tables_and_the_in_place_loader() {
+    let mut t = Box::new(Table::empty());
+    assert!(t.is_empty() && t.axes() == 0);
+    let (levels, gains) = grid();
+    let lv: Vec<&[f64]> = levels.iter().map(|v| v.as_slice()).collect();
+    t.load_with(&["a", "b", "c"], &lv, |i| gains.get(i).copied())
+        .unwrap();
+    assert_eq!(
+        *t,
+        Table::from_parts(&["a", "b", "c"], &lv, &gains).unwrap()
+    );
+    assert!(!t.is_empty());
+    let e = t.load_with(&["a", "b"], &lv, |i| gains.get(i).copied());
+    assert!(matches!(e, Err(ScheduleError::Axes { .. })), "{e:?}");
+    assert_eq!(t.points(), gains.len());
+    let e = t.load_with(&["a", "b", "c"], &lv, |i| {
+        gains.get(i.min(3)).copied().filter(|_| i < 5)
+    });
+    assert_eq!(
+        e,
+        Err(ScheduleError::GainCount {
+            expected: gains.len(),
+            found: 5
+        })
+    );
+    assert!(t.is_empty() && t.axes() == 0);
+    let mut bad = gains[2];
+    bad.l[0][0] = f64::NAN;
+    let e = t.load_with(&["a", "b", "c"], &lv, |i| {
+        Some(if i == 2 { bad } else { gains[i] })
+    });
+    assert_eq!(e, Err(ScheduleError::NonFiniteGain { point: 2 }));
+    assert!(t.is_empty());
+}

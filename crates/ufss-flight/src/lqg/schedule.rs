@@ -178,6 +178,30 @@ impl<
         const Z: usize,
     > GainSchedule<T, AX, P, CAP, M, NA, N, Z>
 {
+    /// An empty table (no axes, no points), e.g. the initial contents of a table that lives in
+    /// a boxed or static home and is filled by [`Self::load`] or [`Self::load_with`]. Its
+    /// [`Self::lookup`] gives zero gains: check [`Self::is_empty`] before flying it.
+    pub fn empty() -> Self {
+        let zero = Gains {
+            k: [[T::zero(); NA]; M],
+            l: [[T::zero(); Z]; N],
+        };
+        Self {
+            axes: 0,
+            names: [[0; 8]; AX],
+            levels: [[T::zero(); P]; AX],
+            counts: [0; AX],
+            points: 0,
+            gains: [zero; CAP],
+        }
+    }
+
+    /// Whether the table holds no grid points (as made by [`Self::empty`], or left by a failed
+    /// [`Self::load_with`]).
+    pub fn is_empty(&self) -> bool {
+        self.points == 0
+    }
+
     /// A validated table: axis `a` is called `names[a]` and has the strictly increasing
     /// `levels[a]`; `gains` lists the grid points row-major (the last axis fastest).
     pub fn from_parts(
@@ -185,18 +209,7 @@ impl<
         levels: &[&[T]],
         gains: &[Gains<T, M, NA, N, Z>],
     ) -> Result<Self, ScheduleError> {
-        let zero = Gains {
-            k: [[T::zero(); NA]; M],
-            l: [[T::zero(); Z]; N],
-        };
-        let mut s = Self {
-            axes: 0,
-            names: [[0; 8]; AX],
-            levels: [[T::zero(); P]; AX],
-            counts: [0; AX],
-            points: 0,
-            gains: [zero; CAP],
-        };
+        let mut s = Self::empty();
         s.load(names, levels, gains)?;
         Ok(s)
     }
@@ -209,6 +222,52 @@ impl<
         levels: &[&[T]],
         gains: &[Gains<T, M, NA, N, Z>],
     ) -> Result<(), ScheduleError> {
+        let points = self.check_grid(names, levels)?;
+        if gains.len() != points {
+            return Err(ScheduleError::GainCount {
+                expected: points,
+                found: gains.len(),
+            });
+        }
+        if let Some(point) = gains.iter().position(|g| !finite(g)) {
+            return Err(ScheduleError::NonFiniteGain { point });
+        }
+        self.set_axes(names, levels, points);
+        self.gains[..points].copy_from_slice(gains);
+        Ok(())
+    }
+
+    /// Fills the table in place, point by point (row-major), from `gain(i)` (e.g. a decoder
+    /// reading a file straight into a table too large for a second copy). The grid is checked
+    /// first (an error there leaves the table unchanged); a point that is missing (`None`) or
+    /// not finite then leaves the table empty ([`Self::is_empty`]), since its old contents
+    /// are partly overwritten by then.
+    pub fn load_with(
+        &mut self,
+        names: &[&str],
+        levels: &[&[T]],
+        mut gain: impl FnMut(usize) -> Option<Gains<T, M, NA, N, Z>>,
+    ) -> Result<(), ScheduleError> {
+        let points = self.check_grid(names, levels)?;
+        self.points = 0;
+        self.axes = 0;
+        for i in 0..points {
+            match gain(i) {
+                Some(g) if finite(&g) => self.gains[i] = g,
+                Some(_) => return Err(ScheduleError::NonFiniteGain { point: i }),
+                None => {
+                    return Err(ScheduleError::GainCount {
+                        expected: points,
+                        found: i,
+                    })
+                }
+            }
+        }
+        self.set_axes(names, levels, points);
+        Ok(())
+    }
+
+    fn check_grid(&self, names: &[&str], levels: &[&[T]]) -> Result<usize, ScheduleError> {
         let points = validate::<T, AX, P>(names, levels)?;
         if points > CAP {
             return Err(ScheduleError::Capacity {
@@ -216,20 +275,10 @@ impl<
                 capacity: CAP,
             });
         }
-        if gains.len() != points {
-            return Err(ScheduleError::GainCount {
-                expected: points,
-                found: gains.len(),
-            });
-        }
-        if let Some(point) = gains.iter().position(|g| {
-            !g.k.iter()
-                .flatten()
-                .chain(g.l.iter().flatten())
-                .all(|v| v.is_finite())
-        }) {
-            return Err(ScheduleError::NonFiniteGain { point });
-        }
+        Ok(points)
+    }
+
+    fn set_axes(&mut self, names: &[&str], levels: &[&[T]], points: usize) {
         self.axes = names.len();
         for (a, (name, lv)) in names.iter().zip(levels).enumerate() {
             self.names[a] = [0; 8];
@@ -238,8 +287,6 @@ impl<
             self.counts[a] = lv.len();
         }
         self.points = points;
-        self.gains[..points].copy_from_slice(gains);
-        Ok(())
     }
 
     /// Number of axes.
@@ -335,6 +382,15 @@ impl<'a, T: Real, const M: usize, const NA: usize, const N: usize, const Z: usiz
 /// Multilinear interpolation on validated levels (each at least 2, strictly increasing) and
 /// gains (row-major, the last axis fastest); a missing gain set reads as zero (cannot happen
 /// after validation; no panic either way).
+fn finite<T: Real, const M: usize, const NA: usize, const N: usize, const Z: usize>(
+    g: &Gains<T, M, NA, N, Z>,
+) -> bool {
+    g.k.iter()
+        .flatten()
+        .chain(g.l.iter().flatten())
+        .all(|v| v.is_finite())
+}
+
 fn interpolate<
     T: Real,
     const AX: usize,
