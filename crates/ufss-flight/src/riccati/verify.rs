@@ -256,7 +256,7 @@ const POWER_SQUARINGS: u32 = 8;
 /// Van Loan 2013, section 7.3.1: the power of a stable matrix decays like `rho^m` once its
 /// non-normal transient is over) proves it. `false` means "not shown", not "fails".
 pub(crate) fn stable_by_powers<T: Real, const N: usize>(a: &Rect<T, N, N>, bound: f64) -> bool {
-    if !(bound > 0.0) {
+    if bound.is_nan() || bound <= 0.0 {
         return false;
     }
     let mut p = *a;
