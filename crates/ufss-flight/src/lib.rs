@@ -21,6 +21,8 @@
 //! - [`guidance`]: waypoint (steer-to, LOS, integral LOS) and time-scheduled guidance,
 //!   pop-ups for fixes, open-loop speed/trim/ballast commands.
 //! - [`mission`]: the fixed-capacity mission control table and its validation.
+//! - [`probe`]: square-wave and PRBS probing signals superposed on the fin commands of chosen
+//!   legs, for identification (issue #10 item 11).
 //! - [`acoustic`]: the acoustic command link's decoder and the transponder's status reply.
 //! - [`ccs`]: one command-and-control cycle: sensor frame in, actuator frame and telemetry out.
 //! - [`riccati`]: verified discrete and continuous algebraic Riccati solvers (structure-preserving
@@ -46,6 +48,7 @@ pub mod linalg;
 pub mod lqg;
 pub mod mission;
 pub mod nav;
+pub mod probe;
 pub mod real;
 pub mod riccati;
 pub mod ud;

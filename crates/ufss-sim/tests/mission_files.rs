@@ -321,3 +321,118 @@ fn the_ballast_table_is_parsed_and_checked() {
         "{m}"
     );
 }
+
+/// Probing signals on waypoint legs and timed segments: the shipped probe survey parses; a
+/// good probe becomes the flight table's; every bad field is refused with its line and key.
+#[test]
+fn probes_are_parsed_and_checked() {
+    use ufss_flight::probe::{Channel, Signal};
+    let m = load_mission(&root().join("missions/survey_probe.toml")).unwrap();
+    let p = m.table.waypoints.get(3).unwrap().probe.unwrap();
+    assert_eq!(p.channel, Channel::Elevator);
+    assert_eq!(
+        p.signal,
+        Signal::Prbs {
+            bit_s: 5.0,
+            register: 9,
+            seed: 1
+        }
+    );
+    assert!((p.amplitude_rad - 2f64.to_radians()).abs() < 1e-15);
+    assert_eq!(
+        m.table
+            .waypoints
+            .as_slice()
+            .iter()
+            .filter(|w| w.probe.is_some())
+            .count(),
+        1
+    );
+    let base = load_mission(&root().join("missions/survey.toml")).unwrap();
+    assert!(base
+        .table
+        .waypoints
+        .as_slice()
+        .iter()
+        .all(|w| w.probe.is_none()));
+    let prbs =
+        "probe = { channel = \"rudder\", signal = \"prbs\", amplitude_deg = 1.5, bit_s = 3 }";
+    let t = parse_mission(
+        &with(
+            "capture_radius_ft = 100",
+            &format!("capture_radius_ft = 100\n{prbs}"),
+        ),
+        Path::new("m.toml"),
+    )
+    .unwrap();
+    let p = t.table.waypoints.get(0).unwrap().probe.unwrap();
+    assert_eq!(p.channel, Channel::Rudder);
+    assert_eq!(
+        p.signal,
+        Signal::Prbs {
+            bit_s: 3.0,
+            register: 9,
+            seed: 1
+        }
+    );
+    let sq =
+        "probe = { channel = \"elevator\", signal = \"square\", amplitude_deg = 2, period_s = 60 }";
+    let t = parse_mission(
+        &with("heading_deg = 90", &format!("heading_deg = 90\n{sq}")),
+        Path::new("m.toml"),
+    )
+    .unwrap();
+    assert_eq!(
+        t.table.segments.get(0).unwrap().probe.unwrap().signal,
+        Signal::Square { period_s: 60.0 }
+    );
+    let bad = |probe: &str, want: &[&str]| {
+        let text = with(
+            "capture_radius_ft = 100",
+            &format!("capture_radius_ft = 100\n{probe}"),
+        );
+        let line = text[..text.find("probe =").unwrap()].lines().count() + 1;
+        let e = err(&text);
+        assert!(
+            e.problems.iter().all(|p| p.line == Some(line)),
+            "line {line}: {e}"
+        );
+        let m = e.to_string();
+        for w in want {
+            assert!(m.contains(w), "{w:?} not in {m}");
+        }
+    };
+    bad(
+        "probe = { channel = \"aileron\", signal = \"prbs\", amplitude_deg = 2, bit_s = 5 }",
+        &["waypoint[1].probe.channel", "\"rudder\""],
+    );
+    bad(
+        "probe = { channel = \"elevator\", signal = \"sine\", amplitude_deg = 2, bit_s = 5 }",
+        &["probe.signal", "\"prbs\""],
+    );
+    bad(
+        "probe = { channel = \"elevator\", signal = \"prbs\", amplitude_deg = 12, bit_s = 5 }",
+        &["probe.amplitude_deg", "<= 10 deg"],
+    );
+    bad(
+        "probe = { channel = \"elevator\", signal = \"prbs\", amplitude_deg = 0, bit_s = 5 }",
+        &["probe.amplitude_deg", "> 0"],
+    );
+    bad(
+        "probe = { channel = \"elevator\", signal = \"prbs\", amplitude_deg = 2 }",
+        &["probe.bit_s", "missing"],
+    );
+    bad(
+        "probe = { channel = \"elevator\", signal = \"prbs\", amplitude_deg = 2, bit_s = -1 }",
+        &["probe.bit_s", "<= 3600 s"],
+    );
+    bad("probe = { channel = \"elevator\", signal = \"prbs\", amplitude_deg = 2, bit_s = 5, register = 20 }", &["probe.register", "3..16"]);
+    bad("probe = { channel = \"elevator\", signal = \"prbs\", amplitude_deg = 2, bit_s = 5, register = 4, seed = 16 }", &["probe.seed", "1..15"]);
+    bad("probe = { channel = \"elevator\", signal = \"prbs\", amplitude_deg = 2, bit_s = 5, period_s = 3 }", &["probe.period_s", "does not apply"]);
+    bad(
+        "probe = { channel = \"elevator\", signal = \"square\", amplitude_deg = 2, bit_s = 5 }",
+        &["probe.period_s", "missing", "probe.bit_s"],
+    );
+    bad("probe = { channel = \"elevator\", signal = \"square\", amplitude_deg = 2, period_s = 5, gain = 1 }", &["gain"]);
+    bad("probe = { channel = \"elevator\", signal = \"square\", amplitude_deg = \"2\", period_s = 5 }", &["waypoint[1].probe", "expected a number"]);
+}

@@ -25,6 +25,7 @@ use crate::guidance::{
 };
 use crate::mission::{inside_region, MissionError, MissionTable, SpeedCommand};
 use crate::nav::{FixReport, LatLon, NavConfig, NavError, NavState, Navigator};
+use crate::probe::{self, ActiveProbe, ProbeOutput};
 use crate::Real;
 
 mod sensors;
@@ -243,10 +244,14 @@ pub struct CcsTelemetry<T> {
     pub integrator: T,
     /// Integrator held at null.
     pub integrator_held: bool,
-    /// Rudder command (rad).
+    /// Rudder command (rad): the heading autopilot's plus the probe's, limited.
     pub rudder: T,
-    /// Elevator command (rad).
+    /// Elevator command (rad): the depth autopilot's plus the probe's, limited.
     pub elevator: T,
+    /// What a probing signal added to the rudder command (rad; 0 without one).
+    pub probe_rudder: T,
+    /// What a probing signal added to the elevator command (rad; 0 without one).
+    pub probe_elevator: T,
     /// Roll (differential) deflection applied (rad).
     pub roll_deflection: T,
     /// Rudder limit active.
@@ -448,8 +453,10 @@ impl<T: Real> Ccs<T> {
             depth_mode: flown.depth.mode,
             integrator: flown.depth.integrator,
             integrator_held: flown.depth.integrator_held,
-            rudder: flown.heading.rudder,
-            elevator: flown.depth.elevator,
+            rudder: flown.probed.rudder,
+            elevator: flown.probed.elevator,
+            probe_rudder: flown.probed.added_rudder,
+            probe_elevator: flown.probed.added_elevator,
             roll_deflection: flown.fins.roll_applied,
             rudder_saturated: flown.heading.saturated,
             pitch_saturated: flown.depth.pitch_saturated,
@@ -602,6 +609,7 @@ impl<T: Real> Ccs<T> {
                 rpm: self.rpm(SpeedCommand::Rpm(self.table.safety.abort_rpm)),
                 ballast_kg: 0.0,
                 trim_m: guided.trim_m,
+                probe: None,
             };
             return (guided, cmd);
         }
@@ -620,6 +628,7 @@ impl<T: Real> Ccs<T> {
             rpm: self.rpm(guided.speed),
             ballast_kg: guided.ballast_kg,
             trim_m: guided.trim_m,
+            probe: guided.probe,
         };
         (guided, cmd)
     }
@@ -674,13 +683,20 @@ impl<T: Real> Ccs<T> {
             .config
             .roll
             .step(held[Sensor::Roll], T::zero(), held[Sensor::RollRate]);
+        let probed = probe::superpose(
+            cmd.probe,
+            heading.rudder,
+            depth_out.elevator,
+            self.config.mixer.fin_limit,
+        );
         let fins = self
             .config
             .mixer
-            .mix(heading.rudder, depth_out.elevator, roll.roll);
+            .mix(probed.rudder, probed.elevator, roll.roll);
         Flown {
             heading,
             depth: depth_out,
+            probed,
             ballast,
             ballast_kg,
             roll,
@@ -701,6 +717,8 @@ struct Commands<T> {
     /// Open-loop ballast tank command (kg).
     ballast_kg: f64,
     trim_m: f64,
+    /// The probing signal to superpose on the fins (none during an abort).
+    probe: Option<ActiveProbe>,
 }
 
 /// What the autopilots, the ballast control and the mixer made of the commands.
@@ -711,5 +729,7 @@ struct Flown<T> {
     /// Tank command sent (kg): the controller's, or 0 during an abort.
     ballast_kg: f64,
     roll: RollOutput<T>,
+    /// The rudder and elevator commands with the probe added.
+    probed: ProbeOutput<T>,
     fins: MixedFins<T>,
 }

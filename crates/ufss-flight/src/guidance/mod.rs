@@ -10,6 +10,7 @@
 use crate::autopilot::wrap_pi;
 use crate::mission::{MissionTable, SpeedCommand, TrackMode};
 use crate::nav::{ned_offset, LatLon};
+use crate::probe::ActiveProbe;
 use crate::units::FT;
 use num_traits::Float;
 
@@ -197,6 +198,9 @@ pub struct GuidanceState {
     pub heading_override_rad: Option<f64>,
     /// An acoustic skip to the next waypoint, taken at the next guidance step.
     pub skip_pending: bool,
+    /// Mission time the leg being steered began (s): the initial dive for the first leg,
+    /// else the previous waypoint's capture, pass or skip (a probe's time origin).
+    pub leg_started_s: f64,
     initialized: bool,
 }
 
@@ -286,6 +290,10 @@ pub struct GuidanceOutput {
     pub popup_active: bool,
     /// The mission is complete.
     pub complete: bool,
+    /// The probing signal in effect: the timed segment's while one commands, else the
+    /// waypoint leg's; none before the dive, during pop-ups, acoustic overrides and after
+    /// completion.
+    pub probe: Option<ActiveProbe>,
 }
 
 /// One guidance cycle over `table`.
@@ -310,7 +318,34 @@ pub fn step(table: &MissionTable, st: &mut GuidanceState, inp: &GuidanceInput) -
     apply_acoustic_overrides(st, dive, &mut cmd);
     let (popup_active, floating) = popup(table, st, inp, dive, &mut cmd);
     end_of_mission_and_surface(table, st, inp, dive, &mut cmd);
-    hold_and_output(st, dive, cmd, &leg, popup_active, floating)
+    let probe = active_probe(table, st, t, cmd.source);
+    hold_and_output(st, dive, cmd, &leg, (popup_active, floating), probe)
+}
+
+/// The probe of the timed segment (time from its start) or of the waypoint leg (time from
+/// the leg's start) producing this cycle's commands; none for any other command source.
+fn active_probe(
+    table: &MissionTable,
+    st: &GuidanceState,
+    t: f64,
+    source: CommandSource,
+) -> Option<ActiveProbe> {
+    let (probe, since) = match source {
+        CommandSource::Waypoint => (table.waypoints.get(st.leg)?.probe?, st.leg_started_s),
+        CommandSource::Timed => {
+            let seg = table
+                .segments
+                .as_slice()
+                .iter()
+                .find(|g| g.start_s <= t && t < g.end_s)?;
+            (seg.probe?, seg.start_s)
+        }
+        _ => return None,
+    };
+    Some(ActiveProbe {
+        probe,
+        elapsed_s: t - since,
+    })
 }
 
 /// The leg phase's result: the event, the geometry of the leg now steered, and the leg's
@@ -367,6 +402,7 @@ fn start_dive(table: &MissionTable, st: &mut GuidanceState, t: f64) -> bool {
     if dive && !st.dived {
         st.dived = true;
         st.last_popup_end_s = t;
+        st.leg_started_s = t;
     }
     dive
 }
@@ -446,6 +482,7 @@ fn advance_leg(
             st.popup_pending = true;
         }
         st.leg += 1;
+        st.leg_started_s = inp.t_s;
         st.ilos_integral = 0.0;
         st.depth_override_m = None;
         st.heading_override_rad = None;
@@ -617,14 +654,14 @@ fn end_of_mission_and_surface(
 }
 
 /// The last heading and depth commands are held when nothing commands one; the output with
-/// the speed, trim and ballast in effect.
+/// the speed, trim and ballast in effect and the probe.
 fn hold_and_output(
     st: &mut GuidanceState,
     dive: bool,
     cmd: Commands,
     leg: &LegResult,
-    popup_active: bool,
-    floating: bool,
+    (popup_active, floating): (bool, bool),
+    probe: Option<ActiveProbe>,
 ) -> GuidanceOutput {
     if let Some(h) = cmd.heading {
         st.heading_rad = h;
@@ -650,5 +687,6 @@ fn hold_and_output(
         event: leg.event,
         popup_active,
         complete: st.complete,
+        probe,
     }
 }

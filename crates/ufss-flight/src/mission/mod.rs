@@ -11,6 +11,7 @@
 //! [`MissionTable::validate`] is the flight code's own check of a table, whoever built it.
 
 use crate::nav::LatLon;
+use crate::probe::{Probe, ProbeError};
 use crate::units::FT;
 
 /// Maximum number of waypoints.
@@ -114,6 +115,9 @@ pub struct Waypoint {
     pub capture_radius_m: f64,
     /// Pop up for a fix on reaching this waypoint.
     pub popup: bool,
+    /// A probing signal on the leg toward this waypoint (time from the leg's start: the
+    /// previous waypoint's capture or pass, or the initial dive for the first leg).
+    pub probe: Option<Probe>,
 }
 
 /// A time-scheduled guidance segment: heading and/or depth commands over `[start_s, end_s)`
@@ -128,6 +132,8 @@ pub struct TimedSegment {
     pub heading_rad: Option<f64>,
     /// Depth command (m); None: the leg's depth.
     pub depth_m: Option<f64>,
+    /// A probing signal over the segment (time from `start_s`), in place of the leg's.
+    pub probe: Option<Probe>,
 }
 
 /// A timed open-loop command (paper, "Speed, Ballast and Trim Control"); each field present
@@ -329,6 +335,22 @@ pub enum MissionError {
     },
     /// A ballast-control setting is out of range (`what`).
     Ballast(&'static str),
+    /// A probe is invalid (`what`: "waypoint" or "timed", `index` the item).
+    Probe {
+        /// Which list.
+        what: &'static str,
+        /// Item index.
+        index: usize,
+        /// What is wrong.
+        error: ProbeError,
+    },
+}
+
+fn check_probe(what: &'static str, index: usize, p: &Option<Probe>) -> Result<(), MissionError> {
+    match p.map(|p| p.validate()) {
+        Some(Err(error)) => Err(MissionError::Probe { what, index, error }),
+        _ => Ok(()),
+    }
 }
 
 fn finite_nonneg(x: f64) -> bool {
@@ -412,6 +434,7 @@ impl MissionTable {
             if !(w.capture_radius_m.is_finite() && w.capture_radius_m > 0.0) {
                 return Err(MissionError::CaptureRadius(i));
             }
+            check_probe("waypoint", i, &w.probe)?;
         }
         let mut prev_end = 0.0;
         for (i, g) in self.segments.as_slice().iter().enumerate() {
@@ -433,6 +456,7 @@ impl MissionTable {
             if let Some(d) = g.depth_m {
                 depth("timed segment", i, d)?;
             }
+            check_probe("timed segment", i, &g.probe)?;
         }
         let mut prev_t = 0.0;
         for (i, c) in self.setpoints.as_slice().iter().enumerate() {
@@ -549,6 +573,9 @@ impl core::fmt::Display for MissionError {
                     f,
                     "ballast.{w}: out of range (finite, >= 0, minimum <= target)"
                 )
+            }
+            MissionError::Probe { what, index, error } => {
+                write!(f, "{what} {index}: probe: {error}")
             }
         }
     }

@@ -15,6 +15,10 @@ use ufss_flight::mission::{
     Waypoint, MAX_REGION_VERTICES, MAX_TIMED, MAX_WAYPOINTS,
 };
 use ufss_flight::nav::{ned_offset, LatLon};
+use ufss_flight::probe::{
+    Channel, Probe, Signal, MAX_AMPLITUDE_DEG, MAX_TIME_S as PROBE_MAX_TIME_S, PRBS_MAX_BITS,
+    PRBS_MIN_BITS,
+};
 
 use ufss_flight::units::{FT, INCH, LB, LBF};
 /// Deepest operating depth of the UFSS (paper, "Research Vehicle Overview": 25 to 1500 ft).
@@ -108,6 +112,22 @@ struct WaypointDoc {
     speed_kn: Option<S<f64>>,
     capture_radius_ft: S<f64>,
     popup: Option<bool>,
+    probe: Option<ProbeDoc>,
+}
+
+/// `probe = { channel = "elevator" | "rudder", signal = "square" | "prbs", amplitude_deg,
+/// period_s (square) | bit_s, register, seed (prbs) }` on a waypoint (the leg toward it) or
+/// a timed segment.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProbeDoc {
+    channel: S<String>,
+    signal: S<String>,
+    amplitude_deg: S<f64>,
+    period_s: Option<S<f64>>,
+    bit_s: Option<S<f64>>,
+    register: Option<S<i64>>,
+    seed: Option<S<i64>>,
 }
 
 #[derive(Deserialize)]
@@ -118,6 +138,7 @@ struct TimedDoc {
     duration_s: Option<S<f64>>,
     heading_deg: Option<S<f64>>,
     depth_ft: Option<S<f64>>,
+    probe: Option<ProbeDoc>,
 }
 
 #[derive(Deserialize)]
@@ -569,6 +590,7 @@ fn check_waypoints(
             speed: c.speed(&w.speed_rpm, &w.speed_kn, &key, line, false),
             capture_radius_m: radius * FT,
             popup: w.popup.unwrap_or(false),
+            probe: w.probe.as_ref().and_then(|p| check_probe(c, p, &key)),
         };
         if check_region
             && position.is_valid()
@@ -588,6 +610,112 @@ fn check_waypoints(
         let _ = table.waypoints.push(wp);
     }
     names
+}
+
+/// The default PRBS register length (511 bits: at a 5 s bit time, 42 min before it repeats).
+pub const PROBE_DEFAULT_REGISTER: u8 = 9;
+
+/// Checks a waypoint's or timed segment's `probe` table (`key` ends with a dot).
+fn check_probe(c: &mut Checker<'_>, p: &ProbeDoc, key: &str) -> Option<Probe> {
+    let key = format!("{key}probe.");
+    let n0 = c.problems.len();
+    let channel = match p.channel.get_ref().as_str() {
+        "elevator" => Some(Channel::Elevator),
+        "rudder" => Some(Channel::Rudder),
+        other => {
+            c.at(
+                &p.channel,
+                &format!("{key}channel"),
+                format!("{other:?} is not a fin channel; allowed \"elevator\" or \"rudder\""),
+            );
+            None
+        }
+    };
+    let amplitude = c.positive(
+        &p.amplitude_deg,
+        &format!("{key}amplitude_deg"),
+        MAX_AMPLITUDE_DEG,
+        "deg",
+    );
+    let time = |c: &mut Checker<'_>, v: &Option<S<f64>>, name: &str| match v {
+        Some(v) => Some(c.positive(v, &format!("{key}{name}"), PROBE_MAX_TIME_S, "s")),
+        None => {
+            c.at(
+                &p.signal,
+                &format!("{key}{name}"),
+                format!("missing {name}: this signal needs it"),
+            );
+            None
+        }
+    };
+    let unused = |c: &mut Checker<'_>, present: bool, name: &str, signal: &str| {
+        if present {
+            c.at(
+                &p.signal,
+                &format!("{key}{name}"),
+                format!("{name} does not apply to a {signal} signal"),
+            );
+        }
+    };
+    let signal = match p.signal.get_ref().as_str() {
+        "square" => {
+            unused(c, p.bit_s.is_some(), "bit_s", "square");
+            unused(c, p.register.is_some(), "register", "square");
+            unused(c, p.seed.is_some(), "seed", "square");
+            time(c, &p.period_s, "period_s").map(|period_s| Signal::Square { period_s })
+        }
+        "prbs" => {
+            unused(c, p.period_s.is_some(), "period_s", "prbs");
+            let bit_s = time(c, &p.bit_s, "bit_s");
+            let register = match &p.register {
+                Some(r) => {
+                    let (lo, hi) = (i64::from(PRBS_MIN_BITS), i64::from(PRBS_MAX_BITS));
+                    let n = *r.get_ref();
+                    if !(lo..=hi).contains(&n) {
+                        c.at(
+                            r,
+                            &format!("{key}register"),
+                            format!("{n} bits; allowed {lo}..{hi}"),
+                        );
+                    }
+                    u8::try_from(n.clamp(lo, hi)).unwrap_or(PROBE_DEFAULT_REGISTER)
+                }
+                None => PROBE_DEFAULT_REGISTER,
+            };
+            let max_seed = (1i64 << register) - 1;
+            let seed = match &p.seed {
+                Some(v) => {
+                    let x = *v.get_ref();
+                    if !(1..=max_seed).contains(&x) {
+                        c.at(v, &format!("{key}seed"), format!("{x} is not a register state; allowed 1..{max_seed} for {register} bits"));
+                    }
+                    u32::try_from(x.clamp(1, max_seed)).unwrap_or(1)
+                }
+                None => 1,
+            };
+            bit_s.map(|bit_s| Signal::Prbs {
+                bit_s,
+                register,
+                seed,
+            })
+        }
+        other => {
+            c.at(
+                &p.signal,
+                &format!("{key}signal"),
+                format!("{other:?} is not a probing signal; allowed \"square\" or \"prbs\""),
+            );
+            None
+        }
+    };
+    if c.problems.len() > n0 {
+        return None;
+    }
+    Some(Probe {
+        channel: channel?,
+        signal: signal?,
+        amplitude_rad: amplitude.to_radians(),
+    })
 }
 
 /// Checks the timed heading/depth segments.
@@ -696,6 +824,7 @@ fn check_timed(c: &mut Checker<'_>, table: &mut MissionTable, doc: &Doc, max_dep
             end_s: end,
             heading_rad: heading,
             depth_m: d,
+            probe: g.probe.as_ref().and_then(|p| check_probe(c, p, &key)),
         });
     }
 }

@@ -122,6 +122,9 @@ pub const CHANNELS: &[Column] = &[
     col("rudder_cmd", "rad", |s| s.tel.rudder),
     col("elevator_cmd", "rad", |s| s.tel.elevator),
     col("roll_cmd", "rad", |s| s.tel.roll_deflection),
+    // What a mission's probing signal added to the rudder and elevator commands (0 without).
+    col("probe_rudder", "rad", |s| s.tel.probe_rudder),
+    col("probe_elevator", "rad", |s| s.tel.probe_elevator),
     col("rpm_cmd", "rpm", |s| s.act.rpm),
     col("ballast_cmd", "kg", |s| s.act.ballast_kg),
     col("trim_cmd", "m", |s| s.act.trim_m),
