@@ -52,7 +52,7 @@ def identify(log_path: Path, tmp: Path, tau_s: str, start: float, end: float) ->
     model = tmp / f"ufss_depth_tau_{tau_s}.toml"
     model.write_text(text.replace("tau_s = 1.0e6", f"tau_s = {tau_s}"))
     return ufss.identify(str(log_path), str(model), format="telemetry", trim="mean",
-                         segments=[f"{start}s:{end}s"])
+                         segments=[f"{start}s:{end}s"], holdout=0.0)
 
 
 def drift(res: ufss.IdentificationResult, t_quiet: float) -> dict[str, tuple[float, ...]]:

@@ -46,6 +46,7 @@ fn table() -> MissionTable {
                 speed: Some(SpeedCommand::Knots(5.0)),
                 capture_radius_m: 60.0,
                 popup: false,
+                probe: None,
             })
             .expect("3 waypoints fit");
     }

@@ -45,6 +45,7 @@ fn mission() -> MissionTable {
                 speed: Some(SpeedCommand::Knots(5.0)),
                 capture_radius_m: 30.0,
                 popup,
+                probe: None,
             })
             .unwrap();
     }
@@ -360,6 +361,7 @@ fn safety_limits_abort_and_surface() {
             speed: None,
             capture_radius_m: 30.0,
             popup: false,
+            probe: None,
         })
         .unwrap();
     // The plant is moved 6 m down in one cycle; the depth wild-point gate (3 m per cycle,
@@ -461,4 +463,68 @@ fn the_cycle_allocates_nothing() {
         }
     });
     assert_eq!(info.count_total, 0);
+}
+
+/// A PRBS on the third leg's elevator: added after the depth autopilot on that leg only
+/// (the telemetry's `probe_elevator` is what was added, the fins carry it), off before the
+/// dive, on the other legs, during the pop-up and after completion; the value follows the
+/// leg's clock.
+#[test]
+fn a_probe_is_added_on_its_leg_only() {
+    use ufss_flight::probe::{Channel, Probe, Signal};
+    let probe = Probe {
+        channel: Channel::Elevator,
+        signal: Signal::Prbs {
+            bit_s: 5.0,
+            register: 7,
+            seed: 1,
+        },
+        amplitude_rad: 2.0 * D2R,
+    };
+    let mut table = mission();
+    let mut wps = ufss_flight::mission::FixedList::<Waypoint, 64>::new();
+    for (i, w) in table.waypoints.as_slice().iter().enumerate() {
+        let mut w = *w;
+        if i == 2 {
+            w.probe = Some(probe);
+        }
+        wps.push(w).unwrap();
+    }
+    table.waypoints = wps;
+    let ccs = Ccs::<f64>::new(CcsConfig::nominal(1.0), table).unwrap();
+    let mut st = ccs.init().unwrap();
+    let mut plant = Plant::new();
+    let (mut on, mut popup_on_leg, mut leg_start) = (0, 0, None);
+    run(&ccs, &mut plant, &mut st, 3000.0, |_, a, tel| {
+        if tel.leg == 2 && leg_start.is_none() {
+            leg_start = Some(tel.t_s);
+        }
+        let probing = tel.leg == 2 && tel.source == CommandSource::Waypoint;
+        if tel.leg == 2 && tel.source == CommandSource::Popup {
+            popup_on_leg += 1;
+        }
+        if probing {
+            // The leg's clock runs from the capture of waypoint 1, through the pop-up it asked for.
+            let t0: f64 = leg_start.unwrap_or(tel.t_s);
+            let v: f64 = probe.value(tel.t_s - t0);
+            // Limited only where the autopilot's command is within 2 deg of the fin limit.
+            if (tel.elevator - tel.probe_elevator).abs() < 23.0 * D2R {
+                assert!((tel.probe_elevator - v).abs() < 1e-12, "{} {v}", tel.t_s);
+                on += 1;
+            }
+            let mean = 0.5 * (a.fins[2] + a.fins[3]);
+            assert!(
+                (mean - tel.elevator).abs() < 1e-9,
+                "the fins carry the probe"
+            );
+        } else {
+            assert_eq!(tel.probe_elevator, 0.0, "t = {} {:?}", tel.t_s, tel.source);
+        }
+        assert_eq!(tel.probe_rudder, 0.0);
+    });
+    assert!(on > 100, "{on} probing cycles");
+    assert!(
+        popup_on_leg > 10,
+        "{popup_on_leg} pop-up cycles on the probed leg"
+    );
 }

@@ -28,6 +28,7 @@ fn wp(n: f64, e: f64, depth_m: f64) -> Waypoint {
         speed: None,
         capture_radius_m: 20.0,
         popup: false,
+        probe: None,
     }
 }
 
@@ -195,6 +196,7 @@ fn timed_segments_override_and_time_only_missions_complete() {
             end_s: 200.0,
             heading_rad: Some(45.0 * D2R),
             depth_m: Some(80.0),
+            probe: None,
         })
         .unwrap();
     let mut st = GuidanceState::new(&t);
@@ -216,6 +218,7 @@ fn timed_segments_override_and_time_only_missions_complete() {
                 end_s: b,
                 heading_rad: Some(h * D2R),
                 depth_m: Some(50.0),
+                probe: None,
             })
             .unwrap();
     }
@@ -340,6 +343,7 @@ fn table_validation_refuses_bad_values() {
                 end_s: b,
                 heading_rad: None,
                 depth_m: None,
+                probe: None,
             })
             .unwrap();
     }
@@ -403,6 +407,7 @@ fn the_ilos_integral_is_frozen_during_a_timed_heading_segment() {
             speed: None,
             capture_radius_m: 20.0,
             popup: false,
+            probe: None,
         })
         .unwrap();
     t.segments
@@ -411,6 +416,7 @@ fn the_ilos_integral_is_frozen_during_a_timed_heading_segment() {
             end_s: 310.0,
             heading_rad: Some(90f64.to_radians()),
             depth_m: None,
+            probe: None,
         })
         .unwrap();
     // A depth-only segment does not override the heading: the integral keeps running.
@@ -420,6 +426,7 @@ fn the_ilos_integral_is_frozen_during_a_timed_heading_segment() {
             end_s: 500.0,
             heading_rad: None,
             depth_m: Some(60.0),
+            probe: None,
         })
         .unwrap();
     t.validate().unwrap();

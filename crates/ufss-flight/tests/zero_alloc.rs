@@ -92,6 +92,7 @@ mod ccs_cycle {
                     speed: Some(SpeedCommand::Knots(5.0)),
                     capture_radius_m: 40.0,
                     popup,
+                    probe: None,
                 })
                 .unwrap();
         }

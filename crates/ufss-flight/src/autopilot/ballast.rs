@@ -943,6 +943,7 @@ mod tests {
                 end_s: 3000.0,
                 heading_rad: Some(0.0),
                 depth_m: Some(100.0),
+                probe: None,
             })
             .unwrap();
         let c = BallastController::<f64>::ufss(1.0);

@@ -219,10 +219,8 @@ impl<T: Real, const N: usize> Lu<T, N> {
         for i in 0..N {
             for k in 0..i {
                 let l = self.lu[i][k];
-                if l != T::zero() {
-                    for j in 0..C {
-                        x[i][j] = x[i][j] - l * x[k][j];
-                    }
+                for j in 0..C {
+                    x[i][j] = x[i][j] - l * x[k][j];
                 }
             }
         }
