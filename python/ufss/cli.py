@@ -26,6 +26,7 @@ COMMANDS: tuple[str, ...] = (
     "validate",                                       # a fixed model against a log
     "wordlength",                                     # the U-D library's word-length study
     "design", "schedule",                             # Phase II: LQG design and gain schedule
+    "adapt_study",                                    # the adaptive-control study
 )
 
 

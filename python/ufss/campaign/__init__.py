@@ -22,7 +22,8 @@ from typing import Any
 __all__ = ["campaign", "load_kinds", "KIND_MODULES"]
 
 #: The modules that register the run kinds (a missing one is skipped).
-KIND_MODULES: tuple[str, ...] = ("ufss.campaign.mission_kind", "ufss.campaign.identify_kind")
+KIND_MODULES: tuple[str, ...] = ("ufss.campaign.mission_kind", "ufss.campaign.identify_kind",
+                                 "ufss.campaign.adapt_kind")
 
 
 def load_kinds() -> None:

@@ -1,5 +1,6 @@
-"""``ufss linearize VEHICLE --speed 5kn --depth 100ft [--plane full|depth|heading] [--json]``:
-the central-difference linearization about the level-flight trim; ``--depth-model [--out
+"""``ufss linearize VEHICLE --speed 5kn --depth 100ft [--perturb TERM=VALUE,...] [--plane
+full|depth|heading] [--json]``: the central-difference linearization about the level-flight
+trim of the vehicle (perturbed as ``ufss run --perturb`` perturbs it); ``--depth-model [--out
 M.toml]`` fits the seed paper's 5-state depth/pitch model and writes it as a model file that
 ``ufss identify`` / ``ufss validate`` read. A result that is not finite is an error (exit 1),
 never printed."""
@@ -17,7 +18,7 @@ import numpy as np
 from ..errors import UfssError
 from ..units import DEG, quantity
 from ..vehicle import Vehicle
-from .options import path
+from .options import path, perturbation
 from .trim import add_flight_arguments, fin_limit, flight_point, trim_error
 
 #: Square-wave period of the depth-model fit: 2 s (two samples of the 1 Hz model) to 10 min.
@@ -34,6 +35,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """
     p = subparsers.add_parser("linearize", help="linearize a vehicle about its level-flight trim")
     add_flight_arguments(p)
+    p.add_argument("--perturb", type=perturbation(), default=None,
+                   help="linearize the perturbed vehicle, TERM=VALUE,... as ufss run --perturb "
+                        "takes it (e.g. damping.linear[4]=0.6,elevators.deflection_effectiveness"
+                        "=0.6); default none")
     p.add_argument("--plane", choices=["full", "depth", "heading"], default="full",
                    help="full 12-state model, depth plane (w, q, depth, pitch) or heading plane (v, p, r, roll, yaw)")
     p.add_argument("--depth-model", action="store_true",
@@ -62,6 +67,17 @@ def _finite(what: str, v: Vehicle, speed: float, depth: float, **arrays: np.ndar
                 f"{', --amplitude or --period' if what == 'depth/pitch model' else ''})")
 
 
+def _vehicle(name: str, perturb: dict[str, float] | None) -> Vehicle:
+    """The vehicle, perturbed; a perturbation it cannot take is refused naming ``--perturb``."""
+    if not perturb:
+        return Vehicle.load(name)
+    Vehicle.load(name)  # the file's own problems name the file, not --perturb
+    try:
+        return Vehicle.load(name, perturb=perturb)
+    except UfssError as exc:
+        raise UfssError(f"--perturb: {exc}") from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Linearize and print.
 
@@ -75,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
     int
         Exit status.
     """
-    v = Vehicle.load(args.vehicle)
+    v = _vehicle(args.vehicle, args.perturb)
     speed, depth, heading = flight_point(v, args)
     fin_limit(v, "--amplitude", args.amplitude)
     if args.depth_model:

@@ -1,0 +1,450 @@
+"""The ``adapt`` run kind: one mission of the adaptive-control study (``ufss adapt-study``,
+issue #10 item 14, docs/adapt-study.md) flown by one controller on a vehicle whose true
+hydrodynamics differ from the nominal design model, scored from its telemetry.
+
+A configuration names the truth (``truth_scale`` on the pitch damping ``damping.linear[4]``
+and the elevator effectiveness ``elevators.deflection_effectiveness``, on top of any other
+perturbation factor of :data:`ufss.vehicle.PERTURBATION_TERMS`), the speed, the controller
+and the world (a scenario: a mid-mission buoyancy change, the fault set). Two kinds of input
+are made for it, deterministically, in the study's folder (:attr:`AdaptKind.folder`, set by
+``ufss adapt-study``) so that every run's replay command is an ordinary ``ufss run``:
+
+``missions/<mission>-<speed>kn.toml``
+    The study mission with its launch speed replaced by the run's speed (the mission's only
+    speed: the study refuses a mission with waypoint or command speeds).
+``models/<vehicle>-<speed>kn-<depth>ft-<truth>.toml``
+    The truth linearization: the seed paper's 5-state depth/pitch model of the perturbed
+    vehicle at the run's speed and design depth, exactly as ``ufss linearize VEHICLE
+    --perturb ... --speed S --depth D --depth-model --period P --amplitude A --out FILE``
+    writes it (``<truth>`` is ``nominal`` for the unperturbed vehicle, else a hash of the
+    perturbation). The oracle (``controller = "oracle"``) is the fixed LQG designed on it; the
+    fixed LQG (``"lqg"``) is designed on the nominal one at the same speed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import re
+import sys
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .. import adapt_metrics as am
+from ..errors import UfssError
+from ..units import DEG, FT, KN
+from ..vehicle import perturbation_text
+from .kinds import Factor, Figure, perturbation_factors, perturbation_of, register
+from .mission_kind import _in_unit
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["AdaptKind", "ADAPT", "STUDY_CONTROLLERS", "TRUTH_TERMS", "SCHEDULED",
+           "Truth", "truth_model"]
+
+#: The vehicle terms the study's truth scales (``truth_scale``): pitch damping and elevator
+#: effectiveness.
+TRUTH_TERMS: tuple[str, ...] = ("damping.linear[4]", "elevators.deflection_effectiveness")
+#: The scheduled parameters of the depth model (the schedule axes of
+#: ``controllers/ufss_depth.toml``; entries of the 5-state model, 1-based as the paper names
+#: them): how far the model is off and what the identifier converges to.
+SCHEDULED: dict[str, tuple[str, int, int]] = {"A12": ("A", 0, 1), "A13": ("A", 0, 2),
+                                              "B11": ("B", 0, 0)}
+
+#: The study's controllers: name -> (the flight controller ``ufss run --controller`` flies,
+#: the model its fixed LQG is designed on: ``None`` (its own), ``"nominal"`` or ``"truth"``).
+STUDY_CONTROLLERS: dict[str, tuple[str, str | None]] = {
+    "classical": ("classical", None),
+    "lqg": ("lqg", "nominal"),
+    "adaptive": ("adaptive", None),
+    "adaptive-online": ("adaptive-online", None),
+    "oracle": ("lqg", "truth"),
+}
+
+
+def _factors() -> dict[str, Factor]:
+    f = [
+        Factor("mission", "text", "the study mission (its launch speed is the run's)",
+               default="adapt_study"),
+        Factor("vehicle", "text", "vehicle file or shipped name", default="ufss"),
+        Factor("controller", "choice", "the study's controller: classical (Phase I), lqg "
+               "(fixed, nominal model), adaptive (table), adaptive-online, oracle (fixed, "
+               "truth model)", choices=tuple(STUDY_CONTROLLERS), default="classical"),
+        Factor("truth_scale", "number", "scale on the true vehicle's pitch damping and "
+               "elevator effectiveness", low=0.05, high=20.0, default=1.0),
+        Factor("speed", "number", "through-water speed of the mission (launch speed)",
+               dimension="speed", low=0.5 * KN, high=10.0 * KN, default=5.0 * KN),
+        Factor("scenario", "text", "scenario file or shipped name (buoyancy change, faults); "
+               "unset: calm water", optional=True),
+        Factor("design_depth", "number", "depth of the truth and nominal linearizations",
+               dimension="length", low=1.0, high=1500.0 * FT, default=100.0 * FT),
+        Factor("fit_period", "number", "square-wave period of the linearizations' fit "
+               "(ufss linearize --period)", dimension="time", low=2.0, high=600.0,
+               default=45.0),
+        Factor("fit_amplitude", "number", "square-wave elevator amplitude of the fit "
+               "(ufss linearize --amplitude)", dimension="angle", low=0.01 * DEG,
+               high=25.0 * DEG, default=2.0 * DEG),
+        Factor("judge_from", "number", "start of the judged window (after convergence)",
+               dimension="time", low=0.0, high=1e6, default=3600.0),
+        Factor("judge_to", "number", "end of the judged window", dimension="time", low=0.0,
+               high=1e6, default=5400.0),
+        Factor("depth_controller", "text", "controller file whose Bryson limits weigh the "
+               "depth loop's LQ cost", default="ufss_depth"),
+        Factor("heading_controller", "text", "controller file whose Bryson limits weigh the "
+               "heading loop's LQ cost", default="ufss_heading"),
+    ]
+    return {**{x.name: x for x in f}, **perturbation_factors("true vehicle's")}
+
+
+_FIGURES = (
+    Figure("completed", "the CCS reached Complete", "bool"),
+    Figure("abort", "the breach that aborted the mission (null: none)", "text"),
+    Figure("model_off", "how far the nominal model is off: largest relative change of A12, "
+           "A13, B11 from the nominal to the truth linearization"),
+    Figure("truth_A12", "the truth linearization's A12 (1/s^2)"),
+    Figure("truth_A13", "the truth linearization's A13 (1/s^3)"),
+    Figure("truth_B11", "the truth linearization's B11 (1/s^3)"),
+    Figure("truth_fit_percent", "the truth linearization's worst fit to the 6-DOF response "
+           "(%)"),
+    Figure("depth_rms_m", "RMS true depth error over the judged window (m)"),
+    Figure("heading_rms_rad", "RMS true heading error over the judged window (rad)"),
+    Figure("depth_overshoot_percent", "worst depth-step overshoot in the window (% of step)"),
+    Figure("depth_settling_s", "worst depth-step settling time, 2 % band (s; null: a step "
+           "never settled)"),
+    Figure("heading_overshoot_percent", "worst heading-step overshoot (% of step)"),
+    Figure("heading_settling_s", "worst heading-step settling time, 2 % band (s; null: a "
+           "step never settled)"),
+    Figure("elevator_rate_rms_rad_s", "RMS commanded elevator rate (rad/s)"),
+    Figure("rudder_rate_rms_rad_s", "RMS commanded rudder rate (rad/s)"),
+    Figure("elevator_saturated_s", "time the elevator was saturated in the window (s)"),
+    Figure("rudder_saturated_s", "time the rudder was saturated in the window (s)"),
+    Figure("lq_cost_depth", "depth loop's mean LQ cost per cycle, Bryson weights of the depth "
+           "controller file"),
+    Figure("lq_cost_heading", "heading loop's mean LQ cost per cycle, Bryson weights of the "
+           "heading controller file"),
+    Figure("lq_cost", "lq_cost_depth + lq_cost_heading"),
+    Figure("param_convergence_s", "time from which every scheduled parameter estimate stays "
+           "within 10 % of the truth (s; null: never, or no estimates)"),
+    Figure("param_final_error", "largest relative error of the estimates against the truth at "
+           "the window's end (null: no estimates)"),
+    Figure("unsafe_gain_applications", "gains applied that the supervisor should have refused "
+           "(null: the controller reports none)", "int"),
+)
+
+
+@dataclass(frozen=True)
+class Truth:
+    """A linearization of the depth/pitch model written as a model file.
+
+    Attributes
+    ----------
+    path
+        The model file.
+    params
+        The scheduled parameters (:data:`SCHEDULED`) in the model's units (deg, ft, s).
+    fit_percent
+        The worst fit of the model to the 6-DOF square-wave response (%).
+    trim
+        The level-flight trim (:meth:`ufss.vehicle.Trim.as_dict`).
+    argv
+        The ``ufss linearize ...`` command that writes the same file.
+    """
+
+    path: Path
+    params: Mapping[str, float]
+    fit_percent: float
+    trim: Mapping[str, Any]
+    argv: tuple[str, ...]
+
+
+_LOCK = threading.Lock()
+_TRUTHS: dict[tuple[Any, ...], Truth] = {}
+
+
+def _write_once(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` unless it holds it already (atomic: a temporary file beside
+    it, then renamed; concurrent writers of the same text are harmless)."""
+    if path.is_file() and path.read_text() == text:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def _slug(perturb: Mapping[str, float]) -> str:
+    if not perturb:
+        return "nominal"
+    return "truth-" + hashlib.sha256(perturbation_text(perturb).encode()).hexdigest()[:10]
+
+
+def truth_model(folder: Path, vehicle: str, perturb: Mapping[str, float], speed: float,
+                depth: float, period: float, amplitude: float) -> Truth:
+    """The depth/pitch linearization of the (perturbed) vehicle, written once into
+    ``folder/models`` (see the module documentation).
+
+    Raises
+    ------
+    UfssError
+        The vehicle cannot be trimmed there, or the fit is not finite.
+    """
+    from ..commands.linearize import model_toml
+    from ..vehicle import Vehicle
+
+    key = (str(folder), vehicle, tuple(perturb.items()), speed, depth, period, amplitude)
+    with _LOCK:
+        hit = _TRUTHS.get(key)
+    if hit is not None:
+        return hit
+    v = Vehicle.load(vehicle, perturb=dict(perturb))
+    m = v.depth_model(speed, depth, amplitude_deg=amplitude / DEG, period_s=period)
+    A, B = np.asarray(m["A"], dtype=float), np.asarray(m["B"], dtype=float)
+    fit = np.asarray(m["fit_percent"], dtype=float)
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B)) and np.all(np.isfinite(fit))):
+        raise UfssError(f"{vehicle}: the depth/pitch fit at {speed / KN:.3g} kn, "
+                        f"{depth / FT:.4g} ft (perturbed {perturbation_text(perturb) or 'none'})"
+                        " is not finite; try another fit_period or fit_amplitude")
+    doc = {"vehicle": v.name, "trim": m["trim"].as_dict(), "states": list(m["states"]),
+           "state_units": list(m["state_units"]), "A": A.tolist(), "B": B.tolist(),
+           "fit_percent": dict(zip(m["outputs"], m["fit_percent"]))}
+    stem = Path(vehicle).stem
+    path = (folder / "models" /
+            f"{stem}-{_in_unit(speed, KN)}kn-{_in_unit(depth, FT)}ft-{_slug(perturb)}.toml")
+    _write_once(path, model_toml(doc))
+    argv = ["ufss", "linearize", vehicle, "--speed", f"{_in_unit(speed, KN)}kn", "--depth",
+            f"{_in_unit(depth, FT)}ft", "--depth-model", "--period", f"{period!r}s",
+            "--amplitude", f"{_in_unit(amplitude, DEG)}deg", "--out", str(path)]
+    if perturb:
+        argv[3:3] = ["--perturb", perturbation_text(perturb)]
+    params = {n: float((A if mat == "A" else B)[i, j]) for n, (mat, i, j) in SCHEDULED.items()}
+    t = Truth(path, params, float(np.min(fit)), doc["trim"], tuple(argv))
+    with _LOCK:
+        _TRUTHS[key] = t
+    return t
+
+
+_SPEED_LINE = re.compile(r"^(\s*)speed_(kn|rpm)\s*=.*$")
+
+
+def speed_mission(template: Path, speed: float, folder: Path) -> Path:
+    """The mission ``template`` with its launch speed replaced by ``speed`` (m/s), written once
+    into ``folder/missions``.
+
+    Raises
+    ------
+    UfssError
+        The template has no ``[launch]`` speed, or speeds elsewhere (waypoints, commands:
+        they would override the run's speed).
+    """
+    text = template.read_text()
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise UfssError(f"{template}: not TOML: {exc}") from None
+    for table in ("waypoint", "command"):
+        for i, row in enumerate(doc.get(table, [])):
+            if isinstance(row, dict) and ({"speed_kn", "speed_rpm"} & set(row)):
+                raise UfssError(f"{template}: {table}[{i + 1}]: sets a speed; the study "
+                                "mission's only speed is [launch]'s (the run's speed)")
+    out, section, done = [], "", False
+    for line in text.splitlines():
+        head = line.strip()
+        if head.startswith("["):
+            section = head
+        m = _SPEED_LINE.match(line)
+        if m and section == "[launch]" and not done:
+            line = f"{m.group(1)}speed_kn = {_in_unit(speed, KN)}"
+            done = True
+        out.append(line)
+    if not done:
+        raise UfssError(f"{template}: [launch]: no speed_kn or speed_rpm line; the study sets "
+                        "the launch speed")
+    path = folder / "missions" / f"{template.stem}-{_in_unit(speed, KN)}kn.toml"
+    _write_once(path, "\n".join(out) + "\n")
+    return path
+
+
+def truth_perturbation(config: Mapping[str, Any]) -> dict[str, float]:
+    """The true vehicle's perturbation: the perturbation factors, with ``truth_scale`` on
+    :data:`TRUTH_TERMS`."""
+    p = perturbation_of(config)
+    s = float(config.get("truth_scale", 1.0))
+    if s != 1.0:
+        for term in TRUTH_TERMS:
+            p[term] = p.get(term, 1.0) * s
+    return p
+
+
+class AdaptKind:
+    """The ``adapt`` kind (see the module documentation)."""
+
+    name = "adapt"
+    factors: Mapping[str, Factor] = _factors()
+    figures: Sequence[Figure] = _FIGURES
+
+    def __init__(self) -> None:
+        #: The study folder the generated missions and models go to (``ufss adapt-study``
+        #: sets it to its output folder; ``None``: ``out/adapt-inputs``).
+        self.folder: Path | None = None
+
+    def _folder(self) -> Path:
+        return self.folder if self.folder is not None else Path("out") / "adapt-inputs"
+
+    def check(self, configs: Sequence[Mapping[str, Any]]) -> None:
+        """Check before anything runs: the missions (a launch speed and no other), the
+        vehicle and its perturbations, the controller files, the judged windows.
+
+        Raises
+        ------
+        UfssError
+            Naming the factor.
+        """
+        from .. import data
+        from ..commands.check import check_mission, check_scenario
+        from ..vehicle import Vehicle
+
+        for m in {c["mission"] for c in configs}:
+            check_mission(m)
+        for key in {(c["mission"], c.get("scenario")) for c in configs}:
+            if key[1] is not None:
+                check_scenario(key[1], key[0])
+        for v, p in {(c["vehicle"], tuple(truth_perturbation(c).items())) for c in configs}:
+            Vehicle.load(v, perturb=dict(p))
+        for c in configs:
+            if not c["judge_from"] < c["judge_to"]:
+                raise UfssError("judge_from, judge_to: the judged window must start before it "
+                                "ends")
+        for f in ("depth_controller", "heading_controller"):
+            for name in {c[f] for c in configs}:
+                try:
+                    am.bryson_limits(name)
+                except UfssError as exc:
+                    raise UfssError(f"{f}: {exc}") from None
+        for m in {c["mission"] for c in configs}:
+            text = data.resolve("missions", m).read_text()
+            if not any(_SPEED_LINE.match(x) for x in text.splitlines()):
+                raise UfssError(f"mission: {m}: [launch] has no speed line to set")
+
+    def _inputs(self, config: Mapping[str, Any]) -> tuple[Path, Truth, Truth]:
+        """The run's mission, truth and nominal linearizations (made once)."""
+        from .. import data
+
+        folder = self._folder()
+        mission = speed_mission(data.resolve("missions", config["mission"]),
+                                float(config["speed"]), folder)
+        args = (float(config["speed"]), float(config["design_depth"]),
+                float(config["fit_period"]), float(config["fit_amplitude"]))
+        truth = truth_model(folder, config["vehicle"], truth_perturbation(config), *args)
+        nominal = truth_model(folder, config["vehicle"], {}, *args)
+        return mission, truth, nominal
+
+    def run_arguments(self, config: Mapping[str, Any], truth: Truth,
+                      nominal: Truth) -> dict[str, Any]:
+        """The ``ufss.run`` keywords flying this configuration's controller (one place maps
+        the study's controllers to the flight CCS's)."""
+        from ..run import CONTROLLERS
+
+        flown, design = STUDY_CONTROLLERS[config["controller"]]
+        if flown not in CONTROLLERS:
+            raise UfssError(f"controller {config['controller']!r}: this build's flight CCS "
+                            f"has no {flown!r} controller (it has {', '.join(CONTROLLERS)})")
+        kw: dict[str, Any] = {"controller": flown}
+        if design is not None:
+            kw["design_model"] = str((truth if design == "truth" else nominal).path)
+        return kw
+
+    def execute(self, config: Mapping[str, Any], seed: int,
+                telemetry: Path | None = None) -> dict[str, Any]:
+        """Fly the configuration; its metrics (and the telemetry file when asked)."""
+        from ..run import run
+        from ..telemetry import file_frame
+
+        mission, truth, nominal = self._inputs(config)
+        res = run(mission, vehicle=config["vehicle"], seed=seed,
+                  scenario=config.get("scenario"), progress=False,
+                  perturb=truth_perturbation(config) or None,
+                  **self.run_arguments(config, truth, nominal))
+        out = score(res.time, res.signals, config, truth)
+        out["completed"] = bool(res.summary["completed"])
+        out["abort"] = res.summary["abort"]
+        out["model_off"] = am.relative_change(nominal.params, truth.params, list(SCHEDULED))
+        if telemetry is not None:
+            tmp = telemetry.with_name(telemetry.name + ".tmp")
+            file_frame(res).to_parquet(tmp, engine="pyarrow", index=False)
+            tmp.replace(telemetry)
+        return out
+
+    def replay(self, config: Mapping[str, Any], seed: int) -> list[str]:
+        """``ufss run MISSION --vehicle V --controller C --seed N [--perturb ...] [--scenario
+        S]`` on the generated mission (and model file)."""
+        mission, truth, nominal = self._inputs(config)
+        kw = self.run_arguments(config, truth, nominal)
+        argv = ["ufss", "run", str(mission), "--vehicle", str(config["vehicle"]),
+                "--controller", kw["controller"], "--seed", str(seed)]
+        if "design_model" in kw:
+            argv += ["--design-model", kw["design_model"]]
+        p = truth_perturbation(config)
+        if p:
+            argv += ["--perturb", perturbation_text(p)]
+        if config.get("scenario") is not None:
+            argv += ["--scenario", str(config["scenario"])]
+        return argv
+
+
+def score(t: np.ndarray, s: Mapping[str, np.ndarray], config: Mapping[str, Any],
+          truth: Truth) -> dict[str, Any]:
+    """The metrics of one flown mission (the figures but completion and model_off).
+
+    Parameters
+    ----------
+    t, s
+        Telemetry time (s) and signals (SI) of :class:`ufss.telemetry.RunResult`.
+    config
+        The configuration (judged window, controller files).
+    truth
+        The truth linearization (trim, scheduled parameters).
+    """
+    mask = am.window(t, float(config["judge_from"]), float(config["judge_to"]))
+    depth_err = s["depth"] - s["depth_cmd"]
+    head_err = am.wrap(s["heading"] - s["heading_cmd"])
+    head_cmd = np.unwrap(s["heading_cmd"])
+    d_over, d_settle, _ = am.step_summary(t, s["depth"], s["depth_cmd"], mask, least=0.01)
+    h_over, h_settle, _ = am.step_summary(t, head_cmd + head_err, head_cmd, mask, least=1e-4)
+    trim = truth.trim
+    yaw_rate = np.gradient(np.unwrap(s["heading"]), t)
+    j_depth = am.lq_cost({"depth": depth_err, "pitch": s["pitch"] - trim["pitch_deg"] * DEG,
+                          "elevator": s["elevator_cmd"] - trim["elevator_deg"] * DEG},
+                         am.bryson_limits(config["depth_controller"]), mask)
+    j_head = am.lq_cost({"heading": head_err, "yaw_rate": yaw_rate,
+                         "rudder": s["rudder_cmd"] - trim["rudder_deg"] * DEG},
+                        am.bryson_limits(config["heading_controller"]), mask)
+    est = {n: s[f"est_{n}"] for n in SCHEDULED if f"est_{n}" in s}
+    conv, final = am.convergence(t, est, truth.params, mask) if est else (None, math.nan)
+    unsafe = s.get("unsafe_gain_count")
+    return {
+        "truth_A12": truth.params["A12"], "truth_A13": truth.params["A13"],
+        "truth_B11": truth.params["B11"], "truth_fit_percent": truth.fit_percent,
+        "depth_rms_m": am.rms(depth_err, mask), "heading_rms_rad": am.rms(head_err, mask),
+        "depth_overshoot_percent": d_over, "depth_settling_s": d_settle,
+        "heading_overshoot_percent": h_over, "heading_settling_s": h_settle,
+        "elevator_rate_rms_rad_s": am.rate_rms(t, s["elevator_cmd"], mask),
+        "rudder_rate_rms_rad_s": am.rate_rms(t, s["rudder_cmd"], mask),
+        "elevator_saturated_s": am.held_time(t, s["elevator_saturated"], mask),
+        "rudder_saturated_s": am.held_time(t, s["rudder_saturated"], mask),
+        "lq_cost_depth": j_depth, "lq_cost_heading": j_head, "lq_cost": j_depth + j_head,
+        "param_convergence_s": conv if est else None,
+        "param_final_error": final if est else None,
+        "unsafe_gain_applications": None if unsafe is None else int(np.nanmax(unsafe)),
+    }
+
+
+#: The registered instance.
+ADAPT = register(AdaptKind())
