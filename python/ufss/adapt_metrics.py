@@ -55,7 +55,7 @@ class Step(NamedTuple):
 
     Attributes
     ----------
-    index
+    start
         The sample at which the new command first holds.
     end
         One past the last sample before the next step (or the window's end).
@@ -63,7 +63,7 @@ class Step(NamedTuple):
         The command before and after the step.
     """
 
-    index: int
+    start: int
     end: int
     before: float
     after: float
@@ -157,7 +157,7 @@ def step_response(t: ArrayLike, y: ArrayLike, step: Step,
         Settling band, a fraction of the step size.
     """
     tt = np.asarray(t, dtype=float)
-    seg = np.asarray(y, dtype=float)[step.index:step.end]
+    seg = np.asarray(y, dtype=float)[step.start:step.end]
     size = step.after - step.before
     if size == 0.0 or seg.size == 0:
         return StepResponse(0.0, 0.0)
@@ -174,7 +174,7 @@ def step_response(t: ArrayLike, y: ArrayLike, step: Step,
         return StepResponse(overshoot, None)
     # Settled from the first sample of the final stay inside the band, timed from the first
     # sample holding the new command.
-    return StepResponse(overshoot, float(tt[step.index + last + 1] - tt[step.index]))
+    return StepResponse(overshoot, float(tt[step.start + last + 1] - tt[step.start]))
 
 
 def step_summary(t: ArrayLike, y: ArrayLike, cmd: ArrayLike, mask: ArrayLike,

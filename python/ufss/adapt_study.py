@@ -133,7 +133,8 @@ def study_rows(runs: pd.DataFrame) -> list[dict[str, Any]]:
 
 def _mean(rs: Sequence[Mapping[str, Any]], fig: str) -> float | None:
     vals = [_value(r[fig]) for r in rs]
-    return None if any(v is None for v in vals) else float(np.mean(vals))
+    given = [v for v in vals if v is not None]
+    return None if len(given) < len(vals) else float(np.mean(given))
 
 
 def _label(r: Mapping[str, Any]) -> str:
@@ -178,11 +179,11 @@ def goals(rows: Sequence[Mapping[str, Any]], calm: str = "calm") -> list[dict[st
                 f"{TRUTH_FIT_MIN:.0f} %" if poor else "")
     checked, failed = [], []
     for c in cases:
-        o = by.get((*c, "oracle"))
+        o = by.get(c + ("oracle",))
         if c in poor or o is None or o["lq_cost"] is None:
             continue
         for a in adaptive:
-            r = by.get((*c, a))
+            r = by.get(c + (a,))
             if r is None or r["lq_cost_vs_oracle"] is None:
                 continue
             checked.append(f"{a} {_label(r)}")
@@ -191,13 +192,13 @@ def goals(rows: Sequence[Mapping[str, Any]], calm: str = "calm") -> list[dict[st
     decide("oracle", checked, failed, _missing(rows, ("oracle", *ADAPTIVE)), excluded)
     checked, failed = [], []
     for c in cases:
-        f = by.get((*c, "lqg"))
+        f = by.get(c + ("lqg",))
         if c in poor or f is None or f["lq_cost"] is None or f["model_off"] is None:
             continue
         if f["model_off"] < MODEL_OFF_MIN:
             continue
         for a in adaptive:
-            r = by.get((*c, a))
+            r = by.get(c + (a,))
             if r is None or r["lq_cost"] is None:
                 continue
             checked.append(f"{a} {_label(r)}")
@@ -249,10 +250,10 @@ def markdown(rows: Sequence[Mapping[str, Any]], gs: Sequence[Mapping[str, Any]],
               + " | ".join(ctrls) + " |", "|---|---|---|---|---|" + "---|" * len(ctrls)]
     by = {(r["scenario"], r["truth_scale"], r["speed_kn"], r["controller"]): r for r in rows}
     for c in sorted({k[:3] for k in by}):
-        any_row = next(by[(*c, k)] for k in ctrls if (*c, k) in by)
+        any_row = next(by[c + (k,)] for k in ctrls if c + (k,) in by)
         cells = []
         for k in ctrls:
-            r = by.get((*c, k))
+            r = by.get(c + (k,))
             if r is None:
                 cells.append("n/a")
             elif r["lq_cost_vs_oracle"] is None:

@@ -447,4 +447,5 @@ def score(t: np.ndarray, s: Mapping[str, np.ndarray], config: Mapping[str, Any],
 
 
 #: The registered instance.
-ADAPT = register(AdaptKind())
+ADAPT = AdaptKind()
+register(ADAPT)
