@@ -116,6 +116,7 @@ def base_args(command: str, out: Path, log: str) -> list[str]:
         "design": ["ufss_heading", "--controller", "ufss_heading"],
         "schedule": ["ufss_heading", "--controller", "ufss_heading", *o],
         "identify-vehicle": ["--duration", "1min"],
+        "adapt-study": ["adapt_study", "--limit", "1", "--no-progress", *o],
     }[command]
 
 
