@@ -73,6 +73,8 @@ _COLUMNS: tuple[tuple[str, str, str, float, str], ...] = (
      "{:.2f}"),
     ("elevator_saturated_s", "elevator saturated (s)", "elevator_saturated_s", 1.0, "{:.0f}"),
     ("rudder_saturated_s", "rudder saturated (s)", "rudder_saturated_s", 1.0, "{:.0f}"),
+    ("lq_cost_depth", "LQ cost depth", "lq_cost_depth", 1.0, "{:.4f}"),
+    ("lq_cost_heading", "LQ cost heading", "lq_cost_heading", 1.0, "{:.4f}"),
     ("lq_cost", "LQ cost", "lq_cost", 1.0, "{:.4f}"),
     ("param_convergence_s", "convergence (s)", "param_convergence_s", 1.0, "{:.0f}"),
     ("param_final_error_percent", "final error (%)", "param_final_error", 100.0, "{:.1f}"),
@@ -141,13 +143,17 @@ def _label(r: Mapping[str, Any]) -> str:
     return f"{r['scenario']}, truth x{r['truth_scale']:g}, {r['speed_kn']:g} kn"
 
 
-def goals(rows: Sequence[Mapping[str, Any]], calm: str = "calm") -> list[dict[str, Any]]:
+def goals(rows: Sequence[Mapping[str, Any]], judged_from: float = math.inf,
+          calm: str = "calm") -> list[dict[str, Any]]:
     """Every goal of :data:`GOALS` decided from the study rows.
 
     Parameters
     ----------
     rows
         :func:`study_rows`.
+    judged_from
+        Start of the judged window (s): an adaptive run whose estimates converge later (or
+        never) is named in the oracle goal's detail.
     calm
         The scenario whose runs judge the first two goals (the others are the fault set).
 
@@ -189,7 +195,10 @@ def goals(rows: Sequence[Mapping[str, Any]], calm: str = "calm") -> list[dict[st
             checked.append(f"{a} {_label(r)}")
             if r["lq_cost_vs_oracle"] > ORACLE_MARGIN:
                 failed.append(f"{a} {_label(r)}: {100 * r['lq_cost_vs_oracle']:+.1f} %")
-    decide("oracle", checked, failed, _missing(rows, ("oracle", *ADAPTIVE)), excluded)
+    late = [f"{r['controller']} {_label(r)}" for r in rows if r["controller"] in ADAPTIVE
+            and (r["param_convergence_s"] is None or r["param_convergence_s"] > judged_from)]
+    conv = (f"; not converged before the judged window: {len(late)} run(s)" if late else "")
+    decide("oracle", checked, failed, _missing(rows, ("oracle", *ADAPTIVE)), excluded + conv)
     checked, failed = [], []
     for c in cases:
         f = by.get(c + ("lqg",))
@@ -298,26 +307,31 @@ def write_figure(rows: Sequence[Mapping[str, Any]], path: Path,
     ax = axes[0]
     ctrls = [c for c in ("classical", "lqg", "adaptive", "adaptive-online")
              if any(r["controller"] == c for r in rows)]
-    calm = [r for r in rows if r["scenario"] == "calm" and r["lq_cost_vs_oracle"] is not None]
+    relative = any(r["scenario"] == "calm" and r["lq_cost_vs_oracle"] is not None
+                   for r in rows)
+    key = "lq_cost_vs_oracle" if relative else "lq_cost"
+    calm = [r for r in rows if r["scenario"] == "calm" and r[key] is not None]
     truths = sorted({r["truth_scale"] for r in calm})
     width = 0.8 / max(1, len(ctrls))
     for k, c in enumerate(ctrls):
         for i, s in enumerate(truths):
-            ys = [100 * r["lq_cost_vs_oracle"] for r in calm
+            ys = [(100 if relative else 1) * r[key] for r in calm
                   if r["controller"] == c and r["truth_scale"] == s]
             xs = [i + (k - (len(ctrls) - 1) / 2) * width] * len(ys)
             ax.plot(xs, ys, "o", color=f"C{k}", label=c if i == 0 else None, ms=5)
-    ax.axhline(100 * ORACLE_MARGIN, color="k", ls="--", lw=0.8,
-               label=f"goal: oracle + {100 * ORACLE_MARGIN:.0f} %")
-    ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xticks(range(len(truths)), [f"truth x{s:g}" for s in truths])
-    ax.set_ylabel("LQ cost over the oracle's (%)")
-    ax.set_title("LQ cost relative to the oracle LQG (one marker per speed, calm water)")
-    if not calm:
-        ax.text(0.5, 0.5, "no oracle runs: not measured", transform=ax.transAxes,
-                ha="center")
-    else:
+    if relative:
+        ax.axhline(100 * ORACLE_MARGIN, color="k", ls="--", lw=0.8,
+                   label=f"goal: oracle + {100 * ORACLE_MARGIN:.0f} %")
+        ax.axhline(0.0, color="k", lw=0.5)
         ax.set_yscale("symlog", linthresh=10.0)
+        ax.set_ylabel("LQ cost over the oracle's (%)")
+        ax.set_title("LQ cost relative to the oracle LQG (one marker per speed, calm water)")
+    else:
+        ax.set_ylabel("LQ cost")
+        ax.set_title("LQ cost per truth case (one marker per speed, calm water; no oracle "
+                     "runs: relative cost not measured)")
+    if calm:
         ax.legend(fontsize=8, ncol=3)
     if trace is not None:
         t = np.asarray(trace["t"], dtype=float)
@@ -347,7 +361,7 @@ def write_study(runs: pd.DataFrame, out: Path, title: str, judged: tuple[float, 
     """``study.json``, ``study.md`` and ``study.png`` in ``out`` (each written atomically);
     returns the JSON document."""
     rows = study_rows(runs)
-    gs = goals(rows)
+    gs = goals(rows, judged[0])
     doc = {"campaign": title, "judged": list(judged), "rows": rows, "goals": gs,
            "runs": int(len(runs)), "failed_runs": int((runs["status"] != "ok").sum()),
            "errors": sorted({str(e) for e in runs.loc[runs["status"] != "ok", "error"]})}
