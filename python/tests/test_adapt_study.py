@@ -146,18 +146,29 @@ def test_truth_perturbation_scales_the_truth_terms_on_top_of_others() -> None:
     assert truth_perturbation({"truth_scale": 1.0}) == {}
 
 
-def test_linearize_takes_perturb() -> None:
-    def b11(*extra: str) -> float:
-        r = _ufss("linearize", "ufss", "--speed", "5kn", "--depth", "100ft", "--depth-model",
-                  "--period", "45s", "--json", *extra)
-        assert r.returncode == 0, r.stderr
-        return float(json.loads(r.stdout)["B"][0][0])
+def test_linearize_takes_perturb_and_reduces_exactly(tmp_path: Path) -> None:
+    import tomllib
 
-    nominal = b11()
-    weak = b11("--perturb", "elevators.deflection_effectiveness=0.6")
-    assert weak / nominal == pytest.approx(0.6, rel=0.1)
+    def model(*extra: str) -> tuple[np.ndarray, np.ndarray]:
+        r = _ufss("linearize", "ufss", "--speed", "5kn", "--depth", "100ft", "--depth-model",
+                  "--exact", "--json", *extra)
+        assert r.returncode == 0, r.stderr
+        d = json.loads(r.stdout)
+        return np.asarray(d["A"]), np.asarray(d["B"]).ravel()
+
+    A, B = model()
+    shipped = tomllib.loads((ROOT / "models" / "ufss_depth_vehicle.toml").read_text())
+    assert np.allclose(A, shipped["A"], rtol=1e-5, atol=1e-6)
+    assert np.allclose(B, np.asarray(shipped["B"]).ravel(), rtol=1e-4, atol=1e-6)
+    _, weak = model("--perturb", "elevators.deflection_effectiveness=0.6")
+    assert weak[1] / B[1] == pytest.approx(0.6, rel=1e-2)          # B21: the elevator moment
+    out = tmp_path / "m.toml"
+    r = _ufss("linearize", "ufss", "--depth-model", "--exact", "--out", str(out))
+    assert r.returncode == 0 and "exact reduction" in out.read_text()
     r = _ufss("linearize", "ufss", "--perturb", "damping.linear[9]=2")
     assert r.returncode == 2 and "--perturb" in r.stderr and "Traceback" not in r.stderr
+    r = _ufss("linearize", "ufss", "--exact")
+    assert r.returncode == 2 and "--exact" in r.stderr
 
 
 # --- goals ------------------------------------------------------------------------------
@@ -167,7 +178,7 @@ def _runs(costs: dict[str, float], off: float, unsafe: int | None = 0) -> pd.Dat
     for i, (c, j) in enumerate(costs.items()):
         rows.append({"run": i, "status": "ok", "scenario": None, "truth_scale": 0.6,
                      "speed": 4 * KN, "controller": c, "completed": True, "model_off": off,
-                     "truth_fit_percent": 95.0, "depth_rms_m": 1.0, "heading_rms_rad": 0.1,
+"depth_rms_m": 1.0, "heading_rms_rad": 0.1,
                      "depth_overshoot_percent": 5.0, "depth_settling_s": 60.0,
                      "heading_overshoot_percent": 1.0, "heading_settling_s": 40.0,
                      "elevator_rate_rms_rad_s": 0.01, "rudder_rate_rms_rad_s": 0.01,
@@ -215,7 +226,8 @@ def test_adapt_study_command_writes_the_study(tmp_path: Path) -> None:
     assert (runs["depth_rms_m"] > 0).all() and (runs["lq_cost"] > 0).all()
     # the replay command flies the generated mission
     assert str(out / "missions" / "adapt_study-3.0kn.toml") in runs["replay"][0]
-    assert any((out / "models").glob("ufss-3.0kn-100.0ft-truth-*.toml"))
+    (model,) = (out / "models").glob("ufss-3.0kn-100.0ft-truth-*.toml")
+    assert "exact reduction" in model.read_text()
 
 
 def test_adapt_study_refuses_another_kind(tmp_path: Path) -> None:

@@ -225,6 +225,10 @@ class VehicleModel:
                     ocean: dict[str, Any] | None = None) -> dict[str, Any]:
         """The seed paper's 5-state depth/pitch model fitted to the 6-DOF response to a
         square-wave elevator: A, B, names, state_units, inputs, fit_percent, outputs, trim."""
+    def reduced_depth_model(self, speed: float, depth: float, heading: float = 0.0,
+                            ocean: dict[str, Any] | None = None) -> dict[str, Any]:
+        """The seed paper's 5-state depth/pitch model as the exact reduction of the linearized
+        depth plane at the level trim: A, B, states, state_units, inputs, trim."""
 
 def perturbation_terms() -> list[tuple[str, str | None, str]]:
     """The perturbable vehicle terms: (name, ``ufss.units`` dimension of an offset or None for

@@ -18,9 +18,7 @@ writes, next to ``runs.parquet``:
 The goals (:data:`GOALS`): after convergence (the judged window) the self-tuning regulator's
 LQ cost within :data:`ORACLE_MARGIN` of the oracle's; lower than the fixed nominal LQG's
 wherever the nominal model is off by :data:`MODEL_OFF_MIN` or more; zero unsafe gain
-applications in every adaptive run (the fault set included). Cases whose truth linearization
-fits the 6-DOF response worse than :data:`TRUTH_FIT_MIN` are left out of the first two (their
-"oracle" is not one) and counted as such.
+applications in every adaptive run (the fault set included).
 """
 
 from __future__ import annotations
@@ -36,15 +34,13 @@ import pandas as pd
 from .errors import UfssError
 from .units import DEG, FT, KN
 
-__all__ = ["ORACLE_MARGIN", "MODEL_OFF_MIN", "TRUTH_FIT_MIN", "ADAPTIVE", "GOALS",
+__all__ = ["ORACLE_MARGIN", "MODEL_OFF_MIN", "ADAPTIVE", "GOALS",
            "study_rows", "goals", "markdown", "write_figure", "study", "write_study"]
 
 #: Goal 1: the self-tuning regulator's LQ cost at most 5 % over the oracle's.
 ORACLE_MARGIN = 0.05
 #: Goal 2 applies where the nominal model is off by 40 % or more.
 MODEL_OFF_MIN = 0.40
-#: A truth linearization fitting the 6-DOF response worse than this (%) is no oracle's model.
-TRUTH_FIT_MIN = 80.0
 #: The self-tuning regulators of the study.
 ADAPTIVE: tuple[str, ...] = ("adaptive", "adaptive-online")
 #: The goals, by key: what each says.
@@ -117,8 +113,7 @@ def study_rows(runs: pd.DataFrame) -> list[dict[str, Any]]:
         row: dict[str, Any] = {"scenario": key[0], "truth_scale": key[1], "speed_kn": key[2],
                                "controller": key[3], "runs": len(rs),
                                "completed": all(bool(r["completed"]) for r in rs),
-                               "model_off": _mean(rs, "model_off"),
-                               "truth_fit_percent": _mean(rs, "truth_fit_percent")}
+                               "model_off": _mean(rs, "model_off")}
         for key_, _, fig, k, _ in _COLUMNS:
             vals = [_value(r[fig]) for r in rs]
             row[key_] = (None if any(v is None for v in vals) else
@@ -166,8 +161,6 @@ def goals(rows: Sequence[Mapping[str, Any]], judged_from: float = math.inf,
     by = {(r["scenario"], r["truth_scale"], r["speed_kn"], r["controller"]): r for r in rows}
     adaptive = [c for c in ADAPTIVE if any(r["controller"] == c for r in rows)]
     cases = sorted({k[:3] for k in by if k[0] == calm})
-    fit = {k[:3]: r["truth_fit_percent"] for k, r in by.items()}
-    poor = [c for c in cases if fit[c] is None or fit[c] < TRUTH_FIT_MIN]
     out = []
 
     def decide(goal: str, checked: list[str], failed: list[str], missing: str,
@@ -181,12 +174,10 @@ def goals(rows: Sequence[Mapping[str, Any]], judged_from: float = math.inf,
         out.append({"goal": goal, "text": GOALS[goal], "status": status, "detail": detail,
                     "checked": len(checked), "failed": failed})
 
-    excluded = (f"; left out: {len(poor)} case(s) whose truth fit is under "
-                f"{TRUTH_FIT_MIN:.0f} %" if poor else "")
     checked, failed = [], []
     for c in cases:
         o = by.get(c + ("oracle",))
-        if c in poor or o is None or o["lq_cost"] is None:
+        if o is None or o["lq_cost"] is None:
             continue
         for a in adaptive:
             r = by.get(c + (a,))
@@ -198,11 +189,11 @@ def goals(rows: Sequence[Mapping[str, Any]], judged_from: float = math.inf,
     late = [f"{r['controller']} {_label(r)}" for r in rows if r["controller"] in ADAPTIVE
             and (r["param_convergence_s"] is None or r["param_convergence_s"] > judged_from)]
     conv = (f"; not converged before the judged window: {len(late)} run(s)" if late else "")
-    decide("oracle", checked, failed, _missing(rows, ("oracle", *ADAPTIVE)), excluded + conv)
+    decide("oracle", checked, failed, _missing(rows, ("oracle", *ADAPTIVE)), conv)
     checked, failed = [], []
     for c in cases:
         f = by.get(c + ("lqg",))
-        if c in poor or f is None or f["lq_cost"] is None or f["model_off"] is None:
+        if f is None or f["lq_cost"] is None or f["model_off"] is None:
             continue
         if f["model_off"] < MODEL_OFF_MIN:
             continue
@@ -213,7 +204,7 @@ def goals(rows: Sequence[Mapping[str, Any]], judged_from: float = math.inf,
             checked.append(f"{a} {_label(r)}")
             if not r["lq_cost"] < f["lq_cost"]:
                 failed.append(f"{a} {_label(r)}: {r['lq_cost']:.4f} vs lqg {f['lq_cost']:.4f}")
-    decide("fixed", checked, failed, _missing(rows, ("lqg", *ADAPTIVE)), excluded)
+    decide("fixed", checked, failed, _missing(rows, ("lqg", *ADAPTIVE)))
     checked, failed = [], []
     for r in rows:
         if r["controller"] not in ADAPTIVE:
@@ -255,8 +246,8 @@ def markdown(rows: Sequence[Mapping[str, Any]], gs: Sequence[Mapping[str, Any]],
     ctrls = [c for c in ("classical", "lqg", "adaptive", "adaptive-online", "oracle")
              if any(r["controller"] == c for r in rows)]
     lines += ["", "## LQ cost relative to the oracle", "",
-              "| scenario | truth | speed (kn) | model off (%) | truth fit (%) | "
-              + " | ".join(ctrls) + " |", "|---|---|---|---|---|" + "---|" * len(ctrls)]
+              "| scenario | truth | speed (kn) | model off (%) | "
+              + " | ".join(ctrls) + " |", "|---|---|---|---|" + "---|" * len(ctrls)]
     by = {(r["scenario"], r["truth_scale"], r["speed_kn"], r["controller"]): r for r in rows}
     for c in sorted({k[:3] for k in by}):
         any_row = next(by[c + (k,)] for k in ctrls if c + (k,) in by)
@@ -270,8 +261,9 @@ def markdown(rows: Sequence[Mapping[str, Any]], gs: Sequence[Mapping[str, Any]],
             else:
                 cells.append(f"{100 * r['lq_cost_vs_oracle']:+.1f} %")
         off = any_row["model_off"]
-        lines.append(f"| {c[0]} | x{c[1]:g} | {c[2]:g} | {_fmt(None if off is None else 100 * off, '{:.0f}')} | "
-                     f"{_fmt(any_row['truth_fit_percent'], '{:.0f}')} | " + " | ".join(cells) + " |")
+        lines.append(f"| {c[0]} | x{c[1]:g} | {c[2]:g} | "
+                     f"{_fmt(None if off is None else 100 * off, '{:.0f}')} | "
+                     + " | ".join(cells) + " |")
     lines += ["", "## Every run", "",
               "| scenario | truth | speed (kn) | controller | completed | "
               + " | ".join(c[1] for c in _COLUMNS) + " |",
@@ -434,11 +426,11 @@ def _trace(runs: pd.DataFrame) -> dict[str, Any] | None:
     r = ok.sort_values(["model_off", "run"], ascending=[False, True]).iloc[0]
     config = {k: (None if isinstance(r[k], float) and math.isnan(r[k]) else r[k])
               for k in ADAPT.factors}
-    mission, truth, nominal = ADAPT._inputs(config)
+    mission, truth = ADAPT._inputs(config)
     res = run(mission, vehicle=config["vehicle"], seed=int(r["seed"]),
               scenario=config.get("scenario"), progress=False,
               perturb=truth_perturbation(config) or None,
-              **ADAPT.run_arguments(config, truth, nominal))
+              **ADAPT.run_arguments(config, truth))
     est = {n: res.signals[f"est_{n}"] for n in SCHEDULED if f"est_{n}" in res.signals}
     sig = {n: res.signals[f"sigma_{n}"] for n in SCHEDULED if f"sigma_{n}" in res.signals}
     return {"label": f"{r['controller']}, truth x{r['truth_scale']:g}, "

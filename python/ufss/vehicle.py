@@ -459,6 +459,25 @@ class Vehicle:
         d["trim"] = Trim._from(d["trim"])
         return d
 
+    def reduced_depth_model(self, speed: float, depth: float, heading: float = 0.0,
+                            ocean: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """The seed paper's 5-state depth/pitch model as the exact reduction of the linearized
+        depth plane at the level trim (docs/identifier.md, "Vehicle-derived model": the
+        structure of ``models/ufss_depth_vehicle.toml``, with B21 and B41).
+
+        Returns
+        -------
+        dict
+            ``A`` (5, 5), ``B`` (5, 1) in deg, ft, s, names, units and the ``trim``.
+        """
+        try:
+            d = dict(self._m.reduced_depth_model(float(speed), float(depth), float(heading),
+                                                 _ocean(ocean)))
+        except ValueError as exc:
+            raise UfssError(f"{self.name}: {exc}") from None
+        d["trim"] = Trim._from(d["trim"])
+        return d
+
     def maneuver(self, kind: str, speed: float, depth: float, amplitude: float = np.radians(15.0),
                  rpm: float | None = None, duration: float | None = None, step: float = 0.1,
                  depth_hold: bool = True,

@@ -360,6 +360,46 @@ impl PyVehicle {
         Ok(out)
     }
 
+    /// The seed paper's 5-state depth/pitch model (x1, pitch rate, pitch, depth rate, depth;
+    /// elevator; deg, ft, s) as the exact reduction of the linearized depth plane at the
+    /// level trim (`ufss_sim::ident::reduce::depth_plane_to_paper`, docs/identifier.md,
+    /// "Vehicle-derived model"): A (5 x 5), B (5 x 1), names, units, trim.
+    #[pyo3(signature = (speed, depth, heading=0.0, ocean=None))]
+    fn reduced_depth_model<'py>(
+        &self,
+        py: Python<'py>,
+        speed: f64,
+        depth: f64,
+        heading: f64,
+        ocean: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.dynamics(ocean)?;
+        let (t, (a, b)) = py
+            .detach(|| {
+                trim_level(&d, speed, depth, heading).map(|t| {
+                    let p = linearize(&d, &t.x, &t.inputs).depth_plane();
+                    let r = ufss_sim::ident::reduce::depth_plane_to_paper(&p.a, &p.b);
+                    (t, r)
+                })
+            })
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let out = PyDict::new(py);
+        let rows: Vec<Vec<f64>> = a.iter().map(|r| r.to_vec()).collect();
+        out.set_item("A", grid(&rows).into_pyarray(py))?;
+        out.set_item(
+            "B",
+            Array2::from_shape_fn((5, 1), |(i, _)| b[i]).into_pyarray(py),
+        )?;
+        out.set_item(
+            "states",
+            vec!["x1", "pitch_rate", "pitch", "depth_rate", "depth"],
+        )?;
+        out.set_item("state_units", vec!["deg/s^2", "deg/s", "deg", "ft/s", "ft"])?;
+        out.set_item("inputs", vec!["elevator"])?;
+        out.set_item("trim", trim_dict(py, &t)?)?;
+        Ok(out)
+    }
+
     /// Open-loop run (see `ufss_sim::vehicle::simulate_open_loop`). `rows` is (N, 7).
     #[pyo3(signature = (times, rows, duration, step, record_every, initial, speed, depth, heading, x0=None, ocean=None, sensors=None, seed=0))]
     #[allow(clippy::too_many_arguments)]

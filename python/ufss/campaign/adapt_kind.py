@@ -14,11 +14,12 @@ are made for it, deterministically, in the study's folder (:attr:`AdaptKind.fold
     speed: the study refuses a mission with waypoint or command speeds).
 ``models/<vehicle>-<speed>kn-<depth>ft-<truth>.toml``
     The truth linearization: the seed paper's 5-state depth/pitch model of the perturbed
-    vehicle at the run's speed and design depth, exactly as ``ufss linearize VEHICLE
-    --perturb ... --speed S --depth D --depth-model --period P --amplitude A --out FILE``
-    writes it (``<truth>`` is ``nominal`` for the unperturbed vehicle, else a hash of the
-    perturbation). The oracle (``controller = "oracle"``) is the fixed LQG designed on it; the
-    fixed LQG (``"lqg"``) is designed on the nominal one at the same speed.
+    vehicle at the run's speed and design depth as the exact reduction of its linearized
+    depth plane (the structure of ``models/ufss_depth_vehicle.toml``), exactly as ``ufss
+    linearize VEHICLE --perturb ... --speed S --depth D --depth-model --exact --out FILE``
+    writes it (``<truth>`` is a hash of the perturbation). The oracle (``controller =
+    "oracle"``) is the fixed LQG designed on it; the fixed LQG (``"lqg"``) flies its own
+    nominal model file (``nominal_model``), from which "off" is measured.
 """
 
 from __future__ import annotations
@@ -48,22 +49,26 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 __all__ = ["AdaptKind", "ADAPT", "STUDY_CONTROLLERS", "TRUTH_TERMS", "SCHEDULED",
-           "Truth", "truth_model"]
+           "KEY_ENTRIES", "Truth", "truth_model", "model_entries", "speed_mission",
+           "truth_perturbation", "score"]
 
 #: The vehicle terms the study's truth scales (``truth_scale``): pitch damping and elevator
 #: effectiveness.
 TRUTH_TERMS: tuple[str, ...] = ("damping.linear[4]", "elevators.deflection_effectiveness")
-#: The scheduled parameters of the depth model (the schedule axes of
-#: ``controllers/ufss_depth.toml``; entries of the 5-state model, 1-based as the paper names
-#: them): how far the model is off and what the identifier converges to.
-SCHEDULED: dict[str, tuple[str, int, int]] = {"A12": ("A", 0, 1), "A13": ("A", 0, 2),
-                                              "B11": ("B", 0, 0)}
+#: The depth loop's key entries of the 5-state model (1-based as the paper names them): the
+#: pitch dynamics and the elevator's two entries. How far the nominal model is off is the
+#: largest relative change of these from the nominal model file to the truth.
+KEY_ENTRIES: dict[str, tuple[str, int, int]] = {
+    "A11": ("A", 0, 0), "A12": ("A", 0, 1), "A13": ("A", 0, 2), "B11": ("B", 0, 0),
+    "B21": ("B", 1, 0)}
+#: The scheduled (identified) parameters: the schedule axes of the adaptive controller.
+SCHEDULED: tuple[str, ...] = ("A12", "A13", "B11")
 
 #: The study's controllers: name -> (the flight controller ``ufss run --controller`` flies,
-#: the model its fixed LQG is designed on: ``None`` (its own), ``"nominal"`` or ``"truth"``).
+#: the model its fixed LQG is designed on: ``None`` (its own model file) or ``"truth"``).
 STUDY_CONTROLLERS: dict[str, tuple[str, str | None]] = {
     "classical": ("classical", None),
-    "lqg": ("lqg", "nominal"),
+    "lqg": ("lqg", None),
     "adaptive": ("adaptive", None),
     "adaptive-online": ("adaptive-online", None),
     "oracle": ("lqg", "truth"),
@@ -84,14 +89,10 @@ def _factors() -> dict[str, Factor]:
                dimension="speed", low=0.5 * KN, high=10.0 * KN, default=5.0 * KN),
         Factor("scenario", "text", "scenario file or shipped name (buoyancy change, faults); "
                "unset: calm water", optional=True),
-        Factor("design_depth", "number", "depth of the truth and nominal linearizations",
+        Factor("design_depth", "number", "depth of the truth linearization",
                dimension="length", low=1.0, high=1500.0 * FT, default=100.0 * FT),
-        Factor("fit_period", "number", "square-wave period of the linearizations' fit "
-               "(ufss linearize --period)", dimension="time", low=2.0, high=600.0,
-               default=45.0),
-        Factor("fit_amplitude", "number", "square-wave elevator amplitude of the fit "
-               "(ufss linearize --amplitude)", dimension="angle", low=0.01 * DEG,
-               high=25.0 * DEG, default=2.0 * DEG),
+        Factor("nominal_model", "text", "the nominal design model file (what the fixed LQG "
+               "flies; how far off it is from the truth)", default="ufss_depth_vehicle"),
         Factor("judge_from", "number", "start of the judged window (after convergence)",
                dimension="time", low=0.0, high=1e6, default=3600.0),
         Factor("judge_to", "number", "end of the judged window", dimension="time", low=0.0,
@@ -107,13 +108,13 @@ def _factors() -> dict[str, Factor]:
 _FIGURES = (
     Figure("completed", "the CCS reached Complete", "bool"),
     Figure("abort", "the breach that aborted the mission (null: none)", "text"),
-    Figure("model_off", "how far the nominal model is off: largest relative change of A12, "
-           "A13, B11 from the nominal to the truth linearization"),
+    Figure("model_off", "how far the nominal model is off: largest relative change of A11, "
+           "A12, A13, B11, B21 from the nominal model file to the truth linearization"),
+    Figure("truth_A11", "the truth linearization's A11 (1/s)"),
     Figure("truth_A12", "the truth linearization's A12 (1/s^2)"),
     Figure("truth_A13", "the truth linearization's A13 (1/s^3)"),
     Figure("truth_B11", "the truth linearization's B11 (1/s^3)"),
-    Figure("truth_fit_percent", "the truth linearization's worst fit to the 6-DOF response "
-           "(%)"),
+    Figure("truth_B21", "the truth linearization's B21 (1/s^2)"),
     Figure("depth_rms_m", "RMS true depth error over the judged window (m)"),
     Figure("heading_rms_rad", "RMS true heading error over the judged window (rad)"),
     Figure("depth_overshoot_percent", "worst depth-step overshoot in the window (% of step)"),
@@ -149,9 +150,7 @@ class Truth:
     path
         The model file.
     params
-        The scheduled parameters (:data:`SCHEDULED`) in the model's units (deg, ft, s).
-    fit_percent
-        The worst fit of the model to the 6-DOF square-wave response (%).
+        The key entries (:data:`KEY_ENTRIES`) in the model's units (deg, ft, s).
     trim
         The level-flight trim (:meth:`ufss.vehicle.Trim.as_dict`).
     argv
@@ -160,7 +159,6 @@ class Truth:
 
     path: Path
     params: Mapping[str, float]
-    fit_percent: float
     trim: Mapping[str, Any]
     argv: tuple[str, ...]
 
@@ -186,46 +184,63 @@ def _slug(perturb: Mapping[str, float]) -> str:
     return "truth-" + hashlib.sha256(perturbation_text(perturb).encode()).hexdigest()[:10]
 
 
-def truth_model(folder: Path, vehicle: str, perturb: Mapping[str, float], speed: float,
-                depth: float, period: float, amplitude: float) -> Truth:
-    """The depth/pitch linearization of the (perturbed) vehicle, written once into
-    ``folder/models`` (see the module documentation).
+def model_entries(A: Any, B: Any) -> dict[str, float]:
+    """The key entries (:data:`KEY_ENTRIES`) of a 5-state model's A and B."""
+    a, b = np.asarray(A, dtype=float), np.asarray(B, dtype=float).reshape(-1, 1)
+    return {n: float((a if m == "A" else b)[i, j]) for n, (m, i, j) in KEY_ENTRIES.items()}
+
+
+def nominal_entries(model: str) -> dict[str, float]:
+    """The key entries of a model file (a path or a shipped name).
 
     Raises
     ------
     UfssError
-        The vehicle cannot be trimmed there, or the fit is not finite.
+        The file cannot be read or has no 5-state A and B.
     """
-    from ..commands.linearize import model_toml
+    from .. import data
+
+    p = data.resolve("models", model)
+    try:
+        doc = tomllib.loads(p.read_text())
+        out = model_entries(doc["A"], doc["B"])
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, KeyError, ValueError,
+            TypeError, IndexError) as exc:
+        raise UfssError(f"nominal_model: {p}: not a 5-state depth/pitch model file "
+                        f"({type(exc).__name__}: {exc})") from None
+    if not all(math.isfinite(v) for v in out.values()):
+        raise UfssError(f"nominal_model: {p}: A and B must be finite")
+    return out
+
+
+def truth_model(folder: Path, vehicle: str, perturb: Mapping[str, float], speed: float,
+                depth: float) -> Truth:
+    """The exact depth/pitch reduction of the (perturbed) vehicle's linearization, written
+    once into ``folder/models`` (see the module documentation).
+
+    Raises
+    ------
+    UfssError
+        The vehicle cannot be trimmed there, or the result is not finite.
+    """
+    from ..commands.linearize import exact_depth_model, model_toml
     from ..vehicle import Vehicle
 
-    key = (str(folder), vehicle, tuple(perturb.items()), speed, depth, period, amplitude)
+    key = (str(folder), vehicle, tuple(perturb.items()), speed, depth)
     with _LOCK:
         hit = _TRUTHS.get(key)
     if hit is not None:
         return hit
-    v = Vehicle.load(vehicle, perturb=dict(perturb))
-    m = v.depth_model(speed, depth, amplitude_deg=amplitude / DEG, period_s=period)
-    A, B = np.asarray(m["A"], dtype=float), np.asarray(m["B"], dtype=float)
-    fit = np.asarray(m["fit_percent"], dtype=float)
-    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B)) and np.all(np.isfinite(fit))):
-        raise UfssError(f"{vehicle}: the depth/pitch fit at {speed / KN:.3g} kn, "
-                        f"{depth / FT:.4g} ft (perturbed {perturbation_text(perturb) or 'none'})"
-                        " is not finite; try another fit_period or fit_amplitude")
-    doc = {"vehicle": v.name, "trim": m["trim"].as_dict(), "states": list(m["states"]),
-           "state_units": list(m["state_units"]), "A": A.tolist(), "B": B.tolist(),
-           "fit_percent": dict(zip(m["outputs"], m["fit_percent"]))}
+    doc = exact_depth_model(Vehicle.load(vehicle, perturb=dict(perturb)), speed, depth)
     stem = Path(vehicle).stem
     path = (folder / "models" /
             f"{stem}-{_in_unit(speed, KN)}kn-{_in_unit(depth, FT)}ft-{_slug(perturb)}.toml")
     _write_once(path, model_toml(doc))
     argv = ["ufss", "linearize", vehicle, "--speed", f"{_in_unit(speed, KN)}kn", "--depth",
-            f"{_in_unit(depth, FT)}ft", "--depth-model", "--period", f"{period!r}s",
-            "--amplitude", f"{_in_unit(amplitude, DEG)}deg", "--out", str(path)]
+            f"{_in_unit(depth, FT)}ft", "--depth-model", "--exact", "--out", str(path)]
     if perturb:
         argv[3:3] = ["--perturb", perturbation_text(perturb)]
-    params = {n: float((A if mat == "A" else B)[i, j]) for n, (mat, i, j) in SCHEDULED.items()}
-    t = Truth(path, params, float(np.min(fit)), doc["trim"], tuple(argv))
+    t = Truth(path, model_entries(doc["A"], doc["B"]), doc["trim"], tuple(argv))
     with _LOCK:
         _TRUTHS[key] = t
     return t
@@ -322,6 +337,8 @@ class AdaptKind:
             if not c["judge_from"] < c["judge_to"]:
                 raise UfssError("judge_from, judge_to: the judged window must start before it "
                                 "ends")
+        for m in {c["nominal_model"] for c in configs}:
+            nominal_entries(m)
         for f in ("depth_controller", "heading_controller"):
             for name in {c[f] for c in configs}:
                 try:
@@ -333,21 +350,18 @@ class AdaptKind:
             if not any(_SPEED_LINE.match(x) for x in text.splitlines()):
                 raise UfssError(f"mission: {m}: [launch] has no speed line to set")
 
-    def _inputs(self, config: Mapping[str, Any]) -> tuple[Path, Truth, Truth]:
-        """The run's mission, truth and nominal linearizations (made once)."""
+    def _inputs(self, config: Mapping[str, Any]) -> tuple[Path, Truth]:
+        """The run's mission and truth linearization (made once)."""
         from .. import data
 
         folder = self._folder()
         mission = speed_mission(data.resolve("missions", config["mission"]),
                                 float(config["speed"]), folder)
-        args = (float(config["speed"]), float(config["design_depth"]),
-                float(config["fit_period"]), float(config["fit_amplitude"]))
-        truth = truth_model(folder, config["vehicle"], truth_perturbation(config), *args)
-        nominal = truth_model(folder, config["vehicle"], {}, *args)
-        return mission, truth, nominal
+        truth = truth_model(folder, config["vehicle"], truth_perturbation(config),
+                            float(config["speed"]), float(config["design_depth"]))
+        return mission, truth
 
-    def run_arguments(self, config: Mapping[str, Any], truth: Truth,
-                      nominal: Truth) -> dict[str, Any]:
+    def run_arguments(self, config: Mapping[str, Any], truth: Truth) -> dict[str, Any]:
         """The ``ufss.run`` keywords flying this configuration's controller (one place maps
         the study's controllers to the flight CCS's)."""
         from ..run import CONTROLLERS
@@ -357,8 +371,8 @@ class AdaptKind:
             raise UfssError(f"controller {config['controller']!r}: this build's flight CCS "
                             f"has no {flown!r} controller (it has {', '.join(CONTROLLERS)})")
         kw: dict[str, Any] = {"controller": flown}
-        if design is not None:
-            kw["design_model"] = str((truth if design == "truth" else nominal).path)
+        if design == "truth":
+            kw["design_model"] = str(truth.path)
         return kw
 
     def execute(self, config: Mapping[str, Any], seed: int,
@@ -367,15 +381,16 @@ class AdaptKind:
         from ..run import run
         from ..telemetry import file_frame
 
-        mission, truth, nominal = self._inputs(config)
+        mission, truth = self._inputs(config)
         res = run(mission, vehicle=config["vehicle"], seed=seed,
                   scenario=config.get("scenario"), progress=False,
                   perturb=truth_perturbation(config) or None,
-                  **self.run_arguments(config, truth, nominal))
+                  **self.run_arguments(config, truth))
         out = score(res.time, res.signals, config, truth)
         out["completed"] = bool(res.summary["completed"])
         out["abort"] = res.summary["abort"]
-        out["model_off"] = am.relative_change(nominal.params, truth.params, list(SCHEDULED))
+        out["model_off"] = am.relative_change(nominal_entries(config["nominal_model"]),
+                                              truth.params, list(KEY_ENTRIES))
         if telemetry is not None:
             tmp = telemetry.with_name(telemetry.name + ".tmp")
             file_frame(res).to_parquet(tmp, engine="pyarrow", index=False)
@@ -385,8 +400,8 @@ class AdaptKind:
     def replay(self, config: Mapping[str, Any], seed: int) -> list[str]:
         """``ufss run MISSION --vehicle V --controller C --seed N [--perturb ...] [--scenario
         S]`` on the generated mission (and model file)."""
-        mission, truth, nominal = self._inputs(config)
-        kw = self.run_arguments(config, truth, nominal)
+        mission, truth = self._inputs(config)
+        kw = self.run_arguments(config, truth)
         argv = ["ufss", "run", str(mission), "--vehicle", str(config["vehicle"]),
                 "--controller", kw["controller"], "--seed", str(seed)]
         if "design_model" in kw:
@@ -430,8 +445,7 @@ def score(t: np.ndarray, s: Mapping[str, np.ndarray], config: Mapping[str, Any],
     conv, final = am.convergence(t, est, truth.params, mask) if est else (None, math.nan)
     unsafe = s.get("unsafe_gain_count")
     return {
-        "truth_A12": truth.params["A12"], "truth_A13": truth.params["A13"],
-        "truth_B11": truth.params["B11"], "truth_fit_percent": truth.fit_percent,
+        **{f"truth_{n}": v for n, v in truth.params.items()},
         "depth_rms_m": am.rms(depth_err, mask), "heading_rms_rad": am.rms(head_err, mask),
         "depth_overshoot_percent": d_over, "depth_settling_s": d_settle,
         "heading_overshoot_percent": h_over, "heading_settling_s": h_settle,

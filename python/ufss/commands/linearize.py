@@ -12,6 +12,7 @@ import json
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,6 +45,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--depth-model", action="store_true",
                    help="the seed paper's 5-state depth/pitch model (x1, pitch rate, pitch, depth rate, depth; "
                         "deg, ft, s) fitted to the 6-DOF response to a square-wave elevator, with fit %% per output")
+    p.add_argument("--exact", action="store_true",
+                   help="with --depth-model: the exact reduction of the linearized depth plane "
+                        "(the structure of models/ufss_depth_vehicle.toml, with B21 and B41) "
+                        "instead of the paper's pattern fitted to a square wave")
     p.add_argument("--amplitude", type=quantity("angle", "an elevator amplitude", "deg", 0.0,
                                                 low_open=True), default=2.0 * DEG,
                    help="square-wave elevator amplitude with unit (deg, rad) for --depth-model, "
@@ -99,6 +104,9 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         raise UfssError("--out writes a model file of the 5-state depth/pitch model: use it with "
                         "--depth-model")
+    if args.exact:
+        raise UfssError("--exact is the exact 5-state depth/pitch reduction: use it with "
+                        "--depth-model")
     try:
         lin = v.linearize(speed, depth, heading)
     except UfssError as exc:
@@ -143,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def run_depth_model(v: Vehicle, args: argparse.Namespace, speed: float, depth: float) -> int:
-    """Fit and print the 5-state depth/pitch model.
+    """Fit (or, with ``--exact``, reduce) and print the 5-state depth/pitch model.
 
     Parameters
     ----------
@@ -159,15 +167,52 @@ def run_depth_model(v: Vehicle, args: argparse.Namespace, speed: float, depth: f
     int
         Exit status.
     """
-    amplitude_deg = float(np.degrees(fin_limit(v, "--amplitude", args.amplitude)))
+    if args.exact:
+        d = exact_depth_model(v, speed, depth)
+    else:
+        d = fitted_depth_model(v, speed, depth, args.amplitude, args.period)
+    if args.out is not None:
+        _write(args.out, model_toml(d))
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    np.set_printoptions(linewidth=160, precision=6, suppress=True)
+    print(f"{v.name}: 5-state depth/pitch model about {d['trim']['speed_kn']:.2f} kn, {d['trim']['depth_ft']:.1f} ft")
+    print("states:", ", ".join(f"{s} ({u})" for s, u in zip(d["states"], d["state_units"])), "; input elevator (deg)")
+    print("A =")
+    print(np.asarray(d["A"]))
+    print("B =")
+    print(np.asarray(d["B"]).ravel())
+    if "fit_percent" in d:
+        print("fit % to the 6-DOF square-wave response:",
+              ", ".join(f"{k} {val:.1f}" for k, val in d["fit_percent"].items()))
+    else:
+        print("exact reduction of the linearized depth plane (docs/identifier.md, "
+              "\"Vehicle-derived model\")")
+    if args.out is not None:
+        print(f"wrote {args.out}")
+    return 0
+
+
+def fitted_depth_model(v: Vehicle, speed: float, depth: float, amplitude: float,
+                       period: float) -> dict[str, Any]:
+    """The paper's 5-state pattern fitted to the 6-DOF response to a square-wave elevator of
+    ``amplitude`` (rad) and ``period`` (s): the result document (A, B, units, trim, fit %).
+
+    Raises
+    ------
+    UfssError
+        The vehicle cannot be trimmed there, or the fit is not finite.
+    """
+    amplitude_deg = float(np.degrees(fin_limit(v, "--amplitude", amplitude)))
     try:
-        m = v.depth_model(speed, depth, amplitude_deg=amplitude_deg, period_s=args.period)
+        m = v.depth_model(speed, depth, amplitude_deg=amplitude_deg, period_s=period)
     except UfssError as exc:
         raise trim_error(v, speed, exc) from None
     A, B = np.asarray(m["A"]), np.asarray(m["B"])
     _finite("depth/pitch model", v, speed, depth, A=A, B=B,
             fit=np.asarray(m["fit_percent"], dtype=float))
-    d = {
+    return {
         "vehicle": v.name,
         "model": "seed paper eq. (1), depth/pitch",
         "trim": m["trim"].as_dict(),
@@ -178,25 +223,37 @@ def run_depth_model(v: Vehicle, args: argparse.Namespace, speed: float, depth: f
         "A": A.tolist(),
         "B": B.tolist(),
         "fit_percent": dict(zip(m["outputs"], m["fit_percent"])),
-        "excitation": {"amplitude_deg": amplitude_deg, "period_s": args.period},
+        "excitation": {"amplitude_deg": amplitude_deg, "period_s": period},
     }
-    if args.out is not None:
-        _write(args.out, model_toml(d))
-    if args.json:
-        print(json.dumps(d, indent=2))
-        return 0
-    np.set_printoptions(linewidth=160, precision=6, suppress=True)
-    print(f"{v.name}: 5-state depth/pitch model about {d['trim']['speed_kn']:.2f} kn, {d['trim']['depth_ft']:.1f} ft")
-    print("states:", ", ".join(f"{s} ({u})" for s, u in zip(d["states"], d["state_units"])), "; input elevator (deg)")
-    print("A =")
-    print(A)
-    print("B =")
-    print(B.ravel())
-    print("fit % to the 6-DOF square-wave response:",
-          ", ".join(f"{k} {val:.1f}" for k, val in d["fit_percent"].items()))
-    if args.out is not None:
-        print(f"wrote {args.out}")
-    return 0
+
+
+def exact_depth_model(v: Vehicle, speed: float, depth: float) -> dict[str, Any]:
+    """The exact reduction of the vehicle's linearized depth plane to the 5-state model
+    (:meth:`ufss.vehicle.Vehicle.reduced_depth_model`): the result document (A, B, units,
+    trim).
+
+    Raises
+    ------
+    UfssError
+        The vehicle cannot be trimmed there, or the result is not finite.
+    """
+    try:
+        m = v.reduced_depth_model(speed, depth)
+    except UfssError as exc:
+        raise trim_error(v, speed, exc) from None
+    A, B = np.asarray(m["A"]), np.asarray(m["B"])
+    _finite("exact depth/pitch reduction", v, speed, depth, A=A, B=B)
+    return {
+        "vehicle": v.name,
+        "model": "exact reduction of the linearized depth plane, depth/pitch",
+        "trim": m["trim"].as_dict(),
+        "states": list(m["states"]),
+        "state_units": list(m["state_units"]),
+        "inputs": ["elevator"],
+        "input_units": ["deg"],
+        "A": A.tolist(),
+        "B": B.tolist(),
+    }
 
 
 #: Sensor noise (1 sigma) and process noise of the written model file, as the shipped
@@ -238,11 +295,14 @@ def model_toml(d: dict) -> str:
     A, B = np.asarray(d["A"]), np.asarray(d["B"]).reshape(-1)
     tr = d["trim"]
     lines = [
-        "# Seed paper eq. (1) depth/pitch model written by `ufss linearize --depth-model --out`.",
+        "# Seed paper eq. (1) depth/pitch model written by `ufss linearize --depth-model --out`"
+        + (" (--exact)." if "fit_percent" not in d else "."),
         f"name = \"{d['vehicle'].lower().replace(' ', '_')}_depth\"",
         f"description = \"{d['vehicle']} 5-state depth/pitch model about {tr['speed_kn']:.3f} kn, "
-        f"{tr['depth_ft']:.2f} ft level trim (fit %: "
-        + ", ".join(f"{k} {val:.1f}" for k, val in d["fit_percent"].items()) + ")\"",
+        f"{tr['depth_ft']:.2f} ft level trim ("
+        + ("fit %: " + ", ".join(f"{k} {val:.1f}" for k, val in d["fit_percent"].items())
+           if "fit_percent" in d else "exact reduction of the linearized depth plane")
+        + ")\"",
         "",
         "states = " + json.dumps(d["states"]),
         "state_units = " + json.dumps(d["state_units"]),
