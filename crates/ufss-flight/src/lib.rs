@@ -48,6 +48,7 @@ pub mod mission;
 pub mod nav;
 pub mod real;
 pub mod riccati;
+pub mod stc;
 pub mod ud;
 pub mod units;
 

@@ -25,6 +25,7 @@ use crate::guidance::{
 };
 use crate::mission::{inside_region, MissionError, MissionTable, SpeedCommand};
 use crate::nav::{FixReport, LatLon, NavConfig, NavError, NavState, Navigator};
+use crate::stc::{DepthLaw, DepthSituation, StcState, StcTelemetry};
 use crate::Real;
 
 mod sensors;
@@ -160,6 +161,9 @@ pub struct CcsConfig<T> {
     /// paper describes as designed but not implemented (`autopilot::BallastController`); the
     /// mission table's `ballast` may switch it and set its target and floor.
     pub ballast: BallastControl<T>,
+    /// The depth law of depth-keeping mission flight: the Phase I autopilot (the paper's
+    /// flown system, nominal) or the Phase II LQG ([`crate::stc`]).
+    pub depth_law: DepthLaw<T>,
 }
 
 impl<T: Real> CcsConfig<T> {
@@ -187,6 +191,7 @@ impl<T: Real> CcsConfig<T> {
                 _ => f64::INFINITY,
             }),
             ballast: BallastControl::open_loop(dt_s),
+            depth_law: DepthLaw::Classical,
         }
     }
 }
@@ -210,6 +215,8 @@ pub struct CcsState<T: Real> {
     pub abort_heading: T,
     /// Ballast estimator and controller.
     pub ballast: BallastState<T>,
+    /// The Phase II regulator (its law's estimate and integral, its mode).
+    pub stc: StcState<T>,
 }
 
 /// Everything a cycle decided (for the telemetry recorder; SI).
@@ -288,6 +295,8 @@ pub struct CcsTelemetry<T> {
     pub ballast_active: bool,
     /// The acoustic command word received this cycle and what became of it.
     pub acoustic: Option<AcousticReport>,
+    /// The Phase II regulator: which law had the elevator, why, the gains in use.
+    pub stc: StcTelemetry<T>,
 }
 
 /// What the CCS made of a received acoustic command word.
@@ -358,6 +367,7 @@ impl<T: Real> Ccs<T> {
             sensors: HeldSensors::default(),
             abort_heading: T::zero(),
             ballast: BallastState::default(),
+            stc: StcState::default(),
         })
     }
 
@@ -470,6 +480,7 @@ impl<T: Real> Ccs<T> {
             net_buoyancy_est: flown.ballast.estimate_n,
             ballast_active: flown.ballast.active && !cmd.aborting,
             acoustic,
+            stc: flown.stc,
         };
         (act, tel)
     }
@@ -639,7 +650,7 @@ impl<T: Real> Ccs<T> {
             .config
             .heading
             .step(held[Sensor::Heading], cmd.heading_c, r);
-        let depth_out = self.config.depth.step(
+        let phase1 = self.config.depth.step(
             &mut st.depth,
             &DepthInput {
                 depth,
@@ -649,6 +660,15 @@ impl<T: Real> Ccs<T> {
                 dive: cmd.dive,
             },
         );
+        let situation = DepthSituation {
+            mission: st.mode == CcsMode::Mission,
+            held,
+            depth_c: cmd.depth_c,
+        };
+        let (depth_out, stc) = self
+            .config
+            .depth_law
+            .regulate(&mut st.stc, &situation, phase1);
         let steady_allowed = st.mode == CcsMode::Mission && depth_out.mode == DepthMode::Depth;
         let ballast = self.ballast.controller.step(
             &mut st.ballast,
@@ -685,6 +705,7 @@ impl<T: Real> Ccs<T> {
             ballast_kg,
             roll,
             fins,
+            stc,
         }
     }
 }
@@ -712,4 +733,5 @@ struct Flown<T> {
     ballast_kg: f64,
     roll: RollOutput<T>,
     fins: MixedFins<T>,
+    stc: StcTelemetry<T>,
 }

@@ -23,6 +23,7 @@
 //! receiver's fixes into geodetic fixes).
 
 pub mod acoustic;
+pub mod controller;
 mod observers;
 pub mod telemetry;
 pub mod world;
@@ -31,6 +32,7 @@ use crate::vehicle::dynamics::idx;
 use crate::vehicle::sensors::{FixSpec, SensorConfig};
 use crate::vehicle::VehicleParams;
 use acoustic::AcousticConfig;
+use controller::ControllerChoice;
 use observers::{EventLog, Metrics};
 use telemetry::Snapshot;
 use ufss_flight::ccs::{Breach, Ccs, CcsConfig, CcsError};
@@ -56,6 +58,9 @@ pub struct SilOptions {
     /// The acoustic command link (ship position, water, commands sent); none sent by
     /// default.
     pub acoustic: AcousticConfig,
+    /// The depth law of depth-keeping flight: the Phase I autopilot (default) or the Phase II
+    /// LQG ([`controller`]).
+    pub controller: ControllerChoice,
 }
 
 impl Default for SilOptions {
@@ -68,6 +73,7 @@ impl Default for SilOptions {
             sensors: SensorConfig::ufss(),
             current_ne: [0.0, 0.0],
             acoustic: AcousticConfig::default(),
+            controller: ControllerChoice::default(),
         }
     }
 }
@@ -150,6 +156,9 @@ pub enum EventKind {
     /// The ship heard the transponder's status reply (depth and position estimate, and its
     /// error against truth at that time).
     AcousticReply,
+    /// The Phase II regulator's mode changed (`index` the new `StcMode::code`; the detail
+    /// names the mode and the reason).
+    ControllerMode,
 }
 
 impl EventKind {
@@ -171,6 +180,7 @@ impl EventKind {
             EventKind::AcousticReceived => "acoustic_received",
             EventKind::AcousticRejected => "acoustic_rejected",
             EventKind::AcousticReply => "acoustic_reply",
+            EventKind::ControllerMode => "controller_mode",
         }
     }
 }
@@ -249,9 +259,20 @@ pub struct SilRun {
     pub events: Vec<SilEvent>,
     /// Summary.
     pub summary: SilSummary,
+    /// The run flew a Phase II controller: the Phase II columns ([`telemetry::Group::Stc`])
+    /// belong to its telemetry.
+    pub phase2: bool,
 }
 
 impl SilRun {
+    /// Whether column `i` of [`COLUMNS`] belongs to this run's telemetry (the Phase II
+    /// columns only when a Phase II controller flew).
+    pub fn includes(&self, i: usize) -> bool {
+        telemetry::CHANNELS
+            .get(i)
+            .is_some_and(|c| self.phase2 || c.group == telemetry::Group::Base)
+    }
+
     /// Column `name` of the telemetry.
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let i = COLUMNS.iter().position(|(n, _)| *n == name)?;
@@ -288,8 +309,12 @@ pub fn run_mission_observed(
     observer: &mut dyn FnMut(f64, f64) -> bool,
 ) -> Result<SilRun, SilError> {
     let (substeps, limit) = check_options(table, options)?;
-    let ccs =
-        Ccs::new(CcsConfig::<f64>::nominal(options.ccs_dt_s), *table).map_err(SilError::Ccs)?;
+    let mut config = CcsConfig::<f64>::nominal(options.ccs_dt_s);
+    options
+        .controller
+        .configure(&mut config)
+        .map_err(SilError::Option)?;
+    let ccs = Ccs::new(config, *table).map_err(SilError::Ccs)?;
     let mut st = ccs.init().map_err(SilError::Ccs)?;
     let mut world = World::new(table, vehicle, options, substeps)?;
     let cycles = (limit / options.ccs_dt_s).floor() as usize;
@@ -329,6 +354,7 @@ pub fn run_mission_observed(
         rows,
         events: log.finish(),
         summary: metrics.summary(table, &world.truth(), surfaced),
+        phase2: options.controller.phase2(),
     })
 }
 

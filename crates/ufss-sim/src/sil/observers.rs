@@ -13,6 +13,7 @@ use ufss_flight::ccs::{Breach, CcsMode, Sensor};
 use ufss_flight::guidance::{CommandSource, LegEvent};
 use ufss_flight::mission::MissionTable;
 use ufss_flight::nav::{ned_offset, LatLon};
+use ufss_flight::stc::StcMode;
 use ufss_flight::units::FT;
 
 /// The event log.
@@ -20,6 +21,8 @@ use ufss_flight::units::FT;
 pub struct EventLog {
     events: Vec<SilEvent>,
     prev_mode: Option<CcsMode>,
+    /// The Phase II regulator's mode of the last cycle (Phase I before the first).
+    prev_stc: StcMode,
     /// True positions at the transmission of status replies still in the water.
     replies_truth: VecDeque<LatLon>,
 }
@@ -77,6 +80,19 @@ impl EventLog {
                 mode_name(tel.mode),
             );
             self.prev_mode = Some(tel.mode);
+        }
+        if tel.stc.mode != self.prev_stc {
+            self.push(
+                t,
+                EventKind::ControllerMode,
+                i64::from(tel.stc.mode.code()),
+                format!(
+                    "{} ({}) at depth {depth:.1} m",
+                    tel.stc.mode.name(),
+                    tel.stc.reason.name()
+                ),
+            );
+            self.prev_stc = tel.stc.mode;
         }
         let leg_event = match tel.event {
             LegEvent::Captured(i) => Some((i, EventKind::WaypointCaptured, "captured")),

@@ -29,18 +29,45 @@ pub struct Snapshot<'a> {
     pub link: &'a [LinkEvent],
 }
 
+/// Which runs carry a channel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Group {
+    /// Every run.
+    Base,
+    /// Runs flown by a Phase II controller (`--controller lqg|adaptive|adaptive-online`):
+    /// the regulator's mode, reason and gains (the Phase I runs' files keep their columns).
+    Stc,
+}
+
 /// One telemetry channel.
 pub struct Column {
     /// Name.
     pub name: &'static str,
-    /// SI unit (or `code`, `flag`, `bits`, `index`).
+    /// SI unit (or `code`, `flag`, `bits`, `index`; `model`: the design model file's unit
+    /// of that quantity).
     pub unit: &'static str,
     /// Its value in a snapshot.
     pub value: fn(&Snapshot) -> f64,
+    /// Which runs carry it.
+    pub group: Group,
 }
 
 const fn col(name: &'static str, unit: &'static str, value: fn(&Snapshot) -> f64) -> Column {
-    Column { name, unit, value }
+    Column {
+        name,
+        unit,
+        value,
+        group: Group::Base,
+    }
+}
+
+const fn stc(name: &'static str, unit: &'static str, value: fn(&Snapshot) -> f64) -> Column {
+    Column {
+        name,
+        unit,
+        value,
+        group: Group::Stc,
+    }
 }
 
 fn flag(b: bool) -> f64 {
@@ -136,6 +163,22 @@ pub const CHANNELS: &[Column] = &[
     col("net_buoyancy", "N", |s| s.truth.net_buoyancy_n),
     col("net_buoyancy_est", "N", |s| s.tel.net_buoyancy_est),
     col("ballast_active", "flag", |s| flag(s.tel.ballast_active)),
+    // The Phase II regulator (docs/phase2.md, "In the CCS"): which law had the elevator and
+    // why (`StcMode::code`, `Reason::code`), the LQ gains in use on (x1, pitch rate, pitch,
+    // depth rate, depth, integral) in the model's units (0 while Phase I flies), the
+    // integral state and its anti-windup hold.
+    stc("stc_mode", "code", |s| f64::from(s.tel.stc.mode.code())),
+    stc("stc_reason", "code", |s| f64::from(s.tel.stc.reason.code())),
+    stc("stc_k_x1", "model", |s| s.tel.stc.k[0]),
+    stc("stc_k_pitch_rate", "model", |s| s.tel.stc.k[1]),
+    stc("stc_k_pitch", "model", |s| s.tel.stc.k[2]),
+    stc("stc_k_depth_rate", "model", |s| s.tel.stc.k[3]),
+    stc("stc_k_depth", "model", |s| s.tel.stc.k[4]),
+    stc("stc_k_integral", "model", |s| s.tel.stc.k[5]),
+    stc("stc_integral", "model", |s| s.tel.stc.integral),
+    stc("stc_integral_held", "flag", |s| {
+        flag(s.tel.stc.integral_held)
+    }),
 ];
 
 /// Number of telemetry columns.

@@ -1,0 +1,88 @@
+//! The Phase II regulator flying the shipped survey on the 6-DOF UFSS in the CCS (issue 10,
+//! item 9; docs/phase2.md, "In the CCS"): the LQG law on the vehicle-derived model.
+use std::path::{Path, PathBuf};
+use ufss_sim::ident::ModelSpec;
+use ufss_sim::mission::load_mission;
+use ufss_sim::schedule::controller::Controller;
+use ufss_sim::sil::controller::{ControllerChoice, StcFiles};
+use ufss_sim::sil::{run_mission, EventKind, SilOptions, SilRun};
+use ufss_sim::vehicle::load_vehicle;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn files() -> StcFiles {
+    StcFiles {
+        model: ModelSpec::from_file(&root().join("models/ufss_depth_vehicle.toml")).unwrap(),
+        controller: Controller::from_file(&root().join("controllers/ufss_depth_vehicle.toml"))
+            .unwrap(),
+        design_model: None,
+    }
+}
+
+fn survey(controller: ControllerChoice) -> SilRun {
+    let m = load_mission(&root().join("missions/survey.toml")).unwrap();
+    let v = load_vehicle("ufss").unwrap();
+    let o = SilOptions {
+        controller,
+        ..SilOptions::default()
+    };
+    run_mission(&m.table, &v, &o).unwrap()
+}
+
+/// Depth error statistics in depth-keeping flight under the LQG (mode 1): (cycles, RMS m).
+fn lqg_depth_error(r: &SilRun) -> (usize, f64) {
+    let mode = r.column("stc_mode").unwrap();
+    let err = r.column("depth_error").unwrap();
+    let e: Vec<f64> = mode
+        .iter()
+        .zip(&err)
+        .filter(|(m, _)| **m == 1.0)
+        .map(|(_, e)| *e)
+        .collect();
+    let rms = (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt();
+    (e.len(), rms)
+}
+
+#[test]
+fn lqg_flies_the_survey_to_completion() {
+    let r = survey(ControllerChoice::Lqg(files()));
+    println!("{:?}", r.summary);
+    for e in r
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::ControllerMode)
+    {
+        println!("{:8.0} {}", e.t_s, e.detail);
+    }
+    assert!(r.summary.completed, "{:?}", r.summary);
+    assert!(r.summary.surfaced);
+    assert_eq!(r.summary.abort, None);
+    assert_eq!(r.summary.waypoints_captured, r.summary.waypoints_total);
+    let (n, rms) = lqg_depth_error(&r);
+    println!("LQG cycles {n}, depth error RMS {rms:.3} m");
+    // Most of the survey is depth-keeping, flown by the LQG.
+    assert!(
+        n as f64 > 0.5 * r.rows.len() as f64,
+        "{n} of {}",
+        r.rows.len()
+    );
+    assert!(rms < 1.0, "depth error RMS {rms} m under the LQG");
+    // Hand-overs are logged.
+    assert!(r.events.iter().any(|e| e.kind == EventKind::ControllerMode));
+    assert!(r.phase2);
+}
+
+#[test]
+fn classical_runs_carry_no_phase2_columns_or_events() {
+    let r = survey(ControllerChoice::Classical);
+    assert!(!r.phase2);
+    assert!(!r.events.iter().any(|e| e.kind == EventKind::ControllerMode));
+    let i = ufss_sim::sil::COLUMNS
+        .iter()
+        .position(|c| c.0 == "stc_mode")
+        .unwrap();
+    assert!(!r.includes(i));
+    assert!(r.includes(0));
+}
