@@ -14,7 +14,7 @@ __all__ = [
     "wordlength_long_run", "ident_identify", "ident_model_info", "ident_fig10", "ident_simulate",
     "ident_study", "ident_vehicle",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
-    "MissionFileError", "run_mission", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
+    "MissionFileError", "run_mission", "SIL_CONTROLLERS", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
     "RICCATI_MAX_INPUTS", "RiccatiError", "riccati", "ScheduleError", "controller_design",
     "GainSchedule",
 ]
@@ -262,7 +262,10 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
                 ccs_dt_s: float = 1.0, scenario: str | None = None,
                 progress: Callable[[float, float], Any] | None = None,
                 overrides: list[tuple[str, str]] | None = None,
-                perturb: list[tuple[str, float]] | None = None) -> dict[str, Any]:
+                perturb: list[tuple[str, float]] | None = None,
+                controller: str = "classical", model: str | None = None,
+                controller_file: str | None = None,
+                design_model: str | None = None) -> dict[str, Any]:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle (GIL released), in the
     world of the scenario file (current, receiver, sensor faults, acoustic commands); ``fix``
     and ``current_ne`` override the scenario's, ``overrides`` (dotted key, TOML value) set
@@ -272,7 +275,13 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
     (SI), data (N x columns, one row per CCS cycle), events (list of dicts: t_s, kind, index,
     detail), summary (dict), mission and scenario (names), fix (receiver name),
     current_ne_m_s, waypoints (list of dicts). Raises MissionFileError (mission or scenario
-    file), VehicleFileError, or ValueError (bad option, fix not omega/gps)."""
+    file), VehicleFileError, or ValueError (bad option, fix not omega/gps). ``controller``
+    (:data:`SIL_CONTROLLERS`): ``"classical"`` or ``"lqg"`` with ``model`` and
+    ``controller_file`` (paths; ``design_model``: the model the fixed LQG is designed on, the
+    oracle); model or controller file errors raise MissionFileError."""
+
+#: The depth laws the SIL's CCS flies (``ufss_sim::sil::controller::CONTROLLERS``).
+SIL_CONTROLLERS: list[str]
     ...
 
 # --- Riccati solvers and LQ design (crates/ufss-py/src/control.rs) ---------------------------

@@ -29,11 +29,17 @@ from .telemetry import FT, RunResult, capture_ring, file_columns, summary_rows
 
 # RunResult and the file presentation live in the leaf module ``ufss.telemetry`` (shared
 # with ``ufss.report`` and ``ufss.mcap_log``); they are re-exported here.
-__all__ = ["RunResult", "run", "CONTROLLERS", "FIXES", "FT", "file_columns", "summary_rows",
+__all__ = ["RunResult", "run", "CONTROLLERS", "PHASE2_DEFAULTS", "FIXES", "FT", "file_columns", "summary_rows",
            "capture_ring"]
 
-#: Controllers the flight CCS offers: the paper's Phase I classical autopilots.
-CONTROLLERS: tuple[str, ...] = ("classical",)
+#: Controllers the flight CCS offers (``ufss_sim::sil::controller::CONTROLLERS``): the
+#: paper's Phase I classical autopilots, and the Phase II LQG of depth-keeping flight on a
+#: fixed design (docs/phase2.md, "In the CCS").
+CONTROLLERS: tuple[str, ...] = tuple(_core.SIL_CONTROLLERS)
+#: The Phase II files used when a Phase II controller is asked for without them: the
+#: vehicle-derived depth/pitch model and its controller file.
+PHASE2_DEFAULTS: dict[str, str] = {"model": "ufss_depth_vehicle",
+                                   "controller_file": "ufss_depth_vehicle"}
 #: Position-fix receivers: the paper's OMEGA, or GPS.
 FIXES: tuple[str, ...] = ("omega", "gps")
 
@@ -43,7 +49,9 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         duration: float | None = None, scenario: str | Path | None = None,
         progress: bool | Callable[[float, float], Any] | None = None,
         overrides: Mapping[str, str] | None = None,
-        perturb: str | Mapping[str, float | str] | None = None) -> RunResult:
+        perturb: str | Mapping[str, float | str] | None = None,
+        model: str | Path | None = None, controller_file: str | Path | None = None,
+        design_model: str | Path | None = None) -> RunResult:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle.
 
     Parameters
@@ -54,7 +62,9 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     vehicle
         Shipped vehicle name or vehicle TOML path; ``None``: ``"ufss"``.
     controller
-        ``"classical"`` (the paper's Phase I autopilots; the only one the flight CCS has).
+        ``"classical"`` (the paper's Phase I autopilots) or ``"lqg"`` (the Phase II LQG in
+        depth-keeping mission flight on the fixed design of ``model`` and
+        ``controller_file``; Phase I in the other modes; docs/phase2.md, "In the CCS").
     seed
         Seed of the sensor noise, fix errors and acoustic losses (0 <= seed < 2**64).
     fix
@@ -84,6 +94,15 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         Vehicle perturbation (:func:`ufss.vehicle.perturbation`): scale factors on named
         hydrodynamic terms and mass/buoyancy offsets, e.g. ``{"damping.linear[4]": 1.1,
         "mass": "5kg"}`` or ``"damping.linear[4]=1.1,mass=5kg"``; ``None``: none.
+    model
+        Phase II: the depth/pitch model file (or shipped name) whose units and outputs the
+        law uses; ``None``: :data:`PHASE2_DEFAULTS`. Only with a Phase II controller.
+    controller_file
+        Phase II: the controller file (or shipped name): weights, noise, schedule grid;
+        ``None``: :data:`PHASE2_DEFAULTS`. Only with a Phase II controller.
+    design_model
+        ``"lqg"`` only: design the fixed LQG on this model file (or shipped name) instead of
+        ``model`` (the oracle: a model of the vehicle actually flown).
 
     Returns
     -------
@@ -101,6 +120,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     vehicle = "ufss" if vehicle is None else str(vehicle)
     if controller not in CONTROLLERS:
         raise UfssError(f"controller {controller!r}: allowed: {', '.join(CONTROLLERS)}")
+    phase2 = _phase2_files(controller, model, controller_file, design_model)
     if fix is not None and fix not in FIXES:
         raise UfssError(f"fix {fix!r}: allowed: {', '.join(FIXES)}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
@@ -132,7 +152,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
                               progress=callback,
                               overrides=None if not overrides else
                               [(str(k), str(v)) for k, v in overrides.items()],
-                              perturb=list(perturb_si.items()) or None)
+                              perturb=list(perturb_si.items()) or None, **phase2)
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
     except _core.VehicleFileError as exc:
@@ -161,7 +181,37 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         scenario=str(d["scenario"]),
         current=(float(cne[0]), float(cne[1])),
         perturbation=perturb_si,
+        phase2_files={k: v for k, v in phase2.items() if k != "controller"},
     )
+
+
+def _phase2_files(controller: str, model: str | Path | None,
+                  controller_file: str | Path | None,
+                  design_model: str | Path | None) -> dict[str, str]:
+    """The Phase II keyword arguments of ``_core.run_mission`` (resolved paths), refusing
+    Phase II files for the classical controller and a design model for the adaptive ones.
+
+    Raises
+    ------
+    UfssError
+        Naming the argument.
+    """
+    given = {"model": model, "controller_file": controller_file, "design_model": design_model}
+    if controller == "classical":
+        extra = [k for k, v in given.items() if v is not None]
+        if extra:
+            raise UfssError(f"{extra[0]}: only with a Phase II controller "
+                            f"({', '.join(c for c in CONTROLLERS if c != 'classical')})")
+        return {}
+    if design_model is not None and controller != "lqg":
+        raise UfssError("design_model: only with controller 'lqg' (a fixed design)")
+    out = {"controller": controller,
+           "model": str(data_files.resolve("models", model or PHASE2_DEFAULTS["model"])),
+           "controller_file": str(data_files.resolve(
+               "controllers", controller_file or PHASE2_DEFAULTS["controller_file"]))}
+    if design_model is not None:
+        out["design_model"] = str(data_files.resolve("models", design_model))
+    return out
 
 
 def _progress_bar(name: str) -> tuple[Any, Callable[[float, float], None]]:

@@ -58,6 +58,9 @@ CATEGORIES: dict[str, dict[int, str]] = {
                5: "acoustic"},
     "fix": {0: "none", 1: "accepted", 2: "rejected"},
     "depth_mode": {0: "surface", 1: "transition", 2: "depth"},
+    "stc_mode": {0: "phase1", 1: "lqg"},
+    "stc_reason": {0: "none", 1: "not depth-keeping", 2: "outside the capture band",
+                   3: "input fault"},
 }
 
 
@@ -95,6 +98,7 @@ EVENT_SEVERITY: dict[str, str] = {
     "acoustic_received": "info",
     "acoustic_rejected": "warning",
     "acoustic_reply": "info",
+    "controller_mode": "info",
 }
 #: Event kinds of severity ``"warning"``.
 WARNING_KINDS: frozenset[str] = frozenset(k for k, v in EVENT_SEVERITY.items() if v == "warning")
@@ -311,6 +315,9 @@ class RunResult:
     perturbation : dict of str to float
         The vehicle perturbation flown (term -> SI value, :func:`ufss.vehicle.perturbation`);
         empty: the vehicle as its file says.
+    phase2_files : dict of str to str
+        The Phase II files flown (``model``, ``controller_file``, ``design_model``: paths);
+        empty for the classical controller.
     """
 
     time: NDArray[np.float64]
@@ -327,6 +334,7 @@ class RunResult:
     scenario: str = "calm"
     current: tuple[float, float] = (0.0, 0.0)
     perturbation: dict[str, float] = field(default_factory=dict)
+    phase2_files: dict[str, str] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> NDArray[np.float64]:
         return self.signals[name]
@@ -457,7 +465,8 @@ def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
 
 def summary_document(res: RunResult, wall_s: float) -> dict[str, Any]:
     """The contents of ``summary.json``: what was flown (mission, scenario, vehicle, seed,
-    fix receiver, controller, the vehicle perturbation when there is one), the wall time,
+    fix receiver, controller, the vehicle perturbation when there is one, the Phase II model
+    and controller files when a Phase II controller flew), the wall time,
     then the run's summary.
 
     Parameters
@@ -472,9 +481,10 @@ def summary_document(res: RunResult, wall_s: float) -> dict[str, Any]:
     dict
     """
     perturbed = {"perturbation": dict(res.perturbation)} if res.perturbation else {}
+    phase2 = {"phase2_files": dict(res.phase2_files)} if res.phase2_files else {}
     return {"mission": res.mission, "scenario": res.scenario, "vehicle": res.vehicle,
             **perturbed, "seed": res.seed, "fix": res.fix, "controller": res.controller,
-            "wall_time_s": wall_s, **res.summary}
+            **phase2, "wall_time_s": wall_s, **res.summary}
 
 
 def capture_ring(lat_deg: float, lon_deg: float, radius_m: float,

@@ -12,8 +12,11 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::Path;
+use ufss_sim::ident::ModelSpec;
 use ufss_sim::mission::load_mission;
 use ufss_sim::mission::scenario::{load_scenario_with, Receiver};
+use ufss_sim::schedule::controller::Controller;
+use ufss_sim::sil::controller::{ControllerChoice, StcFiles, CONTROLLERS};
 use ufss_sim::sil::{run_mission_observed, SilError, SilOptions, COLUMNS, NCOL};
 use ufss_sim::vehicle::load_vehicle;
 
@@ -28,10 +31,14 @@ use ufss_sim::vehicle::load_vehicle;
 /// Returns a dict with
 /// "names", "units", "data" (rows by CCS cycle), "events" (list of dicts), "summary" (dict),
 /// "mission" (name) and "waypoints" (list of dicts: name, lat_deg, lon_deg, depth_m).
+/// `controller` (`SIL_CONTROLLERS`): "classical" (Phase I), or "lqg" with `model` and
+/// `controller_file` (paths; `design_model`: design the fixed LQG on this model file
+/// instead, the oracle); the Phase II telemetry columns are returned only for those.
 #[pyfunction]
 #[pyo3(signature = (mission, vehicle, seed=0, fix=None, current_ne=None,
     duration_limit_s=None, step_s=0.1, ccs_dt_s=1.0, scenario=None, progress=None,
-    overrides=None, perturb=None))]
+    overrides=None, perturb=None, controller="classical", model=None, controller_file=None,
+    design_model=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_mission<'py>(
     py: Python<'py>,
@@ -47,6 +54,10 @@ fn run_mission<'py>(
     progress: Option<Py<PyAny>>,
     overrides: Option<Vec<(String, String)>>,
     perturb: Option<Vec<(String, f64)>>,
+    controller: &str,
+    model: Option<&str>,
+    controller_file: Option<&str>,
+    design_model: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m =
         load_mission(Path::new(mission)).map_err(|e| MissionFileError::new_err(e.to_string()))?;
@@ -81,6 +92,11 @@ fn run_mission<'py>(
     if let Some((n, e)) = current_ne {
         o.current_ne = [n, e];
     }
+    o.controller = controller_choice(controller, model, controller_file, design_model)?;
+    let mut check = ufss_flight::ccs::CcsConfig::<f64>::nominal(ccs_dt_s);
+    o.controller
+        .configure(&mut check)
+        .map_err(MissionFileError::new_err)?;
     let table = m.table;
     let mut raised: Option<PyErr> = None;
     let result = py.detach(|| {
@@ -103,9 +119,19 @@ fn run_mission<'py>(
         Err(e) => return Err(PyValueError::new_err(e.to_string())),
     };
     let out = PyDict::new(py);
-    out.set_item("names", COLUMNS.iter().map(|c| c.0).collect::<Vec<_>>())?;
-    out.set_item("units", COLUMNS.iter().map(|c| c.1).collect::<Vec<_>>())?;
-    let data = Array2::from_shape_fn((r.rows.len(), NCOL), |(i, j)| r.rows[i][j]);
+    // The Phase II columns only for runs a Phase II controller flew.
+    let columns: Vec<usize> = (0..NCOL).filter(|&i| r.includes(i)).collect();
+    out.set_item(
+        "names",
+        columns.iter().map(|&i| COLUMNS[i].0).collect::<Vec<_>>(),
+    )?;
+    out.set_item(
+        "units",
+        columns.iter().map(|&i| COLUMNS[i].1).collect::<Vec<_>>(),
+    )?;
+    let data = Array2::from_shape_fn((r.rows.len(), columns.len()), |(i, j)| {
+        r.rows[i][columns[j]]
+    });
     out.set_item("data", data.into_pyarray(py))?;
     let events = PyList::empty(py);
     for e in &r.events {
@@ -171,8 +197,43 @@ fn run_mission<'py>(
     Ok(out)
 }
 
+/// The depth law of a run from the controller name and the Phase II files (paths; the
+/// Python side resolves shipped names and supplies the defaults).
+fn controller_choice(
+    name: &str,
+    model: Option<&str>,
+    controller_file: Option<&str>,
+    design_model: Option<&str>,
+) -> PyResult<ControllerChoice> {
+    let load_model = |p: &str| {
+        ModelSpec::from_file(Path::new(p)).map_err(|e| MissionFileError::new_err(e.to_string()))
+    };
+    let files = || -> PyResult<StcFiles> {
+        let (Some(m), Some(c)) = (model, controller_file) else {
+            return Err(PyValueError::new_err(format!(
+                "controller {name:?}: give the model and the controller file"
+            )));
+        };
+        Ok(StcFiles {
+            model: load_model(m)?,
+            controller: Controller::from_file(Path::new(c))
+                .map_err(|e| MissionFileError::new_err(e.to_string()))?,
+            design_model: design_model.map(load_model).transpose()?,
+        })
+    };
+    match name {
+        "classical" => Ok(ControllerChoice::Classical),
+        "lqg" => Ok(ControllerChoice::Lqg(files()?)),
+        other => Err(PyValueError::new_err(format!(
+            "controller {other:?}: allowed: {}",
+            CONTROLLERS.join(", ")
+        ))),
+    }
+}
+
 /// Add the software-in-the-loop function to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_mission, m)?)?;
+    m.add("SIL_CONTROLLERS", CONTROLLERS.to_vec())?;
     Ok(())
 }

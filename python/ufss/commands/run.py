@@ -1,5 +1,5 @@
 """``ufss run MISSION [--scenario S] [--vehicle V] [--perturb TERM=VALUE,...]
-[--controller classical] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
+[--controller classical|lqg] [--model M] [--controller-file C] [--design-model M] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
 [--out DIR]``: fly a mission file with the flight CCS on the
 6-DOF vehicle (software in the loop), in the world of a scenario file (current, receiver,
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
@@ -28,7 +28,7 @@ import numpy as np
 from .. import data
 from ..errors import UfssError
 from ..io import staged_output
-from ..run import CONTROLLERS, FIXES, RunResult, run as fly
+from ..run import CONTROLLERS, FIXES, PHASE2_DEFAULTS, RunResult, run as fly
 from ..telemetry import file_frame, summary_document, summary_rows
 from ..units import format_quantity, parse_quantity
 from ..vehicle import PERTURBATION_TERMS
@@ -123,12 +123,13 @@ def check_perturbation(vehicle: str, perturb: dict[str, float] | None) -> None:
 def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
             current: tuple[float, float] | None, out: Path, scenario: str | None = None,
             controller: str = "classical", overrides: dict[str, str] | None = None,
-            perturb: dict[str, float] | None = None) -> int:
+            perturb: dict[str, float] | None = None,
+            phase2: dict[str, str | None] | None = None) -> int:
     """Fly, write and print (shared by ``run`` and ``demo``); a progress bar on standard
     error when it is a terminal and the run takes over 2 s."""
     t0 = time.perf_counter()
     res = fly(mission, vehicle=vehicle, seed=seed, fix=fix, current=current, scenario=scenario,
-              controller=controller, overrides=overrides, perturb=perturb)
+              controller=controller, overrides=overrides, perturb=perturb, **(phase2 or {}))
     wall = time.perf_counter() - t0
     files = write_outputs(res, out, wall)
     for label, value in summary_rows(res, wall):
@@ -160,7 +161,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "buoyancy=-2lbf; terms: " + ", ".join(PERTURBATION_TERMS)
                    + " (docs/vehicle-models.md, 'Perturbations'); default none")
     p.add_argument("--controller", choices=CONTROLLERS, default="classical",
-                   help="flight controller: the paper's Phase I classical autopilots; default classical")
+                   help="flight controller: classical (the paper's Phase I autopilots) or lqg "
+                        "(the Phase II LQG in depth-keeping flight, fixed design; docs/phase2.md, "
+                        "'In the CCS'); default classical")
+    p.add_argument("--model", type=name("a model file or name"), default=None,
+                   help="Phase II: depth/pitch model file or shipped name "
+                        f"({data.help_names('models')}); default {PHASE2_DEFAULTS['model']}")
+    p.add_argument("--controller-file", type=name("a controller file or name"), default=None,
+                   help="Phase II: controller file or shipped name "
+                        f"({data.help_names('controllers')}); default "
+                        f"{PHASE2_DEFAULTS['controller_file']}")
+    p.add_argument("--design-model", type=name("a model file or name"), default=None,
+                   help="--controller lqg: design the fixed LQG on this model file instead of "
+                        "--model (the oracle: a model of the vehicle flown); default --model")
     p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=0,
                    help="sensor-noise and fix-error seed, 0 to 2^64-1; default 0")
     p.add_argument("--scenario", type=name("a scenario file or name"), default=None,
@@ -209,5 +222,8 @@ def main(args: argparse.Namespace) -> int:
         if empty:
             raise UfssError(f"--set {empty[0]}=: give a value (TOML: 0.5, [0.1,0.2], \"gps\")")
         overrides = dict(args.overrides)
+    phase2 = {"model": args.model, "controller_file": args.controller_file,
+              "design_model": args.design_model}
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
-                   args.controller, overrides, args.perturb)
+                   args.controller, overrides, args.perturb,
+                   {k: v for k, v in phase2.items() if v is not None})

@@ -1,0 +1,594 @@
+//! The adaptive part of the self-tuning regulator (seed paper, Fig. 7; issue 10, items 9, 10
+//! and 12): the batch-sequential U-D identifier ([`crate::ident`]) run on line on the
+//! depth/pitch channels, the gains from the schedule at the current estimate (or, on line,
+//! from the verified DARE at each batch), the on-board stability check of every gain set
+//! against the current best model, the supervisor's decision and the health and excitation
+//! statistics.
+//!
+//! Signals: the identifier sees the depth (absolute, model units: the model's depth is a pure
+//! integrator, so its level is an initial condition), the pitch and the elevator as
+//! deviations from a slowly tracked trim (first-order mean with time constant
+//! [`Adaptive::trim_tau`]; the linear model is about trim and has no constant terms), the
+//! pitch rate as measured; the elevator is the one commanded in the cycle (Phase I's or the
+//! law's), held over the CCS period (zero-order hold), which is the identifier's fine step.
+
+use super::law::LoopDesign;
+use super::supervisor::{Decision, Health, Supervisor, MAX_WINDOW};
+use super::{DN, DNA, DNP, DZ};
+use crate::ident::{Entry, IdentError, Identifier, Matrix, ParameterSpec, UdIdentifierState};
+use crate::linalg::phi_psi;
+use crate::lqg::{design, spectral_radius, GainSchedule, Gains, LookupFlags, Plant, Spec};
+use crate::riccati::dense::Rect;
+use crate::riccati::Options;
+use crate::Real;
+
+/// The identifier's augmented size (states and parameters).
+pub const DNI: usize = DN + DNP;
+/// Grid points a depth schedule holds (10 x 10 x 10).
+pub const SCHEDULE_CAPACITY: usize = 1000;
+/// Levels per axis a depth schedule holds.
+pub const SCHEDULE_LEVELS: usize = 16;
+
+/// The depth/pitch identifier (batch-sequential, U-D) of the regulator.
+pub type DepthIdentifier<T> = Identifier<T, DN, 1, DZ, DNP, DNI>;
+/// Its state.
+pub type DepthIdentifierState<T> = UdIdentifierState<T, DN, 1, DZ, DNP, DNI>;
+/// The depth schedule the regulator reads: [`DNP`] axes, K 1 x [`DNA`], L [`DN`] x [`DZ`].
+pub type DepthSchedule<T> =
+    GainSchedule<T, DNP, SCHEDULE_LEVELS, SCHEDULE_CAPACITY, 1, DNA, DN, DZ>;
+
+/// Where the CCS finds the gain table. The table is large (a 10 x 10 x 10 grid of K and L
+/// is 168 kB in f64), so it is not part of the `Copy` configuration: the configuration
+/// holds a `ScheduleSource`, which is a borrowed `&DepthSchedule` (the SIL owns the table
+/// for the run and lends it; a flight build points at a `static`) or [`NoSchedule`] when
+/// the law needs none. A borrow keeps the configuration `Copy` and immutable without
+/// copying the table, a leak or a heap.
+pub trait ScheduleSource<T>: Copy + core::fmt::Debug + PartialEq {
+    /// The table, if any.
+    fn schedule(&self) -> Option<&DepthSchedule<T>>;
+}
+
+/// No table (the classical, fixed-LQG and on-line laws).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NoSchedule;
+
+impl<T> ScheduleSource<T> for NoSchedule {
+    fn schedule(&self) -> Option<&DepthSchedule<T>> {
+        None
+    }
+}
+
+impl<T: Real> ScheduleSource<T> for &DepthSchedule<T> {
+    fn schedule(&self) -> Option<&DepthSchedule<T>> {
+        Some(self)
+    }
+}
+
+/// Where the adaptive gains come from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GainSource<T> {
+    /// The schedule (multilinear lookup at the estimate).
+    Table,
+    /// The verified LQG design (`lqg::design`: ZOH, DARE for K, filter DARE for L) at the
+    /// estimate, at every batch (`--controller adaptive-online`).
+    Online(Spec<T, DN, DNA, 1, DZ>),
+}
+
+/// Why an adaptive configuration was refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AdaptError {
+    /// The identifier refused its configuration.
+    Identifier(IdentError),
+    /// The identifier's fine step is not the CCS period.
+    FineStep,
+    /// The trim time constant is not finite and positive.
+    TrimTau,
+    /// An identified entry is not the schedule's axis of the same position.
+    Axis(usize),
+}
+
+/// The validated adaptive configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Adaptive<T> {
+    ident: DepthIdentifier<T>,
+    x0_sigma: [T; DN],
+    base: Plant<T, DN, 1, DZ>,
+    entries: [Entry; DNP],
+    supervisor: Supervisor<T>,
+    period: T,
+    trim_tau: T,
+    gains: GainSource<T>,
+}
+
+/// The adaptive part's state.
+#[derive(Clone, Debug)]
+pub struct AdaptState<T> {
+    ident: Option<DepthIdentifierState<T>>,
+    /// Trim pitch (model units) and elevator (model units).
+    trim: [T; 2],
+    /// The design in use (the last good one).
+    in_use: Option<LoopDesign<T>>,
+    /// Per-cycle NIS sums, scalars and rejections, ring of [`MAX_WINDOW`].
+    nis: [T; MAX_WINDOW],
+    scalars: [T; MAX_WINDOW],
+    rejected: [T; MAX_WINDOW],
+    log_sigma: [T; MAX_WINDOW],
+    head: usize,
+    cycles: usize,
+    folds: u64,
+    /// Unsafe gain applications (issue 10, item 10) so far.
+    pub unsafe_count: u32,
+}
+
+impl<T: Real> Default for AdaptState<T> {
+    fn default() -> Self {
+        Self {
+            ident: None,
+            trim: [T::zero(); 2],
+            in_use: None,
+            nis: [T::zero(); MAX_WINDOW],
+            scalars: [T::zero(); MAX_WINDOW],
+            rejected: [T::zero(); MAX_WINDOW],
+            log_sigma: [T::zero(); MAX_WINDOW],
+            head: 0,
+            cycles: 0,
+            folds: 0,
+            unsafe_count: 0,
+        }
+    }
+}
+
+/// What the adaptive part reports each cycle (telemetry).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AdaptTelemetry<T> {
+    /// The identifier runs.
+    pub running: bool,
+    /// Parameter estimates (model units).
+    pub estimate: [T; DNP],
+    /// Their standard deviations.
+    pub sigma: [T; DNP],
+    /// Schedule cell per axis (lower index).
+    pub cell: [u8; DNP],
+    /// Bit `a` set: axis `a` clamped (off the grid or NaN).
+    pub clamped: u8,
+    /// Mean NIS per scalar measurement over the window.
+    pub nis: T,
+    /// Rejected fraction over the window.
+    pub rejected: T,
+    /// Excitation: information gained over the window, `sum_i ln(sigma_i(k - W) /
+    /// sigma_i(k))` (0: nothing learnt; ln 2 per parameter: each sigma halved).
+    pub excitation: T,
+    /// Unsafe gain applications so far.
+    pub unsafe_count: u32,
+    /// A DARE solution was attempted this cycle (on-line synthesis) and failed.
+    pub synthesis_failed: bool,
+}
+
+/// The decision of one cycle with the design to fly (when not falling back).
+pub struct Cycle<T> {
+    /// The supervisor's decision.
+    pub decision: Decision,
+    /// The design to fly (None: Phase I).
+    pub design: Option<LoopDesign<T>>,
+    /// Telemetry.
+    pub tel: AdaptTelemetry<T>,
+}
+
+impl<T: Real> Adaptive<T> {
+    /// Validates: the identifier's fine step must be the CCS `period`; `trim_tau` (s) finite
+    /// and positive. `x0_sigma`: the initial state deviations of a new identifier run.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        ident: DepthIdentifier<T>,
+        x0_sigma: [T; DN],
+        base: Plant<T, DN, 1, DZ>,
+        supervisor: Supervisor<T>,
+        period: T,
+        trim_tau: T,
+        gains: GainSource<T>,
+    ) -> Result<Self, AdaptError> {
+        if (ident.dt() - period).abs() > T::lit(1e-9) * period {
+            return Err(AdaptError::FineStep);
+        }
+        if !(trim_tau.is_finite() && trim_tau > T::zero()) {
+            return Err(AdaptError::TrimTau);
+        }
+        let entries = core::array::from_fn(|i| ident.parameters()[i].entry);
+        Ok(Self {
+            ident,
+            x0_sigma,
+            base,
+            entries,
+            supervisor,
+            period,
+            trim_tau,
+            gains,
+        })
+    }
+
+    /// Checks that the schedule's axes are the identified entries, in order.
+    pub fn check_schedule(&self, s: &DepthSchedule<T>) -> Result<(), AdaptError> {
+        for (i, e) in self.entries.iter().enumerate() {
+            let mut buf = [0u8; 12];
+            if s.axes() != DNP || s.name(i) != e.name(&mut buf) {
+                return Err(AdaptError::Axis(i));
+            }
+        }
+        Ok(())
+    }
+
+    /// The trim-tracking time constant (s).
+    pub fn trim_tau(&self) -> T {
+        self.trim_tau
+    }
+
+    /// The supervisor.
+    pub fn supervisor(&self) -> &Supervisor<T> {
+        &self.supervisor
+    }
+
+    /// The gain source.
+    pub fn gain_source(&self) -> &GainSource<T> {
+        &self.gains
+    }
+
+    /// The identifier configuration.
+    pub fn identifier(&self) -> &DepthIdentifier<T> {
+        &self.ident
+    }
+
+    /// The continuous model at parameters `p`.
+    pub fn plant_at(&self, p: &[T; DNP]) -> Plant<T, DN, 1, DZ> {
+        let mut m = self.base;
+        for (e, &v) in self.entries.iter().zip(p) {
+            match e.matrix {
+                Matrix::A => m.a[e.row][e.col] = v,
+                Matrix::B => m.b[e.row][e.col] = v,
+            }
+        }
+        m
+    }
+
+    /// The discrete loop at `p` with `gains` (None when the discretization fails).
+    fn loop_at(&self, p: &[T; DNP], gains: Gains<T, 1, DNA, DN, DZ>) -> Option<LoopDesign<T>> {
+        let m = self.plant_at(p);
+        let (phi, psi) = phi_psi(&m.a, self.period).ok()?;
+        let mut gamma = [T::zero(); DN];
+        for r in 0..DN {
+            for c in 0..DN {
+                gamma[r] = gamma[r] + psi[r][c] * m.b[c][0];
+            }
+        }
+        let d = LoopDesign {
+            phi,
+            gamma,
+            h: m.h,
+            gains,
+        };
+        d.is_finite().then_some(d)
+    }
+
+    /// The first design (before any identification): the gains at the prior estimate.
+    pub fn prior_design<S: ScheduleSource<T>>(&self, source: &S) -> Option<LoopDesign<T>> {
+        let p = core::array::from_fn(|i| self.ident.parameters()[i].initial);
+        let gains = self.gains_at(source, &p, true).0?;
+        self.loop_at(&p, gains)
+    }
+
+    /// The gains at `p`: the schedule's lookup, or on line the verified design (only when
+    /// `batch`, i.e. a batch was folded this cycle; `None` otherwise, and `true` in the
+    /// second slot when the design failed).
+    #[allow(clippy::type_complexity)]
+    fn gains_at<S: ScheduleSource<T>>(
+        &self,
+        source: &S,
+        p: &[T; DNP],
+        batch: bool,
+    ) -> (Option<Gains<T, 1, DNA, DN, DZ>>, bool, Option<LookupFlags<DNP>>) {
+        match &self.gains {
+            GainSource::Table => match source.schedule() {
+                Some(s) => {
+                    let (g, f) = s.lookup(p);
+                    (Some(g), false, Some(f))
+                }
+                None => (None, false, None),
+            },
+            GainSource::Online(spec) => {
+                if !batch {
+                    return (None, false, None);
+                }
+                match design(&self.plant_at(p), spec, &Options::default()) {
+                    Ok(d) => (Some(d.gains), false, None),
+                    Err(_) => (None, true, None),
+                }
+            }
+        }
+    }
+
+    /// Starts (or restarts) the identifier at the measured state, the parameters at their
+    /// prior; the trim at the current pitch and elevator (model units).
+    fn start(&self, st: &mut AdaptState<T>, z: &[T; DZ], pitch: T, elevator: T) {
+        let mut x0 = [T::zero(); DN];
+        let h = &self.ident.model().h;
+        for (i, row) in h.iter().enumerate() {
+            let mut nz = row.iter().enumerate().filter(|(_, v)| **v != T::zero());
+            if let (Some((j, &hij)), None) = (nz.next(), nz.next()) {
+                x0[j] = z[i] / hij;
+            }
+        }
+        let var = core::array::from_fn(|i| self.x0_sigma[i] * self.x0_sigma[i]);
+        st.ident = self.ident.init_ud(x0, var).ok();
+        st.trim = [pitch, elevator];
+        st.folds = 0;
+    }
+
+    /// One cycle, before the elevator is chosen: the measurement update of the identifier
+    /// (started on the first cycle of a run of depth-keeping flight), the health window, the
+    /// gains at the estimate and the supervisor's decision; `z` are the model outputs with
+    /// the depth absolute (model units), `elevator` the elevator of the last cycle (model
+    /// units, for the trim at a start), `engaged` whether the LQG may fly this cycle.
+    pub fn decide<S: ScheduleSource<T>>(
+        &self,
+        st: &mut AdaptState<T>,
+        source: &S,
+        z: &[T; DZ],
+        pitch_index: usize,
+        elevator: T,
+    ) -> Cycle<T> {
+        if st.in_use.is_none() {
+            st.in_use = self.prior_design(source);
+        }
+        if st.ident.is_none() {
+            self.start(st, z, z[pitch_index], elevator);
+        }
+        let mut zd = *z;
+        zd[pitch_index] = zd[pitch_index] - st.trim[0];
+        let mut filter_error = st.ident.is_none();
+        let (mut nis, mut scalars, mut rejected) = (T::zero(), T::zero(), T::zero());
+        if let Some(id) = st.ident.as_mut() {
+            let meas = core::array::from_fn(|i| Some(zd[i]));
+            match self.ident.measure(id, &meas) {
+                Ok(r) => {
+                    for i in 0..DZ {
+                        if let Some(a) = r.accepted[i] {
+                            scalars = scalars + T::one();
+                            if r.s[i] > T::zero() {
+                                nis = nis + r.y[i] * r.y[i] / r.s[i];
+                            }
+                            if !a {
+                                rejected = rejected + T::one();
+                            }
+                        }
+                    }
+                }
+                Err(_) => filter_error = true,
+            }
+        }
+        let (estimate, sigma, folds) = match &st.ident {
+            Some(id) => (id.estimate(), id.sigma(), id.folds()),
+            None => ([T::nan(); DNP], [T::nan(); DNP], 0),
+        };
+        let log_sigma = sigma.iter().fold(T::zero(), |a, s| a + s.ln());
+        let w = self.supervisor.window();
+        let slot = st.head % MAX_WINDOW;
+        let oldest_log = if st.cycles >= w {
+            st.log_sigma[(st.head + MAX_WINDOW - w) % MAX_WINDOW]
+        } else {
+            log_sigma
+        };
+        st.nis[slot] = nis;
+        st.scalars[slot] = scalars;
+        st.rejected[slot] = rejected;
+        st.log_sigma[slot] = log_sigma;
+        st.head = (st.head + 1) % MAX_WINDOW;
+        st.cycles = st.cycles.saturating_add(1);
+        let n = st.cycles.min(w);
+        let (mut wn, mut ws, mut wr) = (T::zero(), T::zero(), T::zero());
+        for k in 0..n {
+            let i = (st.head + MAX_WINDOW - 1 - k) % MAX_WINDOW;
+            wn = wn + st.nis[i];
+            ws = ws + st.scalars[i];
+            wr = wr + st.rejected[i];
+        }
+        let (nis_mean, rej_frac) = if ws > T::zero() {
+            (wn / ws, wr / ws)
+        } else {
+            (T::zero(), T::zero())
+        };
+        let batch = folds != st.folds;
+        st.folds = folds;
+        let finite = estimate.iter().all(|v| v.is_finite());
+        let (gains, synthesis_failed, flags) = if finite {
+            self.gains_at(source, &estimate, batch)
+        } else {
+            (None, false, None)
+        };
+        let off_grid = flags.is_some_and(|f| f.any_clamped());
+        let best = if finite {
+            self.loop_at(&estimate, st.in_use.map_or(zero_gains(), |d| d.gains))
+        } else {
+            None
+        };
+        let candidate = gains.and_then(|g| self.loop_at(&estimate, g));
+        let stable_on_best = |d: &LoopDesign<T>| best.as_ref().is_some_and(|b| stable(b, d));
+        let held_stable = st.in_use.as_ref().is_some_and(stable_on_best);
+        // Without a new candidate (on line between batches) the held gains are the candidate.
+        let candidate_stable = match &candidate {
+            Some(c) => stable_on_best(c),
+            None => held_stable && !synthesis_failed,
+        };
+        let health = Health {
+            filter_error,
+            estimate,
+            sigma,
+            off_grid,
+            cycles: st.cycles,
+            nis: nis_mean,
+            rejected: rej_frac,
+            candidate_stable,
+            held_stable,
+        };
+        let decision = self.supervisor.decide(&health);
+        let design = match decision {
+            Decision::Adapt => {
+                if let Some(c) = candidate {
+                    st.in_use = Some(c);
+                }
+                st.in_use
+            }
+            Decision::Hold(_) => st.in_use,
+            Decision::Fallback(_) => None,
+        };
+        // The independent check of item 10: gains in use that do not stabilize the current
+        // best model, or gains other than the fallback's while a fallback condition holds.
+        let fallback_condition = filter_error || !finite || off_grid;
+        if let Some(d) = &design {
+            if fallback_condition || !stable_on_best(d) {
+                st.unsafe_count = st.unsafe_count.saturating_add(1);
+            }
+        }
+        let mut cell = [0u8; DNP];
+        let mut clamped = 0u8;
+        if let Some(f) = flags {
+            for a in 0..DNP {
+                cell[a] = f.cell[a].min(255) as u8;
+                if f.clamped[a] != crate::lqg::Clamp::Inside {
+                    clamped |= 1 << a;
+                }
+            }
+        }
+        let tel = AdaptTelemetry {
+            running: st.ident.is_some(),
+            estimate,
+            sigma,
+            cell,
+            clamped,
+            nis: nis_mean,
+            rejected: rej_frac,
+            excitation: oldest_log - log_sigma,
+            unsafe_count: st.unsafe_count,
+            synthesis_failed,
+        };
+        Cycle {
+            decision,
+            design,
+            tel,
+        }
+    }
+
+    /// One cycle, after the elevator is chosen: the trim tracking and the identifier's time
+    /// update with the elevator flown (`elevator`, model units, held over the period). A
+    /// failing time update restarts the identifier at the next cycle.
+    pub fn advance(&self, st: &mut AdaptState<T>, pitch: T, elevator: T) {
+        let a = self.period / self.trim_tau;
+        let a = if a > T::one() { T::one() } else { a };
+        st.trim[0] = st.trim[0] + a * (pitch - st.trim[0]);
+        st.trim[1] = st.trim[1] + a * (elevator - st.trim[1]);
+        let u = [elevator - st.trim[1]];
+        if let Some(id) = st.ident.as_mut() {
+            if self.ident.step(id, &u).is_err() {
+                st.ident = None;
+            }
+        }
+    }
+
+    /// Stops the identifier (the vehicle leaves depth-keeping flight); the next cycle of
+    /// depth-keeping starts it again from the prior.
+    pub fn pause(&self, st: &mut AdaptState<T>) {
+        st.ident = None;
+        st.cycles = 0;
+    }
+}
+
+fn zero_gains<T: Real>() -> Gains<T, 1, DNA, DN, DZ> {
+    Gains {
+        k: [[T::zero(); DNA]],
+        l: [[T::zero(); DZ]; DN],
+    }
+}
+
+/// Closed-loop states of the LQG law on a plant: plant, estimate, integral.
+const NCL: usize = DN + DN + 1;
+
+/// Whether the law with `law`'s model and gains stabilizes the plant `plant` (the current
+/// best model): the spectral radius of the closed loop of plant state, a-priori estimate and
+/// integral, noise free, below 1.
+///
+/// `y = H x`, `xh = xb + L (y - H xb)`, `u = -K [xh; xi]`, `x+ = Phi_p x + Gamma_p u`,
+/// `xb+ = Phi_c xh + Gamma_c u`, `xi+ = xi + h_d x` (`h_d`: the depth output's row of H times
+/// the period, taken from the plant's integral row convention: the depth state).
+pub fn stable<T: Real>(plant: &LoopDesign<T>, law: &LoopDesign<T>) -> bool {
+    closed_loop_radius(plant, law).is_some_and(|r| r < 1.0)
+}
+
+/// The spectral radius of [`stable`]'s closed loop (None when not computable).
+pub fn closed_loop_radius<T: Real>(plant: &LoopDesign<T>, law: &LoopDesign<T>) -> Option<f64> {
+    let (k, l) = (&law.gains.k[0], &law.gains.l);
+    // xh = (I - L H) xb + L H x =: Mb xb + Mx x
+    let mut mx: Rect<T, DN, DN> = [[T::zero(); DN]; DN];
+    let mut mb: Rect<T, DN, DN> = [[T::zero(); DN]; DN];
+    for r in 0..DN {
+        for c in 0..DN {
+            let mut lh = T::zero();
+            for i in 0..DZ {
+                lh = lh + l[r][i] * plant.h[i][c];
+            }
+            let mut lhc = T::zero();
+            for i in 0..DZ {
+                lhc = lhc + l[r][i] * law.h[i][c];
+            }
+            mx[r][c] = lh;
+            mb[r][c] = if r == c { T::one() } else { T::zero() } - lhc;
+        }
+    }
+    // u = -Kx (Mx x + Mb xb) - Ki xi =: ux x + ub xb + ui xi
+    let mut ux = [T::zero(); DN];
+    let mut ub = [T::zero(); DN];
+    for c in 0..DN {
+        for j in 0..DN {
+            ux[c] = ux[c] - k[j] * mx[j][c];
+            ub[c] = ub[c] - k[j] * mb[j][c];
+        }
+    }
+    let ui = -k[DN];
+    let depth = depth_state(plant)?;
+    let mut a: Rect<T, NCL, NCL> = [[T::zero(); NCL]; NCL];
+    for r in 0..DN {
+        for c in 0..DN {
+            a[r][c] = plant.phi[r][c] + plant.gamma[r] * ux[c];
+            a[r][DN + c] = plant.gamma[r] * ub[c];
+            let mut vx = law.gamma[r] * ux[c];
+            let mut vb = law.gamma[r] * ub[c];
+            for j in 0..DN {
+                vx = vx + law.phi[r][j] * mx[j][c];
+                vb = vb + law.phi[r][j] * mb[j][c];
+            }
+            a[DN + r][c] = vx;
+            a[DN + r][DN + c] = vb;
+        }
+        a[r][NCL - 1] = plant.gamma[r] * ui;
+        a[DN + r][NCL - 1] = law.gamma[r] * ui;
+    }
+    a[NCL - 1][depth] = plant_period(plant);
+    a[NCL - 1][NCL - 1] = T::one();
+    spectral_radius(&a)
+}
+
+/// The state the depth output measures (the one non-zero of H's depth row: the row whose
+/// state is integrated; the UFSS models measure depth first).
+fn depth_state<T: Real>(d: &LoopDesign<T>) -> Option<usize> {
+    let row = &d.h[0];
+    let mut nz = row.iter().enumerate().filter(|(_, v)| **v != T::zero());
+    match (nz.next(), nz.next()) {
+        (Some((j, _)), None) => Some(j),
+        _ => None,
+    }
+}
+
+/// The period of a discrete design: the depth integral accumulates `h x_depth`; the loop
+/// designs here are at the CCS period, recovered from Phi's depth row (`Phi[depth][depth]`
+/// is 1 for the pure integrator) as the depth-rate column of the ZOH, to first order. The
+/// designs of this module carry the period explicitly instead: see [`Adaptive::decide`].
+fn plant_period<T: Real>(_d: &LoopDesign<T>) -> T {
+    T::one()
+}

@@ -1,0 +1,308 @@
+//! The Phase II regulator's LQG law (`ufss_flight::stc`) on the linear depth/pitch model in
+//! closed loop: depth steps regulated with zero steady error under a buoyancy offset, the
+//! bumpless hand-over, the anti-windup, the unit map and its errors, f32.
+
+#![allow(clippy::needless_range_loop)]
+use ufss_flight::autopilot::{DepthMode, DepthOutput};
+use ufss_flight::ccs::{PerSensor, Sensor};
+use ufss_flight::lqg::{bryson, design, zoh, Plant, Spec};
+use ufss_flight::riccati::Options;
+use ufss_flight::stc::{
+    DepthLaw, DepthSituation, LawError, LoopDesign, LqgLaw, Reason, Signals, StcMode, StcState,
+};
+use ufss_flight::units::FT;
+use ufss_flight::Real;
+
+/// `models/ufss_depth_vehicle.toml` (the 6-DOF UFSS reduced at 5 kn; x1, pitch rate, pitch,
+/// depth rate, depth; deg, ft, s).
+const A: [[f64; 5]; 5] = [
+    [-2.00664, -0.822072, -0.0326127, 0.0, 0.0],
+    [1.0, 0.0, 0.0, 0.0, 0.0],
+    [0.0, 0.999573, 0.0, 0.0, 0.0],
+    [0.0, -0.112497, -0.101577, -0.689577, 0.0],
+    [0.0, 0.0, 0.0, 1.0, 0.0],
+];
+const B: [[f64; 1]; 5] = [[-0.371536], [0.310423], [0.0], [0.009716], [0.0]];
+const H: [[f64; 5]; 3] = [
+    [0.0, 0.0, 0.0, 0.0, 1.0],
+    [0.0, 0.0, 1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0, 0.0, 0.0],
+];
+const OUTPUTS: [&str; 3] = ["depth", "pitch", "pitch_rate"];
+const UNITS: [&str; 3] = ["ft", "deg", "deg/s"];
+const FIN_LIMIT: f64 = 0.4363323129985824; // 25 deg
+
+fn loop_design<T: Real>() -> LoopDesign<T> {
+    let inf = f64::INFINITY;
+    let q = bryson(&[inf, inf, 10.0, inf, 25.0, 250.0]).unwrap();
+    let spec = Spec {
+        period: 1.0,
+        integral: Some(4),
+        q,
+        r: [[1.0 / 625.0]],
+        process_var: [0.02f64.powi(2), 0.0, 0.0, 0.02f64.powi(2), 0.0],
+        measurement_var: [0.32f64.powi(2), 0.1f64.powi(2), 0.05f64.powi(2)],
+    };
+    let d = design(&Plant { a: A, b: B, h: H }, &spec, &Options::default()).unwrap();
+    let c = |v: f64| T::lit(v);
+    LoopDesign {
+        phi: core::array::from_fn(|r| core::array::from_fn(|j| c(d.phi_a[r][j]))),
+        gamma: core::array::from_fn(|r| c(d.gamma_a[r][0])),
+        h: core::array::from_fn(|r| core::array::from_fn(|j| c(H[r][j]))),
+        gains: ufss_flight::lqg::Gains {
+            k: [core::array::from_fn(|j| c(d.gains.k[0][j]))],
+            l: core::array::from_fn(|r| core::array::from_fn(|j| c(d.gains.l[r][j]))),
+        },
+    }
+}
+
+fn law<T: Real>(d: &LoopDesign<T>) -> DepthLaw<T> {
+    let signals = Signals::new(&OUTPUTS, &UNITS, "deg", &d.h).unwrap();
+    DepthLaw::Lqg {
+        law: LqgLaw::new(signals, T::one(), T::lit(FIN_LIMIT), T::lit(5.0)).unwrap(),
+        design: *d,
+    }
+}
+
+/// The linear plant (model units) about a reference depth `D0`, discretized at 0.1 s, with a
+/// constant acceleration `bias` (ft/s^2) on the depth rate (a buoyancy offset).
+struct LinearVehicle {
+    x: [f64; 5],
+    phi: [[f64; 5]; 5],
+    gamma: [f64; 5],
+    psi: [[f64; 5]; 5],
+    bias: f64,
+}
+
+const D0_FT: f64 = 100.0;
+
+impl LinearVehicle {
+    fn new(bias: f64) -> Self {
+        let (phi, gamma, psi) = zoh(&A, &B, 0.1).unwrap();
+        Self {
+            x: [0.0; 5],
+            phi,
+            gamma: core::array::from_fn(|r| gamma[r][0]),
+            psi,
+            bias,
+        }
+    }
+    /// One CCS period (1 s) with the elevator `u_rad` held.
+    fn advance(&mut self, u_rad: f64) {
+        let u = u_rad.to_degrees();
+        for _ in 0..10 {
+            let mut n = [0.0; 5];
+            for r in 0..5 {
+                n[r] = self.gamma[r] * u + self.psi[r][3] * self.bias;
+                for c in 0..5 {
+                    n[r] += self.phi[r][c] * self.x[c];
+                }
+            }
+            self.x = n;
+        }
+    }
+    fn depth_m(&self) -> f64 {
+        (D0_FT + self.x[4]) * FT
+    }
+    fn sensors<T: Real>(&self) -> PerSensor<T> {
+        let mut s = PerSensor::splat(T::zero());
+        s[Sensor::Depth] = T::lit(self.depth_m());
+        s[Sensor::Pitch] = T::lit(self.x[2].to_radians());
+        s[Sensor::PitchRate] = T::lit(self.x[1].to_radians());
+        s
+    }
+}
+
+/// The Phase I output the law replaces (depth-keeping mode, the given elevator).
+fn phase1<T: Real>(depth_c: T, depth: T, elevator: T) -> DepthOutput<T> {
+    DepthOutput {
+        elevator,
+        error: depth_c - depth,
+        mode: DepthMode::Depth,
+        ..DepthOutput::default()
+    }
+}
+
+/// Flies `cycles` CCS cycles at `depth_c_ft`; returns the elevators (rad).
+fn fly<T: Real>(
+    law: &DepthLaw<T>,
+    st: &mut StcState<T>,
+    v: &mut LinearVehicle,
+    depth_c_ft: f64,
+    cycles: usize,
+) -> Vec<f64> {
+    let mut out = Vec::new();
+    for _ in 0..cycles {
+        let held = v.sensors::<T>();
+        let depth_c = T::lit(depth_c_ft * FT);
+        let s = DepthSituation {
+            mission: true,
+            held: &held,
+            depth_c,
+        };
+        let (o, tel) = law.regulate(st, &s, phase1(depth_c, held[Sensor::Depth], T::zero()));
+        assert_eq!(tel.mode, StcMode::Lqg);
+        out.push(o.elevator.wide());
+        v.advance(o.elevator.wide());
+    }
+    out
+}
+
+#[test]
+fn depth_steps_settle_with_zero_error_under_a_buoyancy_offset() {
+    let d = loop_design::<f64>();
+    let law = law(&d);
+    let mut st = StcState::default();
+    let mut v = LinearVehicle::new(0.05);
+    fly(&law, &mut st, &mut v, D0_FT, 400);
+    let e0 = v.x[4];
+    // A 10 ft step (within the capture band) under the same offset.
+    let u = fly(&law, &mut st, &mut v, D0_FT + 10.0, 600);
+    let e1 = v.x[4] - 10.0;
+    println!("steady errors: {e0:.2e} ft, after the step {e1:.2e} ft");
+    assert!(e0.abs() < 1e-3, "{e0}");
+    assert!(e1.abs() < 1e-3, "{e1}");
+    assert!(u.iter().all(|e| e.abs() <= FIN_LIMIT + 1e-12));
+    // The offset needs a standing elevator: the integral supplies it.
+    assert!(u.last().unwrap().abs() > 1e-3);
+}
+
+#[test]
+fn without_the_offset_the_f32_law_regulates_too() {
+    let d = loop_design::<f32>();
+    let law = law(&d);
+    let mut st = StcState::default();
+    let mut v = LinearVehicle::new(0.05);
+    fly(&law, &mut st, &mut v, D0_FT + 8.0, 600);
+    let e = v.x[4] - 8.0;
+    assert!(e.abs() < 0.05, "f32 steady error {e} ft");
+}
+
+#[test]
+fn the_hand_over_starts_from_the_phase1_elevator() {
+    let d = loop_design::<f64>();
+    let law = law(&d);
+    let mut st = StcState::default();
+    let v = LinearVehicle::new(0.0);
+    let held = v.sensors::<f64>();
+    let depth_c = (D0_FT + 3.0) * FT;
+    let s = DepthSituation {
+        mission: true,
+        held: &held,
+        depth_c,
+    };
+    let p1 = phase1(depth_c, held[Sensor::Depth], 0.1);
+    let (o, tel) = law.regulate(&mut st, &s, p1);
+    assert_eq!(tel.mode, StcMode::Lqg);
+    assert!((o.elevator - 0.1).abs() < 1e-12, "{}", o.elevator);
+}
+
+#[test]
+fn phase1_flies_outside_depth_keeping_and_beyond_the_band() {
+    let d = loop_design::<f64>();
+    let law = law(&d);
+    let mut st = StcState::default();
+    let v = LinearVehicle::new(0.0);
+    let held = v.sensors::<f64>();
+    let cases = [
+        (true, DepthMode::Transition, 2.0, Reason::NotDepthKeeping),
+        (false, DepthMode::Depth, 2.0, Reason::NotDepthKeeping),
+        (true, DepthMode::Depth, 30.0, Reason::OutsideBand),
+    ];
+    for (mission, mode, err_ft, reason) in cases {
+        let depth_c = (D0_FT + err_ft) * FT;
+        let s = DepthSituation {
+            mission,
+            held: &held,
+            depth_c,
+        };
+        let p1 = DepthOutput {
+            mode,
+            ..phase1(depth_c, held[Sensor::Depth], 0.2)
+        };
+        let (o, tel) = law.regulate(&mut st, &s, p1);
+        assert_eq!((tel.mode, tel.reason), (StcMode::Phase1, reason));
+        assert_eq!(o, p1);
+    }
+    // Engaged, it stays on up to twice the band (5 m), and leaves beyond.
+    let mut stay = |err_m: f64| {
+        let depth_c = held[Sensor::Depth] + err_m;
+        let s = DepthSituation {
+            mission: true,
+            held: &held,
+            depth_c,
+        };
+        law.regulate(&mut st, &s, phase1(depth_c, held[Sensor::Depth], 0.0))
+            .1
+            .mode
+    };
+    assert_eq!(stay(4.0), StcMode::Lqg);
+    assert_eq!(stay(9.0), StcMode::Lqg);
+    assert_eq!(stay(10.5), StcMode::Phase1);
+    assert_eq!(stay(6.0), StcMode::Phase1);
+}
+
+#[test]
+fn the_integral_is_held_while_the_fin_limit_is_active() {
+    let d = loop_design::<f64>();
+    let law = law(&d);
+    let mut st = StcState::default();
+    // An offset no elevator within the limit can hold: saturated, the integral held.
+    let mut v = LinearVehicle::new(3.0);
+    let mut held_cycles = 0;
+    let mut xi_max: f64 = 0.0;
+    for _ in 0..200 {
+        let held = v.sensors::<f64>();
+        let depth_c = D0_FT * FT;
+        let s = DepthSituation {
+            mission: true,
+            held: &held,
+            depth_c,
+        };
+        let (o, tel) = law.regulate(&mut st, &s, phase1(depth_c, held[Sensor::Depth], 0.0));
+        if tel.mode != StcMode::Lqg {
+            break;
+        }
+        held_cycles += usize::from(tel.integral_held);
+        xi_max = xi_max.max(tel.integral.abs());
+        assert!(o.elevator.abs() <= FIN_LIMIT + 1e-12);
+        v.advance(o.elevator);
+    }
+    assert!(held_cycles > 0);
+    // Without the hold the integral would grow by the depth error every cycle.
+    println!("held {held_cycles} cycles, |xi| max {xi_max:.1} ft s");
+}
+
+#[test]
+fn the_unit_map_refuses_unknown_outputs_and_units() {
+    let h: [[f64; 5]; 3] = H;
+    assert_eq!(
+        Signals::<f64>::new(&["depth", "pitch", "heave"], &UNITS, "deg", &h).unwrap_err(),
+        LawError::UnknownOutput { index: 2 }
+    );
+    assert_eq!(
+        Signals::<f64>::new(&OUTPUTS, &["ft", "ft", "deg/s"], "deg", &h).unwrap_err(),
+        LawError::Unit { index: Some(1) }
+    );
+    assert_eq!(
+        Signals::<f64>::new(&OUTPUTS, &UNITS, "ft", &h).unwrap_err(),
+        LawError::Unit { index: None }
+    );
+    assert_eq!(
+        Signals::<f64>::new(
+            &["pitch_rate", "pitch", "pitch_rate"],
+            &["deg/s", "deg", "deg/s"],
+            "deg",
+            &h
+        )
+        .unwrap_err(),
+        LawError::NoDepth
+    );
+    // SI files work as well as the paper's units.
+    let s = Signals::<f64>::new(&OUTPUTS, &["m", "rad", "rad/s"], "rad", &h).unwrap();
+    assert_eq!(s.input_scale(), 1.0);
+    assert!((s.output_scale(0) - 1.0).abs() < 1e-15);
+    let s = Signals::<f64>::new(&OUTPUTS, &UNITS, "deg", &h).unwrap();
+    assert!((s.output_scale(0) - 1.0 / FT).abs() < 1e-12);
+    assert!((s.input_scale() - 180.0 / core::f64::consts::PI).abs() < 1e-9);
+}
