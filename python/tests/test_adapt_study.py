@@ -182,8 +182,8 @@ def _runs(costs: dict[str, float], off: float, unsafe: int | None = 0) -> pd.Dat
                      "depth_overshoot_percent": 5.0, "depth_settling_s": 60.0,
                      "heading_overshoot_percent": 1.0, "heading_settling_s": 40.0,
                      "elevator_rate_rms_rad_s": 0.01, "rudder_rate_rms_rad_s": 0.01,
-                     "elevator_saturated_s": 0.0, "rudder_saturated_s": 0.0, "lq_cost": j,
-                     "lq_cost_depth": j / 2, "lq_cost_heading": j / 2,
+                     "elevator_saturated_s": 0.0, "rudder_saturated_s": 0.0, "lq_cost": 2 * j,
+                     "lq_cost_depth": j, "lq_cost_heading": j,
                      "param_convergence_s": 900.0 if c.startswith("adaptive") else None,
                      "param_final_error": 0.02 if c.startswith("adaptive") else None,
                      "unsafe_gain_applications": unsafe if c.startswith("adaptive")

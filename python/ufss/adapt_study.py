@@ -34,21 +34,24 @@ import pandas as pd
 from .errors import UfssError
 from .units import DEG, FT, KN
 
-__all__ = ["ORACLE_MARGIN", "MODEL_OFF_MIN", "ADAPTIVE", "GOALS",
+__all__ = ["ORACLE_MARGIN", "MODEL_OFF_MIN", "JUDGED_COST", "ADAPTIVE", "GOALS", "NEVER",
            "study_rows", "goals", "markdown", "write_figure", "study", "write_study"]
 
 #: Goal 1: the self-tuning regulator's LQ cost at most 5 % over the oracle's.
 ORACLE_MARGIN = 0.05
 #: Goal 2 applies where the nominal model is off by 40 % or more.
 MODEL_OFF_MIN = 0.40
+#: The cost the goals judge: the depth loop's, the loop the Phase II controllers fly (the
+#: heading loop is the Phase I autopilot's for every controller; its cost is in the table).
+JUDGED_COST = "lq_cost_depth"
 #: The self-tuning regulators of the study.
 ADAPTIVE: tuple[str, ...] = ("adaptive", "adaptive-online")
 #: The goals, by key: what each says.
 GOALS: dict[str, str] = {
-    "oracle": f"after convergence, the self-tuning regulator's LQ cost within "
+    "oracle": f"after convergence, the self-tuning regulator's depth LQ cost within "
               f"{100 * ORACLE_MARGIN:.0f} % of the oracle LQG's",
-    "fixed": f"the self-tuning regulator's LQ cost below the fixed nominal LQG's wherever the "
-             f"nominal model is off by {100 * MODEL_OFF_MIN:.0f} % or more",
+    "fixed": f"the self-tuning regulator's depth LQ cost below the fixed nominal LQG's "
+             f"wherever the nominal model is off by {100 * MODEL_OFF_MIN:.0f} % or more",
     "unsafe": "zero unsafe gain applications in every adaptive run (the fault set included)",
 }
 
@@ -83,6 +86,10 @@ def _text(x: Any) -> str | None:
     return x if isinstance(x, str) else None
 
 
+#: A settling time's value when a step never settled inside the band.
+NEVER = "never"
+
+
 def _value(x: Any) -> float | None:
     """A figure as a float, ``None`` for a null/NaN."""
     if x is None:
@@ -101,8 +108,8 @@ def _case(r: Mapping[str, Any]) -> tuple[Any, ...]:
 
 def study_rows(runs: pd.DataFrame) -> list[dict[str, Any]]:
     """One row per scenario x truth case x speed x controller of the finished runs (mean over
-    seeds), in shown units, with ``lq_cost_vs_oracle`` (the LQ cost over the oracle's of the
-    same case, minus 1; ``None`` without an oracle run)."""
+    seeds), in shown units, with ``lq_cost_vs_oracle`` (the :data:`JUDGED_COST` over the
+    oracle's of the same case, minus 1; ``None`` without an oracle run)."""
     ok = runs[runs["status"] == "ok"]
     rows: list[dict[str, Any]] = []
     groups: dict[tuple[Any, ...], list[Mapping[str, Any]]] = {}
@@ -116,15 +123,18 @@ def study_rows(runs: pd.DataFrame) -> list[dict[str, Any]]:
                                "model_off": _mean(rs, "model_off")}
         for key_, _, fig, k, _ in _COLUMNS:
             vals = [_value(r[fig]) for r in rs]
+            if any(v == math.inf for v in vals):
+                row[key_] = NEVER
+                continue
             row[key_] = (None if any(v is None for v in vals) else
                         float(np.mean([v * k for v in vals if v is not None])))
         rows.append(row)
-    oracle = {(r["scenario"], r["truth_scale"], r["speed_kn"]): r["lq_cost"]
+    oracle = {(r["scenario"], r["truth_scale"], r["speed_kn"]): r[JUDGED_COST]
               for r in rows if r["controller"] == "oracle"}
     for r in rows:
         j0 = oracle.get((r["scenario"], r["truth_scale"], r["speed_kn"]))
-        r["lq_cost_vs_oracle"] = (None if j0 is None or r["lq_cost"] is None or j0 <= 0
-                                  else r["lq_cost"] / j0 - 1.0)
+        r["lq_cost_vs_oracle"] = (None if j0 is None or r[JUDGED_COST] is None or j0 <= 0
+                                  else r[JUDGED_COST] / j0 - 1.0)
     return rows
 
 
@@ -177,7 +187,7 @@ def goals(rows: Sequence[Mapping[str, Any]], judged_from: float = math.inf,
     checked, failed = [], []
     for c in cases:
         o = by.get(c + ("oracle",))
-        if o is None or o["lq_cost"] is None:
+        if o is None or o[JUDGED_COST] is None:
             continue
         for a in adaptive:
             r = by.get(c + (a,))
@@ -193,17 +203,17 @@ def goals(rows: Sequence[Mapping[str, Any]], judged_from: float = math.inf,
     checked, failed = [], []
     for c in cases:
         f = by.get(c + ("lqg",))
-        if f is None or f["lq_cost"] is None or f["model_off"] is None:
+        if f is None or f[JUDGED_COST] is None or f["model_off"] is None:
             continue
         if f["model_off"] < MODEL_OFF_MIN:
             continue
         for a in adaptive:
             r = by.get(c + (a,))
-            if r is None or r["lq_cost"] is None:
+            if r is None or r[JUDGED_COST] is None:
                 continue
             checked.append(f"{a} {_label(r)}")
-            if not r["lq_cost"] < f["lq_cost"]:
-                failed.append(f"{a} {_label(r)}: {r['lq_cost']:.4f} vs lqg {f['lq_cost']:.4f}")
+            if not r[JUDGED_COST] < f[JUDGED_COST]:
+                failed.append(f"{a} {_label(r)}: {r[JUDGED_COST]:.4f} vs lqg {f[JUDGED_COST]:.4f}")
     decide("fixed", checked, failed, _missing(rows, ("lqg", *ADAPTIVE)))
     checked, failed = [], []
     for r in rows:
@@ -230,7 +240,7 @@ def _missing(rows: Sequence[Mapping[str, Any]], needed: Sequence[str]) -> str:
 
 
 def _fmt(v: Any, f: str) -> str:
-    return "n/a" if v is None else f.format(v)
+    return "n/a" if v is None else v if isinstance(v, str) else f.format(v)
 
 
 def markdown(rows: Sequence[Mapping[str, Any]], gs: Sequence[Mapping[str, Any]],
@@ -239,13 +249,13 @@ def markdown(rows: Sequence[Mapping[str, Any]], gs: Sequence[Mapping[str, Any]],
     controller, then every metric per run."""
     lines = [f"# {title}", "",
              f"Judged window: {judged[0]:.0f} s to {judged[1]:.0f} s of mission time (after "
-             "convergence). n/a: not measured (no such run, no estimates, or a step that never "
-             "settled inside the 2 % band).", "", "## Goals", "",
+             "convergence). n/a: not measured (no such run, or no estimates); never: a step "
+             "that never settled inside the 2 % band before the next.", "", "## Goals", "",
              "| goal | status | detail |", "|---|---|---|"]
     lines += [f"| {g['text']} | **{g['status']}** | {g['detail']} |" for g in gs]
     ctrls = [c for c in ("classical", "lqg", "adaptive", "adaptive-online", "oracle")
              if any(r["controller"] == c for r in rows)]
-    lines += ["", "## LQ cost relative to the oracle", "",
+    lines += ["", "## Depth LQ cost relative to the oracle", "",
               "| scenario | truth | speed (kn) | model off (%) | "
               + " | ".join(ctrls) + " |", "|---|---|---|---|" + "---|" * len(ctrls)]
     by = {(r["scenario"], r["truth_scale"], r["speed_kn"], r["controller"]): r for r in rows}
@@ -257,7 +267,7 @@ def markdown(rows: Sequence[Mapping[str, Any]], gs: Sequence[Mapping[str, Any]],
             if r is None:
                 cells.append("n/a")
             elif r["lq_cost_vs_oracle"] is None:
-                cells.append(_fmt(r["lq_cost"], "J {:.4f}"))
+                cells.append(_fmt(r[JUDGED_COST], "J {:.4f}"))
             else:
                 cells.append(f"{100 * r['lq_cost_vs_oracle']:+.1f} %")
         off = any_row["model_off"]
@@ -301,7 +311,7 @@ def write_figure(rows: Sequence[Mapping[str, Any]], path: Path,
              if any(r["controller"] == c for r in rows)]
     relative = any(r["scenario"] == "calm" and r["lq_cost_vs_oracle"] is not None
                    for r in rows)
-    key = "lq_cost_vs_oracle" if relative else "lq_cost"
+    key = "lq_cost_vs_oracle" if relative else JUDGED_COST
     calm = [r for r in rows if r["scenario"] == "calm" and r[key] is not None]
     truths = sorted({r["truth_scale"] for r in calm})
     width = 0.8 / max(1, len(ctrls))
@@ -317,11 +327,12 @@ def write_figure(rows: Sequence[Mapping[str, Any]], path: Path,
                    label=f"goal: oracle + {100 * ORACLE_MARGIN:.0f} %")
         ax.axhline(0.0, color="k", lw=0.5)
         ax.set_yscale("symlog", linthresh=10.0)
-        ax.set_ylabel("LQ cost over the oracle's (%)")
-        ax.set_title("LQ cost relative to the oracle LQG (one marker per speed, calm water)")
+        ax.set_ylabel("depth LQ cost over the oracle's (%)")
+        ax.set_title("Depth LQ cost relative to the oracle LQG (one marker per speed, calm "
+                     "water)")
     else:
-        ax.set_ylabel("LQ cost")
-        ax.set_title("LQ cost per truth case (one marker per speed, calm water; no oracle "
+        ax.set_ylabel("depth LQ cost")
+        ax.set_title("Depth LQ cost per truth case (one marker per speed, calm water; no oracle "
                      "runs: relative cost not measured)")
     if calm:
         ax.legend(fontsize=8, ncol=3)
@@ -416,7 +427,7 @@ def study(config: str | Path, out: str | Path, *, workers: int | None = None,
 def _trace(runs: pd.DataFrame) -> dict[str, Any] | None:
     """The convergence trace of one adaptive run (the first finished run of the most off
     truth case with estimates), flown again from its configuration (deterministic)."""
-    from .campaign.adapt_kind import ADAPT, SCHEDULED, truth_perturbation
+    from .campaign.adapt_kind import ADAPT, SCHEDULED, flown_seed, truth_perturbation
     from .run import run
 
     ok = runs[(runs["status"] == "ok") & runs["controller"].isin(ADAPTIVE)
@@ -427,7 +438,7 @@ def _trace(runs: pd.DataFrame) -> dict[str, Any] | None:
     config = {k: (None if isinstance(r[k], float) and math.isnan(r[k]) else r[k])
               for k in ADAPT.factors}
     mission, truth = ADAPT._inputs(config)
-    res = run(mission, vehicle=config["vehicle"], seed=int(r["seed"]),
+    res = run(mission, vehicle=config["vehicle"], seed=flown_seed(config, int(r["seed"])),
               scenario=config.get("scenario"), progress=False,
               perturb=truth_perturbation(config) or None,
               **ADAPT.run_arguments(config, truth))

@@ -89,16 +89,21 @@ def _factors() -> dict[str, Factor]:
                dimension="speed", low=0.5 * KN, high=10.0 * KN, default=5.0 * KN),
         Factor("scenario", "text", "scenario file or shipped name (buoyancy change, faults); "
                "unset: calm water", optional=True),
+        Factor("noise_seed", "integer", "the seed every run of this level flies (common random "
+               "numbers: the controllers of a case see the same sensor noise); unset: the "
+               "run's own seed", low=0, high=2**63 - 1, optional=True),
         Factor("design_depth", "number", "depth of the truth linearization",
                dimension="length", low=1.0, high=1500.0 * FT, default=100.0 * FT),
-        Factor("nominal_model", "text", "the nominal design model file (what the fixed LQG "
-               "flies; how far off it is from the truth)", default="ufss_depth_vehicle"),
+        Factor("nominal_model", "text", "the nominal design model file the Phase II "
+               "controllers fly (ufss run --model); how far off it is from the truth",
+               default="ufss_depth_vehicle"),
         Factor("judge_from", "number", "start of the judged window (after convergence)",
                dimension="time", low=0.0, high=1e6, default=3600.0),
         Factor("judge_to", "number", "end of the judged window", dimension="time", low=0.0,
                high=1e6, default=5400.0),
-        Factor("depth_controller", "text", "controller file whose Bryson limits weigh the "
-               "depth loop's LQ cost", default="ufss_depth"),
+        Factor("depth_controller", "text", "the Phase II controllers' depth controller file "
+               "(ufss run --controller-file); its Bryson limits weigh every run's depth LQ "
+               "cost", default="ufss_depth_vehicle"),
         Factor("heading_controller", "text", "controller file whose Bryson limits weigh the "
                "heading loop's LQ cost", default="ufss_heading"),
     ]
@@ -118,10 +123,10 @@ _FIGURES = (
     Figure("depth_rms_m", "RMS true depth error over the judged window (m)"),
     Figure("heading_rms_rad", "RMS true heading error over the judged window (rad)"),
     Figure("depth_overshoot_percent", "worst depth-step overshoot in the window (% of step)"),
-    Figure("depth_settling_s", "worst depth-step settling time, 2 % band (s; null: a step "
+    Figure("depth_settling_s", "worst depth-step settling time, 2 % band (s; inf: a step "
            "never settled)"),
     Figure("heading_overshoot_percent", "worst heading-step overshoot (% of step)"),
-    Figure("heading_settling_s", "worst heading-step settling time, 2 % band (s; null: a "
+    Figure("heading_settling_s", "worst heading-step settling time, 2 % band (s; inf: a "
            "step never settled)"),
     Figure("elevator_rate_rms_rad_s", "RMS commanded elevator rate (rad/s)"),
     Figure("rudder_rate_rms_rad_s", "RMS commanded rudder rate (rad/s)"),
@@ -287,6 +292,12 @@ def speed_mission(template: Path, speed: float, folder: Path) -> Path:
     return path
 
 
+def flown_seed(config: Mapping[str, Any], seed: int) -> int:
+    """The seed a run flies: ``noise_seed`` when the configuration sets it, else the run's."""
+    s = config.get("noise_seed")
+    return int(seed if s is None else s)
+
+
 def truth_perturbation(config: Mapping[str, Any]) -> dict[str, float]:
     """The true vehicle's perturbation: the perturbation factors, with ``truth_scale`` on
     :data:`TRUTH_TERMS`."""
@@ -361,16 +372,27 @@ class AdaptKind:
                             float(config["speed"]), float(config["design_depth"]))
         return mission, truth
 
-    def run_arguments(self, config: Mapping[str, Any], truth: Truth) -> dict[str, Any]:
+    def run_arguments(self, config: Mapping[str, Any], truth: Truth, *,
+                      check: bool = True) -> dict[str, Any]:
         """The ``ufss.run`` keywords flying this configuration's controller (one place maps
-        the study's controllers to the flight CCS's)."""
+        the study's controllers to the flight CCS's); with ``check``, a controller this build
+        lacks is refused (the replay command is made without the check).
+
+        Raises
+        ------
+        UfssError
+            With ``check``: the flight CCS has no such controller.
+        """
         from ..run import CONTROLLERS
 
         flown, design = STUDY_CONTROLLERS[config["controller"]]
-        if flown not in CONTROLLERS:
+        if check and flown not in CONTROLLERS:
             raise UfssError(f"controller {config['controller']!r}: this build's flight CCS "
                             f"has no {flown!r} controller (it has {', '.join(CONTROLLERS)})")
         kw: dict[str, Any] = {"controller": flown}
+        if flown != "classical":
+            kw["model"] = str(config["nominal_model"])
+            kw["controller_file"] = str(config["depth_controller"])
         if design == "truth":
             kw["design_model"] = str(truth.path)
         return kw
@@ -382,7 +404,7 @@ class AdaptKind:
         from ..telemetry import file_frame
 
         mission, truth = self._inputs(config)
-        res = run(mission, vehicle=config["vehicle"], seed=seed,
+        res = run(mission, vehicle=config["vehicle"], seed=flown_seed(config, seed),
                   scenario=config.get("scenario"), progress=False,
                   perturb=truth_perturbation(config) or None,
                   **self.run_arguments(config, truth))
@@ -401,11 +423,13 @@ class AdaptKind:
         """``ufss run MISSION --vehicle V --controller C --seed N [--perturb ...] [--scenario
         S]`` on the generated mission (and model file)."""
         mission, truth = self._inputs(config)
-        kw = self.run_arguments(config, truth)
+        kw = self.run_arguments(config, truth, check=False)
         argv = ["ufss", "run", str(mission), "--vehicle", str(config["vehicle"]),
-                "--controller", kw["controller"], "--seed", str(seed)]
-        if "design_model" in kw:
-            argv += ["--design-model", kw["design_model"]]
+                "--controller", kw["controller"], "--seed", str(flown_seed(config, seed))]
+        for key, opt in (("model", "--model"), ("controller_file", "--controller-file"),
+                         ("design_model", "--design-model")):
+            if key in kw:
+                argv += [opt, kw[key]]
         p = truth_perturbation(config)
         if p:
             argv += ["--perturb", perturbation_text(p)]
@@ -447,8 +471,10 @@ def score(t: np.ndarray, s: Mapping[str, np.ndarray], config: Mapping[str, Any],
     return {
         **{f"truth_{n}": v for n, v in truth.params.items()},
         "depth_rms_m": am.rms(depth_err, mask), "heading_rms_rad": am.rms(head_err, mask),
-        "depth_overshoot_percent": d_over, "depth_settling_s": d_settle,
-        "heading_overshoot_percent": h_over, "heading_settling_s": h_settle,
+        "depth_overshoot_percent": d_over,
+        "depth_settling_s": math.inf if d_settle is None else d_settle,
+        "heading_overshoot_percent": h_over,
+        "heading_settling_s": math.inf if h_settle is None else h_settle,
         "elevator_rate_rms_rad_s": am.rate_rms(t, s["elevator_cmd"], mask),
         "rudder_rate_rms_rad_s": am.rate_rms(t, s["rudder_cmd"], mask),
         "elevator_saturated_s": am.held_time(t, s["elevator_saturated"], mask),
