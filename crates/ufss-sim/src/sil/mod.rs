@@ -28,6 +28,7 @@ mod observers;
 pub mod telemetry;
 pub mod world;
 
+use crate::vehicle::actuators::FinFault;
 use crate::vehicle::dynamics::idx;
 use crate::vehicle::sensors::{FixSpec, SensorConfig};
 use crate::vehicle::VehicleParams;
@@ -37,7 +38,7 @@ use observers::{EventLog, Metrics};
 use telemetry::Snapshot;
 use ufss_flight::ccs::{Breach, Ccs, CcsConfig, CcsError};
 use ufss_flight::mission::MissionTable;
-use world::World;
+use world::{VehicleChange, World};
 
 /// Options of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +62,11 @@ pub struct SilOptions {
     /// The depth law of depth-keeping flight: the Phase I autopilot (default) or the Phase II
     /// LQG ([`controller`]).
     pub controller: ControllerChoice,
+    /// Jammed-fin faults (scenario `[[fault]] actuator = ...`); none by default.
+    pub fin_faults: Vec<FinFault>,
+    /// Changes of the vehicle in mid-mission (scenario `[[change]]`), in time order; none by
+    /// default.
+    pub changes: Vec<VehicleChange>,
 }
 
 impl Default for SilOptions {
@@ -74,6 +80,8 @@ impl Default for SilOptions {
             current_ne: [0.0, 0.0],
             acoustic: AcousticConfig::default(),
             controller: ControllerChoice::default(),
+            fin_faults: Vec::new(),
+            changes: Vec::new(),
         }
     }
 }
@@ -159,6 +167,15 @@ pub enum EventKind {
     /// The Phase II regulator's mode changed (`index` the new `StcMode::code`; the detail
     /// names the mode and the reason).
     ControllerMode,
+    /// A scenario fault began: a sensor's (`index` its `Sensor::bit`, -1 for the receivers)
+    /// or a jammed fin's (`index` the bit set of the fins, `FIN_NAMES` order); the detail
+    /// says what it is.
+    FaultStarted,
+    /// A scenario fault ended (`index` as for [`EventKind::FaultStarted`]).
+    FaultEnded,
+    /// The vehicle changed in mid-mission (scenario `[[change]]`, `index` its number from 1);
+    /// the detail gives the terms in force, relative to the starting vehicle.
+    VehicleChanged,
 }
 
 impl EventKind {
@@ -181,6 +198,9 @@ impl EventKind {
             EventKind::AcousticRejected => "acoustic_rejected",
             EventKind::AcousticReply => "acoustic_reply",
             EventKind::ControllerMode => "controller_mode",
+            EventKind::FaultStarted => "fault_started",
+            EventKind::FaultEnded => "fault_ended",
+            EventKind::VehicleChanged => "vehicle_changed",
         }
     }
 }
@@ -332,6 +352,7 @@ pub fn run_mission_observed(
         let truth = world.truth();
         let (act, tel) = ccs.step(&mut st, &frame);
         let link = world.transmit(t_s, &act);
+        log.world(world.take_events());
         let snap = Snapshot {
             t_s,
             truth: &truth,
