@@ -160,7 +160,8 @@ def goals(rows: Sequence[Mapping[str, Any]], judged_from: float = math.inf,
         Start of the judged window (s): an adaptive run whose estimates converge later (or
         never) is named in the oracle goal's detail.
     calm
-        The scenario whose runs judge the first two goals (the others are the fault set).
+        The scenario whose runs judge the first two goals (the study's first; the others are
+        the fault set).
 
     Returns
     -------
@@ -244,13 +245,14 @@ def _fmt(v: Any, f: str) -> str:
 
 
 def markdown(rows: Sequence[Mapping[str, Any]], gs: Sequence[Mapping[str, Any]],
-             title: str, judged: tuple[float, float]) -> str:
+             title: str, judged: tuple[float, float], calm: str = "calm") -> str:
     """The study as markdown: the goals, the LQ cost relative to the oracle per case and
     controller, then every metric per run."""
     lines = [f"# {title}", "",
              f"Judged window: {judged[0]:.0f} s to {judged[1]:.0f} s of mission time (after "
              "convergence). n/a: not measured (no such run, or no estimates); never: a step "
-             "that never settled inside the 2 % band before the next.", "", "## Goals", "",
+             "that never settled inside the 2 % band before the next. Goals 1 and 2 judge the "
+             f"runs of scenario {calm}; every scenario's runs count for goal 3.", "", "## Goals", "",
              "| goal | status | detail |", "|---|---|---|"]
     lines += [f"| {g['text']} | **{g['status']}** | {g['detail']} |" for g in gs]
     ctrls = [c for c in ("classical", "lqg", "adaptive", "adaptive-online", "oracle")
@@ -286,7 +288,7 @@ def markdown(rows: Sequence[Mapping[str, Any]], gs: Sequence[Mapping[str, Any]],
 
 
 def write_figure(rows: Sequence[Mapping[str, Any]], path: Path,
-                 trace: Mapping[str, Any] | None) -> None:
+                 trace: Mapping[str, Any] | None, calm: str = "calm") -> None:
     """The study figure (PNG): LQ cost relative to the oracle per truth case and controller
     (one marker per speed), and, when ``trace`` is given, the scheduled parameters' estimates
     with +-sigma bands against the truth linearization for that case.
@@ -300,6 +302,8 @@ def write_figure(rows: Sequence[Mapping[str, Any]], path: Path,
     trace
         ``{"label", "t", "estimates": {name: array}, "sigmas": {name: array}, "truth":
         {name: value}}`` or ``None`` (no adaptive run with estimates).
+    calm
+        The scenario of the goals' runs (the first panel's).
     """
     from matplotlib.figure import Figure
 
@@ -309,15 +313,15 @@ def write_figure(rows: Sequence[Mapping[str, Any]], path: Path,
     ax = axes[0]
     ctrls = [c for c in ("classical", "lqg", "adaptive", "adaptive-online")
              if any(r["controller"] == c for r in rows)]
-    relative = any(r["scenario"] == "calm" and r["lq_cost_vs_oracle"] is not None
+    relative = any(r["scenario"] == calm and r["lq_cost_vs_oracle"] is not None
                    for r in rows)
     key = "lq_cost_vs_oracle" if relative else JUDGED_COST
-    calm = [r for r in rows if r["scenario"] == "calm" and r[key] is not None]
-    truths = sorted({r["truth_scale"] for r in calm})
+    shown = [r for r in rows if r["scenario"] == calm and r[key] is not None]
+    truths = sorted({r["truth_scale"] for r in shown})
     width = 0.8 / max(1, len(ctrls))
     for k, c in enumerate(ctrls):
         for i, s in enumerate(truths):
-            ys = [(100 if relative else 1) * r[key] for r in calm
+            ys = [(100 if relative else 1) * r[key] for r in shown
                   if r["controller"] == c and r["truth_scale"] == s]
             xs = [i + (k - (len(ctrls) - 1) / 2) * width] * len(ys)
             ax.plot(xs, ys, "o", color=f"C{k}", label=c if i == 0 else None, ms=5)
@@ -328,13 +332,13 @@ def write_figure(rows: Sequence[Mapping[str, Any]], path: Path,
         ax.axhline(0.0, color="k", lw=0.5)
         ax.set_yscale("symlog", linthresh=10.0)
         ax.set_ylabel("depth LQ cost over the oracle's (%)")
-        ax.set_title("Depth LQ cost relative to the oracle LQG (one marker per speed, calm "
-                     "water)")
+        ax.set_title(f"Depth LQ cost relative to the oracle LQG (one marker per speed, "
+                     f"scenario {calm})")
     else:
         ax.set_ylabel("depth LQ cost")
-        ax.set_title("Depth LQ cost per truth case (one marker per speed, calm water; no oracle "
-                     "runs: relative cost not measured)")
-    if calm:
+        ax.set_title(f"Depth LQ cost per truth case (one marker per speed, scenario {calm}; "
+                     "no oracle runs: relative cost not measured)")
+    if shown:
         ax.legend(fontsize=8, ncol=3)
     if trace is not None:
         t = np.asarray(trace["t"], dtype=float)
@@ -360,17 +364,19 @@ def _atomic(path: Path, text: str) -> None:
 
 
 def write_study(runs: pd.DataFrame, out: Path, title: str, judged: tuple[float, float],
-                trace: Mapping[str, Any] | None) -> dict[str, Any]:
+                trace: Mapping[str, Any] | None, calm: str = "calm") -> dict[str, Any]:
     """``study.json``, ``study.md`` and ``study.png`` in ``out`` (each written atomically);
-    returns the JSON document."""
+    ``calm`` is the scenario whose runs judge the first two goals. Returns the JSON
+    document."""
     rows = study_rows(runs)
-    gs = goals(rows, judged[0])
-    doc = {"campaign": title, "judged": list(judged), "rows": rows, "goals": gs,
+    gs = goals(rows, judged[0], calm)
+    doc = {"campaign": title, "judged": list(judged), "goal_scenario": calm, "rows": rows,
+           "goals": gs,
            "runs": int(len(runs)), "failed_runs": int((runs["status"] != "ok").sum()),
            "errors": sorted({str(e) for e in runs.loc[runs["status"] != "ok", "error"]})}
     _atomic(out / "study.json", json.dumps(doc, indent=2, allow_nan=False))
-    _atomic(out / "study.md", markdown(rows, gs, title, judged))
-    write_figure(rows, out / "study.png", trace)
+    _atomic(out / "study.md", markdown(rows, gs, title, judged, calm))
+    write_figure(rows, out / "study.png", trace, calm)
     return doc
 
 
@@ -419,7 +425,8 @@ def study(config: str | Path, out: str | Path, *, workers: int | None = None,
         runs = run_campaign(c, out, workers=workers, limit=limit, progress=progress)
         cfg0 = c.configs[0]
         judged = (float(cfg0["judge_from"]), float(cfg0["judge_to"]))
-        return write_study(runs, out, c.name, judged, _trace(runs))
+        calm = cfg0.get("scenario") or "calm"
+        return write_study(runs, out, c.name, judged, _trace(runs), calm)
     finally:
         ADAPT.folder = None
 
