@@ -216,7 +216,8 @@ def test_adapt_study_command_writes_the_study(tmp_path: Path) -> None:
               "--no-progress")
     assert r.returncode == 0, r.stderr
     doc = json.loads((out / "study.json").read_text())
-    assert doc["runs"] == 2 and len(doc["rows"]) == 2
+    # the first two runs: one case flown with its two noise seeds, one row (their mean)
+    assert doc["runs"] == 2 and len(doc["rows"]) == 1 and doc["rows"][0]["runs"] == 2
     assert {g["goal"] for g in doc["goals"]} == {"oracle", "fixed", "unsafe"}
     assert all(g["status"] in ("pass", "fail", "not measured") for g in doc["goals"])
     assert (out / "study.png").read_bytes()[:4] == b"\x89PNG"
