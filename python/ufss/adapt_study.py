@@ -330,7 +330,7 @@ def write_figure(rows: Sequence[Mapping[str, Any]], path: Path,
         ax.axhline(100 * ORACLE_MARGIN, color="k", ls="--", lw=0.8,
                    label=f"goal: oracle + {100 * ORACLE_MARGIN:.0f} %")
         ax.axhline(0.0, color="k", lw=0.5)
-        ax.set_yscale("symlog", linthresh=10.0)
+        ax.grid(axis="y", lw=0.3)
         ax.set_ylabel("depth LQ cost over the oracle's (%)")
         ax.set_title(f"Depth LQ cost relative to the oracle LQG (one marker per speed, "
                      f"scenario {calm})")
