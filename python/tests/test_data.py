@@ -19,12 +19,12 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_names_are_the_shipped_files() -> None:
-    assert data.names("missions") == ["survey", "timed"]
-    assert data.names("scenarios") == ["demo", "faults"]
+    assert data.names("missions") == ["adapt_study", "survey", "timed"]
+    assert data.names("scenarios") == ["adapt_faults", "adapt_study", "demo", "faults"]
     assert data.names("vehicles") == ["npsauv", "remus100", "ufss"]
     assert data.names("models") == ["glider_heading", "ufss_depth", "ufss_depth_vehicle",
                                     "ufss_heading"]
-    assert data.names("controllers") == ["ufss_depth", "ufss_heading"]
+    assert data.names("controllers") == ["ufss_depth", "ufss_depth_vehicle", "ufss_heading"]
     assert data.names("logformats") == ["glider_comet", "telemetry"]
     assert data.names("logs") == ["example", "glider_comet"]
     with pytest.raises(UfssError, match="not a kind of shipped file; allowed: vehicles"):
@@ -49,11 +49,11 @@ def test_resolve_file_name_folder_and_unknown(tmp_path: Path, monkeypatch) -> No
     assert data.resolve("scenarios", "demo") == data.shipped("scenarios", "demo")
     with pytest.raises(UfssError, match=r"^missions: is a folder; a mission file \(\.toml\) "
                                         r"or a shipped mission name is required "
-                                        r"\(shipped: survey, timed\)$"):
+                                        r"\(shipped: adapt_study, survey, timed\)$"):
         (tmp_path / "missions").mkdir()
         data.resolve("missions", "missions")
     with pytest.raises(UfssError, match=r"nosuch: no such scenario file, and not a shipped "
-                                        r"scenario name \(shipped: demo, faults\)"):
+                                        r"scenario name \(shipped: adapt_faults, adapt_study, demo, faults\)"):
         data.resolve("scenarios", "nosuch")
     # A name with a folder part is a path, never a shipped name.
     with pytest.raises(UfssError, match="no such model file"):
