@@ -20,7 +20,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_names_are_the_shipped_files() -> None:
     assert data.names("missions") == ["adapt_study", "survey", "timed"]
-    assert data.names("scenarios") == ["adapt_faults", "adapt_study", "demo", "faults"]
+    assert data.names("scenarios") == ["adapt_faults", "adapt_study", "demo", "faults",
+                                       "phase2_faults"]
     assert data.names("vehicles") == ["npsauv", "remus100", "ufss"]
     assert data.names("models") == ["glider_heading", "ufss_depth", "ufss_depth_vehicle",
                                     "ufss_heading"]
@@ -53,7 +54,7 @@ def test_resolve_file_name_folder_and_unknown(tmp_path: Path, monkeypatch) -> No
         (tmp_path / "missions").mkdir()
         data.resolve("missions", "missions")
     with pytest.raises(UfssError, match=r"nosuch: no such scenario file, and not a shipped "
-                                        r"scenario name \(shipped: adapt_faults, adapt_study, demo, faults\)"):
+                                        r"scenario name \(shipped: adapt_faults, adapt_study, demo, faults, phase2_faults\)"):
         data.resolve("scenarios", "nosuch")
     # A name with a folder part is a path, never a shipped name.
     with pytest.raises(UfssError, match="no such model file"):
