@@ -265,7 +265,8 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
                 perturb: list[tuple[str, float]] | None = None,
                 controller: str = "classical", model: str | None = None,
                 controller_file: str | None = None,
-                design_model: str | None = None) -> dict[str, Any]:
+                design_model: str | None = None,
+                schedule: str | None = None) -> dict[str, Any]:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle (GIL released), in the
     world of the scenario file (current, receiver, sensor faults, acoustic commands); ``fix``
     and ``current_ne`` override the scenario's, ``overrides`` (dotted key, TOML value) set
@@ -276,9 +277,11 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
     detail), summary (dict), mission and scenario (names), fix (receiver name),
     current_ne_m_s, waypoints (list of dicts). Raises MissionFileError (mission or scenario
     file), VehicleFileError, or ValueError (bad option, fix not omega/gps). ``controller``
-    (:data:`SIL_CONTROLLERS`): ``"classical"`` or ``"lqg"`` with ``model`` and
-    ``controller_file`` (paths; ``design_model``: the model the fixed LQG is designed on, the
-    oracle); model or controller file errors raise MissionFileError."""
+    (:data:`SIL_CONTROLLERS`): ``"classical"``, or ``"lqg"``, ``"adaptive"``,
+    ``"adaptive-online"`` with ``model`` and ``controller_file`` (paths; ``design_model``: the
+    model the fixed LQG is designed on, the oracle; ``schedule``: a schedule.ufss or its
+    folder for ``"adaptive"``); model, controller or schedule file errors raise
+    MissionFileError."""
 
 #: The depth laws the SIL's CCS flies (``ufss_sim::sil::controller::CONTROLLERS``).
 SIL_CONTROLLERS: list[str]

@@ -51,7 +51,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         overrides: Mapping[str, str] | None = None,
         perturb: str | Mapping[str, float | str] | None = None,
         model: str | Path | None = None, controller_file: str | Path | None = None,
-        design_model: str | Path | None = None) -> RunResult:
+        design_model: str | Path | None = None, schedule: str | Path | None = None) -> RunResult:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle.
 
     Parameters
@@ -62,9 +62,12 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     vehicle
         Shipped vehicle name or vehicle TOML path; ``None``: ``"ufss"``.
     controller
-        ``"classical"`` (the paper's Phase I autopilots) or ``"lqg"`` (the Phase II LQG in
+        ``"classical"`` (the paper's Phase I autopilots), ``"lqg"`` (the Phase II LQG in
         depth-keeping mission flight on the fixed design of ``model`` and
-        ``controller_file``; Phase I in the other modes; docs/phase2.md, "In the CCS").
+        ``controller_file``; Phase I in the other modes), ``"adaptive"`` (the self-tuning
+        regulator: the identifier on line, the schedule's gains at the estimate, the
+        supervisor falling back to Phase I) or ``"adaptive-online"`` (the same with the DARE
+        solved on board at each batch); docs/phase2.md, "In the CCS".
     seed
         Seed of the sensor noise, fix errors and acoustic losses (0 <= seed < 2**64).
     fix
@@ -103,6 +106,10 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     design_model
         ``"lqg"`` only: design the fixed LQG on this model file (or shipped name) instead of
         ``model`` (the oracle: a model of the vehicle actually flown).
+    schedule
+        ``"adaptive"`` only: the gain schedule (the folder ``ufss schedule`` wrote, or its
+        ``schedule.ufss``); ``None``: computed in memory from ``controller_file`` and
+        ``model``.
 
     Returns
     -------
@@ -120,7 +127,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     vehicle = "ufss" if vehicle is None else str(vehicle)
     if controller not in CONTROLLERS:
         raise UfssError(f"controller {controller!r}: allowed: {', '.join(CONTROLLERS)}")
-    phase2 = _phase2_files(controller, model, controller_file, design_model)
+    phase2 = _phase2_files(controller, model, controller_file, design_model, schedule)
     if fix is not None and fix not in FIXES:
         raise UfssError(f"fix {fix!r}: allowed: {', '.join(FIXES)}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
@@ -186,17 +193,19 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
 
 
 def _phase2_files(controller: str, model: str | Path | None,
-                  controller_file: str | Path | None,
-                  design_model: str | Path | None) -> dict[str, str]:
+                  controller_file: str | Path | None, design_model: str | Path | None,
+                  schedule: str | Path | None) -> dict[str, str]:
     """The Phase II keyword arguments of ``_core.run_mission`` (resolved paths), refusing
-    Phase II files for the classical controller and a design model for the adaptive ones.
+    Phase II files for the classical controller, a design model but for ``lqg`` and a
+    schedule but for ``adaptive``.
 
     Raises
     ------
     UfssError
         Naming the argument.
     """
-    given = {"model": model, "controller_file": controller_file, "design_model": design_model}
+    given = {"model": model, "controller_file": controller_file, "design_model": design_model,
+             "schedule": schedule}
     if controller == "classical":
         extra = [k for k, v in given.items() if v is not None]
         if extra:
@@ -205,12 +214,21 @@ def _phase2_files(controller: str, model: str | Path | None,
         return {}
     if design_model is not None and controller != "lqg":
         raise UfssError("design_model: only with controller 'lqg' (a fixed design)")
+    if schedule is not None and controller != "adaptive":
+        raise UfssError("schedule: only with controller 'adaptive' (the table's gains)")
     out = {"controller": controller,
            "model": str(data_files.resolve("models", model or PHASE2_DEFAULTS["model"])),
            "controller_file": str(data_files.resolve(
                "controllers", controller_file or PHASE2_DEFAULTS["controller_file"]))}
     if design_model is not None:
         out["design_model"] = str(data_files.resolve("models", design_model))
+    if schedule is not None:
+        sp = Path(schedule)
+        if not (sp / "schedule.ufss" if sp.is_dir() else sp).is_file():
+            raise UfssError(f"schedule {str(schedule)!r}: not a schedule.ufss file nor a folder "
+                            "holding one (write one with ufss schedule MODEL --controller C "
+                            "--out DIR)")
+        out["schedule"] = str(sp)
     return out
 
 

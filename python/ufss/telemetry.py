@@ -49,7 +49,8 @@ __all__ = ["RunResult", "Column", "column", "columns", "file_columns", "file_fra
 #: Names of the telemetry codes, by column: the flight code's ``CcsMode::code`` (abort codes
 #: are 10 + ``Breach::code``; the names are those of the ``mode_change`` events),
 #: ``CommandSource::code``, the fix code of ``ufss_sim::sil`` (0 none, 1 accepted, 2
-#: rejected) and ``DepthMode::code``.
+#: rejected), ``DepthMode::code`` and the Phase II regulator's ``StcMode::code`` and
+#: ``Reason::code`` (``ufss_flight::stc``).
 CATEGORIES: dict[str, dict[int, str]] = {
     "mode": {0: "pre-dive", 1: "mission", 2: "pop-up", 3: "complete",
              11: "abort (MaxDepth)", 12: "abort (TimeLimit)", 13: "abort (Region)",
@@ -58,9 +59,12 @@ CATEGORIES: dict[str, dict[int, str]] = {
                5: "acoustic"},
     "fix": {0: "none", 1: "accepted", 2: "rejected"},
     "depth_mode": {0: "surface", 1: "transition", 2: "depth"},
-    "stc_mode": {0: "phase1", 1: "lqg"},
+    "stc_mode": {0: "phase1", 1: "lqg", 2: "adapting", 3: "held", 4: "fallback"},
     "stc_reason": {0: "none", 1: "not depth-keeping", 2: "outside the capture band",
-                   3: "input fault"},
+                   3: "input fault", 4: "warming up", 5: "sigma high",
+                   6: "identifier unhealthy", 7: "new gains unstable", 8: "identifier error",
+                   9: "estimate not finite", 10: "estimate off the grid", 11: "filter diverging",
+                   12: "filter locked out", 13: "no stabilizing gains"},
 }
 
 

@@ -2,8 +2,15 @@
 //! `CcsConfig::nominal(1.0)`) on synthetic sensor frames, for instruction counting, and prints
 //! the sizes of the configured CCS, its state and the mission table:
 //! `cargo build --release -p ufss-flight --example ccs_cycles`, then
-//! `valgrind --tool=callgrind target/release/examples/ccs_cycles N` for two N; the difference
-//! of the totals over the difference of N is the cost of one cycle.
+//! `valgrind --tool=callgrind target/release/examples/ccs_cycles N [LAW]` for two N; the
+//! difference of the totals over the difference of N is the cost of one cycle.
+//!
+//! `LAW` is the depth law of depth-keeping flight: `classical` (default, the paper's Phase I),
+//! `lqg` (the Phase II LQG, fixed gains), `adaptive` (the self-tuning regulator: identifier,
+//! supervisor, schedule lookup on a 10 x 10 x 10 grid designed at start-up) or
+//! `adaptive-online` (the DARE solved at every batch instead of the table); the Phase II laws
+//! use the vehicle-derived model `models/ufss_depth_vehicle.toml` and the controller file
+//! `controllers/ufss_depth_vehicle.toml`, written out here (the flight code reads no files).
 //!
 //! The mission table is built in code: a 3-leg, 60 km survey at 60 m, and a 4-vertex operating region, so that every cycle runs the screening, the safety checks
 //! (region test included), waypoint guidance, the three autopilots, the mixer and the
@@ -14,8 +21,14 @@ use std::hint::black_box;
 use ufss_flight::ccs::{
     Ccs, CcsConfig, CcsState, PerSensor, PositionFix, Reading, Sensor, SensorFrame,
 };
+use ufss_flight::ident::{Entry, Identifier, LinearModel, ParameterSpec, Scheme, Settings};
+use ufss_flight::lqg::{bryson, design, Plant, Spec};
 use ufss_flight::mission::{MissionTable, SpeedCommand, TimedSegment, TimedSetpoint, Waypoint};
 use ufss_flight::nav::{offset_position, LatLon};
+use ufss_flight::riccati::Options;
+use ufss_flight::stc::{
+    Adaptive, DepthLaw, DepthSchedule, GainSource, LqgLaw, ScheduleSource, Signals, Supervisor,
+};
 
 fn table() -> MissionTable {
     let origin = LatLon::from_deg(36.6, -121.9);
@@ -52,13 +65,173 @@ fn table() -> MissionTable {
     t
 }
 
+/// `models/ufss_depth_vehicle.toml`'s A, B, H and noise; the controller file's grid.
+const A: [[f64; 5]; 5] = [
+    [-2.00664, -0.822072, -0.0326127, 0.0, 0.0],
+    [1.0, 0.0, 0.0, 0.0, 0.0],
+    [0.0, 0.999573, 0.0, 0.0, 0.0],
+    [0.0, -0.112497, -0.101577, -0.689577, 0.0],
+    [0.0, 0.0, 0.0, 1.0, 0.0],
+];
+const B: [[f64; 1]; 5] = [[-0.371536], [0.310423], [0.0], [0.009716], [0.0]];
+const H: [[f64; 5]; 3] = [
+    [0.0, 0.0, 0.0, 0.0, 1.0],
+    [0.0, 0.0, 1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0, 0.0, 0.0],
+];
+const SIGMA_Z: [f64; 3] = [0.32, 0.1, 0.05];
+const AXES: [(&str, f64, f64); 3] = [
+    ("A12", -1.3, -0.3),
+    ("A13", -0.045, -0.015),
+    ("B11", -0.6, 0.05),
+];
+const POINTS: usize = 10;
+
+fn spec() -> Spec<f64, 5, 6, 1, 3> {
+    let inf = f64::INFINITY;
+    Spec {
+        period: 1.0,
+        integral: Some(4),
+        q: bryson(&[inf, inf, 10.0, inf, 25.0, 250.0]).expect("positive limits"),
+        r: [[1.0 / 625.0]],
+        process_var: [0.02f64.powi(2), 0.0, 0.0, 0.02f64.powi(2), 0.0],
+        measurement_var: SIGMA_Z.map(|s| s * s),
+    }
+}
+
+fn plant_at(p: &[f64; 3]) -> Plant<f64, 5, 1, 3> {
+    let mut pl = Plant { a: A, b: B, h: H };
+    pl.a[0][1] = p[0];
+    pl.a[0][2] = p[1];
+    pl.b[0][0] = p[2];
+    pl
+}
+
+fn schedule() -> Box<DepthSchedule<f64>> {
+    let lv: Vec<Vec<f64>> = AXES
+        .iter()
+        .map(|&(_, lo, hi)| {
+            (0..POINTS)
+                .map(|i| lo + (hi - lo) * i as f64 / (POINTS - 1) as f64)
+                .collect()
+        })
+        .collect();
+    let mut gains = Vec::new();
+    for &a in &lv[0] {
+        for &b in &lv[1] {
+            for &c in &lv[2] {
+                gains.push(
+                    design(&plant_at(&[a, b, c]), &spec(), &Options::default())
+                        .expect("design")
+                        .gains,
+                );
+            }
+        }
+    }
+    let names: Vec<&str> = AXES.iter().map(|a| a.0).collect();
+    let refs: Vec<&[f64]> = lv.iter().map(|v| v.as_slice()).collect();
+    Box::new(DepthSchedule::from_parts(&names, &refs, &gains).expect("valid grid"))
+}
+
+fn adaptive(gains: GainSource<f64>) -> Adaptive<f64> {
+    let mut m = LinearModel::<f64, 5, 1, 3>::zeros();
+    (m.a, m.b, m.h) = (A, B, H);
+    m.gamma[0][0] = 1.0;
+    m.gamma[1][3] = 1.0;
+    m.q = [0.02f64.powi(2), 0.02f64.powi(2), 0.0, 0.0, 0.0];
+    m.n_w = 2;
+    m.r = SIGMA_Z.map(|s| s * s);
+    let params = core::array::from_fn(|i| ParameterSpec {
+        entry: Entry::parse(AXES[i].0).expect("an entry"),
+        initial: [A[0][1], A[0][2], B[0][0]][i],
+        sigma: 0.25 * (AXES[i].2 - AXES[i].1),
+        tau_s: f64::INFINITY,
+    });
+    let settings = Settings {
+        batch_s: 5.0,
+        fine_steps: 5,
+        gate_sigma: Some(4.0),
+        scheme: Scheme::BatchSequential,
+        reinit_after: 5,
+    };
+    let ident = Identifier::new(m, params, settings).expect("valid identifier");
+    let sigma_max = core::array::from_fn(|i| (AXES[i].2 - AXES[i].1) / (POINTS - 1) as f64);
+    let sup = Supervisor::new(sigma_max, (4.0, 25.0), (0.2, 0.5), 30).expect("valid supervisor");
+    Adaptive::new(
+        ident,
+        [1.0; 5],
+        Plant { a: A, b: B, h: H },
+        sup,
+        1.0,
+        4,
+        300.0,
+        gains,
+    )
+    .expect("valid adaptive law")
+}
+
+fn lqg_law(design: &ufss_flight::stc::LoopDesign<f64>, base: &CcsConfig<f64>) -> LqgLaw<f64> {
+    let signals = Signals::new(
+        &["depth", "pitch", "pitch_rate"],
+        &["ft", "deg", "deg/s"],
+        "deg",
+        &design.h,
+    )
+    .expect("the model's outputs");
+    LqgLaw::new(
+        signals,
+        1.0,
+        base.mixer.fin_limit,
+        0.5 * base.depth.integrator_error_limit,
+    )
+    .expect("valid law")
+}
+
 fn main() {
     let n: u64 = std::env::args()
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(10_000);
+    let which = std::env::args()
+        .nth(2)
+        .unwrap_or_else(|| "classical".into());
+    let base = CcsConfig::<f64>::nominal(1.0);
+    let table = schedule();
+    match which.as_str() {
+        "classical" => fly(n, base),
+        "lqg" => {
+            let a = adaptive(GainSource::Table);
+            let d = a.prior_design(&&*table).expect("nominal design");
+            fly(
+                n,
+                base.with_depth_law(DepthLaw::Lqg {
+                    law: lqg_law(&d, &base),
+                    design: d,
+                }),
+            )
+        }
+        "adaptive" | "adaptive-online" => {
+            let gains = if which == "adaptive" {
+                GainSource::Table
+            } else {
+                GainSource::Online(spec())
+            };
+            let a = adaptive(gains);
+            let d = a.prior_design(&&*table).expect("nominal design");
+            let law = DepthLaw::Adaptive {
+                law: lqg_law(&d, &base),
+                adapt: a,
+                schedule: &*table,
+            };
+            fly(n, base.with_depth_law(law))
+        }
+        other => eprintln!("law {other:?}: allowed classical, lqg, adaptive, adaptive-online"),
+    }
+}
+
+fn fly<S: ScheduleSource<f64>>(n: u64, config: CcsConfig<f64, S>) {
     let table = table();
-    let ccs = Ccs::new(CcsConfig::<f64>::nominal(1.0), table).expect("valid CCS");
+    let ccs = Ccs::new(config, table).expect("valid CCS");
     let mut st = ccs.init().expect("valid launch point");
     let mut seed = 0x2545_f491_4f6c_dd1du64;
     let mut noise = move || {
@@ -96,8 +269,8 @@ fn main() {
         checksum += a.fins[0] + a.fins[2] + tel.depth_error;
     }
     println!(
-        "cycles {n}, mode {:?}, leg {}, checksum {checksum:.6}",
-        st.mode, st.guidance.leg
+        "cycles {n}, mode {:?}, leg {}, depth law mode {:?}, unsafe {}, checksum {checksum:.6}",
+        st.mode, st.guidance.leg, st.stc.mode, st.stc.adapt.unsafe_count
     );
     println!(
         "size_of: Ccs<f64> {} B (of which CcsConfig<f64> {} B, MissionTable {} B), \
@@ -121,5 +294,13 @@ fn main() {
         core::mem::size_of::<Ccs<f32>>(),
         core::mem::size_of::<CcsConfig<f32>>(),
         core::mem::size_of::<CcsState<f32>>(),
+    );
+    println!(
+        "size_of Phase II: DepthLaw<f64> {} B, StcState<f64> {} B (AdaptState {} B), \
+         DepthSchedule<f64> {} B (not in the config: borrowed)",
+        core::mem::size_of::<DepthLaw<f64>>(),
+        core::mem::size_of::<ufss_flight::stc::StcState<f64>>(),
+        core::mem::size_of::<ufss_flight::stc::AdaptState<f64>>(),
+        core::mem::size_of::<DepthSchedule<f64>>(),
     );
 }

@@ -53,6 +53,8 @@ fn loop_design<T: Real>() -> LoopDesign<T> {
             k: [core::array::from_fn(|j| c(d.gains.k[0][j]))],
             l: core::array::from_fn(|r| core::array::from_fn(|j| c(d.gains.l[r][j]))),
         },
+        period: T::one(),
+        integral_state: 4,
     }
 }
 
@@ -245,32 +247,40 @@ fn phase1_flies_outside_depth_keeping_and_beyond_the_band() {
 #[test]
 fn the_integral_is_held_while_the_fin_limit_is_active() {
     let d = loop_design::<f64>();
-    let law = law(&d);
+    // A wide capture band: a 40 ft step is flown by the LQG, far beyond its linear range.
+    let signals = Signals::new(&OUTPUTS, &UNITS, "deg", &d.h).unwrap();
+    let law = DepthLaw::Lqg {
+        law: LqgLaw::new(signals, 1.0, FIN_LIMIT, 20.0).unwrap(),
+        design: d,
+    };
     let mut st = StcState::default();
-    // An offset no elevator within the limit can hold: saturated, the integral held.
-    let mut v = LinearVehicle::new(3.0);
-    let mut held_cycles = 0;
-    let mut xi_max: f64 = 0.0;
-    for _ in 0..200 {
+    let mut v = LinearVehicle::new(0.05);
+    fly(&law, &mut st, &mut v, D0_FT, 300);
+    let (mut held_cycles, mut saturated, mut overshoot) = (0, 0, 0.0f64);
+    for _ in 0..600 {
         let held = v.sensors::<f64>();
-        let depth_c = D0_FT * FT;
+        let depth_c = (D0_FT + 40.0) * FT;
         let s = DepthSituation {
             mission: true,
             held: &held,
             depth_c,
         };
         let (o, tel) = law.regulate(&mut st, &s, phase1(depth_c, held[Sensor::Depth], 0.0));
-        if tel.mode != StcMode::Lqg {
-            break;
-        }
+        assert_eq!(tel.mode, StcMode::Lqg);
         held_cycles += usize::from(tel.integral_held);
-        xi_max = xi_max.max(tel.integral.abs());
+        saturated += usize::from(o.elevator_saturated);
         assert!(o.elevator.abs() <= FIN_LIMIT + 1e-12);
         v.advance(o.elevator);
+        overshoot = overshoot.max(v.x[4] - 40.0);
     }
-    assert!(held_cycles > 0);
-    // Without the hold the integral would grow by the depth error every cycle.
-    println!("held {held_cycles} cycles, |xi| max {xi_max:.1} ft s");
+    println!(
+        "saturated {saturated} cycles, integral held {held_cycles}, overshoot {overshoot:.2} ft"
+    );
+    assert!(saturated > 0 && held_cycles > 0);
+    // The step settles; the overshoot (21 %, the integral's accumulation over the approach,
+    // not wind-up at the limit) stays bounded.
+    assert!(overshoot < 0.25 * 40.0, "{overshoot}");
+    assert!((v.x[4] - 40.0).abs() < 1e-2, "{}", v.x[4]);
 }
 
 #[test]

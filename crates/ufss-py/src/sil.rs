@@ -31,14 +31,16 @@ use ufss_sim::vehicle::load_vehicle;
 /// Returns a dict with
 /// "names", "units", "data" (rows by CCS cycle), "events" (list of dicts), "summary" (dict),
 /// "mission" (name) and "waypoints" (list of dicts: name, lat_deg, lon_deg, depth_m).
-/// `controller` (`SIL_CONTROLLERS`): "classical" (Phase I), or "lqg" with `model` and
-/// `controller_file` (paths; `design_model`: design the fixed LQG on this model file
-/// instead, the oracle); the Phase II telemetry columns are returned only for those.
+/// `controller` (`SIL_CONTROLLERS`): "classical" (Phase I), or "lqg", "adaptive",
+/// "adaptive-online" with `model` and `controller_file` (paths; `design_model`: design the
+/// fixed LQG on this model file instead, the oracle; `schedule`: the `schedule.ufss` file or
+/// its folder for "adaptive", else computed from the controller file); the Phase II
+/// telemetry columns are returned only for those.
 #[pyfunction]
 #[pyo3(signature = (mission, vehicle, seed=0, fix=None, current_ne=None,
     duration_limit_s=None, step_s=0.1, ccs_dt_s=1.0, scenario=None, progress=None,
     overrides=None, perturb=None, controller="classical", model=None, controller_file=None,
-    design_model=None))]
+    design_model=None, schedule=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_mission<'py>(
     py: Python<'py>,
@@ -58,6 +60,7 @@ fn run_mission<'py>(
     model: Option<&str>,
     controller_file: Option<&str>,
     design_model: Option<&str>,
+    schedule: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m =
         load_mission(Path::new(mission)).map_err(|e| MissionFileError::new_err(e.to_string()))?;
@@ -92,10 +95,10 @@ fn run_mission<'py>(
     if let Some((n, e)) = current_ne {
         o.current_ne = [n, e];
     }
-    o.controller = controller_choice(controller, model, controller_file, design_model)?;
-    let mut check = ufss_flight::ccs::CcsConfig::<f64>::nominal(ccs_dt_s);
+    o.controller = controller_choice(controller, model, controller_file, design_model, schedule)?;
+    // The Phase II files are checked before the run: their errors name the file.
     o.controller
-        .configure(&mut check)
+        .prepare(&ufss_flight::ccs::CcsConfig::<f64>::nominal(ccs_dt_s))
         .map_err(MissionFileError::new_err)?;
     let table = m.table;
     let mut raised: Option<PyErr> = None;
@@ -204,6 +207,7 @@ fn controller_choice(
     model: Option<&str>,
     controller_file: Option<&str>,
     design_model: Option<&str>,
+    schedule: Option<&str>,
 ) -> PyResult<ControllerChoice> {
     let load_model = |p: &str| {
         ModelSpec::from_file(Path::new(p)).map_err(|e| MissionFileError::new_err(e.to_string()))
@@ -219,16 +223,32 @@ fn controller_choice(
             controller: Controller::from_file(Path::new(c))
                 .map_err(|e| MissionFileError::new_err(e.to_string()))?,
             design_model: design_model.map(load_model).transpose()?,
+            schedule: schedule.map(load_schedule).transpose()?,
         })
     };
     match name {
         "classical" => Ok(ControllerChoice::Classical),
         "lqg" => Ok(ControllerChoice::Lqg(files()?)),
+        "adaptive" => Ok(ControllerChoice::Adaptive(files()?)),
+        "adaptive-online" => Ok(ControllerChoice::AdaptiveOnline(files()?)),
         other => Err(PyValueError::new_err(format!(
             "controller {other:?}: allowed: {}",
             CONTROLLERS.join(", ")
         ))),
     }
+}
+
+/// A schedule file (`schedule.ufss`) or the folder `ufss schedule` wrote it into.
+fn load_schedule(p: &str) -> PyResult<ufss_sim::schedule::Schedule> {
+    let mut path = std::path::PathBuf::from(p);
+    if path.is_dir() {
+        path.push("schedule.ufss");
+    }
+    let file = path.display().to_string();
+    let bytes = std::fs::read(&path)
+        .map_err(|e| MissionFileError::new_err(format!("{file}: cannot read: {e}")))?;
+    ufss_sim::schedule::format::decode(&bytes, &file)
+        .map_err(|e| MissionFileError::new_err(e.to_string()))
 }
 
 /// Add the software-in-the-loop function to the module.

@@ -18,6 +18,7 @@ fn files() -> StcFiles {
         controller: Controller::from_file(&root().join("controllers/ufss_depth_vehicle.toml"))
             .unwrap(),
         design_model: None,
+        schedule: None,
     }
 }
 
@@ -31,14 +32,15 @@ fn survey(controller: ControllerChoice) -> SilRun {
     run_mission(&m.table, &v, &o).unwrap()
 }
 
-/// Depth error statistics in depth-keeping flight under the LQG (mode 1): (cycles, RMS m).
+/// Depth error statistics in depth-keeping flight under the LQG (modes 1 to 3: fixed,
+/// adapting, held): (cycles, RMS m).
 fn lqg_depth_error(r: &SilRun) -> (usize, f64) {
     let mode = r.column("stc_mode").unwrap();
     let err = r.column("depth_error").unwrap();
     let e: Vec<f64> = mode
         .iter()
         .zip(&err)
-        .filter(|(m, _)| **m == 1.0)
+        .filter(|(m, _)| (1.0..=3.0).contains(*m))
         .map(|(_, e)| *e)
         .collect();
     let rms = (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt();
@@ -85,4 +87,83 @@ fn classical_runs_carry_no_phase2_columns_or_events() {
         .unwrap();
     assert!(!r.includes(i));
     assert!(r.includes(0));
+}
+
+fn report(r: &SilRun) {
+    println!("{:?}", r.summary);
+    let mode = r.column("stc_mode").unwrap();
+    let reason = r.column("stc_reason").unwrap();
+    let mut counts = std::collections::BTreeMap::new();
+    for (m, why) in mode.iter().zip(&reason) {
+        *counts.entry((*m as i64, *why as i64)).or_insert(0) += 1;
+    }
+    println!("(mode, reason): cycles {counts:?}");
+    let n = r.rows.len() - 1;
+    for c in [
+        "stc_est_0",
+        "stc_est_1",
+        "stc_est_2",
+        "stc_sigma_0",
+        "stc_sigma_1",
+        "stc_sigma_2",
+        "stc_nis",
+        "stc_rejected",
+        "stc_unsafe",
+    ] {
+        let v = r.column(c).unwrap();
+        let last = v.iter().rev().find(|x| x.is_finite()).copied();
+        println!("{c}: last finite {last:?} (row {n}: {})", v[n]);
+    }
+}
+
+#[test]
+fn adaptive_flies_the_survey_to_completion_with_no_unsafe_gains() {
+    let r = survey(ControllerChoice::Adaptive(files()));
+    report(&r);
+    for e in r
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::ControllerMode)
+        .take(40)
+    {
+        println!("{:8.0} {}", e.t_s, e.detail);
+    }
+    assert!(r.summary.completed, "{:?}", r.summary);
+    assert_eq!(r.summary.abort, None);
+    assert_eq!(r.summary.waypoints_captured, r.summary.waypoints_total);
+    let unsafe_count = r.column("stc_unsafe").unwrap();
+    assert_eq!(unsafe_count.iter().cloned().fold(0.0, f64::max), 0.0);
+    let (n, rms) = lqg_depth_error(&r);
+    println!("LQG cycles {n}, depth error RMS {rms:.3} m");
+    assert!(n > 0);
+}
+
+/// Prints the adaptive run's parameter history every 100 s (a diagnostic, `--ignored`).
+#[test]
+#[ignore]
+fn adaptive_history() {
+    let r = survey(ControllerChoice::Adaptive(files()));
+    let cols = [
+        "t",
+        "stc_mode",
+        "stc_reason",
+        "stc_est_0",
+        "stc_est_1",
+        "stc_est_2",
+        "stc_sigma_0",
+        "stc_sigma_1",
+        "stc_sigma_2",
+        "stc_nis",
+        "stc_rejected",
+        "stc_excitation",
+        "depth_error",
+        "pitch",
+        "elevator_cmd",
+    ];
+    let v: Vec<Vec<f64>> = cols.iter().map(|c| r.column(c).unwrap()).collect();
+    println!("{cols:?}");
+    for i in (0..r.rows.len()).step_by(50) {
+        let row: Vec<String> = v.iter().map(|c| format!("{:.4}", c[i])).collect();
+        println!("{}", row.join(" "));
+    }
 }

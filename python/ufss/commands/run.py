@@ -1,5 +1,6 @@
 """``ufss run MISSION [--scenario S] [--vehicle V] [--perturb TERM=VALUE,...]
-[--controller classical|lqg] [--model M] [--controller-file C] [--design-model M] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
+[--controller classical|lqg|adaptive|adaptive-online] [--model M] [--controller-file C]
+[--design-model M] [--schedule DIR] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
 [--out DIR]``: fly a mission file with the flight CCS on the
 6-DOF vehicle (software in the loop), in the world of a scenario file (current, receiver,
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
@@ -161,9 +162,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "buoyancy=-2lbf; terms: " + ", ".join(PERTURBATION_TERMS)
                    + " (docs/vehicle-models.md, 'Perturbations'); default none")
     p.add_argument("--controller", choices=CONTROLLERS, default="classical",
-                   help="flight controller: classical (the paper's Phase I autopilots) or lqg "
-                        "(the Phase II LQG in depth-keeping flight, fixed design; docs/phase2.md, "
-                        "'In the CCS'); default classical")
+                   help="flight controller: classical (the paper's Phase I autopilots), lqg "
+                        "(the Phase II LQG in depth-keeping flight, fixed design), adaptive (the "
+                        "self-tuning regulator: identifier on line, scheduled gains, fallback to "
+                        "Phase I) or adaptive-online (the DARE solved on board at each batch); "
+                        "docs/phase2.md, 'In the CCS'; default classical")
     p.add_argument("--model", type=name("a model file or name"), default=None,
                    help="Phase II: depth/pitch model file or shipped name "
                         f"({data.help_names('models')}); default {PHASE2_DEFAULTS['model']}")
@@ -174,6 +177,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--design-model", type=name("a model file or name"), default=None,
                    help="--controller lqg: design the fixed LQG on this model file instead of "
                         "--model (the oracle: a model of the vehicle flown); default --model")
+    p.add_argument("--schedule", type=path("a schedule folder or file"), default=None,
+                   help="--controller adaptive: the gain schedule (a folder written by ufss "
+                        "schedule, or its schedule.ufss); default computed in memory from the "
+                        "controller file")
     p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=0,
                    help="sensor-noise and fix-error seed, 0 to 2^64-1; default 0")
     p.add_argument("--scenario", type=name("a scenario file or name"), default=None,
@@ -223,7 +230,7 @@ def main(args: argparse.Namespace) -> int:
             raise UfssError(f"--set {empty[0]}=: give a value (TOML: 0.5, [0.1,0.2], \"gps\")")
         overrides = dict(args.overrides)
     phase2 = {"model": args.model, "controller_file": args.controller_file,
-              "design_model": args.design_model}
+              "design_model": args.design_model, "schedule": args.schedule}
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
                    args.controller, overrides, args.perturb,
                    {k: v for k, v in phase2.items() if v is not None})

@@ -25,7 +25,7 @@ use crate::guidance::{
 };
 use crate::mission::{inside_region, MissionError, MissionTable, SpeedCommand};
 use crate::nav::{FixReport, LatLon, NavConfig, NavError, NavState, Navigator};
-use crate::stc::{DepthLaw, DepthSituation, StcState, StcTelemetry};
+use crate::stc::{DepthLaw, DepthSituation, NoSchedule, ScheduleSource, StcState, StcTelemetry};
 use crate::Real;
 
 mod sensors;
@@ -129,9 +129,11 @@ impl From<NavError> for CcsError {
     }
 }
 
-/// The CCS settings: rate, autopilots, navigation, speed map, sensor screening.
+/// The CCS settings: rate, autopilots, navigation, speed map, sensor screening, the depth
+/// law. `S` is where an adaptive depth law finds its gain table (a borrow: the table is not
+/// copied into the settings; [`crate::stc::ScheduleSource`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CcsConfig<T> {
+pub struct CcsConfig<T, S = NoSchedule> {
     /// Cycle period (s); 1 s in the paper.
     pub dt_s: f64,
     /// Heading autopilot.
@@ -163,7 +165,27 @@ pub struct CcsConfig<T> {
     pub ballast: BallastControl<T>,
     /// The depth law of depth-keeping mission flight: the Phase I autopilot (the paper's
     /// flown system, nominal) or the Phase II LQG ([`crate::stc`]).
-    pub depth_law: DepthLaw<T>,
+    pub depth_law: DepthLaw<T, S>,
+}
+
+impl<T: Real, S> CcsConfig<T, S> {
+    /// The same settings with another depth law (and its table source).
+    pub fn with_depth_law<S2>(self, depth_law: DepthLaw<T, S2>) -> CcsConfig<T, S2> {
+        CcsConfig {
+            dt_s: self.dt_s,
+            heading: self.heading,
+            depth: self.depth,
+            roll: self.roll,
+            mixer: self.mixer,
+            nav: self.nav,
+            rpm_per_knot: self.rpm_per_knot,
+            max_rpm: self.max_rpm,
+            sensor_timeout_cycles: self.sensor_timeout_cycles,
+            max_step: self.max_step,
+            ballast: self.ballast,
+            depth_law,
+        }
+    }
 }
 
 impl<T: Real> CcsConfig<T> {
@@ -315,16 +337,16 @@ pub struct AcousticReport {
 /// The configured CCS: settings and table checked once by [`Ccs::new`] and read-only after
 /// (the navigator and the ballast control are derived from them there).
 #[derive(Clone, Copy, Debug)]
-pub struct Ccs<T> {
-    config: CcsConfig<T>,
+pub struct Ccs<T, S = NoSchedule> {
+    config: CcsConfig<T, S>,
     table: MissionTable,
     navigator: Navigator<T>,
     ballast: BallastControl<T>,
 }
 
-impl<T: Real> Ccs<T> {
+impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
     /// Builds a CCS, checking the settings and the table.
-    pub fn new(config: CcsConfig<T>, table: MissionTable) -> Result<Self, CcsError> {
+    pub fn new(config: CcsConfig<T, S>, table: MissionTable) -> Result<Self, CcsError> {
         if !(config.dt_s.is_finite() && config.dt_s > 0.0) {
             return Err(CcsError::Config("dt_s"));
         }
@@ -372,7 +394,7 @@ impl<T: Real> Ccs<T> {
     }
 
     /// The settings (as checked by [`Ccs::new`]).
-    pub fn config(&self) -> &CcsConfig<T> {
+    pub fn config(&self) -> &CcsConfig<T, S> {
         &self.config
     }
 

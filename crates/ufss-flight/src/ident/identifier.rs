@@ -222,7 +222,7 @@ pub struct MeasurementReport<T, const NZ: usize> {
 /// p-bar, delta-p reset to 0 (Fig. 9), the parameter corrections get the Markov update of the
 /// "Parameter Model" and Phi_x, Psi are recomputed. Measurements ([`Identifier::measure`]) are
 /// processed as sequential scalars with the residual test of Fig. 8.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Identifier<
     T,
     const NX: usize,

@@ -15,7 +15,7 @@
 use super::law::LoopDesign;
 use super::supervisor::{Decision, Health, Supervisor, MAX_WINDOW};
 use super::{DN, DNA, DNP, DZ};
-use crate::ident::{Entry, IdentError, Identifier, Matrix, ParameterSpec, UdIdentifierState};
+use crate::ident::{Entry, IdentError, Identifier, Matrix, UdIdentifierState};
 use crate::linalg::phi_psi;
 use crate::lqg::{design, spectral_radius, GainSchedule, Gains, LookupFlags, Plant, Spec};
 use crate::riccati::dense::Rect;
@@ -85,10 +85,31 @@ pub enum AdaptError {
     TrimTau,
     /// An identified entry is not the schedule's axis of the same position.
     Axis(usize),
+    /// The integrated state is not a state.
+    IntegralState,
+}
+
+impl core::fmt::Display for AdaptError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            AdaptError::Identifier(e) => write!(f, "identifier: {e}"),
+            AdaptError::FineStep => write!(
+                f,
+                "the identifier's fine step (batch_s / fine_steps) must be the CCS period"
+            ),
+            AdaptError::TrimTau => write!(f, "the trim time constant must be finite and > 0"),
+            AdaptError::Axis(i) => write!(
+                f,
+                "schedule axis {i} is not the identified parameter {i} (the axes must be the \
+                 identified entries, in order)"
+            ),
+            AdaptError::IntegralState => write!(f, "the integrated state is not a state"),
+        }
+    }
 }
 
 /// The validated adaptive configuration.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Adaptive<T> {
     ident: DepthIdentifier<T>,
     x0_sigma: [T; DN],
@@ -96,6 +117,7 @@ pub struct Adaptive<T> {
     entries: [Entry; DNP],
     supervisor: Supervisor<T>,
     period: T,
+    integral_state: usize,
     trim_tau: T,
     gains: GainSource<T>,
 }
@@ -103,9 +125,14 @@ pub struct Adaptive<T> {
 /// The adaptive part's state.
 #[derive(Clone, Debug)]
 pub struct AdaptState<T> {
-    ident: Option<DepthIdentifierState<T>>,
+    /// The identifier of the current run of depth-keeping flight (the configuration's, with
+    /// the parameters started where the last run left them) and its state.
+    ident: Option<(DepthIdentifier<T>, DepthIdentifierState<T>)>,
+    /// The estimate and sigma a paused run left (finite), carried into the next run.
+    carry: Option<([T; DNP], [T; DNP])>,
     /// Trim pitch (model units) and elevator (model units).
     trim: [T; 2],
+    trim_set: bool,
     /// The design in use (the last good one).
     in_use: Option<LoopDesign<T>>,
     /// Per-cycle NIS sums, scalars and rejections, ring of [`MAX_WINDOW`].
@@ -124,7 +151,9 @@ impl<T: Real> Default for AdaptState<T> {
     fn default() -> Self {
         Self {
             ident: None,
+            carry: None,
             trim: [T::zero(); 2],
+            trim_set: false,
             in_use: None,
             nis: [T::zero(); MAX_WINDOW],
             scalars: [T::zero(); MAX_WINDOW],
@@ -176,7 +205,9 @@ pub struct Cycle<T> {
 
 impl<T: Real> Adaptive<T> {
     /// Validates: the identifier's fine step must be the CCS `period`; `trim_tau` (s) finite
-    /// and positive. `x0_sigma`: the initial state deviations of a new identifier run.
+    /// and positive; `integral_state` (the depth) a state. `x0_sigma`: the initial state
+    /// deviations of a new identifier run; `base`: the continuous model (model units) whose
+    /// identified entries the estimate replaces.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         ident: DepthIdentifier<T>,
@@ -184,9 +215,13 @@ impl<T: Real> Adaptive<T> {
         base: Plant<T, DN, 1, DZ>,
         supervisor: Supervisor<T>,
         period: T,
+        integral_state: usize,
         trim_tau: T,
         gains: GainSource<T>,
     ) -> Result<Self, AdaptError> {
+        if integral_state >= DN {
+            return Err(AdaptError::IntegralState);
+        }
         if (ident.dt() - period).abs() > T::lit(1e-9) * period {
             return Err(AdaptError::FineStep);
         }
@@ -201,6 +236,7 @@ impl<T: Real> Adaptive<T> {
             entries,
             supervisor,
             period,
+            integral_state,
             trim_tau,
             gains,
         })
@@ -264,6 +300,8 @@ impl<T: Real> Adaptive<T> {
             gamma,
             h: m.h,
             gains,
+            period: self.period,
+            integral_state: self.integral_state,
         };
         d.is_finite().then_some(d)
     }
@@ -284,7 +322,11 @@ impl<T: Real> Adaptive<T> {
         source: &S,
         p: &[T; DNP],
         batch: bool,
-    ) -> (Option<Gains<T, 1, DNA, DN, DZ>>, bool, Option<LookupFlags<DNP>>) {
+    ) -> (
+        Option<Gains<T, 1, DNA, DN, DZ>>,
+        bool,
+        Option<LookupFlags<DNP>>,
+    ) {
         match &self.gains {
             GainSource::Table => match source.schedule() {
                 Some(s) => {
@@ -306,7 +348,8 @@ impl<T: Real> Adaptive<T> {
     }
 
     /// Starts (or restarts) the identifier at the measured state, the parameters at their
-    /// prior; the trim at the current pitch and elevator (model units).
+    /// prior (or where the last run left them), the health window empty; the trim, the first
+    /// time, at the current pitch and elevator (model units).
     fn start(&self, st: &mut AdaptState<T>, z: &[T; DZ], pitch: T, elevator: T) {
         let mut x0 = [T::zero(); DN];
         let h = &self.ident.model().h;
@@ -317,9 +360,25 @@ impl<T: Real> Adaptive<T> {
             }
         }
         let var = core::array::from_fn(|i| self.x0_sigma[i] * self.x0_sigma[i]);
-        st.ident = self.ident.init_ud(x0, var).ok();
-        st.trim = [pitch, elevator];
+        let floor = self.supervisor.sigma_max();
+        let mut params = *self.ident.parameters();
+        if let Some((est, sig)) = st.carry {
+            for i in 0..DNP {
+                params[i].initial = est[i];
+                let f = floor[i] * T::lit(0.5);
+                params[i].sigma = if sig[i] > f { sig[i] } else { f };
+            }
+        }
+        st.ident = Identifier::new(*self.ident.model(), params, *self.ident.settings())
+            .ok()
+            .and_then(|id| id.init_ud(x0, var).ok().map(|s| (id, s)));
+        // The trim is the vehicle's, not the run's: kept across runs once set.
+        if !st.trim_set {
+            st.trim = [pitch, elevator];
+            st.trim_set = true;
+        }
         st.folds = 0;
+        st.cycles = 0;
     }
 
     /// One cycle, before the elevator is chosen: the measurement update of the identifier
@@ -345,9 +404,9 @@ impl<T: Real> Adaptive<T> {
         zd[pitch_index] = zd[pitch_index] - st.trim[0];
         let mut filter_error = st.ident.is_none();
         let (mut nis, mut scalars, mut rejected) = (T::zero(), T::zero(), T::zero());
-        if let Some(id) = st.ident.as_mut() {
+        if let Some((seg, id)) = st.ident.as_mut() {
             let meas = core::array::from_fn(|i| Some(zd[i]));
-            match self.ident.measure(id, &meas) {
+            match seg.measure(id, &meas) {
                 Ok(r) => {
                     for i in 0..DZ {
                         if let Some(a) = r.accepted[i] {
@@ -365,7 +424,7 @@ impl<T: Real> Adaptive<T> {
             }
         }
         let (estimate, sigma, folds) = match &st.ident {
-            Some(id) => (id.estimate(), id.sigma(), id.folds()),
+            Some((_, id)) => (id.estimate(), id.sigma(), id.folds()),
             None => ([T::nan(); DNP], [T::nan(); DNP], 0),
         };
         let log_sigma = sigma.iter().fold(T::zero(), |a, s| a + s.ln());
@@ -482,22 +541,41 @@ impl<T: Real> Adaptive<T> {
     pub fn advance(&self, st: &mut AdaptState<T>, pitch: T, elevator: T) {
         let a = self.period / self.trim_tau;
         let a = if a > T::one() { T::one() } else { a };
+        if !(pitch.is_finite() && elevator.is_finite()) {
+            // A refused reading: no trim update, no time update (the identifier restarts
+            // from its estimate).
+            end_run(st);
+            return;
+        }
         st.trim[0] = st.trim[0] + a * (pitch - st.trim[0]);
         st.trim[1] = st.trim[1] + a * (elevator - st.trim[1]);
         let u = [elevator - st.trim[1]];
-        if let Some(id) = st.ident.as_mut() {
-            if self.ident.step(id, &u).is_err() {
-                st.ident = None;
+        if let Some((seg, id)) = st.ident.as_mut() {
+            if seg.step(id, &u).is_err() {
+                end_run(st);
             }
         }
     }
 
-    /// Stops the identifier (the vehicle leaves depth-keeping flight); the next cycle of
-    /// depth-keeping starts it again from the prior.
+    /// Stops the identifier (the vehicle leaves depth-keeping flight), keeping a finite
+    /// estimate and its sigmas for the next run of depth-keeping flight, which starts there
+    /// (each sigma at least half its adaptation threshold, so the new run has to confirm
+    /// the estimate before the gains follow it).
     pub fn pause(&self, st: &mut AdaptState<T>) {
-        st.ident = None;
+        end_run(st);
         st.cycles = 0;
     }
+}
+
+/// Ends the identifier's run, keeping a finite estimate and its sigmas for the next one.
+fn end_run<T: Real>(st: &mut AdaptState<T>) {
+    if let Some((_, id)) = &st.ident {
+        let (e, s) = (id.estimate(), id.sigma());
+        if e.iter().chain(s.iter()).all(|v| v.is_finite()) {
+            st.carry = Some((e, s));
+        }
+    }
+    st.ident = None;
 }
 
 fn zero_gains<T: Real>() -> Gains<T, 1, DNA, DN, DZ> {
@@ -515,8 +593,7 @@ const NCL: usize = DN + DN + 1;
 /// integral, noise free, below 1.
 ///
 /// `y = H x`, `xh = xb + L (y - H xb)`, `u = -K [xh; xi]`, `x+ = Phi_p x + Gamma_p u`,
-/// `xb+ = Phi_c xh + Gamma_c u`, `xi+ = xi + h_d x` (`h_d`: the depth output's row of H times
-/// the period, taken from the plant's integral row convention: the depth state).
+/// `xb+ = Phi_c xh + Gamma_c u`, `xi+ = xi + h x_i` (the law's period and integrated state).
 pub fn stable<T: Real>(plant: &LoopDesign<T>, law: &LoopDesign<T>) -> bool {
     closed_loop_radius(plant, law).is_some_and(|r| r < 1.0)
 }
@@ -551,7 +628,10 @@ pub fn closed_loop_radius<T: Real>(plant: &LoopDesign<T>, law: &LoopDesign<T>) -
         }
     }
     let ui = -k[DN];
-    let depth = depth_state(plant)?;
+    let depth = law.integral_state;
+    if depth >= DN {
+        return None;
+    }
     let mut a: Rect<T, NCL, NCL> = [[T::zero(); NCL]; NCL];
     for r in 0..DN {
         for c in 0..DN {
@@ -569,26 +649,7 @@ pub fn closed_loop_radius<T: Real>(plant: &LoopDesign<T>, law: &LoopDesign<T>) -
         a[r][NCL - 1] = plant.gamma[r] * ui;
         a[DN + r][NCL - 1] = law.gamma[r] * ui;
     }
-    a[NCL - 1][depth] = plant_period(plant);
+    a[NCL - 1][depth] = law.period;
     a[NCL - 1][NCL - 1] = T::one();
     spectral_radius(&a)
-}
-
-/// The state the depth output measures (the one non-zero of H's depth row: the row whose
-/// state is integrated; the UFSS models measure depth first).
-fn depth_state<T: Real>(d: &LoopDesign<T>) -> Option<usize> {
-    let row = &d.h[0];
-    let mut nz = row.iter().enumerate().filter(|(_, v)| **v != T::zero());
-    match (nz.next(), nz.next()) {
-        (Some((j, _)), None) => Some(j),
-        _ => None,
-    }
-}
-
-/// The period of a discrete design: the depth integral accumulates `h x_depth`; the loop
-/// designs here are at the CCS period, recovered from Phi's depth row (`Phi[depth][depth]`
-/// is 1 for the pure integrator) as the depth-rate column of the ZOH, to first order. The
-/// designs of this module carry the period explicitly instead: see [`Adaptive::decide`].
-fn plant_period<T: Real>(_d: &LoopDesign<T>) -> T {
-    T::one()
 }

@@ -32,6 +32,10 @@ pub struct LoopDesign<T> {
     pub h: Rect<T, DZ, DN>,
     /// K (1 x DNA, the integral gain last) and L (DN x DZ).
     pub gains: Gains<T, 1, DNA, DN, DZ>,
+    /// The period h (s): the integral accumulates `h x_i`.
+    pub period: T,
+    /// The integrated state i (the depth).
+    pub integral_state: usize,
 }
 
 impl<T: Real> LoopDesign<T> {
@@ -202,6 +206,8 @@ pub struct LawState<T> {
     pub xi: T,
     /// The depth command the estimate's depth state refers to (m).
     pub depth_c: T,
+    /// The elevator commanded in the last cycle, by either law (rad).
+    pub last_elevator: T,
 }
 
 /// What one step of the law did.
@@ -297,6 +303,7 @@ impl<T: Real> LqgLaw<T> {
             xb,
             xi: if xi.is_finite() { xi } else { T::zero() },
             depth_c,
+            last_elevator: elevator,
         };
     }
 

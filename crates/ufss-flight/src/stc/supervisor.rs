@@ -116,7 +116,12 @@ impl<T: Real> Supervisor<T> {
         if h.filter_error {
             return Decision::Fallback(R::FilterError);
         }
-        if !h.estimate.iter().chain(h.sigma.iter()).all(|v| v.is_finite()) {
+        if !h
+            .estimate
+            .iter()
+            .chain(h.sigma.iter())
+            .all(|v| v.is_finite())
+        {
             return Decision::Fallback(R::NotFinite);
         }
         if h.off_grid {

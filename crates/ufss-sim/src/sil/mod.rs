@@ -37,6 +37,7 @@ use observers::{EventLog, Metrics};
 use telemetry::Snapshot;
 use ufss_flight::ccs::{Breach, Ccs, CcsConfig, CcsError};
 use ufss_flight::mission::MissionTable;
+use ufss_flight::stc::ScheduleSource;
 use world::World;
 
 /// Options of a run.
@@ -309,53 +310,89 @@ pub fn run_mission_observed(
     observer: &mut dyn FnMut(f64, f64) -> bool,
 ) -> Result<SilRun, SilError> {
     let (substeps, limit) = check_options(table, options)?;
-    let mut config = CcsConfig::<f64>::nominal(options.ccs_dt_s);
-    options
+    let base = CcsConfig::<f64>::nominal(options.ccs_dt_s);
+    let prepared = options
         .controller
-        .configure(&mut config)
+        .prepare(&base)
         .map_err(SilError::Option)?;
-    let ccs = Ccs::new(config, *table).map_err(SilError::Ccs)?;
-    let mut st = ccs.init().map_err(SilError::Ccs)?;
-    let mut world = World::new(table, vehicle, options, substeps)?;
-    let cycles = (limit / options.ccs_dt_s).floor() as usize;
-    let mut rows = Vec::with_capacity(cycles + 1);
-    let mut log = EventLog::default();
-    let mut metrics = Metrics::new(table, &world.truth());
-    let mut surfaced = false;
-    for k in 0..=cycles {
-        // The mission clock: exact multiples of the CCS period.
-        let t_s = k as f64 * options.ccs_dt_s;
-        if k % PROGRESS_EVERY == 0 && !observer(t_s, limit) {
-            return Err(SilError::Cancelled { t_s });
+    let run = Flight {
+        table,
+        vehicle,
+        options,
+        substeps,
+        limit,
+    };
+    match &prepared.table {
+        Some(t) => {
+            let config = base.with_depth_law(prepared.law.with_schedule(&**t));
+            run.fly(Ccs::new(config, *table).map_err(SilError::Ccs)?, observer)
         }
-        let frame = world.sense(t_s);
-        let truth = world.truth();
-        let (act, tel) = ccs.step(&mut st, &frame);
-        let link = world.transmit(t_s, &act);
-        let snap = Snapshot {
-            t_s,
-            truth: &truth,
-            tel: &tel,
-            act: &act,
-            fix: frame.fix,
-            link: &link,
-        };
-        log.observe(&snap);
-        metrics.observe(table, &snap);
-        rows.push(telemetry::row(&snap));
-        if Metrics::mission_over(&snap) && truth.x[idx::DEPTH] < SURFACED_M {
-            surfaced = true;
-            log.surfaced(t_s, truth.x[idx::DEPTH]);
-            break;
+        None => {
+            let config = base.with_depth_law(prepared.law);
+            run.fly(Ccs::new(config, *table).map_err(SilError::Ccs)?, observer)
         }
-        world.actuate(&act)?;
     }
-    Ok(SilRun {
-        rows,
-        events: log.finish(),
-        summary: metrics.summary(table, &world.truth(), surfaced),
-        phase2: options.controller.phase2(),
-    })
+}
+
+/// One run's inputs, checked.
+struct Flight<'a> {
+    table: &'a MissionTable,
+    vehicle: &'a VehicleParams,
+    options: &'a SilOptions,
+    substeps: usize,
+    limit: f64,
+}
+
+impl Flight<'_> {
+    /// The cycles of the run with the CCS `ccs` (its depth law's table source `S`).
+    fn fly<S: ScheduleSource<f64>>(
+        &self,
+        ccs: Ccs<f64, S>,
+        observer: &mut dyn FnMut(f64, f64) -> bool,
+    ) -> Result<SilRun, SilError> {
+        let (table, options, limit) = (self.table, self.options, self.limit);
+        let mut st = ccs.init().map_err(SilError::Ccs)?;
+        let mut world = World::new(table, self.vehicle, options, self.substeps)?;
+        let cycles = (limit / options.ccs_dt_s).floor() as usize;
+        let mut rows = Vec::with_capacity(cycles + 1);
+        let mut log = EventLog::default();
+        let mut metrics = Metrics::new(table, &world.truth());
+        let mut surfaced = false;
+        for k in 0..=cycles {
+            // The mission clock: exact multiples of the CCS period.
+            let t_s = k as f64 * options.ccs_dt_s;
+            if k % PROGRESS_EVERY == 0 && !observer(t_s, limit) {
+                return Err(SilError::Cancelled { t_s });
+            }
+            let frame = world.sense(t_s);
+            let truth = world.truth();
+            let (act, tel) = ccs.step(&mut st, &frame);
+            let link = world.transmit(t_s, &act);
+            let snap = Snapshot {
+                t_s,
+                truth: &truth,
+                tel: &tel,
+                act: &act,
+                fix: frame.fix,
+                link: &link,
+            };
+            log.observe(&snap);
+            metrics.observe(table, &snap);
+            rows.push(telemetry::row(&snap));
+            if Metrics::mission_over(&snap) && truth.x[idx::DEPTH] < SURFACED_M {
+                surfaced = true;
+                log.surfaced(t_s, truth.x[idx::DEPTH]);
+                break;
+            }
+            world.actuate(&act)?;
+        }
+        Ok(SilRun {
+            rows,
+            events: log.finish(),
+            summary: metrics.summary(table, &world.truth(), surfaced),
+            phase2: options.controller.phase2(),
+        })
+    }
 }
 
 /// Checks the options against each other; returns the integration steps per CCS cycle and

@@ -179,7 +179,48 @@ pub const CHANNELS: &[Column] = &[
     stc("stc_integral_held", "flag", |s| {
         flag(s.tel.stc.integral_held)
     }),
+    // The adaptive regulator: the estimates of the identified parameters (the controller
+    // file's schedule axes, in order: A12, A13, B11 for ufss_depth_vehicle) and their sigmas
+    // in the model's units, the schedule cell per axis and the clamp bits (bit a: axis a off the
+    // grid), the identifier's health over the supervisor's window (mean NIS per scalar,
+    // rejected fraction), the excitation indicator (information gained over the window:
+    // sum of ln(sigma(k - W) / sigma(k))), the unsafe gain applications so far. NaN while
+    // the identifier does not run.
+    stc("stc_est_0", "model", |s| adapt(s, |a| a.estimate[0])),
+    stc("stc_est_1", "model", |s| adapt(s, |a| a.estimate[1])),
+    stc("stc_est_2", "model", |s| adapt(s, |a| a.estimate[2])),
+    stc("stc_sigma_0", "model", |s| adapt(s, |a| a.sigma[0])),
+    stc("stc_sigma_1", "model", |s| adapt(s, |a| a.sigma[1])),
+    stc("stc_sigma_2", "model", |s| adapt(s, |a| a.sigma[2])),
+    stc("stc_cell_0", "index", |s| {
+        adapt(s, |a| f64::from(a.cell[0]))
+    }),
+    stc("stc_cell_1", "index", |s| {
+        adapt(s, |a| f64::from(a.cell[1]))
+    }),
+    stc("stc_cell_2", "index", |s| {
+        adapt(s, |a| f64::from(a.cell[2]))
+    }),
+    stc("stc_clamped", "bits", |s| {
+        adapt(s, |a| f64::from(a.clamped))
+    }),
+    stc("stc_nis", "1", |s| adapt(s, |a| a.nis)),
+    stc("stc_rejected", "1", |s| adapt(s, |a| a.rejected)),
+    stc("stc_excitation", "1", |s| adapt(s, |a| a.excitation)),
+    stc("stc_unsafe", "index", |s| {
+        f64::from(s.tel.stc.adapt.unsafe_count)
+    }),
 ];
+
+/// A field of the adaptive telemetry, NaN while the identifier does not run.
+fn adapt(s: &Snapshot, f: fn(&ufss_flight::stc::AdaptTelemetry<f64>) -> f64) -> f64 {
+    let a = &s.tel.stc.adapt;
+    if a.running {
+        f(a)
+    } else {
+        f64::NAN
+    }
+}
 
 /// Number of telemetry columns.
 pub const NCOL: usize = CHANNELS.len();
