@@ -187,7 +187,7 @@ def _runs(costs: dict[str, float], off: float, unsafe: int | None = 0) -> pd.Dat
                      "param_convergence_s": 900.0 if c.startswith("adaptive") else None,
                      "param_final_error": 0.02 if c.startswith("adaptive") else None,
                      "unsafe_gain_applications": unsafe if c.startswith("adaptive")
-                     else None})
+                     else None, "fallback_s": 0.0})
     return pd.DataFrame(rows)
 
 

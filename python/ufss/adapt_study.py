@@ -78,6 +78,7 @@ _COLUMNS: tuple[tuple[str, str, str, float, str], ...] = (
     ("param_convergence_s", "convergence (s)", "param_convergence_s", 1.0, "{:.0f}"),
     ("param_final_error_percent", "final error (%)", "param_final_error", 100.0, "{:.1f}"),
     ("unsafe_gain_applications", "unsafe", "unsafe_gain_applications", 1.0, "{:.0f}"),
+    ("fallback_s", "fallback (s)", "fallback_s", 1.0, "{:.0f}"),
 )
 
 
@@ -432,13 +433,13 @@ def study(config: str | Path, out: str | Path, *, workers: int | None = None,
 
 
 def _trace(runs: pd.DataFrame) -> dict[str, Any] | None:
-    """The convergence trace of one adaptive run (the first finished run of the most off
-    truth case with estimates), flown again from its configuration (deterministic)."""
-    from .campaign.adapt_kind import ADAPT, SCHEDULED, flown_seed, truth_perturbation
+    """The convergence trace of one run of the table regulator (the first finished run of the
+    most-off case), flown again from its configuration (deterministic)."""
+    from .campaign.adapt_kind import (ADAPT, estimates, flown_seed, nominal_entries,
+                                      scheduled_truth, truth_perturbation)
     from .run import run
 
-    ok = runs[(runs["status"] == "ok") & runs["controller"].isin(ADAPTIVE)
-              & runs["param_final_error"].notna()]
+    ok = runs[(runs["status"] == "ok") & (runs["controller"] == ADAPTIVE[0])]
     if ok.empty:
         return None
     r = ok.sort_values(["model_off", "run"], ascending=[False, True]).iloc[0]
@@ -449,8 +450,8 @@ def _trace(runs: pd.DataFrame) -> dict[str, Any] | None:
               scenario=config.get("scenario"), progress=False,
               perturb=truth_perturbation(config) or None,
               **ADAPT.run_arguments(config, truth))
-    est = {n: res.signals[f"est_{n}"] for n in SCHEDULED if f"est_{n}" in res.signals}
-    sig = {n: res.signals[f"sigma_{n}"] for n in SCHEDULED if f"sigma_{n}" in res.signals}
+    est, sig = estimates(res.signals)
+    target = scheduled_truth(truth.params, nominal_entries(config["nominal_model"]))
     return {"label": f"{r['controller']}, truth x{r['truth_scale']:g}, "
                      f"{float(r['speed']) / KN:g} kn", "t": res.time, "estimates": est,
-            "sigmas": sig, "truth": dict(truth.params)}
+            "sigmas": sig, "truth": target}

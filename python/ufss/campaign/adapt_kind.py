@@ -61,8 +61,15 @@ TRUTH_TERMS: tuple[str, ...] = ("damping.linear[4]", "elevators.deflection_effec
 KEY_ENTRIES: dict[str, tuple[str, int, int]] = {
     "A11": ("A", 0, 0), "A12": ("A", 0, 1), "A13": ("A", 0, 2), "B11": ("B", 0, 0),
     "B21": ("B", 1, 0)}
-#: The scheduled (identified) parameters: the schedule axes of the adaptive controller.
+#: The scheduled (identified) parameters: the schedule axes of the adaptive controller, in
+#: the order of its telemetry columns ``stc_est_<i>`` / ``stc_sigma_<i>`` (docs/phase2.md).
 SCHEDULED: tuple[str, ...] = ("A12", "A13", "B11")
+#: The regulator's telemetry: estimate and sigma columns (``.format(i)``), its mode (the
+#: fallback code) and its count of unsafe gain applications.
+EST_COLUMN, SIGMA_COLUMN, MODE_COLUMN, UNSAFE_COLUMN = ("stc_est_{}", "stc_sigma_{}",
+                                                        "stc_mode", "stc_unsafe")
+#: ``stc_mode`` of the fallback to the Phase I autopilot.
+FALLBACK_MODE = 4
 
 #: The study's controllers: name -> (the flight controller ``ufss run --controller`` flies,
 #: the model its fixed LQG is designed on: ``None`` (its own model file) or ``"truth"``).
@@ -143,6 +150,8 @@ _FIGURES = (
            "the window's end (null: no estimates)"),
     Figure("unsafe_gain_applications", "gains applied that the supervisor should have refused "
            "(null: the controller reports none)", "int"),
+    Figure("fallback_s", "time in the window the regulator had fallen back to the Phase I "
+           "autopilot (s; null: not a Phase II controller)"),
 )
 
 
@@ -296,6 +305,27 @@ def flown_seed(config: Mapping[str, Any], seed: int) -> int:
     """The seed a run flies: ``noise_seed`` when the configuration sets it, else the run's."""
     s = config.get("noise_seed")
     return int(seed if s is None else s)
+
+
+def scheduled_truth(truth: Mapping[str, float], nominal: Mapping[str, float]
+                    ) -> dict[str, float]:
+    """The scheduled parameters' true values as the regulator parametrizes them: A12 and A13
+    of the truth, and the equivalent B11 that keeps the pitch-rate zero where the vehicle has
+    it with A11 and B21 at the nominal model's values, ``(B11 - A11 B21)_truth + (A11
+    B21)_nominal`` (docs/phase2.md, "In the CCS")."""
+    return {"A12": truth["A12"], "A13": truth["A13"],
+            "B11": truth["B11"] - truth["A11"] * truth["B21"]
+            + nominal["A11"] * nominal["B21"]}
+
+
+def estimates(s: Mapping[str, np.ndarray]) -> tuple[dict[str, np.ndarray],
+                                                     dict[str, np.ndarray]]:
+    """The regulator's estimates and sigmas by parameter name (empty without them)."""
+    est = {n: s[EST_COLUMN.format(i)] for i, n in enumerate(SCHEDULED)
+           if EST_COLUMN.format(i) in s}
+    sig = {n: s[SIGMA_COLUMN.format(i)] for i, n in enumerate(SCHEDULED)
+           if SIGMA_COLUMN.format(i) in s}
+    return est, sig
 
 
 def truth_perturbation(config: Mapping[str, Any]) -> dict[str, float]:
@@ -465,9 +495,11 @@ def score(t: np.ndarray, s: Mapping[str, np.ndarray], config: Mapping[str, Any],
     j_head = am.lq_cost({"heading": head_err, "yaw_rate": yaw_rate,
                          "rudder": s["rudder_cmd"] - trim["rudder_deg"] * DEG},
                         am.bryson_limits(config["heading_controller"]), mask)
-    est = {n: s[f"est_{n}"] for n in SCHEDULED if f"est_{n}" in s}
-    conv, final = am.convergence(t, est, truth.params, mask) if est else (None, math.nan)
-    unsafe = s.get("unsafe_gain_count")
+    est, _ = estimates(s)
+    target = scheduled_truth(truth.params, nominal_entries(config["nominal_model"]))
+    conv, final = am.convergence(t, est, target, mask) if est else (None, math.nan)
+    unsafe = s.get(UNSAFE_COLUMN)
+    mode = s.get(MODE_COLUMN)
     return {
         **{f"truth_{n}": v for n, v in truth.params.items()},
         "depth_rms_m": am.rms(depth_err, mask), "heading_rms_rad": am.rms(head_err, mask),
@@ -483,6 +515,7 @@ def score(t: np.ndarray, s: Mapping[str, np.ndarray], config: Mapping[str, Any],
         "param_convergence_s": conv if est else None,
         "param_final_error": final if est else None,
         "unsafe_gain_applications": None if unsafe is None else int(np.nanmax(unsafe)),
+        "fallback_s": None if mode is None else am.held_time(t, mode == FALLBACK_MODE, mask),
     }
 
 
