@@ -51,6 +51,7 @@ pub mod nav;
 pub mod probe;
 pub mod real;
 pub mod riccati;
+pub mod stc;
 pub mod ud;
 pub mod units;
 

@@ -26,6 +26,7 @@ use crate::guidance::{
 use crate::mission::{inside_region, MissionError, MissionTable, SpeedCommand};
 use crate::nav::{FixReport, LatLon, NavConfig, NavError, NavState, Navigator};
 use crate::probe::{self, ActiveProbe, ProbeOutput};
+use crate::stc::{DepthLaw, DepthSituation, NoSchedule, ScheduleSource, StcState, StcTelemetry};
 use crate::Real;
 
 mod sensors;
@@ -129,9 +130,11 @@ impl From<NavError> for CcsError {
     }
 }
 
-/// The CCS settings: rate, autopilots, navigation, speed map, sensor screening.
+/// The CCS settings: rate, autopilots, navigation, speed map, sensor screening, the depth
+/// law. `S` is where an adaptive depth law finds its gain table (a borrow: the table is not
+/// copied into the settings; [`crate::stc::ScheduleSource`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CcsConfig<T> {
+pub struct CcsConfig<T, S = NoSchedule> {
     /// Cycle period (s); 1 s in the paper.
     pub dt_s: f64,
     /// Heading autopilot.
@@ -161,6 +164,29 @@ pub struct CcsConfig<T> {
     /// paper describes as designed but not implemented (`autopilot::BallastController`); the
     /// mission table's `ballast` may switch it and set its target and floor.
     pub ballast: BallastControl<T>,
+    /// The depth law of depth-keeping mission flight: the Phase I autopilot (the paper's
+    /// flown system, nominal) or the Phase II LQG ([`crate::stc`]).
+    pub depth_law: DepthLaw<T, S>,
+}
+
+impl<T: Real, S> CcsConfig<T, S> {
+    /// The same settings with another depth law (and its table source).
+    pub fn with_depth_law<S2>(self, depth_law: DepthLaw<T, S2>) -> CcsConfig<T, S2> {
+        CcsConfig {
+            dt_s: self.dt_s,
+            heading: self.heading,
+            depth: self.depth,
+            roll: self.roll,
+            mixer: self.mixer,
+            nav: self.nav,
+            rpm_per_knot: self.rpm_per_knot,
+            max_rpm: self.max_rpm,
+            sensor_timeout_cycles: self.sensor_timeout_cycles,
+            max_step: self.max_step,
+            ballast: self.ballast,
+            depth_law,
+        }
+    }
 }
 
 impl<T: Real> CcsConfig<T> {
@@ -188,6 +214,7 @@ impl<T: Real> CcsConfig<T> {
                 _ => f64::INFINITY,
             }),
             ballast: BallastControl::open_loop(dt_s),
+            depth_law: DepthLaw::Classical,
         }
     }
 }
@@ -211,6 +238,8 @@ pub struct CcsState<T: Real> {
     pub abort_heading: T,
     /// Ballast estimator and controller.
     pub ballast: BallastState<T>,
+    /// The Phase II regulator (its law's estimate and integral, its mode).
+    pub stc: StcState<T>,
 }
 
 /// Everything a cycle decided (for the telemetry recorder; SI).
@@ -293,6 +322,8 @@ pub struct CcsTelemetry<T> {
     pub ballast_active: bool,
     /// The acoustic command word received this cycle and what became of it.
     pub acoustic: Option<AcousticReport>,
+    /// The Phase II regulator: which law had the elevator, why, the gains in use.
+    pub stc: StcTelemetry<T>,
 }
 
 /// What the CCS made of a received acoustic command word.
@@ -311,16 +342,16 @@ pub struct AcousticReport {
 /// The configured CCS: settings and table checked once by [`Ccs::new`] and read-only after
 /// (the navigator and the ballast control are derived from them there).
 #[derive(Clone, Copy, Debug)]
-pub struct Ccs<T> {
-    config: CcsConfig<T>,
+pub struct Ccs<T, S = NoSchedule> {
+    config: CcsConfig<T, S>,
     table: MissionTable,
     navigator: Navigator<T>,
     ballast: BallastControl<T>,
 }
 
-impl<T: Real> Ccs<T> {
+impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
     /// Builds a CCS, checking the settings and the table.
-    pub fn new(config: CcsConfig<T>, table: MissionTable) -> Result<Self, CcsError> {
+    pub fn new(config: CcsConfig<T, S>, table: MissionTable) -> Result<Self, CcsError> {
         if !(config.dt_s.is_finite() && config.dt_s > 0.0) {
             return Err(CcsError::Config("dt_s"));
         }
@@ -363,11 +394,12 @@ impl<T: Real> Ccs<T> {
             sensors: HeldSensors::default(),
             abort_heading: T::zero(),
             ballast: BallastState::default(),
+            stc: StcState::default(),
         })
     }
 
     /// The settings (as checked by [`Ccs::new`]).
-    pub fn config(&self) -> &CcsConfig<T> {
+    pub fn config(&self) -> &CcsConfig<T, S> {
         &self.config
     }
 
@@ -477,6 +509,7 @@ impl<T: Real> Ccs<T> {
             net_buoyancy_est: flown.ballast.estimate_n,
             ballast_active: flown.ballast.active && !cmd.aborting,
             acoustic,
+            stc: flown.stc,
         };
         (act, tel)
     }
@@ -648,7 +681,7 @@ impl<T: Real> Ccs<T> {
             .config
             .heading
             .step(held[Sensor::Heading], cmd.heading_c, r);
-        let depth_out = self.config.depth.step(
+        let phase1 = self.config.depth.step(
             &mut st.depth,
             &DepthInput {
                 depth,
@@ -658,6 +691,15 @@ impl<T: Real> Ccs<T> {
                 dive: cmd.dive,
             },
         );
+        let situation = DepthSituation {
+            mission: st.mode == CcsMode::Mission,
+            held,
+            depth_c: cmd.depth_c,
+        };
+        let (depth_out, stc) = self
+            .config
+            .depth_law
+            .regulate(&mut st.stc, &situation, phase1);
         let steady_allowed = st.mode == CcsMode::Mission && depth_out.mode == DepthMode::Depth;
         let ballast = self.ballast.controller.step(
             &mut st.ballast,
@@ -701,6 +743,7 @@ impl<T: Real> Ccs<T> {
             ballast_kg,
             roll,
             fins,
+            stc,
         }
     }
 }
@@ -732,4 +775,5 @@ struct Flown<T> {
     /// The rudder and elevator commands with the probe added.
     probed: ProbeOutput<T>,
     fins: MixedFins<T>,
+    stc: StcTelemetry<T>,
 }

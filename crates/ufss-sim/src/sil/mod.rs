@@ -23,6 +23,7 @@
 //! receiver's fixes into geodetic fixes).
 
 pub mod acoustic;
+pub mod controller;
 mod observers;
 pub mod telemetry;
 pub mod world;
@@ -32,10 +33,12 @@ use crate::vehicle::dynamics::idx;
 use crate::vehicle::sensors::{FixSpec, SensorConfig};
 use crate::vehicle::VehicleParams;
 use acoustic::AcousticConfig;
+use controller::ControllerChoice;
 use observers::{EventLog, Metrics};
 use telemetry::Snapshot;
 use ufss_flight::ccs::{Breach, Ccs, CcsConfig, CcsError};
 use ufss_flight::mission::MissionTable;
+use ufss_flight::stc::ScheduleSource;
 use world::{VehicleChange, World};
 
 /// Options of a run.
@@ -57,6 +60,9 @@ pub struct SilOptions {
     /// The acoustic command link (ship position, water, commands sent); none sent by
     /// default.
     pub acoustic: AcousticConfig,
+    /// The depth law of depth-keeping flight: the Phase I autopilot (default) or the Phase II
+    /// LQG ([`controller`]).
+    pub controller: ControllerChoice,
     /// Jammed-fin faults (scenario `[[fault]] actuator = ...`); none by default.
     pub fin_faults: Vec<FinFault>,
     /// Changes of the vehicle in mid-mission (scenario `[[change]]`), in time order; none by
@@ -74,6 +80,7 @@ impl Default for SilOptions {
             sensors: SensorConfig::ufss(),
             current_ne: [0.0, 0.0],
             acoustic: AcousticConfig::default(),
+            controller: ControllerChoice::default(),
             fin_faults: Vec::new(),
             changes: Vec::new(),
         }
@@ -158,6 +165,9 @@ pub enum EventKind {
     /// The ship heard the transponder's status reply (depth and position estimate, and its
     /// error against truth at that time).
     AcousticReply,
+    /// The Phase II regulator's mode changed (`index` the new `StcMode::code`; the detail
+    /// names the mode and the reason).
+    ControllerMode,
     /// A scenario fault began: a sensor's (`index` its `Sensor::bit`, -1 for the receivers)
     /// or a jammed fin's (`index` the bit set of the fins, `FIN_NAMES` order); the detail
     /// says what it is.
@@ -188,6 +198,7 @@ impl EventKind {
             EventKind::AcousticReceived => "acoustic_received",
             EventKind::AcousticRejected => "acoustic_rejected",
             EventKind::AcousticReply => "acoustic_reply",
+            EventKind::ControllerMode => "controller_mode",
             EventKind::FaultStarted => "fault_started",
             EventKind::FaultEnded => "fault_ended",
             EventKind::VehicleChanged => "vehicle_changed",
@@ -269,9 +280,20 @@ pub struct SilRun {
     pub events: Vec<SilEvent>,
     /// Summary.
     pub summary: SilSummary,
+    /// The run flew a Phase II controller: the Phase II columns ([`telemetry::Group::Stc`])
+    /// belong to its telemetry.
+    pub phase2: bool,
 }
 
 impl SilRun {
+    /// Whether column `i` of [`COLUMNS`] belongs to this run's telemetry (the Phase II
+    /// columns only when a Phase II controller flew).
+    pub fn includes(&self, i: usize) -> bool {
+        telemetry::CHANNELS
+            .get(i)
+            .is_some_and(|c| self.phase2 || c.group == telemetry::Group::Base)
+    }
+
     /// Column `name` of the telemetry.
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let i = COLUMNS.iter().position(|(n, _)| *n == name)?;
@@ -308,49 +330,90 @@ pub fn run_mission_observed(
     observer: &mut dyn FnMut(f64, f64) -> bool,
 ) -> Result<SilRun, SilError> {
     let (substeps, limit) = check_options(table, options)?;
-    let ccs =
-        Ccs::new(CcsConfig::<f64>::nominal(options.ccs_dt_s), *table).map_err(SilError::Ccs)?;
-    let mut st = ccs.init().map_err(SilError::Ccs)?;
-    let mut world = World::new(table, vehicle, options, substeps)?;
-    let cycles = (limit / options.ccs_dt_s).floor() as usize;
-    let mut rows = Vec::with_capacity(cycles + 1);
-    let mut log = EventLog::default();
-    let mut metrics = Metrics::new(table, &world.truth());
-    let mut surfaced = false;
-    for k in 0..=cycles {
-        // The mission clock: exact multiples of the CCS period.
-        let t_s = k as f64 * options.ccs_dt_s;
-        if k % PROGRESS_EVERY == 0 && !observer(t_s, limit) {
-            return Err(SilError::Cancelled { t_s });
+    let base = CcsConfig::<f64>::nominal(options.ccs_dt_s);
+    let prepared = options
+        .controller
+        .prepare(&base)
+        .map_err(SilError::Option)?;
+    let run = Flight {
+        table,
+        vehicle,
+        options,
+        substeps,
+        limit,
+    };
+    match &prepared.table {
+        Some(t) => {
+            let config = base.with_depth_law(prepared.law.with_schedule(&**t));
+            run.fly(Ccs::new(config, *table).map_err(SilError::Ccs)?, observer)
         }
-        let frame = world.sense(t_s);
-        let truth = world.truth();
-        let (act, tel) = ccs.step(&mut st, &frame);
-        let link = world.transmit(t_s, &act);
-        log.world(world.take_events());
-        let snap = Snapshot {
-            t_s,
-            truth: &truth,
-            tel: &tel,
-            act: &act,
-            fix: frame.fix,
-            link: &link,
-        };
-        log.observe(&snap);
-        metrics.observe(table, &snap);
-        rows.push(telemetry::row(&snap));
-        if Metrics::mission_over(&snap) && truth.x[idx::DEPTH] < SURFACED_M {
-            surfaced = true;
-            log.surfaced(t_s, truth.x[idx::DEPTH]);
-            break;
+        None => {
+            let config = base.with_depth_law(prepared.law);
+            run.fly(Ccs::new(config, *table).map_err(SilError::Ccs)?, observer)
         }
-        world.actuate(&act)?;
     }
-    Ok(SilRun {
-        rows,
-        events: log.finish(),
-        summary: metrics.summary(table, &world.truth(), surfaced),
-    })
+}
+
+/// One run's inputs, checked.
+struct Flight<'a> {
+    table: &'a MissionTable,
+    vehicle: &'a VehicleParams,
+    options: &'a SilOptions,
+    substeps: usize,
+    limit: f64,
+}
+
+impl Flight<'_> {
+    /// The cycles of the run with the CCS `ccs` (its depth law's table source `S`).
+    fn fly<S: ScheduleSource<f64>>(
+        &self,
+        ccs: Ccs<f64, S>,
+        observer: &mut dyn FnMut(f64, f64) -> bool,
+    ) -> Result<SilRun, SilError> {
+        let (table, options, limit) = (self.table, self.options, self.limit);
+        let mut st = ccs.init().map_err(SilError::Ccs)?;
+        let mut world = World::new(table, self.vehicle, options, self.substeps)?;
+        let cycles = (limit / options.ccs_dt_s).floor() as usize;
+        let mut rows = Vec::with_capacity(cycles + 1);
+        let mut log = EventLog::default();
+        let mut metrics = Metrics::new(table, &world.truth());
+        let mut surfaced = false;
+        for k in 0..=cycles {
+            // The mission clock: exact multiples of the CCS period.
+            let t_s = k as f64 * options.ccs_dt_s;
+            if k % PROGRESS_EVERY == 0 && !observer(t_s, limit) {
+                return Err(SilError::Cancelled { t_s });
+            }
+            let frame = world.sense(t_s);
+            let truth = world.truth();
+            let (act, tel) = ccs.step(&mut st, &frame);
+            let link = world.transmit(t_s, &act);
+            log.world(world.take_events());
+            let snap = Snapshot {
+                t_s,
+                truth: &truth,
+                tel: &tel,
+                act: &act,
+                fix: frame.fix,
+                link: &link,
+            };
+            log.observe(&snap);
+            metrics.observe(table, &snap);
+            rows.push(telemetry::row(&snap));
+            if Metrics::mission_over(&snap) && truth.x[idx::DEPTH] < SURFACED_M {
+                surfaced = true;
+                log.surfaced(t_s, truth.x[idx::DEPTH]);
+                break;
+            }
+            world.actuate(&act)?;
+        }
+        Ok(SilRun {
+            rows,
+            events: log.finish(),
+            summary: metrics.summary(table, &world.truth(), surfaced),
+            phase2: options.controller.phase2(),
+        })
+    }
 }
 
 /// Checks the options against each other; returns the integration steps per CCS cycle and
