@@ -204,7 +204,7 @@ fn main() {
             let d = a.prior_design(&&*table).expect("nominal design");
             fly(
                 n,
-                base.with_depth_law(DepthLaw::Lqg {
+                base.with_depth_law(DepthLaw::<f64, ufss_flight::stc::NoSchedule>::Lqg {
                     law: lqg_law(&d, &base),
                     design: d,
                 }),

@@ -7,7 +7,7 @@
 use ufss_flight::autopilot::{DepthMode, DepthOutput};
 use ufss_flight::ccs::{PerSensor, Sensor};
 use ufss_flight::ident::{Entry, Identifier, LinearModel, ParameterSpec, Scheme, Settings};
-use ufss_flight::lqg::{bryson, design, zoh, Gains, Plant, Spec};
+use ufss_flight::lqg::{bryson, design, zoh, Plant, Spec};
 use ufss_flight::riccati::Options;
 use ufss_flight::stc::{
     Adaptive, DepthLaw, DepthSchedule, DepthSituation, GainSource, Health, LqgLaw, Reason, Signals,

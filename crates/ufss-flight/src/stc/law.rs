@@ -342,7 +342,7 @@ impl<T: Real> LqgLaw<T> {
             u = u - k[j] * xh[j];
         }
         let limit = self.fin_limit * self.signals.input_scale;
-        let saturated = !(u.abs() <= limit);
+        let saturated = u.is_nan() || u.abs() > limit;
         let applied = if u.is_nan() {
             T::zero()
         } else {

@@ -127,17 +127,17 @@ impl<T: Real> Supervisor<T> {
         if h.off_grid {
             return Decision::Fallback(R::OffGrid);
         }
-        if full && !(h.nis <= self.nis_fallback) {
+        if full && !within(h.nis, self.nis_fallback) {
             return Decision::Fallback(R::Diverging);
         }
-        if full && !(h.rejected <= self.reject_fallback) {
+        if full && !within(h.rejected, self.reject_fallback) {
             return Decision::Fallback(R::LockedOut);
         }
         let hold = if !full {
             Some(R::WarmingUp)
         } else if h.sigma.iter().zip(&self.sigma_max).any(|(s, m)| s > m) {
             Some(R::SigmaHigh)
-        } else if !(h.nis <= self.nis_hold) || !(h.rejected <= self.reject_hold) {
+        } else if !within(h.nis, self.nis_hold) || !within(h.rejected, self.reject_hold) {
             Some(R::Unhealthy)
         } else if !h.candidate_stable {
             Some(R::CandidateUnstable)
@@ -150,4 +150,9 @@ impl<T: Real> Supervisor<T> {
             Some(r) => Decision::Hold(r),
         }
     }
+}
+
+/// `v <= bound`, false for NaN (a NaN statistic fails every bound).
+fn within<T: Real>(v: T, bound: T) -> bool {
+    v <= bound
 }
