@@ -234,3 +234,41 @@ def test_timed_mission_flies_on_the_clock() -> None:
     i, j = np.searchsorted(t, 600.0), np.searchsorted(t, 1200.0)
     assert r["source"][i] == 2.0 and r["heading_cmd"][i] == pytest.approx(np.pi / 2)
     assert abs(r["depth"][i] / FT - 200) < 10 and abs(r["depth"][j] / FT - 300) < 10
+
+
+@pytest.mark.parametrize("controller", ["lqg", "adaptive", "adaptive-online"])
+def test_phase2_controllers_fly_the_survey(controller: str, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / controller
+    assert main(["run", "survey", "--controller", controller, "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["controller"] == controller and summary["completed"]
+    assert summary["phase2_files"]["model"].endswith("ufss_depth_vehicle.toml")
+    df = pd.read_csv(out / "telemetry.csv")
+    assert {"stc_mode", "stc_reason", "stc_k_depth_model", "stc_unsafe_index"} <= set(df.columns)
+    assert (df["stc_unsafe_index"] == 0).all()
+    flown = {"lqg": {"lqg"}, "adaptive": {"held", "adapting", "fallback"},
+             "adaptive-online": {"held", "adapting", "fallback"}}[controller]
+    assert set(df["stc_mode"]) & flown
+    events = pd.read_csv(out / "events.csv")
+    assert (events["kind"] == "controller_mode").any()
+
+
+def test_classical_runs_keep_their_columns(small: Path) -> None:
+    r = ufss.run(small)
+    assert not any(n.startswith("stc_") for n in r.signals)
+    assert r.phase2_files == {}
+
+
+@pytest.mark.parametrize("kw, msg", [
+    ({"model": "ufss_depth_vehicle"}, "model: only with a Phase II controller"),
+    ({"controller": "adaptive", "design_model": "ufss_depth_vehicle"},
+     "design_model: only with controller 'lqg'"),
+    ({"controller": "lqg", "schedule": "nowhere"}, "schedule: only with controller 'adaptive'"),
+    ({"controller": "adaptive", "schedule": "nowhere"}, "not a schedule.ufss file"),
+    ({"controller": "lqg", "model": "ufss_heading"}, "depth/pitch model of 5 states"),
+    ({"controller": "lqg", "controller_file": "ufss_heading"}, "the depth loop"),
+])
+def test_bad_phase2_arguments_raise(small: Path, kw: dict, msg: str) -> None:
+    with pytest.raises(UfssError, match=msg):
+        ufss.run(small, **kw)

@@ -282,10 +282,10 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
     model the fixed LQG is designed on, the oracle; ``schedule``: a schedule.ufss or its
     folder for ``"adaptive"``); model, controller or schedule file errors raise
     MissionFileError."""
+    ...
 
 #: The depth laws the SIL's CCS flies (``ufss_sim::sil::controller::CONTROLLERS``).
 SIL_CONTROLLERS: list[str]
-    ...
 
 # --- Riccati solvers and LQ design (crates/ufss-py/src/control.rs) ---------------------------
 

@@ -159,7 +159,12 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
                               progress=callback,
                               overrides=None if not overrides else
                               [(str(k), str(v)) for k, v in overrides.items()],
-                              perturb=list(perturb_si.items()) or None, **phase2)
+                              perturb=list(perturb_si.items()) or None,
+                              controller=phase2.get("controller", "classical"),
+                              model=phase2.get("model"),
+                              controller_file=phase2.get("controller_file"),
+                              design_model=phase2.get("design_model"),
+                              schedule=phase2.get("schedule"))
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
     except _core.VehicleFileError as exc:

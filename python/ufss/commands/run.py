@@ -128,9 +128,12 @@ def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
             phase2: dict[str, str | None] | None = None) -> int:
     """Fly, write and print (shared by ``run`` and ``demo``); a progress bar on standard
     error when it is a terminal and the run takes over 2 s."""
+    p2 = phase2 or {}
     t0 = time.perf_counter()
     res = fly(mission, vehicle=vehicle, seed=seed, fix=fix, current=current, scenario=scenario,
-              controller=controller, overrides=overrides, perturb=perturb, **(phase2 or {}))
+              controller=controller, overrides=overrides, perturb=perturb,
+              model=p2.get("model"), controller_file=p2.get("controller_file"),
+              design_model=p2.get("design_model"), schedule=p2.get("schedule"))
     wall = time.perf_counter() - t0
     files = write_outputs(res, out, wall)
     for label, value in summary_rows(res, wall):
@@ -138,6 +141,24 @@ def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
     for f in files:
         print(f"  wrote {f}")
     return 0
+
+
+def check_phase2_options(controller: str, given: dict[str, object]) -> None:
+    """Refuse, naming the option, Phase II options the controller does not take.
+
+    Raises
+    ------
+    UfssError
+        ``--model: only with --controller lqg, adaptive or adaptive-online``...
+    """
+    allowed = {"model": {"lqg", "adaptive", "adaptive-online"},
+               "controller_file": {"lqg", "adaptive", "adaptive-online"},
+               "design_model": {"lqg"}, "schedule": {"adaptive"}}
+    for key, value in given.items():
+        if value is not None and controller not in allowed[key]:
+            opt = "--" + key.replace("_", "-")
+            raise UfssError(f"{opt} {value}: only with --controller "
+                            f"{' or '.join(sorted(allowed[key]))}; got --controller {controller}")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -231,6 +252,7 @@ def main(args: argparse.Namespace) -> int:
         overrides = dict(args.overrides)
     phase2 = {"model": args.model, "controller_file": args.controller_file,
               "design_model": args.design_model, "schedule": args.schedule}
+    check_phase2_options(args.controller, phase2)
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
                    args.controller, overrides, args.perturb,
                    {k: v for k, v in phase2.items() if v is not None})
