@@ -24,7 +24,7 @@ def test_names_are_the_shipped_files() -> None:
     assert data.names("vehicles") == ["npsauv", "remus100", "ufss"]
     assert data.names("models") == ["glider_heading", "ufss_depth", "ufss_depth_vehicle",
                                     "ufss_heading"]
-    assert data.names("controllers") == ["ufss_depth", "ufss_heading"]
+    assert data.names("controllers") == ["ufss_depth", "ufss_depth_vehicle", "ufss_heading"]
     assert data.names("logformats") == ["glider_comet", "telemetry"]
     assert data.names("logs") == ["example", "glider_comet"]
     with pytest.raises(UfssError, match="not a kind of shipped file; allowed: vehicles"):

@@ -25,7 +25,7 @@ def depth() -> Schedule:
 
 
 def test_controllers_are_a_shipped_kind() -> None:
-    assert data.names("controllers") == ["ufss_depth", "ufss_heading"]
+    assert data.names("controllers") == ["ufss_depth", "ufss_depth_vehicle", "ufss_heading"]
     assert (Path(__file__).parents[2] / "controllers").resolve() == \
         data.resolve("controllers", "ufss_depth").parent.resolve()
 
