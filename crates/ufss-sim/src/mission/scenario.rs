@@ -695,9 +695,9 @@ fn fault(c: &mut Checker, origin: &str, i: usize, f: &FaultDoc) -> Option<Fault>
     }
 }
 
-/// A value given in a unit-carrying key of a sensor fault (`offset_*`, `wild_*`): only kind
-/// `takes` gives one, and only in the sensor's own key `own` (`""`: a receiver, which takes
-/// none), with `factor` to SI; `what` names the value in messages.
+/// The unit-carrying keys of one sensor fault (`offset_*`, `wild_*`): `key` the fault's key
+/// prefix (`fault[1].`), `kind` its kind, `name` its sensor, `own` the sensor's offset key
+/// (`offset_ft`; `""` for the receivers, which take none).
 struct UnitKeys<'a> {
     key: &'a str,
     kind: &'a str,
@@ -706,6 +706,9 @@ struct UnitKeys<'a> {
 }
 
 impl UnitKeys<'_> {
+    /// The SI value (times `factor`) of the `<takes>_<unit>` key in the sensor's own unit,
+    /// when given: only kind `takes` (`"offset"`, `"wild"`) gives one; `what` names the value
+    /// in messages. Every other given key is a problem.
     fn value(
         &self,
         c: &mut Checker,
@@ -717,8 +720,7 @@ impl UnitKeys<'_> {
         let own = if self.own.is_empty() {
             String::new()
         } else {
-            self.own
-                .replacen("offset_", &format!("{}_", takes_prefix(takes)), 1)
+            self.own.replacen("offset_", &format!("{takes}_"), 1)
         };
         let mut out = None;
         for (k, v) in given {
@@ -749,15 +751,6 @@ impl UnitKeys<'_> {
             }
         }
         out
-    }
-}
-
-/// The key prefix of kind `takes`'s unit-carrying value.
-fn takes_prefix(takes: &str) -> &'static str {
-    if takes == "wild" {
-        "wild"
-    } else {
-        "offset"
     }
 }
 
