@@ -316,3 +316,45 @@ fn the_unit_map_refuses_unknown_outputs_and_units() {
     assert!((s.output_scale(0) - 1.0 / FT).abs() < 1e-12);
     assert!((s.input_scale() - 180.0 / core::f64::consts::PI).abs() < 1e-9);
 }
+
+/// A probing signal added after the law (`ccs::fly`, `probe::superpose`) reaches the plant:
+/// `DepthLaw::applied` makes the estimator predict with it, `xb = Phi xh + Gamma u_applied`,
+/// exactly as if the law had commanded it.
+#[test]
+fn the_estimator_predicts_with_the_elevator_applied() {
+    let d = loop_design::<f64>();
+    let law = law(&d);
+    let v = LinearVehicle::new(0.0);
+    let held = v.sensors::<f64>();
+    let depth_c = (D0_FT + 3.0) * FT;
+    let s = DepthSituation {
+        mission: true,
+        held: &held,
+        depth_c,
+    };
+    let p1 = phase1(depth_c, held[Sensor::Depth], 0.1);
+    let mut plain = StcState::default();
+    let (o, _) = law.regulate(&mut plain, &s, p1);
+    let mut probed = plain.clone();
+    let probe = 2f64.to_radians();
+    law.applied(&mut probed, o.elevator + probe);
+    let mut same = plain.clone();
+    law.applied(&mut same, o.elevator);
+    assert_eq!(same.law.xb, plain.law.xb, "no probe: nothing changes");
+    let scale = 1f64.to_degrees(); // the model's elevator is in deg
+    for r in 0..5 {
+        let want = plain.law.xb[r] + d.gamma[r] * probe * scale;
+        assert!(
+            (probed.law.xb[r] - want).abs() <= 1e-12 * (1.0 + want.abs()),
+            "xb[{r}] {} want {want}",
+            probed.law.xb[r]
+        );
+    }
+    assert_eq!(probed.law.last_elevator, o.elevator + probe);
+    // Phase I flying: the applied elevator is remembered (the next hand-over starts there),
+    // the estimate is not touched.
+    let classical = DepthLaw::<f64>::Classical;
+    let mut st = StcState::default();
+    classical.applied(&mut st, 0.3);
+    assert_eq!(st.law, StcState::<f64>::default().law);
+}

@@ -731,6 +731,8 @@ impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
             depth_out.elevator,
             self.config.mixer.fin_limit,
         );
+        // The Phase II law predicts and identifies with the elevator the plant receives.
+        self.config.depth_law.applied(&mut st.stc, probed.elevator);
         let fins = self
             .config
             .mixer

@@ -208,6 +208,9 @@ pub struct LawState<T> {
     pub depth_c: T,
     /// The elevator commanded in the last cycle, by either law (rad).
     pub last_elevator: T,
+    /// Gamma of the design the last [`LqgLaw::step`] flew (its time update used the law's own
+    /// elevator; [`LqgLaw::applied`] corrects xb when another elevator was applied).
+    pub gamma: [T; DN],
 }
 
 /// What one step of the law did.
@@ -304,6 +307,7 @@ impl<T: Real> LqgLaw<T> {
             xi: if xi.is_finite() { xi } else { T::zero() },
             depth_c,
             last_elevator: elevator,
+            gamma: design.gamma,
         };
     }
 
@@ -364,6 +368,7 @@ impl<T: Real> LqgLaw<T> {
             xb[r] = v;
         }
         st.xb = xb;
+        st.gamma = design.gamma;
         LawOutput {
             elevator: applied / self.signals.input_scale,
             saturated,
@@ -371,5 +376,19 @@ impl<T: Real> LqgLaw<T> {
             innovation,
             xh,
         }
+    }
+
+    /// The elevator actually applied this cycle (rad: after a probing signal was added and
+    /// the fin limit), when it differs from the law's own: the a-priori estimate's time update
+    /// `xb = Phi xh + Gamma u` is corrected by `Gamma (u_applied - u_law)`, so the estimator
+    /// always predicts with the input the plant received.
+    pub fn applied(&self, st: &mut LawState<T>, elevator: T) {
+        let du = (elevator - st.last_elevator) * self.signals.input_scale;
+        if du.is_finite() {
+            for r in 0..DN {
+                st.xb[r] = st.xb[r] + st.gamma[r] * du;
+            }
+        }
+        st.last_elevator = elevator;
     }
 }

@@ -194,6 +194,10 @@ pub struct StcState<T: Real> {
     pub mode: StcMode,
     /// The adaptive part (identifier, windows, gains in use, unsafe count).
     pub adapt: AdaptState<T>,
+    /// The identifier's time update of the last cycle, made at the start of the next one so
+    /// that it uses the elevator actually applied ([`DepthLaw::applied`]): (pitch, elevator),
+    /// model units.
+    pub pending: Option<(T, T)>,
 }
 
 /// What the regulator did this cycle (telemetry).
@@ -273,6 +277,9 @@ impl<T: Real, S: ScheduleSource<T>> DepthLaw<T, S> {
                 adapt,
                 schedule,
             } => {
+                if let Some((pitch, u)) = st.pending.take() {
+                    adapt.advance(&mut st.adapt, pitch, u);
+                }
                 let reason = engagement(law, st.mode.is_lqg(), s, &phase1);
                 // The identifier runs in depth-keeping flight (the linear model's regime:
                 // level trim; a dive's or climb's steady pitch is not in the model).
@@ -307,11 +314,30 @@ impl<T: Real, S: ScheduleSource<T>> DepthLaw<T, S> {
                     }
                     (_, r) => phase1_flies(st, phase1, r, StcMode::Phase1, cycle.tel),
                 };
-                let u = out.elevator * sig.input_scale();
-                adapt.advance(&mut st.adapt, z[pitch], u);
+                st.pending = Some((z[pitch], out.elevator * sig.input_scale()));
                 st.law.last_elevator = out.elevator;
                 (out, tel)
             }
+        }
+    }
+
+    /// The elevator actually applied this cycle (rad), after the CCS added a probing signal
+    /// and limited it to the fin limit ([`crate::probe::superpose`]): the LQG estimator's time
+    /// update and the identifier's input are the plant's input, not the law's command. Without
+    /// a probe it equals the regulated elevator and changes nothing; a caller that never calls
+    /// it gets the regulated elevator.
+    pub fn applied(&self, st: &mut StcState<T>, elevator: T) {
+        let law = match self {
+            DepthLaw::Classical => return,
+            DepthLaw::Lqg { law, .. } | DepthLaw::Adaptive { law, .. } => law,
+        };
+        if st.mode.is_lqg() {
+            law.applied(&mut st.law, elevator);
+        } else {
+            st.law.last_elevator = elevator;
+        }
+        if let Some((_, u)) = st.pending.as_mut() {
+            *u = elevator * law.signals().input_scale();
         }
     }
 }
