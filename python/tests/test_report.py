@@ -404,6 +404,10 @@ def test_code_columns_are_named_categories(res: ufss.RunResult) -> None:
 
     df = file_frame(res)
     for name, cats in CATEGORIES.items():
+        if name not in res.signals:
+            # The Phase II regulator's columns are only in Phase II runs (this one is classical).
+            assert name.startswith("stc_") and not any(c.startswith("stc_") for c in df), name
+            continue
         assert df[name].dtype == "category", name
         assert list(df[name].cat.categories) == list(cats.values()), name
         codes = res.signals[name]

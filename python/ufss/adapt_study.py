@@ -451,7 +451,7 @@ def _trace(runs: pd.DataFrame) -> dict[str, Any] | None:
               perturb=truth_perturbation(config) or None,
               **ADAPT.run_arguments(config, truth))
     est, sig = estimates(res.signals)
-    target = scheduled_truth(truth.params, nominal_entries(config["nominal_model"]))
+    target = scheduled_truth(truth.params, nominal_entries(str(config["nominal_model"])))
     return {"label": f"{r['controller']}, truth x{r['truth_scale']:g}, "
                      f"{float(r['speed']) / KN:g} kn", "t": res.time, "estimates": est,
             "sigmas": sig, "truth": target}
