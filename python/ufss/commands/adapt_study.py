@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from .. import data
-from .campaign import MAX_WORKERS
+from .campaign import MAX_WORKERS, add_limit_and_progress
 from .options import name, number, path
 
 
@@ -39,13 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=number(int, "a worker count", 1, MAX_WORKERS),
                    default=None,
                    help=f"local threads (1 to {MAX_WORKERS}); default the number of cores")
-    p.add_argument("--limit", type=number(int, "a run count", 1, 2**32 - 1), default=None,
-                   help="run only the campaign's first K runs (a quick look)")
-    bar = p.add_mutually_exclusive_group()
-    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
-                     help="progress bar on standard error (default: when it is a terminal)")
-    bar.add_argument("--no-progress", dest="progress", action="store_false",
-                     help="no progress bar")
+    add_limit_and_progress(p)
     p.set_defaults(func=main)
 
 

@@ -42,6 +42,24 @@ def dask_address(text: str | None) -> str | None:
     raise UfssError(f'--dask: "{text}" is not local or a scheduler address (tcp://host:8786)')
 
 
+def add_limit_and_progress(p: argparse.ArgumentParser) -> None:
+    """``--limit K`` and ``--progress`` / ``--no-progress``, shared by the commands that run a
+    campaign (``campaign``, ``adapt-study``).
+
+    Parameters
+    ----------
+    p
+        The sub-command's parser.
+    """
+    p.add_argument("--limit", type=number(int, "a run count", 1, 2**32 - 1), default=None,
+                   help="run only the campaign's first K runs (a quick look)")
+    bar = p.add_mutually_exclusive_group()
+    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                     help="progress bar on standard error (default: when it is a terminal)")
+    bar.add_argument("--no-progress", dest="progress", action="store_false",
+                     help="no progress bar")
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``campaign`` sub-command.
 
@@ -66,15 +84,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    metavar="local|ADDRESS",
                    help="run on dask.distributed: local (a LocalCluster) or a scheduler "
                         "address; default the local threads (no Dask needed)")
-    p.add_argument("--limit", type=number(int, "a run count", 1, 2**32 - 1), default=None,
-                   help="run only the campaign's first K runs (a quick look)")
     p.add_argument("--telemetry", action="store_true",
                    help="also write each run's telemetry to DIR/telemetry/ (off by default)")
-    bar = p.add_mutually_exclusive_group()
-    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
-                     help="progress bar on standard error (default: when it is a terminal)")
-    bar.add_argument("--no-progress", dest="progress", action="store_false",
-                     help="no progress bar")
+    add_limit_and_progress(p)
     p.add_argument("--no-report", dest="report", action="store_false",
                    help="do not write DIR/report.html")
     p.set_defaults(func=main)
