@@ -66,21 +66,10 @@ fn table() -> MissionTable {
     t
 }
 
-/// `models/ufss_depth_vehicle.toml`'s A, B, H and noise; the controller file's grid.
-const A: [[f64; 5]; 5] = [
-    [-2.00664, -0.822072, -0.0326127, 0.0, 0.0],
-    [1.0, 0.0, 0.0, 0.0, 0.0],
-    [0.0, 0.999573, 0.0, 0.0, 0.0],
-    [0.0, -0.112497, -0.101577, -0.689577, 0.0],
-    [0.0, 0.0, 0.0, 1.0, 0.0],
-];
-const B: [[f64; 1]; 5] = [[-0.371536], [0.310423], [0.0], [0.009716], [0.0]];
-const H: [[f64; 5]; 3] = [
-    [0.0, 0.0, 0.0, 0.0, 1.0],
-    [0.0, 0.0, 1.0, 0.0, 0.0],
-    [0.0, 1.0, 0.0, 0.0, 0.0],
-];
-const SIGMA_Z: [f64; 3] = [0.32, 0.1, 0.05];
+#[path = "../tests/common/depth_vehicle.rs"]
+mod depth_vehicle;
+use depth_vehicle::{A, B, H, SIGMA_Z};
+// The controller file's grid.
 const AXES: [(&str, f64, f64); 3] = [
     ("A12", -1.3, -0.3),
     ("A13", -0.045, -0.015),

@@ -14,20 +14,9 @@ use ufss_flight::units::FT;
 use ufss_flight::Real;
 
 /// `models/ufss_depth_vehicle.toml` (the 6-DOF UFSS reduced at 5 kn; x1, pitch rate, pitch,
-/// depth rate, depth; deg, ft, s).
-const A: [[f64; 5]; 5] = [
-    [-2.00664, -0.822072, -0.0326127, 0.0, 0.0],
-    [1.0, 0.0, 0.0, 0.0, 0.0],
-    [0.0, 0.999573, 0.0, 0.0, 0.0],
-    [0.0, -0.112497, -0.101577, -0.689577, 0.0],
-    [0.0, 0.0, 0.0, 1.0, 0.0],
-];
-const B: [[f64; 1]; 5] = [[-0.371536], [0.310423], [0.0], [0.009716], [0.0]];
-const H: [[f64; 5]; 3] = [
-    [0.0, 0.0, 0.0, 0.0, 1.0],
-    [0.0, 0.0, 1.0, 0.0, 0.0],
-    [0.0, 1.0, 0.0, 0.0, 0.0],
-];
+#[path = "common/depth_vehicle.rs"]
+mod depth_vehicle;
+use depth_vehicle::{A, B, H};
 const OUTPUTS: [&str; 3] = ["depth", "pitch", "pitch_rate"];
 const UNITS: [&str; 3] = ["ft", "deg", "deg/s"];
 const FIN_LIMIT: f64 = 0.4363323129985824; // 25 deg

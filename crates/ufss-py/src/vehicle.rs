@@ -15,7 +15,7 @@ use ufss_sim::vehicle::sim::NSIG;
 use ufss_sim::vehicle::trim::{INPUT_NAMES, NU};
 use ufss_sim::vehicle::{
     linearize, load_vehicle, maneuvers, reduced, simulate_open_loop_sensed, trim_level, Dynamics,
-    Initial, Ocean, Perturbation, Trim, VehicleParams, NX, SIGNALS, STATE_NAMES,
+    Initial, Linear, Ocean, Perturbation, Trim, VehicleParams, NX, SIGNALS, STATE_NAMES,
 };
 
 create_exception!(
@@ -257,6 +257,26 @@ impl PyVehicle {
         )
         .map_err(|e| PyValueError::new_err(e.to_string()))
     }
+
+    /// Trim for level flight and the central-difference linearization there (GIL released),
+    /// for `linearize` and `reduced_depth_model`.
+    fn linearized(
+        &self,
+        py: Python<'_>,
+        speed: f64,
+        depth: f64,
+        heading: f64,
+        ocean: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<(Trim, Linear)> {
+        let d = self.dynamics(ocean)?;
+        py.detach(|| {
+            trim_level(&d, speed, depth, heading).map(|t| {
+                let l = linearize(&d, &t.x, &t.inputs);
+                (t, l)
+            })
+        })
+        .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
 }
 
 #[pymethods]
@@ -341,15 +361,7 @@ impl PyVehicle {
         heading: f64,
         ocean: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let d = self.dynamics(ocean)?;
-        let (t, lin) = py
-            .detach(|| {
-                trim_level(&d, speed, depth, heading).map(|t| {
-                    let l = linearize(&d, &t.x, &t.inputs);
-                    (t, l)
-                })
-            })
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let (t, lin) = self.linearized(py, speed, depth, heading, ocean)?;
         let out = PyDict::new(py);
         out.set_item("A", grid(&lin.a).into_pyarray(py))?;
         out.set_item("B", grid(&lin.b).into_pyarray(py))?;
@@ -373,16 +385,9 @@ impl PyVehicle {
         heading: f64,
         ocean: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let d = self.dynamics(ocean)?;
-        let (t, (a, b)) = py
-            .detach(|| {
-                trim_level(&d, speed, depth, heading).map(|t| {
-                    let p = linearize(&d, &t.x, &t.inputs).depth_plane();
-                    let r = ufss_sim::ident::reduce::depth_plane_to_paper(&p.a, &p.b);
-                    (t, r)
-                })
-            })
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let (t, lin) = self.linearized(py, speed, depth, heading, ocean)?;
+        let p = lin.depth_plane();
+        let (a, b) = ufss_sim::ident::reduce::depth_plane_to_paper(&p.a, &p.b);
         let out = PyDict::new(py);
         let rows: Vec<Vec<f64>> = a.iter().map(|r| r.to_vec()).collect();
         out.set_item("A", grid(&rows).into_pyarray(py))?;
