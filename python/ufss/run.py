@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 import sys
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -29,17 +29,23 @@ from .telemetry import FT, RunResult, capture_ring, file_columns, summary_rows
 
 # RunResult and the file presentation live in the leaf module ``ufss.telemetry`` (shared
 # with ``ufss.report`` and ``ufss.mcap_log``); they are re-exported here.
-__all__ = ["RunResult", "run", "CONTROLLERS", "PHASE2_DEFAULTS", "FIXES", "FT", "file_columns", "summary_rows",
+__all__ = ["RunResult", "run", "CONTROLLERS", "LOOPS", "PHASE2_DEFAULTS", "FIXES", "FT", "file_columns", "summary_rows",
            "capture_ring"]
 
 #: Controllers the flight CCS offers (``ufss_sim::sil::controller::CONTROLLERS``): the
 #: paper's Phase I classical autopilots, and the Phase II LQG of depth-keeping flight on a
 #: fixed design (docs/phase2.md, "In the CCS").
 CONTROLLERS: tuple[str, ...] = tuple(_core.SIL_CONTROLLERS)
+#: The loops a Phase II controller can fly (``ufss_sim::sil::controller::LOOPS``); by default
+#: both, the others stay on Phase I.
+LOOPS: tuple[str, ...] = tuple(_core.SIL_LOOPS)
 #: The Phase II files used when a Phase II controller is asked for without them: the
-#: vehicle-derived depth/pitch model and its controller file.
+#: vehicle-derived depth/pitch model and its controller file, the heading model (from the
+#: vehicle's linearization) and its controller file.
 PHASE2_DEFAULTS: dict[str, str] = {"model": "ufss_depth_vehicle",
-                                   "controller_file": "ufss_depth_vehicle"}
+                                   "controller_file": "ufss_depth_vehicle",
+                                   "heading_model": "ufss_heading",
+                                   "heading_controller_file": "ufss_heading"}
 #: Position-fix receivers: the paper's OMEGA, or GPS.
 FIXES: tuple[str, ...] = ("omega", "gps")
 
@@ -51,7 +57,8 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         overrides: Mapping[str, str] | None = None,
         perturb: str | Mapping[str, float | str] | None = None,
         model: str | Path | None = None, controller_file: str | Path | None = None,
-        design_model: str | Path | None = None, schedule: str | Path | None = None) -> RunResult:
+        design_model: str | Path | None = None, schedule: str | Path | None = None,
+        loops: str | Sequence[str] | None = None) -> RunResult:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle.
 
     Parameters
@@ -67,7 +74,9 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         ``controller_file``; Phase I in the other modes), ``"adaptive"`` (the self-tuning
         regulator: the identifier on line, the schedule's gains at the estimate, the
         supervisor falling back to Phase I) or ``"adaptive-online"`` (the same with the DARE
-        solved on board at each batch); docs/phase2.md, "In the CCS".
+        solved on board at each batch); docs/phase2.md, "In the CCS". A Phase II controller
+        flies the loops of ``loops`` (the depth loop on ``model`` and ``controller_file``, the
+        heading loop on :data:`PHASE2_DEFAULTS`' heading files), the others on Phase I.
     seed
         Seed of the sensor noise, fix errors and acoustic losses (0 <= seed < 2**64).
     fix
@@ -110,6 +119,10 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         ``"adaptive"`` only: the gain schedule (the folder ``ufss schedule`` wrote, or its
         ``schedule.ufss``); ``None``: computed in memory from ``controller_file`` and
         ``model``.
+    loops
+        Phase II: the loops the controller flies, ``"depth"`` and/or ``"heading"`` (a
+        sequence, or comma-separated text); ``None``: both (:data:`LOOPS`). Only with a
+        Phase II controller.
 
     Returns
     -------
@@ -128,6 +141,11 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     if controller not in CONTROLLERS:
         raise UfssError(f"controller {controller!r}: allowed: {', '.join(CONTROLLERS)}")
     phase2 = _phase2_files(controller, model, controller_file, design_model, schedule)
+    if phase2:
+        phase2["loops"] = ",".join(_loops(loops))
+    elif loops is not None:
+        raise UfssError(f"loops {loops!r}: only with a Phase II controller "
+                        f"({', '.join(c for c in CONTROLLERS if c != 'classical')})")
     if fix is not None and fix not in FIXES:
         raise UfssError(f"fix {fix!r}: allowed: {', '.join(FIXES)}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
@@ -164,7 +182,10 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
                               model=phase2.get("model"),
                               controller_file=phase2.get("controller_file"),
                               design_model=phase2.get("design_model"),
-                              schedule=phase2.get("schedule"))
+                              schedule=phase2.get("schedule"),
+                              heading_model=phase2.get("heading_model"),
+                              heading_controller_file=phase2.get("heading_controller_file"),
+                              loops=phase2["loops"].split(",") if phase2 else None)
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
     except _core.VehicleFileError as exc:
@@ -224,7 +245,10 @@ def _phase2_files(controller: str, model: str | Path | None,
     out = {"controller": controller,
            "model": str(data_files.resolve("models", model or PHASE2_DEFAULTS["model"])),
            "controller_file": str(data_files.resolve(
-               "controllers", controller_file or PHASE2_DEFAULTS["controller_file"]))}
+               "controllers", controller_file or PHASE2_DEFAULTS["controller_file"])),
+           "heading_model": str(data_files.resolve("models", PHASE2_DEFAULTS["heading_model"])),
+           "heading_controller_file": str(data_files.resolve(
+               "controllers", PHASE2_DEFAULTS["heading_controller_file"]))}
     if design_model is not None:
         out["design_model"] = str(data_files.resolve("models", design_model))
     if schedule is not None:
@@ -235,6 +259,26 @@ def _phase2_files(controller: str, model: str | Path | None,
                             "--out DIR)")
         out["schedule"] = str(sp)
     return out
+
+
+def _loops(loops: str | Sequence[str] | None) -> list[str]:
+    """The loops a Phase II controller flies: ``None`` is every loop of :data:`LOOPS`; a text
+    is comma-separated (``"depth,heading"``).
+
+    Raises
+    ------
+    UfssError
+        An unknown, repeated or missing loop.
+    """
+    if loops is None:
+        return list(LOOPS)
+    items = [x.strip() for x in loops.split(",")] if isinstance(loops, str) else list(loops)
+    allowed = ", ".join(LOOPS)
+    if not items or any(not isinstance(x, str) or x not in LOOPS for x in items):
+        raise UfssError(f"loops {loops!r}: give one or more of {allowed}, comma-separated")
+    if len(set(items)) != len(items):
+        raise UfssError(f"loops {loops!r}: a loop is named twice; allowed: {allowed}")
+    return [x for x in LOOPS if x in items]
 
 
 def _progress_bar(name: str) -> tuple[Any, Callable[[float, float], None]]:

@@ -16,7 +16,7 @@ use ufss_sim::ident::ModelSpec;
 use ufss_sim::mission::load_mission;
 use ufss_sim::mission::scenario::{load_scenario_with, Receiver};
 use ufss_sim::schedule::controller::Controller;
-use ufss_sim::sil::controller::{ControllerChoice, StcFiles, CONTROLLERS};
+use ufss_sim::sil::controller::{ControllerChoice, Loops, StcFiles, CONTROLLERS, LOOPS};
 use ufss_sim::sil::{run_mission_observed, SilError, SilOptions, COLUMNS, NCOL};
 use ufss_sim::vehicle::load_vehicle;
 
@@ -34,13 +34,16 @@ use ufss_sim::vehicle::load_vehicle;
 /// `controller` (`SIL_CONTROLLERS`): "classical" (Phase I), or "lqg", "adaptive",
 /// "adaptive-online" with `model` and `controller_file` (paths; `design_model`: design the
 /// fixed LQG on this model file instead, the oracle; `schedule`: the `schedule.ufss` file or
-/// its folder for "adaptive", else computed from the controller file); the Phase II
-/// telemetry columns are returned only for those.
+/// its folder for "adaptive", else computed from the controller file) for the depth loop and
+/// `heading_model`, `heading_controller_file` for the heading loop; `loops`
+/// (`SIL_LOOPS`, default both): the loops the Phase II controller flies, the others stay on
+/// Phase I. The Phase II telemetry columns are returned only for those controllers.
 #[pyfunction]
 #[pyo3(signature = (mission, vehicle, seed=0, fix=None, current_ne=None,
     duration_limit_s=None, step_s=0.1, ccs_dt_s=1.0, scenario=None, progress=None,
     overrides=None, perturb=None, controller="classical", model=None, controller_file=None,
-    design_model=None, schedule=None))]
+    design_model=None, schedule=None, heading_model=None, heading_controller_file=None,
+    loops=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_mission<'py>(
     py: Python<'py>,
@@ -61,6 +64,9 @@ fn run_mission<'py>(
     controller_file: Option<&str>,
     design_model: Option<&str>,
     schedule: Option<&str>,
+    heading_model: Option<&str>,
+    heading_controller_file: Option<&str>,
+    loops: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m =
         load_mission(Path::new(mission)).map_err(|e| MissionFileError::new_err(e.to_string()))?;
@@ -96,7 +102,19 @@ fn run_mission<'py>(
     if let Some((n, e)) = current_ne {
         o.current_ne = [n, e];
     }
-    o.controller = controller_choice(controller, model, controller_file, design_model, schedule)?;
+    let depth = LoopPaths {
+        model,
+        controller_file,
+        design_model,
+        schedule,
+    };
+    let heading = LoopPaths {
+        model: heading_model,
+        controller_file: heading_controller_file,
+        design_model: None,
+        schedule: None,
+    };
+    o.controller = controller_choice(controller, &depth, &heading, loops.as_deref())?;
     // The Phase II files are checked before the run: their errors name the file.
     o.controller
         .prepare(&ufss_flight::ccs::CcsConfig::<f64>::nominal(ccs_dt_s))
@@ -201,37 +219,69 @@ fn run_mission<'py>(
     Ok(out)
 }
 
-/// The depth law of a run from the controller name and the Phase II files (paths; the
-/// Python side resolves shipped names and supplies the defaults).
+/// One loop's Phase II file paths.
+struct LoopPaths<'a> {
+    model: Option<&'a str>,
+    controller_file: Option<&'a str>,
+    design_model: Option<&'a str>,
+    schedule: Option<&'a str>,
+}
+
+/// The depth and heading laws of a run from the controller name, the loops it flies
+/// (default both) and each loop's Phase II files (paths; the Python side resolves shipped
+/// names and supplies the defaults).
 fn controller_choice(
     name: &str,
-    model: Option<&str>,
-    controller_file: Option<&str>,
-    design_model: Option<&str>,
-    schedule: Option<&str>,
+    depth: &LoopPaths,
+    heading: &LoopPaths,
+    loops: Option<&[String]>,
 ) -> PyResult<ControllerChoice> {
     let load_model = |p: &str| {
         ModelSpec::from_file(Path::new(p)).map_err(|e| MissionFileError::new_err(e.to_string()))
     };
-    let files = || -> PyResult<StcFiles> {
-        let (Some(m), Some(c)) = (model, controller_file) else {
+    let flies = |l: &str| loops.is_none_or(|ls| ls.iter().any(|x| x == l));
+    if let Some(ls) = loops {
+        if let Some(bad) = ls.iter().find(|l| !LOOPS.contains(&l.as_str())) {
             return Err(PyValueError::new_err(format!(
-                "controller {name:?}: give the model and the controller file"
+                "loops: {bad:?} is not a loop; allowed: {}",
+                LOOPS.join(", ")
+            )));
+        }
+        if ls.is_empty() {
+            return Err(PyValueError::new_err(format!(
+                "loops: give at least one of {}",
+                LOOPS.join(", ")
+            )));
+        }
+    }
+    let files = |which: &str, p: &LoopPaths| -> PyResult<Option<StcFiles>> {
+        if !flies(which) {
+            return Ok(None);
+        }
+        let (Some(m), Some(c)) = (p.model, p.controller_file) else {
+            return Err(PyValueError::new_err(format!(
+                "controller {name:?}: give the {which} loop's model and controller file"
             )));
         };
-        Ok(StcFiles {
+        Ok(Some(StcFiles {
             model: load_model(m)?,
             controller: Controller::from_file(Path::new(c))
                 .map_err(|e| MissionFileError::new_err(e.to_string()))?,
-            design_model: design_model.map(load_model).transpose()?,
-            schedule: schedule.map(load_schedule).transpose()?,
+            design_model: p.design_model.map(load_model).transpose()?,
+            schedule: p.schedule.map(load_schedule).transpose()?,
+        }))
+    };
+    let both = || -> PyResult<Loops> {
+        Ok(Loops {
+            depth: files("depth", depth)?,
+            heading: files("heading", heading)?,
         })
     };
     match name {
         "classical" => Ok(ControllerChoice::Classical),
-        "lqg" => Ok(ControllerChoice::Lqg(files()?)),
-        "adaptive" => Ok(ControllerChoice::Adaptive(files()?)),
-        "adaptive-online" => Ok(ControllerChoice::AdaptiveOnline(files()?)),
+        "lqg" => Ok(ControllerChoice::Lqg(both()?)),
+        "adaptive" => Ok(ControllerChoice::Adaptive(both()?)),
+        "adaptive-online" => Ok(ControllerChoice::AdaptiveOnline(both()?)),
         other => Err(PyValueError::new_err(format!(
             "controller {other:?}: allowed: {}",
             CONTROLLERS.join(", ")
@@ -256,5 +306,6 @@ fn load_schedule(p: &str) -> PyResult<ufss_sim::schedule::Schedule> {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_mission, m)?)?;
     m.add("SIL_CONTROLLERS", CONTROLLERS.to_vec())?;
+    m.add("SIL_LOOPS", LOOPS.to_vec())?;
     Ok(())
 }

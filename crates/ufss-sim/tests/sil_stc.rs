@@ -1,10 +1,11 @@
 //! The Phase II regulator flying the shipped survey on the 6-DOF UFSS in the CCS (issue 10,
-//! item 9; docs/phase2.md, "In the CCS"): the LQG law on the vehicle-derived model.
+//! item 9; docs/phase2.md, "In the CCS", "The heading loop"): the LQG law on the
+//! vehicle-derived depth model and on the heading model, both loops at once.
 use std::path::{Path, PathBuf};
 use ufss_sim::ident::ModelSpec;
 use ufss_sim::mission::load_mission;
 use ufss_sim::schedule::controller::Controller;
-use ufss_sim::sil::controller::{ControllerChoice, StcFiles};
+use ufss_sim::sil::controller::{ControllerChoice, Loops, StcFiles};
 use ufss_sim::sil::{run_mission, EventKind, SilOptions, SilRun};
 use ufss_sim::vehicle::load_vehicle;
 
@@ -12,14 +13,39 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn files() -> StcFiles {
+fn loop_files(model: &str, controller: &str) -> StcFiles {
     StcFiles {
-        model: ModelSpec::from_file(&root().join("models/ufss_depth_vehicle.toml")).unwrap(),
-        controller: Controller::from_file(&root().join("controllers/ufss_depth_vehicle.toml"))
+        model: ModelSpec::from_file(&root().join(format!("models/{model}.toml"))).unwrap(),
+        controller: Controller::from_file(&root().join(format!("controllers/{controller}.toml")))
             .unwrap(),
         design_model: None,
         schedule: None,
     }
+}
+
+/// Both loops on their shipped files.
+fn files() -> Loops {
+    Loops {
+        depth: Some(loop_files("ufss_depth_vehicle", "ufss_depth_vehicle")),
+        heading: Some(loop_files("ufss_heading", "ufss_heading")),
+    }
+}
+
+/// Heading error statistics over the cycles where `modes` flew the heading loop (the
+/// `stc_heading_mode` codes; 0 is Phase I): (cycles, RMS deg, rudder RMS deg).
+fn heading_error(r: &SilRun, mode_col: &str, flown: &[f64]) -> (usize, f64, f64) {
+    let mode = r.column(mode_col).unwrap();
+    let err = r.column("heading_error").unwrap();
+    let rud = r.column("rudder_cmd").unwrap();
+    let sel: Vec<usize> = (0..mode.len())
+        .filter(|&i| flown.contains(&mode[i]))
+        .collect();
+    let rms = |v: &[f64]| {
+        (sel.iter().map(|&i| v[i] * v[i]).sum::<f64>() / sel.len().max(1) as f64)
+            .sqrt()
+            .to_degrees()
+    };
+    (sel.len(), rms(&err), rms(&rud))
 }
 
 fn survey(controller: ControllerChoice) -> SilRun {
@@ -71,6 +97,17 @@ fn lqg_flies_the_survey_to_completion() {
         r.rows.len()
     );
     assert!(rms < 1.0, "depth error RMS {rms} m under the LQG");
+    let (nh, hrms, rudder) = heading_error(&r, "stc_heading_mode", &[1.0]);
+    println!(
+        "heading LQG cycles {nh}, heading error RMS {hrms:.3} deg, rudder RMS {rudder:.3} deg"
+    );
+    // Most of the survey keeps a heading between turns, flown by the LQG.
+    assert!(
+        nh as f64 > 0.5 * r.rows.len() as f64,
+        "{nh} of {}",
+        r.rows.len()
+    );
+    assert!(hrms < 2.0, "heading error RMS {hrms} deg under the LQG");
     // Hand-overs are logged.
     assert!(r.events.iter().any(|e| e.kind == EventKind::ControllerMode));
     assert!(r.phase2);
@@ -131,8 +168,15 @@ fn adaptive_flies_the_survey_to_completion_with_no_unsafe_gains() {
     assert!(r.summary.completed, "{:?}", r.summary);
     assert_eq!(r.summary.abort, None);
     assert_eq!(r.summary.waypoints_captured, r.summary.waypoints_total);
-    let unsafe_count = r.column("stc_unsafe").unwrap();
-    assert_eq!(unsafe_count.iter().cloned().fold(0.0, f64::max), 0.0);
+    for c in ["stc_unsafe", "stc_heading_unsafe"] {
+        let unsafe_count = r.column(c).unwrap();
+        assert_eq!(unsafe_count.iter().cloned().fold(0.0, f64::max), 0.0, "{c}");
+    }
+    let (nh, hrms, rudder) = heading_error(&r, "stc_heading_mode", &[1.0, 2.0, 3.0]);
+    println!(
+        "heading LQG cycles {nh}, heading error RMS {hrms:.3} deg, rudder RMS {rudder:.3} deg"
+    );
+    assert!(nh > 0);
     let (n, rms) = lqg_depth_error(&r);
     println!("LQG cycles {n}, depth error RMS {rms:.3} m");
     assert!(n > 0);

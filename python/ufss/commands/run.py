@@ -1,6 +1,6 @@
 """``ufss run MISSION [--scenario S] [--vehicle V] [--perturb TERM=VALUE,...]
 [--controller classical|lqg|adaptive|adaptive-online] [--model M] [--controller-file C]
-[--design-model M] [--schedule DIR] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
+[--design-model M] [--schedule DIR] [--loops depth,heading] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
 [--out DIR]``: fly a mission file with the flight CCS on the
 6-DOF vehicle (software in the loop), in the world of a scenario file (current, receiver,
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
@@ -29,7 +29,7 @@ import numpy as np
 from .. import data
 from ..errors import UfssError
 from ..io import staged_output
-from ..run import CONTROLLERS, FIXES, PHASE2_DEFAULTS, RunResult, run as fly
+from ..run import CONTROLLERS, FIXES, LOOPS, PHASE2_DEFAULTS, RunResult, run as fly
 from ..telemetry import file_frame, summary_document, summary_rows
 from ..units import format_quantity, parse_quantity
 from ..vehicle import PERTURBATION_TERMS
@@ -72,6 +72,16 @@ def parse_current(text: str) -> tuple[float, float]:
     except UfssError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
     return n, e
+
+
+def loop_list(text: str) -> str:
+    """``"depth,heading"``: one or more of the loops, comma-separated, each once: an argparse
+    ``type=``."""
+    items = [x.strip() for x in text.split(",")]
+    if not items or any(x not in LOOPS for x in items) or len(set(items)) != len(items):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: give one or more of {', '.join(LOOPS)}, comma-separated, each once")
+    return ",".join(items)
 
 
 def check_current(vehicle: str, current: tuple[float, float] | None,
@@ -133,7 +143,8 @@ def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
     res = fly(mission, vehicle=vehicle, seed=seed, fix=fix, current=current, scenario=scenario,
               controller=controller, overrides=overrides, perturb=perturb,
               model=p2.get("model"), controller_file=p2.get("controller_file"),
-              design_model=p2.get("design_model"), schedule=p2.get("schedule"))
+              design_model=p2.get("design_model"), schedule=p2.get("schedule"),
+              loops=p2.get("loops"))
     wall = time.perf_counter() - t0
     files = write_outputs(res, out, wall)
     for label, value in summary_rows(res, wall):
@@ -153,7 +164,8 @@ def check_phase2_options(controller: str, given: dict[str, object]) -> None:
     """
     allowed = {"model": {"lqg", "adaptive", "adaptive-online"},
                "controller_file": {"lqg", "adaptive", "adaptive-online"},
-               "design_model": {"lqg"}, "schedule": {"adaptive"}}
+               "design_model": {"lqg"}, "schedule": {"adaptive"},
+               "loops": {"lqg", "adaptive", "adaptive-online"}}
     for key, value in given.items():
         if value is not None and controller not in allowed[key]:
             opt = "--" + key.replace("_", "-")
@@ -184,7 +196,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    + " (docs/vehicle-models.md, 'Perturbations'); default none")
     p.add_argument("--controller", choices=CONTROLLERS, default="classical",
                    help="flight controller: classical (the paper's Phase I autopilots), lqg "
-                        "(the Phase II LQG in depth-keeping flight, fixed design), adaptive (the "
+                        "(the Phase II LQG in depth- and heading-keeping flight, fixed design), "
+                        "adaptive (the "
                         "self-tuning regulator: identifier on line, scheduled gains, fallback to "
                         "Phase I) or adaptive-online (the DARE solved on board at each batch); "
                         "docs/phase2.md, 'In the CCS'; default classical")
@@ -202,6 +215,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="--controller adaptive: the gain schedule (a folder written by ufss "
                         "schedule, or its schedule.ufss); default computed in memory from the "
                         "controller file")
+    p.add_argument("--loops", type=loop_list, default=None,
+                   help="Phase II: the loops the controller flies, comma-separated: "
+                        f"{','.join(LOOPS)} (the depth loop on --model/--controller-file, the "
+                        f"heading loop on {PHASE2_DEFAULTS['heading_model']}); the others stay "
+                        "on Phase I; default both")
     p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=0,
                    help="sensor-noise and fix-error seed, 0 to 2^64-1; default 0")
     p.add_argument("--scenario", type=name("a scenario file or name"), default=None,
@@ -251,7 +269,8 @@ def main(args: argparse.Namespace) -> int:
             raise UfssError(f"--set {empty[0]}=: give a value (TOML: 0.5, [0.1,0.2], \"gps\")")
         overrides = dict(args.overrides)
     phase2 = {"model": args.model, "controller_file": args.controller_file,
-              "design_model": args.design_model, "schedule": args.schedule}
+              "design_model": args.design_model, "schedule": args.schedule,
+              "loops": args.loops}
     check_phase2_options(args.controller, phase2)
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
                    args.controller, overrides, args.perturb,

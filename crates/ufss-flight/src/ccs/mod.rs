@@ -10,7 +10,7 @@
 //! acoustic command word, if the decoder received one, is decoded and carried out
 //! ([`crate::acoustic`]: abort, new depth or heading until the leg ends, skip a waypoint, or a
 //! status ping answered in [`ActuatorFrame::transponder`]); the safety limits are checked;
-//! guidance forms the heading, depth, speed, trim and ballast commands from the table; the heading, depth/pitch and roll autopilots and the fin mixer
+//! guidance forms the heading, depth, speed, trim and ballast commands from the table; the heading, depth/pitch and roll autopilots (the heading and depth loops each with its Phase II law, [`crate::stc`]) and the fin mixer
 //! form the actuator commands; navigation dead-reckons to the next cycle. Everything the cycle
 //! decided is returned in [`CcsTelemetry`].
 
@@ -26,7 +26,10 @@ use crate::guidance::{
 use crate::mission::{inside_region, MissionError, MissionTable, SpeedCommand};
 use crate::nav::{FixReport, LatLon, NavConfig, NavError, NavState, Navigator};
 use crate::probe::{self, ActiveProbe, ProbeOutput};
-use crate::stc::{DepthLaw, DepthSituation, NoSchedule, ScheduleSource, StcState, StcTelemetry};
+use crate::stc::{
+    DepthLaw, HeadingLaw, HeadingSource, HeadingStcState, HeadingStcTelemetry, NoSchedule,
+    ScheduleSource, Situation, StcState, StcTelemetry,
+};
 use crate::Real;
 
 mod sensors;
@@ -131,10 +134,10 @@ impl From<NavError> for CcsError {
 }
 
 /// The CCS settings: rate, autopilots, navigation, speed map, sensor screening, the depth
-/// law. `S` is where an adaptive depth law finds its gain table (a borrow: the table is not
-/// copied into the settings; [`crate::stc::ScheduleSource`]).
+/// and heading laws. `S` (`H`) is where an adaptive depth (heading) law finds its gain table
+/// (a borrow: the table is not copied into the settings; [`crate::stc::ScheduleSource`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CcsConfig<T, S = NoSchedule> {
+pub struct CcsConfig<T, S = NoSchedule, H = NoSchedule> {
     /// Cycle period (s); 1 s in the paper.
     pub dt_s: f64,
     /// Heading autopilot.
@@ -167,11 +170,14 @@ pub struct CcsConfig<T, S = NoSchedule> {
     /// The depth law of depth-keeping mission flight: the Phase I autopilot (the paper's
     /// flown system, nominal) or the Phase II LQG ([`crate::stc`]).
     pub depth_law: DepthLaw<T, S>,
+    /// The heading law of heading-keeping mission flight: the Phase I autopilot (nominal) or
+    /// the Phase II LQG; Phase I keeps the turns (errors beyond the capture band).
+    pub heading_law: HeadingLaw<T, H>,
 }
 
-impl<T: Real, S> CcsConfig<T, S> {
+impl<T: Real, S, H> CcsConfig<T, S, H> {
     /// The same settings with another depth law (and its table source).
-    pub fn with_depth_law<S2>(self, depth_law: DepthLaw<T, S2>) -> CcsConfig<T, S2> {
+    pub fn with_depth_law<S2>(self, depth_law: DepthLaw<T, S2>) -> CcsConfig<T, S2, H> {
         CcsConfig {
             dt_s: self.dt_s,
             heading: self.heading,
@@ -185,6 +191,26 @@ impl<T: Real, S> CcsConfig<T, S> {
             max_step: self.max_step,
             ballast: self.ballast,
             depth_law,
+            heading_law: self.heading_law,
+        }
+    }
+
+    /// The same settings with another heading law (and its table source).
+    pub fn with_heading_law<H2>(self, heading_law: HeadingLaw<T, H2>) -> CcsConfig<T, S, H2> {
+        CcsConfig {
+            dt_s: self.dt_s,
+            heading: self.heading,
+            depth: self.depth,
+            roll: self.roll,
+            mixer: self.mixer,
+            nav: self.nav,
+            rpm_per_knot: self.rpm_per_knot,
+            max_rpm: self.max_rpm,
+            sensor_timeout_cycles: self.sensor_timeout_cycles,
+            max_step: self.max_step,
+            ballast: self.ballast,
+            depth_law: self.depth_law,
+            heading_law,
         }
     }
 }
@@ -215,6 +241,7 @@ impl<T: Real> CcsConfig<T> {
             }),
             ballast: BallastControl::open_loop(dt_s),
             depth_law: DepthLaw::Classical,
+            heading_law: HeadingLaw::Classical,
         }
     }
 }
@@ -238,8 +265,10 @@ pub struct CcsState<T: Real> {
     pub abort_heading: T,
     /// Ballast estimator and controller.
     pub ballast: BallastState<T>,
-    /// The Phase II regulator (its law's estimate and integral, its mode).
+    /// The Phase II depth regulator (its law's estimate and integral, its mode).
     pub stc: StcState<T>,
+    /// The Phase II heading regulator.
+    pub stc_heading: HeadingStcState<T>,
 }
 
 /// Everything a cycle decided (for the telemetry recorder; SI).
@@ -322,8 +351,10 @@ pub struct CcsTelemetry<T> {
     pub ballast_active: bool,
     /// The acoustic command word received this cycle and what became of it.
     pub acoustic: Option<AcousticReport>,
-    /// The Phase II regulator: which law had the elevator, why, the gains in use.
+    /// The Phase II depth regulator: which law had the elevator, why, the gains in use.
     pub stc: StcTelemetry<T>,
+    /// The Phase II heading regulator: which law had the rudder, why, the gains in use.
+    pub stc_heading: HeadingStcTelemetry<T>,
 }
 
 /// What the CCS made of a received acoustic command word.
@@ -342,16 +373,20 @@ pub struct AcousticReport {
 /// The configured CCS: settings and table checked once by [`Ccs::new`] and read-only after
 /// (the navigator and the ballast control are derived from them there).
 #[derive(Clone, Copy, Debug)]
-pub struct Ccs<T, S = NoSchedule> {
-    config: CcsConfig<T, S>,
+pub struct Ccs<T, S = NoSchedule, H = NoSchedule> {
+    config: CcsConfig<T, S, H>,
     table: MissionTable,
     navigator: Navigator<T>,
     ballast: BallastControl<T>,
 }
 
-impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
+impl<T: Real, S, H> Ccs<T, S, H>
+where
+    S: ScheduleSource<T>,
+    H: HeadingSource<T>,
+{
     /// Builds a CCS, checking the settings and the table.
-    pub fn new(config: CcsConfig<T, S>, table: MissionTable) -> Result<Self, CcsError> {
+    pub fn new(config: CcsConfig<T, S, H>, table: MissionTable) -> Result<Self, CcsError> {
         if !(config.dt_s.is_finite() && config.dt_s > 0.0) {
             return Err(CcsError::Config("dt_s"));
         }
@@ -395,11 +430,12 @@ impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
             abort_heading: T::zero(),
             ballast: BallastState::default(),
             stc: StcState::default(),
+            stc_heading: HeadingStcState::default(),
         })
     }
 
     /// The settings (as checked by [`Ccs::new`]).
-    pub fn config(&self) -> &CcsConfig<T, S> {
+    pub fn config(&self) -> &CcsConfig<T, S, H> {
         &self.config
     }
 
@@ -510,6 +546,7 @@ impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
             ballast_active: flown.ballast.active && !cmd.aborting,
             acoustic,
             stc: flown.stc,
+            stc_heading: flown.stc_heading,
         };
         (act, tel)
     }
@@ -666,9 +703,10 @@ impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
         (guided, cmd)
     }
 
-    /// The autopilots (heading, depth/pitch, roll), the ballast (the table's command, or the
-    /// closed loop once it has taken over; an abort empties the tank whatever the mode) and
-    /// the fin mixer.
+    /// The autopilots (heading, depth/pitch, roll; the heading and depth loops each through its
+    /// Phase II law, which keeps the Phase I command outside its keeping flight), the ballast
+    /// (the table's command, or the closed loop once it has taken over; an abort empties the
+    /// tank whatever the mode) and the fin mixer.
     fn fly(&self, st: &mut CcsState<T>, held: &PerSensor<T>, cmd: &Commands<T>) -> Flown<T> {
         let (speed, pitch, q, r, depth) = (
             held[Sensor::Speed],
@@ -677,10 +715,19 @@ impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
             held[Sensor::YawRate],
             held[Sensor::Depth],
         );
-        let heading = self
+        let heading1 = self
             .config
             .heading
             .step(held[Sensor::Heading], cmd.heading_c, r);
+        let heading_situation = Situation {
+            mission: st.mode == CcsMode::Mission,
+            held,
+            depth_c: cmd.heading_c,
+        };
+        let (heading, stc_heading) =
+            self.config
+                .heading_law
+                .regulate(&mut st.stc_heading, &heading_situation, heading1);
         let phase1 = self.config.depth.step(
             &mut st.depth,
             &DepthInput {
@@ -691,7 +738,7 @@ impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
                 dive: cmd.dive,
             },
         );
-        let situation = DepthSituation {
+        let situation = Situation {
             mission: st.mode == CcsMode::Mission,
             held,
             depth_c: cmd.depth_c,
@@ -733,6 +780,9 @@ impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
         );
         // The Phase II law predicts and identifies with the elevator the plant receives.
         self.config.depth_law.applied(&mut st.stc, probed.elevator);
+        self.config
+            .heading_law
+            .applied(&mut st.stc_heading, probed.rudder);
         let fins = self
             .config
             .mixer
@@ -746,6 +796,7 @@ impl<T: Real, S: ScheduleSource<T>> Ccs<T, S> {
             roll,
             fins,
             stc,
+            stc_heading,
         }
     }
 }
@@ -778,4 +829,5 @@ struct Flown<T> {
     probed: ProbeOutput<T>,
     fins: MixedFins<T>,
     stc: StcTelemetry<T>,
+    stc_heading: HeadingStcTelemetry<T>,
 }

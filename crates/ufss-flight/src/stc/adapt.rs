@@ -3,7 +3,9 @@
 //! depth/pitch channels, the gains from the schedule at the current estimate (or, on line,
 //! from the verified DARE at each batch), the on-board stability check of every gain set
 //! against the current best model, the supervisor's decision and the health and excitation
-//! statistics.
+//! statistics. Generic over the loop's sizes (`N` states, `NA = N + 1`, `Z` outputs, `P`
+//! parameters, `NI = N + P` identifier states, `NC = 2 N + 1` closed-loop states; the depth
+//! loop's by default): the heading loop's regulator is another instance of the same code.
 //!
 //! Signals: the identifier sees the depth (absolute, model units: the model's depth is a pure
 //! integrator, so its level is an initial condition), the pitch and the elevator as
@@ -11,10 +13,13 @@
 //! [`Adaptive::trim_tau`]; the linear model is about trim and has no constant terms), the
 //! pitch rate as measured; the elevator is the one commanded in the cycle (Phase I's or the
 //! law's), held over the CCS period (zero-order hold), which is the identifier's fine step.
+//! The heading loop's identifier sees the compass heading unwrapped (absolute, never jumping
+//! by 360 deg: [`super::Signals::identifier_outputs`]), the yaw rate as measured and the
+//! rudder referred to its tracked trim.
 
 use super::law::LoopDesign;
 use super::supervisor::{Decision, Health, Supervisor, MAX_WINDOW};
-use super::{DN, DNA, DNP, DZ};
+use super::{DN, DNA, DNC, DNP, DZ};
 use crate::ident::{Entry, IdentError, Identifier, Matrix, UdIdentifierState};
 use crate::linalg::phi_psi;
 use crate::lqg::{design, spectral_radius, GainSchedule, Gains, LookupFlags, Plant, Spec};
@@ -29,6 +34,9 @@ pub const SCHEDULE_CAPACITY: usize = 1000;
 /// Levels per axis a depth schedule holds.
 pub const SCHEDULE_LEVELS: usize = 16;
 
+/// Grid points a heading schedule holds (16 x 16).
+pub const HEADING_SCHEDULE_CAPACITY: usize = 256;
+
 /// The depth/pitch identifier (batch-sequential, U-D) of the regulator.
 pub type DepthIdentifier<T> = Identifier<T, DN, 1, DZ, DNP, DNI>;
 /// Its state.
@@ -36,42 +44,95 @@ pub type DepthIdentifierState<T> = UdIdentifierState<T, DN, 1, DZ, DNP, DNI>;
 /// The depth schedule the regulator reads: [`DNP`] axes, K 1 x [`DNA`], L [`DN`] x [`DZ`].
 pub type DepthSchedule<T> =
     GainSchedule<T, DNP, SCHEDULE_LEVELS, SCHEDULE_CAPACITY, 1, DNA, DN, DZ>;
+/// The heading schedule: [`super::HNP`] axes, K 1 x [`super::HNA`], L [`super::HN`] x
+/// [`super::HZ`].
+pub type HeadingSchedule<T> = GainSchedule<
+    T,
+    { super::HNP },
+    SCHEDULE_LEVELS,
+    HEADING_SCHEDULE_CAPACITY,
+    1,
+    { super::HNA },
+    { super::HN },
+    { super::HZ },
+>;
 
-/// Where the CCS finds the gain table. The table is large (a 10 x 10 x 10 grid of K and L
-/// is 168 kB in f64), so it is not part of the `Copy` configuration: the configuration
-/// holds a `ScheduleSource`, which is a borrowed `&DepthSchedule` (the SIL owns the table
-/// for the run and lends it; a flight build points at a `static`) or [`NoSchedule`] when
-/// the law needs none. A borrow keeps the configuration `Copy` and immutable without
-/// copying the table, a leak or a heap.
-pub trait ScheduleSource<T>: Copy + core::fmt::Debug + PartialEq {
-    /// The table, if any.
-    fn schedule(&self) -> Option<&DepthSchedule<T>>;
+/// Where the CCS finds a loop's gain table (`P` axes, K 1 x `NA`, L `N` x `Z`). The table is
+/// large (a 10 x 10 x 10 grid of K and L is 168 kB in f64), so it is not part of the `Copy`
+/// configuration: the configuration holds a `ScheduleSource`, which is a borrowed
+/// `&GainSchedule` (the SIL owns the table for the run and lends it; a flight build points at
+/// a `static`), an `Option` of one, or [`NoSchedule`] when the law needs none. A borrow keeps
+/// the configuration `Copy` and immutable without copying the table, a leak or a heap.
+pub trait ScheduleSource<
+    T,
+    const P: usize = DNP,
+    const NA: usize = DNA,
+    const N: usize = DN,
+    const Z: usize = DZ,
+>: Copy + core::fmt::Debug + PartialEq
+{
+    /// The table's gains at `p` (multilinear, clamped and flagged off the grid), if there is
+    /// a table.
+    fn lookup(&self, p: &[T; P]) -> Option<(Gains<T, 1, NA, N, Z>, LookupFlags<P>)>;
+}
+
+/// A heading loop's table source ([`ScheduleSource`] at the heading sizes; implemented for
+/// every such source).
+pub trait HeadingSource<T>:
+    ScheduleSource<T, { super::HNP }, { super::HNA }, { super::HN }, { super::HZ }>
+{
+}
+
+impl<T, S> HeadingSource<T> for S where
+    S: ScheduleSource<T, { super::HNP }, { super::HNA }, { super::HN }, { super::HZ }>
+{
 }
 
 /// No table (the classical, fixed-LQG and on-line laws).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct NoSchedule;
 
-impl<T> ScheduleSource<T> for NoSchedule {
-    fn schedule(&self) -> Option<&DepthSchedule<T>> {
+impl<T, const P: usize, const NA: usize, const N: usize, const Z: usize>
+    ScheduleSource<T, P, NA, N, Z> for NoSchedule
+{
+    fn lookup(&self, _: &[T; P]) -> Option<(Gains<T, 1, NA, N, Z>, LookupFlags<P>)> {
         None
     }
 }
 
-impl<T: Real> ScheduleSource<T> for &DepthSchedule<T> {
-    fn schedule(&self) -> Option<&DepthSchedule<T>> {
-        Some(self)
+impl<
+        T: Real,
+        const P: usize,
+        const L: usize,
+        const CAP: usize,
+        const NA: usize,
+        const N: usize,
+        const Z: usize,
+    > ScheduleSource<T, P, NA, N, Z> for &GainSchedule<T, P, L, CAP, 1, NA, N, Z>
+{
+    fn lookup(&self, p: &[T; P]) -> Option<(Gains<T, 1, NA, N, Z>, LookupFlags<P>)> {
+        Some(GainSchedule::lookup(self, p))
+    }
+}
+
+impl<T, S, const P: usize, const NA: usize, const N: usize, const Z: usize>
+    ScheduleSource<T, P, NA, N, Z> for Option<S>
+where
+    S: ScheduleSource<T, P, NA, N, Z>,
+{
+    fn lookup(&self, p: &[T; P]) -> Option<(Gains<T, 1, NA, N, Z>, LookupFlags<P>)> {
+        self.as_ref().and_then(|s| s.lookup(p))
     }
 }
 
 /// Where the adaptive gains come from.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum GainSource<T> {
+pub enum GainSource<T, const N: usize = DN, const NA: usize = DNA, const Z: usize = DZ> {
     /// The schedule (multilinear lookup at the estimate).
     Table,
     /// The verified LQG design (`lqg::design`: ZOH, DARE for K, filter DARE for L) at the
     /// estimate, at every batch (`--controller adaptive-online`).
-    Online(Spec<T, DN, DNA, 1, DZ>),
+    Online(Spec<T, N, NA, 1, Z>),
 }
 
 /// Why an adaptive configuration was refused.
@@ -87,6 +148,8 @@ pub enum AdaptError {
     Axis(usize),
     /// The integrated state is not a state.
     IntegralState,
+    /// The sizes are not consistent (`NA = N + 1`, `NI = N + P`, `NC = 2 N + 1`).
+    Sizes,
 }
 
 impl core::fmt::Display for AdaptError {
@@ -104,37 +167,64 @@ impl core::fmt::Display for AdaptError {
                  identified entries, in order)"
             ),
             AdaptError::IntegralState => write!(f, "the integrated state is not a state"),
+            AdaptError::Sizes => write!(
+                f,
+                "inconsistent sizes (the augmented, identifier and closed-loop sizes must be \
+                 N + 1, N + P and 2 N + 1)"
+            ),
         }
     }
 }
 
 /// The validated adaptive configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Adaptive<T> {
-    ident: DepthIdentifier<T>,
-    x0_sigma: [T; DN],
-    base: Plant<T, DN, 1, DZ>,
-    entries: [Entry; DNP],
-    supervisor: Supervisor<T>,
+pub struct Adaptive<
+    T,
+    const N: usize = DN,
+    const NA: usize = DNA,
+    const Z: usize = DZ,
+    const P: usize = DNP,
+    const NI: usize = DNI,
+    const NC: usize = DNC,
+> {
+    ident: Identifier<T, N, 1, Z, P, NI>,
+    x0_sigma: [T; N],
+    base: Plant<T, N, 1, Z>,
+    entries: [Entry; P],
+    supervisor: Supervisor<T, P>,
     period: T,
     integral_state: usize,
     trim_tau: T,
-    gains: GainSource<T>,
+    gains: GainSource<T, N, NA, Z>,
 }
+
+/// A loop's identifier and its state.
+type Run<T, const N: usize, const Z: usize, const P: usize, const NI: usize> = (
+    Identifier<T, N, 1, Z, P, NI>,
+    UdIdentifierState<T, N, 1, Z, P, NI>,
+);
 
 /// The adaptive part's state.
 #[derive(Clone, Debug)]
-pub struct AdaptState<T> {
+pub struct AdaptState<
+    T,
+    const N: usize = DN,
+    const NA: usize = DNA,
+    const Z: usize = DZ,
+    const P: usize = DNP,
+    const NI: usize = DNI,
+> {
     /// The identifier of the current run of depth-keeping flight (the configuration's, with
     /// the parameters started where the last run left them) and its state.
-    ident: Option<(DepthIdentifier<T>, DepthIdentifierState<T>)>,
+    ident: Option<Run<T, N, Z, P, NI>>,
     /// The estimate and sigma a paused run left (finite), carried into the next run.
-    carry: Option<([T; DNP], [T; DNP])>,
-    /// Trim pitch (model units) and elevator (model units).
+    carry: Option<([T; P], [T; P])>,
+    /// Trim pitch (model units; the trimmed output's, zero without one) and elevator (model
+    /// units; the loop's fin).
     trim: [T; 2],
     trim_set: bool,
     /// The design in use (the last good one).
-    in_use: Option<LoopDesign<T>>,
+    in_use: Option<LoopDesign<T, N, NA, Z>>,
     /// Per-cycle NIS sums, scalars and rejections, ring of [`MAX_WINDOW`].
     nis: [T; MAX_WINDOW],
     scalars: [T; MAX_WINDOW],
@@ -147,7 +237,9 @@ pub struct AdaptState<T> {
     pub unsafe_count: u32,
 }
 
-impl<T: Real> Default for AdaptState<T> {
+impl<T: Real, const N: usize, const NA: usize, const Z: usize, const P: usize, const NI: usize>
+    Default for AdaptState<T, N, NA, Z, P, NI>
+{
     fn default() -> Self {
         Self {
             ident: None,
@@ -168,16 +260,16 @@ impl<T: Real> Default for AdaptState<T> {
 }
 
 /// What the adaptive part reports each cycle (telemetry).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct AdaptTelemetry<T> {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptTelemetry<T, const P: usize = DNP> {
     /// The identifier runs.
     pub running: bool,
     /// Parameter estimates (model units).
-    pub estimate: [T; DNP],
+    pub estimate: [T; P],
     /// Their standard deviations.
-    pub sigma: [T; DNP],
+    pub sigma: [T; P],
     /// Schedule cell per axis (lower index).
-    pub cell: [u8; DNP],
+    pub cell: [u8; P],
     /// Bit `a` set: axis `a` clamped (off the grid or NaN).
     pub clamped: u8,
     /// Mean NIS per scalar measurement over the window.
@@ -193,33 +285,68 @@ pub struct AdaptTelemetry<T> {
     pub synthesis_failed: bool,
 }
 
+impl<T: Default, const P: usize> Default for AdaptTelemetry<T, P> {
+    fn default() -> Self {
+        Self {
+            running: false,
+            estimate: core::array::from_fn(|_| T::default()),
+            sigma: core::array::from_fn(|_| T::default()),
+            cell: [0; P],
+            clamped: 0,
+            nis: T::default(),
+            rejected: T::default(),
+            excitation: T::default(),
+            unsafe_count: 0,
+            synthesis_failed: false,
+        }
+    }
+}
+
 /// The decision of one cycle with the design to fly (when not falling back).
-pub struct Cycle<T> {
+pub struct Cycle<
+    T,
+    const N: usize = DN,
+    const NA: usize = DNA,
+    const Z: usize = DZ,
+    const P: usize = DNP,
+> {
     /// The supervisor's decision.
     pub decision: Decision,
     /// The design to fly (None: Phase I).
-    pub design: Option<LoopDesign<T>>,
+    pub design: Option<LoopDesign<T, N, NA, Z>>,
     /// Telemetry.
-    pub tel: AdaptTelemetry<T>,
+    pub tel: AdaptTelemetry<T, P>,
 }
 
-impl<T: Real> Adaptive<T> {
+impl<
+        T: Real,
+        const N: usize,
+        const NA: usize,
+        const Z: usize,
+        const P: usize,
+        const NI: usize,
+        const NC: usize,
+    > Adaptive<T, N, NA, Z, P, NI, NC>
+{
     /// Validates: the identifier's fine step must be the CCS `period`; `trim_tau` (s) finite
     /// and positive; `integral_state` (the depth) a state. `x0_sigma`: the initial state
     /// deviations of a new identifier run; `base`: the continuous model (model units) whose
     /// identified entries the estimate replaces.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
-        ident: DepthIdentifier<T>,
-        x0_sigma: [T; DN],
-        base: Plant<T, DN, 1, DZ>,
-        supervisor: Supervisor<T>,
+        ident: Identifier<T, N, 1, Z, P, NI>,
+        x0_sigma: [T; N],
+        base: Plant<T, N, 1, Z>,
+        supervisor: Supervisor<T, P>,
         period: T,
         integral_state: usize,
         trim_tau: T,
-        gains: GainSource<T>,
+        gains: GainSource<T, N, NA, Z>,
     ) -> Result<Self, AdaptError> {
-        if integral_state >= DN {
+        if NA != N + 1 || NI != N + P || NC != 2 * N + 1 {
+            return Err(AdaptError::Sizes);
+        }
+        if integral_state >= N {
             return Err(AdaptError::IntegralState);
         }
         if (ident.dt() - period).abs() > T::lit(1e-9) * period {
@@ -243,10 +370,13 @@ impl<T: Real> Adaptive<T> {
     }
 
     /// Checks that the schedule's axes are the identified entries, in order.
-    pub fn check_schedule(&self, s: &DepthSchedule<T>) -> Result<(), AdaptError> {
+    pub fn check_schedule<const L: usize, const CAP: usize>(
+        &self,
+        s: &GainSchedule<T, P, L, CAP, 1, NA, N, Z>,
+    ) -> Result<(), AdaptError> {
         for (i, e) in self.entries.iter().enumerate() {
             let mut buf = [0u8; 12];
-            if s.axes() != DNP || s.name(i) != e.name(&mut buf) {
+            if s.axes() != P || s.name(i) != e.name(&mut buf) {
                 return Err(AdaptError::Axis(i));
             }
         }
@@ -259,22 +389,22 @@ impl<T: Real> Adaptive<T> {
     }
 
     /// The supervisor.
-    pub fn supervisor(&self) -> &Supervisor<T> {
+    pub fn supervisor(&self) -> &Supervisor<T, P> {
         &self.supervisor
     }
 
     /// The gain source.
-    pub fn gain_source(&self) -> &GainSource<T> {
+    pub fn gain_source(&self) -> &GainSource<T, N, NA, Z> {
         &self.gains
     }
 
     /// The identifier configuration.
-    pub fn identifier(&self) -> &DepthIdentifier<T> {
+    pub fn identifier(&self) -> &Identifier<T, N, 1, Z, P, NI> {
         &self.ident
     }
 
     /// The continuous model at parameters `p`.
-    pub fn plant_at(&self, p: &[T; DNP]) -> Plant<T, DN, 1, DZ> {
+    pub fn plant_at(&self, p: &[T; P]) -> Plant<T, N, 1, Z> {
         let mut m = self.base;
         for (e, &v) in self.entries.iter().zip(p) {
             match e.matrix {
@@ -286,12 +416,12 @@ impl<T: Real> Adaptive<T> {
     }
 
     /// The discrete loop at `p` with `gains` (None when the discretization fails).
-    fn loop_at(&self, p: &[T; DNP], gains: Gains<T, 1, DNA, DN, DZ>) -> Option<LoopDesign<T>> {
+    fn loop_at(&self, p: &[T; P], gains: Gains<T, 1, NA, N, Z>) -> Option<LoopDesign<T, N, NA, Z>> {
         let m = self.plant_at(p);
         let (phi, psi) = phi_psi(&m.a, self.period).ok()?;
-        let mut gamma = [T::zero(); DN];
-        for r in 0..DN {
-            for c in 0..DN {
+        let mut gamma = [T::zero(); N];
+        for r in 0..N {
+            for c in 0..N {
                 gamma[r] = gamma[r] + psi[r][c] * m.b[c][0];
             }
         }
@@ -307,7 +437,10 @@ impl<T: Real> Adaptive<T> {
     }
 
     /// The first design (before any identification): the gains at the prior estimate.
-    pub fn prior_design<S: ScheduleSource<T>>(&self, source: &S) -> Option<LoopDesign<T>> {
+    pub fn prior_design<S: ScheduleSource<T, P, NA, N, Z>>(
+        &self,
+        source: &S,
+    ) -> Option<LoopDesign<T, N, NA, Z>> {
         let p = core::array::from_fn(|i| self.ident.parameters()[i].initial);
         let gains = self.gains_at(source, &p, true).0?;
         self.loop_at(&p, gains)
@@ -317,22 +450,15 @@ impl<T: Real> Adaptive<T> {
     /// `batch`, i.e. a batch was folded this cycle; `None` otherwise, and `true` in the
     /// second slot when the design failed).
     #[allow(clippy::type_complexity)]
-    fn gains_at<S: ScheduleSource<T>>(
+    fn gains_at<S: ScheduleSource<T, P, NA, N, Z>>(
         &self,
         source: &S,
-        p: &[T; DNP],
+        p: &[T; P],
         batch: bool,
-    ) -> (
-        Option<Gains<T, 1, DNA, DN, DZ>>,
-        bool,
-        Option<LookupFlags<DNP>>,
-    ) {
+    ) -> (Option<Gains<T, 1, NA, N, Z>>, bool, Option<LookupFlags<P>>) {
         match &self.gains {
-            GainSource::Table => match source.schedule() {
-                Some(s) => {
-                    let (g, f) = s.lookup(p);
-                    (Some(g), false, Some(f))
-                }
+            GainSource::Table => match source.lookup(p) {
+                Some((g, f)) => (Some(g), false, Some(f)),
                 None => (None, false, None),
             },
             GainSource::Online(spec) => {
@@ -350,8 +476,8 @@ impl<T: Real> Adaptive<T> {
     /// Starts (or restarts) the identifier at the measured state, the parameters at their
     /// prior (or where the last run left them), the health window empty; the trim, the first
     /// time, at the current pitch and elevator (model units).
-    fn start(&self, st: &mut AdaptState<T>, z: &[T; DZ], pitch: T, elevator: T) {
-        let mut x0 = [T::zero(); DN];
+    fn start(&self, st: &mut AdaptState<T, N, NA, Z, P, NI>, z: &[T; Z], pitch: T, elevator: T) {
+        let mut x0 = [T::zero(); N];
         let h = &self.ident.model().h;
         for (i, row) in h.iter().enumerate() {
             let mut nz = row.iter().enumerate().filter(|(_, v)| **v != T::zero());
@@ -363,7 +489,7 @@ impl<T: Real> Adaptive<T> {
         let floor = self.supervisor.sigma_max();
         let mut params = *self.ident.parameters();
         if let Some((est, sig)) = st.carry {
-            for i in 0..DNP {
+            for i in 0..P {
                 params[i].initial = est[i];
                 let f = floor[i] * T::lit(0.5);
                 params[i].sigma = if sig[i] > f { sig[i] } else { f };
@@ -385,30 +511,33 @@ impl<T: Real> Adaptive<T> {
     /// (started on the first cycle of a run of depth-keeping flight), the health window, the
     /// gains at the estimate and the supervisor's decision; `z` are the model outputs with
     /// the depth absolute (model units), `elevator` the elevator of the last cycle (model
-    /// units, for the trim at a start), `engaged` whether the LQG may fly this cycle.
-    pub fn decide<S: ScheduleSource<T>>(
+    /// units, for the trim at a start), `pitch_index` the output referred to the tracked
+    /// trim (none: no output is).
+    pub fn decide<S: ScheduleSource<T, P, NA, N, Z>>(
         &self,
-        st: &mut AdaptState<T>,
+        st: &mut AdaptState<T, N, NA, Z, P, NI>,
         source: &S,
-        z: &[T; DZ],
-        pitch_index: usize,
+        z: &[T; Z],
+        pitch_index: Option<usize>,
         elevator: T,
-    ) -> Cycle<T> {
+    ) -> Cycle<T, N, NA, Z, P> {
         if st.in_use.is_none() {
             st.in_use = self.prior_design(source);
         }
         if st.ident.is_none() {
-            self.start(st, z, z[pitch_index], elevator);
+            self.start(st, z, pitch_index.map_or(T::zero(), |i| z[i]), elevator);
         }
         let mut zd = *z;
-        zd[pitch_index] = zd[pitch_index] - st.trim[0];
+        if let Some(i) = pitch_index {
+            zd[i] = zd[i] - st.trim[0];
+        }
         let mut filter_error = st.ident.is_none();
         let (mut nis, mut scalars, mut rejected) = (T::zero(), T::zero(), T::zero());
         if let Some((seg, id)) = st.ident.as_mut() {
             let meas = core::array::from_fn(|i| Some(zd[i]));
             match seg.measure(id, &meas) {
                 Ok(r) => {
-                    for i in 0..DZ {
+                    for i in 0..Z {
                         if let Some(a) = r.accepted[i] {
                             scalars = scalars + T::one();
                             if r.s[i] > T::zero() {
@@ -425,7 +554,7 @@ impl<T: Real> Adaptive<T> {
         }
         let (estimate, sigma, folds) = match &st.ident {
             Some((_, id)) => (id.estimate(), id.sigma(), id.folds()),
-            None => ([T::nan(); DNP], [T::nan(); DNP], 0),
+            None => ([T::nan(); P], [T::nan(); P], 0),
         };
         let log_sigma = sigma.iter().fold(T::zero(), |a, s| a + s.ln());
         let w = self.supervisor.window();
@@ -469,7 +598,10 @@ impl<T: Real> Adaptive<T> {
             None
         };
         let candidate = gains.and_then(|g| self.loop_at(&estimate, g));
-        let stable_on_best = |d: &LoopDesign<T>| best.as_ref().is_some_and(|b| stable(b, d));
+        let stable_on_best = |d: &LoopDesign<T, N, NA, Z>| {
+            best.as_ref()
+                .is_some_and(|b| stable::<T, N, NA, Z, NC>(b, d))
+        };
         let held_stable = st.in_use.as_ref().is_some_and(stable_on_best);
         // Without a new candidate (on line between batches) the held gains are the candidate.
         let candidate_stable = match &candidate {
@@ -506,10 +638,10 @@ impl<T: Real> Adaptive<T> {
                 st.unsafe_count = st.unsafe_count.saturating_add(1);
             }
         }
-        let mut cell = [0u8; DNP];
+        let mut cell = [0u8; P];
         let mut clamped = 0u8;
         if let Some(f) = flags {
-            for a in 0..DNP {
+            for a in 0..P {
                 cell[a] = f.cell[a].min(255) as u8;
                 if f.clamped[a] != crate::lqg::Clamp::Inside {
                     clamped |= 1 << a;
@@ -538,7 +670,7 @@ impl<T: Real> Adaptive<T> {
     /// One cycle, after the elevator is chosen: the trim tracking and the identifier's time
     /// update with the elevator flown (`elevator`, model units, held over the period). A
     /// failing time update restarts the identifier at the next cycle.
-    pub fn advance(&self, st: &mut AdaptState<T>, pitch: T, elevator: T) {
+    pub fn advance(&self, st: &mut AdaptState<T, N, NA, Z, P, NI>, pitch: T, elevator: T) {
         let a = self.period / self.trim_tau;
         let a = if a > T::one() { T::one() } else { a };
         if !(pitch.is_finite() && elevator.is_finite()) {
@@ -561,14 +693,23 @@ impl<T: Real> Adaptive<T> {
     /// estimate and its sigmas for the next run of depth-keeping flight, which starts there
     /// (each sigma at least half its adaptation threshold, so the new run has to confirm
     /// the estimate before the gains follow it).
-    pub fn pause(&self, st: &mut AdaptState<T>) {
+    pub fn pause(&self, st: &mut AdaptState<T, N, NA, Z, P, NI>) {
         end_run(st);
         st.cycles = 0;
     }
 }
 
 /// Ends the identifier's run, keeping a finite estimate and its sigmas for the next one.
-fn end_run<T: Real>(st: &mut AdaptState<T>) {
+fn end_run<
+    T: Real,
+    const N: usize,
+    const NA: usize,
+    const Z: usize,
+    const P: usize,
+    const NI: usize,
+>(
+    st: &mut AdaptState<T, N, NA, Z, P, NI>,
+) {
     if let Some((_, id)) = &st.ident {
         let (e, s) = (id.estimate(), id.sigma());
         if e.iter().chain(s.iter()).all(|v| v.is_finite()) {
@@ -578,40 +719,54 @@ fn end_run<T: Real>(st: &mut AdaptState<T>) {
     st.ident = None;
 }
 
-fn zero_gains<T: Real>() -> Gains<T, 1, DNA, DN, DZ> {
+fn zero_gains<T: Real, const N: usize, const NA: usize, const Z: usize>() -> Gains<T, 1, NA, N, Z> {
     Gains {
-        k: [[T::zero(); DNA]],
-        l: [[T::zero(); DZ]; DN],
+        k: [[T::zero(); NA]],
+        l: [[T::zero(); Z]; N],
     }
 }
-
-/// Closed-loop states of the LQG law on a plant: plant, estimate, integral.
-const NCL: usize = DN + DN + 1;
 
 /// Whether the law with `law`'s model and gains stabilizes the plant `plant` (the current
 /// best model): the spectral radius of the closed loop of plant state, a-priori estimate and
 /// integral, noise free, below 1.
 ///
 /// `y = H x`, `xh = xb + L (y - H xb)`, `u = -K [xh; xi]`, `x+ = Phi_p x + Gamma_p u`,
-/// `xb+ = Phi_c xh + Gamma_c u`, `xi+ = xi + h x_i` (the law's period and integrated state).
-pub fn stable<T: Real>(plant: &LoopDesign<T>, law: &LoopDesign<T>) -> bool {
-    closed_loop_radius(plant, law).is_some_and(|r| r < 1.0)
+/// `xb+ = Phi_c xh + Gamma_c u`, `xi+ = xi + h x_i` (the law's period and integrated state);
+/// `NC = 2 N + 1` closed-loop states ([`DNC`] for the depth loop).
+pub fn stable<T: Real, const N: usize, const NA: usize, const Z: usize, const NC: usize>(
+    plant: &LoopDesign<T, N, NA, Z>,
+    law: &LoopDesign<T, N, NA, Z>,
+) -> bool {
+    closed_loop_radius::<T, N, NA, Z, NC>(plant, law).is_some_and(|r| r < 1.0)
 }
 
-/// The spectral radius of [`stable`]'s closed loop (None when not computable).
-pub fn closed_loop_radius<T: Real>(plant: &LoopDesign<T>, law: &LoopDesign<T>) -> Option<f64> {
+/// The spectral radius of [`stable`]'s closed loop (None when not computable, or when `NC` is
+/// not `2 N + 1`).
+pub fn closed_loop_radius<
+    T: Real,
+    const N: usize,
+    const NA: usize,
+    const Z: usize,
+    const NC: usize,
+>(
+    plant: &LoopDesign<T, N, NA, Z>,
+    law: &LoopDesign<T, N, NA, Z>,
+) -> Option<f64> {
+    if NC != 2 * N + 1 || NA != N + 1 {
+        return None;
+    }
     let (k, l) = (&law.gains.k[0], &law.gains.l);
     // xh = (I - L H) xb + L H x =: Mb xb + Mx x
-    let mut mx: Rect<T, DN, DN> = [[T::zero(); DN]; DN];
-    let mut mb: Rect<T, DN, DN> = [[T::zero(); DN]; DN];
-    for r in 0..DN {
-        for c in 0..DN {
+    let mut mx: Rect<T, N, N> = [[T::zero(); N]; N];
+    let mut mb: Rect<T, N, N> = [[T::zero(); N]; N];
+    for r in 0..N {
+        for c in 0..N {
             let mut lh = T::zero();
-            for i in 0..DZ {
+            for i in 0..Z {
                 lh = lh + l[r][i] * plant.h[i][c];
             }
             let mut lhc = T::zero();
-            for i in 0..DZ {
+            for i in 0..Z {
                 lhc = lhc + l[r][i] * law.h[i][c];
             }
             mx[r][c] = lh;
@@ -619,37 +774,37 @@ pub fn closed_loop_radius<T: Real>(plant: &LoopDesign<T>, law: &LoopDesign<T>) -
         }
     }
     // u = -Kx (Mx x + Mb xb) - Ki xi =: ux x + ub xb + ui xi
-    let mut ux = [T::zero(); DN];
-    let mut ub = [T::zero(); DN];
-    for c in 0..DN {
-        for j in 0..DN {
+    let mut ux = [T::zero(); N];
+    let mut ub = [T::zero(); N];
+    for c in 0..N {
+        for j in 0..N {
             ux[c] = ux[c] - k[j] * mx[j][c];
             ub[c] = ub[c] - k[j] * mb[j][c];
         }
     }
-    let ui = -k[DN];
+    let ui = -k[N];
     let depth = law.integral_state;
-    if depth >= DN {
+    if depth >= N {
         return None;
     }
-    let mut a: Rect<T, NCL, NCL> = [[T::zero(); NCL]; NCL];
-    for r in 0..DN {
-        for c in 0..DN {
+    let mut a: Rect<T, NC, NC> = [[T::zero(); NC]; NC];
+    for r in 0..N {
+        for c in 0..N {
             a[r][c] = plant.phi[r][c] + plant.gamma[r] * ux[c];
-            a[r][DN + c] = plant.gamma[r] * ub[c];
+            a[r][N + c] = plant.gamma[r] * ub[c];
             let mut vx = law.gamma[r] * ux[c];
             let mut vb = law.gamma[r] * ub[c];
-            for j in 0..DN {
+            for j in 0..N {
                 vx = vx + law.phi[r][j] * mx[j][c];
                 vb = vb + law.phi[r][j] * mb[j][c];
             }
-            a[DN + r][c] = vx;
-            a[DN + r][DN + c] = vb;
+            a[N + r][c] = vx;
+            a[N + r][N + c] = vb;
         }
-        a[r][NCL - 1] = plant.gamma[r] * ui;
-        a[DN + r][NCL - 1] = law.gamma[r] * ui;
+        a[r][NC - 1] = plant.gamma[r] * ui;
+        a[N + r][NC - 1] = law.gamma[r] * ui;
     }
-    a[NCL - 1][depth] = law.period;
-    a[NCL - 1][NCL - 1] = T::one();
+    a[NC - 1][depth] = law.period;
+    a[NC - 1][NC - 1] = T::one();
     spectral_radius(&a)
 }

@@ -1,6 +1,8 @@
-//! The LQG depth/pitch law of the Phase II regulator (seed paper, Fig. 7; docs/phase2.md,
-//! "The loop"): the steady-state current estimator, the integral of the *measured* depth
-//! error, `u = -K [xh; xi]`, the elevator limited to the fin limit with the integral held
+//! The LQG law of the Phase II regulator (seed paper, Fig. 7; docs/phase2.md, "The loop"),
+//! for the depth/pitch loop (elevator) and the heading loop (rudder) alike, generic over the
+//! loop's sizes (`N` states, `NA = N + 1` with the integral, `Z` outputs): the steady-state
+//! current estimator, the integral of the *measured* error of the regulated output,
+//! `u = -K [xh; xi]`, the fin command limited to the fin limit with the integral held
 //! while the limit is active and the integration would drive further into it (conditional
 //! integration, Astrom & Hagglund 1995, section 3.5).
 //!
@@ -9,11 +11,13 @@
 //! output and input units ([`crate::units::factor`]), and maps each model output to the CCS
 //! sensor of the same name ([`Sensor::from_name`]): no position matching.
 //!
-//! The regulated output is the depth *deviation* `depth - depth_c`: a new depth command moves
-//! the estimate of the depth state by the same amount ([`LqgLaw::step`]), so a command step
-//! is seen as an error, not as an estimator transient.
+//! The regulated output is the *deviation* from the command (`depth - depth_c`; for the
+//! heading `wrap(psi - psi_c)` to +-180 deg, [`wrap_pi`]): a new command moves the estimate of
+//! the regulated state by the same amount ([`LqgLaw::step`]), so a command step is seen as an
+//! error, not as an estimator transient.
 
 use super::{DN, DNA, DZ};
+use crate::autopilot::wrap_pi;
 use crate::ccs::{PerSensor, Sensor};
 use crate::lqg::Gains;
 use crate::riccati::dense::Rect;
@@ -21,24 +25,25 @@ use crate::units::factor;
 use crate::Real;
 
 /// The discrete loop the law runs on, in model units: `x[k+1] = Phi x[k] + Gamma u[k]`,
-/// `y = H x`, and the gains (K on `[x; xi]`, L of the current estimator).
+/// `y = H x`, and the gains (K on `[x; xi]`, L of the current estimator). The sizes default
+/// to the depth loop's.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LoopDesign<T> {
-    /// Phi (DN x DN).
-    pub phi: Rect<T, DN, DN>,
-    /// Gamma (DN), one input (the elevator).
-    pub gamma: [T; DN],
-    /// H (DZ x DN).
-    pub h: Rect<T, DZ, DN>,
-    /// K (1 x DNA, the integral gain last) and L (DN x DZ).
-    pub gains: Gains<T, 1, DNA, DN, DZ>,
+pub struct LoopDesign<T, const N: usize = DN, const NA: usize = DNA, const Z: usize = DZ> {
+    /// Phi (N x N).
+    pub phi: Rect<T, N, N>,
+    /// Gamma (N), one input (the elevator or the rudder).
+    pub gamma: [T; N],
+    /// H (Z x N).
+    pub h: Rect<T, Z, N>,
+    /// K (1 x NA, the integral gain last) and L (N x Z).
+    pub gains: Gains<T, 1, NA, N, Z>,
     /// The period h (s): the integral accumulates `h x_i`.
     pub period: T,
-    /// The integrated state i (the depth).
+    /// The integrated state i (the depth, the heading).
     pub integral_state: usize,
 }
 
-impl<T: Real> LoopDesign<T> {
+impl<T: Real, const N: usize, const NA: usize, const Z: usize> LoopDesign<T, N, NA, Z> {
     /// Whether every number is finite.
     pub fn is_finite(&self) -> bool {
         self.phi.iter().flatten().all(|v| v.is_finite())
@@ -63,9 +68,9 @@ pub enum LawError {
         /// The output's index, or `None` for the elevator.
         index: Option<usize>,
     },
-    /// No output measures depth: the law regulates depth.
+    /// No output measures the regulated quantity (the depth, the heading).
     NoDepth,
-    /// The depth output does not measure one state alone (H's row).
+    /// The regulated output does not measure one state alone (H's row).
     DepthState,
     /// The period or the fin limit is not finite and positive, or the capture band is not.
     Setting(&'static str),
@@ -85,11 +90,15 @@ impl core::fmt::Display for LawError {
             LawError::Unit { index: None } => {
                 write!(f, "the input's unit is not an angle (deg or rad)")
             }
-            LawError::NoDepth => write!(f, "no output measures depth; the law regulates depth"),
+            LawError::NoDepth => write!(
+                f,
+                "no output measures the regulated quantity (depth for the depth loop, heading \
+                 for the heading loop)"
+            ),
             LawError::DepthState => {
                 write!(
                     f,
-                    "the depth output must measure exactly one state (its H row)"
+                    "the regulated output must measure exactly one state (its H row)"
                 )
             }
             LawError::Setting(w) => write!(f, "{w} must be finite and positive"),
@@ -98,33 +107,59 @@ impl core::fmt::Display for LawError {
 }
 
 /// The map from the CCS's screened sensors (SI, rad) to the model's outputs and from the
-/// model's input to the elevator command (rad), made once from the model's declared names
-/// and units.
+/// model's input to the fin command (rad), made once from the model's declared names and
+/// units.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Signals<T> {
-    sensors: [Sensor; DZ],
+pub struct Signals<T, const Z: usize = DZ> {
+    sensors: [Sensor; Z],
     /// Model unit per SI unit, per output.
-    output_scale: [T; DZ],
+    output_scale: [T; Z],
     /// Model input unit per rad.
     input_scale: T,
-    /// The output measuring depth (regulated as depth - depth_c).
+    /// The regulated output (as its deviation from the command).
     depth_output: usize,
     /// The state it measures.
     depth_state: usize,
+    /// The regulated output is the heading: its deviation wraps to +-pi.
+    wraps: bool,
+    /// The output the identifier refers to a tracked trim (the depth loop's pitch).
+    trimmed: Option<usize>,
 }
 
-impl<T: Real> Signals<T> {
-    /// From the model's output names and units, its input unit and its H (to find the
-    /// depth state).
-    pub fn new(
-        outputs: &[&str; DZ],
-        output_units: &[&str; DZ],
+impl<T: Real, const Z: usize> Signals<T, Z> {
+    /// The depth loop's map from the model's output names and units, its input unit and its H
+    /// (to find the depth state): depth regulated, pitch referred to its trim by the
+    /// identifier ([`Signals::for_loop`] with [`Sensor::Depth`] and [`Sensor::Pitch`]).
+    pub fn new<const N: usize>(
+        outputs: &[&str; Z],
+        output_units: &[&str; Z],
         input_unit: &str,
-        h: &Rect<T, DZ, DN>,
+        h: &Rect<T, Z, N>,
     ) -> Result<Self, LawError> {
-        let mut sensors = [Sensor::Depth; DZ];
-        let mut output_scale = [T::one(); DZ];
-        for i in 0..DZ {
+        Self::for_loop(
+            Sensor::Depth,
+            Some(Sensor::Pitch),
+            outputs,
+            output_units,
+            input_unit,
+            h,
+        )
+    }
+
+    /// The map of a loop regulating the sensor `regulated` (depth, or heading: its deviation
+    /// then wraps to +-pi), with the identifier referring the output of sensor `trimmed` (if
+    /// the model has it) to a tracked trim.
+    pub fn for_loop<const N: usize>(
+        regulated: Sensor,
+        trimmed: Option<Sensor>,
+        outputs: &[&str; Z],
+        output_units: &[&str; Z],
+        input_unit: &str,
+        h: &Rect<T, Z, N>,
+    ) -> Result<Self, LawError> {
+        let mut sensors = [Sensor::Depth; Z];
+        let mut output_scale = [T::one(); Z];
+        for i in 0..Z {
             let s = Sensor::from_name(outputs[i]).ok_or(LawError::UnknownOutput { index: i })?;
             let k = factor(s.unit(), output_units[i]).ok_or(LawError::Unit { index: Some(i) })?;
             sensors[i] = s;
@@ -133,7 +168,7 @@ impl<T: Real> Signals<T> {
         let input_scale = T::lit(factor("rad", input_unit).ok_or(LawError::Unit { index: None })?);
         let depth_output = sensors
             .iter()
-            .position(|s| *s == Sensor::Depth)
+            .position(|s| *s == regulated)
             .ok_or(LawError::NoDepth)?;
         let row = &h[depth_output];
         let mut nonzero = row.iter().enumerate().filter(|(_, v)| **v != T::zero());
@@ -141,29 +176,69 @@ impl<T: Real> Signals<T> {
             (Some((j, _)), None) => j,
             _ => return Err(LawError::DepthState),
         };
+        let trimmed = trimmed.and_then(|t| sensors.iter().position(|s| *s == t));
         Ok(Self {
             sensors,
             output_scale,
             input_scale,
             depth_output,
             depth_state,
+            wraps: regulated == Sensor::Heading,
+            trimmed,
         })
     }
 
-    /// The model outputs from the held readings and the depth command (m): the depth output
-    /// is the deviation `depth - depth_c`.
-    pub fn outputs(&self, held: &PerSensor<T>, depth_c: T) -> [T; DZ] {
+    /// The deviation of the regulated reading `v` from `reference` (SI): `v - reference`, for
+    /// the heading wrapped to (-pi, pi].
+    pub fn deviation(&self, v: T, reference: T) -> T {
+        if self.wraps {
+            wrap_pi(v - reference)
+        } else {
+            v - reference
+        }
+    }
+
+    /// The model outputs from the held readings and the command (SI): the regulated output is
+    /// the deviation `depth - depth_c` (`wrap(psi - psi_c)`).
+    pub fn outputs(&self, held: &PerSensor<T>, depth_c: T) -> [T; Z] {
         core::array::from_fn(|i| {
             let mut v = held[self.sensors[i]];
             if i == self.depth_output {
-                v = v - depth_c;
+                v = self.deviation(v, depth_c);
             }
             v * self.output_scale[i]
         })
     }
 
+    /// The outputs the identifier sees: the regulated output absolute (the models' depth and
+    /// heading are pure integrators, their level an initial condition); a heading is unwrapped
+    /// against `last` (the unwrapped heading of the last call, SI, updated), so that it never
+    /// jumps by 360 deg.
+    pub fn identifier_outputs(&self, held: &PerSensor<T>, last: &mut T) -> [T; Z] {
+        let mut z = self.outputs(held, T::zero());
+        if self.wraps {
+            let v = held[self.sensors[self.depth_output]];
+            let u = if last.is_finite() {
+                *last + wrap_pi(v - *last)
+            } else {
+                v
+            };
+            if u.is_finite() {
+                *last = u;
+            }
+            z[self.depth_output] = u * self.output_scale[self.depth_output];
+        }
+        z
+    }
+
+    /// The output the identifier refers to a tracked trim (the depth loop's pitch; none for
+    /// the heading loop, whose yaw rate is zero at trim).
+    pub fn trimmed_output(&self) -> Option<usize> {
+        self.trimmed
+    }
+
     /// The CCS sensor of each output.
-    pub fn sensors(&self) -> &[Sensor; DZ] {
+    pub fn sensors(&self) -> &[Sensor; Z] {
         &self.sensors
     }
 
@@ -172,12 +247,12 @@ impl<T: Real> Signals<T> {
         self.input_scale
     }
 
-    /// The output measuring depth.
+    /// The regulated output (depth, heading).
     pub fn depth_output(&self) -> usize {
         self.depth_output
     }
 
-    /// The state the depth output measures.
+    /// The state the regulated output measures.
     pub fn depth_state(&self) -> usize {
         self.depth_state
     }
@@ -190,49 +265,61 @@ impl<T: Real> Signals<T> {
 
 /// The validated law: signal map, period, fin limit, capture band.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LqgLaw<T> {
-    signals: Signals<T>,
+pub struct LqgLaw<T, const Z: usize = DZ> {
+    signals: Signals<T, Z>,
     period: T,
     fin_limit: T,
     capture_m: T,
 }
 
-/// The law's state: the a-priori estimate, the integral and the depth command it refers to.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LawState<T> {
+/// The law's state: the a-priori estimate, the integral and the command it refers to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawState<T, const N: usize = DN> {
     /// A-priori state estimate xb (model units).
-    pub xb: [T; DN],
-    /// Integral of the measured depth deviation (model units x s).
+    pub xb: [T; N],
+    /// Integral of the measured deviation of the regulated output (model units x s).
     pub xi: T,
-    /// The depth command the estimate's depth state refers to (m).
+    /// The command the estimate's regulated state refers to (m, rad).
     pub depth_c: T,
-    /// The elevator commanded in the last cycle, by either law (rad).
+    /// The fin (elevator, rudder) commanded in the last cycle, by either law (rad).
     pub last_elevator: T,
     /// Gamma of the design the last [`LqgLaw::step`] flew (its time update used the law's own
-    /// elevator; [`LqgLaw::applied`] corrects xb when another elevator was applied).
-    pub gamma: [T; DN],
+    /// command; [`LqgLaw::applied`] corrects xb when another one was applied).
+    pub gamma: [T; N],
+}
+
+impl<T: Real, const N: usize> Default for LawState<T, N> {
+    fn default() -> Self {
+        Self {
+            xb: [T::zero(); N],
+            xi: T::zero(),
+            depth_c: T::zero(),
+            last_elevator: T::zero(),
+            gamma: [T::zero(); N],
+        }
+    }
 }
 
 /// What one step of the law did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LawOutput<T> {
-    /// Elevator command (rad), limited to the fin limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LawOutput<T, const N: usize = DN, const Z: usize = DZ> {
+    /// Fin command (elevator, rudder; rad), limited to the fin limit.
     pub elevator: T,
     /// The fin limit was active.
     pub saturated: bool,
     /// The integral was held (anti-windup) this step.
     pub integral_held: bool,
     /// The innovations y - H xb (model units).
-    pub innovation: [T; DZ],
+    pub innovation: [T; Z],
     /// The a-posteriori estimate xh (model units).
-    pub xh: [T; DN],
+    pub xh: [T; N],
 }
 
-impl<T: Real> LqgLaw<T> {
-    /// A law on `signals` at `period` (s) with the elevator limited to `fin_limit` (rad); it
-    /// flies depth-keeping within `capture_m` of the command (leaving beyond twice that).
+impl<T: Real, const Z: usize> LqgLaw<T, Z> {
+    /// A law on `signals` at `period` (s) with the fin limited to `fin_limit` (rad); it flies
+    /// within `capture_m` of the command (m or rad; leaving beyond twice that).
     pub fn new(
-        signals: Signals<T>,
+        signals: Signals<T, Z>,
         period: T,
         fin_limit: T,
         capture_m: T,
@@ -256,7 +343,7 @@ impl<T: Real> LqgLaw<T> {
     }
 
     /// The signal map.
-    pub fn signals(&self) -> &Signals<T> {
+    pub fn signals(&self) -> &Signals<T, Z> {
         &self.signals
     }
 
@@ -274,16 +361,16 @@ impl<T: Real> LqgLaw<T> {
     /// The bumpless hand-over: the estimate from the measurements (each state measured alone
     /// by an output takes its value; the others start at zero) and the integral such that the
     /// law's first command equals `elevator` (rad, the Phase I command of this cycle).
-    pub fn engage(
+    pub fn engage<const N: usize, const NA: usize>(
         &self,
-        st: &mut LawState<T>,
-        design: &LoopDesign<T>,
+        st: &mut LawState<T, N>,
+        design: &LoopDesign<T, N, NA, Z>,
         held: &PerSensor<T>,
         depth_c: T,
         elevator: T,
     ) {
         let y = self.signals.outputs(held, depth_c);
-        let mut xb = [T::zero(); DN];
+        let mut xb = [T::zero(); N];
         for (i, row) in design.h.iter().enumerate() {
             let mut nz = row.iter().enumerate().filter(|(_, v)| **v != T::zero());
             if let (Some((j, &hij)), None) = (nz.next(), nz.next()) {
@@ -292,11 +379,11 @@ impl<T: Real> LqgLaw<T> {
         }
         let k = &design.gains.k[0];
         let mut kx = T::zero();
-        for j in 0..DN {
+        for j in 0..N {
             kx = kx + k[j] * xb[j];
         }
         let u = elevator * self.signals.input_scale;
-        let ki = k[DN];
+        let ki = k[N];
         let xi = if ki != T::zero() {
             -(u + kx) / ki
         } else {
@@ -314,35 +401,36 @@ impl<T: Real> LqgLaw<T> {
     /// One step: the depth-command shift of the estimate, the measurement update, the
     /// command, the limit, the integral (held while limited and driving into the limit) and
     /// the time update with the elevator actually commanded.
-    pub fn step(
+    pub fn step<const N: usize, const NA: usize>(
         &self,
-        st: &mut LawState<T>,
-        design: &LoopDesign<T>,
+        st: &mut LawState<T, N>,
+        design: &LoopDesign<T, N, NA, Z>,
         held: &PerSensor<T>,
         depth_c: T,
-    ) -> LawOutput<T> {
+    ) -> LawOutput<T, N, Z> {
         let ds = self.signals.depth_state;
-        let shift = (depth_c - st.depth_c) * self.signals.output_scale[self.signals.depth_output];
+        let shift = self.signals.deviation(depth_c, st.depth_c)
+            * self.signals.output_scale[self.signals.depth_output];
         st.xb[ds] = st.xb[ds] - shift * design.h[self.signals.depth_output][ds].recip();
         st.depth_c = depth_c;
         let y = self.signals.outputs(held, depth_c);
-        let mut innovation = [T::zero(); DZ];
-        for i in 0..DZ {
+        let mut innovation = [T::zero(); Z];
+        for i in 0..Z {
             let mut hx = T::zero();
-            for j in 0..DN {
+            for j in 0..N {
                 hx = hx + design.h[i][j] * st.xb[j];
             }
             innovation[i] = y[i] - hx;
         }
         let mut xh = st.xb;
-        for j in 0..DN {
-            for i in 0..DZ {
+        for j in 0..N {
+            for i in 0..Z {
                 xh[j] = xh[j] + design.gains.l[j][i] * innovation[i];
             }
         }
         let k = &design.gains.k[0];
-        let mut u = -k[DN] * st.xi;
-        for j in 0..DN {
+        let mut u = -k[N] * st.xi;
+        for j in 0..N {
             u = u - k[j] * xh[j];
         }
         let limit = self.fin_limit * self.signals.input_scale;
@@ -355,14 +443,14 @@ impl<T: Real> LqgLaw<T> {
         // The integral's next contribution to u is -K_i h y: hold it when the limit is
         // active and that contribution has the sign of the excess.
         let dxi = self.period * y[self.signals.depth_output];
-        let integral_held = saturated && (-k[DN] * dxi) * u > T::zero();
+        let integral_held = saturated && (-k[N] * dxi) * u > T::zero();
         if !integral_held && dxi.is_finite() {
             st.xi = st.xi + dxi;
         }
-        let mut xb = [T::zero(); DN];
-        for r in 0..DN {
+        let mut xb = [T::zero(); N];
+        for r in 0..N {
             let mut v = design.gamma[r] * applied;
-            for c in 0..DN {
+            for c in 0..N {
                 v = v + design.phi[r][c] * xh[c];
             }
             xb[r] = v;
@@ -382,10 +470,10 @@ impl<T: Real> LqgLaw<T> {
     /// the fin limit), when it differs from the law's own: the a-priori estimate's time update
     /// `xb = Phi xh + Gamma u` is corrected by `Gamma (u_applied - u_law)`, so the estimator
     /// always predicts with the input the plant received.
-    pub fn applied(&self, st: &mut LawState<T>, elevator: T) {
+    pub fn applied<const N: usize>(&self, st: &mut LawState<T, N>, elevator: T) {
         let du = (elevator - st.last_elevator) * self.signals.input_scale;
         if du.is_finite() {
-            for r in 0..DN {
+            for r in 0..N {
                 st.xb[r] = st.xb[r] + st.gamma[r] * du;
             }
         }

@@ -3,14 +3,16 @@
 //! schedule at the estimate), holds the last good gains, or hands the elevator back to the
 //! Phase I autopilot (fallback), and why. A pure function of the cycle's [`Health`], so each
 //! condition is tested on its own and the CCS acts on the decision in the same cycle.
+//! Generic over the number of identified parameters `P` (3 for the depth loop, 2 for the
+//! heading loop).
 
 use super::DNP;
 use crate::Real;
 
 /// The thresholds (validated by [`Supervisor::new`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Supervisor<T> {
-    sigma_max: [T; DNP],
+pub struct Supervisor<T, const P: usize = DNP> {
+    sigma_max: [T; P],
     nis_hold: T,
     nis_fallback: T,
     reject_hold: T,
@@ -23,13 +25,13 @@ pub const MAX_WINDOW: usize = 64;
 
 /// What the supervisor looks at in one cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Health<T> {
+pub struct Health<T, const P: usize = DNP> {
     /// The identifier refused the cycle (filter error, non-finite data).
     pub filter_error: bool,
     /// The parameter estimate.
-    pub estimate: [T; DNP],
+    pub estimate: [T; P],
     /// Its standard deviations.
-    pub sigma: [T; DNP],
+    pub sigma: [T; P],
     /// The schedule lookup clamped a coordinate (off the grid, or NaN).
     pub off_grid: bool,
     /// Cycles in the health window so far.
@@ -56,14 +58,14 @@ pub enum Decision {
     Fallback(super::Reason),
 }
 
-impl<T: Real> Supervisor<T> {
+impl<T: Real, const P: usize> Supervisor<T, P> {
     /// Thresholds: adapt only while every `sigma[i] <= sigma_max[i]`; over `window` cycles
     /// (1 to [`MAX_WINDOW`]) the mean NIS per scalar must stay at most `nis_hold` to adapt and
     /// at most `nis_fallback` (the filter diverging) to fly the LQG at all, the rejected
     /// fraction at most `reject_hold` to adapt and at most `reject_fallback` (the filter
     /// locking itself out) to fly the LQG.
     pub fn new(
-        sigma_max: [T; DNP],
+        sigma_max: [T; P],
         nis: (T, T),
         rejected: (T, T),
         window: usize,
@@ -98,7 +100,7 @@ impl<T: Real> Supervisor<T> {
     }
 
     /// The sigma thresholds.
-    pub fn sigma_max(&self) -> &[T; DNP] {
+    pub fn sigma_max(&self) -> &[T; P] {
         &self.sigma_max
     }
 
@@ -110,7 +112,7 @@ impl<T: Real> Supervisor<T> {
     /// stabilizing the current best model. Gains are only ever put in use when they
     /// stabilize the current best model: adapting needs the candidate stable, holding the
     /// held gains (else fallback, [`super::Reason::Unstable`]).
-    pub fn decide(&self, h: &Health<T>) -> Decision {
+    pub fn decide(&self, h: &Health<T, P>) -> Decision {
         use super::Reason as R;
         let full = h.cycles >= self.window;
         if h.filter_error {

@@ -1,7 +1,8 @@
-//! Which depth law the SIL's CCS flies (`ufss run --controller`): the paper's Phase I
-//! autopilot, the Phase II LQG on a fixed design, or the self-tuning regulator with its gains
-//! from the schedule or from the on-board DARE ([`ufss_flight::stc`]), all from a model file
-//! and a controller file (docs/phase2.md, "In the CCS").
+//! Which depth and heading laws the SIL's CCS flies (`ufss run --controller`, `--loops`): the
+//! paper's Phase I autopilot, the Phase II LQG on a fixed design, or the self-tuning regulator
+//! with its gains from the schedule or from the on-board DARE ([`ufss_flight::stc`]), each
+//! loop from its own model file and controller file (docs/phase2.md, "In the CCS", "The
+//! heading loop"). Both loops are prepared by the same generic code at their own sizes.
 //!
 //! The fixed design is the ground code's ([`crate::schedule::nominal`]: the flight
 //! `lqg::design` at the model file's matrices), on the `design_model` when one is given (the
@@ -12,12 +13,12 @@
 use crate::ident::model_file::ModelSpec;
 use crate::schedule::controller::{Controller, Loop, Resolved};
 use crate::schedule::{compute, nominal, Schedule};
-use ufss_flight::ccs::CcsConfig;
+use ufss_flight::ccs::{CcsConfig, Sensor};
 use ufss_flight::ident::{Identifier, LinearModel, ParameterSpec, Settings};
-use ufss_flight::lqg::{bryson, Gains, Plant, Spec};
+use ufss_flight::lqg::{bryson, GainSchedule, Gains, Plant, Spec};
 use ufss_flight::stc::{
-    Adaptive, DepthLaw, DepthSchedule, GainSource, LoopDesign, LqgLaw, NoSchedule, Signals,
-    Supervisor, DN, DNA, DNP, DZ,
+    Adaptive, DepthLaw, DepthSchedule, GainSource, HeadingLaw, HeadingSchedule, Law, LoopDesign,
+    LqgLaw, NoSchedule, Signals, Supervisor, SCHEDULE_LEVELS,
 };
 
 /// The controller names `ufss run --controller` takes, in order.
@@ -33,8 +34,15 @@ pub const NIS_BOUNDS: (f64, f64) = (4.0, 25.0);
 pub const REJECTED_BOUNDS: (f64, f64) = (0.2, 0.5);
 /// Time constant of the trim the identifier's pitch and elevator are referred to (s).
 pub const TRIM_TAU_S: f64 = 300.0;
+/// The heading LQG engages when the heading error is within this band (and stays engaged
+/// within twice it): 10 deg, the heading controller's Bryson limit; the Phase I heading
+/// autopilot keeps the turns.
+pub const HEADING_CAPTURE_DEG: f64 = 10.0;
 
-/// The Phase II files of a run.
+/// The loops `ufss run --loops` takes, in order (the default: both).
+pub const LOOPS: &[&str] = &["depth", "heading"];
+
+/// The Phase II files of one loop.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StcFiles {
     /// The identifier/design model (its units and output names map the CCS's sensors).
@@ -48,26 +56,77 @@ pub struct StcFiles {
     pub schedule: Option<Schedule>,
 }
 
-/// The depth law of a run.
+/// The loops a Phase II controller flies, each with its files (`None`: that loop stays on
+/// Phase I).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Loops {
+    /// The depth/pitch loop (elevator).
+    pub depth: Option<StcFiles>,
+    /// The heading loop (rudder).
+    pub heading: Option<StcFiles>,
+}
+
+/// The depth and heading laws of a run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum ControllerChoice {
     /// The paper's Phase I autopilot throughout (the default, the flown system).
     #[default]
     Classical,
     /// The LQG on the fixed design of the files.
-    Lqg(StcFiles),
+    Lqg(Loops),
     /// The self-tuning regulator with the schedule's gains.
-    Adaptive(StcFiles),
+    Adaptive(Loops),
     /// The self-tuning regulator with the DARE solved on board at each batch.
-    AdaptiveOnline(StcFiles),
+    AdaptiveOnline(Loops),
 }
 
-/// A depth law ready to fly: the law and, for the schedule, the table it borrows.
+/// The laws ready to fly: each loop's law and, for the schedule, the table it borrows.
 pub struct Prepared {
-    /// The law (an adaptive one reads its table from `table`, lent by the run).
+    /// The depth law (an adaptive one reads its table from `table`, lent by the run).
     pub law: DepthLaw<f64, NoSchedule>,
-    /// The gain table.
+    /// The depth gain table.
     pub table: Option<Box<DepthSchedule<f64>>>,
+    /// The heading law.
+    pub heading: HeadingLaw<f64, NoSchedule>,
+    /// The heading gain table.
+    pub heading_table: Option<Box<HeadingSchedule<f64>>>,
+}
+
+/// One loop's law ready to fly.
+struct PreparedLoop<L, Tb> {
+    law: L,
+    table: Option<Box<Tb>>,
+}
+
+/// What differs between the loops: the loop kind, the sensor regulated (its deviation
+/// wraps for the heading), the output the identifier refers to its trim, the capture band
+/// (SI).
+#[derive(Clone, Copy)]
+struct LoopKind {
+    kind: Loop,
+    regulated: Sensor,
+    trimmed: Option<Sensor>,
+    capture: f64,
+}
+
+impl LoopKind {
+    fn depth(config: &CcsConfig<f64>) -> Self {
+        LoopKind {
+            kind: Loop::Depth,
+            regulated: Sensor::Depth,
+            trimmed: Some(Sensor::Pitch),
+            capture: 0.5 * config.depth.integrator_error_limit,
+        }
+    }
+
+    fn heading() -> Self {
+        LoopKind {
+            kind: Loop::Heading,
+            regulated: Sensor::Heading,
+            trimmed: None,
+            capture: HEADING_CAPTURE_DEG.to_radians(),
+        }
+    }
 }
 
 impl ControllerChoice {
@@ -86,33 +145,100 @@ impl ControllerChoice {
         !matches!(self, ControllerChoice::Classical)
     }
 
-    /// The depth law for the CCS settings `config` (period, fin limit, Phase I window);
-    /// errors name the file and what is wrong.
-    pub fn prepare(&self, config: &CcsConfig<f64>) -> Result<Prepared, String> {
-        let plain = |law| Prepared { law, table: None };
+    /// The loops and their files (none for the classical controller).
+    pub fn loops(&self) -> Option<&Loops> {
         match self {
-            ControllerChoice::Classical => Ok(plain(DepthLaw::Classical)),
-            ControllerChoice::Lqg(f) => {
+            ControllerChoice::Classical => None,
+            ControllerChoice::Lqg(l)
+            | ControllerChoice::Adaptive(l)
+            | ControllerChoice::AdaptiveOnline(l) => Some(l),
+        }
+    }
+
+    /// The depth and heading laws for the CCS settings `config` (period, fin limit, Phase I
+    /// window); errors name the file and what is wrong.
+    pub fn prepare(&self, config: &CcsConfig<f64>) -> Result<Prepared, String> {
+        let none = Loops::default();
+        let loops = self.loops().unwrap_or(&none);
+        let depth = match &loops.depth {
+            Some(f) => self.prepare_loop(f, LoopKind::depth(config), config)?,
+            None => PreparedLoop {
+                law: Law::Classical,
+                table: None,
+            },
+        };
+        let heading = match &loops.heading {
+            Some(f) => self.prepare_loop(f, LoopKind::heading(), config)?,
+            None => PreparedLoop {
+                law: Law::Classical,
+                table: None,
+            },
+        };
+        Ok(Prepared {
+            law: depth.law,
+            table: depth.table,
+            heading: heading.law,
+            heading_table: heading.table,
+        })
+    }
+
+    /// One loop's law at its sizes (`N` states, `Z` outputs, `P` parameters).
+    #[allow(clippy::type_complexity)]
+    fn prepare_loop<
+        const N: usize,
+        const NA: usize,
+        const Z: usize,
+        const P: usize,
+        const NI: usize,
+        const NC: usize,
+        const CAP: usize,
+    >(
+        &self,
+        f: &StcFiles,
+        kind: LoopKind,
+        config: &CcsConfig<f64>,
+    ) -> Result<
+        PreparedLoop<
+            Law<f64, NoSchedule, N, NA, Z, P, NI, NC>,
+            GainSchedule<f64, P, SCHEDULE_LEVELS, CAP, 1, NA, N, Z>,
+        >,
+        String,
+    > {
+        match self {
+            ControllerChoice::Classical => Ok(PreparedLoop {
+                law: Law::Classical,
+                table: None,
+            }),
+            ControllerChoice::Lqg(_) => {
                 let design_model = f.design_model.as_ref().unwrap_or(&f.model);
-                let design = fixed_design(design_model, &f.controller, config.dt_s)?;
-                let law = law(&f.model, &design, config)?;
-                Ok(plain(DepthLaw::Lqg { law, design }))
+                let design =
+                    loop_design::<N, NA, Z>(design_model, &f.controller, config.dt_s, kind)?;
+                let law = law(&f.model, &design, config, kind)?;
+                Ok(PreparedLoop {
+                    law: Law::Lqg { law, design },
+                    table: None,
+                })
             }
-            ControllerChoice::Adaptive(f) | ControllerChoice::AdaptiveOnline(f) => {
+            ControllerChoice::Adaptive(_) | ControllerChoice::AdaptiveOnline(_) => {
                 let online = matches!(self, ControllerChoice::AdaptiveOnline(_));
-                adaptive(f, config, online)
+                adaptive(f, config, online, kind)
             }
         }
     }
 }
 
-/// Checks that `model` is a depth/pitch model of the STC's sizes.
-fn check_model(model: &ModelSpec) -> Result<(), String> {
-    if model.nx() != DN || model.nz() != DZ || model.nu() != 1 {
+/// Checks that `model` is a model of the loop's sizes.
+fn check_model<const N: usize, const Z: usize>(
+    model: &ModelSpec,
+    kind: LoopKind,
+) -> Result<(), String> {
+    if model.nx() != N || model.nz() != Z || model.nu() != 1 {
         return Err(format!(
-            "{}: the CCS's LQG flies a depth/pitch model of {DN} states, {DZ} outputs and one \
-             input (elevator); this one has {} states, {} outputs, {} inputs",
+            "{}: the CCS's LQG flies a {} model of {N} states, {Z} outputs and one input ({}); \
+             this one has {} states, {} outputs, {} inputs",
             model.file,
+            kind.kind.name(),
+            kind.kind.input(),
             model.nx(),
             model.nz(),
             model.nu()
@@ -121,17 +247,19 @@ fn check_model(model: &ModelSpec) -> Result<(), String> {
     Ok(())
 }
 
-/// Checks the controller file against the CCS: the depth loop, its period, integral action.
-fn check_controller(
+/// Checks the controller file against the CCS: the loop, its period, integral action.
+fn check_controller<const N: usize, const Z: usize>(
     model: &ModelSpec,
     controller: &Controller,
     dt_s: f64,
+    kind: LoopKind,
 ) -> Result<Resolved, String> {
-    check_model(model)?;
-    if controller.loop_kind() != Loop::Depth {
+    check_model::<N, Z>(model, kind)?;
+    if controller.loop_kind() != kind.kind {
         return Err(format!(
-            "{}: loop: the CCS's LQG flies the depth loop; this file is for the {} loop",
+            "{}: loop: the CCS's LQG flies the {} loop with this file; it is for the {} loop",
             controller.file(),
+            kind.kind.name(),
             controller.loop_kind().name()
         ));
     }
@@ -145,70 +273,87 @@ fn check_controller(
     let r = controller.resolve(model).map_err(|e| e.to_string())?;
     if r.integral.is_none() {
         return Err(format!(
-            "{}: integral_state: the CCS's LQG needs the integral of the depth error \
-             (integral_state = \"depth\")",
-            controller.file()
+            "{}: integral_state: the CCS's LQG needs the integral of the {} error \
+             (integral_state = \"{}\")",
+            controller.file(),
+            kind.kind.name(),
+            kind.kind.name()
         ));
     }
     Ok(r)
 }
 
-/// The fixed LQG design of `controller` on `model` at the CCS period `dt_s`.
+/// The fixed LQG design of the depth `controller` on `model` at the CCS period `dt_s`.
 pub fn fixed_design(
     model: &ModelSpec,
     controller: &Controller,
     dt_s: f64,
 ) -> Result<LoopDesign<f64>, String> {
-    check_controller(model, controller, dt_s)?;
+    let config = CcsConfig::<f64>::nominal(dt_s);
+    loop_design(model, controller, dt_s, LoopKind::depth(&config))
+}
+
+/// The fixed LQG design of a loop's `controller` on `model` at the CCS period `dt_s`.
+fn loop_design<const N: usize, const NA: usize, const Z: usize>(
+    model: &ModelSpec,
+    controller: &Controller,
+    dt_s: f64,
+    kind: LoopKind,
+) -> Result<LoopDesign<f64, N, NA, Z>, String> {
+    check_controller::<N, Z>(model, controller, dt_s, kind)?;
     let d = nominal(model, controller).map_err(|e| e.to_string())?;
     let mut design = LoopDesign {
-        phi: [[0.0; DN]; DN],
-        gamma: [0.0; DN],
-        h: [[0.0; DN]; DZ],
+        phi: [[0.0; N]; N],
+        gamma: [0.0; N],
+        h: [[0.0; N]; Z],
         gains: Gains {
-            k: [[0.0; DNA]],
-            l: [[0.0; DZ]; DN],
+            k: [[0.0; NA]],
+            l: [[0.0; Z]; N],
         },
         period: dt_s,
         integral_state: d.integral.map_or(0, |(i, _)| i),
     };
-    for r in 0..DN {
-        design.phi[r].copy_from_slice(&d.phi_a[r * DNA..r * DNA + DN]);
+    for r in 0..N {
+        design.phi[r].copy_from_slice(&d.phi_a[r * NA..r * NA + N]);
         design.gamma[r] = d.gamma_a[r];
-        design.gains.l[r].copy_from_slice(&d.l[r * DZ..(r + 1) * DZ]);
+        design.gains.l[r].copy_from_slice(&d.l[r * Z..(r + 1) * Z]);
     }
-    for r in 0..DZ {
-        design.h[r].copy_from_slice(&d.h[r * DN..(r + 1) * DN]);
+    for r in 0..Z {
+        design.h[r].copy_from_slice(&d.h[r * N..(r + 1) * N]);
     }
     design.gains.k[0].copy_from_slice(&d.k);
     Ok(design)
 }
 
-/// The law on `model`'s signals (names, units) with the config's period, fin limit and
-/// capture band (engage within half the Phase I integrator's window, stay within it).
-fn law(
+/// The law on `model`'s signals (names, units) with the config's period and fin limit and
+/// the loop's capture band (depth: engage within half the Phase I integrator's window, stay
+/// within it; heading: [`HEADING_CAPTURE_DEG`], stay within twice it).
+fn law<const N: usize, const NA: usize, const Z: usize>(
     model: &ModelSpec,
-    design: &LoopDesign<f64>,
+    design: &LoopDesign<f64, N, NA, Z>,
     config: &CcsConfig<f64>,
-) -> Result<LqgLaw<f64>, String> {
-    check_model(model)?;
-    let names: [&str; DZ] = std::array::from_fn(|i| model.outputs[i].as_str());
-    let units: [&str; DZ] = std::array::from_fn(|i| model.output_units[i].as_str());
-    let signals = Signals::new(&names, &units, &model.input_units[0], &design.h)
-        .map_err(|e| format!("{}: {e}", model.file))?;
-    LqgLaw::new(
-        signals,
-        config.dt_s,
-        config.mixer.fin_limit,
-        0.5 * config.depth.integrator_error_limit,
+    kind: LoopKind,
+) -> Result<LqgLaw<f64, Z>, String> {
+    check_model::<N, Z>(model, kind)?;
+    let names: [&str; Z] = std::array::from_fn(|i| model.outputs[i].as_str());
+    let units: [&str; Z] = std::array::from_fn(|i| model.output_units[i].as_str());
+    let signals = Signals::for_loop(
+        kind.regulated,
+        kind.trimmed,
+        &names,
+        &units,
+        &model.input_units[0],
+        &design.h,
     )
-    .map_err(|e| format!("{}: {e}", model.file))
+    .map_err(|e| format!("{}: {e}", model.file))?;
+    LqgLaw::new(signals, config.dt_s, config.mixer.fin_limit, kind.capture)
+        .map_err(|e| format!("{}: {e}", model.file))
 }
 
 /// The flight model of a model file (A, B at their nominal values, the noise).
-fn flight_model(spec: &ModelSpec) -> LinearModel<f64, DN, 1, DZ> {
-    let mut m = LinearModel::<f64, DN, 1, DZ>::zeros();
-    for i in 0..DN {
+fn flight_model<const N: usize, const Z: usize>(spec: &ModelSpec) -> LinearModel<f64, N, 1, Z> {
+    let mut m = LinearModel::<f64, N, 1, Z>::zeros();
+    for i in 0..N {
         m.a[i].copy_from_slice(&spec.a[i]);
         m.b[i][0] = spec.b[i][0];
     }
@@ -217,7 +362,7 @@ fn flight_model(spec: &ModelSpec) -> LinearModel<f64, DN, 1, DZ> {
         m.q[k] = sigma * sigma;
     }
     m.n_w = spec.process_noise.len();
-    for i in 0..DZ {
+    for i in 0..Z {
         m.h[i].copy_from_slice(&spec.h[i]);
         m.r[i] = spec.measurement_sigma[i] * spec.measurement_sigma[i];
     }
@@ -229,13 +374,34 @@ fn flight_model(spec: &ModelSpec) -> LinearModel<f64, DN, 1, DZ> {
 /// sigma of a quarter of its axis's span (the grid covers +-2 sigma) and the model file's
 /// correlation time when the file lists it (else a random constant); it adapts once every
 /// sigma is below one grid spacing.
-fn adaptive(f: &StcFiles, config: &CcsConfig<f64>, online: bool) -> Result<Prepared, String> {
-    let r = check_controller(&f.model, &f.controller, config.dt_s)?;
+#[allow(clippy::type_complexity)]
+fn adaptive<
+    const N: usize,
+    const NA: usize,
+    const Z: usize,
+    const P: usize,
+    const NI: usize,
+    const NC: usize,
+    const CAP: usize,
+>(
+    f: &StcFiles,
+    config: &CcsConfig<f64>,
+    online: bool,
+    kind: LoopKind,
+) -> Result<
+    PreparedLoop<
+        Law<f64, NoSchedule, N, NA, Z, P, NI, NC>,
+        GainSchedule<f64, P, SCHEDULE_LEVELS, CAP, 1, NA, N, Z>,
+    >,
+    String,
+> {
+    let r = check_controller::<N, Z>(&f.model, &f.controller, config.dt_s, kind)?;
     let file = f.controller.file();
-    if r.axes.len() != DNP {
+    if r.axes.len() != P {
         return Err(format!(
-            "{file}: schedule.axis: the self-tuning regulator identifies {DNP} parameters, the \
-             schedule's axes; this file has {}",
+            "{file}: schedule.axis: the {} self-tuning regulator identifies {P} parameters, \
+             the schedule's axes; this file has {}",
+            kind.kind.name(),
             r.axes.len()
         ));
     }
@@ -245,8 +411,8 @@ fn adaptive(f: &StcFiles, config: &CcsConfig<f64>, online: bool) -> Result<Prepa
         initial: 0.0,
         sigma: 1.0,
         tau_s: f64::INFINITY,
-    }; DNP];
-    let mut sigma_max = [0.0; DNP];
+    }; P];
+    let mut sigma_max = [0.0; P];
     for (p, (a, sm)) in params.iter_mut().zip(r.axes.iter().zip(&mut sigma_max)) {
         let (lo, hi) = (a.2[0], a.2[a.2.len() - 1]);
         p.entry = a.1;
@@ -266,7 +432,7 @@ fn adaptive(f: &StcFiles, config: &CcsConfig<f64>, online: bool) -> Result<Prepa
         scheme: ufss_flight::ident::Scheme::BatchSequential,
         reinit_after: model.reinit_after,
     };
-    let ident = Identifier::new(flight_model(model), params, settings)
+    let ident = Identifier::new(flight_model::<N, Z>(model), params, settings)
         .map_err(|e| format!("{}: identifier: {e}", model.file))?;
     let x0_sigma = std::array::from_fn(|i| model.initial_state_sigma[i]);
     let base = Plant {
@@ -277,12 +443,12 @@ fn adaptive(f: &StcFiles, config: &CcsConfig<f64>, online: bool) -> Result<Prepa
     let supervisor = Supervisor::new(sigma_max, NIS_BOUNDS, REJECTED_BOUNDS, HEALTH_WINDOW)
         .map_err(|e| format!("supervisor: {e}"))?;
     let gains = if online {
-        GainSource::Online(spec(&r, config.dt_s)?)
+        GainSource::Online(spec::<N, NA, Z>(&r, config.dt_s)?)
     } else {
         GainSource::Table
     };
     let integral_state = r.integral.map_or(0, |(i, _)| i);
-    let adapt = Adaptive::new(
+    let adapt = Adaptive::<f64, N, NA, Z, P, NI, NC>::new(
         ident,
         x0_sigma,
         base,
@@ -300,7 +466,7 @@ fn adaptive(f: &StcFiles, config: &CcsConfig<f64>, online: bool) -> Result<Prepa
             Some(s) => s.clone(),
             None => compute(model, &f.controller).map_err(|e| e.to_string())?,
         };
-        let t = table(&s, file)?;
+        let t = table::<N, NA, Z, P, CAP>(&s, file)?;
         adapt
             .check_schedule(&t)
             .map_err(|e| format!("{file}: {e}"))?;
@@ -316,9 +482,9 @@ fn adaptive(f: &StcFiles, config: &CcsConfig<f64>, online: bool) -> Result<Prepa
             model.file
         )
     })?;
-    let law = law(model, &prior, config)?;
-    Ok(Prepared {
-        law: DepthLaw::Adaptive {
+    let law = law(model, &prior, config, kind)?;
+    Ok(PreparedLoop {
+        law: Law::Adaptive {
             law,
             adapt,
             schedule: NoSchedule,
@@ -328,10 +494,13 @@ fn adaptive(f: &StcFiles, config: &CcsConfig<f64>, online: bool) -> Result<Prepa
 }
 
 /// The design spec of the resolved controller at the CCS period.
-fn spec(r: &Resolved, dt_s: f64) -> Result<Spec<f64, DN, DNA, 1, DZ>, String> {
-    let mut max = [f64::INFINITY; DNA];
-    max[..DN].copy_from_slice(&r.state_max);
-    max[DN] = r.integral_max;
+fn spec<const N: usize, const NA: usize, const Z: usize>(
+    r: &Resolved,
+    dt_s: f64,
+) -> Result<Spec<f64, N, NA, 1, Z>, String> {
+    let mut max = [f64::INFINITY; NA];
+    max[..N].copy_from_slice(&r.state_max);
+    max[N] = r.integral_max;
     let q = bryson(&max).map_err(|e| e.to_string())?;
     Ok(Spec {
         period: dt_s,
@@ -344,11 +513,15 @@ fn spec(r: &Resolved, dt_s: f64) -> Result<Spec<f64, DN, DNA, 1, DZ>, String> {
 }
 
 /// The flight table of a schedule (its sizes checked against the regulator's).
-fn table(s: &Schedule, file: &str) -> Result<Box<DepthSchedule<f64>>, String> {
-    if s.n != DN || s.z != DZ || s.axes.len() != DNP {
+#[allow(clippy::type_complexity)]
+fn table<const N: usize, const NA: usize, const Z: usize, const P: usize, const CAP: usize>(
+    s: &Schedule,
+    file: &str,
+) -> Result<Box<GainSchedule<f64, P, SCHEDULE_LEVELS, CAP, 1, NA, N, Z>>, String> {
+    if s.n != N || s.z != Z || s.axes.len() != P {
         return Err(format!(
-            "{file}: the schedule has {} states, {} outputs, {} axes; the regulator takes {DN}, \
-             {DZ}, {DNP}",
+            "{file}: the schedule has {} states, {} outputs, {} axes; the regulator takes {N}, \
+             {Z}, {P}",
             s.n,
             s.z,
             s.axes.len()
@@ -356,14 +529,14 @@ fn table(s: &Schedule, file: &str) -> Result<Box<DepthSchedule<f64>>, String> {
     }
     let names: Vec<&str> = s.axes.iter().map(|a| a.0.as_str()).collect();
     let levels: Vec<&[f64]> = s.axes.iter().map(|a| a.1.as_slice()).collect();
-    let gains: Vec<Gains<f64, 1, DNA, DN, DZ>> = (0..s.points())
+    let gains: Vec<Gains<f64, 1, NA, N, Z>> = (0..s.points())
         .map(|p| Gains {
-            k: [std::array::from_fn(|j| s.k[p * DNA + j])],
-            l: std::array::from_fn(|r| std::array::from_fn(|c| s.l[p * DN * DZ + r * DZ + c])),
+            k: [std::array::from_fn(|j| s.k[p * NA + j])],
+            l: std::array::from_fn(|r| std::array::from_fn(|c| s.l[p * N * Z + r * Z + c])),
         })
         .collect();
     let mut t = Box::new(
-        DepthSchedule::from_parts(&["A"], &[&[0.0, 1.0]], &[zero_gains(), zero_gains()])
+        GainSchedule::from_parts(&["A"], &[&[0.0, 1.0]], &[zero_gains(), zero_gains()])
             .map_err(|e| format!("{file}: {e}"))?,
     );
     t.load(&names, &levels, &gains)
@@ -371,9 +544,9 @@ fn table(s: &Schedule, file: &str) -> Result<Box<DepthSchedule<f64>>, String> {
     Ok(t)
 }
 
-fn zero_gains() -> Gains<f64, 1, DNA, DN, DZ> {
+fn zero_gains<const N: usize, const NA: usize, const Z: usize>() -> Gains<f64, 1, NA, N, Z> {
     Gains {
-        k: [[0.0; DNA]],
-        l: [[0.0; DZ]; DN],
+        k: [[0.0; NA]],
+        l: [[0.0; Z]; N],
     }
 }

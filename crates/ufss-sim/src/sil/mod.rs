@@ -38,7 +38,7 @@ use observers::{EventLog, Metrics};
 use telemetry::Snapshot;
 use ufss_flight::ccs::{Breach, Ccs, CcsConfig, CcsError};
 use ufss_flight::mission::MissionTable;
-use ufss_flight::stc::ScheduleSource;
+use ufss_flight::stc::{HeadingSource, ScheduleSource};
 use world::{VehicleChange, World};
 
 /// Options of a run.
@@ -342,16 +342,15 @@ pub fn run_mission_observed(
         substeps,
         limit,
     };
-    match &prepared.table {
-        Some(t) => {
-            let config = base.with_depth_law(prepared.law.with_schedule(&**t));
-            run.fly(Ccs::new(config, *table).map_err(SilError::Ccs)?, observer)
-        }
-        None => {
-            let config = base.with_depth_law(prepared.law);
-            run.fly(Ccs::new(config, *table).map_err(SilError::Ccs)?, observer)
-        }
-    }
+    // Each loop's law reads its table (if any) from the run's copy, lent for the run.
+    let config = base
+        .with_depth_law(prepared.law.with_schedule(prepared.table.as_deref()))
+        .with_heading_law(
+            prepared
+                .heading
+                .with_schedule(prepared.heading_table.as_deref()),
+        );
+    run.fly(Ccs::new(config, *table).map_err(SilError::Ccs)?, observer)
 }
 
 /// One run's inputs, checked.
@@ -364,10 +363,11 @@ struct Flight<'a> {
 }
 
 impl Flight<'_> {
-    /// The cycles of the run with the CCS `ccs` (its depth law's table source `S`).
-    fn fly<S: ScheduleSource<f64>>(
+    /// The cycles of the run with the CCS `ccs` (its depth and heading laws' table sources
+    /// `S`, `H`).
+    fn fly<S: ScheduleSource<f64>, H: HeadingSource<f64>>(
         &self,
-        ccs: Ccs<f64, S>,
+        ccs: Ccs<f64, S, H>,
         observer: &mut dyn FnMut(f64, f64) -> bool,
     ) -> Result<SilRun, SilError> {
         let (table, options, limit) = (self.table, self.options, self.limit);

@@ -3,6 +3,7 @@
 //! link's doings), never from the CCS's internal state.
 
 use super::acoustic::LinkEvent;
+use super::controller::LOOPS;
 use super::telemetry::Snapshot;
 use super::world::Truth;
 use super::{EventKind, SilEvent, SilSummary};
@@ -21,8 +22,9 @@ use ufss_flight::units::FT;
 pub struct EventLog {
     events: Vec<SilEvent>,
     prev_mode: Option<CcsMode>,
-    /// The Phase II regulator's mode of the last cycle (Phase I before the first).
-    prev_stc: StcMode,
+    /// The Phase II regulators' modes of the last cycle (Phase I before the first), per
+    /// loop ([`LOOPS`] order: depth, heading).
+    prev_stc: [StcMode; 2],
     /// True positions at the transmission of status replies still in the water.
     replies_truth: VecDeque<LatLon>,
 }
@@ -87,18 +89,31 @@ impl EventLog {
             );
             self.prev_mode = Some(tel.mode);
         }
-        if tel.stc.mode != self.prev_stc {
-            self.push(
-                t,
-                EventKind::ControllerMode,
-                i64::from(tel.stc.mode.code()),
-                format!(
-                    "{} ({}) at depth {depth:.1} m",
-                    tel.stc.mode.name(),
-                    tel.stc.reason.name()
-                ),
-            );
-            self.prev_stc = tel.stc.mode;
+        // One controller_mode event per loop's mode change, naming the loop.
+        let heading_deg = tel.heading_error.to_degrees();
+        let loops = [
+            (tel.stc.mode, tel.stc.reason, format!("depth {depth:.1} m")),
+            (
+                tel.stc_heading.mode,
+                tel.stc_heading.reason,
+                format!("heading error {heading_deg:.1} deg"),
+            ),
+        ];
+        for (l, (mode, reason, at)) in loops.into_iter().enumerate() {
+            if mode != self.prev_stc[l] {
+                self.push(
+                    t,
+                    EventKind::ControllerMode,
+                    i64::from(mode.code()),
+                    format!(
+                        "{} loop: {} ({}) at {at}",
+                        LOOPS[l],
+                        mode.name(),
+                        reason.name()
+                    ),
+                );
+                self.prev_stc[l] = mode;
+            }
         }
         let leg_event = match tel.event {
             LegEvent::Captured(i) => Some((i, EventKind::WaypointCaptured, "captured")),

@@ -11,6 +11,7 @@ use super::world::Truth;
 use crate::vehicle::dynamics::idx;
 use ufss_flight::ccs::{ActuatorFrame, CcsTelemetry, PositionFix};
 use ufss_flight::nav::ned_offset;
+use ufss_flight::stc::AdaptTelemetry;
 
 /// What one cycle produced: what its row and the observers (event log, metrics) are made
 /// from.
@@ -40,6 +41,7 @@ pub enum Group {
 }
 
 /// One telemetry channel.
+#[derive(Clone, Copy)]
 pub struct Column {
     /// Name.
     pub name: &'static str,
@@ -89,8 +91,8 @@ fn position_error(s: &Snapshot) -> f64 {
     en.hypot(ee)
 }
 
-/// The telemetry channels, in row order.
-pub const CHANNELS: &[Column] = &[
+/// Every run's channels, in row order.
+const BASE: &[Column] = &[
     col("t", "s", |s| s.t_s),
     // Truth.
     col("lat", "deg", |s| s.truth.position.lat.to_degrees()),
@@ -166,64 +168,109 @@ pub const CHANNELS: &[Column] = &[
     col("net_buoyancy", "N", |s| s.truth.net_buoyancy_n),
     col("net_buoyancy_est", "N", |s| s.tel.net_buoyancy_est),
     col("ballast_active", "flag", |s| flag(s.tel.ballast_active)),
-    // The Phase II regulator (docs/phase2.md, "In the CCS"): which law had the elevator and
-    // why (`StcMode::code`, `Reason::code`), the LQ gains in use on (x1, pitch rate, pitch,
-    // depth rate, depth, integral) in the model's units (0 while Phase I flies), the
-    // integral state and its anti-windup hold.
-    stc("stc_mode", "code", |s| f64::from(s.tel.stc.mode.code())),
-    stc("stc_reason", "code", |s| f64::from(s.tel.stc.reason.code())),
-    stc("stc_k_x1", "model", |s| s.tel.stc.k[0]),
-    stc("stc_k_pitch_rate", "model", |s| s.tel.stc.k[1]),
-    stc("stc_k_pitch", "model", |s| s.tel.stc.k[2]),
-    stc("stc_k_depth_rate", "model", |s| s.tel.stc.k[3]),
-    stc("stc_k_depth", "model", |s| s.tel.stc.k[4]),
-    stc("stc_k_integral", "model", |s| s.tel.stc.k[5]),
-    stc("stc_integral", "model", |s| s.tel.stc.integral),
-    stc("stc_integral_held", "flag", |s| {
-        flag(s.tel.stc.integral_held)
-    }),
-    // The adaptive regulator: the estimates of the identified parameters (the controller
-    // file's schedule axes, in order: A12, A13, B11 for ufss_depth_vehicle) and their sigmas
-    // in the model's units, the schedule cell per axis and the clamp bits (bit a: axis a off the
-    // grid), the identifier's health over the supervisor's window (mean NIS per scalar,
-    // rejected fraction), the excitation indicator (information gained over the window:
-    // sum of ln(sigma(k - W) / sigma(k))), the unsafe gain applications so far. NaN while
-    // the identifier does not run.
-    stc("stc_est_0", "model", |s| adapt(s, |a| a.estimate[0])),
-    stc("stc_est_1", "model", |s| adapt(s, |a| a.estimate[1])),
-    stc("stc_est_2", "model", |s| adapt(s, |a| a.estimate[2])),
-    stc("stc_sigma_0", "model", |s| adapt(s, |a| a.sigma[0])),
-    stc("stc_sigma_1", "model", |s| adapt(s, |a| a.sigma[1])),
-    stc("stc_sigma_2", "model", |s| adapt(s, |a| a.sigma[2])),
-    stc("stc_cell_0", "index", |s| {
-        adapt(s, |a| f64::from(a.cell[0]))
-    }),
-    stc("stc_cell_1", "index", |s| {
-        adapt(s, |a| f64::from(a.cell[1]))
-    }),
-    stc("stc_cell_2", "index", |s| {
-        adapt(s, |a| f64::from(a.cell[2]))
-    }),
-    stc("stc_clamped", "bits", |s| {
-        adapt(s, |a| f64::from(a.clamped))
-    }),
-    stc("stc_nis", "1", |s| adapt(s, |a| a.nis)),
-    stc("stc_rejected", "1", |s| adapt(s, |a| a.rejected)),
-    stc("stc_excitation", "1", |s| adapt(s, |a| a.excitation)),
-    stc("stc_unsafe", "index", |s| {
-        f64::from(s.tel.stc.adapt.unsafe_count)
-    }),
 ];
 
+/// The Phase II columns of one loop, made by the same code for every loop: `$prefix`
+/// (`stc` for the depth loop, `stc_heading` for the heading loop) names them, `$field` is
+/// the loop's regulator telemetry in [`CcsTelemetry`], `k` the LQ gains' names (the model's
+/// states, then the integral) with their index, `params` the identified parameters'
+/// indices.
+///
+/// Per loop (docs/phase2.md, "In the CCS"): which law had the fin and why
+/// (`StcMode::code`, `Reason::code`), the LQ gains in use in the model's units (0 while
+/// Phase I flies), the integral state and its anti-windup hold; for the adaptive regulator
+/// the estimates of the identified parameters (the controller file's schedule axes, in
+/// order: A12, A13, B11 for ufss_depth_vehicle; A22, B21 for ufss_heading) and their sigmas
+/// in the model's units, the schedule cell per axis and the clamp bits (bit a: axis a off the
+/// grid), the identifier's health over the supervisor's window (mean NIS per scalar,
+/// rejected fraction), the excitation indicator (information gained over the window: sum of
+/// ln(sigma(k - W) / sigma(k))), the unsafe gain applications so far. NaN while the
+/// identifier does not run.
+macro_rules! stc_channels {
+    ($prefix:literal, $field:ident, k: [$($kn:literal = $ki:literal),*], params: [$($pi:literal),*]) => {
+        &[
+            stc(concat!($prefix, "_mode"), "code", |s| f64::from(s.tel.$field.mode.code())),
+            stc(concat!($prefix, "_reason"), "code", |s| {
+                f64::from(s.tel.$field.reason.code())
+            }),
+            $(stc(concat!($prefix, "_k_", $kn), "model", |s| s.tel.$field.k[$ki]),)*
+            stc(concat!($prefix, "_integral"), "model", |s| s.tel.$field.integral),
+            stc(concat!($prefix, "_integral_held"), "flag", |s| {
+                flag(s.tel.$field.integral_held)
+            }),
+            $(stc(concat!($prefix, "_est_", $pi), "model", |s| {
+                adapt(&s.tel.$field.adapt, |a| a.estimate[$pi])
+            }),)*
+            $(stc(concat!($prefix, "_sigma_", $pi), "model", |s| {
+                adapt(&s.tel.$field.adapt, |a| a.sigma[$pi])
+            }),)*
+            $(stc(concat!($prefix, "_cell_", $pi), "index", |s| {
+                adapt(&s.tel.$field.adapt, |a| f64::from(a.cell[$pi]))
+            }),)*
+            stc(concat!($prefix, "_clamped"), "bits", |s| {
+                adapt(&s.tel.$field.adapt, |a| f64::from(a.clamped))
+            }),
+            stc(concat!($prefix, "_nis"), "1", |s| adapt(&s.tel.$field.adapt, |a| a.nis)),
+            stc(concat!($prefix, "_rejected"), "1", |s| {
+                adapt(&s.tel.$field.adapt, |a| a.rejected)
+            }),
+            stc(concat!($prefix, "_excitation"), "1", |s| {
+                adapt(&s.tel.$field.adapt, |a| a.excitation)
+            }),
+            stc(concat!($prefix, "_unsafe"), "index", |s| {
+                f64::from(s.tel.$field.adapt.unsafe_count)
+            }),
+        ]
+    };
+}
+
+/// The depth loop's Phase II columns (x1, pitch rate, pitch, depth rate, depth, integral).
+const STC_DEPTH: &[Column] = stc_channels!(
+    "stc",
+    stc,
+    k: ["x1" = 0, "pitch_rate" = 1, "pitch" = 2, "depth_rate" = 3, "depth" = 4, "integral" = 5],
+    params: [0, 1, 2]
+);
+
+/// The heading loop's Phase II columns (sway, yaw rate, heading, integral).
+const STC_HEADING: &[Column] = stc_channels!(
+    "stc_heading",
+    stc_heading,
+    k: ["sway" = 0, "yaw_rate" = 1, "heading" = 2, "integral" = 3],
+    params: [0, 1]
+);
+
 /// A field of the adaptive telemetry, NaN while the identifier does not run.
-fn adapt(s: &Snapshot, f: fn(&ufss_flight::stc::AdaptTelemetry<f64>) -> f64) -> f64 {
-    let a = &s.tel.stc.adapt;
+fn adapt<const P: usize>(a: &AdaptTelemetry<f64, P>, f: fn(&AdaptTelemetry<f64, P>) -> f64) -> f64 {
     if a.running {
         f(a)
     } else {
         f64::NAN
     }
 }
+
+/// The channels in row order: the base, the depth loop's, the heading loop's.
+const ALL: [Column; BASE.len() + STC_DEPTH.len() + STC_HEADING.len()] =
+    join(&[BASE, STC_DEPTH, STC_HEADING]);
+
+/// `parts` one after the other (`N` their total length).
+const fn join<const N: usize>(parts: &[&[Column]]) -> [Column; N] {
+    let mut out = [BASE[0]; N];
+    let (mut k, mut p) = (0, 0);
+    while p < parts.len() {
+        let mut i = 0;
+        while i < parts[p].len() {
+            out[k] = parts[p][i];
+            k += 1;
+            i += 1;
+        }
+        p += 1;
+    }
+    out
+}
+
+/// The telemetry channels, in row order.
+pub const CHANNELS: &[Column] = &ALL;
 
 /// Number of telemetry columns.
 pub const NCOL: usize = CHANNELS.len();
