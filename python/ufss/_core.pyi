@@ -14,7 +14,7 @@ __all__ = [
     "wordlength_long_run", "ident_identify", "ident_model_info", "ident_fig10", "ident_simulate",
     "ident_study", "ident_vehicle",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
-    "MissionFileError", "run_mission", "SIL_CONTROLLERS", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
+    "MissionFileError", "run_mission", "SIL_CONTROLLERS", "SIL_LOOPS", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
     "RICCATI_MAX_INPUTS", "RiccatiError", "riccati", "ScheduleError", "controller_design",
     "GainSchedule",
 ]
@@ -273,7 +273,9 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
                 controller: str = "classical", model: str | None = None,
                 controller_file: str | None = None,
                 design_model: str | None = None,
-                schedule: str | None = None) -> dict[str, Any]:
+                schedule: str | None = None, heading_model: str | None = None,
+                heading_controller_file: str | None = None,
+                loops: list[str] | None = None) -> dict[str, Any]:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle (GIL released), in the
     world of the scenario file (current, receiver, sensor faults, acoustic commands); ``fix``
     and ``current_ne`` override the scenario's, ``overrides`` (dotted key, TOML value) set
@@ -287,12 +289,16 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
     (:data:`SIL_CONTROLLERS`): ``"classical"``, or ``"lqg"``, ``"adaptive"``,
     ``"adaptive-online"`` with ``model`` and ``controller_file`` (paths; ``design_model``: the
     model the fixed LQG is designed on, the oracle; ``schedule``: a schedule.ufss or its
-    folder for ``"adaptive"``); model, controller or schedule file errors raise
-    MissionFileError."""
+    folder for ``"adaptive"``) for the depth loop, ``heading_model`` and
+    ``heading_controller_file`` for the heading loop; ``loops`` (:data:`SIL_LOOPS`, default
+    both) the loops the Phase II controller flies; model, controller or schedule file errors
+    raise MissionFileError."""
     ...
 
 #: The depth laws the SIL's CCS flies (``ufss_sim::sil::controller::CONTROLLERS``).
 SIL_CONTROLLERS: list[str]
+#: The loops a Phase II controller flies (``ufss_sim::sil::controller::LOOPS``).
+SIL_LOOPS: list[str]
 
 # --- Riccati solvers and LQ design (crates/ufss-py/src/control.rs) ---------------------------
 

@@ -60,12 +60,15 @@ CATEGORIES: dict[str, dict[int, str]] = {
     "fix": {0: "none", 1: "accepted", 2: "rejected"},
     "depth_mode": {0: "surface", 1: "transition", 2: "depth"},
     "stc_mode": {0: "phase1", 1: "lqg", 2: "adapting", 3: "held", 4: "fallback"},
-    "stc_reason": {0: "none", 1: "not depth-keeping", 2: "outside the capture band",
+    "stc_reason": {0: "none", 1: "not keeping (depth or heading)", 2: "outside the capture band",
                    3: "input fault", 4: "warming up", 5: "sigma high",
                    6: "identifier unhealthy", 7: "new gains unstable", 8: "identifier error",
                    9: "estimate not finite", 10: "estimate off the grid", 11: "filter diverging",
                    12: "filter locked out", 13: "no stabilizing gains"},
 }
+# The heading loop's regulator has the same codes (the same flight code, `stc_heading_*`).
+CATEGORIES["stc_heading_mode"] = CATEGORIES["stc_mode"]
+CATEGORIES["stc_heading_reason"] = CATEGORIES["stc_reason"]
 
 
 

@@ -22,7 +22,7 @@ mod heading_model;
 use heading_model::{A, B, H, OUTPUTS, SIGMA_W, SIGMA_Z, UNITS};
 
 /// The schedule axes of `controllers/ufss_heading.toml`: yaw damping, rudder effectiveness.
-const AXES: [(&str, f64, f64, usize); 2] = [("A22", -2.0, -0.65, 8), ("B21", 0.15, 0.5, 8)];
+const AXES: [(&str, f64, f64, usize); 2] = [("A22", -2.0, -0.65, 8), ("B21", 0.05, 0.7, 14)];
 const FIN_LIMIT: f64 = 0.4363323129985824; // 25 deg
 const CAPTURE_RAD: f64 = 0.17453292519943295; // 10 deg
 
@@ -455,8 +455,8 @@ fn an_estimate_off_the_grid_reverts_to_phase1_within_the_cycle() {
     let table = schedule();
     let law = adaptive_law(&table);
     let mut st = HeadingStcState::default();
-    // Rudder effectiveness 0.3 of nominal (0.093): below the grid's 0.15.
-    let mut v = Vehicle::new(&[NOMINAL[0], 0.3 * NOMINAL[1]], 0.0, 0.0, true);
+    // Yaw damping 0.3 of nominal (A22 = -0.39): beyond the grid's -0.65.
+    let mut v = Vehicle::new(&[0.3 * NOMINAL[0], NOMINAL[1]], 0.0, 0.0, true);
     let log = fly(
         &law,
         &mut st,
