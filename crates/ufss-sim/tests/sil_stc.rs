@@ -155,7 +155,52 @@ fn report(r: &SilRun) {
 
 #[test]
 fn adaptive_flies_the_survey_to_completion_with_no_unsafe_gains() {
-    let r = survey(ControllerChoice::Adaptive(files()));
+    adaptive_run(ControllerChoice::Adaptive(files()));
+}
+
+#[test]
+fn adaptive_online_flies_the_survey_to_completion_with_no_unsafe_gains() {
+    adaptive_run(ControllerChoice::AdaptiveOnline(files()));
+}
+
+#[test]
+fn a_loop_left_out_stays_on_phase1() {
+    let depth_only = Loops {
+        heading: None,
+        ..files()
+    };
+    let r = survey(ControllerChoice::Lqg(depth_only));
+    assert!(r.summary.completed);
+    assert!(r
+        .column("stc_heading_mode")
+        .unwrap()
+        .iter()
+        .all(|m| *m == 0.0));
+    assert!(r.column("stc_mode").unwrap().iter().any(|m| *m == 1.0));
+    let heading_only = Loops {
+        depth: None,
+        ..files()
+    };
+    let r = survey(ControllerChoice::Lqg(heading_only));
+    assert!(r.summary.completed);
+    assert!(r.column("stc_mode").unwrap().iter().all(|m| *m == 0.0));
+    assert!(r
+        .column("stc_heading_mode")
+        .unwrap()
+        .iter()
+        .any(|m| *m == 1.0));
+    // Each loop's mode changes are events naming the loop.
+    let events: Vec<&str> = r
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::ControllerMode)
+        .map(|e| e.detail.as_str())
+        .collect();
+    assert!(!events.is_empty() && events.iter().all(|d| d.starts_with("heading loop: ")));
+}
+
+fn adaptive_run(choice: ControllerChoice) {
+    let r = survey(choice);
     report(&r);
     for e in r
         .events
