@@ -250,6 +250,9 @@ def test_phase2_controllers_fly_the_survey(controller: str, tmp_path: Path,
     flown = {"lqg": {"lqg"}, "adaptive": {"held", "adapting", "fallback"},
              "adaptive-online": {"held", "adapting", "fallback"}}[controller]
     assert set(df["stc_mode"]) & flown
+    # Both loops by default: the heading loop's columns from the same table.
+    assert (df["stc_heading_unsafe_index"] == 0).all()
+    assert set(df["stc_heading_mode"]) & flown
     events = pd.read_csv(out / "events.csv")
     assert (events["kind"] == "controller_mode").any()
 
@@ -268,7 +271,28 @@ def test_classical_runs_keep_their_columns(small: Path) -> None:
     ({"controller": "adaptive", "schedule": "nowhere"}, "not a schedule.ufss file"),
     ({"controller": "lqg", "model": "ufss_heading"}, "depth/pitch model of 5 states"),
     ({"controller": "lqg", "controller_file": "ufss_heading"}, "the depth loop"),
+    ({"loops": "depth"}, "loops 'depth': only with a Phase II controller"),
+    ({"controller": "lqg", "loops": "depth,pitch"}, "give one or more of depth, heading"),
+    ({"controller": "lqg", "loops": "depth,depth"}, "a loop is named twice"),
+    ({"controller": "lqg", "loops": ""}, "give one or more of depth, heading"),
 ])
 def test_bad_phase2_arguments_raise(small: Path, kw: dict, msg: str) -> None:
     with pytest.raises(UfssError, match=msg):
         ufss.run(small, **kw)
+
+
+@pytest.mark.parametrize("loops, flown, phase1", [
+    ("depth", "stc_mode", "stc_heading_mode"),
+    (["heading"], "stc_heading_mode", "stc_mode"),
+])
+def test_loops_choose_what_the_phase2_controller_flies(loops: object, flown: str,
+                                                         phase1: str) -> None:
+    """A loop left out of ``loops`` stays on Phase I (its mode column is phase1 throughout);
+    the default flies both (docs/phase2.md, "The heading loop")."""
+    r = ufss.run("survey", controller="lqg", loops=loops)  # type: ignore[arg-type]
+    assert r.summary["completed"]
+    assert (r.signals[phase1] == 0).all()
+    assert (r.signals[flown] == 1).any()
+    both = ufss.run("survey", controller="lqg")
+    assert (both.signals["stc_mode"] == 1).any() and (both.signals["stc_heading_mode"] == 1).any()
+    assert both.phase2_files["loops"] == "depth,heading"

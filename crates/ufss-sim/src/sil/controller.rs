@@ -104,6 +104,8 @@ struct PreparedLoop<L, Tb> {
 #[derive(Clone, Copy)]
 struct LoopKind {
     kind: Loop,
+    /// The model's kind in messages.
+    what: &'static str,
     regulated: Sensor,
     trimmed: Option<Sensor>,
     capture: f64,
@@ -113,6 +115,7 @@ impl LoopKind {
     fn depth(config: &CcsConfig<f64>) -> Self {
         LoopKind {
             kind: Loop::Depth,
+            what: "depth/pitch",
             regulated: Sensor::Depth,
             trimmed: Some(Sensor::Pitch),
             capture: 0.5 * config.depth.integrator_error_limit,
@@ -122,6 +125,7 @@ impl LoopKind {
     fn heading() -> Self {
         LoopKind {
             kind: Loop::Heading,
+            what: "heading",
             regulated: Sensor::Heading,
             trimmed: None,
             capture: HEADING_CAPTURE_DEG.to_radians(),
@@ -237,7 +241,7 @@ fn check_model<const N: usize, const Z: usize>(
             "{}: the CCS's LQG flies a {} model of {N} states, {Z} outputs and one input ({}); \
              this one has {} states, {} outputs, {} inputs",
             model.file,
-            kind.kind.name(),
+            kind.what,
             kind.kind.input(),
             model.nx(),
             model.nz(),
