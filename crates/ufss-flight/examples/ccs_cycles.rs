@@ -2,8 +2,8 @@
 //! `CcsConfig::nominal(1.0)`) on synthetic sensor frames, for instruction counting, and prints
 //! the sizes of the configured CCS, its state and the mission table:
 //! `cargo build --release -p ufss-flight --example ccs_cycles`, then
-//! `valgrind --tool=callgrind target/release/examples/ccs_cycles N [LAW]` for two N; the
-//! difference of the totals over the difference of N is the cost of one cycle.
+//! `valgrind --tool=callgrind target/release/examples/ccs_cycles N [LAW [LOOPS]]` for two N;
+//! the difference of the totals over the difference of N is the cost of one cycle.
 //!
 //! `LAW` is the depth law of depth-keeping flight: `classical` (default, the paper's Phase I),
 //! `lqg` (the Phase II LQG, fixed gains), `adaptive` (the self-tuning regulator: identifier,
@@ -11,6 +11,8 @@
 //! `adaptive-online` (the DARE solved at every batch instead of the table); the Phase II laws
 //! use the vehicle-derived model `models/ufss_depth_vehicle.toml` and the controller file
 //! `controllers/ufss_depth_vehicle.toml`, written out here (the flight code reads no files).
+//! `LOOPS` is `depth` (default) or `depth,heading`: the heading loop flown by the same law
+//! on `models/ufss_heading.toml` with the grid of `controllers/ufss_heading.toml` (8 x 14).
 //!
 //! The mission table is built in code: a 3-leg, 60 km survey at 60 m, and a 4-vertex operating region, so that every cycle runs the screening, the safety checks
 //! (region test included), waypoint guidance, the three autopilots, the mixer and the
@@ -27,7 +29,8 @@ use ufss_flight::mission::{MissionTable, SpeedCommand, TimedSegment, TimedSetpoi
 use ufss_flight::nav::{offset_position, LatLon};
 use ufss_flight::riccati::Options;
 use ufss_flight::stc::{
-    Adaptive, DepthLaw, DepthSchedule, GainSource, LqgLaw, ScheduleSource, Signals, Supervisor,
+    Adaptive, DepthLaw, DepthSchedule, GainSource, HeadingLaw, HeadingSchedule, HeadingSource,
+    LqgLaw, NoSchedule, ScheduleSource, Signals, Supervisor, HN, HNA, HNC, HNI, HNP, HZ,
 };
 
 fn table() -> MissionTable {
@@ -160,7 +163,10 @@ fn adaptive(gains: GainSource<f64>) -> Adaptive<f64> {
     .expect("valid adaptive law")
 }
 
-fn lqg_law(design: &ufss_flight::stc::LoopDesign<f64>, base: &CcsConfig<f64>) -> LqgLaw<f64> {
+fn lqg_law<S, H>(
+    design: &ufss_flight::stc::LoopDesign<f64>,
+    base: &CcsConfig<f64, S, H>,
+) -> LqgLaw<f64> {
     let signals = Signals::new(
         &["depth", "pitch", "pitch_rate"],
         &["ft", "deg", "deg/s"],
@@ -177,6 +183,136 @@ fn lqg_law(design: &ufss_flight::stc::LoopDesign<f64>, base: &CcsConfig<f64>) ->
     .expect("valid law")
 }
 
+#[path = "../tests/common/heading_model.rs"]
+mod heading_model;
+// The heading controller file's grid.
+const HEADING_AXES: [(&str, f64, f64, usize); 2] =
+    [("A22", -2.0, -0.65, 8), ("B21", 0.05, 0.7, 14)];
+
+fn heading_spec() -> Spec<f64, HN, HNA, 1, HZ> {
+    let inf = f64::INFINITY;
+    let w = heading_model::SIGMA_W;
+    Spec {
+        period: 1.0,
+        integral: Some(2),
+        q: bryson(&[inf, 5.0, 10.0, 200.0]).expect("positive limits"),
+        r: [[1.0 / 625.0]],
+        process_var: [w[0] * w[0], w[1] * w[1], 0.0],
+        measurement_var: heading_model::SIGMA_Z.map(|s| s * s),
+    }
+}
+
+fn heading_plant(p: &[f64; 2]) -> Plant<f64, HN, 1, HZ> {
+    use heading_model::{A, B, H};
+    let mut pl = Plant { a: A, b: B, h: H };
+    pl.a[1][1] = p[0];
+    pl.b[1][0] = p[1];
+    pl
+}
+
+fn heading_schedule() -> Box<HeadingSchedule<f64>> {
+    let lv: Vec<Vec<f64>> = HEADING_AXES
+        .iter()
+        .map(|&(_, lo, hi, n)| {
+            (0..n)
+                .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+                .collect()
+        })
+        .collect();
+    let mut gains = Vec::new();
+    for &a in &lv[0] {
+        for &b in &lv[1] {
+            let d = design(
+                &heading_plant(&[a, b]),
+                &heading_spec(),
+                &Options::default(),
+            );
+            gains.push(d.expect("design").gains);
+        }
+    }
+    let names: Vec<&str> = HEADING_AXES.iter().map(|a| a.0).collect();
+    let refs: Vec<&[f64]> = lv.iter().map(|v| v.as_slice()).collect();
+    Box::new(HeadingSchedule::from_parts(&names, &refs, &gains).expect("valid grid"))
+}
+
+type HeadingAdaptive = Adaptive<f64, HN, HNA, HZ, HNP, HNI, HNC>;
+
+fn heading_adaptive(gains: GainSource<f64, HN, HNA, HZ>) -> HeadingAdaptive {
+    use heading_model::{A, B, H, SIGMA_W, SIGMA_Z};
+    let mut m = LinearModel::<f64, HN, 1, HZ>::zeros();
+    (m.a, m.b, m.h) = (A, B, H);
+    m.gamma[0][0] = 1.0;
+    m.gamma[1][1] = 1.0;
+    m.q = [SIGMA_W[0].powi(2), SIGMA_W[1].powi(2), 0.0];
+    m.n_w = 2;
+    m.r = SIGMA_Z.map(|s| s * s);
+    let params = core::array::from_fn(|i| ParameterSpec {
+        entry: Entry::parse(HEADING_AXES[i].0).expect("an entry"),
+        initial: [A[1][1], B[1][0]][i],
+        sigma: 0.25 * (HEADING_AXES[i].2 - HEADING_AXES[i].1),
+        tau_s: f64::INFINITY,
+    });
+    let settings = Settings {
+        batch_s: 5.0,
+        fine_steps: 5,
+        gate_sigma: Some(4.0),
+        scheme: Scheme::BatchSequential,
+        reinit_after: 5,
+    };
+    let ident = Identifier::new(m, params, settings).expect("valid identifier");
+    let sigma_max = core::array::from_fn(|i| {
+        let (_, lo, hi, n) = HEADING_AXES[i];
+        (hi - lo) / (n - 1) as f64
+    });
+    let sup = Supervisor::new(sigma_max, (4.0, 25.0), (0.2, 0.5), 30).expect("valid supervisor");
+    let plant = Plant { a: A, b: B, h: H };
+    Adaptive::new(ident, [1.0; 3], plant, sup, 1.0, 2, 300.0, gains).expect("valid law")
+}
+
+fn heading_lqg_law(base: &CcsConfig<f64>) -> LqgLaw<f64, HZ> {
+    let signals = Signals::for_loop(
+        Sensor::Heading,
+        None,
+        &heading_model::OUTPUTS,
+        &heading_model::UNITS,
+        "deg",
+        &heading_model::H,
+    )
+    .expect("the model's outputs");
+    LqgLaw::new(signals, 1.0, base.mixer.fin_limit, 10f64.to_radians()).expect("valid law")
+}
+
+/// The heading law of `which` (the depth law's name).
+fn heading_law<'a>(
+    which: &str,
+    base: &CcsConfig<f64>,
+    table: &'a HeadingSchedule<f64>,
+) -> HeadingLaw<f64, Option<&'a HeadingSchedule<f64>>> {
+    match which {
+        "lqg" => {
+            let a = heading_adaptive(GainSource::Table);
+            let d = a.prior_design(&table).expect("nominal design");
+            HeadingLaw::Lqg {
+                law: heading_lqg_law(base),
+                design: d,
+            }
+        }
+        "adaptive" | "adaptive-online" => {
+            let gains = if which == "adaptive" {
+                GainSource::Table
+            } else {
+                GainSource::Online(heading_spec())
+            };
+            HeadingLaw::Adaptive {
+                law: heading_lqg_law(base),
+                adapt: heading_adaptive(gains),
+                schedule: Some(table),
+            }
+        }
+        _ => HeadingLaw::Classical,
+    }
+}
+
 fn main() {
     let n: u64 = std::env::args()
         .nth(1)
@@ -185,7 +321,19 @@ fn main() {
     let which = std::env::args()
         .nth(2)
         .unwrap_or_else(|| "classical".into());
+    let loops = std::env::args().nth(3).unwrap_or_else(|| "depth".into());
+    let heading_table = heading_schedule();
     let base = CcsConfig::<f64>::nominal(1.0);
+    let base = match loops.as_str() {
+        "depth" => {
+            base.with_heading_law(HeadingLaw::<f64, Option<&HeadingSchedule<f64>>>::Classical)
+        }
+        "depth,heading" => base.with_heading_law(heading_law(&which, &base, &heading_table)),
+        other => {
+            eprintln!("loops {other:?}: allowed depth, depth,heading");
+            return;
+        }
+    };
     let table = schedule();
     match which.as_str() {
         "classical" => fly(n, base),
@@ -194,7 +342,7 @@ fn main() {
             let d = a.prior_design(&&*table).expect("nominal design");
             fly(
                 n,
-                base.with_depth_law(DepthLaw::<f64, ufss_flight::stc::NoSchedule>::Lqg {
+                base.with_depth_law(DepthLaw::<f64, NoSchedule>::Lqg {
                     law: lqg_law(&d, &base),
                     design: d,
                 }),
@@ -219,7 +367,7 @@ fn main() {
     }
 }
 
-fn fly<S: ScheduleSource<f64>>(n: u64, config: CcsConfig<f64, S>) {
+fn fly<S: ScheduleSource<f64>, H: HeadingSource<f64>>(n: u64, config: CcsConfig<f64, S, H>) {
     let table = table();
     let ccs = Ccs::new(config, table).expect("valid CCS");
     let mut st = ccs.init().expect("valid launch point");
@@ -259,8 +407,14 @@ fn fly<S: ScheduleSource<f64>>(n: u64, config: CcsConfig<f64, S>) {
         checksum += a.fins[0] + a.fins[2] + tel.depth_error;
     }
     println!(
-        "cycles {n}, mode {:?}, leg {}, depth law mode {:?}, unsafe {}, checksum {checksum:.6}",
-        st.mode, st.guidance.leg, st.stc.mode, st.stc.adapt.unsafe_count
+        "cycles {n}, mode {:?}, leg {}, depth law mode {:?}, unsafe {}, heading law mode {:?}, \
+         unsafe {}, checksum {checksum:.6}",
+        st.mode,
+        st.guidance.leg,
+        st.stc.mode,
+        st.stc.adapt.unsafe_count,
+        st.stc_heading.mode,
+        st.stc_heading.adapt.unsafe_count
     );
     println!(
         "size_of: Ccs<f64> {} B (of which CcsConfig<f64> {} B, MissionTable {} B), \
@@ -287,10 +441,14 @@ fn fly<S: ScheduleSource<f64>>(n: u64, config: CcsConfig<f64, S>) {
     );
     println!(
         "size_of Phase II: DepthLaw<f64> {} B, StcState<f64> {} B (AdaptState {} B), \
-         DepthSchedule<f64> {} B (not in the config: borrowed)",
+         DepthSchedule<f64> {} B (not in the config: borrowed); HeadingLaw<f64> {} B, \
+         HeadingStcState<f64> {} B, HeadingSchedule<f64> {} B",
         core::mem::size_of::<DepthLaw<f64>>(),
         core::mem::size_of::<ufss_flight::stc::StcState<f64>>(),
         core::mem::size_of::<ufss_flight::stc::AdaptState<f64>>(),
         core::mem::size_of::<DepthSchedule<f64>>(),
+        core::mem::size_of::<HeadingLaw<f64>>(),
+        core::mem::size_of::<ufss_flight::stc::HeadingStcState<f64>>(),
+        core::mem::size_of::<HeadingSchedule<f64>>(),
     );
 }
