@@ -176,7 +176,7 @@ fn a_loop_left_out_stays_on_phase1() {
         .unwrap()
         .iter()
         .all(|m| *m == 0.0));
-    assert!(r.column("stc_mode").unwrap().iter().any(|m| *m == 1.0));
+    assert!(r.column("stc_mode").unwrap().contains(&1.0));
     let heading_only = Loops {
         depth: None,
         ..files()
@@ -184,11 +184,7 @@ fn a_loop_left_out_stays_on_phase1() {
     let r = survey(ControllerChoice::Lqg(heading_only));
     assert!(r.summary.completed);
     assert!(r.column("stc_mode").unwrap().iter().all(|m| *m == 0.0));
-    assert!(r
-        .column("stc_heading_mode")
-        .unwrap()
-        .iter()
-        .any(|m| *m == 1.0));
+    assert!(r.column("stc_heading_mode").unwrap().contains(&1.0));
     // Each loop's mode changes are events naming the loop.
     let events: Vec<&str> = r
         .events
