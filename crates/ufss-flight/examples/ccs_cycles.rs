@@ -185,9 +185,7 @@ fn lqg_law<S, H>(
 
 #[path = "../tests/common/heading_model.rs"]
 mod heading_model;
-// The heading controller file's grid.
-const HEADING_AXES: [(&str, f64, f64, usize); 2] =
-    [("A22", -2.0, -0.65, 8), ("B21", 0.05, 0.7, 14)];
+use heading_model::SCHEDULE_AXES as HEADING_AXES;
 
 fn heading_spec() -> Spec<f64, HN, HNA, 1, HZ> {
     let inf = f64::INFINITY;

@@ -19,10 +19,7 @@ use ufss_flight::stc::{
 
 #[path = "common/heading_model.rs"]
 mod heading_model;
-use heading_model::{A, B, H, OUTPUTS, SIGMA_W, SIGMA_Z, UNITS};
-
-/// The schedule axes of `controllers/ufss_heading.toml`: yaw damping, rudder effectiveness.
-const AXES: [(&str, f64, f64, usize); 2] = [("A22", -2.0, -0.65, 8), ("B21", 0.05, 0.7, 14)];
+use heading_model::{A, B, H, OUTPUTS, SCHEDULE_AXES as AXES, SIGMA_W, SIGMA_Z, UNITS};
 const FIN_LIMIT: f64 = 0.4363323129985824; // 25 deg
 const CAPTURE_RAD: f64 = 0.17453292519943295; // 10 deg
 

@@ -252,3 +252,30 @@ fn adaptive_history() {
         println!("{}", row.join(" "));
     }
 }
+
+#[path = "../../ufss-flight/tests/common/heading_model.rs"]
+mod heading_model;
+
+/// The flight tests' copy of the heading model and grid is the shipped files'.
+#[test]
+fn the_flight_tests_heading_constants_are_the_files() {
+    let m = ModelSpec::from_file(&root().join("models/ufss_heading.toml")).unwrap();
+    for i in 0..3 {
+        assert_eq!(m.a[i], heading_model::A[i].to_vec());
+        assert_eq!(m.b[i][0], heading_model::B[i][0]);
+    }
+    for i in 0..2 {
+        assert_eq!(m.h[i], heading_model::H[i].to_vec());
+        assert_eq!(m.outputs[i], heading_model::OUTPUTS[i]);
+        assert_eq!(m.output_units[i], heading_model::UNITS[i]);
+        assert_eq!(m.measurement_sigma[i], heading_model::SIGMA_Z[i]);
+        assert_eq!(m.process_noise[i], (i, heading_model::SIGMA_W[i]));
+    }
+    let c = Controller::from_file(&root().join("controllers/ufss_heading.toml")).unwrap();
+    let r = c.resolve(&m).unwrap();
+    for (axis, (name, lo, hi, n)) in r.axes.iter().zip(heading_model::SCHEDULE_AXES) {
+        assert_eq!(axis.0, name);
+        assert_eq!(axis.2.len(), n);
+        assert!((axis.2[0] - lo).abs() < 1e-12 && (axis.2[n - 1] - hi).abs() < 1e-12);
+    }
+}
