@@ -58,6 +58,8 @@ def kind(action: argparse.Action) -> str:
         return "assignment"
     if name.startswith("perturbation."):
         return "perturbation"
+    if name.startswith("choice_list."):
+        return "choice_list"
     if t is not None and getattr(t, "__name__", "") == "parse_current":
         return "quantity_pair"
     return f"unknown ({t!r})"
@@ -80,6 +82,8 @@ def values(action: argparse.Action) -> list[str]:
         return ["", " ", "x", "=x", " =x"]
     if k == "path":
         return ["", " ", SURVEY]  # an existing file is no output directory
+    if k == "choice_list":
+        return [*HOSTILE, " ", ",", "nosuch", "depth,", "depth,depth", "depth;heading"]
     if k == "perturbation":
         return [*HOSTILE, " ", ",", "Mq=1.1", "damping.linear[4]", "damping.linear[4]=0",
                 "damping.linear[4]=-1", "damping.linear[4]=nan", "damping.linear[4]=1kg",

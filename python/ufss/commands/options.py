@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 __all__ = ["number", "name", "path", "assignment", "perturbation", "quantity_or", "SEED_MAX"]
 
@@ -130,6 +130,21 @@ def perturbation(what: str = "a vehicle perturbation") -> Callable[[str], dict[s
             raise argparse.ArgumentTypeError(f"empty; give {what} TERM=VALUE,..., e.g. "
                                              "damping.linear[4]=1.1,mass=5kg")
         return p
+
+    parse.__name__ = what
+    return parse
+
+
+def choice_list(what: str, choices: Sequence[str]) -> Callable[[str], str]:
+    """An argparse ``type=`` for one or more of ``choices``, comma-separated, each once (e.g.
+    ``ufss run --loops depth,heading``); returns them comma-joined, blanks stripped."""
+
+    def parse(text: str) -> str:
+        items = [x.strip() for x in text.split(",")]
+        if not text.strip() or any(x not in choices for x in items) or len(set(items)) != len(items):
+            raise argparse.ArgumentTypeError(f'"{text}" is not a list of {what}; give one or more '
+                                             f"of {', '.join(choices)}, comma-separated, each once")
+        return ",".join(items)
 
     parse.__name__ = what
     return parse

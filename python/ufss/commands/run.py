@@ -33,7 +33,7 @@ from ..run import CONTROLLERS, FIXES, LOOPS, PHASE2_DEFAULTS, RunResult, run as 
 from ..telemetry import file_frame, summary_document, summary_rows
 from ..units import format_quantity, parse_quantity
 from ..vehicle import PERTURBATION_TERMS
-from .options import SEED_MAX, assignment, name, number, path, perturbation
+from .options import SEED_MAX, assignment, choice_list, name, number, path, perturbation
 
 
 def write_outputs(res: RunResult, out: Path, wall_s: float) -> list[Path]:
@@ -72,16 +72,6 @@ def parse_current(text: str) -> tuple[float, float]:
     except UfssError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
     return n, e
-
-
-def loop_list(text: str) -> str:
-    """``"depth,heading"``: one or more of the loops, comma-separated, each once: an argparse
-    ``type=``."""
-    items = [x.strip() for x in text.split(",")]
-    if not items or any(x not in LOOPS for x in items) or len(set(items)) != len(items):
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: give one or more of {', '.join(LOOPS)}, comma-separated, each once")
-    return ",".join(items)
 
 
 def check_current(vehicle: str, current: tuple[float, float] | None,
@@ -215,7 +205,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="--controller adaptive: the gain schedule (a folder written by ufss "
                         "schedule, or its schedule.ufss); default computed in memory from the "
                         "controller file")
-    p.add_argument("--loops", type=loop_list, default=None,
+    p.add_argument("--loops", type=choice_list("loops", LOOPS), default=None,
                    help="Phase II: the loops the controller flies, comma-separated: "
                         f"{','.join(LOOPS)} (the depth loop on --model/--controller-file, the "
                         f"heading loop on {PHASE2_DEFAULTS['heading_model']}); the others stay "
