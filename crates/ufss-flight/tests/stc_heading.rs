@@ -4,7 +4,8 @@
 //! heading with zero steady error under a constant yaw moment, the heading error wraps at
 //! +-180 deg (for the law and for the identifier), the identifier converges on a plant off
 //! nominal with the scheduled gains approaching the true-model design, and each fallback
-//! condition reverts to Phase I within the cycle, with no unsafe gain application.
+//! condition reverts to Phase I within the cycle, with no unsafe gain application; the f32
+//! law across the wrap.
 
 #![allow(clippy::needless_range_loop)]
 use ufss_flight::autopilot::{wrap_pi, HeadingAutopilot, HeadingOutput};
@@ -474,4 +475,49 @@ fn an_estimate_off_the_grid_reverts_to_phase1_within_the_cycle() {
         }
     }
     assert_eq!(log[first].0, StcMode::Fallback);
+}
+
+#[test]
+fn the_f32_heading_law_holds_heading_too() {
+    let d = fixed_design(&NOMINAL);
+    let c = |v: f64| v as f32;
+    let d32 = LoopDesign::<f32, HN, HNA, HZ> {
+        phi: d.phi.map(|r| r.map(c)),
+        gamma: d.gamma.map(c),
+        h: d.h.map(|r| r.map(c)),
+        gains: ufss_flight::lqg::Gains {
+            k: d.gains.k.map(|r| r.map(c)),
+            l: d.gains.l.map(|r| r.map(c)),
+        },
+        period: 1.0,
+        integral_state: 2,
+    };
+    let signals =
+        Signals::<f32, HZ>::for_loop(Sensor::Heading, None, &OUTPUTS, &UNITS, "deg", &d32.h)
+            .unwrap();
+    let law = HeadingLaw::<f32>::Lqg {
+        law: LqgLaw::new(signals, 1.0, FIN_LIMIT as f32, CAPTURE_RAD as f32).unwrap(),
+        design: d32,
+    };
+    let phase1 = HeadingAutopilot::<f32>::nominal();
+    // Across the wrap: from 175 deg to a command of -178 deg (182 deg).
+    let mut v = Vehicle::new(&NOMINAL, 175.0, 0.1, false);
+    let mut st = ufss_flight::stc::StcState::<f32, HN, HNA, HZ, HNP, HNI>::default();
+    let psi_c = (-178f32).to_radians();
+    for _ in 0..900 {
+        let s64 = v.sensors();
+        let held = PerSensor::from_fn(|s| s64[s] as f32);
+        let p1 = phase1.step(held[Sensor::Heading], psi_c, held[Sensor::YawRate]);
+        let s = Situation {
+            mission: true,
+            held: &held,
+            depth_c: psi_c,
+        };
+        let (o, tel) = law.regulate(&mut st, &s, p1);
+        assert_eq!(tel.mode, StcMode::Lqg);
+        v.advance(f64::from(o.rudder));
+    }
+    let err = v.heading_deg() - 182.0;
+    println!("f32: steady heading error {err:.2e} deg");
+    assert!(err.abs() < 1e-3, "{err}");
 }
