@@ -275,6 +275,10 @@ def test_classical_runs_keep_their_columns(small: Path) -> None:
     ({"controller": "lqg", "loops": "depth,pitch"}, "give one or more of depth, heading"),
     ({"controller": "lqg", "loops": "depth,depth"}, "a loop is named twice"),
     ({"controller": "lqg", "loops": ""}, "give one or more of depth, heading"),
+    ({"heading_model": "ufss_heading"}, "heading_model: only with a Phase II controller"),
+    ({"controller": "lqg", "heading_model": "ufss_depth_vehicle"}, "heading model of 3 states"),
+    ({"controller": "adaptive", "heading_controller_file": "ufss_depth_vehicle"},
+     "for the depth loop"),
 ])
 def test_bad_phase2_arguments_raise(small: Path, kw: dict, msg: str) -> None:
     with pytest.raises(UfssError, match=msg):

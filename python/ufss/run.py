@@ -58,7 +58,8 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         perturb: str | Mapping[str, float | str] | None = None,
         model: str | Path | None = None, controller_file: str | Path | None = None,
         design_model: str | Path | None = None, schedule: str | Path | None = None,
-        loops: str | Sequence[str] | None = None) -> RunResult:
+        loops: str | Sequence[str] | None = None, heading_model: str | Path | None = None,
+        heading_controller_file: str | Path | None = None) -> RunResult:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle.
 
     Parameters
@@ -123,6 +124,10 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         Phase II: the loops the controller flies, ``"depth"`` and/or ``"heading"`` (a
         sequence, or comma-separated text); ``None``: both (:data:`LOOPS`). Only with a
         Phase II controller.
+    heading_model, heading_controller_file
+        Phase II, the heading loop: its model file (states sway, yaw rate, heading; outputs
+        heading and yaw rate) and controller file (``loop = "heading"``), or shipped names;
+        ``None``: :data:`PHASE2_DEFAULTS` (``ufss_heading``). Only with a Phase II controller.
 
     Returns
     -------
@@ -140,7 +145,8 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     vehicle = "ufss" if vehicle is None else str(vehicle)
     if controller not in CONTROLLERS:
         raise UfssError(f"controller {controller!r}: allowed: {', '.join(CONTROLLERS)}")
-    phase2 = _phase2_files(controller, model, controller_file, design_model, schedule)
+    phase2 = _phase2_files(controller, model, controller_file, design_model, schedule,
+                           heading_model, heading_controller_file)
     if phase2:
         phase2["loops"] = ",".join(_loops(loops))
     elif loops is not None:
@@ -220,7 +226,8 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
 
 def _phase2_files(controller: str, model: str | Path | None,
                   controller_file: str | Path | None, design_model: str | Path | None,
-                  schedule: str | Path | None) -> dict[str, str]:
+                  schedule: str | Path | None, heading_model: str | Path | None = None,
+                  heading_controller_file: str | Path | None = None) -> dict[str, str]:
     """The Phase II keyword arguments of ``_core.run_mission`` (resolved paths), refusing
     Phase II files for the classical controller, a design model but for ``lqg`` and a
     schedule but for ``adaptive``.
@@ -231,7 +238,8 @@ def _phase2_files(controller: str, model: str | Path | None,
         Naming the argument.
     """
     given = {"model": model, "controller_file": controller_file, "design_model": design_model,
-             "schedule": schedule}
+             "schedule": schedule, "heading_model": heading_model,
+             "heading_controller_file": heading_controller_file}
     if controller == "classical":
         extra = [k for k, v in given.items() if v is not None]
         if extra:
@@ -246,9 +254,10 @@ def _phase2_files(controller: str, model: str | Path | None,
            "model": str(data_files.resolve("models", model or PHASE2_DEFAULTS["model"])),
            "controller_file": str(data_files.resolve(
                "controllers", controller_file or PHASE2_DEFAULTS["controller_file"])),
-           "heading_model": str(data_files.resolve("models", PHASE2_DEFAULTS["heading_model"])),
+           "heading_model": str(data_files.resolve(
+               "models", heading_model or PHASE2_DEFAULTS["heading_model"])),
            "heading_controller_file": str(data_files.resolve(
-               "controllers", PHASE2_DEFAULTS["heading_controller_file"]))}
+               "controllers", heading_controller_file or PHASE2_DEFAULTS["heading_controller_file"]))}
     if design_model is not None:
         out["design_model"] = str(data_files.resolve("models", design_model))
     if schedule is not None:

@@ -1,6 +1,7 @@
 """``ufss run MISSION [--scenario S] [--vehicle V] [--perturb TERM=VALUE,...]
 [--controller classical|lqg|adaptive|adaptive-online] [--model M] [--controller-file C]
-[--design-model M] [--schedule DIR] [--loops depth,heading] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
+[--design-model M] [--schedule DIR] [--loops depth,heading] [--heading-model M]
+[--heading-controller-file C] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
 [--out DIR]``: fly a mission file with the flight CCS on the
 6-DOF vehicle (software in the loop), in the world of a scenario file (current, receiver,
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
@@ -134,7 +135,8 @@ def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
               controller=controller, overrides=overrides, perturb=perturb,
               model=p2.get("model"), controller_file=p2.get("controller_file"),
               design_model=p2.get("design_model"), schedule=p2.get("schedule"),
-              loops=p2.get("loops"))
+              loops=p2.get("loops"), heading_model=p2.get("heading_model"),
+              heading_controller_file=p2.get("heading_controller_file"))
     wall = time.perf_counter() - t0
     files = write_outputs(res, out, wall)
     for label, value in summary_rows(res, wall):
@@ -155,7 +157,9 @@ def check_phase2_options(controller: str, given: dict[str, object]) -> None:
     allowed = {"model": {"lqg", "adaptive", "adaptive-online"},
                "controller_file": {"lqg", "adaptive", "adaptive-online"},
                "design_model": {"lqg"}, "schedule": {"adaptive"},
-               "loops": {"lqg", "adaptive", "adaptive-online"}}
+               "loops": {"lqg", "adaptive", "adaptive-online"},
+               "heading_model": {"lqg", "adaptive", "adaptive-online"},
+               "heading_controller_file": {"lqg", "adaptive", "adaptive-online"}}
     for key, value in given.items():
         if value is not None and controller not in allowed[key]:
             opt = "--" + key.replace("_", "-")
@@ -210,6 +214,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         f"{','.join(LOOPS)} (the depth loop on --model/--controller-file, the "
                         f"heading loop on {PHASE2_DEFAULTS['heading_model']}); the others stay "
                         "on Phase I; default both")
+    p.add_argument("--heading-model", type=name("a model file or name"), default=None,
+                   help="Phase II: the heading loop's model file or shipped name; default "
+                        f"{PHASE2_DEFAULTS['heading_model']}")
+    p.add_argument("--heading-controller-file", type=name("a controller file or name"),
+                   default=None,
+                   help="Phase II: the heading loop's controller file or shipped name "
+                        f"(loop = \"heading\"); default {PHASE2_DEFAULTS['heading_controller_file']}")
     p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=0,
                    help="sensor-noise and fix-error seed, 0 to 2^64-1; default 0")
     p.add_argument("--scenario", type=name("a scenario file or name"), default=None,
@@ -260,7 +271,8 @@ def main(args: argparse.Namespace) -> int:
         overrides = dict(args.overrides)
     phase2 = {"model": args.model, "controller_file": args.controller_file,
               "design_model": args.design_model, "schedule": args.schedule,
-              "loops": args.loops}
+              "loops": args.loops, "heading_model": args.heading_model,
+              "heading_controller_file": args.heading_controller_file}
     check_phase2_options(args.controller, phase2)
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
                    args.controller, overrides, args.perturb,
