@@ -19,7 +19,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_names_are_the_shipped_files() -> None:
-    assert data.names("missions") == ["adapt_study", "probe_quiet", "survey", "survey_probe",
+    assert data.names("missions") == ["adapt_study", "probe_quiet", "survey", "survey_adaptive",
+                                      "survey_probe",
                                       "timed"]
     assert data.names("scenarios") == ["adapt_faults", "adapt_study", "demo", "faults",
                                        "phase2_faults"]
@@ -51,7 +52,7 @@ def test_resolve_file_name_folder_and_unknown(tmp_path: Path, monkeypatch) -> No
     assert data.resolve("scenarios", "demo") == data.shipped("scenarios", "demo")
     with pytest.raises(UfssError, match=r"^missions: is a folder; a mission file \(\.toml\) "
                                         r"or a shipped mission name is required "
-                                        r"\(shipped: adapt_study, probe_quiet, survey, survey_probe, timed\)$"):
+                                        r"\(shipped: adapt_study, probe_quiet, survey, survey_adaptive, survey_probe, timed\)$"):
         (tmp_path / "missions").mkdir()
         data.resolve("missions", "missions")
     with pytest.raises(UfssError, match=r"nosuch: no such scenario file, and not a shipped "
@@ -86,7 +87,7 @@ def test_commands_take_shipped_names_and_list_them(tmp_path: Path, monkeypatch, 
     assert main(["run", "missions"]) == 2
     err = capsys.readouterr().err
     assert "missions: is a folder; a mission file (.toml) or a shipped mission name" in err
-    for argv, names in ((["run", "--help"], "probe_quiet, survey, survey_probe, timed"), (["run", "--help"], "demo, faults"),
+    for argv, names in ((["run", "--help"], "probe_quiet, survey, survey_adaptive, survey_probe, timed"), (["run", "--help"], "demo, faults"),
                         (["identify", "--help"], "ufss_depth, ufss_depth_vehicle"),
                         (["identify", "--help"], "example"),
                         (["trim", "--help"], "npsauv, remus100, ufss")):

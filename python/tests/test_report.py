@@ -23,7 +23,7 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 import ufss
 from ufss.commands.run import write_outputs
-from ufss.telemetry import file_columns
+from ufss.telemetry import CATEGORIES, file_columns
 from ufss.mcap_log import EPOCH_UNIX_S, WARNING_KINDS, write_mcap
 from ufss.report import FIGURES, OPEN_EVENTS, write_report
 
@@ -439,3 +439,105 @@ def test_heading_unwrapped_for_plots() -> None:
     out = unwrap_deg(h)
     assert out[:4] == pytest.approx([170.0, 179.0, 181.0, 190.0])
     assert np.isnan(out[4]) and out[5] == pytest.approx(200.0)
+
+
+@pytest.fixture(scope="module")
+def adaptive(tmp_path_factory: pytest.TempPathFactory) -> ufss.RunResult:
+    """The short mission flown by the self-tuning regulator, named in the mission file."""
+    p = tmp_path_factory.mktemp("adaptive") / "short.toml"
+    p.write_text(MISSION + '\n[controller]\nlaw = "adaptive"\n')
+    r = ufss.run(p, seed=0)
+    assert r.controller == "adaptive" and r.controller_sources["law"] == "mission file"
+    assert np.isfinite(r.signals["stc_est_0"]).any()  # the identifier ran
+    return r
+
+
+def test_mcap_carries_the_regulator_channels(adaptive: ufss.RunResult, tmp_path: Path) -> None:
+    path = tmp_path / "run.mcap"
+    write_mcap(adaptive, path)
+    _, msgs = _read(path)
+    cols = file_columns(adaptive)
+    stc = [c for c in cols if c.startswith("stc_")]
+    # Estimates and sigmas, the schedule cell, the gains in use, mode and reason, the
+    # innovation statistics and the unsafe count: every regulator column, by its file name.
+    for want in ("stc_est_0_model", "stc_sigma_2_model", "stc_cell_1_index", "stc_k_depth_model",
+                 "stc_mode", "stc_reason", "stc_nis_fraction", "stc_rejected_fraction",
+                 "stc_excitation_fraction", "stc_unsafe_index", "stc_clamped_bits"):
+        assert want in stc, (want, stc)
+    tel = msgs["/telemetry"]
+    assert len(tel) == len(adaptive.time)
+    for k in (0, len(tel) // 2, len(tel) - 1):
+        body = tel[k][2]
+        for c in stc:
+            v = cols[c][k]
+            if isinstance(v, str) or v is None:
+                assert body[c] == v, c
+            elif isinstance(v, (bool, np.bool_)):
+                assert body[c] is bool(v), c
+            elif math.isfinite(v):
+                assert body[c] == v, c  # the same float (repr round trip)
+            else:
+                assert body[c] is None, c
+    # Modes by name, as in telemetry.csv; the mode changes as INFO logs.
+    names = {m[2]["stc_mode"] for m in tel}
+    assert names <= set(CATEGORIES["stc_mode"].values()) and len(names) >= 2
+    logs = [m[2] for m in msgs["/events"] if m[2].message.startswith("controller_mode: ")]
+    assert len(logs) == sum(e["kind"] == "controller_mode" for e in adaptive.events) > 0
+    assert all(m.level == Log.INFO for m in logs)
+
+
+def test_report_draws_parameter_convergence_against_the_truth(adaptive: ufss.RunResult,
+                                                              tmp_path: Path) -> None:
+    from ufss.report import stc_loops, truth_parameters
+    from ufss.vehicle import Vehicle
+
+    text = _html(adaptive, tmp_path / "a.html")
+    assert '<h2 id="convergence_depth">' in text and '<h2 id="stc_mode_depth">' in text
+    assert text.count("data:image/png;base64,iVBORw0KGgo") == len(FIGURES) + 2
+    (lp,) = stc_loops(adaptive)
+    assert (lp.loop, lp.prefix, lp.count) == ("depth", "stc", 3)
+    truth = truth_parameters(adaptive, lp)
+    assert truth.names == ("A12", "A13", "B11")
+    # The truth is the exact reduction of the vehicle flown at the regulated flight's
+    # median speed and commanded depth (one of the mission's depths, 100 or 50 ft).
+    on = adaptive.signals["stc_mode"] != 0.0
+    assert truth.depth_m == float(np.median(adaptive.signals["depth_cmd"][on]))
+    assert round(truth.depth_m / FT) in (100, 50)
+    assert truth.speed_m_s == pytest.approx(float(np.median(adaptive.signals["speed"][on])))
+    m = Vehicle.load("ufss").reduced_depth_model(truth.speed_m_s, truth.depth_m)
+    A, B = np.asarray(m["A"]), np.asarray(m["B"])
+    assert truth.entries == {"A12": A[0, 1], "A13": A[0, 2], "B11": B[0, 0]}
+    nominal = (Path(adaptive.phase2_files["model"]).read_text())
+    assert "-0.822072" in nominal and truth.nominal["A12"] == -0.822072
+    # B11 as the regulator parametrizes it: A11 and B21 at the design model's values.
+    assert truth.values["B11"] == pytest.approx(B[0, 0] - A[0, 0] * B[1, 0]
+                                                + -2.00664 * 0.310423)
+    assert truth.values["A12"] == A[0, 1]
+    for n in truth.names:
+        assert f"<td class=\"num\">{truth.entries[n]:.6g}</td>" in text, n
+        assert f"<td class=\"num\">{truth.values[n]:.6g}</td>" in text, n
+    assert "ufss linearize ufss --speed" in text and "--depth-model --exact" in text
+
+
+def test_report_figures_are_per_loop_and_only_for_adaptive_runs(
+        res: ufss.RunResult, adaptive: ufss.RunResult, tmp_path: Path) -> None:
+    from ufss.report import stc_loops
+
+    # A classical run: no regulator sections.
+    assert "convergence_" not in _html(res, tmp_path / "c.html") and stc_loops(res) == []
+    # The same telemetry from a fixed LQG: none either.
+    lqg = dataclasses.replace(adaptive, controller="lqg")
+    assert "convergence_" not in _html(lqg, tmp_path / "l.html")
+    # A second loop's columns (prefix stc_<loop>_) get their own sections, found from the
+    # columns; without its files the report says there is no truth for it.
+    s = dict(adaptive.signals)
+    u = dict(adaptive.units)
+    for k in list(s):
+        if k.startswith("stc_") and not k.startswith("stc_k_"):
+            s["stc_heading_" + k[4:]] = s[k][:]
+            u["stc_heading_" + k[4:]] = u[k]
+    both = dataclasses.replace(adaptive, signals=s, units=u)
+    assert [lp.loop for lp in stc_loops(both)] == ["depth", "heading"]
+    text = _html(both, tmp_path / "b.html")
+    assert '<h2 id="convergence_heading">' in text and '<h2 id="stc_mode_heading">' in text
+    assert "No truth linearization" in text and "parameter 0" in text

@@ -63,7 +63,7 @@ def test_wheel_in_a_fresh_virtualenv_runs_the_demo_and_identify(tmp_path: Path) 
     est = json.loads((work / "id" / "estimate.json").read_text())
     assert set(est["parameters"]) == {"A12", "A13"}
     help_text = _run([ufss, "run", "--help"], cwd=work, env=env)
-    assert "probe_quiet, survey, survey_probe, timed" in " ".join(help_text.split())
+    assert "probe_quiet, survey, survey_adaptive, survey_probe, timed" in " ".join(help_text.split())
 
 
 def test_sdist_holds_every_file_the_rust_crates_embed(tmp_path: Path) -> None:

@@ -14,6 +14,7 @@ __all__ = [
     "wordlength_long_run", "ident_identify", "ident_model_info", "ident_fig10", "ident_simulate",
     "ident_study", "ident_vehicle",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
+    "CONTROLLER_FILE_KEYS",
     "MissionFileError", "run_mission", "SIL_CONTROLLERS", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
     "RICCATI_MAX_INPUTS", "RiccatiError", "riccati", "ScheduleError", "controller_design",
     "GainSchedule",
@@ -246,8 +247,13 @@ class MissionFileError(ValueError):
 def check_mission(path: str) -> dict[str, Any]:
     """Parse and validate a mission file; its summary (name, description, waypoints,
     waypoint_names, timed_segments, commands, track_length_m, deepest_command_m,
-    popup_waypoints, popup_interval_s, time_limit_s, max_depth_m, region_vertices)."""
+    popup_waypoints, popup_interval_s, time_limit_s, max_depth_m, region_vertices, probes:
+    the probing legs, controller: the ``[controller]`` table as written or None)."""
     ...
+
+#: The files a mission's ``[controller]`` table and ``ufss run`` take: (key, kind, the laws
+#: that take it) (``ufss_sim::mission::CONTROLLER_FILE_KEYS``).
+CONTROLLER_FILE_KEYS: list[tuple[str, str, list[str]]]
 
 def check_scenario(path: str, mission: str | None = None) -> dict[str, Any]:
     """Parse and validate a scenario file, against a mission file when given (a new-depth

@@ -6,6 +6,16 @@ One file with no external references: inline CSS, every figure an inline base64 
 prints), seven figures — track map, depth profile, heading, pitch, fins, navigation error,
 current estimate — and the events table.
 
+A run flown by an adaptive controller (``adaptive``, ``adaptive-online``) adds, per regulated
+loop found in the telemetry (:func:`stc_loops`: the ``stc_est_<i>`` columns of the depth loop,
+``stc_<loop>_est_<i>`` of another), two figures and a table: the **parameter convergence**
+(each identified parameter's estimate with +-1 and +-3 sigma bands against the truth
+linearization of the vehicle flown, :func:`truth_parameters`), the **regulator's mode
+timeline** (phase1 / lqg / adapting / held / fallback, and the reason) with the identifier's
+health (NIS per scalar measurement and the rejected fraction over the supervisor's window),
+and the final estimates against the truth. A row's estimate is the one the cycle used; the
+telemetry's inputs are the commands at that time, held until the next row (zero-order hold).
+
 Examples
 --------
 >>> import ufss
@@ -17,16 +27,26 @@ from __future__ import annotations
 import base64
 import html
 import io
+import re
+import sys
 from collections import Counter
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .telemetry import (WARNING_KINDS, RunResult, capture_ring, code_of, column, summary_rows,
-                        unwrap_deg)
+from .errors import UfssError
+from .telemetry import (CATEGORIES, WARNING_KINDS, RunResult, capture_ring, code_of, column,
+                        summary_rows, unwrap_deg)
 
-__all__ = ["write_report", "write_figure", "FIGURES"]
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["write_report", "write_figure", "FIGURES", "ADAPTIVE", "StcLoop", "stc_loops",
+           "Truth", "truth_parameters"]
 
 #: Figure ids and titles, in report order.
 FIGURES: tuple[tuple[str, str], ...] = (
@@ -38,6 +58,18 @@ FIGURES: tuple[tuple[str, str], ...] = (
     ("nav_error", "Navigation error"),
     ("current", "Current: CCS estimate and truth"),
 )
+#: The controllers whose runs get the parameter-convergence figures.
+ADAPTIVE: tuple[str, ...] = ("adaptive", "adaptive-online")
+#: A regulator's estimate column: ``stc_est_<i>`` (the depth loop) or ``stc_<loop>_est_<i>``.
+_EST = re.compile(r"^(?P<prefix>stc(?:_(?P<loop>[a-z]+))?)_est_(?P<index>\d+)$")
+#: Each loop's Phase II files in ``RunResult.phase2_files``: the depth loop's keys are plain
+#: (``model``, ``controller_file``, ``schedule``), another loop's carry its name first
+#: (``heading_model``...).
+_DEPTH = "depth"
+#: Colours of the regulator's modes on the timeline (the ``stc_mode`` names).
+_MODE_COLORS = {"phase1": "#bbbbbb", "lqg": "#1f77b4", "adapting": "#2ca02c", "held": "#ff7f0e",
+                "fallback": "#d62728"}
+
 #: Events shown open; longer lists start collapsed.
 OPEN_EVENTS = 25
 #: Figure resolution (dots per inch); 8 x 3.2 in figures at this dpi are about 40 KB each.
@@ -195,6 +227,347 @@ def _figures(res: RunResult) -> dict[str, str]:
     return out
 
 
+@dataclass(frozen=True)
+class StcLoop:
+    """One regulated loop's telemetry columns.
+
+    Attributes
+    ----------
+    loop : str
+        ``"depth"`` or the loop's name in its column prefix (``"heading"``).
+    prefix : str
+        The column prefix: ``"stc"`` or ``"stc_<loop>"``.
+    count : int
+        The number of identified parameters (``<prefix>_est_0`` ...).
+    """
+
+    loop: str
+    prefix: str
+    count: int
+
+    def column(self, what: str) -> str:
+        """The loop's column ``<prefix>_<what>`` (``est_0``, ``sigma_0``, ``mode``...)."""
+        return f"{self.prefix}_{what}"
+
+    def files(self, res: RunResult) -> dict[str, str]:
+        """The loop's Phase II files of the run (``model``, ``controller_file``,
+        ``schedule``), found under the loop's keys of ``res.phase2_files``."""
+        lead = "" if self.loop == _DEPTH else f"{self.loop}_"
+        return {k: res.phase2_files[lead + k] for k in ("model", "controller_file", "schedule")
+                if lead + k in res.phase2_files}
+
+
+def stc_loops(res: RunResult) -> list[StcLoop]:
+    """The regulated loops of a run: every column prefix with estimate columns, the depth
+    loop first.
+
+    Parameters
+    ----------
+    res
+        The run.
+
+    Returns
+    -------
+    list of StcLoop
+        Empty for a run without the regulator's estimate columns.
+    """
+    found: dict[tuple[str, str], int] = {}
+    for name in res.signals:
+        m = _EST.match(name)
+        if m:
+            key = (m["loop"] or _DEPTH, m["prefix"])
+            found[key] = max(found.get(key, 0), int(m["index"]) + 1)
+    loops = [StcLoop(loop, prefix, n) for (loop, prefix), n in found.items()]
+    return sorted(loops, key=lambda x: (x.loop != _DEPTH, x.loop))
+
+
+@dataclass(frozen=True)
+class Truth:
+    """The identified parameters' true values: the truth linearization of the vehicle flown
+    at the flight condition of the regulated flight.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The identified parameters (the schedule's axes, in telemetry order).
+    entries : dict of str to float
+        Each parameter's entry of the truth linearization (model units).
+    values : dict of str to float
+        Each parameter's true value as the regulator parametrizes it (the entry, or for the
+        depth loop's B11 the equivalent with A11 and B21 at the design model's values).
+    nominal : dict of str to float
+        Each parameter's value in the design model file (the regulator's starting point).
+    speed_m_s, depth_m : float
+        The flight condition linearized at: the median true speed and commanded depth over
+        the cycles the regulator was engaged.
+    how : str
+        What the truth is, in words (and the ``ufss linearize`` command that gives it).
+    """
+
+    names: tuple[str, ...]
+    entries: dict[str, float]
+    values: dict[str, float]
+    nominal: dict[str, float]
+    speed_m_s: float
+    depth_m: float
+    how: str
+
+
+def _axes(files: dict[str, str]) -> list[str]:
+    """The identified parameters of a loop: its schedule's axis names."""
+    from .control import Schedule
+
+    if "schedule" in files:
+        return list(Schedule.load(files["schedule"]).axes)
+    return list(Schedule.compute(files["model"], files["controller_file"]).axes)
+
+
+def _entry(A: Any, B: Any, name: str) -> float:
+    """Entry ``A12``/``B11`` (1-based, as the paper names them) of A or B."""
+    m = re.fullmatch(r"([AB])(\d)(\d)", name)
+    if m is None:
+        raise UfssError(f"{name}: not an entry of A or B (A12, B11)")
+    i, j = int(m[2]) - 1, int(m[3]) - 1
+    return float(np.asarray(A if m[1] == "A" else B, dtype=float).reshape(len(A), -1)[i, j])
+
+
+def _engaged(res: RunResult, lp: StcLoop) -> np.ndarray:
+    """The cycles the loop's regulator flew (its mode not phase1), else every cycle."""
+    mode = res.signals.get(lp.column("mode"))
+    if mode is None:
+        return np.ones(len(res.time), dtype=bool)
+    on = np.isfinite(mode) & (mode != code_of("stc_mode", "phase1"))
+    return on if on.any() else np.ones(len(res.time), dtype=bool)
+
+
+def truth_parameters(res: RunResult, lp: StcLoop) -> Truth:
+    """The truth of the loop's identified parameters: the exact depth/pitch reduction of the
+    (perturbed) vehicle's linearization (:meth:`ufss.vehicle.Vehicle.reduced_depth_model`, as
+    ``ufss linearize VEHICLE --perturb ... --speed S --depth D --depth-model --exact``) at
+    the median true speed and commanded depth of the regulated flight. Changes a scenario
+    makes to the vehicle in flight are not in it.
+
+    Parameters
+    ----------
+    res
+        The run (its vehicle, perturbation and Phase II files).
+    lp
+        The loop (only the depth loop has a truth linearization here).
+
+    Returns
+    -------
+    Truth
+
+    Raises
+    ------
+    UfssError
+        Another loop than depth, files missing, or the vehicle cannot be trimmed there.
+    """
+    from .campaign.adapt_kind import model_entries, scheduled_truth
+    from .units import FT, KN
+    from .vehicle import Vehicle, perturbation_text
+
+    if lp.loop != _DEPTH:
+        raise UfssError(f"{lp.loop} loop: no truth linearization for it in the report (the "
+                        "depth loop's exact reduction only)")
+    files = lp.files(res)
+    if "model" not in files or "controller_file" not in files:
+        raise UfssError("the run names no depth model and controller file")
+    names = tuple(_axes(files))
+    on = _engaged(res, lp)
+    speed = float(np.nanmedian(res.signals["speed"][on]))
+    depth = float(np.nanmedian(res.signals["depth_cmd"][on]))
+    v = Vehicle.load(res.vehicle, perturb=dict(res.perturbation) or None)
+    m = v.reduced_depth_model(speed, depth)
+    A, B = np.asarray(m["A"]), np.asarray(m["B"])
+    entries = {n: _entry(A, B, n) for n in names}
+    doc = tomllib.loads(Path(files["model"]).read_text())
+    nominal = {n: _entry(doc["A"], doc["B"], n) for n in names}
+    values = dict(entries)
+    values.update({n: x for n, x in scheduled_truth(
+        model_entries(A, B), model_entries(doc["A"], doc["B"])).items() if n in values})
+    perturb = (f" --perturb {perturbation_text(res.perturbation)}" if res.perturbation else "")
+    how = (f"ufss linearize {res.vehicle}{perturb} --speed {speed / KN:.3f}kn --depth "
+           f"{depth / FT:.1f}ft --depth-model --exact")
+    return Truth(names, entries, values, nominal, speed, depth, how)
+
+
+def _names_of(res: RunResult, lp: StcLoop) -> tuple[list[str], Truth | None, str]:
+    """The loop's parameter names, its truth (or ``None``) and why there is none."""
+    try:
+        truth = truth_parameters(res, lp)
+        names = list(truth.names)
+        if len(names) == lp.count:
+            return names, truth, ""
+        why = (f"the schedule has {len(names)} axes, the telemetry {lp.count} estimates")
+    except UfssError as exc:
+        why = str(exc)
+        try:
+            names = _axes(lp.files(res))
+        except (UfssError, KeyError):
+            names = []
+    if len(names) != lp.count:
+        names = [f"parameter {i}" for i in range(lp.count)]
+    return names, None, why
+
+
+def _codes(col: str, base: str) -> dict[int, str]:
+    """The code names of a code column (its own, else those of the depth loop's ``base``)."""
+    return dict(CATEGORIES.get(col) or CATEGORIES[base])
+
+
+def _spans(t: np.ndarray, v: np.ndarray) -> list[tuple[float, float, float]]:
+    """Runs of equal finite values: (start, width, value), in the units of ``t``."""
+    out: list[tuple[float, float, float]] = []
+    if not len(t):
+        return out
+    step = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    start = 0
+    for k in range(1, len(v) + 1):
+        if k == len(v) or v[k] != v[start]:
+            if np.isfinite(v[start]):
+                out.append((float(t[start]), float(t[k - 1] - t[start] + step), float(v[start])))
+            start = k
+    return out
+
+
+def _stc_figures(res: RunResult, lp: StcLoop, names: list[str],
+                 truth: Truth | None) -> tuple[str, str]:
+    """The loop's convergence figure and its mode / health figure, as data URIs."""
+    import matplotlib.pyplot as plt
+
+    s, t = res.signals, res.time / 60.0
+    n = lp.count
+    fig, ax = plt.subplots(n, 1, figsize=(8.0, 1.9 * n + 0.6), sharex=True, squeeze=False)
+    for i, a in enumerate(ax[:, 0]):
+        est, sig = s[lp.column(f"est_{i}")], s[lp.column(f"sigma_{i}")]
+        a.fill_between(t, est - 3 * sig, est + 3 * sig, color="#1f77b4", alpha=0.15, lw=0,
+                       label="+-3 sigma")
+        a.fill_between(t, est - sig, est + sig, color="#1f77b4", alpha=0.35, lw=0,
+                       label="+-1 sigma")
+        a.plot(t, est, "-", color="#1f77b4", lw=1.0, label="estimate")
+        if truth is not None:
+            a.axhline(truth.values[names[i]], color="k", ls="--", lw=1.0,
+                      label="truth (linearization)")
+            if truth.entries[names[i]] != truth.values[names[i]]:
+                a.axhline(truth.entries[names[i]], color="k", ls=":", lw=1.0,
+                          label="linearization entry")
+            a.axhline(truth.nominal[names[i]], color="#7f7f7f", ls="-.", lw=0.8,
+                      label="design model")
+        finite = est[np.isfinite(est)]
+        if finite.size and truth is not None:
+            lo = min(float(finite.min()), truth.values[names[i]], truth.nominal[names[i]])
+            hi = max(float(finite.max()), truth.values[names[i]], truth.nominal[names[i]])
+            pad = 0.15 * (hi - lo or abs(hi) or 1.0)
+            a.set_ylim(lo - pad, hi + pad)
+        a.set_ylabel(names[i])
+        a.grid(alpha=0.3)
+        if i == 0:
+            a.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    ax[-1, 0].set_xlabel("mission time (min)")
+    fig.subplots_adjust(left=0.11, right=0.74, bottom=0.5 / (1.9 * n + 0.6), top=0.97,
+                        hspace=0.12)
+    conv = _png(fig)
+
+    fig, (am, ar, ah) = plt.subplots(3, 1, figsize=(8.0, 5.4), sharex=True,
+                                     gridspec_kw={"height_ratios": [0.45, 0.45, 1.6]})
+    modes = _codes(lp.column("mode"), "stc_mode")
+    reasons = _codes(lp.column("reason"), "stc_reason")
+    cmap = plt.get_cmap("tab20")
+    for a, col, cats, what in ((am, lp.column("mode"), modes, "mode"),
+                               (ar, lp.column("reason"), reasons, "reason")):
+        seen: set[str] = set()
+        for x0, w, code in _spans(t, s[col]) if col in s else []:
+            name = cats.get(int(code), f"code {int(code)}")
+            color = (_MODE_COLORS.get(name, "#999999") if what == "mode"
+                     else cmap(int(code) % 20))
+            a.broken_barh([(x0, w)], (0.0, 1.0), facecolors=color,
+                          label=None if name in seen else name)
+            seen.add(name)
+        a.set_yticks([])
+        a.set_ylabel(what, rotation=0, ha="right", va="center")
+        a.set_ylim(0.0, 1.0)
+    am.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.3), borderaxespad=0.0,
+              ncol=2)
+    fig.legend(*ar.get_legend_handles_labels(), fontsize=7, loc="lower center", ncol=3,
+               title="reason", title_fontsize=7, frameon=False)
+    if lp.column("nis") in s:
+        ah.plot(t, s[lp.column("nis")], "-", lw=1.0, label="NIS per scalar")
+    ah.set_yscale("symlog", linthresh=1.0)
+    ah.set_ylabel("NIS (window mean)")
+    ah.set_xlabel("mission time (min)")
+    ah.grid(alpha=0.3)
+    ax2 = ah.twinx()
+    if lp.column("rejected") in s:
+        ax2.plot(t, s[lp.column("rejected")], "--", color="#d62728", lw=1.0,
+                 label="rejected fraction")
+    ax2.set_ylim(0.0, 1.0)
+    ax2.set_ylabel("rejected fraction")
+    h1, l1 = ah.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ah.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left", bbox_to_anchor=(1.12, 1.0),
+              borderaxespad=0.0)
+    fig.subplots_adjust(left=0.12, right=0.72, bottom=0.27, top=0.95, hspace=0.12)
+    return conv, _png(fig)
+
+
+def _final_table(res: RunResult, lp: StcLoop, names: list[str], truth: Truth | None) -> str:
+    """The last finite estimate of each parameter against its truth."""
+    e = html.escape
+    head = ["parameter", "design model", "truth (linearization)", "truth as identified",
+            "final estimate", "sigma", "error (sigmas)"]
+    rows = []
+    for i, n in enumerate(names):
+        est, sig = res.signals[lp.column(f"est_{i}")], res.signals[lp.column(f"sigma_{i}")]
+        ok = np.flatnonzero(np.isfinite(est) & np.isfinite(sig))
+        x, sd = (float(est[ok[-1]]), float(sig[ok[-1]])) if ok.size else (np.nan, np.nan)
+        if truth is None:
+            cells = [n, "", "", "", f"{x:.6g}", f"{sd:.3g}", ""]
+        else:
+            tv = truth.values[n]
+            z = (x - tv) / sd if sd > 0 else np.nan
+            cells = [n, f"{truth.nominal[n]:.6g}", f"{truth.entries[n]:.6g}", f"{tv:.6g}",
+                     f"{x:.6g}", f"{sd:.3g}", f"{z:+.2f}"]
+        rows.append("<tr>" + "".join(f"<td>{e(c)}</td>" if k == 0 else
+                                     f"<td class=\"num\">{e(c)}</td>"
+                                     for k, c in enumerate(cells)) + "</tr>")
+    return ("<table class=\"stc\"><tr>" + "".join(f"<th>{e(h)}</th>" for h in head) + "</tr>"
+            + "".join(rows) + "</table>")
+
+
+def _stc_sections(res: RunResult) -> list[str]:
+    """The adaptive run's sections (figures, captions, tables), per loop; none for a run
+    without an adaptive controller."""
+    if res.controller not in ADAPTIVE:
+        return []
+    e = html.escape
+    out = []
+    for lp in stc_loops(res):
+        names, truth, why = _names_of(res, lp)
+        conv, health = _stc_figures(res, lp, names, truth)
+        if truth is not None:
+            from .units import FT, KN
+            cap = (f"Truth: {truth.how} (the median true speed, "
+                   f"{truth.speed_m_s / KN:.2f} kn, and commanded depth, "
+                   f"{truth.depth_m / FT:.0f} ft, while the regulator flew). "
+                   "Truth as identified: the value the regulator's parametrization converges "
+                   "to (B11 with A11 and B21 held at the design model's).")
+        else:
+            cap = f"No truth linearization: {why}."
+        title = f"Parameter convergence ({lp.loop} loop): estimate +-sigma against the truth"
+        out += [f"<h2 id=\"convergence_{e(lp.loop)}\">{e(title)}</h2>",
+                f"<figure><img alt=\"{e(title)}\" src=\"{conv}\">"
+                f"<figcaption>{e(cap)}</figcaption></figure>",
+                _final_table(res, lp, names, truth)]
+        title = f"Regulator mode and identifier health ({lp.loop} loop)"
+        out += [f"<h2 id=\"stc_mode_{e(lp.loop)}\">{e(title)}</h2>",
+                f"<figure><img alt=\"{e(title)}\" src=\"{health}\"><figcaption>Mode "
+                "and reason per CCS cycle; NIS: the mean normalized innovation squared per "
+                "scalar measurement, and the fraction the residual gate rejected, over the "
+                "supervisor's window.</figcaption></figure>"]
+    return out
+
+
 def write_figure(res: RunResult, path: str | Path) -> None:
     """The run's overview figure (``run.png``): track (latitude and longitude in plain
     degrees, waypoints, fixes), depth profile, heading (unwrapped) and fins.
@@ -306,6 +679,7 @@ def render(res: RunResult, wall_s: float | None = None) -> str:
     for fid, title in FIGURES:
         parts.append(f"<h2 id=\"{fid}\">{e(title)}</h2><figure><img alt=\"{e(title)}\" "
                      f"src=\"{figs[fid]}\"></figure>")
+    parts += _stc_sections(res)
     parts += ["<h2>Events</h2>", _events_table(res), "</body></html>"]
     return "\n".join(parts) + "\n"
 

@@ -16,6 +16,7 @@ Examples
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 import sys
 from typing import Any, Callable, Mapping
@@ -30,7 +31,8 @@ from .telemetry import FT, RunResult, capture_ring, file_columns, summary_rows
 # RunResult and the file presentation live in the leaf module ``ufss.telemetry`` (shared
 # with ``ufss.report`` and ``ufss.mcap_log``); they are re-exported here.
 __all__ = ["RunResult", "run", "CONTROLLERS", "PHASE2_DEFAULTS", "FIXES", "FT", "file_columns", "summary_rows",
-           "capture_ring"]
+           "capture_ring", "FILE_KEYS", "SOURCES", "ControllerPlan", "controller_plan",
+           "mission_controller"]
 
 #: Controllers the flight CCS offers (``ufss_sim::sil::controller::CONTROLLERS``): the
 #: paper's Phase I classical autopilots, and the Phase II LQG of depth-keeping flight on a
@@ -44,7 +46,7 @@ PHASE2_DEFAULTS: dict[str, str] = {"model": "ufss_depth_vehicle",
 FIXES: tuple[str, ...] = ("omega", "gps")
 
 
-def run(mission: str | Path, vehicle: str | None = None, controller: str = "classical",
+def run(mission: str | Path, vehicle: str | None = None, controller: str | None = None,
         seed: int = 0, fix: str | None = None, current: tuple[float, float] | None = None,
         duration: float | None = None, scenario: str | Path | None = None,
         progress: bool | Callable[[float, float], Any] | None = None,
@@ -62,7 +64,9 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     vehicle
         Shipped vehicle name or vehicle TOML path; ``None``: ``"ufss"``.
     controller
-        ``"classical"`` (the paper's Phase I autopilots), ``"lqg"`` (the Phase II LQG in
+        ``None``: the mission file's ``[controller] law``, else ``"classical"``; given, it
+        overrides the mission file's (:func:`controller_plan`; ``RunResult.controller_sources``
+        says where each part came from). ``"classical"`` (the paper's Phase I autopilots), ``"lqg"`` (the Phase II LQG in
         depth-keeping mission flight on the fixed design of ``model`` and
         ``controller_file``; Phase I in the other modes), ``"adaptive"`` (the self-tuning
         regulator: the identifier on line, the schedule's gains at the estimate, the
@@ -99,17 +103,20 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         "mass": "5kg"}`` or ``"damping.linear[4]=1.1,mass=5kg"``; ``None``: none.
     model
         Phase II: the depth/pitch model file (or shipped name) whose units and outputs the
-        law uses; ``None``: :data:`PHASE2_DEFAULTS`. Only with a Phase II controller.
+        law uses; ``None``: the mission file's ``[controller] model``, else
+        :data:`PHASE2_DEFAULTS`. Only with a Phase II controller.
     controller_file
         Phase II: the controller file (or shipped name): weights, noise, schedule grid;
-        ``None``: :data:`PHASE2_DEFAULTS`. Only with a Phase II controller.
+        ``None``: the mission file's, else :data:`PHASE2_DEFAULTS`. Only with a Phase II
+        controller.
     design_model
         ``"lqg"`` only: design the fixed LQG on this model file (or shipped name) instead of
-        ``model`` (the oracle: a model of the vehicle actually flown).
+        ``model`` (the oracle: a model of the vehicle actually flown); ``None``: the mission
+        file's, else ``model``.
     schedule
         ``"adaptive"`` only: the gain schedule (the folder ``ufss schedule`` wrote, or its
-        ``schedule.ufss``); ``None``: computed in memory from ``controller_file`` and
-        ``model``.
+        ``schedule.ufss``); ``None``: the mission file's, else computed in memory from
+        ``controller_file`` and ``model``.
 
     Returns
     -------
@@ -125,9 +132,10 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
 
     perturb_si = perturbation(perturb)
     vehicle = "ufss" if vehicle is None else str(vehicle)
-    if controller not in CONTROLLERS:
-        raise UfssError(f"controller {controller!r}: allowed: {', '.join(CONTROLLERS)}")
-    phase2 = _phase2_files(controller, model, controller_file, design_model, schedule)
+    plan = controller_plan(mission, controller, {
+        "model": model, "controller_file": controller_file, "design_model": design_model,
+        "schedule": schedule})
+    phase2 = plan.files
     if fix is not None and fix not in FIXES:
         raise UfssError(f"fix {fix!r}: allowed: {', '.join(FIXES)}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
@@ -160,7 +168,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
                               overrides=None if not overrides else
                               [(str(k), str(v)) for k, v in overrides.items()],
                               perturb=list(perturb_si.items()) or None,
-                              controller=phase2.get("controller", "classical"),
+                              controller=plan.law,
                               model=phase2.get("model"),
                               controller_file=phase2.get("controller_file"),
                               design_model=phase2.get("design_model"),
@@ -189,52 +197,166 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         vehicle=vehicle,
         seed=int(seed),
         fix=str(d["fix"]),
-        controller=controller,
+        controller=plan.law,
         scenario=str(d["scenario"]),
         current=(float(cne[0]), float(cne[1])),
         perturbation=perturb_si,
-        phase2_files={k: v for k, v in phase2.items() if k != "controller"},
+        phase2_files=dict(phase2),
+        controller_sources=dict(plan.sources),
+        controller_notes=list(plan.notes),
     )
 
 
-def _phase2_files(controller: str, model: str | Path | None,
-                  controller_file: str | Path | None, design_model: str | Path | None,
-                  schedule: str | Path | None) -> dict[str, str]:
-    """The Phase II keyword arguments of ``_core.run_mission`` (resolved paths), refusing
-    Phase II files for the classical controller, a design model but for ``lqg`` and a
-    schedule but for ``adaptive``.
+#: The Phase II files a run takes: key -> (kind of file, the controllers that take it), from
+#: the native ``CONTROLLER_FILE_KEYS`` (``ufss_sim::mission``), the one table the mission
+#: file's ``[controller]`` table and ``ufss run``'s options follow.
+FILE_KEYS: dict[str, tuple[str, tuple[str, ...]]] = {
+    k: (kind, tuple(laws)) for k, kind, laws in _core.CONTROLLER_FILE_KEYS}
+#: Where a run's controller and each of its files came from (``RunResult.controller_sources``).
+SOURCES: tuple[str, ...] = ("option", "mission file", "default")
+
+
+@dataclass(frozen=True)
+class ControllerPlan:
+    """The controller a run flies and its files, merged from the options (``ufss run
+    --controller ...``, :func:`run`'s keywords) over the mission file's ``[controller]``
+    table over the defaults.
+
+    Attributes
+    ----------
+    law : str
+        The controller flown (:data:`CONTROLLERS`).
+    files : dict of str to str
+        The Phase II files flown, resolved (:data:`FILE_KEYS` key -> path); empty for the
+        classical controller.
+    sources : dict of str to str
+        ``law`` and every file key -> one of :data:`SOURCES`, e.g. ``{"law": "mission
+        file", "model": "option", "controller_file": "default"}``.
+    notes : tuple of str
+        What the options overrode in the mission file, and mission-file keys the
+        controller flown does not take (ignored), one sentence each.
+    """
+
+    law: str
+    files: dict[str, str]
+    sources: dict[str, str]
+    notes: tuple[str, ...] = ()
+
+
+def mission_controller(mission: str | Path) -> dict[str, Any] | None:
+    """A mission file's ``[controller]`` table as written (``law``, ``line``, ``files``: key
+    -> ``{"kind", "value", "line"}``), or ``None`` without one.
 
     Raises
     ------
     UfssError
-        Naming the argument.
+        The mission file is refused (every problem, file:line: key).
     """
-    given = {"model": model, "controller_file": controller_file, "design_model": design_model,
-             "schedule": schedule}
-    if controller == "classical":
-        extra = [k for k, v in given.items() if v is not None]
-        if extra:
-            raise UfssError(f"{extra[0]}: only with a Phase II controller "
-                            f"({', '.join(c for c in CONTROLLERS if c != 'classical')})")
-        return {}
-    if design_model is not None and controller != "lqg":
-        raise UfssError("design_model: only with controller 'lqg' (a fixed design)")
-    if schedule is not None and controller != "adaptive":
-        raise UfssError("schedule: only with controller 'adaptive' (the table's gains)")
-    out = {"controller": controller,
-           "model": str(data_files.resolve("models", model or PHASE2_DEFAULTS["model"])),
-           "controller_file": str(data_files.resolve(
-               "controllers", controller_file or PHASE2_DEFAULTS["controller_file"]))}
-    if design_model is not None:
-        out["design_model"] = str(data_files.resolve("models", design_model))
-    if schedule is not None:
-        sp = Path(schedule)
-        if not (sp / "schedule.ufss" if sp.is_dir() else sp).is_file():
-            raise UfssError(f"schedule {str(schedule)!r}: not a schedule.ufss file nor a folder "
-                            "holding one (write one with ufss schedule MODEL --controller C "
-                            "--out DIR)")
-        out["schedule"] = str(sp)
-    return out
+    try:
+        c = _core.check_mission(str(data_files.resolve("missions", mission)))["controller"]
+    except _core.MissionFileError as exc:
+        raise UfssError(str(exc)) from None
+    return None if c is None else dict(c)
+
+
+def _schedule_path(text: str | Path, base: Path | None, where: str) -> str:
+    """A schedule folder or ``schedule.ufss`` (relative to ``base`` when given).
+
+    Raises
+    ------
+    UfssError
+        ``where``: not a schedule file nor a folder holding one.
+    """
+    sp = Path(text) if base is None else base / text
+    if not (sp / "schedule.ufss" if sp.is_dir() else sp).is_file():
+        raise UfssError(f"{where} {str(text)!r}: not a schedule.ufss file nor a folder holding "
+                        "one (write one with ufss schedule MODEL --controller C --out DIR)")
+    return str(sp)
+
+
+def controller_plan(mission: str | Path, controller: str | None,
+                    given: Mapping[str, str | Path | None]) -> ControllerPlan:
+    """Merge the controller options over the mission file's ``[controller]`` table.
+
+    The law is ``controller`` when given, else the mission file's ``law``, else
+    ``"classical"``. Each file (:data:`FILE_KEYS`) is the option when given, else the mission
+    file's when the law flown takes it (names resolved by :func:`ufss.data.resolve`, paths
+    relative to the mission file), else the default (:data:`PHASE2_DEFAULTS`) for a Phase II
+    law. Options the law flown does not take are refused; mission-file keys it does not take
+    (the law was overridden) are ignored and said so in ``notes``.
+
+    Parameters
+    ----------
+    mission
+        The mission file or shipped name.
+    controller
+        The controller option (``None``: the mission file's).
+    given
+        The file options by key (``None``: not given).
+
+    Returns
+    -------
+    ControllerPlan
+
+    Raises
+    ------
+    UfssError
+        Naming the argument, or ``mission.toml:LINE: controller.KEY`` for a file the mission
+        names that does not exist.
+    """
+    unknown = sorted(set(given) - set(FILE_KEYS))
+    if unknown:
+        raise UfssError(f"{unknown[0]}: not a controller file; allowed: {', '.join(FILE_KEYS)}")
+    if controller is not None and controller not in CONTROLLERS:
+        raise UfssError(f"controller {controller!r}: allowed: {', '.join(CONTROLLERS)}")
+    path = data_files.resolve("missions", mission)
+    table = mission_controller(path)
+    notes: list[str] = []
+    if controller is not None:
+        law, sources = controller, {"law": "option"}
+        if table is not None and table["law"] != controller:
+            notes.append(f"controller {controller!r} (option) overrides the mission file's "
+                         f"controller.law = {table['law']!r} ({path}:{table['line']})")
+    elif table is not None:
+        law, sources = str(table["law"]), {"law": "mission file"}
+    else:
+        law, sources = "classical", {"law": "default"}
+    files: dict[str, str] = {}
+    for key, (kind, laws) in FILE_KEYS.items():
+        opt = given.get(key)
+        mine = None if table is None else table["files"].get(key)
+        if opt is not None:
+            if law not in laws:
+                phase2 = tuple(c for c in CONTROLLERS if c != "classical")
+                which = (f"a Phase II controller ({', '.join(phase2)})" if laws == phase2
+                         else f"controller {' or '.join(map(repr, laws))}")
+                raise UfssError(f"{key}: only with {which}; the controller flown is {law!r} "
+                                f"({sources['law']})")
+            files[key] = (_schedule_path(opt, None, "schedule") if kind == "schedule"
+                          else str(data_files.resolve(kind, opt)))
+            sources[key] = "option"
+            if mine is not None:
+                notes.append(f"{key} (option) overrides the mission file's controller.{key} "
+                             f"= {mine['value']!r} ({path}:{mine['line']})")
+        elif mine is not None:
+            where = f"{path}:{mine['line']}: controller.{key}:"
+            if law not in laws:
+                notes.append(f"the mission file's controller.{key} ({path}:{mine['line']}) is "
+                             f"not used: controller {law!r} takes none")
+                continue
+            try:
+                files[key] = (_schedule_path(mine["value"], path.parent, where)
+                              if kind == "schedule" else
+                              str(data_files.resolve(kind, mine["value"], base=path.parent)))
+            except UfssError as exc:
+                if kind == "schedule":
+                    raise
+                raise UfssError(f"{where} {exc}") from None
+            sources[key] = "mission file"
+        elif law in laws and key in PHASE2_DEFAULTS:
+            files[key] = str(data_files.resolve(kind, PHASE2_DEFAULTS[key]))
+            sources[key] = "default"
+    return ControllerPlan(law, files, sources, tuple(notes))
 
 
 def _progress_bar(name: str) -> tuple[Any, Callable[[float, float], None]]:

@@ -41,7 +41,7 @@ from .units import FT, INCH, KN, LB, NMI
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["RunResult", "Column", "column", "columns", "file_columns", "file_frame",
+__all__ = ["RunResult", "controller_chosen", "controller_row", "Column", "column", "columns", "file_columns", "file_frame",
            "CATEGORIES", "code_of", "EVENT_SEVERITY", "WARNING_KINDS", "summary_rows", "capture_ring",
            "summary_document", "unwrap_deg", "missed_recovery", "FT", "KN", "LB", "INCH"]
 
@@ -323,8 +323,15 @@ class RunResult:
         The vehicle perturbation flown (term -> SI value, :func:`ufss.vehicle.perturbation`);
         empty: the vehicle as its file says.
     phase2_files : dict of str to str
-        The Phase II files flown (``model``, ``controller_file``, ``design_model``: paths);
-        empty for the classical controller.
+        The Phase II files flown (``model``, ``controller_file``, ``design_model``,
+        ``schedule``: paths); empty for the classical controller.
+    controller_sources : dict of str to str
+        Where the controller (``law``) and each Phase II file came from: ``"option"``
+        (``ufss run --controller ...`` or :func:`ufss.run`'s keyword), ``"mission file"``
+        (its ``[controller]`` table) or ``"default"``.
+    controller_notes : list of str
+        What the options overrode in the mission file's ``[controller]`` table, and its
+        keys the controller flown ignored.
     """
 
     time: NDArray[np.float64]
@@ -342,6 +349,8 @@ class RunResult:
     current: tuple[float, float] = (0.0, 0.0)
     perturbation: dict[str, float] = field(default_factory=dict)
     phase2_files: dict[str, str] = field(default_factory=dict)
+    controller_sources: dict[str, str] = field(default_factory=lambda: {"law": "default"})
+    controller_notes: list[str] = field(default_factory=list)
 
     def __getitem__(self, name: str) -> NDArray[np.float64]:
         return self.signals[name]
@@ -421,6 +430,22 @@ def missed_recovery(res: RunResult) -> float | None:
     return float(d) if d > allowed else None
 
 
+def controller_chosen(res: RunResult) -> bool:
+    """Whether the run's controller was chosen (by an option or the mission file) rather
+    than the classical default: then the summary says where it and its files came from."""
+    return res.controller_sources != {"law": "default"} or bool(res.controller_notes)
+
+
+def controller_row(res: RunResult) -> str:
+    """The controller and where it and each of its files came from, e.g. ``"adaptive
+    (mission file); model ufss_depth_vehicle.toml (default), schedule sched (option)"``."""
+    src = res.controller_sources
+    parts = [f"{res.controller} ({src.get('law', 'default')})"]
+    files = ", ".join(f"{k} {Path(v).name} ({src.get(k, 'default')})"
+                      for k, v in res.phase2_files.items())
+    return "; ".join(parts + ([files] if files else []))
+
+
 def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
     """The summary as (label, value) rows for printing.
 
@@ -445,6 +470,7 @@ def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
     return [
         ("mission", f"{res.mission} on {res.vehicle}, seed {res.seed}, {res.fix} fixes"),
         ("scenario", res.scenario),
+        *([("controller", controller_row(res))] if controller_chosen(res) else []),
         ("waypoints captured", f"{s['waypoints_captured']} of {s['waypoints_total']}"
                                f" ({s['waypoints_passed']} passed outside the radius"
                                f", {s['waypoints_skipped']} skipped)"),
@@ -473,7 +499,9 @@ def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
 def summary_document(res: RunResult, wall_s: float) -> dict[str, Any]:
     """The contents of ``summary.json``: what was flown (mission, scenario, vehicle, seed,
     fix receiver, controller, the vehicle perturbation when there is one, the Phase II model
-    and controller files when a Phase II controller flew), the wall time,
+    and controller files when a Phase II controller flew, where the controller and its files
+    came from (``controller_sources``, ``controller_notes``) when an option or the mission
+    file chose it), the wall time,
     then the run's summary.
 
     Parameters
@@ -489,9 +517,11 @@ def summary_document(res: RunResult, wall_s: float) -> dict[str, Any]:
     """
     perturbed = {"perturbation": dict(res.perturbation)} if res.perturbation else {}
     phase2 = {"phase2_files": dict(res.phase2_files)} if res.phase2_files else {}
+    chosen = ({"controller_sources": dict(res.controller_sources),
+               "controller_notes": list(res.controller_notes)} if controller_chosen(res) else {})
     return {"mission": res.mission, "scenario": res.scenario, "vehicle": res.vehicle,
             **perturbed, "seed": res.seed, "fix": res.fix, "controller": res.controller,
-            **phase2, "wall_time_s": wall_s, **res.summary}
+            **phase2, **chosen, "wall_time_s": wall_s, **res.summary}
 
 
 def capture_ring(lat_deg: float, lon_deg: float, radius_m: float,

@@ -8,8 +8,9 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::Path;
-use ufss_sim::mission::load_mission;
+use ufss_flight::probe::{Channel, Signal};
 use ufss_sim::mission::scenario::load_scenario;
+use ufss_sim::mission::{load_mission, Mission, CONTROLLER_FILE_KEYS};
 
 create_exception!(
     _core,
@@ -25,9 +26,9 @@ fn check_mission<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict
     let s = m.summary();
     let d = PyDict::new(py);
     d.set_item("name", s.name)?;
-    d.set_item("description", m.description)?;
+    d.set_item("description", &m.description)?;
     d.set_item("waypoints", s.waypoints)?;
-    d.set_item("waypoint_names", m.waypoint_names)?;
+    d.set_item("waypoint_names", &m.waypoint_names)?;
     d.set_item("timed_segments", s.timed_segments)?;
     d.set_item("commands", s.commands)?;
     d.set_item("track_length_m", s.track_length_m)?;
@@ -37,7 +38,85 @@ fn check_mission<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict
     d.set_item("time_limit_s", s.time_limit_s)?;
     d.set_item("max_depth_m", s.max_depth_m)?;
     d.set_item("region_vertices", m.table.safety.region.len())?;
+    d.set_item("probes", probes(py, &m)?)?;
+    d.set_item("controller", controller(py, &m)?)?;
     Ok(d)
+}
+
+/// The probing legs of a mission: one dict per waypoint leg or timed segment with a probe
+/// (`where`: `waypoint[2]` / `timed[1]`, `name`, `channel`, `signal`, `amplitude_deg`, and
+/// `period_s` or `bit_s`, `register`, `seed`).
+fn probes<'py>(py: Python<'py>, m: &Mission) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let legs = m
+        .table
+        .waypoints
+        .as_slice()
+        .iter()
+        .zip(&m.waypoint_names)
+        .enumerate()
+        .map(|(i, (w, n))| (format!("waypoint[{}]", i + 1), n.clone(), w.probe))
+        .chain(
+            m.table
+                .segments
+                .as_slice()
+                .iter()
+                .enumerate()
+                .map(|(i, g)| (format!("timed[{}]", i + 1), String::new(), g.probe)),
+        );
+    let mut out = vec![];
+    for (at, name, p) in legs {
+        let Some(p) = p else { continue };
+        let d = PyDict::new(py);
+        d.set_item("where", at)?;
+        d.set_item("name", name)?;
+        d.set_item(
+            "channel",
+            match p.channel {
+                Channel::Elevator => "elevator",
+                Channel::Rudder => "rudder",
+            },
+        )?;
+        d.set_item("amplitude_deg", p.amplitude_rad.to_degrees())?;
+        match p.signal {
+            Signal::Square { period_s } => {
+                d.set_item("signal", "square")?;
+                d.set_item("period_s", period_s)?;
+            }
+            Signal::Prbs {
+                bit_s,
+                register,
+                seed,
+            } => {
+                d.set_item("signal", "prbs")?;
+                d.set_item("bit_s", bit_s)?;
+                d.set_item("register", register)?;
+                d.set_item("seed", seed)?;
+            }
+        }
+        out.push(d);
+    }
+    Ok(out)
+}
+
+/// The mission's `[controller]` table (`None` without one): `law`, `line` and `files`, a
+/// dict key -> `{"kind", "value", "line"}` of the files as written (not resolved).
+fn controller<'py>(py: Python<'py>, m: &Mission) -> PyResult<Option<Bound<'py, PyDict>>> {
+    let Some(c) = &m.controller else {
+        return Ok(None);
+    };
+    let d = PyDict::new(py);
+    d.set_item("law", c.law())?;
+    d.set_item("line", c.line())?;
+    let files = PyDict::new(py);
+    for f in c.files() {
+        let e = PyDict::new(py);
+        e.set_item("kind", f.kind())?;
+        e.set_item("value", f.value())?;
+        e.set_item("line", f.line())?;
+        files.set_item(f.key(), e)?;
+    }
+    d.set_item("files", files)?;
+    Ok(Some(d))
 }
 
 /// Parse and validate a scenario file, against the mission file `mission` when given (a
@@ -99,6 +178,14 @@ fn check_scenario<'py>(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_mission, m)?)?;
     m.add_function(wrap_pyfunction!(check_scenario, m)?)?;
+    // (key, kind, laws) of the files a mission's [controller] table and `ufss run` take.
+    m.add(
+        "CONTROLLER_FILE_KEYS",
+        CONTROLLER_FILE_KEYS
+            .iter()
+            .map(|&(k, kind, laws)| (k, kind, laws.to_vec()))
+            .collect::<Vec<_>>(),
+    )?;
     m.add("MissionFileError", m.py().get_type::<MissionFileError>())?;
     Ok(())
 }

@@ -436,3 +436,103 @@ fn probes_are_parsed_and_checked() {
     bad("probe = { channel = \"elevator\", signal = \"square\", amplitude_deg = 2, period_s = 5, gain = 1 }", &["gain"]);
     bad("probe = { channel = \"elevator\", signal = \"square\", amplitude_deg = \"2\", period_s = 5 }", &["waypoint[1].probe", "expected a number"]);
 }
+
+/// GOOD with a `[controller]` table appended.
+fn with_controller(table: &str) -> String {
+    format!("{GOOD}[controller]\n{table}")
+}
+
+#[test]
+fn the_controller_table_is_parsed_with_its_files_and_lines() {
+    let m = parse_mission(&with_controller(""), Path::new("m.toml"));
+    assert!(m.is_err(), "law is required");
+    assert!(load_mission(&root().join("missions/survey.toml"))
+        .unwrap()
+        .controller
+        .is_none());
+    let text = with_controller(
+        "law = \"adaptive\"\nmodel = \"ufss_depth_vehicle\"\ncontroller_file = \"c/x.toml\"\nschedule = \"sched\"\n",
+    );
+    let m = parse_mission(&text, Path::new("m.toml")).unwrap();
+    let c = m.controller.unwrap();
+    assert_eq!(c.law(), "adaptive");
+    let law_line = text.lines().position(|l| l.starts_with("law")).unwrap() + 1;
+    assert_eq!(c.line(), law_line);
+    let got: Vec<_> = c
+        .files()
+        .iter()
+        .map(|f| (f.key(), f.kind(), f.value(), f.line()))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            ("model", "models", "ufss_depth_vehicle", law_line + 1),
+            ("controller_file", "controllers", "c/x.toml", law_line + 2),
+            ("schedule", "schedule", "sched", law_line + 3),
+        ]
+    );
+    let m = parse_mission(
+        &with_controller("law = \"classical\"\n"),
+        Path::new("m.toml"),
+    )
+    .unwrap();
+    assert_eq!(m.controller.unwrap().law(), "classical");
+}
+
+#[test]
+fn bad_controller_tables_are_refused_naming_line_and_key() {
+    let case = |table: &str, key: &str, what: &str| {
+        let text = with_controller(table);
+        let e = parse_mission(&text, Path::new("m.toml")).unwrap_err();
+        let msg = e.to_string();
+        let p = e
+            .problems
+            .iter()
+            .find(|p| p.key == key)
+            .unwrap_or_else(|| panic!("{key}: {msg}"));
+        let line = p.line.expect("a line");
+        let expected = text
+            .lines()
+            .position(|l| l.starts_with(&key[11..]))
+            .unwrap()
+            + 1;
+        assert_eq!(line, expected, "{msg}");
+        assert!(msg.contains(what), "{what}: {msg}");
+    };
+    case(
+        "law = \"pid\"\n",
+        "controller.law",
+        "\"pid\" is not a flight controller; allowed: \"classical\", \"lqg\", \"adaptive\", \"adaptive-online\"",
+    );
+    case(
+        "law = \"classical\"\nmodel = \"ufss_depth\"\n",
+        "controller.model",
+        "law \"classical\" takes no model",
+    );
+    case(
+        "law = \"adaptive\"\ndesign_model = \"m\"\n",
+        "controller.design_model",
+        "applies to law \"lqg\"",
+    );
+    case(
+        "law = \"lqg\"\nschedule = \"s\"\n",
+        "controller.schedule",
+        "applies to law \"adaptive\"",
+    );
+    case(
+        "law = \"adaptive-online\"\nschedule = \"s\"\n",
+        "controller.schedule",
+        "law \"adaptive-online\" takes no schedule",
+    );
+    case(
+        "law = \"lqg\"\nmodel = \" \"\n",
+        "controller.model",
+        "empty",
+    );
+    // Unknown keys and wrong types: the TOML layer names the key and the line.
+    let e = err(&with_controller("law = \"lqg\"\ngains = 3\n"));
+    assert!(e.to_string().contains("gains"), "{e}");
+    let e = err(&with_controller("law = 3\n"));
+    assert!(e.to_string().contains("law"), "{e}");
+    assert!(e.problems[0].line.is_some(), "{e}");
+}

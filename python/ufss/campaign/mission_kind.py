@@ -55,8 +55,9 @@ def _factors() -> dict[str, Factor]:
         Factor("vehicle", "text", "vehicle file or shipped name", default="ufss"),
         Factor("scenario", "text", "scenario file or shipped name (fault schedules, acoustic "
                "commands); unset: calm water", optional=True),
-        Factor("controller", "choice", "flight controller", choices=CONTROLLERS,
-               default="classical"),
+        Factor("controller", "choice", "flight controller (ufss run --controller; overrides "
+               "the mission file's [controller] law); unset: the mission file's, else classical",
+               choices=CONTROLLERS, optional=True),
         Factor("fix", "choice", "position-fix receiver (receiver.fix); unset: the scenario's",
                choices=FIXES, optional=True),
         Factor("fix_cep", "number", "receiver circular error probable (receiver.cep_m); "
@@ -207,7 +208,7 @@ class MissionKind:
         from ..telemetry import file_frame
 
         res = run(config["mission"], vehicle=config["vehicle"],
-                  controller=config["controller"], seed=seed, current=self.current(config),
+                  controller=config.get("controller"), seed=seed, current=self.current(config),
                   scenario=config.get("scenario"), progress=False,
                   overrides=self.overrides(config), perturb=perturbation_of(config) or None)
         s = res.summary
@@ -227,10 +228,12 @@ class MissionKind:
         return out
 
     def replay(self, config: Mapping[str, Any], seed: int) -> list[str]:
-        """``ufss run MISSION --vehicle V --controller C --seed N [--perturb ...] [--scenario S]
+        """``ufss run MISSION --vehicle V [--controller C] --seed N [--perturb ...] [--scenario S]
         [--current=N,E] [--set KEY=VALUE ...]``."""
-        argv = ["ufss", "run", str(config["mission"]), "--vehicle", str(config["vehicle"]),
-                "--controller", str(config["controller"]), "--seed", str(seed)]
+        argv = ["ufss", "run", str(config["mission"]), "--vehicle", str(config["vehicle"])]
+        if config.get("controller") is not None:
+            argv += ["--controller", str(config["controller"])]
+        argv += ["--seed", str(seed)]
         p = perturbation_of(config)
         if p:
             argv += ["--perturb", perturbation_text(p)]

@@ -33,7 +33,11 @@ def check_mission(path: str) -> dict[str, Any]:
     Returns
     -------
     dict
-        Summary: name, counts, track length (m), deepest command (m), limits.
+        Summary: name, counts, track length (m), deepest command (m), limits, ``probes``
+        (the probing legs: ``where``, ``name``, ``channel``, ``signal``, ``amplitude_deg``,
+        ``period_s`` or ``bit_s``, ``register``, ``seed``) and ``controller`` (the
+        ``[controller]`` table as written: ``law``, ``line``, ``files``; ``None`` without
+        one).
 
     Raises
     ------
@@ -44,6 +48,29 @@ def check_mission(path: str) -> dict[str, Any]:
         return dict(_core.check_mission(str(data.resolve("missions", path))))
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
+
+
+def probe_lines(probes: list[dict[str, Any]]) -> list[str]:
+    """The probing legs of a mission summary, one line each (a heading line and one per leg:
+    where, the channel, the signal and its settings)."""
+    out = [f"  probing legs     {len(probes):6d}"]
+    for p in probes:
+        where = p["where"] + (f" ({p['name']})" if p["name"] else "")
+        if p["signal"] == "square":
+            sig = f"square, period {p['period_s']:g} s"
+        else:
+            sig = (f"prbs, bit {p['bit_s']:g} s, register {p['register']} bits, "
+                   f"seed {p['seed']}")
+        out.append(f"    {where}: {p['channel']} {p['amplitude_deg']:g} deg {sig}")
+    return out
+
+
+def controller_line(c: dict[str, Any] | None) -> str:
+    """The mission's ``[controller]`` table in one line (or that it names none)."""
+    if c is None:
+        return "  controller       not named (classical unless ufss run --controller says)"
+    files = ", ".join(f"{k} {v['value']}" for k, v in c["files"].items())
+    return f"  controller       {c['law']}" + (f" ({files})" if files else "")
 
 
 def check_scenario(path: str, mission: str | None = None) -> dict[str, Any]:
@@ -159,6 +186,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"  deepest command  {s['deepest_command_m'] / FT:8.1f} ft  "
           f"(limit {s['max_depth_m'] / FT:.1f} ft)")
     print(f"  time limit       {s['time_limit_s'] / 3600.0:8.2f} h")
+    for line in probe_lines(s["probes"]):
+        print(line)
+    print(controller_line(s["controller"]))
     if sc is not None:
         cn, ce = sc["current_ne_m_s"]
         print(f"{args.scenario}: valid scenario \"{sc['name']}\" for this mission")

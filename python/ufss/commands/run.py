@@ -29,7 +29,8 @@ import numpy as np
 from .. import data
 from ..errors import UfssError
 from ..io import staged_output
-from ..run import CONTROLLERS, FIXES, PHASE2_DEFAULTS, RunResult, run as fly
+from ..run import (CONTROLLERS, FILE_KEYS, FIXES, PHASE2_DEFAULTS, RunResult,
+                   mission_controller, run as fly)
 from ..telemetry import file_frame, summary_document, summary_rows
 from ..units import format_quantity, parse_quantity
 from ..vehicle import PERTURBATION_TERMS
@@ -123,11 +124,12 @@ def check_perturbation(vehicle: str, perturb: dict[str, float] | None) -> None:
 
 def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
             current: tuple[float, float] | None, out: Path, scenario: str | None = None,
-            controller: str = "classical", overrides: dict[str, str] | None = None,
+            controller: str | None = None, overrides: dict[str, str] | None = None,
             perturb: dict[str, float] | None = None,
             phase2: dict[str, str | None] | None = None) -> int:
     """Fly, write and print (shared by ``run`` and ``demo``); a progress bar on standard
-    error when it is a terminal and the run takes over 2 s."""
+    error when it is a terminal and the run takes over 2 s. ``controller`` ``None``: the
+    mission file's; what the options override in the mission file is printed as notes."""
     p2 = phase2 or {}
     t0 = time.perf_counter()
     res = fly(mission, vehicle=vehicle, seed=seed, fix=fix, current=current, scenario=scenario,
@@ -135,6 +137,8 @@ def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
               model=p2.get("model"), controller_file=p2.get("controller_file"),
               design_model=p2.get("design_model"), schedule=p2.get("schedule"))
     wall = time.perf_counter() - t0
+    for note in res.controller_notes:
+        print(f"  note: {note}")
     files = write_outputs(res, out, wall)
     for label, value in summary_rows(res, wall):
         print(f"  {label:24s} {value}")
@@ -143,22 +147,27 @@ def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
     return 0
 
 
-def check_phase2_options(controller: str, given: dict[str, object]) -> None:
-    """Refuse, naming the option, Phase II options the controller does not take.
+def check_phase2_options(mission: str, controller: str | None,
+                         given: dict[str, object]) -> None:
+    """Refuse, naming the option, Phase II options the controller flown does not take
+    (``--controller``, else the mission file's ``[controller] law``, else classical).
 
     Raises
     ------
     UfssError
         ``--model: only with --controller lqg, adaptive or adaptive-online``...
     """
-    allowed = {"model": {"lqg", "adaptive", "adaptive-online"},
-               "controller_file": {"lqg", "adaptive", "adaptive-online"},
-               "design_model": {"lqg"}, "schedule": {"adaptive"}}
+    law, where = controller, "--controller"
+    if law is None:
+        table = mission_controller(mission)
+        law, where = ((str(table["law"]), "the mission file's controller.law")
+                      if table is not None else ("classical", "the default controller"))
     for key, value in given.items():
-        if value is not None and controller not in allowed[key]:
+        laws = FILE_KEYS[key][1]
+        if value is not None and law not in laws:
             opt = "--" + key.replace("_", "-")
             raise UfssError(f"{opt} {value}: only with --controller "
-                            f"{' or '.join(sorted(allowed[key]))}; got --controller {controller}")
+                            f"{' or '.join(sorted(laws))}; got {where} {law}")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -182,26 +191,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "damping.linear[4]=1.1,elevators.deflection_effectiveness=0.9,mass=5kg,"
                         "buoyancy=-2lbf; terms: " + ", ".join(PERTURBATION_TERMS)
                    + " (docs/vehicle-models.md, 'Perturbations'); default none")
-    p.add_argument("--controller", choices=CONTROLLERS, default="classical",
+    p.add_argument("--controller", choices=CONTROLLERS, default=None,
                    help="flight controller: classical (the paper's Phase I autopilots), lqg "
                         "(the Phase II LQG in depth-keeping flight, fixed design), adaptive (the "
                         "self-tuning regulator: identifier on line, scheduled gains, fallback to "
                         "Phase I) or adaptive-online (the DARE solved on board at each batch); "
-                        "docs/phase2.md, 'In the CCS'; default classical")
+                        "docs/phase2.md, 'In the CCS'; overrides the mission file's [controller] "
+                        "law (and each file option its file); default the mission file's, else "
+                        "classical")
     p.add_argument("--model", type=name("a model file or name"), default=None,
                    help="Phase II: depth/pitch model file or shipped name "
-                        f"({data.help_names('models')}); default {PHASE2_DEFAULTS['model']}")
+                        f"({data.help_names('models')}); default the mission file's, else "
+                        f"{PHASE2_DEFAULTS['model']}")
     p.add_argument("--controller-file", type=name("a controller file or name"), default=None,
                    help="Phase II: controller file or shipped name "
-                        f"({data.help_names('controllers')}); default "
+                        f"({data.help_names('controllers')}); default the mission file's, else "
                         f"{PHASE2_DEFAULTS['controller_file']}")
     p.add_argument("--design-model", type=name("a model file or name"), default=None,
                    help="--controller lqg: design the fixed LQG on this model file instead of "
-                        "--model (the oracle: a model of the vehicle flown); default --model")
+                        "--model (the oracle: a model of the vehicle flown); default the mission "
+                        "file's, else --model")
     p.add_argument("--schedule", type=path("a schedule folder or file"), default=None,
                    help="--controller adaptive: the gain schedule (a folder written by ufss "
-                        "schedule, or its schedule.ufss); default computed in memory from the "
-                        "controller file")
+                        "schedule, or its schedule.ufss); default the mission file's, else computed "
+                        "in memory from the controller file")
     p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=0,
                    help="sensor-noise and fix-error seed, 0 to 2^64-1; default 0")
     p.add_argument("--scenario", type=name("a scenario file or name"), default=None,
@@ -252,7 +265,7 @@ def main(args: argparse.Namespace) -> int:
         overrides = dict(args.overrides)
     phase2 = {"model": args.model, "controller_file": args.controller_file,
               "design_model": args.design_model, "schedule": args.schedule}
-    check_phase2_options(args.controller, phase2)
+    check_phase2_options(args.mission, args.controller, phase2)
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
                    args.controller, overrides, args.perturb,
                    {k: v for k, v in phase2.items() if v is not None})

@@ -131,7 +131,8 @@ def help_names(kind: str) -> str:
     return ", ".join(names(kind)) or "none"
 
 
-def resolve(kind: str, name_or_path: str | os.PathLike[str]) -> Path:
+def resolve(kind: str, name_or_path: str | os.PathLike[str],
+            base: str | os.PathLike[str] | None = None) -> Path:
     """A file argument: an existing file, else a shipped name.
 
     Parameters
@@ -141,6 +142,10 @@ def resolve(kind: str, name_or_path: str | os.PathLike[str]) -> Path:
     name_or_path
         A path to a file (used as given when it exists), or a shipped name such as
         ``"survey"`` / ``"survey.toml"``.
+    base
+        The folder a relative path is taken from (a file that names another file, e.g. a
+        mission file's ``[controller] model``, names it relative to itself); ``None``: the
+        current directory.
 
     Returns
     -------
@@ -154,7 +159,7 @@ def resolve(kind: str, name_or_path: str | os.PathLike[str]) -> Path:
         message names the argument, says which, and lists the shipped names.
     """
     ext, what = _kind(kind)
-    p = Path(name_or_path)
+    p = Path(name_or_path) if base is None else Path(base) / name_or_path
     if p.is_file():
         return p
     text = os.fspath(name_or_path)
@@ -168,5 +173,6 @@ def resolve(kind: str, name_or_path: str | os.PathLike[str]) -> Path:
     if p.exists():
         raise UfssError(f"{name_or_path}: not a regular file; a {what} file ({ext}) or a "
                         f"shipped {what} name is required {shipped_names}")
-    raise UfssError(f"{name_or_path}: no such {what} file, and not a shipped {what} name "
+    where = "" if base is None else f" (in {base})"
+    raise UfssError(f"{name_or_path}: no such {what} file{where}, and not a shipped {what} name "
                     f"{shipped_names}")

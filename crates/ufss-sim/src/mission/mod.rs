@@ -20,6 +20,7 @@ use ufss_flight::probe::{
     PRBS_MIN_BITS,
 };
 
+use crate::sil::controller::CONTROLLERS;
 use ufss_flight::units::{FT, INCH, LB, LBF};
 /// Deepest operating depth of the UFSS (paper, "Research Vehicle Overview": 25 to 1500 ft).
 pub const UFSS_MAX_DEPTH_FT: f64 = 1500.0;
@@ -46,6 +47,20 @@ struct Doc {
     timed: Vec<TimedDoc>,
     #[serde(default)]
     command: Vec<CommandDoc>,
+    controller: Option<ControllerDoc>,
+}
+
+/// `[controller]`: the flight controller the mission asks for and its files (names or paths,
+/// resolved by the caller: `ufss.run` looks a path up relative to the mission file, else a
+/// shipped name).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControllerDoc {
+    law: S<String>,
+    model: Option<S<String>>,
+    controller_file: Option<S<String>>,
+    design_model: Option<S<String>>,
+    schedule: Option<S<String>>,
 }
 
 #[derive(Deserialize)]
@@ -169,6 +184,74 @@ pub struct Mission {
     pub waypoint_names: Vec<String>,
     /// The flight-side table.
     pub table: MissionTable,
+    /// The `[controller]` table, when the file has one.
+    pub controller: Option<MissionController>,
+}
+
+/// The files a `[controller]` table may name: the key, the kind of file (`ufss.data.KINDS`,
+/// or `"schedule"` for a folder written by `ufss schedule` or its `schedule.ufss`) and the
+/// laws ([`CONTROLLERS`]) that take it. `ufss run`'s options of the same names
+/// (`--model`, `--controller-file`, ...) follow the same table.
+pub const CONTROLLER_FILE_KEYS: &[(&str, &str, &[&str])] = &[
+    ("model", "models", &["lqg", "adaptive", "adaptive-online"]),
+    (
+        "controller_file",
+        "controllers",
+        &["lqg", "adaptive", "adaptive-online"],
+    ),
+    ("design_model", "models", &["lqg"]),
+    ("schedule", "schedule", &["adaptive"]),
+];
+
+/// One file named by a mission's `[controller]` table, as written (not resolved).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerFile {
+    key: &'static str,
+    kind: &'static str,
+    value: String,
+    line: usize,
+}
+
+impl ControllerFile {
+    /// The key (`model`, `controller_file`, `design_model`, `schedule`).
+    pub fn key(&self) -> &'static str {
+        self.key
+    }
+    /// The kind of file ([`CONTROLLER_FILE_KEYS`]).
+    pub fn kind(&self) -> &'static str {
+        self.kind
+    }
+    /// The name or path as written in the mission file.
+    pub fn value(&self) -> &str {
+        &self.value
+    }
+    /// Its 1-based line in the mission file.
+    pub fn line(&self) -> usize {
+        self.line
+    }
+}
+
+/// A validated `[controller]` table: a law of [`CONTROLLERS`] and the files it takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionController {
+    law: &'static str,
+    line: usize,
+    files: Vec<ControllerFile>,
+}
+
+impl MissionController {
+    /// The law (`classical`, `lqg`, `adaptive`, `adaptive-online`).
+    pub fn law(&self) -> &'static str {
+        self.law
+    }
+    /// The 1-based line of `law` in the mission file.
+    pub fn line(&self) -> usize {
+        self.line
+    }
+    /// The files named, in [`CONTROLLER_FILE_KEYS`] order.
+    pub fn files(&self) -> &[ControllerFile] {
+        &self.files
+    }
 }
 
 /// Headline numbers of a mission, for `ufss check`.
@@ -972,6 +1055,64 @@ fn check_commands(c: &mut Checker<'_>, table: &mut MissionTable, doc: &Doc) {
     }
 }
 
+/// Checks the `[controller]` table: a known law, and only the files that law takes.
+fn check_controller(c: &mut Checker<'_>, doc: &Doc) -> Option<MissionController> {
+    let d = doc.controller.as_ref()?;
+    let n0 = c.problems.len();
+    let name = d.law.get_ref().as_str();
+    let law = CONTROLLERS.iter().copied().find(|l| *l == name);
+    if law.is_none() {
+        c.at(
+            &d.law,
+            "controller.law",
+            format!(
+                "{name:?} is not a flight controller; allowed: {}",
+                CONTROLLERS
+                    .iter()
+                    .map(|l| format!("{l:?}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        );
+    }
+    let given = [&d.model, &d.controller_file, &d.design_model, &d.schedule];
+    let mut files = vec![];
+    for (&(key, kind, laws), v) in CONTROLLER_FILE_KEYS.iter().zip(given) {
+        let Some(v) = v else { continue };
+        let full = format!("controller.{key}");
+        let text = v.get_ref();
+        if text.trim().is_empty() {
+            c.at(v, &full, "empty; give a file name or a path");
+        } else if let Some(l) = law.filter(|l| !laws.contains(l)) {
+            c.at(
+                v,
+                &full,
+                format!(
+                    "law {l:?} takes no {key}; it applies to law {}",
+                    laws.iter()
+                        .map(|l| format!("{l:?}"))
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                ),
+            );
+        }
+        files.push(ControllerFile {
+            key,
+            kind,
+            value: text.clone(),
+            line: c.line_of(v.span().start),
+        });
+    }
+    if c.problems.len() > n0 {
+        return None;
+    }
+    Some(MissionController {
+        law: law?,
+        line: c.line_of(d.law.span().start),
+        files,
+    })
+}
+
 /// Parses and validates mission TOML text; `source` names the file in messages.
 pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileError> {
     let fail = |problems| MissionFileError {
@@ -995,6 +1136,7 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
     check_timed(&mut c, &mut table, &doc, max_depth_ft);
     check_ballast(&mut c, &mut table, &doc);
     check_commands(&mut c, &mut table, &doc);
+    let controller = check_controller(&mut c, &doc);
 
     if c.problems.is_empty() {
         // The flight code's own check, as a last line of defence.
@@ -1021,6 +1163,7 @@ pub fn parse_mission(text: &str, source: &Path) -> Result<Mission, MissionFileEr
         description: doc.description.unwrap_or_default(),
         waypoint_names: names,
         table,
+        controller,
     })
 }
 
