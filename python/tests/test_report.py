@@ -529,15 +529,48 @@ def test_report_figures_are_per_loop_and_only_for_adaptive_runs(
     lqg = dataclasses.replace(adaptive, controller="lqg")
     assert "convergence_" not in _html(lqg, tmp_path / "l.html")
     # A second loop's columns (prefix stc_<loop>_) get their own sections, found from the
-    # columns; without its files the report says there is no truth for it.
+    # columns; its files under the loop's keys of phase2_files.
+    from ufss import data
+    from ufss.report import truth_parameters
+    from ufss.vehicle import Vehicle
+
     s = dict(adaptive.signals)
     u = dict(adaptive.units)
-    for k in list(s):
-        if k.startswith("stc_") and not k.startswith("stc_k_"):
-            s["stc_heading_" + k[4:]] = s[k][:]
-            u["stc_heading_" + k[4:]] = u[k]
-    both = dataclasses.replace(adaptive, signals=s, units=u)
-    assert [lp.loop for lp in stc_loops(both)] == ["depth", "heading"]
-    text = _html(both, tmp_path / "b.html")
+    for k in ("est_0", "est_1", "sigma_0", "sigma_1", "mode", "reason", "nis", "rejected"):
+        s[f"stc_heading_{k}"] = s[f"stc_{k}"].copy()
+        u[f"stc_heading_{k}"] = u[f"stc_{k}"]
+    bare = dataclasses.replace(adaptive, signals=s, units=u)
+    assert [(lp.loop, lp.count) for lp in stc_loops(bare)] == [("depth", 3), ("heading", 2)]
+    text = _html(bare, tmp_path / "b.html")
     assert '<h2 id="convergence_heading">' in text and '<h2 id="stc_mode_heading">' in text
-    assert "No truth linearization" in text and "parameter 0" in text
+    assert "No truth linearization: the run names no heading model" in text
+    assert "parameter 0" in text
+    files = {**adaptive.phase2_files,
+             "heading_model": str(data.resolve("models", "ufss_heading")),
+             "heading_controller_file": str(data.resolve("controllers", "ufss_heading"))}
+    both = dataclasses.replace(bare, phase2_files=files)
+    heading = stc_loops(both)[1]
+    truth = truth_parameters(both, heading)
+    assert truth.names == ("A22", "B21")  # the heading schedule's axes
+    A, B, names = Vehicle.load("ufss").linearize(truth.speed_m_s, truth.depth_m).heading_plane()
+    r = names.index("r")
+    # Yaw rate on yaw rate and rudder: the same number in deg/s per deg/s as in SI.
+    assert truth.entries == pytest.approx({"A22": A[r, r], "B21": B[r]}, rel=1e-12)
+    assert truth.values == truth.entries
+    assert truth.nominal == {"A22": -1.308792, "B21": 0.310424}
+    text = _html(both, tmp_path / "h.html")
+    assert "--plane heading" in text and f"<td class=\"num\">{A[r, r]:.6g}</td>" in text
+
+
+def test_the_heading_truth_reproduces_the_shipped_heading_model() -> None:
+    # models/ufss_heading.toml is the heading plane at 5 kn, 100 ft on (sway, yaw rate,
+    # heading) in ft/s, deg/s, deg: the report's heading truth made the same way gives it.
+    import tomllib
+
+    from ufss import data
+    from ufss.report import _heading_plane
+    from ufss.vehicle import Vehicle
+
+    doc = tomllib.loads(data.resolve("models", "ufss_heading").read_text())
+    A, B = _heading_plane(Vehicle.load("ufss"), 5 * 1852 / 3600, 100 * FT, doc)
+    assert np.allclose(A, doc["A"], atol=2e-6) and np.allclose(B, doc["B"], atol=2e-6)

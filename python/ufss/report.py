@@ -340,19 +340,67 @@ def _engaged(res: RunResult, lp: StcLoop) -> np.ndarray:
     return on if on.any() else np.ones(len(res.time), dtype=bool)
 
 
+def _depth_plane(v: Any, speed: float, depth: float,
+                 doc: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The depth loop's truth: the exact reduction of the linearized depth plane to the
+    5-state model (deg, ft, s), as ``ufss linearize ... --depth-model --exact``."""
+    m = v.reduced_depth_model(speed, depth)
+    return np.asarray(m["A"], dtype=float), np.asarray(m["B"], dtype=float).reshape(-1, 1)
+
+
+#: The heading model's state names -> the heading plane's (``LinearModel.heading_plane``).
+_HEADING_PLANE = {"sway": "v", "roll_rate": "p", "yaw_rate": "r", "roll": "roll",
+                  "heading": "yaw"}
+
+
+def _to_si(unit: str) -> float:
+    """The factor taking a value in ``unit`` (``"ft/s"``, ``"deg"``...) to SI."""
+    from .units import UNITS
+
+    for table in UNITS.values():
+        if unit in table:
+            return table[unit]
+    raise UfssError(f"{unit!r}: not a unit of ufss.units.UNITS")
+
+
+def _heading_plane(v: Any, speed: float, depth: float,
+                   doc: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The heading loop's truth: the linearized heading plane (``ufss linearize ... --plane
+    heading``) restricted to the model's states (roll and roll rate dropped when the model
+    drops them) in the model's units, as ``models/ufss_heading.toml`` was made."""
+    A, B, names = v.linearize(speed, depth).heading_plane()
+    try:
+        idx = [names.index(_HEADING_PLANE[n]) for n in doc["states"]]
+    except (KeyError, ValueError):
+        raise UfssError(f"heading model states {doc.get('states')}: allowed "
+                        f"{', '.join(_HEADING_PLANE)}") from None
+    si = np.array([_to_si(u) for u in doc["state_units"]])
+    u_si = _to_si(doc["input_units"][0])
+    a = A[np.ix_(idx, idx)] * si[None, :] / si[:, None]
+    b = (B[idx] * u_si / si).reshape(-1, 1)
+    return a, b
+
+
+#: Each loop's truth linearization in its model's units, and the ``ufss linearize`` options
+#: that give the plane it comes from.
+_PLANES = {_DEPTH: (_depth_plane, "--depth-model --exact"),
+           "heading": (_heading_plane, "--plane heading")}
+
+
 def truth_parameters(res: RunResult, lp: StcLoop) -> Truth:
-    """The truth of the loop's identified parameters: the exact depth/pitch reduction of the
-    (perturbed) vehicle's linearization (:meth:`ufss.vehicle.Vehicle.reduced_depth_model`, as
-    ``ufss linearize VEHICLE --perturb ... --speed S --depth D --depth-model --exact``) at
-    the median true speed and commanded depth of the regulated flight. Changes a scenario
-    makes to the vehicle in flight are not in it.
+    """The truth of the loop's identified parameters: the linearization of the (perturbed)
+    vehicle flown at the median true speed and commanded depth of the regulated flight, in
+    the loop's model (depth: the exact depth/pitch reduction,
+    :meth:`ufss.vehicle.Vehicle.reduced_depth_model`, as ``ufss linearize VEHICLE --perturb
+    ... --speed S --depth D --depth-model --exact``; heading: the heading plane on the
+    model's states). Changes a scenario makes to the vehicle in flight are not in it.
 
     Parameters
     ----------
     res
         The run (its vehicle, perturbation and Phase II files).
     lp
-        The loop (only the depth loop has a truth linearization here).
+        The loop.
 
     Returns
     -------
@@ -361,34 +409,36 @@ def truth_parameters(res: RunResult, lp: StcLoop) -> Truth:
     Raises
     ------
     UfssError
-        Another loop than depth, files missing, or the vehicle cannot be trimmed there.
+        A loop without a truth linearization here, its files missing, or the vehicle cannot
+        be trimmed there.
     """
     from .campaign.adapt_kind import model_entries, scheduled_truth
     from .units import FT, KN
     from .vehicle import Vehicle, perturbation_text
 
-    if lp.loop != _DEPTH:
-        raise UfssError(f"{lp.loop} loop: no truth linearization for it in the report (the "
-                        "depth loop's exact reduction only)")
+    if lp.loop not in _PLANES:
+        raise UfssError(f"{lp.loop} loop: no truth linearization for it (loops: "
+                        f"{', '.join(_PLANES)})")
+    plane, options = _PLANES[lp.loop]
     files = lp.files(res)
     if "model" not in files or "controller_file" not in files:
-        raise UfssError("the run names no depth model and controller file")
+        raise UfssError(f"the run names no {lp.loop} model and controller file")
     names = tuple(_axes(files))
     on = _engaged(res, lp)
     speed = float(np.nanmedian(res.signals["speed"][on]))
     depth = float(np.nanmedian(res.signals["depth_cmd"][on]))
     v = Vehicle.load(res.vehicle, perturb=dict(res.perturbation) or None)
-    m = v.reduced_depth_model(speed, depth)
-    A, B = np.asarray(m["A"]), np.asarray(m["B"])
-    entries = {n: _entry(A, B, n) for n in names}
     doc = tomllib.loads(Path(files["model"]).read_text())
+    A, B = plane(v, speed, depth, doc)
+    entries = {n: _entry(A, B, n) for n in names}
     nominal = {n: _entry(doc["A"], doc["B"], n) for n in names}
     values = dict(entries)
-    values.update({n: x for n, x in scheduled_truth(
-        model_entries(A, B), model_entries(doc["A"], doc["B"])).items() if n in values})
+    if lp.loop == _DEPTH:
+        values.update({n: x for n, x in scheduled_truth(
+            model_entries(A, B), model_entries(doc["A"], doc["B"])).items() if n in values})
     perturb = (f" --perturb {perturbation_text(res.perturbation)}" if res.perturbation else "")
     how = (f"ufss linearize {res.vehicle}{perturb} --speed {speed / KN:.3f}kn --depth "
-           f"{depth / FT:.1f}ft --depth-model --exact")
+           f"{depth / FT:.1f}ft {options}")
     return Truth(names, entries, values, nominal, speed, depth, how)
 
 
@@ -550,8 +600,9 @@ def _stc_sections(res: RunResult) -> list[str]:
             cap = (f"Truth: {truth.how} (the median true speed, "
                    f"{truth.speed_m_s / KN:.2f} kn, and commanded depth, "
                    f"{truth.depth_m / FT:.0f} ft, while the regulator flew). "
-                   "Truth as identified: the value the regulator's parametrization converges "
-                   "to (B11 with A11 and B21 held at the design model's).")
+                   + ("Truth as identified: the value the regulator's parametrization "
+                      "converges to (B11 with A11 and B21 held at the design model's)."
+                      if lp.loop == _DEPTH else ""))
         else:
             cap = f"No truth linearization: {why}."
         title = f"Parameter convergence ({lp.loop} loop): estimate +-sigma against the truth"
