@@ -34,6 +34,11 @@ Channels
     ``depth_ft``, ``heading_deg``, ``speed_kn``..., flags as ``true``/``false``, codes by
     name: ``"mode": "mission"``; see :mod:`ufss.telemetry`); ``null`` where the value is
     missing (NaN) or not finite. JSON: schema ``ufss.Telemetry`` (``jsonschema``), encoding ``json``.
+    A Phase II run's regulator channels are among them: estimates and sigmas
+    (``stc_est_0_model``...), the schedule cell, the gains in use, ``stc_mode`` and
+    ``stc_reason`` by name, the innovation statistics (``stc_nis_fraction``,
+    ``stc_rejected_fraction``) and the unsafe count (docs/phase2.md). A row's input is the
+    command at that time, held until the next row (zero-order hold).
 ``/events`` : ``foxglove.Log``, one per event
     Level INFO, WARNING (severity ``"warning"`` in ``ufss.telemetry.EVENT_SEVERITY``) for aborts, rejected fixes, screened sensors,
     pop-up timeouts and lost or refused acoustic words; message ``kind: detail``, name

@@ -4,7 +4,9 @@
 [--out DIR]``: fly a mission file with the flight CCS on the
 6-DOF vehicle (software in the loop), in the world of a scenario file (current, receiver,
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
-an MCAP file and an HTML report. A progress bar on standard error (a terminal) for runs over
+an MCAP file and an HTML report. The controller and its files are the mission file's
+``[controller]`` table unless an option says otherwise (each option overrides its key; what it
+overrode is printed as a note and ``summary.json`` records where each came from). A progress bar on standard error (a terminal) for runs over
 2 s.
 
 Files (all or nothing): ``telemetry.csv`` and ``telemetry.parquet`` (one row per CCS cycle;
