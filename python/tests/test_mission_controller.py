@@ -191,3 +191,20 @@ def test_the_campaign_factor_overrides_the_mission_file(tmp_path: Path) -> None:
     assert r.controller == "classical" and not any(n.startswith("stc_") for n in r.signals)
     r = ufss.run(p)
     assert r.controller == "lqg" and "stc_mode" in r.signals
+
+
+def test_the_shipped_adaptive_mission_flies_to_completion(tmp_path: Path) -> None:
+    import pandas as pd
+
+    out = tmp_path / "sa"
+    assert main(["run", "survey_adaptive", "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["controller"] == "adaptive" and s["completed"]
+    assert s["controller_sources"]["law"] == "mission file"
+    df = pd.read_csv(out / "telemetry.csv")
+    assert (df["stc_unsafe_index"] == 0).all()
+    assert {"adapting", "held"} <= set(df["stc_mode"])
+    # The probe on line 2 reaches the elevator; the report draws the convergence.
+    assert (df["probe_elevator_deg"].abs() > 1.9).any()
+    text = (out / "report.html").read_text(encoding="utf-8")
+    assert '<h2 id="convergence_depth">' in text and '<h2 id="stc_mode_depth">' in text

@@ -6,8 +6,8 @@
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
 an MCAP file and an HTML report. The controller and its files are the mission file's
 ``[controller]`` table unless an option says otherwise (each option overrides its key; what it
-overrode is printed as a note and ``summary.json`` records where each came from). A progress bar on standard error (a terminal) for runs over
-2 s.
+overrode is printed as a note and ``summary.json`` records where each came from). A progress
+bar on standard error (a terminal) for runs over 2 s.
 
 Files (all or nothing): ``telemetry.csv`` and ``telemetry.parquet`` (one row per CCS cycle;
 column names carry the unit: ``depth_ft``, ``heading_deg``, ``speed_kn``; flags are booleans,
