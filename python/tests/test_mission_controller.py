@@ -208,3 +208,19 @@ def test_the_shipped_adaptive_mission_flies_to_completion(tmp_path: Path) -> Non
     assert (df["probe_elevator_deg"].abs() > 1.9).any()
     text = (out / "report.html").read_text(encoding="utf-8")
     assert '<h2 id="convergence_depth">' in text and '<h2 id="stc_mode_depth">' in text
+
+
+def test_check_lists_square_wave_and_timed_probes(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    text = SMALL.replace('capture_radius_ft = 150\npopup = true',
+                         'capture_radius_ft = 150\npopup = true\nprobe = { channel = "rudder", '
+                         'signal = "square", amplitude_deg = 1.5, period_s = 60 }', 1)
+    text += ('\n[[timed]]\nstart_s = 2000\nduration_s = 100\ndepth_ft = 100\nprobe = { channel '
+             '= "elevator", signal = "prbs", amplitude_deg = 2, bit_s = 4 }\n')
+    p = tmp_path / "p.toml"
+    p.write_text(text)
+    assert main(["check", str(p)]) == 0
+    out = capsys.readouterr().out
+    assert "probing legs          2" in out
+    assert "    waypoint[1] (east): rudder 1.5 deg square, period 60 s" in out
+    assert "    timed[1]: elevator 2 deg prbs, bit 4 s, register 9 bits, seed 1" in out
