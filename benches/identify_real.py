@@ -21,8 +21,8 @@ one summary row per amplitude separates statistics from model error: the measure
 excursion, the bias of the 2 Hz estimates and of the perfect-data ones against the truth
 linearization, the robust sigma (and its size relative to the estimate), the scatter over the
 seeds against it, and the coverage of the truth by +-3 sigma; also what the ways of
-showing model error do there: the rate check (``identify(..., rate_check=True)``: the same log
-at half its rate; the ``rate_sensitive`` warning, sigma_total = sqrt(sigma^2 + shift^2) and
+showing model error do there: the rate check (on by default: the same log at half its rate;
+the ``rate_sensitive`` warning, the reported sigma = sqrt(sigma_robust^2 + rate term^2) and
 the extrapolated estimate 2 p - p_half) and the Birge-ratio scaling of the sigma by the
 consistency of ``--split`` time segments (sqrt(chi2/dof) when > 1).
 
@@ -107,7 +107,8 @@ def one_seed(tmp: Path, model: Path, truth: dict[str, float], seed: int, step_ft
     subprocess.run([str(EXAMPLE), str(duration), str(seed), str(tc), str(step_ft)], check=True)
     log = tmp / f"log{seed}_{step_ft:g}.csv"
     n_raw = raw_log(tc, seed, log)
-    r = identify(log, model, map=MAP, holdout=0.2, rate_check=True, **opts)
+    # The defaults: the rate check runs (the hold is not declared) and its term is in sigma.
+    r = identify(log, model, map=MAP, holdout=0.2, **opts)
     rc = r.diagnostics["rate_check"]["parameters"]
     # The same manoeuvre with perfect data: the 20 Hz truth (exact 10 Hz commands, no
     # noise, no pitch rate) on a 0.05 s grid: what the reduced model converges to on
@@ -115,11 +116,12 @@ def one_seed(tmp: Path, model: Path, truth: dict[str, float], seed: int, step_ft
     gate = {k: v for k, v in opts.items() if k != "input_hold"}
     perfect = identify(tc, tmp / "ufss_depth_vehicle_2x_20hz.toml",
                        columns={"pitch_rate_dps": None}, holdout=0.2,
-                       uncertainty="filter", **gate)
+                       uncertainty="filter", rate_check="off", **gate)
     # The same 2 Hz rows without sensor noise: the log's sampling and held command alone.
     clean = tmp / f"clean{seed}_{step_ft:g}.csv"
     raw_log(tc, seed, clean, noise=0.0)
-    r0 = identify(clean, model, map=MAP, holdout=0.2, uncertainty="filter", **opts)
+    r0 = identify(clean, model, map=MAP, holdout=0.2, uncertainty="filter", rate_check="off",
+                  **opts)
     used = int(r.raw["rows_used"])  # rejections are counted on the identification part
     n_meas = sum(int(np.sum(~np.isnan(c.values[:used])))
                  for c in r.log.channels.values() if c.role == "output")
@@ -134,6 +136,8 @@ def one_seed(tmp: Path, model: Path, truth: dict[str, float], seed: int, step_ft
         **{f"{n}_noisefree": r0.estimate[n] for n in truth},
         **{f"{n}_sigma": r.sigma[n] for n in truth},
         **{f"{n}_sigma_filter": r.sigma_filter[n] for n in truth},
+        **{f"{n}_sigma_base": r.sigma_base[n] for n in truth},
+        **{f"{n}_shift": rc[n]["shift"] for n in truth},
         **{f"{n}_half": rc[n]["half_rate"] for n in truth},
         **{f"{n}_shift_z": rc[n]["z"] for n in truth},
         **{f"{n}_sigma_total": rc[n]["sigma_total"] for n in truth},
@@ -149,7 +153,7 @@ def one_seed(tmp: Path, model: Path, truth: dict[str, float], seed: int, step_ft
         t_end = float(r.log.columns()["t_s"][-1])
         cuts = [t_end * i / split for i in range(split + 1)]
         # 5 s gaps between the ranges make them separate segments.
-        rs = identify(log, model, map=MAP, holdout=0.2, **opts,
+        rs = identify(log, model, map=MAP, holdout=0.2, rate_check="off", **opts,
                       segments=[f"{a:.3f}s:{b - 5:.3f}s" for a, b in zip(cuts[:-1], cuts[1:])])
         c = rs.diagnostics.get("consistency", {})
         row["birge"] = float(c.get("sigma_scale", math.nan))
@@ -179,6 +183,11 @@ def summary(f: pd.DataFrame, truth: dict[str, float]) -> dict[str, object]:
             "sd_over_sigma": float(est.std(ddof=1) / np.median(sig)),
             "coverage": int(np.sum(err <= 3 * sig)),
             "coverage_filter": int(np.sum(err <= 3 * f[f"{n}_sigma_filter"].to_numpy())),
+            # Without the rate term (the robust sigma alone), and with the whole shift as
+            # the term (sqrt(sigma^2 + shift^2), the opt-in check's sigma_total before).
+            "coverage_base": int(np.sum(err <= 3 * f[f"{n}_sigma_base"].to_numpy())),
+            "coverage_whole_shift": int(np.sum(err <= 3 * np.hypot(
+                f[f"{n}_sigma_base"].to_numpy(), f[f"{n}_shift"].to_numpy()))),
             "coverage_of_perfect": int(np.sum(np.abs(est - perf) <= 3 * sig)),
             # The rate check's model-error term: sqrt(sigma^2 + shift^2).
             "sigma_total_pct": 100 * float(np.median(f[f"{n}_sigma_total"])) / abs(est.mean()),
@@ -189,7 +198,7 @@ def summary(f: pd.DataFrame, truth: dict[str, float]) -> dict[str, object]:
         if "birge" in f:
             b = f["birge"].to_numpy()
             es, ss = f[f"{n}_split"].to_numpy(), f[f"{n}_sigma_split"].to_numpy()
-            out[n].update({  # type: ignore[union-attr]
+            out[n].update({  # type: ignore[attr-defined]
                 "birge_median": float(np.median(b)),
                 "birge_sigma_pct": 100 * float(np.median(ss * b)) / abs(es.mean()),
                 "coverage_split": int(np.sum(np.abs(es - truth[n]) <= 3 * ss)),
@@ -227,6 +236,12 @@ def print_seeds(f: pd.DataFrame, truth: dict[str, float]) -> None:
               f"sigma of the truth {int(inside[n].sum())}/{len(f)} (filter sigma "
               f"{int(inside_f[n].sum())}/{len(f)}), of the seeds' mean "
               f"{int(np.sum(np.abs(est - mean) <= 3 * sig))}/{len(f)}")
+    cov = {n: summary(f, truth)[n] for n in truth}
+    print("truth inside +-3 sigma, reported (the robust sigma with the rate term) / the robust "
+          "sigma alone / with the whole shift as the term / the filter's: " + "; ".join(
+              f"{n} {c['coverage']}/{len(f)}, {c['coverage_base']}/{len(f)}, "  # type: ignore[index]
+              f"{c['coverage_whole_shift']}/{len(f)}, {c['coverage_filter']}/{len(f)}"  # type: ignore[index]
+              for n, c in cov.items()))
     codes = sorted({c for w in f["warnings"] for c in w})
     print("warnings (seeds): " + ", ".join(
         f"{c} {sum(c in w for w in f['warnings'])}" for c in codes))
@@ -235,7 +250,7 @@ def print_seeds(f: pd.DataFrame, truth: dict[str, float]) -> None:
 def print_sweep(rows: list[dict[str, object]], truth: dict[str, float]) -> None:
     """The amplitude sweep's table (one line per amplitude and parameter)."""
     print("step ft | pitch max (p99) deg | rate_sensitive | param | bias % | perfect-data "
-          "bias % | noise-free 2 Hz bias % | sigma % of est. | sd/sigma | truth in 3 sigma (filter) | rate check: sigma_total %, truth in 3 sigma_total, extrapolated bias % (sd %) | split: Birge, "
+          "bias % | noise-free 2 Hz bias % | sigma % of est. | sd/sigma | truth in 3 sigma (robust alone; filter) | rate check: sigma % (reported = sigma_total), truth in 3 sigma with the whole shift, extrapolated bias % (sd %) | split: Birge, "
           "in 3 sigma, Birge-scaled in 3 sigma, its sigma %")
     for s in rows:
         for n in truth:
@@ -249,8 +264,9 @@ def print_sweep(rows: list[dict[str, object]], truth: dict[str, float]) -> None:
                   f"{d['perfect_bias_pct']:+.1f} | {d['noisefree_bias_pct']:+.1f} | "
                   f"{d['sigma_pct']:.1f} | "
                   f"{d['sd_over_sigma']:.2f} | {d['coverage']}/{s['seeds']} "
-                  f"({d['coverage_filter']}/{s['seeds']}) | {d['sigma_total_pct']:.1f}, "
-                  f"{d['coverage_total']}/{s['seeds']}, {d['extrapolated_bias_pct']:+.1f} "
+                  f"({d['coverage_base']}/{s['seeds']}; {d['coverage_filter']}/{s['seeds']}) | "
+                  f"{d['sigma_total_pct']:.1f}, "
+                  f"{d['coverage_whole_shift']}/{s['seeds']}, {d['extrapolated_bias_pct']:+.1f} "
                   f"({d['extrapolated_sd_pct']:.1f}){split}", flush=True)
 
 

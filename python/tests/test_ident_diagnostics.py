@@ -284,6 +284,13 @@ def test_clean_logs_raise_no_warning(tmp_path: Path) -> None:
         log = tmp_path / f"{exc}.csv"
         simulate_log("ufss_depth_vehicle", log, duration_s=600.0, seed=4, excitation=exc)
         r = identify(log, "ufss_depth_vehicle")
+        if exc != "square":
+            # A PRBS or multisine moving at every row, really held at the row rate: halving
+            # the rate changes it, which the rate check cannot tell from a command sampled
+            # from a faster one (docs/identifier.md, "The rate check by default"); declared
+            # held, it is not run and nothing warns.
+            assert [w["code"] for w in r.warnings] == ["rate_sensitive"]
+            r = identify(log, "ufss_depth_vehicle", input_hold="zero")
         assert r.warnings == [] and r.diagnostics["status"] == "ok", r.warnings
     weak = tmp_path / "weak.csv"
     simulate_log("ufss_depth_vehicle", weak, duration_s=600.0, seed=1, amplitude=0.005)

@@ -107,7 +107,8 @@ def test_cli_identify_writes_outputs(run_cli, log_csv: Path, tmp_path: Path, cap
     assert run_cli(["identify", str(log_csv), "--model", str(MODEL), "--out", str(out)]) == 0
     doc = json.loads((out / "estimate.json").read_text())
     assert set(doc["parameters"]) == {"A12", "A13"}
-    assert set(doc["parameters"]["A12"]) == {"estimate", "sigma", "sigma_filter"}
+    assert set(doc["parameters"]["A12"]) == {"estimate", "sigma", "sigma_base", "sigma_rate",
+                                             "sigma_filter"}
     # The reported sigma is the robust one: never below the filter's.
     assert doc["uncertainty"] == "robust"
     for p in doc["parameters"].values():
@@ -244,63 +245,123 @@ def test_trim_mean_removes_offsets(log_csv: Path) -> None:
 
 
 def test_half_rate_columns_hold_inputs_and_drop_outputs_per_segment() -> None:
-    from types import SimpleNamespace
-
     from ufss.identify import half_rate_columns
 
-    log = SimpleNamespace(channels={
-        "elevator": SimpleNamespace(name="elevator", unit="deg", role="input"),
-        "depth": SimpleNamespace(name="depth", unit="ft", role="output"),
-    })
     cols = {"t_s": np.arange(7.0), "segment": np.array([0, 0, 0, 1, 1, 1, 1], float),
             "elevator_deg": np.arange(10.0, 17.0), "depth_ft": np.arange(20.0, 27.0)}
-    h = half_rate_columns(cols, log)
+    h = half_rate_columns(cols, ["elevator"], ["depth"])
     # Segment 1 starts at row 3: its own rows 0, 2 are kept (global 3, 5).
     assert h["elevator_deg"].tolist() == [10, 10, 12, 13, 13, 15, 15]
     assert np.isnan(h["depth_ft"]).tolist() == [False, True, False, False, True, False, True]
     assert h["t_s"].tolist() == cols["t_s"].tolist() and cols["depth_ft"][1] == 21  # a copy
-    # Read with input_hold="linear": the odd rows interpolate between the rows kept; a
-    # segment's last row (global 6) is held.
-    log_lin = SimpleNamespace(channels=log.channels, input_hold="linear")
-    h = half_rate_columns(cols, log_lin)
+    # With the linear hold: the odd rows interpolate between the rows kept; a segment's last
+    # row (global 6) is held.
+    h = half_rate_columns(cols, ["elevator"], ["depth"], "linear")
     assert h["elevator_deg"].tolist() == [10, 11, 12, 13, 14, 15, 15]
+    # A strict log's gap (no segment column) restarts the parity like a segment.
+    gap = {"t_s": np.array([0.0, 1, 2, 10, 11, 12, 13]), "elevator_deg": np.arange(10.0, 17.0),
+           "depth_ft": np.arange(20.0, 27.0)}
+    h = half_rate_columns(gap, ["elevator"], ["depth"])
+    assert h["elevator_deg"].tolist() == [10, 10, 12, 13, 13, 15, 15]
 
 
 def test_rate_check_quiet_on_a_slow_input_warns_on_a_fast_one(tmp_path: Path) -> None:
+    from ufss.identify import rate_term
+
     log = tmp_path / "log.csv"
     simulate_log("ufss_depth", log, duration_s=900.0, seed=5)  # 60 s square wave
-    r = identify(log, "ufss_depth", resample=True, rate_check=True)
+    r = identify(log, "ufss_depth", resample=True)  # the default: the check runs
     rc = r.diagnostics["rate_check"]
     assert not rc["sensitive"] and "rate_sensitive" not in [w["code"] for w in r.warnings]
     for n, d in rc["parameters"].items():
-        assert d["z"] < 3 and d["sigma_total"] >= r.sigma[n]
+        assert d["z"] < 3 and d["sigma_rate"] == rate_term(d["shift"], d["shift_sigma"])
+        assert r.sigma[n] == pytest.approx(np.hypot(r.sigma_base[n], r.sigma_rate[n]))
         assert d["extrapolated"] == pytest.approx(2 * r.estimate[n] - d["half_rate"])
     # A PRBS switching every row: held over two rows at half rate it is a different input.
     simulate_log("ufss_depth", log, duration_s=900.0, seed=5, excitation="prbs")
-    r = identify(log, "ufss_depth", resample=True, rate_check=True)
+    r = identify(log, "ufss_depth", resample=True)
     assert r.diagnostics["rate_check"]["sensitive"]
     w = [w for w in r.warnings if w["code"] == "rate_sensitive"]
     assert len(w) == 1 and w[0]["numbers"]["z"] > 3
     assert r.to_json()["rate_check"]["sensitive"] is True
+    assert r.sigma["A12"] > 1.5 * r.sigma_base["A12"]
+    # That input really is held at the row rate: declared so, the zero-order hold is kept
+    # and the check, which would change a known input, is not run (said why).
+    d = identify(log, "ufss_depth", input_hold="zero")
+    assert "declared held at the row rate" in d.diagnostics["rate_check"]["skipped"]
+    assert d.sigma == d.sigma_base and d.sigma_rate == {} and d.estimate == r.estimate
+    assert "rate_sensitive" not in [w["code"] for w in d.warnings]
+    assert "as command line says" in d.log.summary
 
 
-def test_rate_check_needs_the_import_path() -> None:
-    with pytest.raises(UfssError, match="rate_check: needs the log read through"):
-        identify("example", "ufss_depth", rate_check=True)
+def test_rate_term_is_the_shift_beyond_its_statistics() -> None:
+    from ufss.identify import rate_term
+
+    assert rate_term(0.5, 1.0) == 0.0 and rate_term(-0.5, 1.0) == 0.0
+    assert rate_term(5.0, 3.0) == pytest.approx(4.0) and rate_term(-5.0, 3.0) == pytest.approx(4.0)
+
+
+def _fast_command_log(tmp_path: Path, seed: int) -> Path:
+    """A 1 Hz log of a vehicle flown with a multisine command changing every 0.2 s: each
+    row carries the command at that time, which is not the command held until the next."""
+    import re
+
+    fine = tmp_path / "fine.toml"
+    fine.write_text(re.sub(r"fine_steps = \d+", "fine_steps = 25", MODEL.read_text()))
+    simulate_log(fine, tmp_path / "fast.csv", duration_s=900.0, seed=seed,
+                 excitation="multisine")
+    out = tmp_path / f"log{seed}.csv"
+    pd.read_csv(tmp_path / "fast.csv").iloc[::5].to_csv(out, index=False)  # t = 0, 1, 2 s ...
+    return out
+
+
+def test_rate_check_detects_a_command_sampled_from_a_faster_one(tmp_path: Path) -> None:
+    log = _fast_command_log(tmp_path, 2)
+    r = identify(log, MODEL)  # the strict reader: the check runs there too
+    assert "rate_sensitive" in [w["code"] for w in r.warnings]
+    assert r.diagnostics["status"] == "warnings"
+    assert r.sigma["A12"] > 2 * r.sigma_base["A12"] and r.sigma["A13"] > 2 * r.sigma_base["A13"]
+    off = identify(log, MODEL, rate_check="off")
+    assert off.sigma == off.sigma_base and "rate_check" not in off.diagnostics
+    # When the half-rate identification locks out, nothing is added and a warning says so.
+    r = identify(_fast_command_log(tmp_path, 1), MODEL)
+    assert "locked out" in r.diagnostics["rate_check"]["error"]
+    assert "rate_unchecked" in [w["code"] for w in r.warnings] and r.sigma == r.sigma_base
+
+
+def test_rate_check_skipped_on_a_short_log_and_bad_values(tmp_path: Path) -> None:
+    log = tmp_path / "short.csv"
+    simulate_log(MODEL, log, duration_s=200.0, seed=5)
+    r = identify(log, MODEL)
+    assert "fewer than the 200 needed" in r.diagnostics["rate_check"]["skipped"]
+    assert identify(log, MODEL, rate_check=True).diagnostics["rate_check"].get("parameters")
+    for bad in ("sometimes", "", "ON"):
+        with pytest.raises(UfssError, match=r"rate_check .*: allowed auto, on, off"):
+            identify(log, MODEL, rate_check=bad)
 
 
 def test_cli_rate_check(run_cli, log_csv: Path, tmp_path: Path, capsys) -> None:
-    out = tmp_path / "o"
-    args = ["identify", str(log_csv), "--model", str(MODEL), "--no-plot", "--rate-check"]
-    assert run_cli(args + ["--out", str(out)]) == 0
-    doc = json.loads((out / "estimate.json").read_text())
-    assert set(doc["rate_check"]["parameters"]) == {"A12", "A13"}
-    assert doc["rate_check"]["sensitive"] is False  # the 60 s square wave
-    assert "at half the rate (--rate-check)" in capsys.readouterr().out
-    bad = tmp_path / "bad"
-    assert run_cli(args + ["--column", "elevator_deg=elevator_deg", "--out", str(bad)]) == 2
-    assert "--rate-check reads the log through the import path" in capsys.readouterr().err
-    assert not bad.exists()
+    args = ["identify", str(log_csv), "--model", str(MODEL), "--no-plot"]
+    for extra, ran in [([], True), (["--rate-check"], True), (["--rate-check", "off"], False),
+                       (["--no-rate-check"], False), (["--rate-check", "auto"], True)]:
+        out = tmp_path / f"o{len(extra)}{ran}"
+        assert run_cli(args + extra + ["--out", str(out)]) == 0
+        doc = json.loads((out / "estimate.json").read_text())
+        printed = capsys.readouterr().out
+        assert ("rate_check" in doc) is ran and ("rate check (the log at half" in printed) is ran
+        if ran:
+            assert set(doc["rate_check"]["parameters"]) == {"A12", "A13"}
+            assert doc["rate_check"]["sensitive"] is False  # the 60 s square wave
+            assert "(+) rate" in printed and "sigma_rate" in doc["parameters"]["A12"]
+        else:
+            assert "sigma_rate" not in doc["parameters"]["A12"]
+    out = tmp_path / "declared"
+    assert run_cli(args + ["--input-hold", "zero", "--out", str(out)]) == 0
+    assert "rate check: not run (the input is declared held" in capsys.readouterr().out
+    for bad in (["--rate-check", "sometimes"], ["--rate-check", "on", "--no-rate-check"]):
+        o = tmp_path / "bad"
+        assert run_cli(args + bad + ["--out", str(o)]) == 2 and not o.exists()
+        assert "--rate-check" in capsys.readouterr().err
 
 
 def test_cli_input_hold_linear(run_cli, log_csv: Path, tmp_path: Path) -> None:

@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import ufss
 from ufss import cli, logs
 from ufss.errors import UfssError
 from ufss.identify import identify, model_path, simulate_log
@@ -118,7 +119,8 @@ def test_resampling_holds_inputs_and_interpolates_outputs() -> None:
     # No pitch-rate channel: not measured.
     assert np.isnan(log.channels["pitch_rate"].values).all()
     assert log.channels["pitch_rate"].source == "not logged"
-    assert "inputs held (zero-order), outputs interpolated within 0.5 s" in log.summary
+    assert ("inputs held (zero-order: a row's command until the next row; the default, tested by "
+            "the rate check), outputs interpolated within 0.5 s") in log.summary
     assert "not measured (no channel): pitch_rate" in log.summary
 
 
@@ -201,6 +203,13 @@ def test_telemetry_file_with_the_shipped_format(tmp_path: Path) -> None:
     np.testing.assert_allclose(log.channels["depth"].values[:5],
                                file_frame(res)["depth_ft"].to_numpy()[:5])
     assert log.time_s[-1] == pytest.approx(t[-1] - t[0])
+    # The CCS holds its command over each cycle and logs a row per cycle: the format declares
+    # the zero-order hold, so it is kept and the rate check (halving) is not run.
+    assert log.input_hold == "zero" and log.input_hold_declared
+    assert log.input_hold_source == "telemetry" and "as telemetry says" in log.summary
+    r = ufss.identify(p, MODEL, format="telemetry", trim="mean", uncertainty="filter")
+    assert "as telemetry says" in r.diagnostics["rate_check"]["skipped"]
+    assert r.sigma == r.sigma_base
 
 
 # --- identification through the import path -------------------------------------------------
@@ -229,7 +238,7 @@ def test_several_logs_are_segments_with_parameters_carried(tmp_path: Path, sim_c
     ab = identify([sim_csv, other], MODEL, holdout=0.0)
     assert ab.log.n_segments == 2
     for n in a.names:
-        assert ab.sigma[n] < min(a.sigma[n], b.sigma[n])
+        assert ab.sigma_base[n] < min(a.sigma_base[n], b.sigma_base[n])  # statistical
     h = ab.history
     assert h[a.names[0]].iloc[899] == a.estimate[a.names[0]]  # first segment = first log
     # Each segment is also identified alone, and the two agree (same vehicle).
@@ -333,7 +342,7 @@ def test_cli_identify_with_map_writes_outputs_and_bad_map_writes_nothing(
     assert cli.main(args[:-1] + [str(delayed), "--delay", "1.5s"]) == 0
     text = capsys.readouterr().out
     assert "input delay: 1.5 s = 1.5 fine step(s) of 1 s" in text
-    assert "sigma (robust)" in text and "filter sigma" in text
+    assert "= robust" in text and "(+) rate" in text and "filter sigma" in text
     doc = json.loads((delayed / "estimate.json").read_text())
     assert doc["delay"]["steps"] == 1.5 and doc["uncertainty"] == "robust"
     # A strict log with a gap cannot be delayed by rows: one line, nothing written.
@@ -374,7 +383,7 @@ def test_validate_takes_the_import_options(tmp_path: Path,
     assert cli.main(["validate", str(log), "--model", "ufss_depth", "--no-plot", "--resample",
                      "--out", str(imported)]) == 0
     out = capsys.readouterr().out
-    assert "inputs held (zero-order)" in out  # the import says what it did
+    assert "inputs held (zero-order" in out  # the import says what it did
     a = json.loads((strict / "estimate.json").read_text())["fit"]
     b = json.loads((imported / "estimate.json").read_text())["fit"]
     assert a["simulation"]["used"] == pytest.approx(b["simulation"]["used"], rel=1e-9)
@@ -398,7 +407,7 @@ def test_linear_input_hold_averages_the_interpolated_command(tmp_path: Path) -> 
     assert zero.channels["elevator"].values == pytest.approx(held)
     inside = g + 1.0 <= t[-1]
     assert lin.channels["elevator"].values[inside] == pytest.approx(g[inside] + 0.5)
-    assert "first-order hold" in lin.summary and "held (zero-order)" in zero.summary
+    assert "first-order hold" in lin.summary and "held (zero-order" in zero.summary
     assert lin.channels["depth"].values == pytest.approx(zero.channels["depth"].values,
                                                          nan_ok=True)
     fmt = tmp_path / "f.toml"

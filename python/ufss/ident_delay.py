@@ -146,6 +146,7 @@ def _criterion(columns: Mapping[str, Any], inputs: list[str], steps: float, mode
     from .identify import identify
 
     res = identify(delay_columns(columns, inputs, steps), model, uncertainty="filter",
+                   rate_check="off",
                    **dict(options))
     e = np.concatenate([np.asarray(v, float) for v in res.raw["innovations"]])
     e = e[np.isfinite(e)]

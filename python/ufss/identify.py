@@ -104,14 +104,20 @@ class IdentificationResult:
     estimate
         Final estimate per parameter.
     sigma
-        Standard deviation per parameter as reported: the model-error-robust (sandwich)
-        sigma when ``uncertainty="robust"`` (the default; see
-        :func:`ufss.ident_diagnostics.sandwich`), else the filter's.
+        Standard deviation per parameter as reported: sqrt(sigma_base^2 + sigma_rate^2),
+        the statistical sigma with the rate check's model-error term (when it ran).
+    sigma_base
+        The statistical sigma: the model-error-robust (sandwich) sigma when
+        ``uncertainty="robust"`` (the default; see :func:`ufss.ident_diagnostics.sandwich`),
+        else the filter's.
+    sigma_rate
+        The rate check's term per parameter (:func:`rate_term`); empty when it did not run.
     sigma_filter
         The filter's own final sigma (sqrt of the diagonal of its covariance, eq. (7)),
         which assumes the model and its noise statistics are right.
     covariance
-        Parameter covariance (np x np) as reported (robust or the filter's).
+        Parameter covariance (np x np) as reported (robust or the filter's, scaled to
+        ``sigma`` when the rate check added its term; correlations kept).
     covariance_filter
         The filter's own final parameter covariance.
     uncertainty
@@ -148,6 +154,8 @@ class IdentificationResult:
     sigma_filter: dict[str, float] = field(default_factory=dict)
     covariance_filter: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
     uncertainty: str = "filter"
+    sigma_base: dict[str, float] = field(default_factory=dict)
+    sigma_rate: dict[str, float] = field(default_factory=dict)
     log: Any = field(default=None, repr=False)
     delay: dict[str, Any] | None = field(default=None, repr=False)
     diagnostics: dict[str, Any] = field(default_factory=dict, repr=False)
@@ -175,6 +183,7 @@ class IdentificationResult:
             names=names,
             estimate={n: float(v) for n, v in zip(names, raw["estimate"])},
             sigma=dict(robust["sigma"]) if robust else dict(sigma_filter),
+            sigma_base=dict(robust["sigma"]) if robust else dict(sigma_filter),
             covariance=np.asarray(robust["covariance"]) if robust else cov_filter,
             sigma_filter=sigma_filter,
             covariance_filter=cov_filter,
@@ -184,6 +193,16 @@ class IdentificationResult:
             fit=fit,
             raw=raw,
         )
+
+    def _add_rate_term(self, term: Mapping[str, float]) -> None:
+        """Add the rate check's term to the reported sigma and covariance (in quadrature;
+        the covariance scaled per parameter, its correlations kept)."""
+        self.sigma_rate = {n: float(term[n]) for n in self.names}
+        total = {n: math.hypot(self.sigma_base[n], self.sigma_rate[n]) for n in self.names}
+        scale = np.array([total[n] / self.sigma_base[n] if self.sigma_base[n] > 0 else 1.0
+                          for n in self.names])
+        self.covariance = np.asarray(self.covariance, float) * np.outer(scale, scale)
+        self.sigma = total
 
     @property
     def history(self) -> "pd.DataFrame":
@@ -207,6 +226,8 @@ class IdentificationResult:
         return {
             "parameters": {
                 n: {"estimate": self.estimate[n], "sigma": self.sigma[n],
+                    "sigma_base": self.sigma_base.get(n, self.sigma[n]),
+                    **({"sigma_rate": self.sigma_rate[n]} if self.sigma_rate else {}),
                     "sigma_filter": self.sigma_filter[n]} for n in self.names
             },
             "uncertainty": self.uncertainty,
@@ -278,7 +299,7 @@ class IdentificationResult:
             path=path,
             title=title,
             warnings=self.warnings,
-            final_sigma=self.sigma if self.uncertainty == "robust" else None,
+            final_sigma=self.sigma if self.uncertainty == "robust" or self.sigma_rate else None,
         )
 
 
@@ -421,7 +442,7 @@ def plot_history(
     warnings
         Run warnings (``{code, message, ...}``), written in red under the axes.
     final_sigma
-        The reported (robust) sigma per parameter: drawn as a +-3 sigma bar at the end, and
+        The reported sigma per parameter (robust, with the rate term): drawn as a +-3 sigma bar at the end, and
         the bands are then labelled as the filter's.
 
     Returns
@@ -449,7 +470,7 @@ def plot_history(
         ax.plot(t, e, color="C0", lw=1.2, label="estimate")
         if final_sigma is not None and len(e):
             ax.errorbar([t[-1]], [e[-1]], yerr=[3 * final_sigma[n]], color="C3", capsize=4,
-                        lw=1.5, label="final ±3σ (robust)")
+                        lw=1.5, label="final ±3σ (reported)")
         tv = None
         if truth is not None:
             tv = truth[n] if isinstance(truth, Mapping) else truth[i]
@@ -566,6 +587,15 @@ IMPORT_OPTIONS: tuple[str, ...] = (
     "input_hold",
 )
 
+#: ``rate_check=`` of :func:`identify`: ``auto`` (the default: on unless the log says its
+#: input really is held at the row rate, or is too short to halve), ``on``, ``off``.
+RATE_CHECK = ("auto", "on", "off")
+
+#: The rate check runs (``rate_check="auto"``) only when the identification part has at
+#: least this many grid rows (at half the rate, each half-rate run then keeps 100 or more
+#: output samples per measured output, as a segment of the consistency check).
+RATE_CHECK_MIN_ROWS = 200
+
 
 def identify(
     data: Any,
@@ -585,10 +615,14 @@ def identify(
     input_hold: str | None = None,
     uncertainty: str = "robust",
     delay: float | str | None = None,
-    rate_check: bool = False,
+    rate_check: bool | str = "auto",
     **options: Any,
 ) -> IdentificationResult:
     """Identify the model's parameters from logged data.
+
+    A row's input is the command at that time, held until the next row (zero-order hold),
+    unless ``input_hold`` (or the log's format) says otherwise; by default the rate check
+    tests that assumption and the reported sigma carries what it finds.
 
     Parameters
     ----------
@@ -613,10 +647,11 @@ def identify(
         interpolated), gaps and several logs as segments (state re-initialized at each,
         parameters carried). Any of them, or a list of logs, selects this path; without them
         a path is read strictly by the native reader (rows on the fine grid). The
-        :class:`ufss.logs.Log` used is ``result.log``.
+        :class:`ufss.logs.Log` used is ``result.log``. ``input_hold="zero"`` (given, or in
+        the log format) declares that the input really is held at the row rate.
     uncertainty
-        ``"robust"`` (default): ``sigma`` is the model-error-robust sandwich sigma
-        (:func:`ufss.ident_diagnostics.sandwich`; np + 1 extra filter runs with the
+        ``"robust"`` (default): the statistical sigma is the model-error-robust sandwich
+        sigma (:func:`ufss.ident_diagnostics.sandwich`; np + 1 extra filter runs with the
         parameters frozen), ``sigma_filter`` the filter's; ``"filter"``: both are the
         filter's (no extra runs).
     delay
@@ -626,13 +661,18 @@ def identify(
         any log read through the import options, or a strict log with one row every Dt.
         What was used is ``result.delay``.
     rate_check
-        Also identify the same log at half its grid rate (inputs held over two rows, every
-        other output sample dropped; :func:`half_rate_columns`) and compare: the estimates'
-        shift is the sensitivity to the held input between rows and to the sampling, a model
-        error no sigma covers; a shift beyond its statistical size (Hausman's test) warns
-        ``rate_sensitive``. Results in ``diagnostics["rate_check"]`` (``{"error": ...}``
-        if the half-rate identification fails). Needs the log read through the import
-        options (one more identification).
+        :data:`RATE_CHECK` (or True / False for ``"on"`` / ``"off"``). The log is identified
+        again at half its grid rate (inputs held over two rows, or interpolated with
+        ``input_hold="linear"``; every other output sample dropped; :func:`half_rate_columns`)
+        and the estimates compared: their shift is the sensitivity to the input between rows
+        and to the sampling, a model error the statistical sigma does not cover. A shift beyond
+        its statistical size (Hausman's test) warns ``rate_sensitive``; the shift's excess
+        over its statistical size is the rate term ``sigma_rate``, and the reported ``sigma``
+        is sqrt(sigma_base^2 + sigma_rate^2) (:func:`rate_term`). ``"auto"`` runs it unless
+        the input hold was declared ``"zero"`` (by ``input_hold`` or the log format: halving
+        would then change a known input) or the identification part has fewer than
+        :data:`RATE_CHECK_MIN_ROWS` rows; why it did not run is in
+        ``diagnostics["rate_check"]["skipped"]``. Works on every reader path.
     **options
         See :data:`OPTIONS`: ``scheme``, ``covariance``, ``dtype``, ``gate_sigma``,
         ``holdout``, ``horizon_s``, ``trim``.
@@ -648,44 +688,65 @@ def identify(
         Bad model, data or option (the message names the file, line, column or key), or the
         filter failing (e.g. a conventional covariance losing positive definiteness).
     """
+    rate_check = _check_arguments(uncertainty, rate_check, options)
+    mp = model_path(model)
+    imports = {k: v for k, v in dict(map=map, format=format, delimiter=delimiter,
+                                     time_unit=time_unit, gap=gap, tolerance=tolerance,
+                                     input_hold=input_hold, segments=segments or None,
+                                     where=where or None).items() if v is not None}
+    data, log = _read_log(data, mp, columns, resample, imports)
+    delay_info = None
+    if delay is not None:
+        data, delay_info = _with_delay(log, data, mp, delay, options)
+    raw, arg = _run_native(mp, data, options, history_csv)
+    res = _result(raw, mp, arg, options, uncertainty)
+    res.log, res.delay = log, delay_info
+    if log is not None and res.names and log.n_segments > 1:
+        _add_consistency(res, data, mp, options, uncertainty)
+    if _rate_check_runs(rate_check, res, log):
+        _add_rate_check(res, data, log, mp, options, uncertainty)
+    return res
+
+
+def _check_arguments(uncertainty: str, rate_check: bool | str, options: Mapping[str, Any]) -> str:
+    """Refuse unknown options; the rate check as one of :data:`RATE_CHECK`."""
     if uncertainty not in UNCERTAINTY:
         raise UfssError(f"uncertainty {uncertainty!r}: allowed {', '.join(UNCERTAINTY)}")
     unknown = set(options) - set(OPTIONS)
     if unknown:
         allowed = ", ".join(sorted(OPTIONS))
         raise UfssError(f"option(s) {', '.join(sorted(unknown))} not known; allowed: {allowed}")
-    mp = model_path(model)
-    log = None
-    given = {k: v for k, v in dict(map=map, format=format, delimiter=delimiter,
-                                   time_unit=time_unit, gap=gap, tolerance=tolerance,
-                                   input_hold=input_hold).items()
-             if v is not None}
-    if segments:
-        given["segments"] = segments
-    if where:
-        given["where"] = where
-    if resample or given or isinstance(data, (list, tuple)):
+    if isinstance(rate_check, bool):
+        return "on" if rate_check else "off"
+    if rate_check not in RATE_CHECK:
+        raise UfssError(f"rate_check {rate_check!r}: allowed {', '.join(RATE_CHECK)} "
+                        f"(or True / False)")
+    return str(rate_check)
+
+
+def _read_log(data: Any, mp: Path, columns: Mapping[str, str | None] | None, resample: bool,
+              imports: Mapping[str, Any]) -> tuple[Any, Any]:
+    """The data to identify from and the :class:`ufss.logs.Log` it came through (None on
+    the strict path): through :func:`ufss.logs.load` when any import option, ``resample`` or
+    a list of logs is given, else as given (with ``columns`` added)."""
+    if resample or imports or isinstance(data, (list, tuple)):
         from . import logs as logs_mod
 
         if columns:
             raise UfssError("columns: not with a column map; write it as map=... "
                             "(e.g. map='elevator=elevator_cmd_deg')")
-        log = logs_mod.load(data, mp, **given)
-        data = log.columns()
-    elif columns:
-        data = _with_columns(data, columns)
-    delay_info = None
-    if delay is not None:
-        data, delay_info = _with_delay(log, data, mp, delay, options)
+        log = logs_mod.load(data, mp, **imports)
+        return log.columns(), log
+    return (_with_columns(data, columns) if columns else data), None
+
+
+def _run_native(mp: Path, data: Any, options: Mapping[str, Any],
+                history_csv: str | os.PathLike[str] | None) -> tuple[dict[str, Any], Any]:
+    """The native identification run, and the data argument it was given."""
     arg, skipped = _data_arg(data)
     try:
-        raw = _call(
-            _core.ident_identify,
-            str(mp),
-            arg,
-            dict(options),
-            None if history_csv is None else str(history_csv),
-        )
+        raw = _call(_core.ident_identify, str(mp), arg, dict(options),
+                    None if history_csv is None else str(history_csv))
     except UfssError as exc:
         if skipped:
             raise UfssError(f"{exc} (columns not numeric, ignored: {', '.join(skipped)})") from None
@@ -693,66 +754,101 @@ def identify(
     if raw["failure"] is not None:
         t, msg = raw["failure"]
         raise UfssError(f"identification failed at t = {t} s: {msg}")
+    return raw, arg
+
+
+def _result(raw: dict[str, Any], mp: Path, arg: Any, options: Mapping[str, Any],
+            uncertainty: str) -> IdentificationResult:
+    """The result of a native run: its statistical sigma (robust or the filter's) and the
+    diagnostics (:func:`ufss.ident_diagnostics.analyse`)."""
     info = _read_model(mp)
     robust = None
     if uncertainty == "robust" and raw["names"]:
         robust = _robust_uncertainty(mp, arg, options, raw, info)
     res = IdentificationResult._from_raw(raw, robust)
-    res.log = log
-    res.delay = delay_info
     res.diagnostics = analyse(raw, info)
     if robust is not None:
         res.diagnostics["robust"] = robust
-    if log is not None and res.names and log.n_segments > 1:
-        _add_consistency(res, data, mp, options, uncertainty)
-    if rate_check:
-        if log is None:
-            raise UfssError("rate_check: needs the log read through the import options "
-                            "(map=..., format=..., resample=True or a list of logs)")
-        _add_rate_check(res, data, log, mp, options, uncertainty)
     return res
 
 
-def half_rate_columns(cols: Mapping[str, Any], log: Any) -> dict[str, np.ndarray]:
-    """The grid columns at half their rate: in each segment every other output sample
-    missing and every input held over two rows (the odd rows take the value of the row
-    before), or, for a log read with ``input_hold="linear"``, interpolated between the rows
-    kept (the odd rows take the mean of their neighbours).
+def _rate_check_runs(mode: str, res: IdentificationResult, log: Any) -> bool:
+    """Whether the rate check runs (``mode`` of :data:`RATE_CHECK`); when ``auto`` skips
+    it, why goes to ``diagnostics["rate_check"]["skipped"]``."""
+    if mode == "off" or not res.names:
+        return False
+    if mode == "on":
+        return True
+    why = None
+    if log is not None and log.input_hold_declared and log.input_hold == "zero":
+        why = (f"the input is declared held at the row rate (input_hold zero, as "
+               f"{log.input_hold_source} says): halving the rate would change a known input")
+    elif int(res.raw["rows_used"]) < RATE_CHECK_MIN_ROWS:
+        why = (f"the identification part has {int(res.raw['rows_used'])} grid rows, fewer "
+               f"than the {RATE_CHECK_MIN_ROWS} needed to halve it")
+    if why is not None:
+        res.diagnostics["rate_check"] = {"skipped": why}
+        return False
+    return True
+
+
+def _grid_columns(data: Any) -> dict[str, np.ndarray]:
+    """The identified data as numeric columns (a strict-reader path read as a table)."""
+    if isinstance(data, (str, os.PathLike)):
+        from .ident_delay import frame
+
+        data = frame(data)
+    cols, _ = _data_arg(data)
+    return dict(cols)
+
+
+def half_rate_columns(cols: Mapping[str, Any], inputs: Sequence[str], outputs: Sequence[str],
+                      hold: str = "zero") -> dict[str, np.ndarray]:
+    """The grid columns at half their rate: in each run of consecutive rows (a segment, or
+    rows between gaps of a strict log) every other output sample missing and every input
+    held over two rows (the odd rows take the value of the row before), or, for
+    ``hold="linear"``, interpolated between the rows kept (the odd rows take the mean of
+    their neighbours).
 
     Parameters
     ----------
     cols
-        The grid columns identified (``t_s``, ``segment``, ``<signal>_<unit>``).
-    log
-        The :class:`ufss.logs.Log` they come from (which channel is an input or an output).
+        The grid columns identified (``t_s`` or ``time_s``, optional ``segment``,
+        ``<signal>_<unit>``).
+    inputs, outputs
+        The model's input and output signal names (columns ``<name>_<unit>``).
+    hold
+        How the inputs were taken between rows (:data:`ufss.logs.INPUT_HOLDS`).
 
     Returns
     -------
     dict
         The same columns, thinned.
     """
-    from .logs import _model_suffix
-
     out = {k: np.array(v, dtype=float, copy=True) for k, v in cols.items()}
-    seg = out["segment"]
-    start = np.r_[True, seg[1:] != seg[:-1]]
-    first = np.maximum.accumulate(np.where(start, np.arange(len(seg)), 0))
-    odd = (np.arange(len(seg)) - first) % 2 == 1
+    t = out["t_s"] if "t_s" in out else out["time_s"]
+    n = len(t)
+    seg = out.get("segment", np.zeros(n))
+    step = np.diff(t)
+    regular = float(np.median(step)) if n > 1 else 0.0
+    start = np.r_[True, (seg[1:] != seg[:-1]) | (step > 1.5 * regular)]
+    first = np.maximum.accumulate(np.where(start, np.arange(n), 0))
+    odd = (np.arange(n) - first) % 2 == 1
     rows = np.nonzero(odd)[0]
     prev = rows - 1
-    nxt = np.minimum(rows + 1, len(seg) - 1)
-    ok = (rows + 1 < len(seg)) & (seg[nxt] == seg[rows])
-    nxt = np.where(ok, nxt, prev)  # a segment's last row: held
-    linear = getattr(log, "input_hold", "zero") == "linear"
-    for c in log.channels.values():
-        key = c.name + _model_suffix(c.unit)
-        if key not in out:
-            continue
-        if c.role == "input":
-            v = out[key]
-            v[rows] = 0.5 * (v[prev] + v[nxt]) if linear else v[prev]
-        else:
-            out[key][odd] = np.nan
+    nxt = np.minimum(rows + 1, n - 1)
+    ok = (rows + 1 < n) & ~start[nxt]
+    nxt = np.where(ok, nxt, prev)  # a run's last row: held
+    linear = hold == "linear"
+
+    def named(names: Sequence[str]) -> list[str]:
+        return [k for k in out if any(k.startswith(f"{s}_") for s in names)]
+
+    for key in named(inputs):
+        v = out[key]
+        v[rows] = 0.5 * (v[prev] + v[nxt]) if linear else v[prev]
+    for key in named(outputs):
+        out[key][odd] = np.nan
     return out
 
 
@@ -761,24 +857,64 @@ def half_rate_columns(cols: Mapping[str, Any], log: Any) -> dict[str, np.ndarray
 RATE_SHIFT_WARN = 3.0
 
 
-def _add_rate_check(res: IdentificationResult, cols: Mapping[str, Any], log: Any, mp: Path,
+def rate_term(shift: float, shift_sigma: float) -> float:
+    """The rate check's model-error term of a parameter's sigma.
+
+    To first order the bias of an input taken wrongly between rows grows with the row
+    interval, so the shift from the full to the half rate is about the full-rate estimate's
+    own bias b from it; under a right model the shift is zero with variance
+    ``shift_sigma^2`` (Hausman 1978). Its excess over that size, sqrt(max(0, shift^2 -
+    shift_sigma^2)), estimates |b| without inflating the sigma of a log on which the check
+    finds nothing (on such a log shift^2 / shift_sigma^2 is chi-square with one degree of
+    freedom: the term is zero in 68 % of logs and below 1.9 shift_sigma in 99 %).
+
+    Parameters
+    ----------
+    shift
+        Half-rate estimate minus full-rate estimate.
+    shift_sigma
+        The shift's statistical sigma, sqrt(sigma_half^2 - sigma^2).
+
+    Returns
+    -------
+    float
+        The term (same unit as the parameter), >= 0.
+    """
+    return math.sqrt(max(shift * shift - shift_sigma * shift_sigma, 0.0))
+
+
+def _add_rate_check(res: IdentificationResult, cols: Any, log: Any, mp: Path,
                     options: Mapping[str, Any], uncertainty: str) -> None:
-    """Identify the log at half its rate and compare (``rate_check=True``).
+    """Identify the log at half its rate, compare, and add the rate term to the sigma.
 
     Under a right model both estimates are consistent and the full-rate one the more
     efficient, so their difference has the variance sigma_half^2 - sigma^2 (Hausman 1978);
-    a larger shift is the estimate's sensitivity to the input held between rows (a log's
-    row carries the command at that time, held until the next: zero-order hold) and to the
-    sampling. To first order that bias grows with the hold interval, so the shift is also the
-    size of the full-rate estimate's own bias from it: ``sigma_total`` = sqrt(sigma^2 +
-    shift^2) is the sigma with that model-error term, and ``extrapolated`` = 2 p - p_half the
-    estimate with the bias removed to first order (noisier)."""
+    a larger shift is the estimate's sensitivity to the input between rows (a log's row
+    carries the command at that time, held until the next: zero-order hold, unless read
+    with the linear hold) and to the sampling. :func:`rate_term` turns the shift into the
+    model-error term ``sigma_rate``; the reported ``sigma`` becomes sqrt(sigma_base^2 +
+    sigma_rate^2) (the covariance scaled alike, correlations kept), and ``extrapolated`` =
+    2 p - p_half is the estimate with the bias removed to first order (noisier; reported)."""
     from .ident_diagnostics import warn
 
+    info = _read_model(mp)
+    hold = log.input_hold if log is not None else "zero"
+    thin = half_rate_columns(_grid_columns(cols), list(info["inputs"]), list(info["outputs"]),
+                             hold)
     try:
-        half = identify(half_rate_columns(cols, log), mp, uncertainty=uncertainty, **options)
+        half = identify(thin, mp, uncertainty=uncertainty, rate_check="off", **options)
     except UfssError as exc:  # e.g. too few rows at half the rate: reported, not fatal
         res.diagnostics["rate_check"] = {"error": str(exc)}
+        return
+    if half.diagnostics.get("status") == "locked_out":
+        # Its estimates mean nothing, so neither would their shift: said, and not added.
+        msg = ("the identification at half the rate locked out (most measurements rejected): "
+               "the data move too fast for half the rate, so the check cannot size the error "
+               "of the input between rows; the sigma reported is without it")
+        res.diagnostics["rate_check"] = {"error": msg, "half_rate": dict(half.estimate)}
+        res.diagnostics["warnings"].append(warn("rate_unchecked", msg))
+        if res.diagnostics.get("status") == "ok":
+            res.diagnostics["status"] = "warnings"
         return
     per: dict[str, Any] = {}
     worst: tuple[float, str] = (0.0, "")
@@ -788,26 +924,30 @@ def _add_rate_check(res: IdentificationResult, cols: Mapping[str, Any], log: Any
         shift = ph - p
         s_shift = math.sqrt(max(sh * sh - s * s, 0.0)) or s
         z = abs(shift) / s_shift if s_shift > 0 else (0.0 if shift == 0 else math.inf)
-        total = math.hypot(s, shift)
+        term = rate_term(shift, s_shift)
+        total = math.hypot(s, term)
         per[n] = {"half_rate": ph, "half_rate_sigma": sh, "shift": shift,
-                  "shift_sigma": s_shift, "z": z, "sigma_total": total,
-                  "sigma_total_rel": total / abs(p) if p else None,
+                  "shift_sigma": s_shift, "z": z, "sigma_base": s, "sigma_rate": term,
+                  "sigma_total": total, "sigma_total_rel": total / abs(p) if p else None,
                   "extrapolated": 2 * p - ph}
         worst = max(worst, (z, n))
-    doc = {"parameters": per, "warn_z": RATE_SHIFT_WARN,
+    doc = {"parameters": per, "warn_z": RATE_SHIFT_WARN, "hold": hold,
            "sensitive": bool(worst[0] > RATE_SHIFT_WARN)}
     res.diagnostics["rate_check"] = doc
+    res._add_rate_term({n: d["sigma_rate"] for n, d in per.items()})
     if doc["sensitive"]:
         d = per[worst[1]]
         res.diagnostics["warnings"].append(warn(
             "rate_sensitive",
             f"at half the log's rate {worst[1]} moves by {d['shift']:+.3g} ({d['z']:.1f} "
-            f"sigmas of the shift; Hausman's test): the input held between rows or the "
-            f"sampling is a model error of about that size, which the sigma does not cover; "
-            f"with it the sigma would be {d['sigma_total']:.3g} "
-            f"({100 * (d['sigma_total_rel'] or 0):.0f} % of the estimate); if the logged "
-            f"command was sampled from a faster one read it with input_hold linear, or log it "
-            f"faster; see rate_check in estimate.json",
+            f"sigmas of the shift; Hausman's test): the input between rows (taken "
+            f"{'held' if hold == 'zero' else 'interpolated'}) or the sampling is a model "
+            f"error of about that size; the sigma reported includes it "
+            f"({d['sigma_total']:.3g}, {100 * (d['sigma_total_rel'] or 0):.0f} % of the "
+            f"estimate; without it {d['sigma_base']:.3g}); if the logged command was sampled "
+            f"from a faster one read it with input_hold linear or log it faster; if it really "
+            f"is held at the row rate (a CCS telemetry log) declare input_hold zero; see "
+            f"rate_check in estimate.json",
             parameter=worst[1], shift=d["shift"], z=d["z"], sigma_total=d["sigma_total"]))
         if res.diagnostics.get("status") == "ok":
             res.diagnostics["status"] = "warnings"
@@ -845,7 +985,7 @@ def _add_consistency(res: IdentificationResult, cols: Mapping[str, Any], mp: Pat
             continue
         part = {k: np.asarray(v)[rows] for k, v in cols.items()}
         try:
-            r = identify(part, mp, uncertainty=uncertainty, **opts)
+            r = identify(part, mp, uncertainty=uncertainty, rate_check="off", **opts)
         except UfssError as exc:
             failed.append({"segment": int(sid), "error": str(exc)})
             continue

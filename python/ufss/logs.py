@@ -824,6 +824,10 @@ class Log:
         What was done, one line per file, for printing.
     input_hold
         How the inputs were taken between rows (:data:`INPUT_HOLDS`).
+    input_hold_source
+        Who said so: ``"default"`` (nobody: a row's command held until the next row, the
+        identifier's assumption, which the identifier's rate check then tests), else where
+        it was declared (``"command line"`` or the log-format file, e.g. ``telemetry``).
     """
 
     sources: tuple[str, ...]
@@ -832,6 +836,12 @@ class Log:
     channels: Mapping[str, Channel] = field(repr=False)
     summary: str = ""
     input_hold: str = "zero"
+    input_hold_source: str = "default"
+
+    @property
+    def input_hold_declared(self) -> bool:
+        """Whether the user or the log format said how the inputs are held."""
+        return self.input_hold_source != "default"
 
     @property
     def n_segments(self) -> int:
@@ -1212,6 +1222,8 @@ def load(
         tolerance_s=tolerance,
         input_hold=_input_hold(input_hold, "input_hold"),
     )
+    hold_source = ("command line" if over.input_hold else
+                   Path(fmt.source).stem if fmt.input_hold else "default")
     fmt = fmt.merged(over)
     hold = fmt.input_hold or "zero"
     paths = list(logs) if isinstance(logs, (list, tuple)) else [logs]
@@ -1246,8 +1258,7 @@ def load(
         lines.append(
             f"{Path(raw.where).name}: {len(raw.t):,} rows at {spread} onto Dt = {spec.dt_s:g} s "
             f"({rows:,} grid rows): inputs "
-            + ("held (zero-order)" if hold == "zero" else
-               "interpolated between rows and averaged over each step (first-order hold)")
+            + _hold_text(hold, hold_source)
             + ", outputs interpolated within "
             f"{tol:g} s of a sample; {_plural(len(ranges), 'segment')}"
             + (f" ({'; '.join(notes)})" if notes else ""))
@@ -1268,4 +1279,14 @@ def load(
         role = "input" if (name, unit) in spec.inputs else "output"
         channels[name] = Channel(name, unit, role, found.get(name, "not logged"), cat[name])
     return Log(tuple(sources), cat["t"], cat["segment"].astype(np.int64), channels,
-               "\n".join(lines), hold)
+               "\n".join(lines), hold, hold_source)
+
+
+def _hold_text(hold: str, source: str) -> str:
+    """How the summary says the inputs were taken between rows, and on whose word."""
+    if hold == "zero":
+        what = "held (zero-order: a row's command until the next row"
+    else:
+        what = "interpolated between rows and averaged over each step (first-order hold"
+    who = "the default, tested by the rate check" if source == "default" else f"as {source} says"
+    return f"{what}; {who})"

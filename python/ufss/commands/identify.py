@@ -99,18 +99,38 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="which sigma is reported first: 'robust' (default: the larger of the "
                         "filter's and the model-error-robust sandwich sigma) or 'filter' (the "
                         "filter's own; no extra runs); both are in estimate.json")
-    p.add_argument("--rate-check", action="store_true",
-                   help="also identify the log at half its rate (inputs held over two rows) "
-                        "and warn 'rate_sensitive' when the estimates move beyond their "
-                        "statistics: the held input between rows is a model error of that "
-                        "size (one more identification; reads the log through the import "
-                        "path); results in estimate.json, rate_check")
+    add_rate_check_options(p)
     p.add_argument("--fixed", action="store_true",
                    help="identify nothing: evaluate the model with its parameters at their "
                         "initial values (as ufss validate)")
     p.add_argument("--trim", choices=["none", "mean"], default="none")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.set_defaults(func=run)
+
+
+def add_rate_check_options(p: argparse.ArgumentParser) -> None:
+    """Add ``--rate-check [auto|on|off]`` and ``--no-rate-check`` (one destination).
+
+    Parameters
+    ----------
+    p
+        The sub-command's parser.
+    """
+    from ..identify import RATE_CHECK
+
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--rate-check", nargs="?", choices=list(RATE_CHECK), const="on",
+                   default="auto",
+                   help="identify the log again at half its rate (inputs held over two rows, "
+                        "or interpolated with --input-hold linear) and add the estimates' "
+                        "shift beyond its statistics to the sigma (the input between rows as "
+                        "a model error), warning 'rate_sensitive' when it is significant; "
+                        "'auto' (default): on unless the input hold is declared zero "
+                        "(--input-hold zero, or the log format, e.g. telemetry: the input "
+                        "really is held at the row rate) or the log is under "
+                        "200 grid rows; --rate-check alone is 'on'; any reader path")
+    g.add_argument("--no-rate-check", dest="rate_check", action="store_const", const="off",
+                   help="do not run the rate check (as --rate-check off)")
 
 
 #: ``--delay``: ``auto`` or a time with unit (0 to 10 min).
@@ -218,10 +238,6 @@ def run(args: argparse.Namespace) -> int:
         opts["gate_sigma"] = args.gate
     columns: dict[str, str | None] = dict(args.column)
     imp, through_logs = import_options(args)
-    if args.rate_check and columns:
-        raise UfssError("--rate-check reads the log through the import path, where --column "
-                        "is written in --map (e.g. --map elevator=elevator_cmd_deg:deg)")
-    through_logs = through_logs or args.rate_check
     if through_logs and columns:
         raise UfssError("--column is for the strict reader; with import options write it "
                         "in --map (e.g. --map elevator=elevator_cmd_deg:deg)")
@@ -242,7 +258,7 @@ def run(args: argparse.Namespace) -> int:
                             for k, v in imp.items()},
             }
         doc["model"] = str(args.model)
-        doc["options"] = opts
+        doc["options"] = {**opts, "rate_check": args.rate_check}
         if columns:
             doc["columns"] = columns
         write_json(tmp / "estimate.json", doc)
@@ -304,25 +320,46 @@ def print_estimates(res: Any) -> None:
     """
     if not res.names:
         return
-    label = "sigma" if res.uncertainty == "filter" else "sigma (robust)"
-    print(f"{'parameter':>10} {'estimate':>12} {label:>15} {'filter sigma':>13}")
+    base = "filter" if res.uncertainty == "filter" else "robust"
+    rate = bool(res.sigma_rate)
+    print(f"{'parameter':>10} {'estimate':>12} {'sigma':>10}"
+          + (f" {'= ' + base:>10} {'(+) rate':>10}" if rate else f" {'(' + base + ')':>10}")
+          + f" {'filter sigma':>13}")
     for n in res.names:
-        print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:15.3g} "
-              f"{res.sigma_filter[n]:13.3g}")
+        print(f"{n:>10} {res.estimate[n]:12.6g} {res.sigma[n]:10.3g}"
+              + (f" {res.sigma_base[n]:10.3g} {res.sigma_rate[n]:10.3g}" if rate else
+                 f" {'':>10}")
+              + f" {res.sigma_filter[n]:13.3g}")
     cons = res.diagnostics.get("consistency")
     if cons and "chi2" in cons:
         print(f"segments identified alone: {len(cons['segments'])}, chi2 = {cons['chi2']:.1f} "
               f"({cons['dof']} dof, 99 % point {cons['chi2_99']:.1f}): "
               + ("consistent" if cons["consistent"] else
                  f"NOT consistent (sigmas x {cons['sigma_scale']:.2g} to agree)"))
+    print_rate_check(res)
+
+
+def print_rate_check(res: Any) -> None:
+    """Print what the rate check did: skipped (and why), failed, or its line per parameter.
+
+    Parameters
+    ----------
+    res
+        An :class:`ufss.identify.IdentificationResult`.
+    """
     rc = res.diagnostics.get("rate_check")
-    if rc and "error" in rc:
-        print(f"at half the rate (--rate-check): not identified ({rc['error']})")
-    elif rc:
-        print("at half the rate (--rate-check): " + ", ".join(
-            f"{n} {d['half_rate']:.6g} (shift {d['shift']:+.3g}, {d['z']:.1f} sigma; with it "
-            f"sigma {d['sigma_total']:.3g})" for n, d in rc["parameters"].items())
-            + (": SENSITIVE to the rate" if rc["sensitive"] else ": not sensitive"))
+    if not rc:
+        return
+    if "skipped" in rc:
+        print(f"rate check: not run ({rc['skipped']})")
+    elif "error" in rc:
+        print(f"rate check: not identified at half the rate ({rc['error']})")
+    else:
+        print(f"rate check (the log at half its rate, inputs "
+              f"{'held' if rc['hold'] == 'zero' else 'interpolated'}): " + ", ".join(
+                  f"{n} {d['half_rate']:.6g} (shift {d['shift']:+.3g}, {d['z']:.1f} sigma; "
+                  f"rate term {d['sigma_rate']:.3g})" for n, d in rc["parameters"].items())
+              + (": SENSITIVE to the rate" if rc["sensitive"] else ": not sensitive"))
 
 
 def print_fit(res: Any) -> None:
