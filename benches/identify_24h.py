@@ -10,6 +10,10 @@ its own shape at HZ (10: 864,000 rows) with 0.8-1.2 x jittered times, depth in m
 in radians, no pitch-rate channel, read by ``ufss identify --map ...`` (CSV parse, column map,
 resampling onto the 1 s grid, identification, outputs), end to end in a fresh process.
 
+Each is timed with the defaults (the robust sigma and the rate check, which identifies the
+log again at half its rate) and, with ``--no-plot``, without the figure and without the
+rate check.
+
 Usage: ``.venv/bin/python benches/identify_24h.py [--runs 5] [--no-plot] [--import-rate 10]``
 """
 
@@ -46,11 +50,12 @@ def main() -> int:
         simulate_log(model, log, duration_s=86400.0, seed=1)
         rows = sum(1 for _ in log.open()) - 1
         print(f"log: {rows} rows, {log.stat().st_size / 1e6:.1f} MB")
-        variants = [("with figure", [])]
+        variants = [("with figure (defaults: robust sigma, rate check)", [])]
         if args.no_plot:
             variants.append(("without figure", ["--no-plot"]))
-            variants.append(("without figure, --uncertainty filter",
-                             ["--no-plot", "--uncertainty", "filter"]))
+            variants.append(("without figure, --no-rate-check", ["--no-plot", "--no-rate-check"]))
+            variants.append(("without figure, --uncertainty filter --no-rate-check",
+                             ["--no-plot", "--uncertainty", "filter", "--no-rate-check"]))
         for label, extra in variants:
             times = []
             for i in range(args.runs):
@@ -90,17 +95,20 @@ def time_import(model: Path, log: Path, d: Path, rate: float, runs: int) -> None
     path = d / "raw.csv"
     raw.to_csv(path, index=False, float_format="%.8g")
     print(f"raw log: {len(raw):,} rows at {rate:g} Hz (jittered), {path.stat().st_size / 1e6:.1f} MB")
-    times = []
-    for k in range(runs):
-        out = d / f"imp{k}"
-        cmd = [sys.executable, "-m", "ufss.cli", "identify", str(path), "--model", str(model),
-               "--map", "time=time:s,elevator=elev:deg,depth=depth_m:m,pitch=pitch_rad:rad",
-               "--no-plot", "--out", str(out)]
-        t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-        times.append(time.perf_counter() - t0)
-    print(f"ufss identify --map, {len(raw):,} raw rows imported, resampled and identified: "
-          f"best {min(times):.3f} s, median {statistics.median(times):.3f} s over {runs} runs")
+    for label, extra in [("defaults (rate check)", []), ("--no-rate-check", ["--no-rate-check"])]:
+        times = []
+        for k in range(runs):
+            out = d / f"imp{k}{len(extra)}"
+            cmd = [sys.executable, "-m", "ufss.cli", "identify", str(path), "--model",
+                   str(model), "--map",
+                   "time=time:s,elevator=elev:deg,depth=depth_m:m,pitch=pitch_rad:rad",
+                   "--no-plot", "--out", str(out), *extra]
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            times.append(time.perf_counter() - t0)
+        print(f"ufss identify --map, {len(raw):,} raw rows imported, resampled and identified, "
+              f"{label}: best {min(times):.3f} s, median {statistics.median(times):.3f} s over "
+              f"{runs} runs", flush=True)
 
 
 if __name__ == "__main__":

@@ -704,7 +704,7 @@ def identify(
     if log is not None and res.names and log.n_segments > 1:
         _add_consistency(res, data, mp, options, uncertainty)
     if _rate_check_runs(rate_check, res, log):
-        _add_rate_check(res, data, log, mp, options, uncertainty)
+        _add_rate_check(res, data, log, mp, options)
     return res
 
 
@@ -884,11 +884,13 @@ def rate_term(shift: float, shift_sigma: float) -> float:
 
 
 def _add_rate_check(res: IdentificationResult, cols: Any, log: Any, mp: Path,
-                    options: Mapping[str, Any], uncertainty: str) -> None:
+                    options: Mapping[str, Any]) -> None:
     """Identify the log at half its rate, compare, and add the rate term to the sigma.
 
     Under a right model both estimates are consistent and the full-rate one the more
-    efficient, so their difference has the variance sigma_half^2 - sigma^2 (Hausman 1978);
+    efficient, so their difference has the variance sigma_half^2 - sigma^2 (Hausman 1978),
+    here from the filter's sigmas at both rates times the full rate's robust factor
+    (sigma_base / sigma_filter, per parameter);
     a larger shift is the estimate's sensitivity to the input between rows (a log's row
     carries the command at that time, held until the next: zero-order hold, unless read
     with the linear hold) and to the sampling. :func:`rate_term` turns the shift into the
@@ -902,7 +904,10 @@ def _add_rate_check(res: IdentificationResult, cols: Any, log: Any, mp: Path,
     thin = half_rate_columns(_grid_columns(cols), list(info["inputs"]), list(info["outputs"]),
                              hold)
     try:
-        half = identify(thin, mp, uncertainty=uncertainty, rate_check="off", **options)
+        # The filter's sigma at half the rate (one run), scaled below by the full rate's
+        # robust factor: the robust sigma's np + 1 frozen runs again would double the cost of
+        # a long log for the same answer (docs/identifier.md, "The rate check by default").
+        half = identify(thin, mp, uncertainty="filter", rate_check="off", **options)
     except UfssError as exc:  # e.g. too few rows at half the rate: reported, not fatal
         res.diagnostics["rate_check"] = {"error": str(exc)}
         return
@@ -920,9 +925,11 @@ def _add_rate_check(res: IdentificationResult, cols: Any, log: Any, mp: Path,
     worst: tuple[float, str] = (0.0, "")
     for n in res.names:
         p, ph = res.estimate[n], half.estimate[n]
-        s, sh = res.sigma[n], half.sigma[n]
+        factor = res.sigma[n] / res.sigma_filter[n] if res.sigma_filter[n] > 0 else 1.0
+        s, sh = res.sigma[n], factor * half.sigma_filter[n]
         shift = ph - p
-        s_shift = math.sqrt(max(sh * sh - s * s, 0.0)) or s
+        s_shift = factor * math.sqrt(max(half.sigma_filter[n] ** 2 - res.sigma_filter[n] ** 2,
+                                          0.0)) or s
         z = abs(shift) / s_shift if s_shift > 0 else (0.0 if shift == 0 else math.inf)
         term = rate_term(shift, s_shift)
         total = math.hypot(s, term)
