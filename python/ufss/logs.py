@@ -8,6 +8,8 @@ segments at gaps, chosen by time range or condition, and resampled onto the mode
 - inputs are held (zero-order): the command at a grid time is the last logged command at or
   before it, held until the next sample, as the identifier assumes (eq. (3b)); an empty input
   cell holds the previous command;
+  ``input_hold="zero"`` (given, or in a log format such as the shipped ``telemetry``) says the
+  same and declares it (the identifier's rate check then does not run: ``Log.input_hold_source``);
   ``input_hold="linear"`` instead interpolates the command linearly between rows and gives
   each grid step its mean over the step (first-order hold), for a log whose command was
   sampled from a faster one (a 10 Hz autopilot logged at 2 Hz: see ``docs/identifier.md``,

@@ -12,6 +12,11 @@ chosen by time range or condition, resampled onto the grid (inputs held, outputs
 and identified together as segments (state re-initialized at each, parameters carried); what
 was done is printed.
 
+A row's input is the command at that time, held until the next row (zero-order hold), unless
+``--input-hold`` (or the log format) says otherwise; by default the rate check identifies the
+log again at half its rate and adds the shift beyond its statistics to the reported sigma
+(``--no-rate-check`` skips it; a declared ``--input-hold zero`` does too).
+
 Writes ``DIR/estimate.json``, ``DIR/history.csv`` and ``DIR/identify.png`` and prints a short
 table. Outputs are written to a temporary directory and moved into place only when the whole
 run succeeded: on an error nothing is written.
@@ -52,7 +57,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "time_s) and <signal>_<unit> for each model input and output, e.g. "
             "t_s,elevator_deg,depth_ft,pitch_deg,pitch_rate_dps; units convert (depth_m, "
             "pitch_rad, pitch_rate_rad_s, ...); a row's inputs are the command at its time, held "
-            "until the next row (zero-order hold); extra columns are ignored; an empty output "
+            "until the next row (zero-order hold), unless --input-hold says otherwise; by "
+            "default the rate check (the log again at half its rate) tests that and its term "
+            "is in the reported sigma; extra columns are ignored; an empty output "
             "cell is a missing sample. Rows must lie on the model's fine grid (gaps allowed). "
             "A log in its own shape (other names, units, delimiter, Parquet, jittered times, "
             "gaps, several logs): give --map and/or --format (or --resample) and it is read "
@@ -176,9 +183,11 @@ def add_import_options(p: argparse.ArgumentParser) -> None:
                    help="outputs are interpolated at grid times within this of a sample; "
                         "default half a fine step")
     g.add_argument("--input-hold", choices=list(INPUT_HOLDS), default=None,
-                   help="how an input is taken between rows: 'zero' (default: the command "
-                        "held until the next row) or 'linear' (interpolated between rows, "
-                        "averaged over each fine step: for a command sampled from a faster one)")
+                   help="how an input is taken between rows: 'zero' (the command held until "
+                        "the next row, as by default, but declared: the input really is held at "
+                        "the row rate, so the rate check is not run) or 'linear' (interpolated "
+                        "between rows, averaged over each fine step: for a command sampled from "
+                        "a faster one); not given: held, and tested by the rate check")
     g.add_argument("--resample", action="store_true",
                    help="read through ufss.logs with no other import option")
 
