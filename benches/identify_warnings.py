@@ -5,7 +5,10 @@ problem and on logs with a known one.
 
 Clean: 600 s of ``ufss_depth`` and ``ufss_depth_vehicle`` simulated from the model itself
 (seeds 0-4; square wave, PRBS, multisine), 60 s of each, 24 h of ``ufss_depth`` (the log
-of ``benches/identify_24h.py``), the shipped example log. Problems:
+of ``benches/identify_24h.py``), the shipped example log. The simulated logs' input really
+is held at the row rate, so they are read with that declared (``input_hold="zero"``: the rate
+check, which cannot tell such an input moving at every row from one sampled from a faster
+command, is not run; its own measurement is ``benches/identify_real.py``). Problems:
 the closed-loop 6-DOF logs of ``benches/identify_real.py`` (needs its example binary), the
 glider log (closed heading loop) with and without the gate, a 1 %-amplitude excitation.
 
@@ -54,6 +57,8 @@ def main() -> int:
     args = ap.parse_args()
     from ufss.identify import identify, simulate_log
 
+    held = {"input_hold": "zero"}  # the simulated logs' input is held at the row rate
+
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         for m in ("ufss_depth", "ufss_depth_vehicle"):
@@ -61,16 +66,16 @@ def main() -> int:
                 for exc in ("square", "prbs", "multisine"):
                     p = tmp / f"{m}_{exc}_{seed}.csv"
                     simulate_log(m, p, duration_s=600.0, seed=seed, excitation=exc)
-                    print(row(f"clean {m} {exc} {seed}", identify(p, m)), flush=True)
+                    print(row(f"clean {m} {exc} {seed}", identify(p, m, **held)), flush=True)
             p = tmp / f"{m}_short.csv"
             simulate_log(m, p, duration_s=60.0, seed=1)
-            print(row(f"clean {m} 60 s", identify(p, m, holdout=0.0)))
+            print(row(f"clean {m} 60 s", identify(p, m, holdout=0.0, **held)))
             p = tmp / f"{m}_weak.csv"
             simulate_log(m, p, duration_s=600.0, seed=1, amplitude=0.005)
-            print(row(f"weak excitation {m}", identify(p, m)))
+            print(row(f"weak excitation {m}", identify(p, m, **held)))
         p = tmp / "day.csv"
         simulate_log("ufss_depth", p, duration_s=86400.0, seed=1)
-        print(row("clean ufss_depth 24 h", identify(p, "ufss_depth")))
+        print(row("clean ufss_depth 24 h", identify(p, "ufss_depth", **held)))
         print(row("example / ufss_depth", identify("example", "ufss_depth")))
         print(row("example / ufss_depth_vehicle", identify("example", "ufss_depth_vehicle")))
         glider = dict(format="glider_comet", trim="mean")
