@@ -35,7 +35,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = [
-    "IMPORT_OPTIONS", "TELEMETRY_COLUMNS", "IdentificationResult", "identify", "model_path", "simulate_log",
+    "IMPORT_OPTIONS", "RATE_CHECK", "TELEMETRY_COLUMNS", "IdentificationResult", "half_rate_columns",
+    "identify", "model_path", "rate_term", "simulate_log",
 ]
 
 #: Options :func:`identify` passes to the Rust runner, with their allowed values.
