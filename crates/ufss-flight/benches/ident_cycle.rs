@@ -70,6 +70,8 @@ fn identifier() -> (Id, State) {
             gate_sigma: Some(4.0),
             scheme: Scheme::BatchSequential,
             reinit_after: 5,
+            input_delay_s: 0.0,
+            input_rate: f64::INFINITY,
         },
     )
     .unwrap();

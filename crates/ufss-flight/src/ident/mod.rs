@@ -17,7 +17,7 @@ mod identifier;
 mod model;
 
 pub use identifier::{
-    DenseIdentifierState, FoldableFilter, IdentError, Identifier, IdentifierState,
+    actuator_mean, DenseIdentifierState, FoldableFilter, IdentError, Identifier, IdentifierState,
     MeasurementReport, ParameterProblem, ParameterSpec, Scheme, Settings, UdIdentifierState,
 };
 pub use model::{Entry, EntryNameError, LinearModel, Matrix};

@@ -265,6 +265,8 @@ fn adaptive(f: &StcFiles, config: &CcsConfig<f64>, online: bool) -> Result<Prepa
         gate_sigma: model.gate_sigma,
         scheme: ufss_flight::ident::Scheme::BatchSequential,
         reinit_after: model.reinit_after,
+        input_delay_s: model.input_delay_s,
+        input_rate: model.input_rate_limit,
     };
     let ident = Identifier::new(flight_model(model), params, settings)
         .map_err(|e| format!("{}: identifier: {e}", model.file))?;
