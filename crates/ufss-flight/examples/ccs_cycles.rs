@@ -258,6 +258,8 @@ fn heading_adaptive(gains: GainSource<f64, HN, HNA, HZ>) -> HeadingAdaptive {
         gate_sigma: Some(4.0),
         scheme: Scheme::BatchSequential,
         reinit_after: 5,
+        input_delay_s: 0.0,
+        input_rate: f64::INFINITY,
     };
     let ident = Identifier::new(m, params, settings).expect("valid identifier");
     let sigma_max = core::array::from_fn(|i| {
