@@ -281,6 +281,111 @@ def mission_controller(mission: str | Path) -> dict[str, Any] | None:
     UfssError
         The mission file is refused (every problem, file:line: key).
     """
+    try:
+        c = _core.check_mission(str(data_files.resolve("missions", mission)))["controller"]
+    except _core.MissionFileError as exc:
+        raise UfssError(str(exc)) from None
+    return None if c is None else dict(c)
+
+
+def _schedule_path(text: str | Path, base: Path | None, where: str) -> str:
+    """A schedule folder or ``schedule.ufss`` (relative to ``base`` when given).
+
+    Raises
+    ------
+    UfssError
+        ``where``: not a schedule file nor a folder holding one.
+    """
+    sp = Path(text) if base is None else base / text
+    if not (sp / "schedule.ufss" if sp.is_dir() else sp).is_file():
+        raise UfssError(f"{where} {str(text)!r}: not a schedule.ufss file nor a folder holding "
+                        "one (write one with ufss schedule MODEL --controller C --out DIR)")
+    return str(sp)
+
+
+def controller_plan(mission: str | Path, controller: str | None,
+                    given: Mapping[str, str | Path | None]) -> ControllerPlan:
+    """Merge the controller options over the mission file's ``[controller]`` table.
+
+    The law is ``controller`` when given, else the mission file's ``law``, else
+    ``"classical"``. Each file (:data:`FILE_KEYS`) is the option when given, else the mission
+    file's when the law flown takes it (names resolved by :func:`ufss.data.resolve`, paths
+    relative to the mission file), else the default (:data:`PHASE2_DEFAULTS`) for a Phase II
+    law. Options the law flown does not take are refused; mission-file keys it does not take
+    (the law was overridden) are ignored and said so in ``notes``.
+
+    Parameters
+    ----------
+    mission
+        The mission file or shipped name.
+    controller
+        The controller option (``None``: the mission file's).
+    given
+        The file options by key (``None``: not given).
+
+    Returns
+    -------
+    ControllerPlan
+
+    Raises
+    ------
+    UfssError
+        Naming the argument, or ``mission.toml:LINE: controller.KEY`` for a file the mission
+        names that does not exist.
+    """
+    unknown = sorted(set(given) - set(FILE_KEYS))
+    if unknown:
+        raise UfssError(f"{unknown[0]}: not a controller file; allowed: {', '.join(FILE_KEYS)}")
+    if controller is not None and controller not in CONTROLLERS:
+        raise UfssError(f"controller {controller!r}: allowed: {', '.join(CONTROLLERS)}")
+    path = data_files.resolve("missions", mission)
+    table = mission_controller(path)
+    notes: list[str] = []
+    if controller is not None:
+        law, sources = controller, {"law": "option"}
+        if table is not None and table["law"] != controller:
+            notes.append(f"controller {controller!r} (option) overrides the mission file's "
+                         f"controller.law = {table['law']!r} ({path}:{table['line']})")
+    elif table is not None:
+        law, sources = str(table["law"]), {"law": "mission file"}
+    else:
+        law, sources = "classical", {"law": "default"}
+    files: dict[str, str] = {}
+    for key, (kind, laws) in FILE_KEYS.items():
+        opt = given.get(key)
+        mine = None if table is None else table["files"].get(key)
+        if opt is not None:
+            if law not in laws:
+                phase2 = tuple(c for c in CONTROLLERS if c != "classical")
+                which = (f"a Phase II controller ({', '.join(phase2)})" if laws == phase2
+                         else f"controller {' or '.join(map(repr, laws))}")
+                raise UfssError(f"{key}: only with {which}; the controller flown is {law!r} "
+                                f"({sources['law']})")
+            files[key] = (_schedule_path(opt, None, "schedule") if kind == "schedule"
+                          else str(data_files.resolve(kind, opt)))
+            sources[key] = "option"
+            if mine is not None:
+                notes.append(f"{key} (option) overrides the mission file's controller.{key} "
+                             f"= {mine['value']!r} ({path}:{mine['line']})")
+        elif mine is not None:
+            where = f"{path}:{mine['line']}: controller.{key}:"
+            if law not in laws:
+                notes.append(f"the mission file's controller.{key} ({path}:{mine['line']}) is "
+                             f"not used: controller {law!r} takes none")
+                continue
+            try:
+                files[key] = (_schedule_path(mine["value"], path.parent, where)
+                              if kind == "schedule" else
+                              str(data_files.resolve(kind, mine["value"], base=path.parent)))
+            except UfssError as exc:
+                if kind == "schedule":
+                    raise
+                raise UfssError(f"{where} {exc}") from None
+            sources[key] = "mission file"
+        elif law in laws and key in PHASE2_DEFAULTS:
+            files[key] = str(data_files.resolve(kind, PHASE2_DEFAULTS[key]))
+            sources[key] = "default"
+    return ControllerPlan(law, files, sources, tuple(notes))
 
 
 def _loops(loops: str | Sequence[str] | None) -> list[str]:
