@@ -71,7 +71,6 @@ fn identifier() -> (Id, State) {
             scheme: Scheme::BatchSequential,
             reinit_after: 5,
             input_delay_s: 0.0,
-            input_rate: f64::INFINITY,
         },
     )
     .unwrap();

@@ -147,7 +147,6 @@ fn adaptive(gains: GainSource<f64>) -> Adaptive<f64> {
         scheme: Scheme::BatchSequential,
         reinit_after: 5,
         input_delay_s: 0.0,
-        input_rate: f64::INFINITY,
     };
     let ident = Identifier::new(m, params, settings).expect("valid identifier");
     let sigma_max = core::array::from_fn(|i| (AXES[i].2 - AXES[i].1) / (POINTS - 1) as f64);
@@ -259,7 +258,6 @@ fn heading_adaptive(gains: GainSource<f64, HN, HNA, HZ>) -> HeadingAdaptive {
         scheme: Scheme::BatchSequential,
         reinit_after: 5,
         input_delay_s: 0.0,
-        input_rate: f64::INFINITY,
     };
     let ident = Identifier::new(m, params, settings).expect("valid identifier");
     let sigma_max = core::array::from_fn(|i| {

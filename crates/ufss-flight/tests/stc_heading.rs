@@ -122,7 +122,6 @@ fn adaptive(gains: GainSource<f64, HN, HNA, HZ>) -> Adapt {
         scheme: Scheme::BatchSequential,
         reinit_after: 5,
         input_delay_s: 0.0,
-        input_rate: f64::INFINITY,
     };
     let ident = Identifier::new(m, params, settings).unwrap();
     let sigma_max = core::array::from_fn(|i| (AXES[i].2 - AXES[i].1) / (AXES[i].3 - 1) as f64);

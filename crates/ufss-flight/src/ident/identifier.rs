@@ -48,21 +48,14 @@ pub struct Settings<T> {
     /// [`Identifier::measure`]); 0 never does. Only acts with a gate. Default in model files:
     /// [`Settings::DEFAULT_REINIT_AFTER`].
     pub reinit_after: u32,
-    /// Input delay d in seconds, 0 <= d <= Dt (not in the paper): the plant receives the
-    /// held command late, by a fin servo's lag for example (a first-order servo of time
-    /// constant tau reaches a new command with an average lag of tau). Over a fine step the
-    /// plant sees u_{k-1} for d and u_k for Dt - d; the identifier holds their mean
-    /// (1 - d/Dt) u_k + (d/Dt) u_{k-1} over the step, exact to first order in d/Dt. 0 is the
-    /// paper's zero-order hold.
+    /// Input delay d in seconds, 0 <= d <= [`MAX_INPUT_DELAY_STEPS`] Dt (not in the paper):
+    /// the plant receives the held command late, by a fin servo's lag for example (a
+    /// first-order servo of time constant tau reaches a new command with an average lag of
+    /// tau). With d = (m + f) Dt, m whole steps and 0 <= f < 1, the plant sees u_{k-m-1} for
+    /// f Dt and u_{k-m} for the rest of step k; the identifier holds their mean
+    /// (1 - f) u_{k-m} + f u_{k-m-1} over the step (exact for whole steps, first order in f
+    /// otherwise; [`delayed_input`]). 0 is the paper's zero-order hold.
     pub input_delay_s: T,
-    /// Rate limit of the actuators behind every input, in the input's unit per second
-    /// (`T::infinity()`: none, the paper's zero-order hold), not in the paper. A fin servo
-    /// slews to a new command at its rate limit: from `p0` towards command `c` at rate `r`
-    /// it arrives after `t_r = |c - p0| / r`, so over a step it averages
-    /// `c - (c - p0) t_r / (2 Dt)` (`t_r < Dt`) or `p0 + sign(c - p0) r Dt / 2` (it does
-    /// not arrive, ending at `p0 + sign(c - p0) r Dt`). The input delay then shifts that
-    /// trajectory: the mean over the step gains `(d / Dt)(p_start - p_end)`.
-    pub input_rate: T,
 }
 
 impl Settings<f64> {
@@ -281,9 +274,10 @@ pub struct IdentifierState<
     rejected: u64,
     run: [u32; NZ],
     reinits: u64,
-    /// The modelled actuator positions at the end of the last fine step (for the input
-    /// delay and rate limit); `None` before the first step.
-    u_prev: Option<[T; NU]>,
+    /// The inputs of the last fine steps, newest first (for the input delay), and how many
+    /// have been given (the oldest stands in for those before the first).
+    u_hist: [[T; NU]; MAX_INPUT_DELAY_STEPS + 2],
+    u_count: usize,
 }
 
 /// The state of the paper's identifier on U-D factors (made by [`Identifier::init_ud`]).
@@ -339,14 +333,12 @@ where
             }
         }
         let d = settings.input_delay_s;
-        if !(d.is_finite() && d >= T::zero() && d <= settings.dt()) {
+        if !(d.is_finite()
+            && d >= T::zero()
+            && d <= settings.dt() * T::lit(MAX_INPUT_DELAY_STEPS as f64))
+        {
             return Err(IdentError::Settings(
-                "input_delay_s must be finite, >= 0 and at most the fine step Dt",
-            ));
-        }
-        if settings.input_rate.is_nan() || settings.input_rate <= T::zero() {
-            return Err(IdentError::Settings(
-                "input_rate must be > 0 (infinite: no rate limit)",
+                "input_delay_s must be finite, >= 0 and at most MAX_INPUT_DELAY_STEPS fine steps",
             ));
         }
         let mut model = model;
@@ -425,7 +417,8 @@ where
             rejected: 0,
             run: [0; NZ],
             reinits: 0,
-            u_prev: None,
+            u_hist: [[T::zero(); NU]; MAX_INPUT_DELAY_STEPS + 2],
+            u_count: 0,
         })
     }
 
@@ -542,25 +535,19 @@ where
         out
     }
 
-    /// The input the plant sees over the step, on average, for the command `u`: the
-    /// actuators slewing from where the last step left them at their rate limit
-    /// ([`Settings::input_rate`]), shifted by the input delay ([`Settings::input_delay_s`]).
-    /// Without either it is `u`, the paper's zero-order hold.
+    /// The input the plant sees over the step, on average, for the command `u` held from
+    /// now: the commands of the last steps delayed by [`Settings::input_delay_s`].
     fn delayed<F>(
         &self,
         st: &mut IdentifierState<T, F, NX, NU, NZ, NP, N>,
         u: &[T; NU],
     ) -> [T; NU] {
-        let s = &self.settings;
-        let start = st.u_prev.unwrap_or(*u);
-        let mut end = *u;
-        let mut mean = *u;
-        for i in 0..NU {
-            (mean[i], end[i]) =
-                actuator_mean(start[i], u[i], s.input_rate, s.input_delay_s, self.dt);
-        }
-        st.u_prev = Some(end);
-        mean
+        st.u_hist.copy_within(..MAX_INPUT_DELAY_STEPS + 1, 1);
+        st.u_hist[0] = *u;
+        st.u_count = (st.u_count + 1).min(MAX_INPUT_DELAY_STEPS + 2);
+        let steps = self.settings.input_delay_s / self.dt;
+        let n = st.u_count;
+        core::array::from_fn(|i| delayed_input(|back| st.u_hist[back.min(n - 1)][i], steps))
     }
 
     /// Time update of `st` over one fine step Dt with input `u` held constant (seed paper
@@ -875,26 +862,23 @@ where
     }
 }
 
-/// The mean over a step of `dt` seconds of what an actuator delivers for the held `command`
-/// (and where it ends), starting at `start`: it slews at `rate` (per second; infinite: at
-/// once) and delivers `delay_s` late ([`Settings::input_rate`], [`Settings::input_delay_s`]).
-/// With `rate` infinite it is `command + (delay_s / dt)(start - command)`, the held command's
-/// change delayed; with `delay_s` 0 too, the paper's zero-order hold. One step's arithmetic
-/// (about 12 operations) shared by the identifier, its fit and the model simulation.
-pub fn actuator_mean<T: Real>(start: T, command: T, rate: T, delay_s: T, dt: T) -> (T, T) {
-    let change = command - start;
-    let reach = change.abs() / rate;
-    let (mean, end) = if reach >= dt {
-        let slew = if change > T::zero() {
-            rate * dt
-        } else {
-            -(rate * dt)
-        };
-        (start + slew * T::lit(0.5), start + slew)
+/// The longest input delay the identifier holds, in fine steps ([`Settings::input_delay_s`]).
+pub const MAX_INPUT_DELAY_STEPS: usize = 16;
+
+/// The mean input over a fine step for a command series delayed by `steps` fine steps
+/// (`steps` = m + f, 0 <= f < 1): (1 - f) u(m) + f u(m + 1), `u(back)` the command held
+/// `back` steps before this one (0: this step's). A few operations, shared by the
+/// identifier, its fit and the model simulation ([`Settings::input_delay_s`]).
+pub fn delayed_input<T: Real>(u: impl Fn(usize) -> T, steps: T) -> T {
+    let m = steps.floor();
+    let f = steps - m;
+    let m = m.wide() as usize;
+    let now = u(m);
+    if f == T::zero() {
+        now
     } else {
-        (command - change * reach / (dt + dt), command)
-    };
-    (mean + delay_s / dt * (start - end), end)
+        now + f * (u(m + 1) - now)
+    }
 }
 
 fn validate_model<T: Real, const NX: usize, const NU: usize, const NZ: usize>(

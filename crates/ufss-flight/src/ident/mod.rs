@@ -17,8 +17,9 @@ mod identifier;
 mod model;
 
 pub use identifier::{
-    actuator_mean, DenseIdentifierState, FoldableFilter, IdentError, Identifier, IdentifierState,
+    delayed_input, DenseIdentifierState, FoldableFilter, IdentError, Identifier, IdentifierState,
     MeasurementReport, ParameterProblem, ParameterSpec, Scheme, Settings, UdIdentifierState,
+    MAX_INPUT_DELAY_STEPS,
 };
 pub use model::{Entry, EntryNameError, LinearModel, Matrix};
 

@@ -93,7 +93,6 @@ fn settings(scheme: Scheme) -> Settings<f64> {
         scheme,
         reinit_after: 5,
         input_delay_s: 0.0,
-        input_rate: f64::INFINITY,
     }
 }
 
@@ -282,7 +281,6 @@ fn f32_identifies_close_to_f64() {
         scheme: Scheme::BatchSequential,
         reinit_after: 5,
         input_delay_s: 0.0f32,
-        input_rate: f32::INFINITY,
     };
     let sp = |n: &str, s: f32| ParameterSpec {
         entry: Entry::parse(n).unwrap(),
@@ -578,81 +576,62 @@ fn lockout_monitor_leaves_clean_runs_unchanged() {
     assert_eq!(off.2, on.2);
 }
 
-/// The mean of an actuator's output over a step against the trajectory integrated finely: a
-/// ramp at the rate limit from `start` to the command, then held, all delivered `delay` late
-/// (exact when the ramp ends before `dt - delay`, as here, or never reaches).
+/// The delayed input: whole steps shift the held command exactly; a fraction blends the two
+/// commands the step sees, weighted by the time each is seen.
 #[test]
-fn actuator_mean_is_the_delivered_trajectory_s_mean() {
-    use super::actuator_mean;
-    let dt = 1.0;
-    let fine = |start: f64, c: f64, rate: f64, delay: f64| {
-        let p = |t: f64| {
-            if t < 0.0 {
-                start
-            } else {
-                let slew = rate * t;
-                if (c - start).abs() <= slew {
-                    c
-                } else {
-                    start + slew.copysign(c - start)
-                }
-            }
-        };
-        let n = 200_000;
-        (0..n)
-            .map(|i| p((i as f64 + 0.5) / n as f64 * dt - delay))
-            .sum::<f64>()
-            / n as f64
-    };
-    for &(start, c, rate, delay) in &[
-        (0.0, 2.0, 10.0, 0.2),
-        (1.0, -3.0, 10.0, 0.2),
-        (0.5, 0.5, 10.0, 0.3),
-        (0.0, 4.0, 8.0, 0.0),
-    ] {
-        let (mean, end) = actuator_mean(start, c, rate, delay, dt);
-        assert!(
-            (mean - fine(start, c, rate, delay)).abs() < 1e-4,
-            "{start} {c}: {mean}"
-        );
-        assert_eq!(end, c);
-    }
-    // A change the servo cannot finish in the step: it ends short, slewing all the way.
-    let (mean, end) = actuator_mean(0.0, 15.0, 10.0, 0.0, dt);
-    assert!((mean - fine(0.0, 15.0, 10.0, 0.0)).abs() < 1e-4);
-    assert_eq!(end, 10.0);
-    // No rate limit, no delay: the paper's zero-order hold.
-    assert_eq!(
-        actuator_mean(3.0, -1.0, f64::INFINITY, 0.0, dt),
-        (-1.0, -1.0)
-    );
-    // No rate limit: the change delayed, mean c + (d / dt)(start - c).
-    let (mean, _) = actuator_mean(3.0, -1.0, f64::INFINITY, 0.25, dt);
-    assert!((mean - (-1.0 + 0.25 * 4.0)).abs() < 1e-12);
+fn delayed_input_shifts_and_blends() {
+    use super::delayed_input;
+    let u = |back: usize| -> f64 { [5.0, 4.0, 3.0, 2.0][back.min(3)] };
+    assert_eq!(delayed_input(u, 0.0), 5.0);
+    assert_eq!(delayed_input(u, 2.0), 3.0);
+    assert!((delayed_input(u, 0.25) - (0.75 * 5.0 + 0.25 * 4.0)).abs() < 1e-12);
+    assert!((delayed_input(u, 1.5) - 3.5).abs() < 1e-12);
+    // Before the first command the oldest stands in.
+    assert_eq!(delayed_input(u, 7.0), 2.0);
 }
 
-/// The input delay and rate limit are validated: a delay beyond the fine step, a negative
-/// or NaN one, and a rate that is not positive are refused by name.
+/// The identifier holds the delayed input: with a delay of 2.5 fine steps it predicts the
+/// nominal state exactly as one fed the blended commands without a delay.
 #[test]
-fn input_delay_and_rate_are_validated() {
+fn identifier_delays_its_input() {
+    let m = filter_model::<f64>(&truth_model());
+    let params = [spec("A12", 1.0), spec("A13", 0.1)];
+    let base = settings(Scheme::BatchSequential);
+    let delayed = Settings {
+        input_delay_s: 2.5,
+        ..base
+    };
+    let a = Identifier::<f64, 5, 1, 3, 2, 7>::new(m, params, delayed).unwrap();
+    let b = Identifier::<f64, 5, 1, 3, 2, 7>::new(m, params, base).unwrap();
+    let mut sa = a.init_ud([0.0; 5], [1.0; 5]).unwrap();
+    let mut sb = b.init_ud([0.0; 5], [1.0; 5]).unwrap();
+    let cmds = [1.0, -2.0, 0.5, 3.0, 3.0, -1.0, 0.0, 2.0];
+    for k in 0..cmds.len() {
+        a.step(&mut sa, &[cmds[k]]).unwrap();
+        let c = |back: usize| cmds[k.saturating_sub(back)];
+        let blended = 0.5 * c(2) + 0.5 * c(3);
+        b.step(&mut sb, &[blended]).unwrap();
+        for (x, y) in sa.state().iter().zip(sb.state().iter()) {
+            assert!((x - y).abs() < 1e-12, "step {k}: {x} vs {y}");
+        }
+    }
+}
+
+/// The input delay is validated: beyond MAX_INPUT_DELAY_STEPS fine steps, negative or NaN
+/// is refused by name.
+#[test]
+fn input_delay_is_validated() {
     let model = filter_model::<f64>(&truth_model());
     let params = [spec("A12", 1.0), spec("A13", 0.1)];
-    for (delay, rate) in [
-        (1.5, f64::INFINITY),
-        (-0.1, f64::INFINITY),
-        (f64::NAN, 1.0),
-        (0.1, 0.0),
-        (0.1, f64::NAN),
-    ] {
+    for delay in [17.5, -0.1, f64::NAN] {
         let s = Settings {
             input_delay_s: delay,
-            input_rate: rate,
             ..settings(Scheme::BatchSequential)
         };
         let e = Identifier::<f64, 5, 1, 3, 2, 7>::new(model, params, s).unwrap_err();
         assert!(
-            matches!(e, IdentError::Settings(m) if m.contains("input_")),
-            "{delay} {rate}: {e:?}"
+            matches!(e, IdentError::Settings(m) if m.contains("input_delay_s")),
+            "{delay}: {e:?}"
         );
     }
 }

@@ -240,7 +240,6 @@ where
         scheme: cfg.scheme,
         reinit_after: cfg.reinit_after,
         input_delay_s: T::lit(spec.input_delay_s),
-        input_rate: T::lit(spec.input_rate_limit),
     };
     let mut xs = [T::zero(); NX];
     let mut xv = [T::one(); NX];

@@ -103,7 +103,6 @@ struct RawIdentifier {
     gate_sigma: Option<f64>,
     reinit_after: Option<i64>,
     input_delay_s: Option<f64>,
-    input_rate_limit: Option<f64>,
     initial_state_sigma: Option<BTreeMap<String, f64>>,
 }
 
@@ -169,9 +168,6 @@ pub struct ModelSpec {
     /// Input delay (s, 0 to the fine step Dt; default 0, the paper's zero-order hold):
     /// [`ufss_flight::ident::Settings::input_delay_s`].
     pub input_delay_s: f64,
-    /// Rate limit of the actuators behind every input (the input's unit per second; default
-    /// infinite, none): [`ufss_flight::ident::Settings::input_rate`].
-    pub input_rate_limit: f64,
     /// Initial state standard deviations.
     pub initial_state_sigma: Vec<f64>,
 }
@@ -532,20 +528,18 @@ fn validate(raw: RawModel, file: &str) -> Result<ModelSpec, ModelError> {
     }
     let input_delay_s = id.input_delay_s.unwrap_or(0.0);
     let fine_dt = id.batch_s / id.fine_steps.max(1) as f64;
+    let max_delay = ufss_flight::ident::MAX_INPUT_DELAY_STEPS as f64 * fine_dt;
     // Checked against Dt only when Dt itself is valid (reported above otherwise).
     if fine_dt > 0.0
-        && !(input_delay_s.is_finite() && input_delay_s >= 0.0 && input_delay_s <= fine_dt)
+        && !(input_delay_s.is_finite() && input_delay_s >= 0.0 && input_delay_s <= max_delay)
     {
         c.add(
             "identifier.input_delay_s",
-            format!("must be finite, from 0 s to the fine step Dt = batch_s / fine_steps ({fine_dt} s); got {input_delay_s}"),
-        );
-    }
-    let input_rate_limit = id.input_rate_limit.unwrap_or(f64::INFINITY);
-    if input_rate_limit.is_nan() || input_rate_limit <= 0.0 {
-        c.add(
-            "identifier.input_rate_limit",
-            format!("must be > 0 (the input's unit per second; leave it out for none); got {input_rate_limit}"),
+            format!(
+                "must be finite, from 0 s to {} fine steps Dt = batch_s / fine_steps \
+                 ({max_delay} s); got {input_delay_s}",
+                ufss_flight::ident::MAX_INPUT_DELAY_STEPS
+            ),
         );
     }
     let mut initial_state_sigma = vec![1.0; nx];
@@ -584,7 +578,6 @@ fn validate(raw: RawModel, file: &str) -> Result<ModelSpec, ModelError> {
         gate_sigma: id.gate_sigma,
         reinit_after: reinit_after.clamp(0, 1_000_000) as u32,
         input_delay_s,
-        input_rate_limit,
         initial_state_sigma,
     };
     // Parameters to identify.
@@ -657,29 +650,22 @@ mod tests {
     }
 
     #[test]
-    fn input_delay_and_rate_limit_are_checked_by_name() {
-        let ok = DEPTH.replace(
-            "batch_s = 5.0",
-            "batch_s = 5.0\ninput_delay_s = 0.2\ninput_rate_limit = 10.0",
-        );
+    fn input_delay_is_checked_by_name() {
+        let ok = DEPTH.replace("batch_s = 5.0", "batch_s = 5.0\ninput_delay_s = 2.5");
         let spec = ModelSpec::from_str_named(&ok, "m.toml").unwrap();
-        assert_eq!((spec.input_delay_s, spec.input_rate_limit), (0.2, 10.0));
+        assert_eq!(spec.input_delay_s, 2.5);
         let plain = ModelSpec::from_str_named(DEPTH, "m.toml").unwrap();
-        assert_eq!(
-            (plain.input_delay_s, plain.input_rate_limit),
-            (0.0, f64::INFINITY)
-        );
-        for (bad, key) in [
-            ("input_delay_s = 1.5", "identifier.input_delay_s"),
-            ("input_delay_s = -0.1", "identifier.input_delay_s"),
-            ("input_rate_limit = 0.0", "identifier.input_rate_limit"),
-            ("input_rate_limit = -3.0", "identifier.input_rate_limit"),
+        assert_eq!(plain.input_delay_s, 0.0);
+        for bad in [
+            "input_delay_s = 17.0",
+            "input_delay_s = -0.1",
+            "input_delay_s = nan",
         ] {
             let text = DEPTH.replace("batch_s = 5.0", &format!("batch_s = 5.0\n{bad}"));
             let s = ModelSpec::from_str_named(&text, "m.toml")
                 .unwrap_err()
                 .to_string();
-            assert!(s.contains(key), "{bad}: {s}");
+            assert!(s.contains("identifier.input_delay_s"), "{bad}: {s}");
         }
     }
 

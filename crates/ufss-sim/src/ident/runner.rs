@@ -15,7 +15,7 @@
 use super::csvlog::{Log, LogError};
 use super::dynid::{build, build_with_prior, Covariance, DynIdentifier, IdConfig, Prior, Scalar};
 use super::model_file::ModelSpec;
-use ufss_flight::ident::{actuator_mean, Matrix, Scheme};
+use ufss_flight::ident::{delayed_input, Matrix, Scheme};
 
 /// Removal of trim values before identification (the model is a perturbation model).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -514,26 +514,24 @@ fn fit(
         kf.state(&mut xs[i * nx..(i + 1) * nx]);
     }
     let out = |x: &[f64], k: usize| -> f64 { (0..nx).map(|j| spec.h[k][j] * x[j]).sum() };
-    // The input over the fine steps from row r, as the identifier takes it: row r's command
-    // held (zero-order) and delivered by the model's actuators (rate limit, delay) from where
-    // they were (`act`, reset with `fresh` at the start of a propagation).
-    let mut act = vec![0.0; nu];
-    let mut held_input = |urow: &mut Vec<f64>, r: usize, fresh: bool| {
+    // The input over the fine step that starts `step` steps after row r, as the identifier
+    // takes it: the commands held (zero-order) and delayed by the model's input delay
+    // (`ufss_flight::ident::delayed_input`), looking back through the rows of r's segment.
+    let delay_steps = spec.input_delay_s / spec.dt();
+    let held_input = |urow: &mut Vec<f64>, r: usize, step: i64| {
+        let at = g[r] + step;
         for (q, c) in u.iter().enumerate() {
-            let start = match (fresh, r > 0 && seg[r - 1] == seg[r]) {
-                (false, _) => act[q],
-                (true, true) => c[r - 1],
-                (true, false) => c[r],
-            };
-            let (mean, end) = actuator_mean(
-                start,
-                c[r],
-                spec.input_rate_limit,
-                spec.input_delay_s,
-                spec.dt(),
+            urow[q] = delayed_input(
+                |back| {
+                    let want = at - back as i64;
+                    let mut row = r;
+                    while row > 0 && seg[row - 1] == seg[r] && g[row] > want {
+                        row -= 1;
+                    }
+                    c[row]
+                },
+                delay_steps,
             );
-            urow[q] = mean;
-            act[q] = end;
         }
     };
     // k-step-ahead prediction.
@@ -555,7 +553,7 @@ fn fit(
         let mut x = xs[i * nx..(i + 1) * nx].to_vec();
         for r in i..j {
             for step in 0..(g[r + 1] - g[r]) {
-                held_input(&mut urow, r, r == i && step == 0);
+                held_input(&mut urow, r, step);
                 propagate(&mut x, &urow);
             }
         }
@@ -576,7 +574,7 @@ fn fit(
                 x = xs[r * nx..(r + 1) * nx].to_vec();
             } else if r > start {
                 for step in 0..(g[r] - g[r - 1]) {
-                    held_input(&mut urow, r - 1, r - 1 == start && step == 0);
+                    held_input(&mut urow, r - 1, step);
                     propagate(&mut x, &urow);
                 }
             }

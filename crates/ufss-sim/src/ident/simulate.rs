@@ -11,7 +11,7 @@ use super::model_file::ModelSpec;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use ufss_flight::ident::actuator_mean;
+use ufss_flight::ident::delayed_input;
 
 /// Wild points: a fraction of one output's samples replaced by +-k sigma outliers.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -150,10 +150,6 @@ pub fn simulate(spec: &ModelSpec, opt: &SimOptions) -> Result<SimData, String> {
         })
         .collect();
     let mut x = vec![0.0; nx];
-    // The actuators start at the first command.
-    let mut act: Vec<f64> = (0..nu)
-        .map(|j| u[j].first().copied().unwrap_or(0.0))
-        .collect();
     let mut data = SimData {
         t: Vec::with_capacity(n),
         u: u.clone(),
@@ -191,22 +187,11 @@ pub fn simulate(spec: &ModelSpec, opt: &SimOptions) -> Result<SimData, String> {
             data.z[i].push(zi);
         }
         data.wild.push(is_wild);
-        // x(t_{k+1}) = Phi x + Psi (B u + Gamma w), u the held command as the model's
-        // actuators deliver it (rate limit, delay: ufss_flight::ident::actuator_mean, as the
-        // identifier takes it).
+        // x(t_{k+1}) = Phi x + Psi (B u + Gamma w), u the held command delayed by the model's
+        // input delay (ufss_flight::ident::delayed_input, as the identifier takes it).
         let mut f = vec![0.0; nx];
         let delivered: Vec<f64> = (0..nu)
-            .map(|j| {
-                let (mean, end) = actuator_mean(
-                    act[j],
-                    u[j][k],
-                    spec.input_rate_limit,
-                    spec.input_delay_s.min(dt),
-                    dt,
-                );
-                act[j] = end;
-                mean
-            })
+            .map(|j| delayed_input(|back| u[j][k.saturating_sub(back)], spec.input_delay_s / dt))
             .collect();
         for (i, fi) in f.iter_mut().enumerate() {
             *fi = (0..nu).map(|j| spec.b[i][j] * delivered[j]).sum();

@@ -436,7 +436,6 @@ fn adaptive<
         scheme: ufss_flight::ident::Scheme::BatchSequential,
         reinit_after: model.reinit_after,
         input_delay_s: model.input_delay_s,
-        input_rate: model.input_rate_limit,
     };
     let ident = Identifier::new(flight_model::<N, Z>(model), params, settings)
         .map_err(|e| format!("{}: identifier: {e}", model.file))?;
