@@ -14,7 +14,7 @@ __all__ = [
     "wordlength_long_run", "ident_identify", "ident_model_info", "ident_fig10", "ident_simulate",
     "ident_study", "ident_vehicle",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
-    "MissionFileError", "run_mission", "SIL_CONTROLLERS", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
+    "MissionFileError", "run_mission", "SIL_CONTROLLERS", "SIL_WORDS", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
     "RICCATI_MAX_INPUTS", "RiccatiError", "riccati", "ScheduleError", "controller_design",
     "GainSchedule",
 ]
@@ -273,7 +273,7 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
                 controller: str = "classical", model: str | None = None,
                 controller_file: str | None = None,
                 design_model: str | None = None,
-                schedule: str | None = None) -> dict[str, Any]:
+                schedule: str | None = None, word: str = "f64") -> dict[str, Any]:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle (GIL released), in the
     world of the scenario file (current, receiver, sensor faults, acoustic commands); ``fix``
     and ``current_ne`` override the scenario's, ``overrides`` (dotted key, TOML value) set
@@ -288,11 +288,17 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
     ``"adaptive-online"`` with ``model`` and ``controller_file`` (paths; ``design_model``: the
     model the fixed LQG is designed on, the oracle; ``schedule``: a schedule.ufss or its
     folder for ``"adaptive"``); model, controller or schedule file errors raise
-    MissionFileError."""
+    MissionFileError. ``word`` (:data:`SIL_WORDS`): the word the CCS flies in, ``"f64"`` or
+    ``"f32"`` (the configuration validated in f64, then cast and validated again; a value
+    that overflows f32 or a loop no longer stable raises ValueError naming the field); the
+    dict's ``word`` says which flew."""
     ...
 
 #: The depth laws the SIL's CCS flies (``ufss_sim::sil::controller::CONTROLLERS``).
 SIL_CONTROLLERS: list[str]
+
+#: The words the SIL's CCS flies in (``ufss_sim::sil::WORDS``): ``"f64"``, ``"f32"``.
+SIL_WORDS: list[str]
 
 # --- Riccati solvers and LQ design (crates/ufss-py/src/control.rs) ---------------------------
 

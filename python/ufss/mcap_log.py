@@ -39,7 +39,8 @@ Channels
     pop-up timeouts and lost or refused acoustic words; message ``kind: detail``, name
     ``ufss.ccs``.
 
-A metadata record ``ufss.run`` holds mission, vehicle, seed, fix, controller and scenario.
+A metadata record ``ufss.run`` holds mission, vehicle, seed, fix, controller, scenario and
+the flight CCS's word (``f64``, ``f32``).
 """
 
 from __future__ import annotations
@@ -248,6 +249,7 @@ def write_mcap(res: RunResult, path: str | Path) -> None:
         w.add_metadata("ufss.run", {"mission": res.mission, "vehicle": res.vehicle,
                                     "seed": str(res.seed), "fix": res.fix,
                                     "controller": res.controller, "scenario": res.scenario,
+                                    "word": res.word,
                                     "epoch": "2000-01-01T00:00:00Z + mission time"})
 
         loc, geo, log = (register_schema(w, c) for c in (LocationFix, GeoJSON, Log))

@@ -29,7 +29,7 @@ from .telemetry import FT, RunResult, capture_ring, file_columns, summary_rows
 
 # RunResult and the file presentation live in the leaf module ``ufss.telemetry`` (shared
 # with ``ufss.report`` and ``ufss.mcap_log``); they are re-exported here.
-__all__ = ["RunResult", "run", "CONTROLLERS", "PHASE2_DEFAULTS", "FIXES", "FT", "file_columns", "summary_rows",
+__all__ = ["RunResult", "run", "CONTROLLERS", "PHASE2_DEFAULTS", "FIXES", "WORDS", "FT", "file_columns", "summary_rows",
            "capture_ring"]
 
 #: Controllers the flight CCS offers (``ufss_sim::sil::controller::CONTROLLERS``): the
@@ -40,6 +40,9 @@ CONTROLLERS: tuple[str, ...] = tuple(_core.SIL_CONTROLLERS)
 #: vehicle-derived depth/pitch model and its controller file.
 PHASE2_DEFAULTS: dict[str, str] = {"model": "ufss_depth_vehicle",
                                    "controller_file": "ufss_depth_vehicle"}
+#: Words the flight CCS flies in (``ufss_sim::sil::WORDS``): the ground code's f64 and a
+#: 32-bit flight computer's f32 (docs/phase2.md, "The f32 flight computer").
+WORDS: tuple[str, ...] = tuple(_core.SIL_WORDS)
 #: Position-fix receivers: the paper's OMEGA, or GPS.
 FIXES: tuple[str, ...] = ("omega", "gps")
 
@@ -51,7 +54,8 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         overrides: Mapping[str, str] | None = None,
         perturb: str | Mapping[str, float | str] | None = None,
         model: str | Path | None = None, controller_file: str | Path | None = None,
-        design_model: str | Path | None = None, schedule: str | Path | None = None) -> RunResult:
+        design_model: str | Path | None = None, schedule: str | Path | None = None,
+        word: str = "f64") -> RunResult:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle.
 
     Parameters
@@ -110,6 +114,12 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         ``"adaptive"`` only: the gain schedule (the folder ``ufss schedule`` wrote, or its
         ``schedule.ufss``); ``None``: computed in memory from ``controller_file`` and
         ``model``.
+    word
+        The word the flight CCS flies in (:data:`WORDS`): ``"f64"`` (default) or ``"f32"``,
+        a 32-bit flight computer: the configuration is validated in f64, cast to f32 and
+        validated again (a value beyond f32's range or a Phase II loop no longer stable is
+        an error naming the field); sensor readings enter the CCS rounded to f32, its
+        commands and telemetry leave widened to f64; the world stays f64.
 
     Returns
     -------
@@ -119,7 +129,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     ------
     UfssError
         Bad mission or scenario file (file:line: key) or name, vehicle, seed, controller,
-        fix, current or perturbation.
+        fix, current, perturbation or word, or a configuration that does not fit the word.
     """
     from .vehicle import perturbation
 
@@ -128,6 +138,8 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
     if controller not in CONTROLLERS:
         raise UfssError(f"controller {controller!r}: allowed: {', '.join(CONTROLLERS)}")
     phase2 = _phase2_files(controller, model, controller_file, design_model, schedule)
+    if word not in WORDS:
+        raise UfssError(f"word {word!r}: allowed: {', '.join(WORDS)}")
     if fix is not None and fix not in FIXES:
         raise UfssError(f"fix {fix!r}: allowed: {', '.join(FIXES)}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
@@ -164,7 +176,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
                               model=phase2.get("model"),
                               controller_file=phase2.get("controller_file"),
                               design_model=phase2.get("design_model"),
-                              schedule=phase2.get("schedule"))
+                              schedule=phase2.get("schedule"), word=word)
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
     except _core.VehicleFileError as exc:
@@ -194,6 +206,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str = "clas
         current=(float(cne[0]), float(cne[1])),
         perturbation=perturb_si,
         phase2_files={k: v for k, v in phase2.items() if k != "controller"},
+        word=str(d["word"]),
     )
 
 

@@ -325,6 +325,8 @@ class RunResult:
     phase2_files : dict of str to str
         The Phase II files flown (``model``, ``controller_file``, ``design_model``: paths);
         empty for the classical controller.
+    word : str
+        The word the flight CCS flew in (``"f64"``, ``"f32"``).
     """
 
     time: NDArray[np.float64]
@@ -342,6 +344,7 @@ class RunResult:
     current: tuple[float, float] = (0.0, 0.0)
     perturbation: dict[str, float] = field(default_factory=dict)
     phase2_files: dict[str, str] = field(default_factory=dict)
+    word: str = "f64"
 
     def __getitem__(self, name: str) -> NDArray[np.float64]:
         return self.signals[name]
@@ -472,8 +475,9 @@ def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
 
 def summary_document(res: RunResult, wall_s: float) -> dict[str, Any]:
     """The contents of ``summary.json``: what was flown (mission, scenario, vehicle, seed,
-    fix receiver, controller, the vehicle perturbation when there is one, the Phase II model
-    and controller files when a Phase II controller flew), the wall time,
+    fix receiver, controller, the vehicle perturbation when there is one, the flight CCS's
+    word when it is not f64, the Phase II model and controller files when a Phase II
+    controller flew), the wall time,
     then the run's summary.
 
     Parameters
@@ -489,9 +493,10 @@ def summary_document(res: RunResult, wall_s: float) -> dict[str, Any]:
     """
     perturbed = {"perturbation": dict(res.perturbation)} if res.perturbation else {}
     phase2 = {"phase2_files": dict(res.phase2_files)} if res.phase2_files else {}
+    word = {"word": res.word} if res.word != "f64" else {}
     return {"mission": res.mission, "scenario": res.scenario, "vehicle": res.vehicle,
             **perturbed, "seed": res.seed, "fix": res.fix, "controller": res.controller,
-            **phase2, "wall_time_s": wall_s, **res.summary}
+            **word, **phase2, "wall_time_s": wall_s, **res.summary}
 
 
 def capture_ring(lat_deg: float, lon_deg: float, radius_m: float,

@@ -54,6 +54,7 @@ pub mod riccati;
 pub mod stc;
 pub mod ud;
 pub mod units;
+pub mod word;
 
 pub use real::Real;
 

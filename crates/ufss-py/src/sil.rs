@@ -17,7 +17,7 @@ use ufss_sim::mission::load_mission;
 use ufss_sim::mission::scenario::{load_scenario_with, Receiver};
 use ufss_sim::schedule::controller::Controller;
 use ufss_sim::sil::controller::{ControllerChoice, StcFiles, CONTROLLERS};
-use ufss_sim::sil::{run_mission_observed, SilError, SilOptions, COLUMNS, NCOL};
+use ufss_sim::sil::{run_mission_observed, SilError, SilOptions, Word, COLUMNS, NCOL, WORDS};
 use ufss_sim::vehicle::load_vehicle;
 
 /// Fly the mission file `mission` on the vehicle `vehicle` (shipped name or TOML path) with
@@ -35,12 +35,14 @@ use ufss_sim::vehicle::load_vehicle;
 /// "adaptive-online" with `model` and `controller_file` (paths; `design_model`: design the
 /// fixed LQG on this model file instead, the oracle; `schedule`: the `schedule.ufss` file or
 /// its folder for "adaptive", else computed from the controller file); the Phase II
-/// telemetry columns are returned only for those.
+/// telemetry columns are returned only for those. `word` (`SIL_WORDS`): the word the CCS
+/// flies in, "f64" or "f32" (the configuration validated in f64, then cast and validated
+/// again; the dict's "word" says which flew).
 #[pyfunction]
 #[pyo3(signature = (mission, vehicle, seed=0, fix=None, current_ne=None,
     duration_limit_s=None, step_s=0.1, ccs_dt_s=1.0, scenario=None, progress=None,
     overrides=None, perturb=None, controller="classical", model=None, controller_file=None,
-    design_model=None, schedule=None))]
+    design_model=None, schedule=None, word="f64"))]
 #[allow(clippy::too_many_arguments)]
 fn run_mission<'py>(
     py: Python<'py>,
@@ -61,7 +63,9 @@ fn run_mission<'py>(
     controller_file: Option<&str>,
     design_model: Option<&str>,
     schedule: Option<&str>,
+    word: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let word = Word::parse(word).map_err(PyValueError::new_err)?;
     let m =
         load_mission(Path::new(mission)).map_err(|e| MissionFileError::new_err(e.to_string()))?;
     let v = load_vehicle(vehicle).map_err(|e| VehicleFileError::new_err(e.to_string()))?;
@@ -71,6 +75,7 @@ fn run_mission<'py>(
         duration_limit_s,
         step_s,
         ccs_dt_s,
+        word,
         ..SilOptions::default()
     };
     let sc = load_scenario_with(
@@ -183,6 +188,7 @@ fn run_mission<'py>(
     out.set_item("summary", d)?;
     out.set_item("mission", &m.name)?;
     out.set_item("scenario", &sc.name)?;
+    out.set_item("word", r.word.name())?;
     // The receiver's kind (a scenario may change its CEP, not what it is).
     let fix_name = o.sensors.fixes.first().map_or("none", |f| f.name);
     out.set_item("fix", fix_name)?;
@@ -256,5 +262,6 @@ fn load_schedule(p: &str) -> PyResult<ufss_sim::schedule::Schedule> {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_mission, m)?)?;
     m.add("SIL_CONTROLLERS", CONTROLLERS.to_vec())?;
+    m.add("SIL_WORDS", WORDS.to_vec())?;
     Ok(())
 }

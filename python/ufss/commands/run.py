@@ -1,6 +1,6 @@
 """``ufss run MISSION [--scenario S] [--vehicle V] [--perturb TERM=VALUE,...]
 [--controller classical|lqg|adaptive|adaptive-online] [--model M] [--controller-file C]
-[--design-model M] [--schedule DIR] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
+[--design-model M] [--schedule DIR] [--word f64|f32] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
 [--out DIR]``: fly a mission file with the flight CCS on the
 6-DOF vehicle (software in the loop), in the world of a scenario file (current, receiver,
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
@@ -29,7 +29,7 @@ import numpy as np
 from .. import data
 from ..errors import UfssError
 from ..io import staged_output
-from ..run import CONTROLLERS, FIXES, PHASE2_DEFAULTS, RunResult, run as fly
+from ..run import CONTROLLERS, FIXES, PHASE2_DEFAULTS, WORDS, RunResult, run as fly
 from ..telemetry import file_frame, summary_document, summary_rows
 from ..units import format_quantity, parse_quantity
 from ..vehicle import PERTURBATION_TERMS
@@ -125,7 +125,7 @@ def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
             current: tuple[float, float] | None, out: Path, scenario: str | None = None,
             controller: str = "classical", overrides: dict[str, str] | None = None,
             perturb: dict[str, float] | None = None,
-            phase2: dict[str, str | None] | None = None) -> int:
+            phase2: dict[str, str | None] | None = None, word: str = "f64") -> int:
     """Fly, write and print (shared by ``run`` and ``demo``); a progress bar on standard
     error when it is a terminal and the run takes over 2 s."""
     p2 = phase2 or {}
@@ -133,7 +133,7 @@ def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
     res = fly(mission, vehicle=vehicle, seed=seed, fix=fix, current=current, scenario=scenario,
               controller=controller, overrides=overrides, perturb=perturb,
               model=p2.get("model"), controller_file=p2.get("controller_file"),
-              design_model=p2.get("design_model"), schedule=p2.get("schedule"))
+              design_model=p2.get("design_model"), schedule=p2.get("schedule"), word=word)
     wall = time.perf_counter() - t0
     files = write_outputs(res, out, wall)
     for label, value in summary_rows(res, wall):
@@ -202,6 +202,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="--controller adaptive: the gain schedule (a folder written by ufss "
                         "schedule, or its schedule.ufss); default computed in memory from the "
                         "controller file")
+    p.add_argument("--word", choices=WORDS, default="f64",
+                   help="the flight CCS's word: f64, or f32 (a 32-bit flight computer flying "
+                        "the configuration validated in f64, cast and validated again); "
+                        "docs/phase2.md, 'The f32 flight computer'; default f64")
     p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=0,
                    help="sensor-noise and fix-error seed, 0 to 2^64-1; default 0")
     p.add_argument("--scenario", type=name("a scenario file or name"), default=None,
@@ -255,4 +259,4 @@ def main(args: argparse.Namespace) -> int:
     check_phase2_options(args.controller, phase2)
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
                    args.controller, overrides, args.perturb,
-                   {k: v for k, v in phase2.items() if v is not None})
+                   {k: v for k, v in phase2.items() if v is not None}, args.word)

@@ -567,6 +567,39 @@ impl<T: Real> Adaptive<T> {
     }
 }
 
+impl<T: Real> Adaptive<T> {
+    /// The adaptive configuration in the word `U`: identifier, supervisor, model and gain
+    /// source checked and validated again by their constructors and [`Adaptive::new`]
+    /// ([`crate::word`]; the stability checks are the depth law's).
+    #[allow(clippy::result_large_err)] // crate::word::WordError, by value (no heap)
+    pub fn to_word<U: Real>(&self) -> Result<Adaptive<U>, crate::word::WordError> {
+        use crate::word::{checked, checked_array, Refusal, WordError};
+        Adaptive::new(
+            self.ident.to_word().map_err(|e| e.within("identifier"))?,
+            checked_array(&self.x0_sigma).map_err(|e| e.within("x0_sigma"))?,
+            self.base.to_word().map_err(|e| e.within("base"))?,
+            self.supervisor
+                .to_word()
+                .map_err(|e| e.within("supervisor"))?,
+            checked(self.period).map_err(|e| e.within("period"))?,
+            self.integral_state,
+            checked(self.trim_tau).map_err(|e| e.within("trim_tau"))?,
+            self.gains.to_word().map_err(|e| e.within("gains"))?,
+        )
+        .map_err(|e| WordError::refused::<U>(Refusal::Adapt(e)))
+    }
+
+    /// The discrete loop at parameters `p` flying `gains` (None when the discretization
+    /// fails), e.g. to check a schedule point's stability.
+    pub fn loop_with(
+        &self,
+        p: &[T; DNP],
+        gains: Gains<T, 1, DNA, DN, DZ>,
+    ) -> Option<LoopDesign<T>> {
+        self.loop_at(p, gains)
+    }
+}
+
 /// Ends the identifier's run, keeping a finite estimate and its sigmas for the next one.
 fn end_run<T: Real>(st: &mut AdaptState<T>) {
     if let Some((_, id)) = &st.ident {

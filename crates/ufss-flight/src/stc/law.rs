@@ -392,3 +392,34 @@ impl<T: Real> LqgLaw<T> {
         st.last_elevator = elevator;
     }
 }
+
+impl<T: Real> Signals<T> {
+    /// The signal map in the word `U` (scales checked, [`crate::word`]).
+    #[allow(clippy::result_large_err)] // crate::word::WordError, by value (no heap)
+    pub fn to_word<U: Real>(&self) -> Result<Signals<U>, crate::word::WordError> {
+        use crate::word::{checked, checked_array};
+        Ok(Signals {
+            sensors: self.sensors,
+            output_scale: checked_array(&self.output_scale)
+                .map_err(|e| e.within("output_scale"))?,
+            input_scale: checked(self.input_scale).map_err(|e| e.within("input_scale"))?,
+            depth_output: self.depth_output,
+            depth_state: self.depth_state,
+        })
+    }
+}
+
+impl<T: Real> LqgLaw<T> {
+    /// The law in the word `U`: numbers checked and validated again by [`LqgLaw::new`]
+    /// ([`crate::word`]).
+    #[allow(clippy::result_large_err)] // crate::word::WordError, by value (no heap)
+    pub fn to_word<U: Real>(&self) -> Result<LqgLaw<U>, crate::word::WordError> {
+        use crate::word::{checked, Refusal, WordError};
+        let signals = self.signals.to_word().map_err(|e| e.within("signals"))?;
+        let period = checked(self.period).map_err(|e| e.within("period"))?;
+        let fin_limit = checked(self.fin_limit).map_err(|e| e.within("fin_limit"))?;
+        let capture_m = checked(self.capture_m).map_err(|e| e.within("capture_m"))?;
+        LqgLaw::new(signals, period, fin_limit, capture_m)
+            .map_err(|e| WordError::refused::<U>(Refusal::Law(e)))
+    }
+}

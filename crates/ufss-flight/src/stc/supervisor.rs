@@ -156,3 +156,25 @@ impl<T: Real> Supervisor<T> {
 fn within<T: Real>(v: T, bound: T) -> bool {
     v <= bound
 }
+
+impl<T: Real> Supervisor<T> {
+    /// The supervisor in the word `U`: thresholds checked and validated again by
+    /// [`Supervisor::new`] ([`crate::word`]).
+    #[allow(clippy::result_large_err)] // crate::word::WordError, by value (no heap)
+    pub fn to_word<U: Real>(&self) -> Result<Supervisor<U>, crate::word::WordError> {
+        use crate::word::{checked, checked_array, Refusal, WordError};
+        let sigma_max = checked_array(&self.sigma_max).map_err(|e| e.within("sigma_max"))?;
+        #[allow(clippy::result_large_err)]
+        let f = |v: T, name| checked(v).map_err(|e: WordError| e.within(name));
+        let nis = (
+            f(self.nis_hold, "nis_hold")?,
+            f(self.nis_fallback, "nis_fallback")?,
+        );
+        let rejected = (
+            f(self.reject_hold, "reject_hold")?,
+            f(self.reject_fallback, "reject_fallback")?,
+        );
+        Supervisor::new(sigma_max, nis, rejected, self.window)
+            .map_err(|e| WordError::refused::<U>(Refusal::Supervisor(e)))
+    }
+}

@@ -38,7 +38,9 @@ use observers::{EventLog, Metrics};
 use telemetry::Snapshot;
 use ufss_flight::ccs::{Breach, Ccs, CcsConfig, CcsError};
 use ufss_flight::mission::MissionTable;
-use ufss_flight::stc::ScheduleSource;
+use ufss_flight::stc::{DepthSchedule, NoSchedule, ScheduleSource};
+use ufss_flight::word::WordError;
+use ufss_flight::Real;
 use world::{VehicleChange, World};
 
 /// Options of a run.
@@ -68,6 +70,48 @@ pub struct SilOptions {
     /// Changes of the vehicle in mid-mission (scenario `[[change]]`), in time order; none by
     /// default.
     pub changes: Vec<VehicleChange>,
+    /// The flight computer's word (`ufss run --word`): f64 (default) or f32, a 32-bit
+    /// flight computer flying the configuration validated in f64 ([`Word`]).
+    pub word: Word,
+}
+
+/// The words `ufss run --word` takes, in order ([`Word::name`]).
+pub const WORDS: &[&str] = &["f64", "f32"];
+
+/// The word the CCS flies in. The world (vehicle, sensors, actuators, telemetry) stays f64;
+/// the sensor frame is rounded to the word once at the CCS's input and the actuator frame
+/// and the telemetry are widened (exactly) at its output. The configuration is built and
+/// validated in f64 from the files, then cast to the word and validated again there
+/// (`CcsConfig::to_word`, `GainSchedule::to_word_into`, [`ufss_flight::word`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Word {
+    /// IEEE binary64 (the ground code's word; the default).
+    #[default]
+    F64,
+    /// IEEE binary32 (a 32-bit flight computer's).
+    F32,
+}
+
+impl Word {
+    /// The name (`WORDS`; `Real::NAME` of the word).
+    pub fn name(self) -> &'static str {
+        match self {
+            Word::F64 => <f64 as Real>::NAME,
+            Word::F32 => <f32 as Real>::NAME,
+        }
+    }
+
+    /// The word called `name`; the error names what is allowed.
+    pub fn parse(name: &str) -> Result<Word, String> {
+        match name {
+            n if n == Word::F64.name() => Ok(Word::F64),
+            n if n == Word::F32.name() => Ok(Word::F32),
+            other => Err(format!(
+                "word {other:?}: the SIL flies the CCS in {}",
+                WORDS.join(" or ")
+            )),
+        }
+    }
 }
 
 impl Default for SilOptions {
@@ -83,6 +127,7 @@ impl Default for SilOptions {
             controller: ControllerChoice::default(),
             fin_faults: Vec::new(),
             changes: Vec::new(),
+            word: Word::F64,
         }
     }
 }
@@ -104,6 +149,9 @@ pub enum SilError {
     Vehicle(String),
     /// The CCS refused the mission table or its settings.
     Ccs(CcsError),
+    /// The configuration validated in f64 could not be cast to the flight computer's word
+    /// (the error names the field).
+    Word(Box<WordError>),
     /// The progress observer asked the run to stop.
     Cancelled {
         /// Mission time reached (s).
@@ -117,6 +165,7 @@ impl std::fmt::Display for SilError {
             SilError::Option(s) => write!(f, "{s}"),
             SilError::Vehicle(s) => write!(f, "vehicle: {s}"),
             SilError::Ccs(e) => write!(f, "CCS refused the mission: {e:?}"),
+            SilError::Word(e) => write!(f, "CCS configuration: {e}"),
             SilError::Cancelled { t_s } => write!(f, "run cancelled at mission time {t_s:.0} s"),
         }
     }
@@ -283,6 +332,8 @@ pub struct SilRun {
     /// The run flew a Phase II controller: the Phase II columns ([`telemetry::Group::Stc`])
     /// belong to its telemetry.
     pub phase2: bool,
+    /// The word the CCS flew in.
+    pub word: Word,
 }
 
 impl SilRun {
@@ -304,8 +355,9 @@ impl SilRun {
 /// Depth (m) below which the vehicle counts as at the surface at the end of a run.
 const SURFACED_M: f64 = 1.0;
 
-/// Flies `table` on the vehicle `vehicle` with the flight CCS (f64, the paper's Phase I
-/// autopilots and navigation, `CcsConfig::nominal`). The vehicle starts at rest floating at
+/// Flies `table` on the vehicle `vehicle` with the flight CCS (in the word
+/// [`SilOptions::word`], the paper's Phase I autopilots and navigation, `CcsConfig::nominal`,
+/// and the depth law of [`SilOptions::controller`]). The vehicle starts at rest floating at
 /// the launch point, heading toward the first waypoint. The run ends when the CCS has
 /// completed the mission (or aborted) and the vehicle is at the surface, or at the duration
 /// limit.
@@ -342,16 +394,34 @@ pub fn run_mission_observed(
         substeps,
         limit,
     };
-    match &prepared.table {
-        Some(t) => {
+    match (&prepared.table, options.word) {
+        (Some(t), Word::F64) => run.launch(
+            base.with_depth_law(prepared.law.with_schedule(&**t)),
+            observer,
+        ),
+        (None, Word::F64) => run.launch(base.with_depth_law(prepared.law), observer),
+        (Some(t), Word::F32) => {
+            let mut t32 = Box::new(DepthSchedule::<f32>::empty());
+            t.to_word_into(&mut t32)
+                .map_err(|e| SilError::Word(Box::new(e.within("schedule"))))?;
             let config = base.with_depth_law(prepared.law.with_schedule(&**t));
-            run.fly(Ccs::new(config, *table).map_err(SilError::Ccs)?, observer)
+            run.launch(to_word(&config, &*t32)?, observer)
         }
-        None => {
+        (None, Word::F32) => {
             let config = base.with_depth_law(prepared.law);
-            run.fly(Ccs::new(config, *table).map_err(SilError::Ccs)?, observer)
+            run.launch(to_word::<f32, _, _>(&config, NoSchedule)?, observer)
         }
     }
+}
+
+/// The f64 configuration in the word `U`, its table read from `schedule`.
+fn to_word<U: Real, S: ScheduleSource<f64>, S2: ScheduleSource<U>>(
+    config: &CcsConfig<f64, S>,
+    schedule: S2,
+) -> Result<CcsConfig<U, S2>, SilError> {
+    config
+        .to_word(schedule)
+        .map_err(|e| SilError::Word(Box::new(e)))
 }
 
 /// One run's inputs, checked.
@@ -364,10 +434,24 @@ struct Flight<'a> {
 }
 
 impl Flight<'_> {
-    /// The cycles of the run with the CCS `ccs` (its depth law's table source `S`).
-    fn fly<S: ScheduleSource<f64>>(
+    /// Builds the CCS of `config` on the run's table and flies it.
+    fn launch<T: Real, S: ScheduleSource<T>>(
         &self,
-        ccs: Ccs<f64, S>,
+        config: CcsConfig<T, S>,
+        observer: &mut dyn FnMut(f64, f64) -> bool,
+    ) -> Result<SilRun, SilError> {
+        self.fly(
+            Ccs::new(config, *self.table).map_err(SilError::Ccs)?,
+            observer,
+        )
+    }
+
+    /// The cycles of the run with the CCS `ccs` in the word `T` (its depth law's table source
+    /// `S`): the sensor frame enters the CCS in `T`, its commands and telemetry leave widened
+    /// to f64 (exact), so that everything after the CCS is the same in every word.
+    fn fly<T: Real, S: ScheduleSource<T>>(
+        &self,
+        ccs: Ccs<T, S>,
         observer: &mut dyn FnMut(f64, f64) -> bool,
     ) -> Result<SilRun, SilError> {
         let (table, options, limit) = (self.table, self.options, self.limit);
@@ -386,7 +470,8 @@ impl Flight<'_> {
             }
             let frame = world.sense(t_s);
             let truth = world.truth();
-            let (act, tel) = ccs.step(&mut st, &frame);
+            let (act, tel) = ccs.step(&mut st, &frame.to_word::<T>());
+            let (act, tel) = (act.to_word::<f64>(), tel.to_word::<f64>());
             let link = world.transmit(t_s, &act);
             log.world(world.take_events());
             let snap = Snapshot {
@@ -412,6 +497,7 @@ impl Flight<'_> {
             events: log.finish(),
             summary: metrics.summary(table, &world.truth(), surfaced),
             phase2: options.controller.phase2(),
+            word: options.word,
         })
     }
 }
