@@ -367,11 +367,13 @@ def _atomic(path: Path, text: str) -> None:
 def write_study(runs: pd.DataFrame, out: Path, title: str, judged: tuple[float, float],
                 trace: Mapping[str, Any] | None, calm: str = "calm") -> dict[str, Any]:
     """``study.json``, ``study.md`` and ``study.png`` in ``out`` (each written atomically);
-    ``calm`` is the scenario whose runs judge the first two goals. Returns the JSON
-    document."""
+    ``calm`` is the scenario whose runs judge the first two goals; ``word`` in the JSON
+    document is the flight CCS's word the runs flew. Returns the JSON document."""
     rows = study_rows(runs)
     gs = goals(rows, judged[0], calm)
-    doc = {"campaign": title, "judged": list(judged), "goal_scenario": calm, "rows": rows,
+    word = ", ".join(sorted({str(w) for w in runs["word"]})) if "word" in runs else "f64"
+    doc = {"campaign": title, "word": word, "judged": list(judged), "goal_scenario": calm,
+           "rows": rows,
            "goals": gs,
            "runs": int(len(runs)), "failed_runs": int((runs["status"] != "ok").sum()),
            "errors": sorted({str(e) for e in runs.loc[runs["status"] != "ok", "error"]})}
@@ -420,6 +422,10 @@ def study(config: str | Path, out: str | Path, *, workers: int | None = None,
     if c.kind.name != ADAPT.name:
         raise UfssError(f"{c.source}: kind: {c.kind.name!r}; the study takes a campaign of "
                         f"kind {ADAPT.name!r} (e.g. the shipped adapt_study)")
+    words = sorted({str(cfg["word"]) for cfg in c.configs})
+    if len(words) > 1:
+        raise UfssError(f"{c.source}: word: {', '.join(words)}; a study compares its "
+                        "controllers in one word: fly each word as its own study")
     out = Path(out)
     ADAPT.folder = out
     try:
@@ -427,7 +433,8 @@ def study(config: str | Path, out: str | Path, *, workers: int | None = None,
         cfg0 = c.configs[0]
         judged = (float(cfg0["judge_from"]), float(cfg0["judge_to"]))
         calm = cfg0.get("scenario") or "calm"
-        return write_study(runs, out, c.name, judged, _trace(runs), calm)
+        title = c.name if words == ["f64"] else f"{c.name} (CCS in {', '.join(words)})"
+        return write_study(runs, out, title, judged, _trace(runs), calm)
     finally:
         ADAPT.folder = None
 

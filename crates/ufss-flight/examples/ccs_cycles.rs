@@ -2,8 +2,13 @@
 //! `CcsConfig::nominal(1.0)`) on synthetic sensor frames, for instruction counting, and prints
 //! the sizes of the configured CCS, its state and the mission table:
 //! `cargo build --release -p ufss-flight --example ccs_cycles`, then
-//! `valgrind --tool=callgrind target/release/examples/ccs_cycles N [LAW]` for two N; the
+//! `valgrind --tool=callgrind target/release/examples/ccs_cycles N [LAW] [WORD]` for two N; the
 //! difference of the totals over the difference of N is the cost of one cycle.
+//!
+//! `WORD` (third argument, `f64` default, or `f32`) is the word the CCS flies in: the
+//! configuration (and the schedule) is built in f64 and cast to f32 by
+//! `CcsConfig::to_word` / `GainSchedule::to_word_into` (validated again there), as the SIL's
+//! `--word f32` does, and the frames are rounded to f32 at the CCS's input.
 //!
 //! `LAW` is the depth law of depth-keeping flight: `classical` (default, the paper's Phase I),
 //! `lqg` (the Phase II LQG, fixed gains), `adaptive` (the self-tuning regulator: identifier,
@@ -27,8 +32,10 @@ use ufss_flight::mission::{MissionTable, SpeedCommand, TimedSegment, TimedSetpoi
 use ufss_flight::nav::{offset_position, LatLon};
 use ufss_flight::riccati::Options;
 use ufss_flight::stc::{
-    Adaptive, DepthLaw, DepthSchedule, GainSource, LqgLaw, ScheduleSource, Signals, Supervisor,
+    Adaptive, DepthLaw, DepthSchedule, GainSource, LqgLaw, NoSchedule, ScheduleSource, Signals,
+    Supervisor,
 };
+use ufss_flight::Real;
 
 fn table() -> MissionTable {
     let origin = LatLon::from_deg(36.6, -121.9);
@@ -185,20 +192,25 @@ fn main() {
     let which = std::env::args()
         .nth(2)
         .unwrap_or_else(|| "classical".into());
+    let word = std::env::args().nth(3).unwrap_or_else(|| "f64".into());
+    if word != "f64" && word != "f32" {
+        eprintln!("word {word:?}: allowed f64, f32");
+        return;
+    }
     let base = CcsConfig::<f64>::nominal(1.0);
     let table = schedule();
+    let mut t32 = Box::new(DepthSchedule::<f32>::empty());
+    table.to_word_into(&mut t32).expect("the table fits f32");
     match which.as_str() {
-        "classical" => fly(n, base),
+        "classical" => fly_in(n, &word, base, NoSchedule),
         "lqg" => {
             let a = adaptive(GainSource::Table);
             let d = a.prior_design(&&*table).expect("nominal design");
-            fly(
-                n,
-                base.with_depth_law(DepthLaw::<f64, ufss_flight::stc::NoSchedule>::Lqg {
-                    law: lqg_law(&d, &base),
-                    design: d,
-                }),
-            )
+            let config = base.with_depth_law(DepthLaw::<f64, NoSchedule>::Lqg {
+                law: lqg_law(&d, &base),
+                design: d,
+            });
+            fly_in(n, &word, config, NoSchedule)
         }
         "adaptive" | "adaptive-online" => {
             let gains = if which == "adaptive" {
@@ -213,13 +225,27 @@ fn main() {
                 adapt: a,
                 schedule: &*table,
             };
-            fly(n, base.with_depth_law(law))
+            fly_in(n, &word, base.with_depth_law(law), &*t32)
         }
         other => eprintln!("law {other:?}: allowed classical, lqg, adaptive, adaptive-online"),
     }
 }
 
-fn fly<S: ScheduleSource<f64>>(n: u64, config: CcsConfig<f64, S>) {
+/// Flies the f64 configuration in `word`, cast with its table read from `t32` in f32.
+fn fly_in<S: ScheduleSource<f64>, S32: ScheduleSource<f32>>(
+    n: u64,
+    word: &str,
+    config: CcsConfig<f64, S>,
+    t32: S32,
+) {
+    if word == "f32" {
+        fly(n, config.to_word(t32).expect("the configuration fits f32"));
+    } else {
+        fly(n, config);
+    }
+}
+
+fn fly<T: Real, S: ScheduleSource<T>>(n: u64, config: CcsConfig<T, S>) {
     let table = table();
     let ccs = Ccs::new(config, table).expect("valid CCS");
     let mut st = ccs.init().expect("valid launch point");
@@ -236,7 +262,7 @@ fn fly<S: ScheduleSource<f64>>(n: u64, config: CcsConfig<f64, S>) {
         let depth = (t * 0.5).min(60.0) + 0.1 * noise();
         let psi = (std::f64::consts::FRAC_PI_2 + 0.05 * (t / 60.0).sin() + 0.005 * noise())
             .rem_euclid(std::f64::consts::TAU);
-        let frame = SensorFrame {
+        let frame: SensorFrame<f64> = SensorFrame {
             analog: PerSensor::from_fn(|s| match s {
                 Sensor::Speed => Reading::ok(2.572 + 0.02 * noise()),
                 Sensor::Heading => Reading::ok(psi),
@@ -255,9 +281,10 @@ fn fly<S: ScheduleSource<f64>>(n: u64, config: CcsConfig<f64, S>) {
             }),
             acoustic: None,
         };
-        let (a, tel) = ccs.step(&mut st, black_box(&frame));
-        checksum += a.fins[0] + a.fins[2] + tel.depth_error;
+        let (a, tel) = ccs.step(&mut st, black_box(&frame.to_word::<T>()));
+        checksum += (a.fins[0] + a.fins[2] + tel.depth_error).wide();
     }
+    println!("word {}", T::NAME);
     println!(
         "cycles {n}, mode {:?}, leg {}, depth law mode {:?}, unsafe {}, checksum {checksum:.6}",
         st.mode, st.guidance.leg, st.stc.mode, st.stc.adapt.unsafe_count
@@ -292,5 +319,14 @@ fn fly<S: ScheduleSource<f64>>(n: u64, config: CcsConfig<f64, S>) {
         core::mem::size_of::<ufss_flight::stc::StcState<f64>>(),
         core::mem::size_of::<ufss_flight::stc::AdaptState<f64>>(),
         core::mem::size_of::<DepthSchedule<f64>>(),
+    );
+    println!(
+        "size_of Phase II (f32): DepthLaw<f32> {} B, StcState<f32> {} B (AdaptState {} B), \
+         DepthSchedule<f32> {} B, SensorFrame<f32> {} B",
+        core::mem::size_of::<DepthLaw<f32>>(),
+        core::mem::size_of::<ufss_flight::stc::StcState<f32>>(),
+        core::mem::size_of::<ufss_flight::stc::AdaptState<f32>>(),
+        core::mem::size_of::<DepthSchedule<f32>>(),
+        core::mem::size_of::<SensorFrame<f32>>(),
     );
 }

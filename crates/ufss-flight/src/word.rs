@@ -176,21 +176,21 @@ impl core::fmt::Display for WordError {
                 Segment::Index(k) => write!(f, "[{k}]")?,
             }
         }
+        if self.len > 0 {
+            write!(f, ": ")?;
+        }
         let w = self.word;
         match self.problem {
-            WordProblem::Overflow { value } => write!(f, ": {value:e} overflows {w}"),
+            WordProblem::Overflow { value } => write!(f, "{value:e} overflows {w}"),
             WordProblem::Underflow { value } => {
                 write!(
                     f,
-                    ": {value:e} underflows {w} (below its smallest normal number)"
+                    "{value:e} underflows {w} (below its smallest normal number)"
                 )
             }
-            WordProblem::Refused(r) => write!(f, ": refused in {w}: {r}"),
+            WordProblem::Refused(r) => write!(f, "refused in {w}: {r}"),
             WordProblem::Unstable { radius, was } => {
-                write!(
-                    f,
-                    ": the closed loop is not stable in {w} (spectral radius "
-                )?;
+                write!(f, "the closed loop is not stable in {w} (spectral radius ")?;
                 radius_text(f, radius)?;
                 write!(f, "; ")?;
                 radius_text(f, was)?;

@@ -40,7 +40,7 @@ from .. import adapt_metrics as am
 from ..errors import UfssError
 from ..units import DEG, FT, KN
 from ..vehicle import perturbation_text
-from .kinds import Factor, Figure, perturbation_factors, perturbation_of, register
+from .kinds import Factor, Figure, perturbation_factors, perturbation_of, register, word_factor
 from .mission_kind import _in_unit
 
 if sys.version_info >= (3, 11):
@@ -90,6 +90,7 @@ def _factors() -> dict[str, Factor]:
         Factor("controller", "choice", "the study's controller: classical (Phase I), lqg "
                "(fixed, nominal model), adaptive (table), adaptive-online, oracle (fixed, "
                "truth model)", choices=tuple(STUDY_CONTROLLERS), default="classical"),
+        word_factor(),
         Factor("truth_scale", "number", "scale on the true vehicle's pitch damping and "
                "elevator effectiveness", low=0.05, high=20.0, default=1.0),
         Factor("speed", "number", "through-water speed of the mission (launch speed)",
@@ -419,7 +420,7 @@ class AdaptKind:
         if check and flown not in CONTROLLERS:
             raise UfssError(f"controller {config['controller']!r}: this build's flight CCS "
                             f"has no {flown!r} controller (it has {', '.join(CONTROLLERS)})")
-        kw: dict[str, Any] = {"controller": flown}
+        kw: dict[str, Any] = {"controller": flown, "word": str(config["word"])}
         if flown != "classical":
             kw["model"] = str(config["nominal_model"])
             kw["controller_file"] = str(config["depth_controller"])
@@ -450,12 +451,13 @@ class AdaptKind:
         return out
 
     def replay(self, config: Mapping[str, Any], seed: int) -> list[str]:
-        """``ufss run MISSION --vehicle V --controller C --seed N [--perturb ...] [--scenario
+        """``ufss run MISSION --vehicle V --controller C --word W --seed N [--perturb ...] [--scenario
         S]`` on the generated mission (and model file)."""
         mission, truth = self._inputs(config)
         kw = self.run_arguments(config, truth, check=False)
         argv = ["ufss", "run", str(mission), "--vehicle", str(config["vehicle"]),
-                "--controller", kw["controller"], "--seed", str(flown_seed(config, seed))]
+                "--controller", kw["controller"], "--word", kw["word"],
+                "--seed", str(flown_seed(config, seed))]
         for key, opt in (("model", "--model"), ("controller_file", "--controller-file"),
                          ("design_model", "--design-model")):
             if key in kw:

@@ -134,6 +134,21 @@ def register(kind: RunKind) -> RunKind:
 SCALE_MIN = 1e-3
 
 
+def word_factor() -> Factor:
+    """The ``word`` factor of the kinds that fly the CCS (``ufss run --word``): the flight
+    computer's word, f64 or f32 (docs/phase2.md, "The f32 flight computer").
+
+    Returns
+    -------
+    Factor
+    """
+    from ..run import WORDS
+
+    return Factor("word", "choice", "the flight CCS's word: f64, or f32 (a 32-bit flight "
+                  "computer flying the configuration validated in f64)", choices=WORDS,
+                  default="f64")
+
+
 def perturbation_factors(whose: str = "vehicle's") -> dict[str, Factor]:
     """One factor per perturbable vehicle term (:data:`ufss.vehicle.PERTURBATION_TERMS`, the
     Rust table): scale factors default 1, offsets (mass, buoyancy) 0 (SI): shared by the

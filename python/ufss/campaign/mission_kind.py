@@ -28,7 +28,7 @@ from ..errors import UfssError
 from ..run import CONTROLLERS, FIXES
 from ..units import DEG, FT, KN
 from ..vehicle import perturbation_text
-from .kinds import Factor, Figure, perturbation_factors, perturbation_of, register
+from .kinds import Factor, Figure, perturbation_factors, perturbation_of, register, word_factor
 
 __all__ = ["MissionKind", "MISSION", "CHANNELS", "success"]
 
@@ -57,6 +57,7 @@ def _factors() -> dict[str, Factor]:
                "commands); unset: calm water", optional=True),
         Factor("controller", "choice", "flight controller", choices=CONTROLLERS,
                default="classical"),
+        word_factor(),
         Factor("fix", "choice", "position-fix receiver (receiver.fix); unset: the scenario's",
                choices=FIXES, optional=True),
         Factor("fix_cep", "number", "receiver circular error probable (receiver.cep_m); "
@@ -209,7 +210,8 @@ class MissionKind:
         res = run(config["mission"], vehicle=config["vehicle"],
                   controller=config["controller"], seed=seed, current=self.current(config),
                   scenario=config.get("scenario"), progress=False,
-                  overrides=self.overrides(config), perturb=perturbation_of(config) or None)
+                  overrides=self.overrides(config), perturb=perturbation_of(config) or None,
+                  word=config["word"])
         s = res.summary
         depth = res.signals["depth"]
         depth_cmd = res.signals["depth_cmd"]
@@ -227,10 +229,12 @@ class MissionKind:
         return out
 
     def replay(self, config: Mapping[str, Any], seed: int) -> list[str]:
-        """``ufss run MISSION --vehicle V --controller C --seed N [--perturb ...] [--scenario S]
+        """``ufss run MISSION --vehicle V --controller C --word W --seed N [--perturb ...]
+        [--scenario S]
         [--current=N,E] [--set KEY=VALUE ...]``."""
         argv = ["ufss", "run", str(config["mission"]), "--vehicle", str(config["vehicle"]),
-                "--controller", str(config["controller"]), "--seed", str(seed)]
+                "--controller", str(config["controller"]), "--word", str(config["word"]),
+                "--seed", str(seed)]
         p = perturbation_of(config)
         if p:
             argv += ["--perturb", perturbation_text(p)]
