@@ -25,6 +25,12 @@ def _events(res):  # type: ignore[no-untyped-def]
     return [(e["t_s"], e["kind"], e["index"], e["detail"]) for e in res.events]
 
 
+def _last_finite(x: np.ndarray) -> float:
+    """The last finite value (the identifier's columns are NaN while it does not run)."""
+    f = x[np.isfinite(x)]
+    return float(f[-1]) if f.size else float("nan")
+
+
 def compare(mission: str, scenario: str | None, controller: str) -> None:
     """Fly one case in both words and print the comparison."""
     a = run(mission, scenario=scenario, controller=controller, progress=False, word="f64")
@@ -46,11 +52,12 @@ def compare(mission: str, scenario: str | None, controller: str) -> None:
         print(f"  {k}: f64 {a.summary[k]}, f32 {b.summary[k]}")
     if controller in ("adaptive", "adaptive-online"):
         for w, r in (("f64", a), ("f32", b)):
-            est = [float(r[f"stc_est_{i}"][-1]) for i in range(3)]
-            sig = [float(r[f"stc_sigma_{i}"][-1]) for i in range(3)]
+            est = [_last_finite(r[f"stc_est_{i}"]) for i in range(3)]
+            sig = [_last_finite(r[f"stc_sigma_{i}"]) for i in range(3)]
             fallback = int(np.sum(r["stc_mode"] == 4))
             print(f"  {w}: final estimate {np.round(est, 5).tolist()}, sigma "
-                  f"{np.round(sig, 5).tolist()}, fallback {fallback} s, unsafe "
+                  f"{np.round(sig, 5).tolist()}, fallback {fallback} s, NIS mean "
+                  f"{np.nanmean(r['stc_nis']):.3f}, unsafe "
                   f"{int(r['stc_unsafe'][-1])}")
     print()
 

@@ -63,7 +63,7 @@ fn classical_flies_the_survey_in_f32() {
 fn lqg_flies_the_survey_in_f32() {
     let r = flies_to_completion(ControllerChoice::Lqg(files()));
     let mode = r.column("stc_mode").unwrap();
-    assert!(mode.iter().any(|m| *m == 1.0), "the LQG flew");
+    assert!(mode.contains(&1.0), "the LQG flew");
 }
 
 #[test]
