@@ -202,7 +202,7 @@ impl core::fmt::Display for WordError {
 
 fn radius_text(f: &mut core::fmt::Formatter<'_>, r: Option<f64>) -> core::fmt::Result {
     match r {
-        Some(r) => write!(f, "{r:.6}"),
+        Some(r) => write!(f, "{r}"),
         None => write!(f, "not computable"),
     }
 }

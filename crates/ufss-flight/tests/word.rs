@@ -260,3 +260,68 @@ fn a_grid_that_collapses_in_f32_is_refused() {
     assert!(text(e).starts_with("refused in f32: "), "{e}");
     assert!(t32.is_empty());
 }
+
+/// A fixed LQG design on the edge of stability: the gains scaled until the f64 closed loop's
+/// spectral radius is within 1e-12 below 1 (bisection on the scale), where f32's rounding
+/// decides. Some such design (the first of the gain entries tried whose f32 radius is not
+/// below 1) must be refused in f32 naming the design and both radii, and accepted in f64.
+#[test]
+fn a_stability_margin_lost_in_f32_is_refused_by_name() {
+    use ufss_flight::stc::closed_loop_radius;
+    let base = CcsConfig::<f64>::nominal(1.0);
+    let a = adaptive(GainSource::Table);
+    let nominal = a.prior_design(&&*schedule()).unwrap();
+    let scaled = |entry: usize, s: f64| {
+        let mut d = nominal;
+        if entry < 6 {
+            d.gains.k[0][entry] *= s;
+        } else {
+            d.gains.l[(entry - 6) / 3][(entry - 6) % 3] *= s;
+        }
+        d
+    };
+    let radius = |d: &ufss_flight::stc::LoopDesign<f64>| closed_loop_radius(d, d).unwrap();
+    let mut refused = None;
+    for entry in 0..21 {
+        // A scale where the loop is unstable, then bisect to the edge from the stable side.
+        let Some(hi) = [0.0, 0.5, 2.0, 4.0, 8.0, 16.0, -1.0]
+            .into_iter()
+            .find(|&s| radius(&scaled(entry, s)) >= 1.0)
+        else {
+            continue;
+        };
+        let (mut lo, mut hi) = (1.0, hi);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if radius(&scaled(entry, mid)) < 1.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let d = scaled(entry, lo);
+        assert!(
+            radius(&d) < 1.0 && radius(&d) > 1.0 - 1e-9,
+            "{}",
+            radius(&d)
+        );
+        let config = base.with_depth_law(DepthLaw::<f64, NoSchedule>::Lqg {
+            law: lqg_law(&d.h, &base),
+            design: d,
+        });
+        config.to_word::<f64, _>(NoSchedule).unwrap();
+        if let Err(e) = config.to_word::<f32, _>(NoSchedule) {
+            refused = Some(e);
+            break;
+        }
+    }
+    let e = refused.expect("some design on the edge loses its margin in f32");
+    println!("{e}");
+    assert!(matches!(e.problem(), WordProblem::Unstable { .. }), "{e}");
+    assert!(
+        text(e).starts_with(
+            "depth_law.design: the closed loop is not stable in f32 (spectral radius "
+        ),
+        "{e}"
+    );
+}
