@@ -177,7 +177,7 @@ def test_mcap_channels_schemas_and_counts(res: ufss.RunResult, tmp_path: Path) -
     assert md.name == "ufss.run"
     assert md.metadata == {"mission": "short", "vehicle": res.vehicle, "seed": "0",
                            "fix": res.fix, "controller": res.controller,
-                           "scenario": res.scenario,
+                           "scenario": res.scenario, "word": "f64",
                            "epoch": "2000-01-01T00:00:00Z + mission time"}
     # The decoded messages are the Foxglove types.
     (_, _, m), = msgs["/mission"]
