@@ -15,7 +15,7 @@ __all__ = [
     "ident_study", "ident_vehicle",
     "IdentInputError", "VehicleModel", "VehicleFileError", "check_mission", "check_scenario",
     "CONTROLLER_FILE_KEYS",
-    "MissionFileError", "run_mission", "SIL_CONTROLLERS", "SIL_LOOPS", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
+    "MissionFileError", "run_mission", "SIL_CONTROLLERS", "SIL_LOOPS", "SIL_WORDS", "mix_fins", "perturbation_terms", "RICCATI_MAX_STATES",
     "RICCATI_MAX_INPUTS", "RiccatiError", "riccati", "ScheduleError", "controller_design",
     "GainSchedule",
 ]
@@ -281,7 +281,7 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
                 design_model: str | None = None,
                 schedule: str | None = None, heading_model: str | None = None,
                 heading_controller_file: str | None = None,
-                loops: list[str] | None = None) -> dict[str, Any]:
+                loops: list[str] | None = None, word: str = "f64") -> dict[str, Any]:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle (GIL released), in the
     world of the scenario file (current, receiver, sensor faults, acoustic commands); ``fix``
     and ``current_ne`` override the scenario's, ``overrides`` (dotted key, TOML value) set
@@ -298,13 +298,19 @@ def run_mission(mission: str, vehicle: str, seed: int = 0, fix: str | None = Non
     folder for ``"adaptive"``) for the depth loop, ``heading_model`` and
     ``heading_controller_file`` for the heading loop; ``loops`` (:data:`SIL_LOOPS`, default
     both) the loops the Phase II controller flies; model, controller or schedule file errors
-    raise MissionFileError."""
+    raise MissionFileError. ``word`` (:data:`SIL_WORDS`): the word the CCS flies in, ``"f64"``
+    or ``"f32"`` (the configuration validated in f64, then cast and validated again; a value
+    that overflows f32 or a loop no longer stable raises ValueError naming the field); the
+    dict's ``word`` says which flew."""
     ...
 
 #: The depth laws the SIL's CCS flies (``ufss_sim::sil::controller::CONTROLLERS``).
 SIL_CONTROLLERS: list[str]
 #: The loops a Phase II controller flies (``ufss_sim::sil::controller::LOOPS``).
 SIL_LOOPS: list[str]
+
+#: The words the SIL's CCS flies in (``ufss_sim::sil::WORDS``): ``"f64"``, ``"f32"``.
+SIL_WORDS: list[str]
 
 # --- Riccati solvers and LQ design (crates/ufss-py/src/control.rs) ---------------------------
 

@@ -30,9 +30,9 @@ from .telemetry import FT, RunResult, capture_ring, file_columns, summary_rows
 
 # RunResult and the file presentation live in the leaf module ``ufss.telemetry`` (shared
 # with ``ufss.report`` and ``ufss.mcap_log``); they are re-exported here.
-__all__ = ["RunResult", "run", "CONTROLLERS", "LOOPS", "PHASE2_DEFAULTS", "FIXES", "FT", "file_columns",
-           "summary_rows", "capture_ring", "FILE_KEYS", "SOURCES", "ControllerPlan", "controller_plan",
-           "mission_controller"]
+__all__ = ["RunResult", "run", "CONTROLLERS", "LOOPS", "PHASE2_DEFAULTS", "FIXES", "WORDS", "FT",
+           "file_columns", "summary_rows", "capture_ring", "FILE_KEYS", "SOURCES", "ControllerPlan",
+           "controller_plan", "mission_controller"]
 
 #: Controllers the flight CCS offers (``ufss_sim::sil::controller::CONTROLLERS``): the
 #: paper's Phase I classical autopilots, and the Phase II LQG of depth-keeping flight on a
@@ -48,6 +48,9 @@ PHASE2_DEFAULTS: dict[str, str] = {"model": "ufss_depth_vehicle",
                                    "controller_file": "ufss_depth_vehicle",
                                    "heading_model": "ufss_heading",
                                    "heading_controller_file": "ufss_heading"}
+#: Words the flight CCS flies in (``ufss_sim::sil::WORDS``): the ground code's f64 and a
+#: 32-bit flight computer's f32 (docs/phase2.md, "The f32 flight computer").
+WORDS: tuple[str, ...] = tuple(_core.SIL_WORDS)
 #: Position-fix receivers: the paper's OMEGA, or GPS.
 FIXES: tuple[str, ...] = ("omega", "gps")
 
@@ -61,7 +64,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str | None 
         model: str | Path | None = None, controller_file: str | Path | None = None,
         design_model: str | Path | None = None, schedule: str | Path | None = None,
         loops: str | Sequence[str] | None = None, heading_model: str | Path | None = None,
-        heading_controller_file: str | Path | None = None) -> RunResult:
+        heading_controller_file: str | Path | None = None, word: str = "f64") -> RunResult:
     """Fly a mission file with the flight CCS on the 6-DOF vehicle.
 
     Parameters
@@ -136,6 +139,13 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str | None 
         heading and yaw rate) and controller file (``loop = "heading"``), or shipped names;
         ``None``: the mission file's, else :data:`PHASE2_DEFAULTS` (``ufss_heading``). Only
         with a Phase II controller.
+    word
+        The word the flight CCS flies in (:data:`WORDS`): ``"f64"`` (default) or ``"f32"``,
+        a 32-bit flight computer: the configuration (both loops' laws and tables) is
+        validated in f64, cast to f32 and validated again (a value beyond f32's range or a
+        Phase II loop no longer stable is an error naming the field); sensor readings enter
+        the CCS rounded to f32, its commands and telemetry leave widened to f64; the world
+        stays f64.
 
     Returns
     -------
@@ -145,12 +155,14 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str | None 
     ------
     UfssError
         Bad mission or scenario file (file:line: key) or name, vehicle, seed, controller,
-        fix, current or perturbation.
+        fix, current, perturbation or word, or a configuration that does not fit the word.
     """
     from .vehicle import perturbation
 
     perturb_si = perturbation(perturb)
     vehicle = "ufss" if vehicle is None else str(vehicle)
+    if word not in WORDS:
+        raise UfssError(f"word {word!r}: allowed: {', '.join(WORDS)}")
     plan = controller_plan(mission, controller, {
         "model": model, "controller_file": controller_file, "design_model": design_model,
         "schedule": schedule, "heading_model": heading_model,
@@ -201,7 +213,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str | None 
                               schedule=phase2.get("schedule"),
                               heading_model=phase2.get("heading_model"),
                               heading_controller_file=phase2.get("heading_controller_file"),
-                              loops=phase2["loops"].split(",") if phase2 else None)
+                              loops=phase2["loops"].split(",") if phase2 else None, word=word)
     except _core.MissionFileError as exc:
         raise UfssError(str(exc)) from None
     except _core.VehicleFileError as exc:
@@ -233,6 +245,7 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str | None 
         phase2_files=dict(phase2),
         controller_sources=dict(plan.sources),
         controller_notes=list(plan.notes),
+        word=str(d["word"]),
     )
 
 

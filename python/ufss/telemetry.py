@@ -335,6 +335,8 @@ class RunResult:
     controller_notes : list of str
         What the options overrode in the mission file's ``[controller]`` table, and its
         keys the controller flown ignored.
+    word : str
+        The word the flight CCS flew in (``"f64"``, ``"f32"``).
     """
 
     time: NDArray[np.float64]
@@ -354,6 +356,7 @@ class RunResult:
     phase2_files: dict[str, str] = field(default_factory=dict)
     controller_sources: dict[str, str] = field(default_factory=lambda: {"law": "default"})
     controller_notes: list[str] = field(default_factory=list)
+    word: str = "f64"
 
     def __getitem__(self, name: str) -> NDArray[np.float64]:
         return self.signals[name]
@@ -501,10 +504,10 @@ def summary_rows(res: RunResult, wall_s: float) -> list[tuple[str, str]]:
 
 def summary_document(res: RunResult, wall_s: float) -> dict[str, Any]:
     """The contents of ``summary.json``: what was flown (mission, scenario, vehicle, seed,
-    fix receiver, controller, the vehicle perturbation when there is one, the Phase II model
-    and controller files when a Phase II controller flew, where the controller and its files
-    came from (``controller_sources``, ``controller_notes``) when an option or the mission
-    file chose it), the wall time,
+    fix receiver, controller, the vehicle perturbation when there is one, the flight CCS's
+    word when it is not f64, the Phase II model and controller files when a Phase II
+    controller flew, where the controller and its files came from (``controller_sources``,
+    ``controller_notes``) when an option or the mission file chose it), the wall time,
     then the run's summary.
 
     Parameters
@@ -522,9 +525,10 @@ def summary_document(res: RunResult, wall_s: float) -> dict[str, Any]:
     phase2 = {"phase2_files": dict(res.phase2_files)} if res.phase2_files else {}
     chosen = ({"controller_sources": dict(res.controller_sources),
                "controller_notes": list(res.controller_notes)} if controller_chosen(res) else {})
+    word = {"word": res.word} if res.word != "f64" else {}
     return {"mission": res.mission, "scenario": res.scenario, "vehicle": res.vehicle,
             **perturbed, "seed": res.seed, "fix": res.fix, "controller": res.controller,
-            **phase2, **chosen, "wall_time_s": wall_s, **res.summary}
+            **word, **phase2, **chosen, "wall_time_s": wall_s, **res.summary}
 
 
 def capture_ring(lat_deg: float, lon_deg: float, radius_m: float,

@@ -2,8 +2,13 @@
 //! `CcsConfig::nominal(1.0)`) on synthetic sensor frames, for instruction counting, and prints
 //! the sizes of the configured CCS, its state and the mission table:
 //! `cargo build --release -p ufss-flight --example ccs_cycles`, then
-//! `valgrind --tool=callgrind target/release/examples/ccs_cycles N [LAW [LOOPS]]` for two N;
-//! the difference of the totals over the difference of N is the cost of one cycle.
+//! `valgrind --tool=callgrind target/release/examples/ccs_cycles N [LAW [LOOPS [WORD]]]` for
+//! two N; the difference of the totals over the difference of N is the cost of one cycle.
+//!
+//! `WORD` (fourth argument, `f64` default, or `f32`) is the word the CCS flies in: the
+//! configuration (and the schedule) is built in f64 and cast to f32 by
+//! `CcsConfig::to_word` / `GainSchedule::to_word_into` (validated again there), as the SIL's
+//! `--word f32` does, and the frames are rounded to f32 at the CCS's input.
 //!
 //! `LAW` is the depth law of depth-keeping flight: `classical` (default, the paper's Phase I),
 //! `lqg` (the Phase II LQG, fixed gains), `adaptive` (the self-tuning regulator: identifier,
@@ -32,6 +37,7 @@ use ufss_flight::stc::{
     Adaptive, DepthLaw, DepthSchedule, GainSource, HeadingLaw, HeadingSchedule, HeadingSource,
     LqgLaw, NoSchedule, ScheduleSource, Signals, Supervisor, HN, HNA, HNC, HNI, HNP, HZ,
 };
+use ufss_flight::Real;
 
 fn table() -> MissionTable {
     let origin = LatLon::from_deg(36.6, -121.9);
@@ -322,7 +328,16 @@ fn main() {
         .nth(2)
         .unwrap_or_else(|| "classical".into());
     let loops = std::env::args().nth(3).unwrap_or_else(|| "depth".into());
+    let word = std::env::args().nth(4).unwrap_or_else(|| "f64".into());
+    if word != "f64" && word != "f32" {
+        eprintln!("word {word:?}: allowed f64, f32");
+        return;
+    }
     let heading_table = heading_schedule();
+    let mut h32 = Box::new(HeadingSchedule::<f32>::empty());
+    heading_table
+        .to_word_into(&mut h32)
+        .expect("the heading table fits f32");
     let base = CcsConfig::<f64>::nominal(1.0);
     let base = match loops.as_str() {
         "depth" => {
@@ -335,18 +350,18 @@ fn main() {
         }
     };
     let table = schedule();
+    let mut t32 = Box::new(DepthSchedule::<f32>::empty());
+    table.to_word_into(&mut t32).expect("the table fits f32");
     match which.as_str() {
-        "classical" => fly(n, base),
+        "classical" => fly_in(n, &word, base, NoSchedule, &*h32),
         "lqg" => {
             let a = adaptive(GainSource::Table);
             let d = a.prior_design(&&*table).expect("nominal design");
-            fly(
-                n,
-                base.with_depth_law(DepthLaw::<f64, NoSchedule>::Lqg {
-                    law: lqg_law(&d, &base),
-                    design: d,
-                }),
-            )
+            let config = base.with_depth_law(DepthLaw::<f64, NoSchedule>::Lqg {
+                law: lqg_law(&d, &base),
+                design: d,
+            });
+            fly_in(n, &word, config, NoSchedule, &*h32)
         }
         "adaptive" | "adaptive-online" => {
             let gains = if which == "adaptive" {
@@ -361,13 +376,39 @@ fn main() {
                 adapt: a,
                 schedule: &*table,
             };
-            fly(n, base.with_depth_law(law))
+            fly_in(n, &word, base.with_depth_law(law), &*t32, &*h32)
         }
         other => eprintln!("law {other:?}: allowed classical, lqg, adaptive, adaptive-online"),
     }
 }
 
-fn fly<S: ScheduleSource<f64>, H: HeadingSource<f64>>(n: u64, config: CcsConfig<f64, S, H>) {
+/// Flies the f64 configuration in `word`, cast with its tables read from `t32` (depth) and
+/// `h32` (heading) in f32.
+fn fly_in<
+    S: ScheduleSource<f64>,
+    H: HeadingSource<f64>,
+    S32: ScheduleSource<f32>,
+    H32: HeadingSource<f32>,
+>(
+    n: u64,
+    word: &str,
+    config: CcsConfig<f64, S, H>,
+    t32: S32,
+    h32: H32,
+) {
+    if word == "f32" {
+        fly(
+            n,
+            config
+                .to_word(t32, Some(h32))
+                .expect("the configuration fits f32"),
+        );
+    } else {
+        fly(n, config);
+    }
+}
+
+fn fly<T: Real, S: ScheduleSource<T>, H: HeadingSource<T>>(n: u64, config: CcsConfig<T, S, H>) {
     let table = table();
     let ccs = Ccs::new(config, table).expect("valid CCS");
     let mut st = ccs.init().expect("valid launch point");
@@ -384,7 +425,7 @@ fn fly<S: ScheduleSource<f64>, H: HeadingSource<f64>>(n: u64, config: CcsConfig<
         let depth = (t * 0.5).min(60.0) + 0.1 * noise();
         let psi = (std::f64::consts::FRAC_PI_2 + 0.05 * (t / 60.0).sin() + 0.005 * noise())
             .rem_euclid(std::f64::consts::TAU);
-        let frame = SensorFrame {
+        let frame: SensorFrame<f64> = SensorFrame {
             analog: PerSensor::from_fn(|s| match s {
                 Sensor::Speed => Reading::ok(2.572 + 0.02 * noise()),
                 Sensor::Heading => Reading::ok(psi),
@@ -403,9 +444,10 @@ fn fly<S: ScheduleSource<f64>, H: HeadingSource<f64>>(n: u64, config: CcsConfig<
             }),
             acoustic: None,
         };
-        let (a, tel) = ccs.step(&mut st, black_box(&frame));
-        checksum += a.fins[0] + a.fins[2] + tel.depth_error;
+        let (a, tel) = ccs.step(&mut st, black_box(&frame.to_word::<T>()));
+        checksum += (a.fins[0] + a.fins[2] + tel.depth_error).wide();
     }
+    println!("word {}", T::NAME);
     println!(
         "cycles {n}, mode {:?}, leg {}, depth law mode {:?}, unsafe {}, heading law mode {:?}, \
          unsafe {}, checksum {checksum:.6}",
@@ -450,5 +492,14 @@ fn fly<S: ScheduleSource<f64>, H: HeadingSource<f64>>(n: u64, config: CcsConfig<
         core::mem::size_of::<HeadingLaw<f64>>(),
         core::mem::size_of::<ufss_flight::stc::HeadingStcState<f64>>(),
         core::mem::size_of::<HeadingSchedule<f64>>(),
+    );
+    println!(
+        "size_of Phase II (f32): DepthLaw<f32> {} B, StcState<f32> {} B (AdaptState {} B), \
+         DepthSchedule<f32> {} B, SensorFrame<f32> {} B",
+        core::mem::size_of::<DepthLaw<f32>>(),
+        core::mem::size_of::<ufss_flight::stc::StcState<f32>>(),
+        core::mem::size_of::<ufss_flight::stc::AdaptState<f32>>(),
+        core::mem::size_of::<DepthSchedule<f32>>(),
+        core::mem::size_of::<SensorFrame<f32>>(),
     );
 }

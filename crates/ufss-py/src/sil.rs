@@ -17,7 +17,7 @@ use ufss_sim::mission::load_mission;
 use ufss_sim::mission::scenario::{load_scenario_with, Receiver};
 use ufss_sim::schedule::controller::Controller;
 use ufss_sim::sil::controller::{ControllerChoice, Loops, StcFiles, CONTROLLERS, LOOPS};
-use ufss_sim::sil::{run_mission_observed, SilError, SilOptions, COLUMNS, NCOL};
+use ufss_sim::sil::{run_mission_observed, SilError, SilOptions, Word, COLUMNS, NCOL, WORDS};
 use ufss_sim::vehicle::load_vehicle;
 
 /// Fly the mission file `mission` on the vehicle `vehicle` (shipped name or TOML path) with
@@ -37,13 +37,15 @@ use ufss_sim::vehicle::load_vehicle;
 /// its folder for "adaptive", else computed from the controller file) for the depth loop and
 /// `heading_model`, `heading_controller_file` for the heading loop; `loops`
 /// (`SIL_LOOPS`, default both): the loops the Phase II controller flies, the others stay on
-/// Phase I. The Phase II telemetry columns are returned only for those controllers.
+/// Phase I. The Phase II telemetry columns are returned only for those controllers. `word`
+/// (`SIL_WORDS`): the word the CCS flies in, "f64" or "f32" (the configuration validated in
+/// f64, then cast and validated again; the dict's "word" says which flew).
 #[pyfunction]
 #[pyo3(signature = (mission, vehicle, seed=0, fix=None, current_ne=None,
     duration_limit_s=None, step_s=0.1, ccs_dt_s=1.0, scenario=None, progress=None,
     overrides=None, perturb=None, controller="classical", model=None, controller_file=None,
     design_model=None, schedule=None, heading_model=None, heading_controller_file=None,
-    loops=None))]
+    loops=None, word="f64"))]
 #[allow(clippy::too_many_arguments)]
 fn run_mission<'py>(
     py: Python<'py>,
@@ -67,7 +69,9 @@ fn run_mission<'py>(
     heading_model: Option<&str>,
     heading_controller_file: Option<&str>,
     loops: Option<Vec<String>>,
+    word: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let word = Word::parse(word).map_err(PyValueError::new_err)?;
     let m =
         load_mission(Path::new(mission)).map_err(|e| MissionFileError::new_err(e.to_string()))?;
     let v = load_vehicle(vehicle).map_err(|e| VehicleFileError::new_err(e.to_string()))?;
@@ -77,6 +81,7 @@ fn run_mission<'py>(
         duration_limit_s,
         step_s,
         ccs_dt_s,
+        word,
         ..SilOptions::default()
     };
     let sc = load_scenario_with(
@@ -201,6 +206,7 @@ fn run_mission<'py>(
     out.set_item("summary", d)?;
     out.set_item("mission", &m.name)?;
     out.set_item("scenario", &sc.name)?;
+    out.set_item("word", r.word.name())?;
     // The receiver's kind (a scenario may change its CEP, not what it is).
     let fix_name = o.sensors.fixes.first().map_or("none", |f| f.name);
     out.set_item("fix", fix_name)?;
@@ -307,5 +313,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_mission, m)?)?;
     m.add("SIL_CONTROLLERS", CONTROLLERS.to_vec())?;
     m.add("SIL_LOOPS", LOOPS.to_vec())?;
+    m.add("SIL_WORDS", WORDS.to_vec())?;
     Ok(())
 }

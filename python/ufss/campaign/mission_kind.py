@@ -28,7 +28,7 @@ from ..errors import UfssError
 from ..run import CONTROLLERS, FIXES
 from ..units import DEG, FT, KN
 from ..vehicle import perturbation_text
-from .kinds import Factor, Figure, perturbation_factors, perturbation_of, register
+from .kinds import Factor, Figure, perturbation_factors, perturbation_of, register, word_factor
 
 __all__ = ["MissionKind", "MISSION", "CHANNELS", "success"]
 
@@ -58,6 +58,7 @@ def _factors() -> dict[str, Factor]:
         Factor("controller", "choice", "flight controller (ufss run --controller; overrides "
                "the mission file's [controller] law); unset: the mission file's, else classical",
                choices=CONTROLLERS, optional=True),
+        word_factor(),
         Factor("fix", "choice", "position-fix receiver (receiver.fix); unset: the scenario's",
                choices=FIXES, optional=True),
         Factor("fix_cep", "number", "receiver circular error probable (receiver.cep_m); "
@@ -210,7 +211,8 @@ class MissionKind:
         res = run(config["mission"], vehicle=config["vehicle"],
                   controller=config.get("controller"), seed=seed, current=self.current(config),
                   scenario=config.get("scenario"), progress=False,
-                  overrides=self.overrides(config), perturb=perturbation_of(config) or None)
+                  overrides=self.overrides(config), perturb=perturbation_of(config) or None,
+                  word=config["word"])
         s = res.summary
         depth = res.signals["depth"]
         depth_cmd = res.signals["depth_cmd"]
@@ -228,12 +230,12 @@ class MissionKind:
         return out
 
     def replay(self, config: Mapping[str, Any], seed: int) -> list[str]:
-        """``ufss run MISSION --vehicle V [--controller C] --seed N [--perturb ...] [--scenario S]
-        [--current=N,E] [--set KEY=VALUE ...]``."""
+        """``ufss run MISSION --vehicle V [--controller C] --word W --seed N [--perturb ...]
+        [--scenario S] [--current=N,E] [--set KEY=VALUE ...]``."""
         argv = ["ufss", "run", str(config["mission"]), "--vehicle", str(config["vehicle"])]
         if config.get("controller") is not None:
             argv += ["--controller", str(config["controller"])]
-        argv += ["--seed", str(seed)]
+        argv += ["--word", str(config["word"]), "--seed", str(seed)]
         p = perturbation_of(config)
         if p:
             argv += ["--perturb", perturbation_text(p)]

@@ -1,7 +1,8 @@
 """``ufss run MISSION [--scenario S] [--vehicle V] [--perturb TERM=VALUE,...]
 [--controller classical|lqg|adaptive|adaptive-online] [--model M] [--controller-file C]
 [--design-model M] [--schedule DIR] [--loops depth,heading] [--heading-model M]
-[--heading-controller-file C] [--seed N] [--fix omega|gps] [--current N,E] [--set KEY=VALUE ...]
+[--heading-controller-file C] [--word f64|f32] [--seed N] [--fix omega|gps] [--current N,E]
+[--set KEY=VALUE ...]
 [--out DIR]``: fly a mission file with the flight CCS on the
 6-DOF vehicle (software in the loop), in the world of a scenario file (current, receiver,
 sensor faults, acoustic commands), and write the telemetry, the events, the summary, a figure,
@@ -32,7 +33,7 @@ import numpy as np
 from .. import data
 from ..errors import UfssError
 from ..io import staged_output
-from ..run import (CONTROLLERS, FILE_KEYS, FIXES, LOOPS, PHASE2_DEFAULTS, RunResult,
+from ..run import (CONTROLLERS, FILE_KEYS, FIXES, LOOPS, PHASE2_DEFAULTS, WORDS, RunResult,
                    mission_controller, run as fly)
 from ..telemetry import file_frame, summary_document, summary_rows
 from ..units import format_quantity, parse_quantity
@@ -129,7 +130,7 @@ def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
             current: tuple[float, float] | None, out: Path, scenario: str | None = None,
             controller: str | None = None, overrides: dict[str, str] | None = None,
             perturb: dict[str, float] | None = None,
-            phase2: dict[str, str | None] | None = None) -> int:
+            phase2: dict[str, str | None] | None = None, word: str = "f64") -> int:
     """Fly, write and print (shared by ``run`` and ``demo``); a progress bar on standard
     error when it is a terminal and the run takes over 2 s. ``controller`` ``None``: the
     mission file's; what the options override in the mission file is printed as notes."""
@@ -140,7 +141,7 @@ def execute(mission: str, vehicle: str | None, seed: int, fix: str | None,
               model=p2.get("model"), controller_file=p2.get("controller_file"),
               design_model=p2.get("design_model"), schedule=p2.get("schedule"),
               loops=p2.get("loops"), heading_model=p2.get("heading_model"),
-              heading_controller_file=p2.get("heading_controller_file"))
+              heading_controller_file=p2.get("heading_controller_file"), word=word)
     wall = time.perf_counter() - t0
     for note in res.controller_notes:
         print(f"  note: {note}")
@@ -235,6 +236,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="Phase II: the heading loop's controller file or shipped name "
                         "(loop = \"heading\"); default the mission file's, else "
                         f"{PHASE2_DEFAULTS['heading_controller_file']}")
+    p.add_argument("--word", choices=WORDS, default="f64",
+                   help="the flight CCS's word: f64, or f32 (a 32-bit flight computer flying "
+                        "the configuration validated in f64, cast and validated again; both "
+                        "loops); docs/phase2.md, 'The f32 flight computer'; default f64")
     p.add_argument("--seed", type=number(int, "a seed", 0, SEED_MAX), default=0,
                    help="sensor-noise and fix-error seed, 0 to 2^64-1; default 0")
     p.add_argument("--scenario", type=name("a scenario file or name"), default=None,
@@ -290,4 +295,4 @@ def main(args: argparse.Namespace) -> int:
     check_phase2_options(args.mission, args.controller, phase2)
     return execute(args.mission, args.vehicle, args.seed, args.fix, current, out, args.scenario,
                    args.controller, overrides, args.perturb,
-                   {k: v for k, v in phase2.items() if v is not None})
+                   {k: v for k, v in phase2.items() if v is not None}, args.word)

@@ -74,6 +74,22 @@ pub trait ScheduleSource<
     /// The table's gains at `p` (multilinear, clamped and flagged off the grid), if there is
     /// a table.
     fn lookup(&self, p: &[T; P]) -> Option<(Gains<T, 1, NA, N, Z>, LookupFlags<P>)>;
+
+    /// The table's grid points (0 without a table), e.g. to check each one after a cast to
+    /// another word ([`crate::word`]).
+    fn points(&self) -> usize {
+        0
+    }
+
+    /// Grid point `i`: its parameters and gains (`None` without a table or past its end).
+    fn point(&self, _i: usize) -> Option<([T; P], Gains<T, 1, NA, N, Z>)> {
+        None
+    }
+
+    /// The name of axis `a` (`None` without a table or past its axes).
+    fn axis(&self, _a: usize) -> Option<&str> {
+        None
+    }
 }
 
 /// A heading loop's table source ([`ScheduleSource`] at the heading sizes; implemented for
@@ -113,6 +129,27 @@ impl<
     fn lookup(&self, p: &[T; P]) -> Option<(Gains<T, 1, NA, N, Z>, LookupFlags<P>)> {
         Some(GainSchedule::lookup(self, p))
     }
+
+    fn points(&self) -> usize {
+        GainSchedule::points(self)
+    }
+
+    fn point(&self, i: usize) -> Option<([T; P], Gains<T, 1, NA, N, Z>)> {
+        let gains = *self.at(i)?;
+        // Row-major grid: the last axis varies fastest.
+        let (mut rest, mut p) = (i, [T::zero(); P]);
+        for a in (0..P.min(self.axes())).rev() {
+            let levels = self.levels(a);
+            let j = rest % levels.len().max(1);
+            rest /= levels.len().max(1);
+            p[a] = *levels.get(j)?;
+        }
+        Some((p, gains))
+    }
+
+    fn axis(&self, a: usize) -> Option<&str> {
+        (a < self.axes()).then(|| self.name(a))
+    }
 }
 
 impl<T, S, const P: usize, const NA: usize, const N: usize, const Z: usize>
@@ -122,6 +159,18 @@ where
 {
     fn lookup(&self, p: &[T; P]) -> Option<(Gains<T, 1, NA, N, Z>, LookupFlags<P>)> {
         self.as_ref().and_then(|s| s.lookup(p))
+    }
+
+    fn points(&self) -> usize {
+        self.as_ref().map_or(0, |s| s.points())
+    }
+
+    fn point(&self, i: usize) -> Option<([T; P], Gains<T, 1, NA, N, Z>)> {
+        self.as_ref().and_then(|s| s.point(i))
+    }
+
+    fn axis(&self, a: usize) -> Option<&str> {
+        self.as_ref().and_then(|s| s.axis(a))
     }
 }
 
@@ -696,6 +745,50 @@ impl<
     pub fn pause(&self, st: &mut AdaptState<T, N, NA, Z, P, NI>) {
         end_run(st);
         st.cycles = 0;
+    }
+}
+
+impl<
+        T: Real,
+        const N: usize,
+        const NA: usize,
+        const Z: usize,
+        const P: usize,
+        const NI: usize,
+        const NC: usize,
+    > Adaptive<T, N, NA, Z, P, NI, NC>
+{
+    /// The adaptive configuration in the word `U`: identifier, supervisor, model and gain
+    /// source checked and validated again by their constructors and [`Adaptive::new`]
+    /// ([`crate::word`]; the stability checks are the loop law's).
+    #[allow(clippy::result_large_err)] // crate::word::WordError, by value (no heap)
+    pub fn to_word<U: Real>(
+        &self,
+    ) -> Result<Adaptive<U, N, NA, Z, P, NI, NC>, crate::word::WordError> {
+        use crate::word::{checked, checked_array, Refusal, WordError};
+        Adaptive::new(
+            self.ident.to_word().map_err(|e| e.within("identifier"))?,
+            checked_array(&self.x0_sigma).map_err(|e| e.within("x0_sigma"))?,
+            self.base.to_word().map_err(|e| e.within("base"))?,
+            self.supervisor
+                .to_word()
+                .map_err(|e| e.within("supervisor"))?,
+            checked(self.period).map_err(|e| e.within("period"))?,
+            self.integral_state,
+            checked(self.trim_tau).map_err(|e| e.within("trim_tau"))?,
+            self.gains.to_word().map_err(|e| e.within("gains"))?,
+        )
+        .map_err(|e| WordError::refused::<U>(Refusal::Adapt(e)))
+    }
+
+    /// The discrete loop at parameters `p` flying `gains` (None when the discretization
+    /// fails), e.g. to check a schedule point's stability.
+    pub fn loop_with(
+        &self,
+        p: &[T; P],
+        gains: Gains<T, 1, NA, N, Z>,
+    ) -> Option<LoopDesign<T, N, NA, Z>> {
+        self.loop_at(p, gains)
     }
 }
 
