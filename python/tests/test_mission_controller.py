@@ -47,7 +47,8 @@ def test_the_shipped_adaptive_mission_names_its_controller(
     plan = controller_plan("survey_adaptive", None, {})
     assert plan.law == "adaptive"
     assert plan.sources == {"law": "mission file", "model": "mission file",
-                            "controller_file": "mission file"}
+                            "controller_file": "mission file", "heading_model": "default",
+                            "heading_controller_file": "default"}
     assert Path(plan.files["model"]) == data.resolve("models", "ufss_depth_vehicle")
     assert plan.notes == ()
 
@@ -113,7 +114,8 @@ def test_options_override_the_mission_file_and_say_so(tmp_path: Path) -> None:
     plan = controller_plan(p, "lqg", {"controller_file": "ufss_depth_vehicle"})
     assert plan.law == "lqg"
     assert plan.sources == {"law": "option", "model": "mission file",
-                            "controller_file": "option"}
+                            "controller_file": "option", "heading_model": "default",
+                            "heading_controller_file": "default"}
     assert "schedule" not in plan.files
     assert any("overrides the mission file's controller.law = 'adaptive'" in n and
                f"{p}:{_line(p, 'law')}" in n for n in plan.notes), plan.notes
@@ -130,7 +132,8 @@ def test_options_override_the_mission_file_and_say_so(tmp_path: Path) -> None:
     with pytest.raises(UfssError, match="design_model: only with controller 'lqg'; the "
                                         "controller flown is 'adaptive' \\(mission file\\)"):
         controller_plan(p, None, {"design_model": "ufss_depth_vehicle"})
-    assert set(FILE_KEYS) == {"model", "controller_file", "design_model", "schedule"}
+    assert set(FILE_KEYS) == {"model", "controller_file", "design_model", "schedule",
+                              "heading_model", "heading_controller_file"}
 
 
 def test_a_run_records_where_its_controller_came_from(tmp_path: Path,
@@ -145,7 +148,8 @@ def test_a_run_records_where_its_controller_came_from(tmp_path: Path,
     s = json.loads((out / "summary.json").read_text())
     assert s["controller"] == "lqg"
     assert s["controller_sources"] == {"law": "mission file", "model": "mission file",
-                                       "controller_file": "option"}
+                                       "controller_file": "option", "heading_model": "default",
+                                       "heading_controller_file": "default"}
     assert s["controller_notes"] == []
     # The command line's law over the mission file's: classical flies, and says so.
     out2 = tmp_path / "out2"

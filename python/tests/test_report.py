@@ -443,10 +443,11 @@ def test_heading_unwrapped_for_plots() -> None:
 
 @pytest.fixture(scope="module")
 def adaptive(tmp_path_factory: pytest.TempPathFactory) -> ufss.RunResult:
-    """The short mission flown by the self-tuning regulator, named in the mission file."""
+    """The short mission flown by the self-tuning regulator, named in the mission file, on the
+    depth loop only (the tests add a second loop's columns themselves)."""
     p = tmp_path_factory.mktemp("adaptive") / "short.toml"
     p.write_text(MISSION + '\n[controller]\nlaw = "adaptive"\n')
-    r = ufss.run(p, seed=0)
+    r = ufss.run(p, seed=0, loops="depth")
     assert r.controller == "adaptive" and r.controller_sources["law"] == "mission file"
     assert np.isfinite(r.signals["stc_est_0"]).any()  # the identifier ran
     return r
@@ -539,7 +540,9 @@ def test_report_figures_are_per_loop_and_only_for_adaptive_runs(
     for k in ("est_0", "est_1", "sigma_0", "sigma_1", "mode", "reason", "nis", "rejected"):
         s[f"stc_heading_{k}"] = s[f"stc_{k}"].copy()
         u[f"stc_heading_{k}"] = u[f"stc_{k}"]
-    bare = dataclasses.replace(adaptive, signals=s, units=u)
+    depth_files = {k: v for k, v in adaptive.phase2_files.items()
+                   if not k.startswith("heading_")}
+    bare = dataclasses.replace(adaptive, signals=s, units=u, phase2_files=depth_files)
     assert [(lp.loop, lp.count) for lp in stc_loops(bare)] == [("depth", 3), ("heading", 2)]
     text = _html(bare, tmp_path / "b.html")
     assert '<h2 id="convergence_heading">' in text and '<h2 id="stc_mode_heading">' in text

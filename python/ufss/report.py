@@ -258,7 +258,8 @@ class StcLoop:
 
 
 def stc_loops(res: RunResult) -> list[StcLoop]:
-    """The regulated loops of a run: every column prefix with estimate columns, the depth
+    """The regulated loops of a run: every column prefix with estimate columns holding an
+    estimate (a loop the run left on Phase I, ``--loops``, has its columns empty), the depth
     loop first.
 
     Parameters
@@ -269,12 +270,12 @@ def stc_loops(res: RunResult) -> list[StcLoop]:
     Returns
     -------
     list of StcLoop
-        Empty for a run without the regulator's estimate columns.
+        Empty for a run without the regulator's estimates.
     """
     found: dict[tuple[str, str], int] = {}
-    for name in res.signals:
+    for name, values in res.signals.items():
         m = _EST.match(name)
-        if m:
+        if m and np.isfinite(np.asarray(values, dtype=float)).any():
             key = (m["loop"] or _DEPTH, m["prefix"])
             found[key] = max(found.get(key, 0), int(m["index"]) + 1)
     loops = [StcLoop(loop, prefix, n) for (loop, prefix), n in found.items()]
