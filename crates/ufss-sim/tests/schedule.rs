@@ -156,3 +156,25 @@ fn controller_errors_name_the_file_and_key() {
     let e = ctl_err(&format!("integral_state = \"depth\"\n{BASE}{axis}"));
     assert!(e.contains("integral_time_s: required"), "{e}");
 }
+
+/// The on-line identifier's input delay in a controller file: read, optional, and refused by
+/// name when negative, not finite or beyond 16 periods.
+#[test]
+fn the_controller_file_s_input_delay_is_read_and_checked() {
+    let c = Controller::from_str_named(
+        &format!("{BASE}[estimator]\ninput_delay_s = 0.2\n"),
+        "c.toml",
+    )
+    .unwrap();
+    assert_eq!(c.input_delay_s(), Some(0.2));
+    assert_eq!(
+        Controller::from_str_named(BASE, "c.toml")
+            .unwrap()
+            .input_delay_s(),
+        None
+    );
+    for bad in ["-0.1", "17.0", "nan"] {
+        let e = ctl_err(&format!("{BASE}[estimator]\ninput_delay_s = {bad}\n"));
+        assert!(e.contains("estimator.input_delay_s"), "{bad}: {e}");
+    }
+}

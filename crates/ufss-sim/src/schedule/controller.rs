@@ -40,6 +40,7 @@ struct RawController {
 struct RawEstimator {
     process_noise_scale: Option<f64>,
     measurement_noise_scale: Option<f64>,
+    input_delay_s: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -116,6 +117,7 @@ pub struct Controller {
     limits: Vec<(String, f64)>,
     process_noise_scale: f64,
     measurement_noise_scale: f64,
+    input_delay_s: Option<f64>,
     axes: Vec<AxisSpec>,
 }
 
@@ -170,6 +172,14 @@ impl Controller {
         } else {
             Err(lined(file, text, problems))
         }
+    }
+
+    /// The on-line identifier's input delay (`[estimator] input_delay_s`, s): how late the
+    /// plant receives the CCS's held command (the fin servos' lag), which the identifier
+    /// running in the CCS takes ([`ufss_flight::ident::Settings::input_delay_s`]); `None`:
+    /// the model file's. A log's own sampling is the identify command's business, not this.
+    pub fn input_delay_s(&self) -> Option<f64> {
+        self.input_delay_s
     }
 
     /// The file it was read from.
@@ -484,6 +494,16 @@ fn check(raw: RawController, file: &str, text: &str, problems: &mut Vec<Problem>
         "measurement_noise_scale",
         raw.estimator.measurement_noise_scale,
     );
+    let input_delay_s = raw.estimator.input_delay_s;
+    if let Some(d) = input_delay_s {
+        let most = ufss_flight::ident::MAX_INPUT_DELAY_STEPS as f64 * raw.period_s;
+        if !(d.is_finite() && d >= 0.0 && d <= most) {
+            add(
+                "estimator.input_delay_s",
+                format!("{d}; must be finite, from 0 s to 16 periods ({most} s)"),
+            );
+        }
+    }
     let mut axes = Vec::new();
     if let Some(s) = raw.schedule {
         if s.axis.is_empty() || s.axis.len() > MAX_AXES {
@@ -570,6 +590,7 @@ fn check(raw: RawController, file: &str, text: &str, problems: &mut Vec<Problem>
         limits: raw.limits.into_iter().collect(),
         process_noise_scale,
         measurement_noise_scale,
+        input_delay_s,
         axes,
     }
 }

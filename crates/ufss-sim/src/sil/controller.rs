@@ -435,7 +435,7 @@ fn adaptive<
         gate_sigma: model.gate_sigma,
         scheme: ufss_flight::ident::Scheme::BatchSequential,
         reinit_after: model.reinit_after,
-        input_delay_s: model.input_delay_s,
+        input_delay_s: f.controller.input_delay_s().unwrap_or(model.input_delay_s),
     };
     let ident = Identifier::new(flight_model::<N, Z>(model), params, settings)
         .map_err(|e| format!("{}: identifier: {e}", model.file))?;
