@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
 use ufss_flight::ident::{
-    Entry, Identifier, LinearModel, ParameterSpec, Scheme, Settings, UdIdentifierState,
+    Entry, Identifier, LinearModel, ParameterSpec, Settings, UdIdentifierState,
 };
 use ufss_flight::linalg::{mat_vec, phi_psi};
 
@@ -61,19 +61,7 @@ fn identifier() -> (Id, State) {
         sigma: s,
         tau_s: 1e6,
     };
-    let id = Identifier::new(
-        model(),
-        [p("A12", 1.0), p("A13", 0.3)],
-        Settings {
-            batch_s: 5.0,
-            fine_steps: 5,
-            gate_sigma: Some(4.0),
-            scheme: Scheme::BatchSequential,
-            reinit_after: 5,
-            input_delay_s: 0.0,
-        },
-    )
-    .unwrap();
+    let id = Identifier::new(model(), [p("A12", 1.0), p("A13", 0.3)], Settings::paper()).unwrap();
     let st = id.init_ud([0.0; 5], [1.0; 5]).unwrap();
     (id, st)
 }

@@ -28,7 +28,7 @@ use std::hint::black_box;
 use ufss_flight::ccs::{
     Ccs, CcsConfig, CcsState, PerSensor, PositionFix, Reading, Sensor, SensorFrame,
 };
-use ufss_flight::ident::{Entry, Identifier, LinearModel, ParameterSpec, Scheme, Settings};
+use ufss_flight::ident::{Entry, Identifier, LinearModel, ParameterSpec, Settings};
 use ufss_flight::lqg::{bryson, design, Plant, Spec};
 use ufss_flight::mission::{MissionTable, SpeedCommand, TimedSegment, TimedSetpoint, Waypoint};
 use ufss_flight::nav::{offset_position, LatLon};
@@ -146,14 +146,7 @@ fn adaptive(gains: GainSource<f64>) -> Adaptive<f64> {
         sigma: 0.25 * (AXES[i].2 - AXES[i].1),
         tau_s: f64::INFINITY,
     });
-    let settings = Settings {
-        batch_s: 5.0,
-        fine_steps: 5,
-        gate_sigma: Some(4.0),
-        scheme: Scheme::BatchSequential,
-        reinit_after: 5,
-        input_delay_s: 0.0,
-    };
+    let settings = Settings::paper();
     let ident = Identifier::new(m, params, settings).expect("valid identifier");
     let sigma_max = core::array::from_fn(|i| (AXES[i].2 - AXES[i].1) / (POINTS - 1) as f64);
     let sup = Supervisor::new(sigma_max, (4.0, 25.0), (0.2, 0.5), 30).expect("valid supervisor");
@@ -257,14 +250,7 @@ fn heading_adaptive(gains: GainSource<f64, HN, HNA, HZ>) -> HeadingAdaptive {
         sigma: 0.25 * (HEADING_AXES[i].2 - HEADING_AXES[i].1),
         tau_s: f64::INFINITY,
     });
-    let settings = Settings {
-        batch_s: 5.0,
-        fine_steps: 5,
-        gate_sigma: Some(4.0),
-        scheme: Scheme::BatchSequential,
-        reinit_after: 5,
-        input_delay_s: 0.0,
-    };
+    let settings = Settings::paper();
     let ident = Identifier::new(m, params, settings).expect("valid identifier");
     let sigma_max = core::array::from_fn(|i| {
         let (_, lo, hi, n) = HEADING_AXES[i];

@@ -6,7 +6,7 @@
 #![allow(clippy::needless_range_loop)]
 use ufss_flight::autopilot::{DepthMode, DepthOutput};
 use ufss_flight::ccs::{PerSensor, Sensor};
-use ufss_flight::ident::{Entry, Identifier, LinearModel, ParameterSpec, Scheme, Settings};
+use ufss_flight::ident::{Entry, Identifier, LinearModel, ParameterSpec, Settings};
 use ufss_flight::lqg::{bryson, design, zoh, Plant, Spec};
 use ufss_flight::riccati::Options;
 use ufss_flight::stc::{
@@ -95,14 +95,7 @@ fn adaptive(gains: GainSource<f64>) -> Adaptive<f64> {
         sigma: 0.25 * (AXES[i].2 - AXES[i].1),
         tau_s: f64::INFINITY,
     });
-    let settings = Settings {
-        batch_s: 5.0,
-        fine_steps: 5,
-        gate_sigma: Some(4.0),
-        scheme: Scheme::BatchSequential,
-        reinit_after: 5,
-        input_delay_s: 0.0,
-    };
+    let settings = Settings::paper();
     let ident = Identifier::new(m, params, settings).unwrap();
     let sigma_max = core::array::from_fn(|i| (AXES[i].2 - AXES[i].1) / (AXES[i].3 - 1) as f64);
     let sup = Supervisor::new(sigma_max, (4.0, 25.0), (0.2, 0.5), 30).unwrap();

@@ -5,7 +5,7 @@
 //! field.
 
 use ufss_flight::ccs::CcsConfig;
-use ufss_flight::ident::{Entry, Identifier, LinearModel, Matrix, ParameterSpec, Scheme, Settings};
+use ufss_flight::ident::{Entry, Identifier, LinearModel, Matrix, ParameterSpec, Settings};
 use ufss_flight::lqg::{bryson, design, Gains, Plant, Spec};
 use ufss_flight::riccati::Options;
 use ufss_flight::stc::{
@@ -94,12 +94,8 @@ fn adaptive(gains: GainSource<f64>) -> Adaptive<f64> {
         tau_s: f64::INFINITY,
     });
     let settings = Settings {
-        batch_s: 5.0,
-        fine_steps: 5,
-        gate_sigma: Some(4.0),
-        scheme: Scheme::BatchSequential,
-        reinit_after: 5,
         input_delay_s: 0.2,
+        ..Settings::paper()
     };
     let ident = Identifier::new(m, params, settings).unwrap();
     let sigma_max = core::array::from_fn(|i| (AXES[i].2 - AXES[i].1) / (AXES[i].3 - 1) as f64);

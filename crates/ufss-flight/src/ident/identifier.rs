@@ -67,6 +67,20 @@ impl Settings<f64> {
 }
 
 impl<T: Real> Settings<T> {
+    /// The seed paper's design: batches of Delta t = 5 s in n_Dt = 5 fine steps, the 4-sigma
+    /// residual gate of Fig. 8, batch-sequential, the lock-out recovery after
+    /// [`Settings::DEFAULT_REINIT_AFTER`] rejections, no input delay (zero-order hold).
+    pub fn paper() -> Self {
+        Self {
+            batch_s: T::lit(5.0),
+            fine_steps: 5,
+            gate_sigma: Some(T::lit(4.0)),
+            scheme: Scheme::BatchSequential,
+            reinit_after: Settings::<f64>::DEFAULT_REINIT_AFTER,
+            input_delay_s: T::zero(),
+        }
+    }
+
     /// The fine step Dt = Delta t / n_Dt.
     pub fn dt(&self) -> T {
         self.batch_s / T::lit(self.fine_steps.max(1) as f64)

@@ -87,12 +87,8 @@ fn simulate(m: &LinearModel<f64, 5, 1, 3>, n: usize, seed: u64) -> std::vec::Vec
 
 fn settings(scheme: Scheme) -> Settings<f64> {
     Settings {
-        batch_s: 5.0,
-        fine_steps: 5,
-        gate_sigma: Some(4.0),
         scheme,
-        reinit_after: 5,
-        input_delay_s: 0.0,
+        ..Settings::paper()
     }
 }
 
@@ -274,14 +270,7 @@ fn f32_identifies_close_to_f64() {
         run(&id, &mut st, &data);
         st.estimate()
     };
-    let s32 = Settings {
-        batch_s: 5.0f32,
-        fine_steps: 5,
-        gate_sigma: Some(4.0f32),
-        scheme: Scheme::BatchSequential,
-        reinit_after: 5,
-        input_delay_s: 0.0f32,
-    };
+    let s32 = Settings::paper();
     let sp = |n: &str, s: f32| ParameterSpec {
         entry: Entry::parse(n).unwrap(),
         initial: 0.0f32,
