@@ -809,6 +809,7 @@ impl<T: Real, const NA: usize, const P: usize> StcTelemetry<T, NA, P> {
             reason: self.reason,
             k: convert_array(&self.k),
             integral: convert(self.integral),
+            reference: convert(self.reference),
             integral_held: self.integral_held,
             adapt: self.adapt.to_word(),
         }

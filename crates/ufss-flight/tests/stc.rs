@@ -7,8 +7,10 @@ use ufss_flight::autopilot::{DepthMode, DepthOutput};
 use ufss_flight::ccs::{PerSensor, Sensor};
 use ufss_flight::lqg::{bryson, design, zoh, Plant, Spec};
 use ufss_flight::riccati::Options;
+use ufss_flight::stc::law::reference_input;
 use ufss_flight::stc::{
-    DepthLaw, DepthSituation, LawError, LoopDesign, LqgLaw, Reason, Signals, StcMode, StcState,
+    DepthLaw, DepthSituation, LawError, LoopDesign, LqgLaw, Reason, Reference, Signals, StcMode,
+    StcState,
 };
 use ufss_flight::units::FT;
 use ufss_flight::Real;
@@ -346,4 +348,179 @@ fn the_estimator_predicts_with_the_elevator_applied() {
     let mut st = StcState::default();
     classical.applied(&mut st, 0.3);
     assert_eq!(st.law, StcState::<f64>::default().law);
+}
+
+/// The law of [`law`] with a reference moving at `rate_ft_s`, capture band 5 ft.
+fn law_with_reference(d: &LoopDesign<f64>, rate_ft_s: f64) -> DepthLaw<f64> {
+    let signals = Signals::new(&OUTPUTS, &UNITS, "deg", &d.h).unwrap();
+    let law = LqgLaw::new(signals, 1.0, FIN_LIMIT, 5.0 * FT)
+        .unwrap()
+        .with_reference(Reference::Rate(rate_ft_s * FT), 10.0)
+        .unwrap();
+    DepthLaw::Lqg { law, design: *d }
+}
+
+#[test]
+fn the_reference_input_is_the_steady_flight_of_the_reference_rate() {
+    let d = loop_design::<f64>();
+    let v = 0.8; // ft/s
+    let (x, u) = reference_input(&d, v, 4);
+    // Phi x + Gamma u = x + h v e_depth, and the depth deviation zero (dense check).
+    for r in 0..5 {
+        let mut lhs = d.gamma[r] * u;
+        for c in 0..5 {
+            lhs += d.phi[r][c] * x[c];
+        }
+        let rhs = x[r] + if r == 4 { d.period * v } else { 0.0 };
+        assert!((lhs - rhs).abs() < 1e-12, "row {r}: {lhs} vs {rhs}");
+    }
+    assert_eq!(x[4], 0.0);
+    // The continuous steady state of the model's rows: pitch rate zero, depth rate v.
+    assert!(x[1].abs() < 1e-12 && (x[3] - v).abs() < 1e-9, "{x:?}");
+    // At rest (and for a non-finite rate) nothing.
+    assert_eq!(reference_input(&d, 0.0, 4), ([0.0; 5], 0.0));
+    assert_eq!(reference_input(&d, f64::NAN, 4), ([0.0; 5], 0.0));
+}
+
+#[test]
+fn a_law_with_a_reference_flies_a_depth_change_on_its_reference() {
+    let d = loop_design::<f64>();
+    let law = law_with_reference(&d, 1.0);
+    let mut st = StcState::default();
+    let mut v = LinearVehicle::new(0.0);
+    fly(&law, &mut st, &mut v, D0_FT, 60);
+    // A 50 ft step, far beyond the 5 ft capture band: the law stays engaged and its reference
+    // moves 1 ft per cycle toward the command.
+    let mut refs = Vec::new();
+    let mut errs = Vec::new();
+    let mut elevators = Vec::new();
+    let mut held = Vec::new();
+    for _ in 0..200 {
+        let sensors = v.sensors::<f64>();
+        let depth_c = (D0_FT + 50.0) * FT;
+        let s = DepthSituation {
+            mission: true,
+            held: &sensors,
+            depth_c,
+        };
+        let (o, tel) = law.regulate(&mut st, &s, phase1(depth_c, sensors[Sensor::Depth], 0.0));
+        assert_eq!(tel.mode, StcMode::Lqg, "engaged through the change");
+        refs.push(tel.reference / FT - D0_FT);
+        errs.push(v.x[4] - (tel.reference / FT - D0_FT));
+        elevators.push(o.elevator.to_degrees());
+        held.push(tel.integral_held);
+        v.advance(o.elevator);
+    }
+    // The reference speeds up at 0.1 ft/s^2 (1 ft/s reached in the 10 s acceleration time),
+    // moves at 1 ft/s, slows down as fast and stops at the command, at rest.
+    let rates: Vec<f64> = (0..refs.len())
+        .map(|k| refs[k] - if k == 0 { 0.0 } else { refs[k - 1] })
+        .collect();
+    for k in 0..10 {
+        assert!(
+            (rates[k] - 0.1 * (k + 1) as f64).abs() < 1e-9,
+            "{k}: {}",
+            rates[k]
+        );
+    }
+    assert!(rates.iter().all(|r| *r <= 1.0 + 1e-12 && *r >= 0.0));
+    let arrived = refs.iter().position(|r| *r == 50.0).expect("arrives");
+    assert!(rates[..arrived].iter().all(|r| *r > 0.0));
+    assert!((55..62).contains(&arrived), "{arrived}");
+    for k in 0..arrived {
+        assert!(
+            held[k],
+            "the integral is held while the reference moves ({k})"
+        );
+    }
+    assert!(refs[arrived..].iter().all(|r| *r == 50.0));
+    // The reference input keeps the vehicle on the moving reference: on the steady part of
+    // the dive the depth follows it within 0.2 ft, the pitch-over's lag dying away (the
+    // design model is the plant; without the reference input it would lag by feet).
+    let lag = errs[30..arrived - 10]
+        .iter()
+        .fold(0.0f64, |m, e| m.max(e.abs()));
+    println!("largest depth - reference on the steady dive {lag:.4} ft");
+    assert!(lag < 0.2, "{lag}");
+    // No kick: the elevator moves less than 2.5 deg per cycle, most where the speed-up and the
+    // slow-down start and end (the reference input is the steady rate's); the Phase I depth
+    // gain alone would ask 15 deg at a 50 ft error.
+    let kick = elevators
+        .windows(2)
+        .fold(0.0f64, |m, w| m.max((w[1] - w[0]).abs()));
+    println!("largest elevator change {kick:.3} deg per cycle");
+    assert!(kick < 2.5, "{kick} deg per cycle");
+    // It arrives: within 0.1 ft of the command at the end; the overshoot (about 2 ft, 4.5 % of
+    // the step) is the lag through the slow-down, whose reference input is the steady rate's.
+    let overshoot = errs[arrived..].iter().fold(0.0f64, |m, e| m.max(*e));
+    println!("overshoot {overshoot:.3} ft");
+    assert!(overshoot < 3.0, "{overshoot} ft");
+    assert!((v.x[4] - 50.0).abs() < 0.1, "{}", v.x[4]);
+}
+
+#[test]
+fn a_law_without_a_reference_leaves_the_band_to_phase1_and_a_dive_reference_waits_for_the_speed() {
+    let d = loop_design::<f64>();
+    let mut st = StcState::default();
+    let mut v = LinearVehicle::new(0.0);
+    fly(&law(&d), &mut st, &mut v, D0_FT, 10);
+    let sensors = v.sensors::<f64>();
+    let depth_c = (D0_FT + 50.0) * FT;
+    let s = DepthSituation {
+        mission: true,
+        held: &sensors,
+        depth_c,
+    };
+    let (_, tel) = law(&d).regulate(&mut st, &s, phase1(depth_c, sensors[Sensor::Depth], 0.0));
+    assert_eq!(
+        (tel.mode, tel.reason),
+        (StcMode::Phase1, Reason::OutsideBand)
+    );
+    // A dive reference moves at the speed times the dive angle's sine (from rest: a tenth of
+    // it in the first cycle, the acceleration time being 10 s); without a speed reading it
+    // waits.
+    let signals = Signals::new(&OUTPUTS, &UNITS, "deg", &d.h).unwrap();
+    let dive = LqgLaw::new(signals, 1.0, FIN_LIMIT, 5.0 * FT)
+        .unwrap()
+        .with_reference(Reference::DiveSine(0.5), 10.0)
+        .unwrap();
+    let law = DepthLaw::Lqg {
+        law: dive,
+        design: d,
+    };
+    let mut st = StcState::default();
+    let mut v = LinearVehicle::new(0.0);
+    fly(&law, &mut st, &mut v, D0_FT, 10);
+    for (speed, moved_ft) in [(f64::NAN, 0.0), (2.0, 0.1 * 2.0 * 0.5 / FT)] {
+        let r0 = st.law.depth_c;
+        let mut sensors = v.sensors::<f64>();
+        sensors[Sensor::Speed] = speed;
+        let s = DepthSituation {
+            mission: true,
+            held: &sensors,
+            depth_c,
+        };
+        let (_, tel) = law.regulate(&mut st, &s, phase1(depth_c, sensors[Sensor::Depth], 0.0));
+        assert_eq!(tel.mode, StcMode::Lqg);
+        assert!(
+            ((tel.reference - r0) / FT - moved_ft).abs() < 1e-9,
+            "speed {speed}"
+        );
+    }
+    // Refused settings name what is wrong.
+    let signals = Signals::new(&OUTPUTS, &UNITS, "deg", &d.h).unwrap();
+    let base = LqgLaw::new(signals, 1.0, FIN_LIMIT, 5.0 * FT).unwrap();
+    for bad in [
+        Reference::Rate(0.0),
+        Reference::Rate(-1.0),
+        Reference::Rate(f64::INFINITY),
+        Reference::DiveSine(1.5),
+        Reference::DiveSine(f64::NAN),
+    ] {
+        assert_eq!(
+            base.with_reference(bad, 10.0),
+            Err(LawError::Setting("reference rate")),
+            "{bad:?}"
+        );
+    }
 }

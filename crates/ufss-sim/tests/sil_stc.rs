@@ -59,15 +59,16 @@ fn survey(controller: ControllerChoice) -> SilRun {
 }
 
 /// Depth error statistics in depth-keeping flight under the LQG (modes 1 to 3: fixed,
-/// adapting, held): (cycles, RMS m).
+/// adapting, held; its reference at the command, not on its way through a depth change):
+/// (cycles, RMS m).
 fn lqg_depth_error(r: &SilRun) -> (usize, f64) {
     let mode = r.column("stc_mode").unwrap();
     let err = r.column("depth_error").unwrap();
-    let e: Vec<f64> = mode
-        .iter()
-        .zip(&err)
-        .filter(|(m, _)| (1.0..=3.0).contains(*m))
-        .map(|(_, e)| *e)
+    let reference = r.column("stc_reference").unwrap();
+    let command = r.column("depth_cmd").unwrap();
+    let e: Vec<f64> = (0..mode.len())
+        .filter(|&i| (1.0..=3.0).contains(&mode[i]) && reference[i] == command[i])
+        .map(|i| err[i])
         .collect();
     let rms = (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt();
     (e.len(), rms)

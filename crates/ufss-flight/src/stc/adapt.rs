@@ -561,7 +561,10 @@ impl<
     /// gains at the estimate and the supervisor's decision; `z` are the model outputs with
     /// the depth absolute (model units), `elevator` the elevator of the last cycle (model
     /// units, for the trim at a start), `pitch_index` the output referred to the tracked
-    /// trim (none: no output is).
+    /// trim (none: no output is), `level` whether the vehicle flies level at its command
+    /// (the first run starts only then, its trim taken there; until then the gains in use
+    /// are held).
+    #[allow(clippy::too_many_arguments)]
     pub fn decide<S: ScheduleSource<T, P, NA, N, Z>>(
         &self,
         st: &mut AdaptState<T, N, NA, Z, P, NI>,
@@ -569,9 +572,20 @@ impl<
         z: &[T; Z],
         pitch_index: Option<usize>,
         elevator: T,
+        level: bool,
     ) -> Cycle<T, N, NA, Z, P> {
         if st.in_use.is_none() {
             st.in_use = self.prior_design(source);
+        }
+        if st.ident.is_none() && !st.trim_set && !level {
+            return Cycle {
+                decision: Decision::Hold(super::Reason::WarmingUp),
+                design: st.in_use,
+                tel: AdaptTelemetry {
+                    unsafe_count: st.unsafe_count,
+                    ..AdaptTelemetry::default()
+                },
+            };
         }
         if st.ident.is_none() {
             self.start(st, z, pitch_index.map_or(T::zero(), |i| z[i]), elevator);
@@ -716,10 +730,17 @@ impl<
         }
     }
 
-    /// One cycle, after the elevator is chosen: the trim tracking and the identifier's time
-    /// update with the elevator flown (`elevator`, model units, held over the period). A
-    /// failing time update restarts the identifier at the next cycle.
-    pub fn advance(&self, st: &mut AdaptState<T, N, NA, Z, P, NI>, pitch: T, elevator: T) {
+    /// One cycle, after the elevator is chosen: the trim tracking (only while `level`: flying
+    /// level at the command) and the identifier's time update with the elevator flown
+    /// (`elevator`, model units, held over the period). A failing time update restarts the
+    /// identifier at the next cycle.
+    pub fn advance(
+        &self,
+        st: &mut AdaptState<T, N, NA, Z, P, NI>,
+        pitch: T,
+        elevator: T,
+        level: bool,
+    ) {
         let a = self.period / self.trim_tau;
         let a = if a > T::one() { T::one() } else { a };
         if !(pitch.is_finite() && elevator.is_finite()) {
@@ -728,8 +749,10 @@ impl<
             end_run(st);
             return;
         }
-        st.trim[0] = st.trim[0] + a * (pitch - st.trim[0]);
-        st.trim[1] = st.trim[1] + a * (elevator - st.trim[1]);
+        if level {
+            st.trim[0] = st.trim[0] + a * (pitch - st.trim[0]);
+            st.trim[1] = st.trim[1] + a * (elevator - st.trim[1]);
+        }
         let u = [elevator - st.trim[1]];
         if let Some((seg, id)) = st.ident.as_mut() {
             if seg.step(id, &u).is_err() {

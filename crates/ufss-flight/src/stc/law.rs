@@ -15,6 +15,14 @@
 //! heading `wrap(psi - psi_c)` to +-180 deg, [`wrap_pi`]): a new command moves the estimate of
 //! the regulated state by the same amount ([`LqgLaw::step`]), so a command step is seen as an
 //! error, not as an estimator transient.
+//!
+//! A law with a reference ([`LqgLaw::with_reference`]: a rate, or for the depth a dive angle
+//! at the measured speed) flies the command changes too: its reference moves toward the
+//! command at that rate (the command's deviation seen by the gains never jumps), with the reference input of Franklin, Powell & Workman (*Digital
+//! Control of Dynamic Systems*, 3rd ed., 1998, section 8.4.2: the steady state `N_x v`,
+//! `N_u v` that moves the regulated state at the reference's rate `v`, from the design's own
+//! Phi and Gamma), the regulated deviation the gains see limited to the capture band and the
+//! integral held while the reference moves or the deviation is limited.
 
 use super::{DN, DNA, DZ};
 use crate::autopilot::wrap_pi;
@@ -263,13 +271,32 @@ impl<T: Real, const Z: usize> Signals<T, Z> {
     }
 }
 
-/// The validated law: signal map, period, fin limit, capture band.
+/// The validated law: signal map, period, fin limit, capture band, reference rate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LqgLaw<T, const Z: usize = DZ> {
     signals: Signals<T, Z>,
     period: T,
     fin_limit: T,
     capture_m: T,
+    /// How the reference moves toward the command ([`Reference::None`]: the law flies only
+    /// within the capture band).
+    reference: Reference<T>,
+    /// The time the reference takes to reach its largest rate, and to stop from it (s).
+    accel_time: T,
+}
+
+/// How a law's reference moves toward a new command.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Reference<T> {
+    /// No reference: the law engages within the capture band and the Phase I autopilot
+    /// keeps the command changes.
+    #[default]
+    None,
+    /// At this rate (SI per s: m/s for the depth, rad/s for the heading).
+    Rate(T),
+    /// A depth reference at the dive (or climb) angle whose sine this is: the measured speed
+    /// times it (m/s); it waits while the speed reading is not finite.
+    DiveSine(T),
 }
 
 /// The law's state: the a-priori estimate, the integral and the command it refers to.
@@ -279,10 +306,13 @@ pub struct LawState<T, const N: usize = DN> {
     pub xb: [T; N],
     /// Integral of the measured deviation of the regulated output (model units x s).
     pub xi: T,
-    /// The command the estimate's regulated state refers to (m, rad).
+    /// The reference the estimate's regulated state refers to (m, rad): the command, or,
+    /// with a reference rate, where the reference has got to on its way to the command.
     pub depth_c: T,
     /// The fin (elevator, rudder) commanded in the last cycle, by either law (rad).
     pub last_elevator: T,
+    /// The rate the reference moves at (SI per s; zero at rest).
+    pub reference_rate: T,
     /// Gamma of the design the last [`LqgLaw::step`] flew (its time update used the law's own
     /// command; [`LqgLaw::applied`] corrects xb when another one was applied).
     pub gamma: [T; N],
@@ -295,6 +325,7 @@ impl<T: Real, const N: usize> Default for LawState<T, N> {
             xi: T::zero(),
             depth_c: T::zero(),
             last_elevator: T::zero(),
+            reference_rate: T::zero(),
             gamma: [T::zero(); N],
         }
     }
@@ -309,6 +340,9 @@ pub struct LawOutput<T, const N: usize = DN, const Z: usize = DZ> {
     pub saturated: bool,
     /// The integral was held (anti-windup) this step.
     pub integral_held: bool,
+    /// The reference moved this step (it has not reached the command), or the regulated
+    /// deviation the gains saw was limited to the capture band.
+    pub governed: bool,
     /// The innovations y - H xb (model units).
     pub innovation: [T; Z],
     /// The a-posteriori estimate xh (model units).
@@ -339,7 +373,73 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
             period,
             fin_limit,
             capture_m,
+            reference: Reference::None,
+            accel_time: T::one(),
         })
+    }
+
+    /// The same law flying the command changes too, its reference moving toward the command
+    /// as `reference` says (a rate finite and over zero; a dive sine over 0 and at most 1, and
+    /// only for a law regulating the depth), reaching its largest rate in `accel_time_s` (s,
+    /// finite and over zero) and slowing down as fast to stop at the command.
+    pub fn with_reference(
+        self,
+        reference: Reference<T>,
+        accel_time_s: T,
+    ) -> Result<Self, LawError> {
+        if !(accel_time_s.is_finite() && accel_time_s > T::zero()) {
+            return Err(LawError::Setting("reference acceleration time"));
+        }
+        let ok = match reference {
+            Reference::None => true,
+            Reference::Rate(r) => r.is_finite() && r > T::zero(),
+            Reference::DiveSine(s) => {
+                s.is_finite() && s > T::zero() && s <= T::one() && !self.signals.wraps
+            }
+        };
+        if !ok {
+            return Err(LawError::Setting("reference rate"));
+        }
+        Ok(Self {
+            reference,
+            accel_time: accel_time_s,
+            ..self
+        })
+    }
+
+    /// The time the reference takes to reach its largest rate (s).
+    pub fn accel_time(&self) -> T {
+        self.accel_time
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> Reference<T> {
+        self.reference
+    }
+
+    /// Whether the law flies the command changes (it has a reference) rather than only
+    /// within the capture band.
+    pub fn flies_changes(&self) -> bool {
+        self.reference != Reference::None
+    }
+
+    /// The reference's rate this cycle (SI per s) from the held readings (zero: it waits).
+    fn reference_rate(&self, held: &PerSensor<T>) -> T {
+        let rate = match self.reference {
+            Reference::None => T::zero(),
+            Reference::Rate(r) => r,
+            Reference::DiveSine(s) => held[Sensor::Speed] * s,
+        };
+        if rate.is_finite() && rate > T::zero() {
+            rate
+        } else {
+            T::zero()
+        }
+    }
+
+    /// Whether the reference of `st` has reached `command` (SI), i.e. it does not move.
+    pub fn at_command<const N: usize>(&self, st: &LawState<T, N>, command: T) -> bool {
+        !self.flies_changes() || self.signals.deviation(command, st.depth_c) == T::zero()
     }
 
     /// The signal map.
@@ -348,7 +448,14 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
     }
 
     /// Whether the law may fly at depth error `error_m` (m): within the capture band to
-    /// engage, within twice it to stay engaged.
+    /// engage, within twice it to stay engaged; a law that flies the changes stays engaged
+    /// at any error (its reference takes the vehicle to each new command).
+    pub fn may_fly(&self, error_m: T, engaged: bool) -> bool {
+        (engaged && self.flies_changes()) || self.in_band(error_m, engaged)
+    }
+
+    /// Whether the depth error `error_m` (m) is within the capture band (twice it when
+    /// `engaged`).
     pub fn in_band(&self, error_m: T, engaged: bool) -> bool {
         let band = if engaged {
             self.capture_m + self.capture_m
@@ -360,7 +467,8 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
 
     /// The bumpless hand-over: the estimate from the measurements (each state measured alone
     /// by an output takes its value; the others start at zero) and the integral such that the
-    /// law's first command equals `elevator` (rad, the Phase I command of this cycle).
+    /// law's first command equals `elevator` (rad, the Phase I command of this cycle); the
+    /// reference starts at the command (the law engages within the capture band).
     pub fn engage<const N: usize, const NA: usize>(
         &self,
         st: &mut LawState<T, N>,
@@ -394,21 +502,28 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
             xi: if xi.is_finite() { xi } else { T::zero() },
             depth_c,
             last_elevator: elevator,
+            reference_rate: T::zero(),
             gamma: design.gamma,
         };
     }
 
-    /// One step: the depth-command shift of the estimate, the measurement update, the
-    /// command, the limit, the integral (held while limited and driving into the limit) and
-    /// the time update with the elevator actually commanded.
+    /// One step: the reference's move toward `command` (the command itself without a
+    /// reference rate) and the shift of the estimate by it, the measurement update, the
+    /// command `u = u_ref - K [xh - x_ref; xi]` (the reference input, zero while the reference
+    /// rests; the regulated deviation limited to the capture band with a reference), the
+    /// limit, the integral (held while limited and driving into the limit, while the reference
+    /// moves and while the deviation is limited) and the time update with the elevator
+    /// actually commanded.
     pub fn step<const N: usize, const NA: usize>(
         &self,
         st: &mut LawState<T, N>,
         design: &LoopDesign<T, N, NA, Z>,
         held: &PerSensor<T>,
-        depth_c: T,
+        command: T,
     ) -> LawOutput<T, N, Z> {
         let ds = self.signals.depth_state;
+        let (depth_c, moved) =
+            self.reference_step(st.depth_c, &mut st.reference_rate, command, held);
         let shift = self.signals.deviation(depth_c, st.depth_c)
             * self.signals.output_scale[self.signals.depth_output];
         st.xb[ds] = st.xb[ds] - shift * design.h[self.signals.depth_output][ds].recip();
@@ -429,9 +544,25 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
             }
         }
         let k = &design.gains.k[0];
-        let mut u = -k[N] * st.xi;
+        let hd = design.h[self.signals.depth_output][ds];
+        // The reference input moves with the reference; a command step without one is an
+        // error to regulate, not a rate.
+        let rate = if self.flies_changes() {
+            shift / hd / self.period
+        } else {
+            T::zero()
+        };
+        let (x_ref, u_ref) = reference_input(design, rate, ds);
+        let band = self.capture_m * self.signals.output_scale[self.signals.depth_output] / hd.abs();
+        let mut clipped = false;
+        let mut u = u_ref - k[N] * st.xi;
         for j in 0..N {
-            u = u - k[j] * xh[j];
+            let mut dx = xh[j] - x_ref[j];
+            if j == ds && self.flies_changes() && dx.abs() > band {
+                dx = if dx > T::zero() { band } else { -band };
+                clipped = true;
+            }
+            u = u - k[j] * dx;
         }
         let limit = self.fin_limit * self.signals.input_scale;
         let saturated = u.is_nan() || u.abs() > limit;
@@ -441,9 +572,12 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
             u.max(-limit).min(limit)
         };
         // The integral's next contribution to u is -K_i h y: hold it when the limit is
-        // active and that contribution has the sign of the excess.
+        // active and that contribution has the sign of the excess, and while the reference
+        // moves or the deviation is limited (the integral is for the steady offset, not for
+        // the lag behind a moving reference).
         let dxi = self.period * y[self.signals.depth_output];
-        let integral_held = saturated && (-k[N] * dxi) * u > T::zero();
+        let governed = moved || clipped;
+        let integral_held = governed || (saturated && (-k[N] * dxi) * u > T::zero());
         if !integral_held && dxi.is_finite() {
             st.xi = st.xi + dxi;
         }
@@ -461,9 +595,63 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
             elevator: applied / self.signals.input_scale,
             saturated,
             integral_held,
+            governed,
             innovation,
             xh,
         }
+    }
+
+    /// The reference of this step, from `last` toward `command` (SI) by at most the reference
+    /// rate times the period (the command itself without a rate), and whether it moved short
+    /// of the command (it is still on its way).
+    ///
+    /// The reference's rate `v` (state, SI per s) changes by at most `a h` per step, `a` the
+    /// largest rate over the acceleration time, toward `sign(e) min(v_max, v_stop)` (`e` the
+    /// command less the reference, `v_stop` the rate from which it stops within `|e|` slowing
+    /// by `a h` a step: it slows down in time to stop at the command);
+    /// the step that would reach or pass the command ends at it, at rest. The reference
+    /// waits, at rest, while the largest rate is zero (no speed reading).
+    fn reference_step(
+        &self,
+        last: T,
+        velocity: &mut T,
+        command: T,
+        held: &PerSensor<T>,
+    ) -> (T, bool) {
+        if !self.flies_changes() || !last.is_finite() {
+            *velocity = T::zero();
+            return (command, false);
+        }
+        let h = self.period;
+        let dev = self.signals.deviation(command, last);
+        let vmax = self.reference_rate(held);
+        if vmax == T::zero() {
+            *velocity = T::zero();
+            return (last, dev != T::zero());
+        }
+        let a = vmax / self.accel_time;
+        // The rate from which steps slowing by a h each stop within |e|:
+        // v^2 / (2 a) + v h / 2 = |e|.
+        let half = T::lit(0.5) * h;
+        let stop = a * ((half * half + T::lit(2.0) * dev.abs() / a).sqrt() - half);
+        let target = if stop < vmax { stop } else { vmax };
+        let target = if dev < T::zero() { -target } else { target };
+        let v = if velocity.is_finite() {
+            *velocity
+        } else {
+            T::zero()
+        };
+        let dv = (target - v).max(-a * h).min(a * h);
+        let v = v + dv;
+        let step = v * h;
+        if dev.abs() <= step.abs() || dev.abs() <= a * h * h {
+            *velocity = T::zero();
+            return (command, false);
+        }
+        *velocity = v;
+        let to = last + step;
+        let to = if self.signals.wraps { wrap_pi(to) } else { to };
+        (to, true)
     }
 
     /// The elevator actually applied this cycle (rad: after a probing signal was added and
@@ -479,6 +667,45 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
         }
         st.last_elevator = elevator;
     }
+}
+
+/// The reference input (Franklin, Powell & Workman 1998, section 8.4.2) for a reference
+/// moving at `rate` (model units per s) in the regulated state `ds`: the state `x_ref` and
+/// input `u_ref` with `Phi x_ref + Gamma u_ref = x_ref + h rate e_ds` and `x_ref[ds] = 0`,
+/// i.e. the steady flight that keeps the regulated state on the moving reference (a dive at
+/// the steady pitch and elevator of that depth rate). The regulated state is a pure integrator
+/// of the model (its Phi column is `e_ds`), so the system is square and regular for a
+/// controllable loop; zero at rest, or when it is singular or not finite. Operation count: one
+/// LU of order N + 1, about (N + 1)^3 / 3 multiplications, only while the reference moves.
+pub fn reference_input<T: Real, const N: usize, const NA: usize, const Z: usize>(
+    design: &LoopDesign<T, N, NA, Z>,
+    rate: T,
+    ds: usize,
+) -> ([T; N], T) {
+    let none = ([T::zero(); N], T::zero());
+    if rate == T::zero() || !rate.is_finite() || NA != N + 1 || ds >= N {
+        return none;
+    }
+    // Unknowns [x; u] (NA = N + 1): the N rows of (Phi - I) x + Gamma u = h rate e_ds, and
+    // x_ds = 0 as row N.
+    let mut a: Rect<T, NA, NA> = [[T::zero(); NA]; NA];
+    let mut b: Rect<T, NA, 1> = [[T::zero(); 1]; NA];
+    for r in 0..N {
+        for c in 0..N {
+            a[r][c] = design.phi[r][c] - if r == c { T::one() } else { T::zero() };
+        }
+        a[r][N] = design.gamma[r];
+    }
+    b[ds][0] = design.period * rate;
+    a[N][ds] = T::one();
+    let Some(lu) = crate::riccati::dense::Lu::new(&a) else {
+        return none;
+    };
+    let x = lu.solve(&b);
+    if x.iter().any(|v| !v[0].is_finite()) {
+        return none;
+    }
+    (core::array::from_fn(|i| x[i][0]), x[N][0])
 }
 
 impl<T: Real, const Z: usize> Signals<T, Z> {
@@ -509,7 +736,16 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
         let period = checked(self.period).map_err(|e| e.within("period"))?;
         let fin_limit = checked(self.fin_limit).map_err(|e| e.within("fin_limit"))?;
         let capture_m = checked(self.capture_m).map_err(|e| e.within("capture_m"))?;
+        let reference = match self.reference {
+            Reference::None => Reference::None,
+            Reference::Rate(r) => Reference::Rate(checked(r).map_err(|e| e.within("reference"))?),
+            Reference::DiveSine(v) => {
+                Reference::DiveSine(checked(v).map_err(|e| e.within("reference"))?)
+            }
+        };
+        let accel = checked(self.accel_time).map_err(|e| e.within("accel_time"))?;
         LqgLaw::new(signals, period, fin_limit, capture_m)
+            .and_then(|l| l.with_reference(reference, accel))
             .map_err(|e| WordError::refused::<U>(Refusal::Law(e)))
     }
 }

@@ -8,7 +8,9 @@
 //!   Phase I autopilot, or the LQG on fixed gains. The Phase I autopilot always runs beside
 //!   it (its mode decides depth-keeping, its elevator is the hand-over's starting point and
 //!   the fallback); pre-dive, the initial dive (the Phase I transition mode), pop-ups,
-//!   completion, aborts and depth changes beyond the capture band stay on Phase I.
+//!   completion and aborts stay on Phase I, and so do depth changes beyond the capture band
+//!   unless the law has a reference ([`LqgLaw::with_reference`]: engaged within
+//!   the band, it then flies them, its reference moving toward each new command).
 //!
 //! - [`HeadingLaw`]: the same for the heading loop (rudder): the same code at the heading
 //!   model's sizes ([`Law`] is generic over the loop's states, outputs and parameters). The
@@ -28,7 +30,7 @@ pub use adapt::{
     DepthSchedule, GainSource, HeadingSchedule, HeadingSource, NoSchedule, ScheduleSource, DNI,
     HEADING_SCHEDULE_CAPACITY, SCHEDULE_CAPACITY, SCHEDULE_LEVELS,
 };
-pub use law::{LawError, LawOutput, LawState, LoopDesign, LqgLaw, Signals};
+pub use law::{LawError, LawOutput, LawState, LoopDesign, LqgLaw, Reference, Signals};
 pub use supervisor::{Decision, Health, Supervisor};
 
 use crate::autopilot::{DepthMode, DepthOutput, HeadingOutput};
@@ -242,9 +244,8 @@ pub struct StcState<
     /// The adaptive part (identifier, windows, gains in use, unsafe count).
     pub adapt: AdaptState<T, N, NA, Z, P, NI>,
     /// The identifier's time update of the last cycle, made at the start of the next one so
-    /// that it uses the fin actually applied ([`Law::applied`]): (the trimmed output, the
-    /// fin), model units.
-    pub pending: Option<(T, T)>,
+    /// that it uses the fin actually applied ([`Law::applied`]).
+    pub pending: Option<Pending<T>>,
     /// The unwrapped regulated reading the identifier saw last (SI; the heading's, which the
     /// identifier must see without 360 deg jumps; unused for the depth).
     pub unwrapped: T,
@@ -267,6 +268,18 @@ impl<T: Real, const N: usize, const NA: usize, const Z: usize, const P: usize, c
 /// The heading regulator's state.
 pub type HeadingStcState<T> = StcState<T, HN, HNA, HZ, HNP, HNI>;
 
+/// The identifier's time update of a cycle, made at the start of the next one.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pending<T> {
+    /// The trimmed output (the pitch; model units, zero without one).
+    pub trimmed: T,
+    /// The fin applied (model units).
+    pub fin: T,
+    /// Level flight at the command: within the capture band and the reference at rest. The
+    /// trim tracks only then, not through a depth change's pitch-over.
+    pub level: bool,
+}
+
 /// What the regulator did this cycle (telemetry).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StcTelemetry<T, const NA: usize = DNA, const P: usize = DNP> {
@@ -278,6 +291,9 @@ pub struct StcTelemetry<T, const NA: usize = DNA, const P: usize = DNP> {
     pub k: [T; NA],
     /// The integral state (model units x s).
     pub integral: T,
+    /// The reference the LQG regulated to (m, rad: the command, or where a moving reference
+    /// has got to; meaningful while the LQG flies).
+    pub reference: T,
     /// The integral was held by the anti-windup.
     pub integral_held: bool,
     /// The adaptive part (default for the other laws).
@@ -291,6 +307,7 @@ impl<T: Default, const NA: usize, const P: usize> Default for StcTelemetry<T, NA
             reason: Reason::default(),
             k: core::array::from_fn(|_| T::default()),
             integral: T::default(),
+            reference: T::default(),
             integral_held: false,
             adapt: AdaptTelemetry::default(),
         }
@@ -444,8 +461,8 @@ impl<
                 adapt,
                 schedule,
             } => {
-                if let Some((pitch, u)) = st.pending.take() {
-                    adapt.advance(&mut st.adapt, pitch, u);
+                if let Some(p) = st.pending.take() {
+                    adapt.advance(&mut st.adapt, p.trimmed, p.fin, p.level);
                 }
                 let reason = engagement(law, st.mode.is_lqg(), s, &phase1);
                 // The identifier runs in keeping flight (the linear model's regime: level,
@@ -458,7 +475,9 @@ impl<
                 let z = sig.identifier_outputs(s.held, &mut st.unwrapped);
                 let pitch = sig.trimmed_output();
                 let u_last = st.law_elevator_model(sig);
-                let cycle = adapt.decide(&mut st.adapt, schedule, &z, pitch, u_last);
+                let level = law.in_band(phase1.error(), false)
+                    && (!st.mode.is_lqg() || law.at_command(&st.law, s.depth_c));
+                let cycle = adapt.decide(&mut st.adapt, schedule, &z, pitch, u_last, level);
                 let (out, tel) = match (cycle.design, reason) {
                     (Some(d), Reason::None) => {
                         let (mode, why) = match cycle.decision {
@@ -477,8 +496,11 @@ impl<
                     }
                     (_, r) => phase1_flies(st, phase1, r, StcMode::Phase1, cycle.tel),
                 };
-                let trimmed = pitch.map_or(T::zero(), |i| z[i]);
-                st.pending = Some((trimmed, out.fin() * sig.input_scale()));
+                st.pending = Some(Pending {
+                    trimmed: pitch.map_or(T::zero(), |i| z[i]),
+                    fin: out.fin() * sig.input_scale(),
+                    level,
+                });
                 st.law.last_elevator = out.fin();
                 (out, tel)
             }
@@ -500,8 +522,8 @@ impl<
         } else {
             st.law.last_elevator = elevator;
         }
-        if let Some((_, u)) = st.pending.as_mut() {
-            *u = elevator * law.signals().input_scale();
+        if let Some(p) = st.pending.as_mut() {
+            p.fin = elevator * law.signals().input_scale();
         }
     }
 }
@@ -526,7 +548,7 @@ fn engagement<T: Real, O: Phase1Output<T>, const Z: usize>(
         Reason::InputFault
     } else if !s.mission || !phase1.keeping() {
         Reason::NotDepthKeeping
-    } else if !law.in_band(phase1.error(), engaged) {
+    } else if !law.may_fly(phase1.error(), engaged) {
         Reason::OutsideBand
     } else {
         Reason::None
@@ -594,6 +616,7 @@ fn fly_lqg<
         reason,
         k: design.gains.k[0],
         integral: st.law.xi,
+        reference: st.law.depth_c,
         integral_held: out.integral_held,
         adapt,
     };

@@ -32,6 +32,8 @@ struct RawController {
     limits: BTreeMap<String, f64>,
     #[serde(default)]
     estimator: RawEstimator,
+    #[serde(default)]
+    reference: BTreeMap<String, f64>,
     schedule: Option<RawSchedule>,
 }
 
@@ -118,6 +120,10 @@ pub struct Controller {
     process_noise_scale: f64,
     measurement_noise_scale: f64,
     input_delay_s: Option<f64>,
+    /// `[reference] rate_<unit>` (or `dive_angle_<unit>`) as written: (key, value).
+    reference_rate: Option<(String, f64)>,
+    /// `[reference] accel_time_s`.
+    reference_accel_s: f64,
     axes: Vec<AxisSpec>,
 }
 
@@ -151,6 +157,20 @@ pub struct Resolved {
     pub measurement_var: Vec<f64>,
     /// The schedule axes as model entries with their levels.
     pub axes: Vec<(String, Entry, Vec<f64>)>,
+    /// How the reference of the regulated (integrated) state moves toward a new command
+    /// (`[reference]`), and the time it takes to reach that rate (`accel_time_s`, s); `None`:
+    /// no reference, the LQG flies only within the capture band.
+    pub reference: Option<(ReferenceSpec, f64)>,
+}
+
+/// A controller file's `[reference]`, resolved.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ReferenceSpec {
+    /// `rate_<unit>`: at this rate, in the model's unit of the regulated state per second.
+    Rate(f64),
+    /// `dive_angle_<unit>` (a depth loop's): at the measured speed times the sine of this
+    /// angle (rad).
+    DiveAngle(f64),
 }
 
 impl Controller {
@@ -310,6 +330,15 @@ impl Controller {
                 }
             }
         }
+        let reference = self.reference_rate.as_ref().and_then(|(key, v)| {
+            match reference_target(model, integral, key, *v) {
+                Ok(r) => Some((r, self.reference_accel_s)),
+                Err(m) => {
+                    problems.push(self.problem(&format!("reference.{key}"), m));
+                    None
+                }
+            }
+        });
         let scale_p = self.process_noise_scale * self.process_noise_scale;
         let scale_m = self.measurement_noise_scale * self.measurement_noise_scale;
         let mut process_var = vec![0.0; nx];
@@ -346,6 +375,7 @@ impl Controller {
                 process_var,
                 measurement_var,
                 axes,
+                reference,
             })
         } else {
             let mut all = problems.remove(0);
@@ -416,6 +446,67 @@ fn limit_target(
         "not a state or input of {}; allowed: {}",
         model.file,
         allowed.join(", ")
+    ))
+}
+
+/// A `[reference]` key and its value resolved against the model: `rate_<unit>` (a rate of the
+/// integrated state's dimension, to the model's unit of it per second) or, for a depth
+/// (length) state, `dive_angle_<unit>` (an angle, to rad, at most 90 deg).
+fn reference_target(
+    model: &ModelSpec,
+    integral: Option<(usize, usize)>,
+    key: &str,
+    value: f64,
+) -> Result<ReferenceSpec, String> {
+    let Some((i, _)) = integral else {
+        return Err(
+            "a reference moves the integrated state's command: name it in integral_state".into(),
+        );
+    };
+    let state_unit = &model.state_units[i];
+    let per_s = format!("{state_unit}/s");
+    let dim = |u: &str| units::unit(u).map(|u| u.dimension);
+    let of_dim = |d: Option<&str>| -> Vec<&units::Unit> {
+        units::UNITS
+            .iter()
+            .filter(|u| d.is_some() && Some(u.dimension) == d)
+            .collect()
+    };
+    let rates = of_dim(dim(&per_s));
+    let angles = if dim(state_unit) == Some("length") {
+        of_dim(Some("angle"))
+    } else {
+        Vec::new()
+    };
+    let allowed = rates
+        .iter()
+        .map(|u| format!("rate_{}", suffix(u.name)))
+        .chain(
+            angles
+                .iter()
+                .map(|u| format!("dive_angle_{}", suffix(u.name))),
+        )
+        .collect::<Vec<_>>()
+        .join(", ");
+    if let Some(rest) = key.strip_prefix("rate_") {
+        if let Some(u) = rates.iter().find(|u| suffix(u.name) == rest) {
+            return Ok(ReferenceSpec::Rate(
+                value * units::factor(u.name, &per_s).unwrap_or(f64::NAN),
+            ));
+        }
+    }
+    if let Some(rest) = key.strip_prefix("dive_angle_") {
+        if let Some(u) = angles.iter().find(|u| suffix(u.name) == rest) {
+            let rad = value * units::factor(u.name, "rad").unwrap_or(f64::NAN);
+            if rad > core::f64::consts::FRAC_PI_2 {
+                return Err(format!("{value}; a dive angle is at most 90 deg"));
+            }
+            return Ok(ReferenceSpec::DiveAngle(rad));
+        }
+    }
+    Err(format!(
+        "not a reference of {} ({state_unit}); allowed: {allowed}",
+        model.states[i]
     ))
 }
 
@@ -504,6 +595,43 @@ fn check(raw: RawController, file: &str, text: &str, problems: &mut Vec<Problem>
             );
         }
     }
+    let mut reference = raw.reference;
+    let accel = reference.remove("accel_time_s");
+    let mut reference_rate = None;
+    for (k, &v) in &reference {
+        if !(v.is_finite() && v > 0.0) {
+            add(
+                &format!("reference.{k}"),
+                format!(
+                    "{v}; a reference rate must be finite and over 0 (omit [reference] for none)"
+                ),
+            );
+        }
+        if reference_rate.is_some() {
+            add(
+                &format!("reference.{k}"),
+                "a second reference rate; give one rate_<unit> key".into(),
+            );
+        }
+        reference_rate = Some((k.clone(), v));
+    }
+    match (&reference_rate, accel) {
+        (Some(_), None) => add(
+            "reference",
+            "accel_time_s is required with a reference rate (the time the reference takes to \
+             reach its rate, s)"
+                .into(),
+        ),
+        (None, Some(_)) => add(
+            "reference.accel_time_s",
+            "given without a reference rate; add rate_<unit> or dive_angle_<unit>".into(),
+        ),
+        (_, Some(t)) if !(t.is_finite() && t > 0.0 && t <= 3600.0) => add(
+            "reference.accel_time_s",
+            format!("{t}; must be over 0 and at most 3600 s"),
+        ),
+        _ => {}
+    }
     let mut axes = Vec::new();
     if let Some(s) = raw.schedule {
         if s.axis.is_empty() || s.axis.len() > MAX_AXES {
@@ -591,6 +719,8 @@ fn check(raw: RawController, file: &str, text: &str, problems: &mut Vec<Problem>
         process_noise_scale,
         measurement_noise_scale,
         input_delay_s,
+        reference_rate,
+        reference_accel_s: accel.unwrap_or(f64::NAN),
         axes,
     }
 }

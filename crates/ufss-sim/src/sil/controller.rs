@@ -11,14 +11,14 @@
 //! ([`crate::schedule::compute`]).
 
 use crate::ident::model_file::ModelSpec;
-use crate::schedule::controller::{Controller, Loop, Resolved};
+use crate::schedule::controller::{Controller, Loop, ReferenceSpec, Resolved};
 use crate::schedule::{compute, nominal, Schedule};
 use ufss_flight::ccs::{CcsConfig, Sensor};
 use ufss_flight::ident::{Identifier, LinearModel, ParameterSpec, Settings};
 use ufss_flight::lqg::{bryson, GainSchedule, Gains, Plant, Spec};
 use ufss_flight::stc::{
     Adaptive, DepthLaw, DepthSchedule, GainSource, HeadingLaw, HeadingSchedule, Law, LoopDesign,
-    LqgLaw, NoSchedule, Signals, Supervisor, SCHEDULE_LEVELS,
+    LqgLaw, NoSchedule, Reference, Signals, Supervisor, SCHEDULE_LEVELS,
 };
 
 /// The controller names `ufss run --controller` takes, in order.
@@ -217,7 +217,7 @@ impl ControllerChoice {
                 let design_model = f.design_model.as_ref().unwrap_or(&f.model);
                 let design =
                     loop_design::<N, NA, Z>(design_model, &f.controller, config.dt_s, kind)?;
-                let law = law(&f.model, &design, config, kind)?;
+                let law = law(&f.model, &f.controller, &design, config, kind)?;
                 Ok(PreparedLoop {
                     law: Law::Lqg { law, design },
                     table: None,
@@ -334,6 +334,7 @@ fn loop_design<const N: usize, const NA: usize, const Z: usize>(
 /// within it; heading: [`HEADING_CAPTURE_DEG`], stay within twice it).
 fn law<const N: usize, const NA: usize, const Z: usize>(
     model: &ModelSpec,
+    controller: &Controller,
     design: &LoopDesign<f64, N, NA, Z>,
     config: &CcsConfig<f64>,
     kind: LoopKind,
@@ -350,8 +351,32 @@ fn law<const N: usize, const NA: usize, const Z: usize>(
         &design.h,
     )
     .map_err(|e| format!("{}: {e}", model.file))?;
+    let reference = reference(model, controller, &signals)?;
     LqgLaw::new(signals, config.dt_s, config.mixer.fin_limit, kind.capture)
+        .and_then(|l| match reference {
+            Some((r, accel_s)) => l.with_reference(r, accel_s),
+            None => Ok(l),
+        })
         .map_err(|e| format!("{}: {e}", model.file))
+}
+
+/// The controller's `[reference]` for the flight law (SI: a rate per s from the model's unit
+/// of the regulated state per s; a dive angle as its sine) and its acceleration time (s).
+fn reference<const Z: usize>(
+    model: &ModelSpec,
+    controller: &Controller,
+    signals: &Signals<f64, Z>,
+) -> Result<Option<(Reference<f64>, f64)>, String> {
+    let r = controller.resolve(model).map_err(|e| e.to_string())?;
+    Ok(r.reference.map(|(spec, accel_s)| {
+        let reference = match spec {
+            ReferenceSpec::Rate(v) => {
+                Reference::Rate(v / signals.output_scale(signals.depth_output()))
+            }
+            ReferenceSpec::DiveAngle(a) => Reference::DiveSine(a.sin()),
+        };
+        (reference, accel_s)
+    }))
 }
 
 /// The flight model of a model file (A, B at their nominal values, the noise).
@@ -487,7 +512,7 @@ fn adaptive<
             model.file
         )
     })?;
-    let law = law(model, &prior, config, kind)?;
+    let law = law(model, &f.controller, &prior, config, kind)?;
     Ok(PreparedLoop {
         law: Law::Adaptive {
             law,

@@ -185,9 +185,11 @@ const BASE: &[Column] = &[
 /// grid), the identifier's health over the supervisor's window (mean NIS per scalar,
 /// rejected fraction), the excitation indicator (information gained over the window: sum of
 /// ln(sigma(k - W) / sigma(k))), the unsafe gain applications so far. NaN while the
-/// identifier does not run.
+/// identifier does not run. The reference the LQG regulated to (`reference`, in `$unit`, SI:
+/// the command, or where a moving reference has got to on a depth change) is NaN while the
+/// LQG does not fly.
 macro_rules! stc_channels {
-    ($prefix:literal, $field:ident, k: [$($kn:literal = $ki:literal),*], params: [$($pi:literal),*]) => {
+    ($prefix:literal, $field:ident, $unit:literal, k: [$($kn:literal = $ki:literal),*], params: [$($pi:literal),*]) => {
         &[
             stc(concat!($prefix, "_mode"), "code", |s| f64::from(s.tel.$field.mode.code())),
             stc(concat!($prefix, "_reason"), "code", |s| {
@@ -197,6 +199,13 @@ macro_rules! stc_channels {
             stc(concat!($prefix, "_integral"), "model", |s| s.tel.$field.integral),
             stc(concat!($prefix, "_integral_held"), "flag", |s| {
                 flag(s.tel.$field.integral_held)
+            }),
+            stc(concat!($prefix, "_reference"), $unit, |s| {
+                if s.tel.$field.mode.is_lqg() {
+                    s.tel.$field.reference
+                } else {
+                    f64::NAN
+                }
             }),
             $(stc(concat!($prefix, "_est_", $pi), "model", |s| {
                 adapt(&s.tel.$field.adapt, |a| a.estimate[$pi])
@@ -228,6 +237,7 @@ macro_rules! stc_channels {
 const STC_DEPTH: &[Column] = stc_channels!(
     "stc",
     stc,
+    "m",
     k: ["x1" = 0, "pitch_rate" = 1, "pitch" = 2, "depth_rate" = 3, "depth" = 4, "integral" = 5],
     params: [0, 1, 2]
 );
@@ -236,6 +246,7 @@ const STC_DEPTH: &[Column] = stc_channels!(
 const STC_HEADING: &[Column] = stc_channels!(
     "stc_heading",
     stc_heading,
+    "rad",
     k: ["sway" = 0, "yaw_rate" = 1, "heading" = 2, "integral" = 3],
     params: [0, 1]
 );
