@@ -507,6 +507,21 @@ fn a_law_without_a_reference_leaves_the_band_to_phase1_and_a_dive_reference_wait
             "speed {speed}"
         );
     }
+    // A vehicle that does not follow its reference (here a reading 30 ft off it, beyond twice
+    // the 5 ft band) is handed back to the Phase I autopilot.
+    let mut sensors = v.sensors::<f64>();
+    sensors[Sensor::Speed] = 2.0;
+    sensors[Sensor::Depth] = st.law.depth_c + 30.0 * FT;
+    let s = DepthSituation {
+        mission: true,
+        held: &sensors,
+        depth_c,
+    };
+    let (_, tel) = law.regulate(&mut st, &s, phase1(depth_c, sensors[Sensor::Depth], 0.0));
+    assert_eq!(
+        (tel.mode, tel.reason),
+        (StcMode::Phase1, Reason::OutsideBand)
+    );
     // Refused settings name what is wrong.
     let signals = Signals::new(&OUTPUTS, &UNITS, "deg", &d.h).unwrap();
     let base = LqgLaw::new(signals, 1.0, FIN_LIMIT, 5.0 * FT).unwrap();

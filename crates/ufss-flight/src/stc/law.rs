@@ -447,11 +447,24 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
         &self.signals
     }
 
-    /// Whether the law may fly at depth error `error_m` (m): within the capture band to
-    /// engage, within twice it to stay engaged; a law that flies the changes stays engaged
-    /// at any error (its reference takes the vehicle to each new command).
-    pub fn may_fly(&self, error_m: T, engaged: bool) -> bool {
-        (engaged && self.flies_changes()) || self.in_band(error_m, engaged)
+    /// Whether the law may fly at depth error `error_m` (m, to the command): within the
+    /// capture band to engage, within twice it to stay engaged. A law with a reference,
+    /// engaged, stays engaged through a change as long as the vehicle follows its reference
+    /// (the regulated reading in `held` within twice the band of the reference in `st`); a
+    /// vehicle that does not (a wrong model, a fault) is handed back to the Phase I autopilot.
+    pub fn may_fly<const N: usize>(
+        &self,
+        st: &LawState<T, N>,
+        held: &PerSensor<T>,
+        error_m: T,
+        engaged: bool,
+    ) -> bool {
+        if engaged && self.flies_changes() {
+            let reading = held[self.signals.sensors[self.signals.depth_output]];
+            self.in_band(self.signals.deviation(reading, st.depth_c), true)
+        } else {
+            self.in_band(error_m, engaged)
+        }
     }
 
     /// Whether the depth error `error_m` (m) is within the capture band (twice it when

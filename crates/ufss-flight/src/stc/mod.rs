@@ -441,7 +441,7 @@ impl<
         match self {
             Law::Classical => (phase1, StcTelemetry::default()),
             Law::Lqg { law, design } => {
-                let reason = engagement(law, st.mode.is_lqg(), s, &phase1);
+                let reason = engagement(law, &st.law, st.mode.is_lqg(), s, &phase1);
                 if reason != Reason::None {
                     return phase1_flies(st, phase1, reason, StcMode::Phase1, Default::default());
                 }
@@ -464,7 +464,7 @@ impl<
                 if let Some(p) = st.pending.take() {
                     adapt.advance(&mut st.adapt, p.trimmed, p.fin, p.level);
                 }
-                let reason = engagement(law, st.mode.is_lqg(), s, &phase1);
+                let reason = engagement(law, &st.law, st.mode.is_lqg(), s, &phase1);
                 // The identifier runs in keeping flight (the linear model's regime: level,
                 // straight trim; a dive's, climb's or turn's steady state is not in the model).
                 if reason != Reason::None {
@@ -538,8 +538,9 @@ impl<T: Real, const N: usize, const NA: usize, const Z: usize, const P: usize, c
 }
 
 /// Why the LQG may not fly this cycle (`Reason::None`: it may).
-fn engagement<T: Real, O: Phase1Output<T>, const Z: usize>(
+fn engagement<T: Real, O: Phase1Output<T>, const N: usize, const Z: usize>(
     law: &LqgLaw<T, Z>,
+    law_state: &LawState<T, N>,
     engaged: bool,
     s: &Situation<T>,
     phase1: &O,
@@ -548,7 +549,7 @@ fn engagement<T: Real, O: Phase1Output<T>, const Z: usize>(
         Reason::InputFault
     } else if !s.mission || !phase1.keeping() {
         Reason::NotDepthKeeping
-    } else if !law.may_fly(phase1.error(), engaged) {
+    } else if !law.may_fly(law_state, s.held, phase1.error(), engaged) {
         Reason::OutsideBand
     } else {
         Reason::None
