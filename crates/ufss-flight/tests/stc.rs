@@ -116,6 +116,22 @@ fn phase1<T: Real>(depth_c: T, depth: T, elevator: T) -> DepthOutput<T> {
     }
 }
 
+/// One regulated cycle on the readings `held` at the depth command `depth_c` (m), the Phase I
+/// output it replaces in depth-keeping with a zero elevator.
+fn cycle(
+    law: &DepthLaw<f64>,
+    st: &mut StcState<f64>,
+    held: &PerSensor<f64>,
+    depth_c: f64,
+) -> (DepthOutput<f64>, ufss_flight::stc::StcTelemetry<f64>) {
+    let s = DepthSituation {
+        mission: true,
+        held,
+        depth_c,
+    };
+    law.regulate(st, &s, phase1(depth_c, held[Sensor::Depth], 0.0))
+}
+
 /// Flies `cycles` CCS cycles at `depth_c_ft`; returns the elevators (rad).
 fn fly<T: Real>(
     law: &DepthLaw<T>,
@@ -249,14 +265,7 @@ fn the_integral_is_held_while_the_fin_limit_is_active() {
     fly(&law, &mut st, &mut v, D0_FT, 300);
     let (mut held_cycles, mut saturated, mut overshoot) = (0, 0, 0.0f64);
     for _ in 0..600 {
-        let held = v.sensors::<f64>();
-        let depth_c = (D0_FT + 40.0) * FT;
-        let s = DepthSituation {
-            mission: true,
-            held: &held,
-            depth_c,
-        };
-        let (o, tel) = law.regulate(&mut st, &s, phase1(depth_c, held[Sensor::Depth], 0.0));
+        let (o, tel) = cycle(&law, &mut st, &v.sensors(), (D0_FT + 40.0) * FT);
         assert_eq!(tel.mode, StcMode::Lqg);
         held_cycles += usize::from(tel.integral_held);
         saturated += usize::from(o.elevator_saturated);
@@ -390,20 +399,13 @@ fn a_law_with_a_reference_flies_a_depth_change_on_its_reference() {
     let mut v = LinearVehicle::new(0.0);
     fly(&law, &mut st, &mut v, D0_FT, 60);
     // A 50 ft step, far beyond the 5 ft capture band: the law stays engaged and its reference
-    // moves 1 ft per cycle toward the command.
+    // moves toward the command at up to 1 ft per cycle.
     let mut refs = Vec::new();
     let mut errs = Vec::new();
     let mut elevators = Vec::new();
     let mut held = Vec::new();
     for _ in 0..200 {
-        let sensors = v.sensors::<f64>();
-        let depth_c = (D0_FT + 50.0) * FT;
-        let s = DepthSituation {
-            mission: true,
-            held: &sensors,
-            depth_c,
-        };
-        let (o, tel) = law.regulate(&mut st, &s, phase1(depth_c, sensors[Sensor::Depth], 0.0));
+        let (o, tel) = cycle(&law, &mut st, &v.sensors(), (D0_FT + 50.0) * FT);
         assert_eq!(tel.mode, StcMode::Lqg, "engaged through the change");
         refs.push(tel.reference / FT - D0_FT);
         errs.push(v.x[4] - (tel.reference / FT - D0_FT));
@@ -464,14 +466,8 @@ fn a_law_without_a_reference_leaves_the_band_to_phase1_and_a_dive_reference_wait
     let mut st = StcState::default();
     let mut v = LinearVehicle::new(0.0);
     fly(&law(&d), &mut st, &mut v, D0_FT, 10);
-    let sensors = v.sensors::<f64>();
     let depth_c = (D0_FT + 50.0) * FT;
-    let s = DepthSituation {
-        mission: true,
-        held: &sensors,
-        depth_c,
-    };
-    let (_, tel) = law(&d).regulate(&mut st, &s, phase1(depth_c, sensors[Sensor::Depth], 0.0));
+    let (_, tel) = cycle(&law(&d), &mut st, &v.sensors(), depth_c);
     assert_eq!(
         (tel.mode, tel.reason),
         (StcMode::Phase1, Reason::OutsideBand)
@@ -495,12 +491,7 @@ fn a_law_without_a_reference_leaves_the_band_to_phase1_and_a_dive_reference_wait
         let r0 = st.law.depth_c;
         let mut sensors = v.sensors::<f64>();
         sensors[Sensor::Speed] = speed;
-        let s = DepthSituation {
-            mission: true,
-            held: &sensors,
-            depth_c,
-        };
-        let (_, tel) = law.regulate(&mut st, &s, phase1(depth_c, sensors[Sensor::Depth], 0.0));
+        let (_, tel) = cycle(&law, &mut st, &sensors, depth_c);
         assert_eq!(tel.mode, StcMode::Lqg);
         assert!(
             ((tel.reference - r0) / FT - moved_ft).abs() < 1e-9,
@@ -512,12 +503,7 @@ fn a_law_without_a_reference_leaves_the_band_to_phase1_and_a_dive_reference_wait
     let mut sensors = v.sensors::<f64>();
     sensors[Sensor::Speed] = 2.0;
     sensors[Sensor::Depth] = st.law.depth_c + 30.0 * FT;
-    let s = DepthSituation {
-        mission: true,
-        held: &sensors,
-        depth_c,
-    };
-    let (_, tel) = law.regulate(&mut st, &s, phase1(depth_c, sensors[Sensor::Depth], 0.0));
+    let (_, tel) = cycle(&law, &mut st, &sensors, depth_c);
     assert_eq!(
         (tel.mode, tel.reason),
         (StcMode::Phase1, Reason::OutsideBand)
