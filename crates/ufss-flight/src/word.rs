@@ -578,8 +578,7 @@ impl<
             Law::Lqg { law, design } => {
                 let law = law.to_word().map_err(|e| e.within("law"))?;
                 let d = design.to_word().map_err(|e| e.within("design"))?;
-                check_stable::<T, U, N, NA, Z, NC>(design, design, &d, &d)
-                    .map_err(|e| e.within("design"))?;
+                Self::check_stable(design, &d).map_err(|e| e.within("design"))?;
                 Law::Lqg { law, design: d }
             }
             Law::Adaptive {
@@ -589,7 +588,7 @@ impl<
             } => {
                 let law = law.to_word().map_err(|e| e.within("law"))?;
                 let a = adapt.to_word().map_err(|e| e.within("adapt"))?;
-                check_adaptive(adapt, old, &a, &schedule)?;
+                Self::check_adaptive(adapt, old, &a, &schedule)?;
                 Law::Adaptive {
                     law,
                     adapt: a,
@@ -598,113 +597,81 @@ impl<
             }
         })
     }
-}
 
-/// `new` (the loop `new_law` flying `new_plant`, in the new word) must be stable when `old`
-/// is.
-fn check_stable<
-    T: Real,
-    U: Real,
-    const N: usize,
-    const NA: usize,
-    const Z: usize,
-    const NC: usize,
->(
-    old_plant: &LoopDesign<T, N, NA, Z>,
-    old_law: &LoopDesign<T, N, NA, Z>,
-    new_plant: &LoopDesign<U, N, NA, Z>,
-    new_law: &LoopDesign<U, N, NA, Z>,
-) -> Result<(), WordError> {
-    let was = closed_loop_radius::<T, N, NA, Z, NC>(old_plant, old_law);
-    let radius = closed_loop_radius::<U, N, NA, Z, NC>(new_plant, new_law);
-    let stable = |r: Option<f64>| r.is_some_and(|r| r < 1.0);
-    if stable(was) && !stable(radius) {
-        return Err(WordError::new::<U>(WordProblem::Unstable { radius, was }));
-    }
-    Ok(())
-}
-
-/// The adaptive law in the new word: its schedule fits it, its prior design exists and is
-/// stable, and every schedule point stabilizes the plant at that point.
-#[allow(clippy::type_complexity)]
-fn check_adaptive<
-    T: Real,
-    U: Real,
-    S: ScheduleSource<T, P, NA, N, Z>,
-    S2: ScheduleSource<U, P, NA, N, Z>,
-    const N: usize,
-    const NA: usize,
-    const Z: usize,
-    const P: usize,
-    const NI: usize,
-    const NC: usize,
->(
-    old: &Adaptive<T, N, NA, Z, P, NI, NC>,
-    old_table: &S,
-    new: &Adaptive<U, N, NA, Z, P, NI, NC>,
-    new_table: &S2,
-) -> Result<(), WordError> {
-    if !(matches!(old.gain_source(), GainSource::Table) && old_table.points() > 0) {
-        return check_prior(old, old_table, new, new_table);
-    }
-    if new_table.points() != old_table.points() {
-        return Err(WordError::refused::<U>(Refusal::Missing(
-            "the law reads a gain table and none was given in the new word",
-        ))
-        .within("schedule"));
-    }
-    // The axes are the identified entries, in order (checked on the old table by the
-    // configuration's loader; the cast table must keep them).
-    for a in 0..P {
-        if new_table.axis(a).is_none() || new_table.axis(a) != old_table.axis(a) {
-            return Err(
-                WordError::refused::<U>(Refusal::Adapt(AdaptError::Axis(a))).within("schedule")
-            );
+    /// The loop `new` (in the new word) must be stable when `old` is (each flying its own
+    /// plant).
+    fn check_stable<U: Real>(
+        old: &LoopDesign<T, N, NA, Z>,
+        new: &LoopDesign<U, N, NA, Z>,
+    ) -> Result<(), WordError> {
+        let was = closed_loop_radius::<T, N, NA, Z, NC>(old, old);
+        let radius = closed_loop_radius::<U, N, NA, Z, NC>(new, new);
+        let stable = |r: Option<f64>| r.is_some_and(|r| r < 1.0);
+        if stable(was) && !stable(radius) {
+            return Err(WordError::new::<U>(WordProblem::Unstable { radius, was }));
         }
+        Ok(())
     }
-    check_prior(old, old_table, new, new_table)?;
-    for i in 0..old_table.points() {
-        let (Some((po, go)), Some((pn, gn))) = (old_table.point(i), new_table.point(i)) else {
-            continue;
-        };
-        let (Some(lo), Some(ln)) = (old.loop_with(&po, go), new.loop_with(&pn, gn)) else {
-            continue;
-        };
-        check_stable::<T, U, N, NA, Z, NC>(&lo, &lo, &ln, &ln)
-            .map_err(|e| e.at(i).within("schedule.point"))?;
-    }
-    Ok(())
-}
 
-/// The prior design (the gains at the prior estimate) exists and is stable in the new word.
-fn check_prior<
-    T: Real,
-    U: Real,
-    S: ScheduleSource<T, P, NA, N, Z>,
-    S2: ScheduleSource<U, P, NA, N, Z>,
-    const N: usize,
-    const NA: usize,
-    const Z: usize,
-    const P: usize,
-    const NI: usize,
-    const NC: usize,
->(
-    old: &Adaptive<T, N, NA, Z, P, NI, NC>,
-    old_table: &S,
-    new: &Adaptive<U, N, NA, Z, P, NI, NC>,
-    new_table: &S2,
-) -> Result<(), WordError> {
-    let Some(po) = old.prior_design(old_table) else {
-        return Ok(());
-    };
-    let Some(pn) = new.prior_design(new_table) else {
-        return Err(WordError::refused::<U>(Refusal::Missing(
-            "no verified design at the prior estimate",
-        ))
-        .within("adapt.prior_design"));
-    };
-    check_stable::<T, U, N, NA, Z, NC>(&po, &po, &pn, &pn)
-        .map_err(|e| e.within("adapt.prior_design"))
+    /// The adaptive law in the new word (`old` reading `old_table`, `new` reading
+    /// `new_table`): a table it reads fits it, its prior design exists and is stable, and
+    /// every point of the table it reads stabilizes the plant at that point.
+    fn check_adaptive<U: Real, S2: ScheduleSource<U, P, NA, N, Z>>(
+        old: &Adaptive<T, N, NA, Z, P, NI, NC>,
+        old_table: &S,
+        new: &Adaptive<U, N, NA, Z, P, NI, NC>,
+        new_table: &S2,
+    ) -> Result<(), WordError> {
+        let reads_table = matches!(old.gain_source(), GainSource::Table) && old_table.points() > 0;
+        if reads_table {
+            Self::check_grid(old_table, new_table)?;
+        }
+        if let Some(po) = old.prior_design(old_table) {
+            let Some(pn) = new.prior_design(new_table) else {
+                return Err(WordError::refused::<U>(Refusal::Missing(
+                    "no verified design at the prior estimate",
+                ))
+                .within("adapt.prior_design"));
+            };
+            Self::check_stable(&po, &pn).map_err(|e| e.within("adapt.prior_design"))?;
+        }
+        if !reads_table {
+            return Ok(());
+        }
+        for i in 0..old_table.points() {
+            let (Some((po, go)), Some((pn, gn))) = (old_table.point(i), new_table.point(i)) else {
+                continue;
+            };
+            let (Some(lo), Some(ln)) = (old.loop_with(&po, go), new.loop_with(&pn, gn)) else {
+                continue;
+            };
+            Self::check_stable(&lo, &ln).map_err(|e| e.at(i).within("schedule.point"))?;
+        }
+        Ok(())
+    }
+
+    /// The table in the new word has the old one's points and axes (the identified entries,
+    /// in order: checked on the old table by the configuration's loader, the cast table must
+    /// keep them).
+    fn check_grid<U: Real, S2: ScheduleSource<U, P, NA, N, Z>>(
+        old_table: &S,
+        new_table: &S2,
+    ) -> Result<(), WordError> {
+        if new_table.points() != old_table.points() {
+            return Err(WordError::refused::<U>(Refusal::Missing(
+                "the law reads a gain table and none was given in the new word",
+            ))
+            .within("schedule"));
+        }
+        for a in 0..P {
+            if new_table.axis(a).is_none() || new_table.axis(a) != old_table.axis(a) {
+                return Err(
+                    WordError::refused::<U>(Refusal::Adapt(AdaptError::Axis(a))).within("schedule")
+                );
+            }
+        }
+        Ok(())
+    }
 }
 
 impl<T: Real, S: ScheduleSource<T>, H: HeadingSource<T>> CcsConfig<T, S, H> {
