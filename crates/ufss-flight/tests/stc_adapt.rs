@@ -357,15 +357,25 @@ fn the_supervisor_names_every_condition() {
     assert!(Supervisor::new([1.0; 3], (4.0, 25.0), (0.2, 0.5), 0).is_err());
 }
 
-/// Flies `cycles` cycles; `corrupt(k, &mut held)` may spoil the readings the law sees.
-/// Returns per cycle (mode, reason, elevator flown, Phase I's elevator).
+/// Flies the adaptive law with its gains from `gains` (the table: [`schedule`]) from rest on
+/// the plant with the parameters `truth` for `cycles` cycles; `corrupt(k, &mut held)` may
+/// spoil the readings the law sees. Returns per cycle (mode, reason, elevator flown, Phase
+/// I's elevator).
 fn fly(
-    law: &DepthLaw<f64, &DepthSchedule<f64>>,
-    st: &mut StcState<f64>,
-    v: &mut Vehicle,
+    gains: GainSource<f64>,
+    truth: &[f64; 3],
     cycles: usize,
     mut corrupt: impl FnMut(usize, &mut PerSensor<f64>),
 ) -> Vec<(StcMode, Reason, f64, f64)> {
+    let table = schedule();
+    let adapt = adaptive(gains);
+    let law = DepthLaw::Adaptive {
+        law: law(&adapt, &table),
+        adapt,
+        schedule: &*table,
+    };
+    let st = &mut StcState::default();
+    let mut v = Vehicle::new(truth);
     let mut out = Vec::new();
     for k in 0..cycles {
         let mut held = v.sensors();
@@ -395,16 +405,7 @@ fn fly(
 
 #[test]
 fn a_non_finite_reading_reverts_to_phase1_in_the_same_cycle() {
-    let table = schedule();
-    let adapt = adaptive(GainSource::Table);
-    let law = DepthLaw::Adaptive {
-        law: law(&adapt, &table),
-        adapt,
-        schedule: &*table,
-    };
-    let mut st = StcState::default();
-    let mut v = Vehicle::new(&[-0.8, -0.03, -0.35]);
-    let log = fly(&law, &mut st, &mut v, 400, |k, h| {
+    let log = fly(GainSource::Table, &[-0.8, -0.03, -0.35], 400, |k, h| {
         if k == 300 {
             h[Sensor::Pitch] = f64::NAN;
         }
@@ -420,18 +421,9 @@ fn a_non_finite_reading_reverts_to_phase1_in_the_same_cycle() {
 
 #[test]
 fn a_filter_locking_itself_out_reverts_to_phase1() {
-    let table = schedule();
-    let adapt = adaptive(GainSource::Table);
-    let law = DepthLaw::Adaptive {
-        law: law(&adapt, &table),
-        adapt,
-        schedule: &*table,
-    };
-    let mut st = StcState::default();
-    let mut v = Vehicle::new(&[-0.8, -0.03, -0.35]);
     // From cycle 200, every pitch-rate reading is a wild point (+-20 deg/s): the gate
     // rejects them, one output of three.
-    let log = fly(&law, &mut st, &mut v, 400, |k, h| {
+    let log = fly(GainSource::Table, &[-0.8, -0.03, -0.35], 400, |k, h| {
         if k >= 200 {
             h[Sensor::PitchRate] = 20f64.to_radians() * if k % 2 == 0 { 1.0 } else { -1.0 };
         }
@@ -451,17 +443,8 @@ fn a_filter_locking_itself_out_reverts_to_phase1() {
 
 #[test]
 fn an_estimate_off_the_grid_reverts_to_phase1() {
-    let table = schedule();
-    let adapt = adaptive(GainSource::Table);
-    let law = DepthLaw::Adaptive {
-        law: law(&adapt, &table),
-        adapt,
-        schedule: &*table,
-    };
-    let mut st = StcState::default();
     // A plant whose pitch stiffness A12 is beyond the grid's end (-1.3).
-    let mut v = Vehicle::new(&[-2.5, -0.03, -0.35]);
-    let log = fly(&law, &mut st, &mut v, 1500, |_, _| {});
+    let log = fly(GainSource::Table, &[-2.5, -0.03, -0.35], 1500, |_, _| {});
     let off = log
         .iter()
         .position(|l| l.1 == Reason::OffGrid)
@@ -473,17 +456,8 @@ fn an_estimate_off_the_grid_reverts_to_phase1() {
 
 #[test]
 fn the_online_synthesis_adapts_from_verified_designs() {
-    let table = schedule();
-    let adapt = adaptive(GainSource::Online(spec()));
-    let law = DepthLaw::Adaptive {
-        law: law(&adapt, &table),
-        adapt,
-        schedule: &*table,
-    };
-    let mut st = StcState::default();
     let truth = [-0.6, -0.025, -0.25];
-    let mut v = Vehicle::new(&truth);
-    let log = fly(&law, &mut st, &mut v, 2000, |_, _| {});
+    let log = fly(GainSource::Online(spec()), &truth, 2000, |_, _| {});
     assert!(log.iter().any(|l| l.0 == StcMode::Adapting));
     let k_true = design(&plant_at(&truth), &spec(), &Options::default())
         .unwrap()
