@@ -178,25 +178,21 @@ pub struct CcsConfig<T, S = NoSchedule, H = NoSchedule> {
 impl<T: Real, S, H> CcsConfig<T, S, H> {
     /// The same settings with another depth law (and its table source).
     pub fn with_depth_law<S2>(self, depth_law: DepthLaw<T, S2>) -> CcsConfig<T, S2, H> {
-        CcsConfig {
-            dt_s: self.dt_s,
-            heading: self.heading,
-            depth: self.depth,
-            roll: self.roll,
-            mixer: self.mixer,
-            nav: self.nav,
-            rpm_per_knot: self.rpm_per_knot,
-            max_rpm: self.max_rpm,
-            sensor_timeout_cycles: self.sensor_timeout_cycles,
-            max_step: self.max_step,
-            ballast: self.ballast,
-            depth_law,
-            heading_law: self.heading_law,
-        }
+        self.map_laws(|_| depth_law, |heading_law| heading_law)
     }
 
     /// The same settings with another heading law (and its table source).
     pub fn with_heading_law<H2>(self, heading_law: HeadingLaw<T, H2>) -> CcsConfig<T, S, H2> {
+        self.map_laws(|depth_law| depth_law, |_| heading_law)
+    }
+
+    /// The same settings with the depth law `depth(depth_law)` and the heading law
+    /// `heading(heading_law)` (each possibly of another table source).
+    fn map_laws<S2, H2>(
+        self,
+        depth: impl FnOnce(DepthLaw<T, S>) -> DepthLaw<T, S2>,
+        heading: impl FnOnce(HeadingLaw<T, H>) -> HeadingLaw<T, H2>,
+    ) -> CcsConfig<T, S2, H2> {
         CcsConfig {
             dt_s: self.dt_s,
             heading: self.heading,
@@ -209,8 +205,8 @@ impl<T: Real, S, H> CcsConfig<T, S, H> {
             sensor_timeout_cycles: self.sensor_timeout_cycles,
             max_step: self.max_step,
             ballast: self.ballast,
-            depth_law: self.depth_law,
-            heading_law,
+            depth_law: depth(self.depth_law),
+            heading_law: heading(self.heading_law),
         }
     }
 }
