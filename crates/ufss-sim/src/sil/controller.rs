@@ -98,6 +98,16 @@ struct PreparedLoop<L, Tb> {
     table: Option<Box<Tb>>,
 }
 
+impl<L: Default, Tb> PreparedLoop<L, Tb> {
+    /// The Phase I autopilot throughout (the law's default, [`Law::Classical`]), no table.
+    fn classical() -> Self {
+        Self {
+            law: L::default(),
+            table: None,
+        }
+    }
+}
+
 /// What differs between the loops: the loop kind, the sensor regulated (its deviation
 /// wraps for the heading), the output the identifier refers to its trim, the capture band
 /// (SI).
@@ -166,17 +176,11 @@ impl ControllerChoice {
         let loops = self.loops().unwrap_or(&none);
         let depth = match &loops.depth {
             Some(f) => self.prepare_loop(f, LoopKind::depth(config), config)?,
-            None => PreparedLoop {
-                law: Law::Classical,
-                table: None,
-            },
+            None => PreparedLoop::classical(),
         };
         let heading = match &loops.heading {
             Some(f) => self.prepare_loop(f, LoopKind::heading(), config)?,
-            None => PreparedLoop {
-                law: Law::Classical,
-                table: None,
-            },
+            None => PreparedLoop::classical(),
         };
         Ok(Prepared {
             law: depth.law,
@@ -209,10 +213,7 @@ impl ControllerChoice {
         String,
     > {
         match self {
-            ControllerChoice::Classical => Ok(PreparedLoop {
-                law: Law::Classical,
-                table: None,
-            }),
+            ControllerChoice::Classical => Ok(PreparedLoop::classical()),
             ControllerChoice::Lqg(_) => {
                 let design_model = f.design_model.as_ref().unwrap_or(&f.model);
                 let design =
