@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from .errors import UfssError
-from .telemetry import (CATEGORIES, WARNING_KINDS, RunResult, capture_ring, code_of, column,
+from .telemetry import (CATEGORIES, WARNING_KINDS, RunResult, capture_ring, code_of,
                         summary_rows, unwrap_deg)
 
 if sys.version_info >= (3, 11):
@@ -107,12 +107,12 @@ def _fix_times(res: RunResult) -> dict[str, np.ndarray]:
 
 def _label(res: RunResult, name: str) -> str:
     """The axis label of signal ``name`` in the file units, e.g. ``"depth (ft)"``."""
-    return column(name, res.units[name]).label
+    return res.column(name).label
 
 
 def _in_file_units(res: RunResult, name: str) -> np.ndarray:
     """Signal ``name`` in the file units (``depth`` in ft, angles in deg, speeds in kn)."""
-    return res.signals[name] / column(name, res.units[name]).scale
+    return res.signals[name] / res.column(name).scale
 
 
 def _track(a: Any, res: RunResult, ms: float = 6.0) -> None:

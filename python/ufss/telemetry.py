@@ -208,7 +208,7 @@ def columns(res: RunResult) -> list[Column]:
     -------
     list of Column
     """
-    return [column(n, res.units[n]) for n in res.signals]
+    return [res.column(n) for n in res.signals]
 
 
 def _names(c: Column, v: NDArray[np.float64]) -> NDArray[np.object_]:
@@ -360,6 +360,21 @@ class RunResult:
 
     def __getitem__(self, name: str) -> NDArray[np.float64]:
         return self.signals[name]
+
+    def column(self, name: str) -> Column:
+        """The file presentation of signal ``name`` in its unit (:func:`column` of ``name``
+        and ``units[name]``).
+
+        Parameters
+        ----------
+        name
+            Signal name (a key of ``signals``).
+
+        Returns
+        -------
+        Column
+        """
+        return column(name, self.units[name])
 
     def to_pandas(self) -> pd.DataFrame:
         """The telemetry as a :class:`pandas.DataFrame` indexed by time (s); units in
