@@ -36,9 +36,12 @@ from typing import Any
 
 import numpy as np
 
+from .campaign.adapt_kind import model_entries, scheduled_truth
 from .errors import UfssError
 from .telemetry import (CATEGORIES, WARNING_KINDS, RunResult, capture_ring, code_of,
                         summary_rows, unwrap_deg)
+from .units import FT, KN, UNITS
+from .vehicle import Vehicle, perturbation_text
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -356,8 +359,6 @@ _HEADING_PLANE = {"sway": "v", "roll_rate": "p", "yaw_rate": "r", "roll": "roll"
 
 def _to_si(unit: str) -> float:
     """The factor taking a value in ``unit`` (``"ft/s"``, ``"deg"``...) to SI."""
-    from .units import UNITS
-
     for table in UNITS.values():
         if unit in table:
             return table[unit]
@@ -413,10 +414,6 @@ def truth_parameters(res: RunResult, lp: StcLoop) -> Truth:
         A loop without a truth linearization here, its files missing, or the vehicle cannot
         be trimmed there.
     """
-    from .campaign.adapt_kind import model_entries, scheduled_truth
-    from .units import FT, KN
-    from .vehicle import Vehicle, perturbation_text
-
     if lp.loop not in _PLANES:
         raise UfssError(f"{lp.loop} loop: no truth linearization for it (loops: "
                         f"{', '.join(_PLANES)})")
@@ -597,7 +594,6 @@ def _stc_sections(res: RunResult) -> list[str]:
         names, truth, why = _names_of(res, lp)
         conv, health = _stc_figures(res, lp, names, truth)
         if truth is not None:
-            from .units import FT, KN
             cap = (f"Truth: {truth.how} (the median true speed, "
                    f"{truth.speed_m_s / KN:.2f} kn, and commanded depth, "
                    f"{truth.depth_m / FT:.0f} ft, while the regulator flew). "
