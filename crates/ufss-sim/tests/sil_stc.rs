@@ -2,6 +2,7 @@
 //! item 9; docs/phase2.md, "In the CCS", "The heading loop"): the LQG law on the
 //! vehicle-derived depth model and on the heading model, both loops at once.
 use std::path::{Path, PathBuf};
+use ufss_flight::units;
 use ufss_sim::ident::ModelSpec;
 use ufss_sim::mission::load_mission;
 use ufss_sim::schedule::controller::Controller;
@@ -279,4 +280,221 @@ fn the_flight_tests_heading_constants_are_the_files() {
         assert_eq!(axis.2.len(), n);
         assert!((axis.2[0] - lo).abs() < 1e-12 && (axis.2[n - 1] - hi).abs() < 1e-12);
     }
+}
+
+/// The study mission (`missions/adapt_study.toml`: 100 ft, then 150 ft at 900 s, back to
+/// 100 ft at 1200 s) flown by the depth LQG of `depth` with the shipped heading loop, up to
+/// `until_s` (s of mission time).
+fn study(depth: Controller, until_s: f64) -> SilRun {
+    let m = load_mission(&root().join("missions/adapt_study.toml")).unwrap();
+    let v = load_vehicle("ufss").unwrap();
+    let mut loops = files();
+    if let Some(d) = loops.depth.as_mut() {
+        d.controller = depth;
+    }
+    let o = SilOptions {
+        controller: ControllerChoice::Lqg(loops),
+        duration_limit_s: Some(until_s),
+        ..SilOptions::default()
+    };
+    run_mission(&m.table, &v, &o).unwrap()
+}
+
+/// The shipped depth controller's text, and that text without its `[reference]` table.
+fn depth_controller_texts() -> (String, String) {
+    let path = root().join("controllers/ufss_depth_vehicle.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut inside = false;
+    let mut without = String::new();
+    for line in text.lines() {
+        if line.trim_start().starts_with('[') {
+            inside = line.trim() == "[reference]";
+        }
+        if !inside {
+            without.push_str(line);
+            without.push('\n');
+        }
+    }
+    assert_ne!(text, without);
+    (text, without)
+}
+
+/// Rows `[first, end)` of the first step from `from_ft` to `to_ft`: from the first row
+/// commanding `to_ft` after one commanding `from_ft` to the first commanding another depth
+/// (or the end of the run).
+fn the_step(r: &SilRun, from_ft: f64, to_ft: f64) -> (usize, usize) {
+    let command = r.column("depth_cmd").unwrap();
+    let (from, to) = (from_ft * units::FT, to_ft * units::FT);
+    let first = (1..command.len())
+        .find(|&i| command[i] == to && command[i - 1] == from)
+        .unwrap();
+    let end = (first..command.len())
+        .find(|&i| command[i] != to)
+        .unwrap_or(command.len());
+    (first, end)
+}
+
+/// What a depth step under the LQG's moving reference measured.
+#[derive(Debug)]
+struct StepFlown {
+    /// From the step's first row until the true depth is within 1 ft of the command for the
+    /// rest of the step (s).
+    arrival_s: f64,
+    /// The largest true depth beyond the command in the step's direction (m; 0 if none).
+    overshoot_m: f64,
+    /// The reference's largest move in one cycle, and that over the true speed times
+    /// sin(10 deg) (the dive angle's depth rate) in that cycle.
+    largest_move_m: f64,
+    largest_move_ratio: f64,
+    /// The largest distance of the true depth from the moving reference (m).
+    largest_gap_m: f64,
+    /// The cycles the reference moved.
+    moving: usize,
+}
+
+/// The step from `from_ft` to `to_ft` of `r` (flown by the depth LQG with the shipped
+/// `[reference]`: dive_angle_deg = 10): the LQG flies all of it; the reference moves
+/// monotonically from the old command to the new one at no more than the dive angle's depth
+/// rate at the speed the CCS reads (the true speed plus the speed log's noise, sigma 0.02 m/s:
+/// 5 sigma allowed), then rests at the command; the integral is held, unchanged, every cycle
+/// the reference moves.
+fn step_flown_on_the_reference(r: &SilRun, from_ft: f64, to_ft: f64) -> StepFlown {
+    let (first, end) = the_step(r, from_ft, to_ft);
+    let (from, to) = (from_ft * units::FT, to_ft * units::FT);
+    let sign = (to - from).signum();
+    let col = |c: &str| r.column(c).unwrap();
+    let (t, mode, reference, depth, speed) = (
+        col("t"),
+        col("stc_mode"),
+        col("stc_reference"),
+        col("depth"),
+        col("speed"),
+    );
+    let (integral, held) = (col("stc_integral"), col("stc_integral_held"));
+    let sine = 10f64.to_radians().sin();
+    assert_eq!(
+        reference[first - 1],
+        from,
+        "the reference rests at {from_ft} ft"
+    );
+    let mut flown = StepFlown {
+        arrival_s: f64::NAN,
+        overshoot_m: 0.0,
+        largest_move_m: 0.0,
+        largest_move_ratio: 0.0,
+        largest_gap_m: 0.0,
+        moving: 0,
+    };
+    for i in first..end {
+        assert_eq!(mode[i], 1.0, "t = {} s: the LQG flies the step", t[i]);
+        let step = (reference[i] - reference[i - 1]) * sign;
+        let most = (speed[i] + 5.0 * 0.02) * sine * (t[i] - t[i - 1]);
+        assert!(
+            (0.0..=most).contains(&step),
+            "t = {} s: the reference moved {step} m (at most {most} m, toward {to_ft} ft)",
+            t[i]
+        );
+        if step > flown.largest_move_m {
+            flown.largest_move_m = step;
+            flown.largest_move_ratio = step / (speed[i] * sine * (t[i] - t[i - 1]));
+        }
+        if reference[i] != to {
+            flown.moving += 1;
+            assert_eq!(held[i], 1.0, "t = {} s: the integral is held", t[i]);
+            assert_eq!(integral[i], integral[i - 1], "t = {} s", t[i]);
+            flown.largest_gap_m = flown.largest_gap_m.max((reference[i] - depth[i]).abs());
+        }
+        flown.overshoot_m = flown.overshoot_m.max((depth[i] - to) * sign);
+    }
+    assert_eq!(reference[end - 1], to, "the reference reaches {to_ft} ft");
+    let settled = (first..end)
+        .rev()
+        .find(|&i| (depth[i] - to).abs() > units::FT)
+        .map_or(first, |i| i + 1);
+    assert!(
+        settled < end,
+        "the vehicle is within 1 ft of {to_ft} ft at the step's end"
+    );
+    flown.arrival_s = t[settled] - t[first];
+    flown
+}
+
+/// The LQG flies the study mission's 50 ft depth steps on its moving reference (the shipped
+/// `[reference]`: dive angle 10 deg, acceleration time 20 s): it stays engaged through each
+/// step, the reference moves monotonically at the dive's depth rate at the measured speed, the
+/// integral is held meanwhile, the vehicle arrives within 1 ft with a small overshoot, and no
+/// safety limit is breached (docs/phase2.md, "Depth changes under the LQG").
+#[test]
+fn the_lqg_flies_the_study_s_depth_steps_on_its_reference() {
+    let (text, _) = depth_controller_texts();
+    let c = Controller::from_str_named(&text, "ufss_depth_vehicle.toml").unwrap();
+    let r = study(c, 1500.0);
+    assert_eq!(r.summary.abort, None, "{:?}", r.summary);
+    assert!(!r.events.iter().any(|e| e.kind == EventKind::Abort));
+    for (from_ft, to_ft) in [(100.0, 150.0), (150.0, 100.0)] {
+        let f = step_flown_on_the_reference(&r, from_ft, to_ft);
+        println!("{from_ft} -> {to_ft} ft: {f:?}");
+        // The reference runs at the dive's rate, not slower (the true speed, not the read one,
+        // is the ratio's denominator: within the speed log's noise of 1).
+        assert!(f.largest_move_ratio > 0.95, "{f:?}");
+        // The profile's own time: 50 ft at the dive's rate at the slowest speed of the study
+        // (2.4 m/s), plus the acceleration time (20 s) to reach and leave that rate; the
+        // vehicle, lagging behind the reference by its tracking error, settles within one
+        // more acceleration time.
+        let profile_s = 50.0 * units::FT / (2.4 * 10f64.to_radians().sin()) + 20.0;
+        assert!(
+            f.arrival_s < profile_s + 20.0,
+            "{f:?}: profile {profile_s} s"
+        );
+        // The vehicle stays within the capture band (12.5 ft) of the moving reference: the
+        // deviation the gains see is never limited, the linear design flies the whole step.
+        assert!(f.largest_gap_m < 12.5 * units::FT, "{f:?}");
+        // Measured: 1.45 ft (2.9 %) diving, 2.97 ft (5.9 %) climbing, where the vehicle runs
+        // ahead of the reference near its end. The bound, 4 ft (8 % of the step), is below
+        // what the study's fixed LQG (up to 11 %) and the classical autopilot (up to 19 %)
+        // overshot on the steps Phase I flew (docs/adapt-study.md).
+        assert!(f.overshoot_m < 4.0 * units::FT, "{f:?}");
+    }
+}
+
+/// Without `[reference]` the depth LQG flies only within the capture band: the 100 -> 150 ft
+/// step goes to Phase I (stc_reason 2, outside the capture band; no reference logged) and the
+/// LQG takes the loop back near the new depth, as before the reference existed.
+#[test]
+fn without_a_reference_the_step_is_phase1_s() {
+    let (_, without) = depth_controller_texts();
+    let c = Controller::from_str_named(&without, "no_reference.toml").unwrap();
+    let r = study(c, 1200.0);
+    assert_eq!(r.summary.abort, None, "{:?}", r.summary);
+    let (first, end) = the_step(&r, 100.0, 150.0);
+    let col = |c: &str| r.column(c).unwrap();
+    let (t, mode, reason, reference, depth) = (
+        col("t"),
+        col("stc_mode"),
+        col("stc_reason"),
+        col("stc_reference"),
+        col("depth"),
+    );
+    assert_eq!(mode[first - 1], 1.0, "the LQG keeps 100 ft");
+    assert_eq!(
+        (mode[first], reason[first]),
+        (0.0, 2.0),
+        "Phase I takes the step"
+    );
+    let back = (first..end).find(|&i| mode[i] == 1.0).unwrap();
+    assert!((first..back).all(|i| mode[i] == 0.0 && reason[i] == 2.0 && reference[i].is_nan()));
+    assert!((back..end).all(|i| mode[i] == 1.0 && reference[i] == 150.0 * units::FT));
+    let to = 150.0 * units::FT;
+    let settled = (first..end)
+        .rev()
+        .find(|&i| (depth[i] - to).abs() > units::FT)
+        .map_or(first, |i| i + 1);
+    let overshoot = (first..end).map(|i| depth[i] - to).fold(0.0, f64::max);
+    println!(
+        "Phase I until {} s after the step (at {:.2} m of {to:.2} m), within 1 ft after {} s, \
+         overshoot {overshoot:.3} m",
+        t[back] - t[first],
+        depth[back],
+        t[settled] - t[first]
+    );
 }
