@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 use ufss_sim::ident::model_file::ModelSpec;
-use ufss_sim::schedule::controller::Controller;
+use ufss_sim::schedule::controller::{Controller, ReferenceSpec};
 use ufss_sim::schedule::{certify, compute, format, nominal, CertifyOptions};
 
 fn data(kind: &str, name: &str) -> PathBuf {
@@ -177,4 +177,310 @@ fn the_controller_file_s_input_delay_is_read_and_checked() {
         let e = ctl_err(&format!("{BASE}[estimator]\ninput_delay_s = {bad}\n"));
         assert!(e.contains("estimator.input_delay_s"), "{bad}: {e}");
     }
+}
+
+/// A depth controller on `models/ufss_depth_vehicle.toml` with an integral of depth, before
+/// its `[reference]`.
+const DEPTH_LQG: &str = "loop = \"depth\"\nperiod_s = 1.0\nintegral_state = \"depth\"\n\
+                         integral_time_s = 10.0\n[limits]\nelevator_max_deg = 25.0\n\
+                         pitch_max_deg = 10.0\ndepth_max_ft = 25.0\n";
+
+/// A heading controller on `models/ufss_heading.toml` with an integral of heading.
+const HEADING_LQG: &str = "loop = \"heading\"\nperiod_s = 1.0\nintegral_state = \"heading\"\n\
+                           integral_time_s = 20.0\n[limits]\nrudder_max_deg = 25.0\n\
+                           heading_max_deg = 10.0\n";
+
+fn model(name: &str) -> ModelSpec {
+    ModelSpec::from_file(&data("models", name)).unwrap()
+}
+
+/// The `[reference]` that `base` followed by `[reference]` and `body` resolves to on the model
+/// `model_name` (read, checked and resolved), or the error's text.
+fn reference_of(
+    base: &str,
+    body: &str,
+    model_name: &str,
+) -> Result<Option<(ReferenceSpec, f64)>, String> {
+    let text = format!("{base}[reference]\n{body}");
+    let c = Controller::from_str_named(&text, "c.toml").map_err(|e| e.to_string())?;
+    c.resolve(&model(model_name))
+        .map(|r| r.reference)
+        .map_err(|e| e.to_string())
+}
+
+/// `base` + `[reference]` + `body` is refused with one problem, on the line of `key` in
+/// `[reference]` (its header when `key` is not written), naming `reference.<key>`, saying
+/// each of `says`.
+fn refused(base: &str, body: &str, model_name: &str, key: &str, says: &[&str]) {
+    let e = match reference_of(base, body, model_name) {
+        Err(e) => e,
+        Ok(r) => panic!("{body:?} resolved to {r:?}"),
+    };
+    let header = base.lines().count() + 1;
+    let line = body
+        .lines()
+        .position(|l| l.split('=').next().unwrap().trim() == key)
+        .map_or(header, |i| header + 1 + i);
+    let head = format!("c.toml:{line}: reference.{key}: ");
+    assert!(!e.contains('\n'), "{body:?}: one problem expected:\n{e}");
+    assert!(e.starts_with(&head), "{body:?}: {e}\n(expected {head:?})");
+    for s in says {
+        assert!(e.contains(s), "{body:?}: {e}\n(expected {s:?})");
+    }
+}
+
+/// Every bad `[reference]` gives one error naming the file, the line, the key and what is
+/// allowed (docs/phase2.md, "Controller files").
+#[test]
+fn a_bad_reference_is_refused_by_name() {
+    let (d, h) = (DEPTH_LQG, HEADING_LQG);
+    let depth = "ufss_depth_vehicle";
+    let accel = "accel_time_s = 20\n";
+    // Rates and angles: finite and over 0 (TOML's nan and inf included).
+    for (v, shown) in [
+        ("0", "0"),
+        ("-1.5", "-1.5"),
+        ("nan", "NaN"),
+        ("inf", "inf"),
+        ("-inf", "-inf"),
+    ] {
+        let rate = format!("{shown}; a reference rate must be finite and over 0");
+        refused(
+            d,
+            &format!("rate_ft_s = {v}\n{accel}"),
+            depth,
+            "rate_ft_s",
+            &[&rate],
+        );
+        let angle = format!("{shown}; a dive angle must be finite and over 0");
+        refused(
+            d,
+            &format!("dive_angle_deg = {v}\n{accel}"),
+            depth,
+            "dive_angle_deg",
+            &[&angle],
+        );
+    }
+    let depth_keys = "allowed: rate_ft_s, rate_m_s, rate_kn, dive_angle_deg, dive_angle_rad";
+    refused(
+        d,
+        &format!("rate = 1\n{accel}"),
+        depth,
+        "rate",
+        &["the unit goes in the key", depth_keys],
+    );
+    refused(
+        d,
+        &format!("dive_angle = 10\n{accel}"),
+        depth,
+        "dive_angle",
+        &["the unit goes in the key", depth_keys],
+    );
+    // A unit of the wrong dimension, a dive angle on a loop that regulates no length, an
+    // unknown angle unit.
+    refused(
+        d,
+        &format!("rate_deg_s = 1\n{accel}"),
+        depth,
+        "rate_deg_s",
+        &[
+            "\"deg_s\" is not a unit of depth's rate (ft/s, speed)",
+            depth_keys,
+        ],
+    );
+    refused(
+        h,
+        &format!("dive_angle_deg = 10\n{accel}"),
+        "ufss_heading",
+        "dive_angle_deg",
+        &[
+            "a dive angle moves a depth",
+            "heading is in deg",
+            "allowed: rate_deg_s, rate_rad_s",
+        ],
+    );
+    refused(
+        h,
+        &format!("rate_ft_s = 1\n{accel}"),
+        "ufss_heading",
+        "rate_ft_s",
+        &[
+            "\"ft_s\" is not a unit of heading's rate (deg/s, angular rate)",
+            "allowed: rate_deg_s, rate_rad_s",
+        ],
+    );
+    refused(
+        d,
+        &format!("dive_angle_grad = 10\n{accel}"),
+        depth,
+        "dive_angle_grad",
+        &["\"grad\" is not an angle unit", depth_keys],
+    );
+    // One reference only (the second in the table's key order is named).
+    refused(
+        d,
+        &format!("rate_ft_s = 1\nrate_m_s = 0.3\n{accel}"),
+        depth,
+        "rate_m_s",
+        &[
+            "a second reference besides rate_ft_s",
+            "one of rate_<unit> or dive_angle_<unit>",
+        ],
+    );
+    refused(
+        d,
+        &format!("rate_ft_s = 1\ndive_angle_deg = 10\n{accel}"),
+        depth,
+        "rate_ft_s",
+        &["a second reference besides dive_angle_deg"],
+    );
+    // Not a [reference] key at all.
+    refused(
+        d,
+        &format!("rate_ft_s = 1\nspeed_kn = 3\n{accel}"),
+        depth,
+        "speed_kn",
+        &[
+            "not a [reference] key",
+            "rate_<unit> or dive_angle_<unit>",
+            "accel_time_s",
+        ],
+    );
+    // The acceleration time: required with a reference, only with one, over 0, at most 1 h.
+    refused(
+        d,
+        "rate_ft_s = 1\n",
+        depth,
+        "accel_time_s",
+        &["required with rate_ft_s", "over 0, at most 3600 s"],
+    );
+    refused(
+        d,
+        accel,
+        depth,
+        "accel_time_s",
+        &[
+            "given without a reference",
+            "rate_<unit> or dive_angle_<unit>",
+        ],
+    );
+    for (v, shown) in [
+        ("0", "0"),
+        ("-20", "-20"),
+        ("3600.5", "3600.5"),
+        ("nan", "NaN"),
+        ("inf", "inf"),
+    ] {
+        refused(
+            d,
+            &format!("dive_angle_deg = 10\naccel_time_s = {v}\n"),
+            depth,
+            "accel_time_s",
+            &[&format!(
+                "{shown}; must be finite, over 0 and at most 3600 s"
+            )],
+        );
+    }
+    // A dive angle is at most 90 deg, in any unit.
+    refused(
+        d,
+        &format!("dive_angle_deg = 90.5\n{accel}"),
+        depth,
+        "dive_angle_deg",
+        &["90.5 deg; a dive angle is at most 90 deg"],
+    );
+    refused(
+        d,
+        &format!("dive_angle_rad = 2\n{accel}"),
+        depth,
+        "dive_angle_rad",
+        &["2 rad (114.6 deg); a dive angle is at most 90 deg"],
+    );
+    // The reference moves the integrated state's command: there must be one.
+    let no_integral = d.replace("integral_state = \"depth\"\nintegral_time_s = 10.0\n", "");
+    assert_ne!(no_integral, d);
+    refused(
+        &no_integral,
+        &format!("rate_ft_s = 1\n{accel}"),
+        depth,
+        "rate_ft_s",
+        &["name it in integral_state"],
+    );
+    // Not a number.
+    refused(
+        d,
+        &format!("rate_ft_s = \"fast\"\n{accel}"),
+        depth,
+        "rate_ft_s",
+        &["expected a number"],
+    );
+}
+
+/// A good `[reference]` resolves to the model's unit per second (a rate) or to rad (a dive
+/// angle), with its acceleration time; none without `[reference]`.
+#[test]
+fn a_good_reference_resolves_to_the_model_s_units() {
+    let depth = |body: &str| {
+        reference_of(DEPTH_LQG, body, "ufss_depth_vehicle")
+            .unwrap()
+            .unwrap()
+    };
+    let heading = |body: &str| {
+        reference_of(HEADING_LQG, body, "ufss_heading")
+            .unwrap()
+            .unwrap()
+    };
+    let rate = |r: (ReferenceSpec, f64)| match r.0 {
+        ReferenceSpec::Rate(v) => v,
+        other => panic!("{other:?}"),
+    };
+    let angle = |r: (ReferenceSpec, f64)| match r.0 {
+        ReferenceSpec::DiveAngle(v) => v,
+        other => panic!("{other:?}"),
+    };
+    // The depth model is in ft: a rate in ft/s, m/s or kn becomes ft/s (integers are numbers).
+    assert_eq!(
+        depth("rate_ft_s = 1\naccel_time_s = 20\n"),
+        (ReferenceSpec::Rate(1.0), 20.0)
+    );
+    assert!((rate(depth("rate_m_s = 0.3048\naccel_time_s = 20\n")) - 1.0).abs() < 1e-12);
+    let kn_in_ft_s = 1852.0 / 3600.0 / 0.3048;
+    assert!((rate(depth("rate_kn = 1\naccel_time_s = 20\n")) - kn_in_ft_s).abs() < 1e-12);
+    // A dive angle becomes rad; 90 deg is the largest, 3600 s the longest acceleration time.
+    let r = depth("dive_angle_deg = 10\naccel_time_s = 20.0\n");
+    assert!((angle(r) - 0.174_532_925_199_432_95).abs() < 1e-15 && r.1 == 20.0);
+    assert_eq!(
+        angle(depth("dive_angle_rad = 0.2\naccel_time_s = 1\n")),
+        0.2
+    );
+    assert_eq!(
+        depth("dive_angle_deg = 90\naccel_time_s = 3600\n"),
+        (
+            ReferenceSpec::DiveAngle(std::f64::consts::FRAC_PI_2),
+            3600.0
+        )
+    );
+    // The heading model is in deg: deg/s stays, rad/s becomes deg/s.
+    assert_eq!(
+        heading("rate_deg_s = 2\naccel_time_s = 10\n"),
+        (ReferenceSpec::Rate(2.0), 10.0)
+    );
+    assert!(
+        (rate(heading("rate_rad_s = 0.01\naccel_time_s = 10\n")) - 0.01f64.to_degrees()).abs()
+            < 1e-12
+    );
+    // No [reference]: none (the LQG flies only within the capture band).
+    let c = Controller::from_str_named(DEPTH_LQG, "c.toml").unwrap();
+    assert_eq!(
+        c.resolve(&model("ufss_depth_vehicle")).unwrap().reference,
+        None
+    );
+    // The shipped depth controller: 10 deg at the measured speed, 20 s.
+    let c = Controller::from_file(&data("controllers", "ufss_depth_vehicle")).unwrap();
+    let r = c
+        .resolve(&model("ufss_depth_vehicle"))
+        .unwrap()
+        .reference
+        .unwrap();
+    assert!((angle(r) - 10f64.to_radians()).abs() < 1e-15 && r.1 == 20.0);
 }

@@ -330,15 +330,21 @@ impl Controller {
                 }
             }
         }
-        let reference = self.reference_rate.as_ref().and_then(|(key, v)| {
-            match reference_target(model, integral, key, *v) {
-                Ok(r) => Some((r, self.reference_accel_s)),
-                Err(m) => {
-                    problems.push(self.problem(&format!("reference.{key}"), m));
-                    None
-                }
-            }
-        });
+        // Without the integrated state (not named, or refused above) there is nothing for a
+        // reference to move, and that is already reported.
+        let reference =
+            self.reference_rate
+                .as_ref()
+                .zip(integral)
+                .and_then(
+                    |((key, v), (i, _))| match reference_target(model, i, key, *v) {
+                        Ok(r) => Some((r, self.reference_accel_s)),
+                        Err(m) => {
+                            problems.push(self.problem(&format!("reference.{key}"), m));
+                            None
+                        }
+                    },
+                );
         let scale_p = self.process_noise_scale * self.process_noise_scale;
         let scale_m = self.measurement_noise_scale * self.measurement_noise_scale;
         let mut process_var = vec![0.0; nx];
@@ -449,20 +455,16 @@ fn limit_target(
     ))
 }
 
-/// A `[reference]` key and its value resolved against the model: `rate_<unit>` (a rate of the
-/// integrated state's dimension, to the model's unit of it per second) or, for a depth
-/// (length) state, `dive_angle_<unit>` (an angle, to rad, at most 90 deg).
+/// A `[reference]` key and its value resolved against the model's integrated state `i`:
+/// `rate_<unit>` (a rate of the state's dimension, to the model's unit of it per second) or,
+/// for a length (depth) state, `dive_angle_<unit>` (an angle, to rad, at most 90 deg).
 fn reference_target(
     model: &ModelSpec,
-    integral: Option<(usize, usize)>,
+    i: usize,
     key: &str,
     value: f64,
 ) -> Result<ReferenceSpec, String> {
-    let Some((i, _)) = integral else {
-        return Err(
-            "a reference moves the integrated state's command: name it in integral_state".into(),
-        );
-    };
+    let state = &model.states[i];
     let state_unit = &model.state_units[i];
     let per_s = format!("{state_unit}/s");
     let dim = |u: &str| units::unit(u).map(|u| u.dimension);
@@ -473,7 +475,8 @@ fn reference_target(
             .collect()
     };
     let rates = of_dim(dim(&per_s));
-    let angles = if dim(state_unit) == Some("length") {
+    let is_length = dim(state_unit) == Some("length");
+    let angles = if is_length {
         of_dim(Some("angle"))
     } else {
         Vec::new()
@@ -488,26 +491,53 @@ fn reference_target(
         )
         .collect::<Vec<_>>()
         .join(", ");
-    if let Some(rest) = key.strip_prefix("rate_") {
-        if let Some(u) = rates.iter().find(|u| suffix(u.name) == rest) {
-            return Ok(ReferenceSpec::Rate(
-                value * units::factor(u.name, &per_s).unwrap_or(f64::NAN),
-            ));
-        }
-    }
-    if let Some(rest) = key.strip_prefix("dive_angle_") {
-        if let Some(u) = angles.iter().find(|u| suffix(u.name) == rest) {
-            let rad = value * units::factor(u.name, "rad").unwrap_or(f64::NAN);
-            if rad > core::f64::consts::FRAC_PI_2 {
-                return Err(format!("{value}; a dive angle is at most 90 deg"));
+    let refused = |why: String| Err(format!("{why}; allowed: {allowed}"));
+    // check_reference let only these kinds through.
+    let Some((kind, unit)) = ReferenceKey::of(key) else {
+        return refused("not a [reference] key".into());
+    };
+    if unit.is_empty() {
+        return refused(format!(
+            "the unit goes in the key ({key}_<unit>, a unit of {})",
+            match kind {
+                ReferenceKey::Rate => format!("{state}'s rate, {per_s}"),
+                ReferenceKey::DiveAngle => "angle".into(),
             }
-            return Ok(ReferenceSpec::DiveAngle(rad));
-        }
+        ));
     }
-    Err(format!(
-        "not a reference of {} ({state_unit}); allowed: {allowed}",
-        model.states[i]
-    ))
+    match kind {
+        ReferenceKey::Rate => match rates.iter().find(|u| suffix(u.name) == unit) {
+            Some(u) => Ok(ReferenceSpec::Rate(
+                value * units::factor(u.name, &per_s).unwrap_or(f64::NAN),
+            )),
+            None => refused(format!(
+                "{unit:?} is not a unit of {state}'s rate ({per_s}, {})",
+                dim(&per_s).unwrap_or("a unit this build does not know")
+            )),
+        },
+        ReferenceKey::DiveAngle if !is_length => refused(format!(
+            "a dive angle moves a depth (a length state); {state} is in {state_unit}"
+        )),
+        ReferenceKey::DiveAngle => match angles.iter().find(|u| suffix(u.name) == unit) {
+            Some(u) => {
+                let rad = value * units::factor(u.name, "rad").unwrap_or(f64::NAN);
+                if rad > core::f64::consts::FRAC_PI_2 {
+                    let in_deg = if u.name == "deg" {
+                        String::new()
+                    } else {
+                        format!(" ({:.1} deg)", rad.to_degrees())
+                    };
+                    Err(format!(
+                        "{value} {}{in_deg}; a dive angle is at most 90 deg",
+                        u.name
+                    ))
+                } else {
+                    Ok(ReferenceSpec::DiveAngle(rad))
+                }
+            }
+            None => refused(format!("{unit:?} is not an angle unit")),
+        },
+    }
 }
 
 fn lined(file: &str, text: &str, mut problems: Vec<Problem>) -> FileError {
@@ -519,6 +549,107 @@ fn lined(file: &str, text: &str, mut problems: Vec<Problem>) -> FileError {
         problems,
     }
     .in_file_order()
+}
+
+/// The longest `[reference] accel_time_s` (s).
+pub const MAX_ACCEL_TIME_S: f64 = 3600.0;
+
+/// The kinds of `[reference]` key that say how the reference moves (the unit follows in the
+/// key: `rate_ft_s`, `dive_angle_deg`).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum ReferenceKey {
+    /// `rate_<unit>`: a rate of the integrated state.
+    Rate,
+    /// `dive_angle_<unit>`: a dive angle at the measured speed.
+    DiveAngle,
+}
+
+impl ReferenceKey {
+    /// The kind of `key` with the unit it names (`""`: none given), if it is one.
+    fn of(key: &str) -> Option<(Self, &str)> {
+        [(Self::Rate, "rate"), (Self::DiveAngle, "dive_angle")]
+            .into_iter()
+            .find_map(|(kind, stem)| match key.strip_prefix(stem)? {
+                "" => Some((kind, "")),
+                rest => rest.strip_prefix('_').map(|unit| (kind, unit)),
+            })
+    }
+}
+
+/// `[reference]` read on its own: at most one `rate_<unit>` or `dive_angle_<unit>` (finite,
+/// over 0; the unit is checked against the model in [`Controller::resolve`]), with the
+/// required `accel_time_s` (over 0, at most [`MAX_ACCEL_TIME_S`]) and an `integral_state`
+/// (the state whose command the reference moves). Returns the (key, value) and the
+/// acceleration time (NaN when not given).
+fn check_reference(
+    mut raw: BTreeMap<String, f64>,
+    has_integral_state: bool,
+    add: &mut dyn FnMut(&str, String),
+) -> (Option<(String, f64)>, f64) {
+    let accel = raw.remove("accel_time_s");
+    let mut reference: Option<(String, f64)> = None;
+    for (k, &v) in &raw {
+        let key = format!("reference.{k}");
+        let Some((kind, _)) = ReferenceKey::of(k) else {
+            add(
+                &key,
+                "not a [reference] key; allowed: one of rate_<unit> or dive_angle_<unit> (the \
+                 unit in the key: rate_ft_s, dive_angle_deg) and accel_time_s"
+                    .into(),
+            );
+            continue;
+        };
+        if !(v.is_finite() && v > 0.0) {
+            let what = match kind {
+                ReferenceKey::Rate => "a reference rate",
+                ReferenceKey::DiveAngle => "a dive angle",
+            };
+            add(
+                &key,
+                format!("{v}; {what} must be finite and over 0 (leave out [reference] for none)"),
+            );
+        }
+        if let Some((first, _)) = &reference {
+            add(
+                &key,
+                format!(
+                    "a second reference besides {first}; give one of rate_<unit> or \
+                     dive_angle_<unit>"
+                ),
+            );
+            continue;
+        }
+        if !has_integral_state {
+            add(
+                &key,
+                "a reference moves the command of the integrated state, and there is none: \
+                 name it in integral_state (with integral_time_s)"
+                    .into(),
+            );
+        }
+        reference = Some((k.clone(), v));
+    }
+    match (&reference, accel) {
+        (Some((k, _)), None) => add(
+            "reference.accel_time_s",
+            format!(
+                "required with {k}: the time the reference takes to reach its rate and to stop \
+                 from it (over 0, at most {MAX_ACCEL_TIME_S} s)"
+            ),
+        ),
+        (None, Some(_)) => add(
+            "reference.accel_time_s",
+            "given without a reference; add one of rate_<unit> or dive_angle_<unit>, or leave \
+             out [reference]"
+                .into(),
+        ),
+        (_, Some(t)) if !(t.is_finite() && t > 0.0 && t <= MAX_ACCEL_TIME_S) => add(
+            "reference.accel_time_s",
+            format!("{t}; must be finite, over 0 and at most {MAX_ACCEL_TIME_S} s"),
+        ),
+        _ => {}
+    }
+    (reference, accel.unwrap_or(f64::NAN))
 }
 
 fn check(raw: RawController, file: &str, text: &str, problems: &mut Vec<Problem>) -> Controller {
@@ -595,43 +726,8 @@ fn check(raw: RawController, file: &str, text: &str, problems: &mut Vec<Problem>
             );
         }
     }
-    let mut reference = raw.reference;
-    let accel = reference.remove("accel_time_s");
-    let mut reference_rate = None;
-    for (k, &v) in &reference {
-        if !(v.is_finite() && v > 0.0) {
-            add(
-                &format!("reference.{k}"),
-                format!(
-                    "{v}; a reference rate must be finite and over 0 (omit [reference] for none)"
-                ),
-            );
-        }
-        if reference_rate.is_some() {
-            add(
-                &format!("reference.{k}"),
-                "a second reference rate; give one rate_<unit> key".into(),
-            );
-        }
-        reference_rate = Some((k.clone(), v));
-    }
-    match (&reference_rate, accel) {
-        (Some(_), None) => add(
-            "reference",
-            "accel_time_s is required with a reference rate (the time the reference takes to \
-             reach its rate, s)"
-                .into(),
-        ),
-        (None, Some(_)) => add(
-            "reference.accel_time_s",
-            "given without a reference rate; add rate_<unit> or dive_angle_<unit>".into(),
-        ),
-        (_, Some(t)) if !(t.is_finite() && t > 0.0 && t <= 3600.0) => add(
-            "reference.accel_time_s",
-            format!("{t}; must be over 0 and at most 3600 s"),
-        ),
-        _ => {}
-    }
+    let (reference_rate, accel) =
+        check_reference(raw.reference, raw.integral_state.is_some(), &mut add);
     let mut axes = Vec::new();
     if let Some(s) = raw.schedule {
         if s.axis.is_empty() || s.axis.len() > MAX_AXES {
@@ -720,7 +816,7 @@ fn check(raw: RawController, file: &str, text: &str, problems: &mut Vec<Problem>
         measurement_noise_scale,
         input_delay_s,
         reference_rate,
-        reference_accel_s: accel.unwrap_or(f64::NAN),
+        reference_accel_s: accel,
         axes,
     }
 }
