@@ -498,3 +498,32 @@ fn without_a_reference_the_step_is_phase1_s() {
         t[settled] - t[first]
     );
 }
+
+/// A `rate_ft_s` reference reaches the flight law in SI: with `rate_ft_s = 1.0` in place of
+/// the dive angle the reference moves at most 1 ft (0.3048 m) a cycle, reaches exactly that
+/// rate, and the LQG still flies the whole 100 -> 150 ft step.
+#[test]
+fn a_rate_reference_moves_at_its_rate_in_si() {
+    let (text, _) = depth_controller_texts();
+    let rated = text.replace("dive_angle_deg = 10.0", "rate_ft_s = 1.0");
+    assert_ne!(rated, text);
+    let c = Controller::from_str_named(&rated, "rated.toml").unwrap();
+    let r = study(c, 1200.0);
+    assert_eq!(r.summary.abort, None, "{:?}", r.summary);
+    let (first, end) = the_step(&r, 100.0, 150.0);
+    let (mode, reference) = (
+        r.column("stc_mode").unwrap(),
+        r.column("stc_reference").unwrap(),
+    );
+    assert!((first..end).all(|i| mode[i] == 1.0));
+    let moves: Vec<f64> = (first..end)
+        .map(|i| reference[i] - reference[i - 1])
+        .collect();
+    assert!(
+        moves.iter().all(|m| (0.0..=units::FT + 1e-12).contains(m)),
+        "{moves:?}"
+    );
+    let fastest = moves.iter().cloned().fold(0.0, f64::max);
+    assert!((fastest - units::FT).abs() < 1e-9, "{fastest}");
+    assert_eq!(reference[end - 1], 150.0 * units::FT);
+}
