@@ -1,6 +1,6 @@
 //! Controller files (`controllers/*.toml`): which loop, the CCS period, integral action,
-//! Bryson's-rule limits with their units in the key names, the estimator's noise settings and
-//! the schedule grid. Every key is checked (unknown keys are refused); errors name the file,
+//! Bryson's-rule limits with their units in the key names, the estimator's noise settings, the
+//! moving reference of the command changes (`[reference]`) and the schedule grid. Every key is checked (unknown keys are refused); errors name the file,
 //! the key and what is allowed (`docs/phase2.md`, "Controller files").
 //!
 //! A controller file is read on its own ([`Controller::from_file`]: syntax, types, ranges)
@@ -332,19 +332,16 @@ impl Controller {
         }
         // Without the integrated state (not named, or refused above) there is nothing for a
         // reference to move, and that is already reported.
-        let reference =
-            self.reference_rate
-                .as_ref()
-                .zip(integral)
-                .and_then(
-                    |((key, v), (i, _))| match reference_target(model, i, key, *v) {
-                        Ok(r) => Some((r, self.reference_accel_s)),
-                        Err(m) => {
-                            problems.push(self.problem(&format!("reference.{key}"), m));
-                            None
-                        }
-                    },
-                );
+        let reference = match (&self.reference_rate, integral) {
+            (Some((key, v)), Some((i, _))) => match reference_target(model, i, key, *v) {
+                Ok(r) => Some((r, self.reference_accel_s)),
+                Err(m) => {
+                    problems.push(self.problem(&format!("reference.{key}"), m));
+                    None
+                }
+            },
+            _ => None,
+        };
         let scale_p = self.process_noise_scale * self.process_noise_scale;
         let scale_m = self.measurement_noise_scale * self.measurement_noise_scale;
         let mut process_var = vec![0.0; nx];
