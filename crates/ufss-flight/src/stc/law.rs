@@ -18,11 +18,13 @@
 //!
 //! A law with a reference ([`LqgLaw::with_reference`]: a rate, or for the depth a dive angle
 //! at the measured speed) flies the command changes too: its reference moves toward the
-//! command at that rate (the command's deviation seen by the gains never jumps), with the reference input of Franklin, Powell & Workman (*Digital
-//! Control of Dynamic Systems*, 3rd ed., 1998, section 8.4.2: the steady state `N_x v`,
-//! `N_u v` that moves the regulated state at the reference's rate `v`, from the design's own
-//! Phi and Gamma), the regulated deviation the gains see limited to the capture band and the
-//! integral held while the reference moves or the deviation is limited.
+//! command on an acceleration-limited profile (the deviation seen by the gains never jumps),
+//! with the reference input of Franklin, Powell & Workman (*Digital Control of Dynamic
+//! Systems*, 3rd ed., 1998, section 8.4.2: the steady state `N_x v`, `N_u v` that moves the
+//! regulated state at the reference's rate `v`, from the design's own Phi and Gamma), the
+//! regulated deviation the gains see limited to the capture band and the integral held while
+//! the reference moves or the deviation is limited; engaged, it stays engaged while the vehicle
+//! follows its reference ([`LqgLaw::may_fly`]).
 
 use super::{DN, DNA, DZ};
 use crate::autopilot::wrap_pi;
@@ -621,9 +623,9 @@ impl<T: Real, const Z: usize> LqgLaw<T, Z> {
     /// The reference's rate `v` (state, SI per s) changes by at most `a h` per step, `a` the
     /// largest rate over the acceleration time, toward `sign(e) min(v_max, v_stop)` (`e` the
     /// command less the reference, `v_stop` the rate from which it stops within `|e|` slowing
-    /// by `a h` a step: it slows down in time to stop at the command);
-    /// the step that would reach or pass the command ends at it, at rest. The reference
-    /// waits, at rest, while the largest rate is zero (no speed reading).
+    /// by `a h` a step: it slows down in time to stop at the command); the step that would
+    /// reach or pass the command ends at it, at rest. The reference waits, at rest, while the
+    /// largest rate is zero (no speed reading).
     fn reference_step(
         &self,
         last: T,
