@@ -35,8 +35,9 @@ __all__ = ["RunResult", "run", "CONTROLLERS", "LOOPS", "PHASE2_DEFAULTS", "FIXES
            "controller_plan", "mission_controller"]
 
 #: Controllers the flight CCS offers (``ufss_sim::sil::controller::CONTROLLERS``): the
-#: paper's Phase I classical autopilots, and the Phase II LQG of depth-keeping flight on a
-#: fixed design (docs/phase2.md, "In the CCS").
+#: paper's Phase I classical autopilots, the Phase II LQG of mission flight on a fixed design
+#: (depth-keeping, and the depth changes when the controller file has a ``[reference]``) and
+#: the self-tuning regulators (docs/phase2.md, "In the CCS").
 CONTROLLERS: tuple[str, ...] = tuple(_core.SIL_CONTROLLERS)
 #: The loops a Phase II controller can fly (``ufss_sim::sil::controller::LOOPS``); by default
 #: both, the others stay on Phase I.
@@ -78,8 +79,9 @@ def run(mission: str | Path, vehicle: str | None = None, controller: str | None 
         ``None``: the mission file's ``[controller] law``, else ``"classical"``; given, it
         overrides the mission file's (:func:`controller_plan`; ``RunResult.controller_sources``
         says where each part came from). ``"classical"`` (the paper's Phase I autopilots), ``"lqg"`` (the Phase II LQG in
-        depth-keeping mission flight on the fixed design of ``model`` and
-        ``controller_file``; Phase I in the other modes), ``"adaptive"`` (the self-tuning
+        mission flight on the fixed design of ``model`` and ``controller_file``: depth-keeping,
+        and the depth changes on a moving reference when the controller file has a
+        ``[reference]``, as the shipped one; Phase I in the other modes), ``"adaptive"`` (the self-tuning
         regulator: the identifier on line, the schedule's gains at the estimate, the
         supervisor falling back to Phase I) or ``"adaptive-online"`` (the same with the DARE
         solved on board at each batch); docs/phase2.md, "In the CCS". A Phase II controller
