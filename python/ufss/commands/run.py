@@ -200,7 +200,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    + " (docs/vehicle-models.md, 'Perturbations'); default none")
     p.add_argument("--controller", choices=CONTROLLERS, default=None,
                    help="flight controller: classical (the paper's Phase I autopilots), lqg "
-                        "(the Phase II LQG in depth- and heading-keeping flight, fixed design), "
+                        "(the Phase II LQG in depth- and heading-keeping flight and, with the "
+                        "controller file's [reference], the depth changes; fixed design), "
                         "adaptive (the "
                         "self-tuning regulator: identifier on line, scheduled gains, fallback to "
                         "Phase I) or adaptive-online (the DARE solved on board at each batch); "
