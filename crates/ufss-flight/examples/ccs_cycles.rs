@@ -35,7 +35,7 @@ use ufss_flight::nav::{offset_position, LatLon};
 use ufss_flight::riccati::Options;
 use ufss_flight::stc::{
     Adaptive, DepthLaw, DepthSchedule, GainSource, HeadingLaw, HeadingSchedule, HeadingSource,
-    LqgLaw, NoSchedule, ScheduleSource, Signals, Supervisor, HN, HNA, HNC, HNI, HNP, HZ,
+    LqgLaw, NoSchedule, Reference, ScheduleSource, Signals, Supervisor, HN, HNA, HNC, HNI, HNP, HZ,
 };
 use ufss_flight::Real;
 
@@ -81,7 +81,7 @@ use depth_vehicle::{A, B, H, SIGMA_Z};
 // The controller file's grid.
 const AXES: [(&str, f64, f64); 3] = [
     ("A12", -1.3, -0.3),
-    ("A13", -0.045, -0.015),
+    ("A13", -0.045, -0.008),
     ("B11", -0.6, 0.05),
 ];
 const POINTS: usize = 10;
@@ -174,12 +174,14 @@ fn lqg_law<S, H>(
         &design.h,
     )
     .expect("the model's outputs");
+    // The controller file's [reference]: a 10 deg dive at the measured speed, 20 s to its rate.
     LqgLaw::new(
         signals,
         1.0,
         base.mixer.fin_limit,
         0.5 * base.depth.integrator_error_limit,
     )
+    .and_then(|l| l.with_reference(Reference::DiveSine(10f64.to_radians().sin()), 20.0))
     .expect("valid law")
 }
 
