@@ -15,6 +15,9 @@ use ufss_flight::stc::{
 };
 use ufss_flight::units::FT;
 
+#[path = "common/gains.rs"]
+mod gains;
+use gains::relative_distance;
 #[path = "common/depth_vehicle.rs"]
 mod depth_vehicle;
 use depth_vehicle::{A, B, H, SIGMA_Z};
@@ -249,15 +252,10 @@ fn the_identifier_converges_off_nominal_and_the_gains_approach_the_true_design()
     .unwrap()
     .gains
     .k[0];
-    let dist = |a: &[f64; 6], b: &[f64; 6]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).powi(2))
-            .sum::<f64>()
-            .sqrt()
-            / b.iter().map(|y| y * y).sum::<f64>().sqrt()
-    };
-    let (d_in_use, d_nominal) = (dist(&tel.k, &k_true), dist(&k_nom, &k_true));
+    let (d_in_use, d_nominal) = (
+        relative_distance(&tel.k, &k_true),
+        relative_distance(&k_nom, &k_true),
+    );
     println!("|K - K_true| / |K_true|: in use {d_in_use:.3}, nominal {d_nominal:.3}");
     assert!(d_in_use < 0.5 * d_nominal, "{d_in_use} vs {d_nominal}");
 }

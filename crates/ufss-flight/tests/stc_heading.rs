@@ -18,6 +18,9 @@ use ufss_flight::stc::{
     Signals, Situation, StcMode, HN, HNA, HNC, HNI, HNP, HZ,
 };
 
+#[path = "common/gains.rs"]
+mod gains;
+use gains::relative_distance;
 #[path = "common/heading_model.rs"]
 mod heading_model;
 use heading_model::{A, B, H, OUTPUTS, SCHEDULE_AXES as AXES, SIGMA_W, SIGMA_Z, UNITS};
@@ -372,15 +375,10 @@ fn the_identifier_converges_off_nominal_across_the_wrap_and_the_gains_follow() {
             .k[0]
     };
     let (k_true, k_nom) = (k_of(&truth), k_of(&NOMINAL));
-    let dist = |a: &[f64; 4], b: &[f64; 4]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).powi(2))
-            .sum::<f64>()
-            .sqrt()
-            / b.iter().map(|y| y * y).sum::<f64>().sqrt()
-    };
-    let (d_in_use, d_nominal) = (dist(&tel.k, &k_true), dist(&k_nom, &k_true));
+    let (d_in_use, d_nominal) = (
+        relative_distance(&tel.k, &k_true),
+        relative_distance(&k_nom, &k_true),
+    );
     println!("|K - K_true| / |K_true|: in use {d_in_use:.3}, nominal {d_nominal:.3}");
     assert!(d_in_use < 0.5 * d_nominal, "{d_in_use} vs {d_nominal}");
 }
